@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.18)
+project(timclr VERSION 0.1.0 DESCRIPTION "RGB-D person detection: TimCLR pretraining and MYOLOv4" LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TIMCLR_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TIMCLR_BUILD_BENCHMARKS "Build the benchmark programs" ON)
+option(TIMCLR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TIMCLR_BUILD_LEARN "Build liblearn (needs libtorch)" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+find_package(PkgConfig REQUIRED)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Boost REQUIRED COMPONENTS program_options)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3.9 REQUIRED)
+find_package(Threads REQUIRED)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET GLOBAL libavformat libavcodec libswscale libavutil)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)
+if(TIMCLR_BUILD_LEARN)
+  find_package(Torch REQUIRED)
+endif()
+
+# Warnings and sanitizers apply to our own targets only (third-party headers are SYSTEM).
+add_library(timclr_warnings INTERFACE)
+target_compile_options(timclr_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(TIMCLR_SANITIZE)
+  target_compile_options(timclr_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                   -fno-sanitize-recover=undefined)
+  target_link_options(timclr_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+install(TARGETS timclr_warnings EXPORT timclrTargets)
+
+add_subdirectory(libdata)
+if(TIMCLR_BUILD_LEARN)
+  add_subdirectory(liblearn)
+endif()
+add_subdirectory(tools)
+
+if(TIMCLR_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(TIMCLR_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/timclr/schemas)
+install(EXPORT timclrTargets NAMESPACE timclr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/timclr)
+configure_package_config_file(cmake/timclrConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/timclrConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/timclr)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/timclrConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/timclrConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/timclrConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/timclr)

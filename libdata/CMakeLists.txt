@@ -1,0 +1,21 @@
+# libdata: the dataset layer (NTU RGB+D, detection datasets, shards). No libtorch here.
+file(GLOB_RECURSE TIMCLR_DATA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+configure_file(core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/libdata/core/version.hpp @ONLY)
+add_library(timclr_data ${TIMCLR_DATA_SOURCES})
+add_library(timclr::data ALIAS timclr_data)
+set_target_properties(timclr_data PROPERTIES EXPORT_NAME data)
+target_include_directories(timclr_data PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(timclr_data SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(timclr_data
+  PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${HDF5_C_LIBRARIES} TBB::tbb
+         nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE PkgConfig::FFMPEG PkgConfig::XXHASH $<BUILD_INTERFACE:timclr_warnings>)
+target_include_directories(timclr_data SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+install(TARGETS timclr_data EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/libdata
+        FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/libdata/core/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/libdata/core)

@@ -1,0 +1,95 @@
+#include "libdata/core/files.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+#include <xxhash.h>
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "libdata/core/error.hpp"
+
+namespace timclr {
+
+fs::path partial_path(const fs::path& target) {
+  return target.parent_path() / (target.filename().string() + ".partial-" + std::to_string(::getpid()));
+}
+
+void write_file_atomic(const fs::path& target, const std::string& contents) {
+  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  const fs::path temp = partial_path(target);
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) fail({target.string()}, "cannot create temporary file " + temp.string());
+  std::size_t written = 0;
+  while (written < contents.size()) {
+    const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
+    if (n <= 0) {
+      ::close(fd);
+      fs::remove(temp);
+      fail({target.string()}, "write failed (disk full?)");
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  ::fsync(fd);
+  ::close(fd);
+  fs::rename(temp, target);
+}
+
+void write_json_atomic(const fs::path& target, const nlohmann::json& value) {
+  write_file_atomic(target, value.dump(2) + "\n");
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail({path.string()}, "cannot open file");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+nlohmann::json read_json(const fs::path& path) {
+  const std::string text = read_file(path);
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // Turn the byte offset into a line number so that the user can find the spot.
+    const std::size_t offset = std::min<std::size_t>(e.byte, text.size());
+    const long line = 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n'));
+    fail({path.string(), line}, std::string("invalid JSON: ") + e.what());
+  }
+}
+
+std::string file_digest(const fs::path& path) {
+  std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(), &XXH3_freeState);
+  XXH3_128bits_reset(state.get());
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) fail({path.string()}, "cannot open file for checksum");
+  std::vector<char> buffer(1 << 20);
+  std::size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), f)) > 0) XXH3_128bits_update(state.get(), buffer.data(), n);
+  std::fclose(f);
+  const XXH128_hash_t h = XXH3_128bits_digest(state.get());
+  char hex[33];
+  std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
+                static_cast<unsigned long long>(h.low64));
+  return hex;
+}
+
+bool stays_inside_root(const std::string& relative) {
+  if (relative.empty()) return false;
+  const fs::path p(relative);
+  if (p.is_absolute() || p.has_root_name() || p.has_root_directory()) return false;
+  int depth = 0;
+  for (const auto& part : p.lexically_normal()) {
+    const std::string s = part.string();
+    if (s == "..") {
+      if (--depth < 0) return false;
+    } else if (s != "." && !s.empty()) {
+      ++depth;
+    }
+  }
+  return true;
+}
+
+}  // namespace timclr

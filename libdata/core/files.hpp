@@ -1,0 +1,35 @@
+#pragma once
+// File helpers shared by every writer: nothing is ever written half. Outputs go to a temporary
+// name beside the target and are renamed over it once complete.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace timclr {
+
+namespace fs = std::filesystem;
+
+// The temporary name used while `target` is being written ("<target>.partial-<pid>").
+fs::path partial_path(const fs::path& target);
+
+// Writes `contents` to `target` atomically (temporary file, fsync, rename). Creates parent dirs.
+void write_file_atomic(const fs::path& target, const std::string& contents);
+
+// Pretty-printed JSON (2-space indent, trailing newline), written atomically.
+void write_json_atomic(const fs::path& target, const nlohmann::json& value);
+
+// Reads and parses a JSON file; a DataError names the file and the parser's position on failure.
+nlohmann::json read_json(const fs::path& path);
+
+// Reads a whole file; DataError if it cannot be opened.
+std::string read_file(const fs::path& path);
+
+// XXH3-128 digest of a file's bytes, as 32 lowercase hex digits ("xxh128:" is not prepended).
+std::string file_digest(const fs::path& path);
+
+// True when `relative` stays inside its root: not absolute, no ".." that escapes, not empty.
+bool stays_inside_root(const std::string& relative);
+
+}  // namespace timclr

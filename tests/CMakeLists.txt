@@ -1,0 +1,30 @@
+include(GoogleTest)
+file(GLOB TIMCLR_DATA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.cpp)
+add_executable(timclr_data_tests ${TIMCLR_DATA_TEST_SOURCES} support/test_support.cpp)
+target_include_directories(timclr_data_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(timclr_data_tests PRIVATE timclr_data GTest::gtest_main timclr_warnings)
+target_compile_definitions(timclr_data_tests PRIVATE TIMCLR_BINARY="$<TARGET_FILE:timclr>"
+                                                     TIMCLR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(timclr_data_tests timclr)
+gtest_discover_tests(timclr_data_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+if(TIMCLR_BUILD_LEARN)
+  file(GLOB TIMCLR_LEARN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/learn/*.cpp)
+  if(TIMCLR_LEARN_TEST_SOURCES)
+    add_executable(timclr_learn_tests ${TIMCLR_LEARN_TEST_SOURCES} support/test_support.cpp)
+    target_include_directories(timclr_learn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(timclr_learn_tests PRIVATE timclr_learn GTest::gtest_main timclr_warnings)
+    target_compile_definitions(timclr_learn_tests PRIVATE TIMCLR_BINARY="$<TARGET_FILE:timclr>"
+                                                          TIMCLR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(timclr_learn_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+  endif()
+endif()
+
+# Script tests (Python reference checks, CLI end-to-end): each tests/scripts/test_*.sh or *.py is one ctest.
+file(GLOB TIMCLR_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_*)
+foreach(script ${TIMCLR_SCRIPT_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME script.${name} COMMAND ${script})
+  set_tests_properties(script.${name} PROPERTIES TIMEOUT 900
+    ENVIRONMENT "TIMCLR=$<TARGET_FILE:timclr>;TIMCLR_SOURCE_DIR=${PROJECT_SOURCE_DIR};TIMCLR_BUILD_DIR=${PROJECT_BINARY_DIR}")
+endforeach()

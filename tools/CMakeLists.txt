@@ -1,0 +1,13 @@
+# One `timclr` executable; one source file per subcommand, all listed in registry.cpp.
+file(GLOB TIMCLR_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT TIMCLR_BUILD_LEARN)
+  file(GLOB TIMCLR_LEARN_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/learn_*.cpp)
+  list(REMOVE_ITEM TIMCLR_TOOL_SOURCES ${TIMCLR_LEARN_TOOL_SOURCES})
+endif()
+add_executable(timclr ${TIMCLR_TOOL_SOURCES})
+target_link_libraries(timclr PRIVATE timclr_data Boost::program_options timclr_warnings)
+if(TIMCLR_BUILD_LEARN)
+  target_link_libraries(timclr PRIVATE timclr_learn)
+  target_compile_definitions(timclr PRIVATE TIMCLR_HAS_LEARN=1)
+endif()
+install(TARGETS timclr EXPORT timclrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

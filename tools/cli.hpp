@@ -1,0 +1,26 @@
+#pragma once
+// Option parsing shared by every verb (Boost.Program_options): --help handling, positional
+// arguments, and errors turned into one clear line and exit status 2.
+#include <boost/program_options.hpp>
+#include <functional>
+#include <string>
+
+namespace timclr::cli {
+
+namespace po = boost::program_options;
+
+struct Parsed {
+  po::variables_map vm;
+  bool exit = false;  // --help was printed or parsing failed: return `status` at once
+  int status = 0;
+};
+
+// Parses argv against `options` (+ `--help`, added here). `positional` maps names to counts
+// (-1 = all remaining). `usage` is the one-line synopsis printed with --help.
+Parsed parse(int argc, char** argv, const std::string& usage, po::options_description options,
+             const po::positional_options_description& positional = {});
+
+// Runs `body`, turning DataError/std::exception into "timclr: error: ..." and exit status 1.
+int guarded(const std::function<int()>& body);
+
+}  // namespace timclr::cli
