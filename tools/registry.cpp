@@ -5,6 +5,11 @@
 namespace timclr::cli {
 
 int synth_ntu(int, char**);
+int ntu_index(int, char**);
+int ntu_register(int, char**);
+int video_probe(int, char**);
+int video_frame(int, char**);
+int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth_yolo(int, char**), synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**), labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**);
 #ifdef TIMCLR_HAS_LEARN
 int learn_info(int, char**);
 #endif
@@ -25,6 +30,22 @@ const std::vector<Group>& groups() {
 const std::vector<Command>& commands() {
   static const std::vector<Command> table = {
       {"synth", "ntu", "write a synthetic NTU RGB+D tree (RGB video, 16-bit depth, skeletons)", synth_ntu},
+      {"ntu", "index", "catalog a release root: frame counts, usable range, defects, splits", ntu_index},
+      {"ntu", "register", "fit the depth-to-colour map of each setup+camera from skeleton joints", ntu_register},
+      {"video", "probe", "container, codec, frame count by decoding, keyframes, index check", video_probe},
+      {"video", "frame", "write the decoded frame N as PNG (optionally scaled)", video_frame},
+      {"synth", "ma", "write a Mobility Aids (MA) fixture: OpenCV YAML, 16-bit depth, ImageSets", synth_ma},
+      {"synth", "iod", "write an InOutDoor (IOD) fixture: full-HD box coordinates, seq0..3", synth_iod},
+      {"synth", "voc", "write a USAR-like body-part fixture as Pascal VOC XML", synth_voc},
+      {"synth", "yolo", "write a USAR-like body-part fixture as YOLO txt", synth_yolo},
+      {"synth", "coco", "write a USAR-like body-part fixture as COCO JSON", synth_coco},
+      {"labels", "import", "read an MA / IOD / VOC / YOLO / COCO tree into one dataset.json", labels_import},
+      {"labels", "relabel", "map classes (many-to-one, rename, drop; presets ma-person, usar-body-parts)", labels_relabel},
+      {"labels", "split", "group-aware deterministic train/test split, optionally stratified", labels_split},
+      {"labels", "merge", "join several datasets into one", labels_merge},
+      {"labels", "stats", "images, boxes per class, box sizes, per split and test set", labels_stats},
+      {"labels", "export", "write COCO JSON or YOLO txt (optionally one split / test set)", labels_export},
+      {"labels", "draw", "contact sheet: boxes on RGB and colour-mapped depth", labels_draw},
 #ifdef TIMCLR_HAS_LEARN
       {"learn", "info", "libtorch version, threads and devices", learn_info},
 #endif

@@ -76,6 +76,14 @@ std::string file_digest(const fs::path& path) {
   return hex;
 }
 
+std::string bytes_digest(const std::string& bytes) {
+  const XXH128_hash_t h = XXH3_128bits(bytes.data(), bytes.size());
+  char hex[33];
+  std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
+                static_cast<unsigned long long>(h.low64));
+  return hex;
+}
+
 bool stays_inside_root(const std::string& relative) {
   if (relative.empty()) return false;
   const fs::path p(relative);

@@ -29,6 +29,9 @@ std::string read_file(const fs::path& path);
 // XXH3-128 digest of a file's bytes, as 32 lowercase hex digits ("xxh128:" is not prepended).
 std::string file_digest(const fs::path& path);
 
+// XXH3-128 digest of bytes in memory, same format as file_digest.
+std::string bytes_digest(const std::string& bytes);
+
 // True when `relative` stays inside its root: not absolute, no ".." that escapes, not empty.
 bool stays_inside_root(const std::string& relative);
 

@@ -22,6 +22,7 @@ inline constexpr const char* kMissingSkeleton = "missing-skeleton";          // 
 inline constexpr const char* kListedMissingSkeleton = "listed-missing-skeleton";  // in the official list
 inline constexpr const char* kUnreadableRgb = "unreadable-rgb";
 inline constexpr const char* kUnreadableSkeleton = "unreadable-skeleton";
+inline constexpr const char* kUnreadableDepth = "unreadable-depth";  // first frame not 16-bit 512x424
 inline constexpr const char* kDepthGap = "depth-gap";          // a numbered depth frame is absent
 inline constexpr const char* kFrameCountMismatch = "frame-count-mismatch";
 inline constexpr const char* kEmptySkeletonFrames = "empty-skeleton-frames";  // all-zero / NaN frames

@@ -1,0 +1,81 @@
+#include "libdata/annotations/contact_sheet.hpp"
+
+#include <algorithm>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unordered_map>
+
+#include "libdata/annotations/figure.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::annotations {
+
+namespace {
+
+cv::Scalar colour_of(int category_id) {
+  static const cv::Scalar palette[] = {{0, 255, 0},   {0, 0, 255},   {255, 0, 0},  {0, 255, 255},
+                                       {255, 0, 255}, {255, 255, 0}, {0, 128, 255}, {255, 128, 0}};
+  return palette[static_cast<std::size_t>(category_id) % std::size(palette)];
+}
+
+cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, const std::string& what) {
+  cv::Mat m = path.empty() ? cv::Mat() : cv::imread(path.string(), flags);
+  if (!m.empty()) return m;
+  cv::Mat grey(size, CV_8UC3, cv::Scalar::all(90));
+  cv::putText(grey, what + " missing", {10, 30}, cv::FONT_HERSHEY_SIMPLEX, 1.0, {255, 255, 255}, 2);
+  return grey;
+}
+
+}  // namespace
+
+cv::Mat contact_sheet(const Dataset& d, int count, int tile_width) {
+  if (d.images.empty()) fail("draw: the dataset has no images");
+  const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, count)), d.images.size());
+  std::unordered_map<int, std::vector<const Annotation*>> boxes;
+  for (const auto& a : d.annotations) boxes[a.image_id].push_back(&a);
+  std::vector<cv::Mat> tiles;
+  int tile_height = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Image& im = d.images[k * d.images.size() / n];
+    const cv::Size size(im.width, im.height);
+    cv::Mat rgb = load_or_placeholder(d.root / im.rgb, cv::IMREAD_COLOR, size, "RGB");
+    cv::Mat depth = im.depth.empty() ? cv::Mat() : cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
+    depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
+    cv::resize(rgb, rgb, size);
+    cv::resize(depth, depth, size, 0, 0, cv::INTER_NEAREST);
+    for (const Annotation* a : boxes[im.id]) {
+      const cv::Rect r(cvRound(a->x), cvRound(a->y), cvRound(a->w), cvRound(a->h));
+      for (cv::Mat* m : {&rgb, &depth}) {
+        cv::rectangle(*m, r, colour_of(a->category_id), 2);
+        cv::putText(*m, d.category(a->category_id)->name, {r.x, std::max(12, r.y - 4)}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                    colour_of(a->category_id), 1);
+      }
+    }
+    cv::Mat pair;
+    cv::hconcat(rgb, depth, pair);
+    const double scale = 2.0 * tile_width / pair.cols;
+    cv::resize(pair, pair, {}, scale, scale, cv::INTER_AREA);
+    tile_height = std::max(tile_height, pair.rows);
+    tiles.push_back(pair);
+  }
+  const int columns = n >= 4 ? 2 : 1;
+  const int rows = static_cast<int>((n + columns - 1) / columns);
+  cv::Mat sheet(rows * tile_height, columns * 2 * tile_width, CV_8UC3, cv::Scalar::all(30));
+  for (std::size_t k = 0; k < tiles.size(); ++k) {
+    const int r = static_cast<int>(k) / columns, c = static_cast<int>(k) % columns;
+    const cv::Mat& t = tiles[k];
+    const int w = std::min(t.cols, 2 * tile_width);  // resizing may round one column over
+    cv::Mat target = sheet(cv::Rect(c * 2 * tile_width, r * tile_height, w, t.rows));
+    t(cv::Rect(0, 0, w, t.rows)).copyTo(target);
+  }
+  return sheet;
+}
+
+void write_contact_sheet(const fs::path& path, const cv::Mat& sheet) {
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", sheet, bytes)) fail({path.string()}, "PNG encoding failed");
+  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+}
+
+}  // namespace timclr::annotations

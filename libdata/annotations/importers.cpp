@@ -1,0 +1,43 @@
+// The one table of importers, and the import summary.
+#include <map>
+
+#include "libdata/annotations/importer.hpp"
+#include "libdata/core/error.hpp"
+
+namespace timclr::annotations {
+
+const std::vector<Importer>& importers() {
+  static const std::vector<Importer> table = {
+      {"ma", "Mobility Aids: OpenCV YAML per frame, ImageSets test sets", import_ma},
+      {"iod", "InOutDoor People: OpenCV YAML in full-HD pixels, seq0..3 lists", import_iod},
+      {"voc", "Pascal VOC XML per image (USAR or any other source)", import_voc},
+      {"yolo", "YOLO txt per image + classes.txt", import_yolo},
+      {"coco", "COCO JSON", import_coco},
+  };
+  return table;
+}
+
+const Importer& find_importer(const std::string& name) {
+  std::string known;
+  for (const auto& i : importers()) {
+    if (name == i.name) return i;
+    known += (known.empty() ? "" : ", ") + std::string(i.name);
+  }
+  fail("unknown dataset format '" + name + "' (known: " + known + ")");
+}
+
+std::string ImportReport::summary() const {
+  std::string out = "imported " + std::to_string(images) + " images, " + std::to_string(boxes) + " boxes from " +
+                    std::to_string(files) + " files";
+  if (clipped) out += "; " + std::to_string(clipped) + " boxes clipped to their image";
+  out += "; skipped " + std::to_string(skipped.size()) + " files\n";
+  for (const auto& n : notes) out += "note: " + n + "\n";
+  constexpr std::size_t kShown = 20;  // a broken tree would otherwise flood the terminal
+  for (std::size_t k = 0; k < skipped.size() && k < kShown; ++k) out += "skipped: " + skipped[k].reason + "\n";
+  if (skipped.size() > kShown) out += "skipped: ... and " + std::to_string(skipped.size() - kShown) + " more\n";
+  for (std::size_t k = 0; k < warnings.size() && k < kShown; ++k) out += "warning: " + warnings[k] + "\n";
+  if (warnings.size() > kShown) out += "warning: ... and " + std::to_string(warnings.size() - kShown) + " more\n";
+  return out;
+}
+
+}  // namespace timclr::annotations

@@ -1,0 +1,138 @@
+#include "libdata/annotations/opencv_yaml.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/core.hpp>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::annotations {
+
+namespace {
+
+// OpenCV quotes a string scalar unless it is made of letters, digits, '_' and '-' only.
+std::string scalar(const std::string& s) {
+  const bool plain = !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '_' || c == '-';
+  }) && !std::isdigit(static_cast<unsigned char>(s[0])) && s[0] != '-';
+  return plain ? s : "\"" + s + "\"";
+}
+
+// Doubles as FileStorage prints them; integral coordinates were written as ints.
+std::string real(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.16e", v);
+  return buf;
+}
+
+std::string number(double v) {
+  if (v == std::floor(v) && std::fabs(v) < 1e9) return std::to_string(static_cast<long long>(v));
+  return real(v);
+}
+
+long line_of(const std::string& text, std::size_t offset) {
+  return 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n'));
+}
+
+double read_number(const cv::FileNode& node, const std::string& key, const Where& where) {
+  const cv::FileNode v = node[key];
+  if (v.empty() || !(v.isInt() || v.isReal())) fail(where, "bndbox." + key + " is missing or not a number");
+  const double x = v.real();
+  if (!std::isfinite(x)) fail(where, "bndbox." + key + " is not finite");
+  return x;
+}
+
+}  // namespace
+
+std::string write_opencv_annotation(const FrameAnnotation& a) {
+  std::string out = "%YAML:1.0\n---\nannotation:\n";
+  out += "   filename: " + scalar(a.filename) + "\n";
+  out += "   size:\n      width: " + std::to_string(a.width) + "\n      height: " + std::to_string(a.height) + "\n";
+  if (a.objects.empty()) return out;
+  out += "   object:\n";
+  for (const auto& o : a.objects) {
+    out += "      -\n         name: " + scalar(o.name) + "\n         bndbox:\n";
+    out += "            xmin: " + number(o.xmin) + "\n            ymin: " + number(o.ymin) + "\n";
+    out += "            xmax: " + number(o.xmax) + "\n            ymax: " + number(o.ymax) + "\n";
+    out += "            depth: " + (o.depth_m ? real(*o.depth_m) : std::string("-1")) + "\n";
+  }
+  return out;
+}
+
+std::size_t first_invalid_utf8(const std::string& text) {
+  const auto* s = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned char c = s[i];
+    std::size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    if (len == 0 || i + len > n || (len == 2 && c < 0xc2)) return i;
+    for (std::size_t k = 1; k < len; ++k)
+      if ((s[i + k] & 0xc0) != 0x80) return i;
+    i += len;
+  }
+  return std::string::npos;
+}
+
+FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const std::string& shown) {
+  const std::string text = read_file(file);
+  if (text.empty()) fail({shown}, "empty annotation file");
+  if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
+    fail({shown, line_of(text, bad)}, "not UTF-8 (byte " + std::to_string(bad) + "); re-save the file as UTF-8");
+  if (text.find('\0') != std::string::npos) fail({shown, line_of(text, text.find('\0'))}, "contains a NUL byte");
+  if (text.compare(0, 5, "%YAML") != 0) fail({shown, 1}, "missing the OpenCV '%YAML:1.0' header line");
+  cv::FileStorage fs;
+  try {
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception& e) {
+    fail({shown}, "YAML does not parse: " + std::string(e.err));
+  }
+  if (!fs.isOpened()) fail({shown}, "YAML does not parse");
+  const cv::FileNode root = fs["annotation"];
+  if (root.empty() || !root.isMap()) fail({shown}, "missing the top-level 'annotation' map");
+  FrameAnnotation a;
+  try {
+    const cv::FileNode fn = root["filename"];
+    if (!fn.empty() && fn.isString()) a.filename = static_cast<std::string>(fn);
+    const cv::FileNode size = root["size"];
+    if (size.empty() || !size.isMap() || !size["width"].isInt() || !size["height"].isInt())
+      fail({shown}, "annotation.size must hold integer width and height");
+    a.width = static_cast<int>(size["width"]);
+    a.height = static_cast<int>(size["height"]);
+    if (a.width <= 0 || a.height <= 0) fail({shown}, "annotation.size must be positive");
+    const cv::FileNode objects = root["object"];
+    if (objects.empty()) return a;  // MA and IOD leave the key out for frames without people
+    if (!objects.isSeq()) fail({shown}, "annotation.object must be a list");
+    // FileStorage keeps no line numbers: find each object's "name:" line in the text instead.
+    std::vector<long> lines;
+    for (std::size_t pos = text.find("name:"); pos != std::string::npos; pos = text.find("name:", pos + 1))
+      lines.push_back(line_of(text, pos));
+    for (int k = 0; k < static_cast<int>(objects.size()); ++k) {
+      const long line = lines.size() == objects.size() ? lines[static_cast<std::size_t>(k)] : -1;
+      const Where where(shown, line);
+      const cv::FileNode o = objects[k];
+      if (!o.isMap()) fail(where, "object " + std::to_string(k) + " is not a map");
+      FrameObject obj;
+      obj.line = line;
+      if (!o["name"].isString()) fail(where, "object " + std::to_string(k) + " has no name");
+      obj.name = static_cast<std::string>(o["name"]);
+      const cv::FileNode box = o["bndbox"];
+      if (box.empty() || !box.isMap()) fail(where, "object " + std::to_string(k) + " has no bndbox");
+      obj.xmin = read_number(box, "xmin", where);
+      obj.ymin = read_number(box, "ymin", where);
+      obj.xmax = read_number(box, "xmax", where);
+      obj.ymax = read_number(box, "ymax", where);
+      if (!box["depth"].empty()) {
+        const double d = read_number(box, "depth", where);
+        if (d > 0) obj.depth_m = d;  // -1 (or 0) = unknown
+      }
+      a.objects.push_back(std::move(obj));
+    }
+  } catch (const cv::Exception& e) {
+    fail({shown}, "unreadable annotation: " + std::string(e.err));
+  }
+  return a;
+}
+
+}  // namespace timclr::annotations

@@ -1,0 +1,132 @@
+// Group-aware, optionally stratified, deterministic splits.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/random.hpp"
+#include "libdata/core/error.hpp"
+
+namespace timclr::annotations {
+
+std::vector<std::pair<std::string, double>> parse_ratios(const std::string& text) {
+  std::vector<std::pair<std::string, double>> out;
+  std::istringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto eq = item.find('=');
+    char* end = nullptr;
+    const double v = eq == std::string::npos ? 0 : std::strtod(item.c_str() + eq + 1, &end);
+    if (eq == 0 || eq == std::string::npos || !end || *end != '\0' || !(v > 0))
+      fail("--ratios: '" + item + "' is not name=fraction (e.g. train=0.65,test=0.35)");
+    out.emplace_back(item.substr(0, eq), v);
+  }
+  return out;
+}
+
+namespace {
+
+struct Unit {
+  std::vector<std::size_t> images;  // indices into dataset.images
+  std::vector<double> boxes;        // per category index
+  double box_total = 0;
+};
+
+std::vector<Unit> units_of(const Dataset& d, bool by_group) {
+  std::unordered_map<int, std::size_t> cat_index, image_index;
+  for (std::size_t k = 0; k < d.categories.size(); ++k) cat_index[d.categories[k].id] = k;
+  std::vector<Unit> units;
+  std::map<std::string, std::size_t> unit_of_group;  // ordered: the shuffle below fixes the order
+  std::vector<std::size_t> unit_of_image(d.images.size());
+  for (std::size_t k = 0; k < d.images.size(); ++k) {
+    image_index[d.images[k].id] = k;
+    const std::string key = by_group && !d.images[k].group.empty() ? d.images[k].group : "\x01" + std::to_string(k);
+    auto [it, fresh] = unit_of_group.emplace(key, units.size());
+    if (fresh) units.push_back({{}, std::vector<double>(d.categories.size(), 0.0), 0});
+    units[it->second].images.push_back(k);
+    unit_of_image[k] = it->second;
+  }
+  for (const auto& a : d.annotations) {
+    Unit& u = units[unit_of_image[image_index.at(a.image_id)]];
+    u.boxes[cat_index.at(a.category_id)] += 1;
+    u.box_total += 1;
+  }
+  return units;
+}
+
+}  // namespace
+
+Dataset split(const Dataset& d, const SplitOptions& o) {
+  if (o.ratios.empty()) fail("split: no ratios given");
+  const double sum = std::accumulate(o.ratios.begin(), o.ratios.end(), 0.0,
+                                     [](double s, const auto& r) { return s + r.second; });
+  if (std::fabs(sum - 1.0) > 1e-3) fail("split: ratios sum to " + std::to_string(sum) + ", not 1");
+  std::vector<Unit> units = units_of(d, o.by_group);
+  // Fisher-Yates with our own generator: the order must not depend on the standard library.
+  SplitMix64 rng(o.seed);
+  for (std::size_t k = units.size(); k > 1; --k) std::swap(units[k - 1], units[rng.next() % k]);
+  // Big units first, so that the small ones can even out what they leave (stable: ties keep the
+  // shuffled order).
+  std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) { return a.images.size() > b.images.size(); });
+  const std::size_t n = o.ratios.size(), classes = d.categories.size();
+  std::vector<double> images(n, 0.0);
+  std::vector<std::vector<double>> boxes(n, std::vector<double>(classes, 0.0));
+  std::vector<double> class_total(classes, 0.0);
+  for (const auto& u : units)
+    for (std::size_t c = 0; c < classes; ++c) class_total[c] += u.boxes[c];
+  const double image_total = static_cast<double>(d.images.size());
+  Dataset out = d;
+  for (const auto& u : units) {
+    // Put the unit where it shrinks the shortfall most: images always, boxes per class too when
+    // stratifying (each class weighted by its rarity, so rare classes reach every split).
+    std::size_t best = 0;
+    double best_score = -1e300;
+    for (std::size_t s = 0; s < n; ++s) {
+      const double want = o.ratios[s].second;
+      double score = (want * image_total - images[s]) * static_cast<double>(u.images.size()) / std::max(1.0, image_total);
+      if (o.stratify)
+        for (std::size_t c = 0; c < classes; ++c)
+          if (u.boxes[c] > 0) score += (want * class_total[c] - boxes[s][c]) * u.boxes[c] / (class_total[c] * class_total[c]);
+      if (score > best_score + 1e-12) best = s, best_score = score;
+    }
+    images[best] += static_cast<double>(u.images.size());
+    for (std::size_t c = 0; c < classes; ++c) boxes[best][c] += u.boxes[c];
+    for (std::size_t k : u.images) out.images[k].set_tag("split", o.ratios[best].first);
+  }
+  return out;
+}
+
+SplitCounts count_splits(const Dataset& d) {
+  SplitCounts c;
+  std::unordered_map<int, std::string> split_of;
+  for (const auto& im : d.images) {
+    std::string s = im.tag_value("split");
+    if (s.empty()) s = "(none)";
+    split_of[im.id] = s;
+    ++c.images[s];
+    ++c.images["all"];
+  }
+  for (const auto& a : d.annotations) {
+    const std::string& name = d.category(a.category_id)->name;
+    ++c.boxes[split_of[a.image_id]][name];
+    ++c.boxes["all"][name];
+  }
+  return c;
+}
+
+std::string format_counts(const SplitCounts& c) {
+  std::ostringstream out;
+  for (const auto& [split, n] : c.images) {
+    out << split << ": " << n << " images";
+    auto b = c.boxes.find(split);
+    if (b != c.boxes.end())
+      for (const auto& [cls, k] : b->second) out << ", " << cls << " " << k;
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace timclr::annotations

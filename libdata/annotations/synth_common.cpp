@@ -1,0 +1,93 @@
+#include "libdata/annotations/synth_common.hpp"
+
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+
+#include "libdata/annotations/synth.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::annotations {
+
+const std::vector<Synthesizer>& synthesizers() {
+  static const std::vector<Synthesizer> table = {
+      {"ma", synth_ma}, {"iod", synth_iod}, {"voc", synth_voc}, {"yolo", synth_yolo}, {"coco", synth_coco},
+  };
+  return table;
+}
+
+namespace synth_detail {
+
+void write_png(const fs::path& path, const cv::Mat& image) {
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", image, bytes)) fail({path.string()}, "PNG encoding failed");
+  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+}
+
+void write_image_sets(const fs::path& dir, const std::map<std::string, std::vector<std::string>>& lists) {
+  for (const auto& [name, stems] : lists) {
+    std::string text;
+    for (const auto& s : stems) text += s + "\n";
+    write_file_atomic(dir / (name + ".txt"), text);
+  }
+}
+
+const std::vector<std::string>& usar_classes() {
+  static const std::vector<std::string> names = {"arm", "foot", "hand", "head", "leg", "torso"};
+  return names;
+}
+
+std::vector<UsarFrame> plan_usar(int images) {
+  // Six recording sessions: three for training, then TS1 (fully visible), TS2 (occlusion and
+  // deformation), TS3 (low light), as in the USAR paper's test sets.
+  static const char* testsets[] = {"", "", "", "TS1", "TS2", "TS3"};
+  std::vector<UsarFrame> plan;
+  for (int i = 0; i < images; ++i) {
+    const int g = i * 6 / std::max(1, images);
+    char stem[64];
+    std::snprintf(stem, sizeof stem, "usar_s%d_%04d", g, i);
+    plan.push_back({stem, "usar_s" + std::to_string(g), testsets[g], i % 6 == 5 ? 0 : 1 + i % 2});
+  }
+  return plan;
+}
+
+std::map<std::string, std::vector<std::string>> usar_lists(const std::vector<UsarFrame>& plan) {
+  std::map<std::string, std::vector<std::string>> lists = {{"TS1", {}}, {"TS2", {}}, {"TS3", {}}};
+  for (const auto& f : plan)
+    if (!f.testset.empty()) lists[f.testset].push_back(f.stem);
+  return lists;
+}
+
+int add_usar_frame(Dataset& truth, const UsarFrame& frame, const std::string& rgb, const std::string& depth,
+                   SplitMix64& rng, bool write, const std::string& source_file, Scene* scene_out) {
+  Scene scene = render_scene({kUsarWidth, kUsarHeight}, frame.figures, rng, frame.testset == "TS3");
+  if (write) {
+    write_png(truth.root / rgb, scene.rgb);
+    write_png(truth.root / depth, scene.depth);
+  }
+  Image image;
+  image.id = static_cast<int>(truth.images.size()) + 1;  // ids are sequential in fixtures
+  image.rgb = rgb;
+  image.depth = depth;
+  image.width = kUsarWidth;
+  image.height = kUsarHeight;
+  image.group = frame.group;
+  if (!frame.testset.empty()) image.tags.push_back("testset:" + frame.testset);
+  truth.images.push_back(image);
+  int next = static_cast<int>(truth.annotations.size()) + 1;
+  for (const auto& f : scene.figures)
+    for (const auto& p : f.parts) {
+      Annotation a;
+      a.id = next++;
+      a.image_id = image.id;
+      a.category_id = truth.ensure_category(p.name);
+      a.x = p.box.x, a.y = p.box.y, a.w = p.box.width, a.h = p.box.height;
+      a.source_file = source_file;
+      truth.annotations.push_back(a);
+    }
+  if (scene_out) *scene_out = std::move(scene);
+  return image.id;
+}
+
+}  // namespace synth_detail
+}  // namespace timclr::annotations

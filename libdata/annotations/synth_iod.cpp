@@ -1,0 +1,67 @@
+// Fixture: an InOutDoor People (IOD) tree; boxes are written in FULL-HD pixels even for the
+// qHD images, the trap every loader has to rescale (FORMATS.md "InOutDoor People").
+#include <cstdio>
+#include <map>
+
+#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/synth.hpp"
+#include "libdata/annotations/synth_common.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::annotations {
+
+Dataset synth_iod(const SynthOptions& o) {
+  using namespace synth_detail;
+  const int width = o.full_hd ? 1920 : 960, height = o.full_hd ? 1080 : 540;
+  const int scale = 1920 / width;  // file coordinates = image coordinates * scale
+  const std::string rgb_dir = o.full_hd ? "Images/" : "ImagesQhd/";
+  const std::string jet_dir = o.full_hd ? "DepthJet/" : "DepthJetQhd/";
+  Dataset truth;
+  truth.name = "iod";
+  truth.root = o.out;
+  truth.ensure_category("person");
+  SplitMix64 rng(o.seed);
+  std::map<std::string, std::vector<std::string>> lists;
+  for (int i = 0; i < o.images; ++i) {
+    const int seq = i * 4 / std::max(1, o.images);
+    char stem[64];
+    std::snprintf(stem, sizeof stem, "frame_%06d", i);
+    const std::string png = std::string(stem) + ".png";
+    const int count = i % 4 == 3 ? 0 : 1 + i % std::max(1, o.max_figures);
+    const Scene scene = render_scene({width, height}, count, rng);
+    Image image;
+    image.id = i + 1;
+    image.rgb = rgb_dir + png;
+    image.depth = "Depth/" + png;
+    image.depth_jet = jet_dir + png;
+    image.width = width;
+    image.height = height;
+    image.group = "seq" + std::to_string(seq);
+    if (o.write_images) {
+      write_png(o.out / image.rgb, scene.rgb);
+      write_png(o.out / image.depth, scene.depth);
+      write_png(o.out / image.depth_jet, depth_jet(scene.depth));
+    }
+    FrameAnnotation file{png, 1920, 1080, {}};
+    const std::string yml = "Annotations/" + std::string(stem) + ".yml";
+    for (const auto& f : scene.figures) {
+      Annotation a;
+      a.id = static_cast<int>(truth.annotations.size()) + 1;
+      a.image_id = image.id;
+      a.category_id = 1;
+      a.x = f.box.x, a.y = f.box.y, a.w = f.box.width, a.h = f.box.height;
+      a.depth_m = f.depth_mm / 1000.0;
+      a.source_file = yml;
+      file.objects.push_back(
+          {"person", a.x * scale, a.y * scale, (a.x + a.w) * scale, (a.y + a.h) * scale, a.depth_m, -1});
+      truth.annotations.push_back(a);
+    }
+    write_file_atomic(o.out / yml, write_opencv_annotation(file));
+    lists["seq" + std::to_string(seq)].push_back(stem);
+    truth.images.push_back(std::move(image));
+  }
+  write_image_sets(o.out / "ImageSets", lists);
+  return truth;
+}
+
+}  // namespace timclr::annotations

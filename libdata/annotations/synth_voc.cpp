@@ -1,0 +1,38 @@
+// Fixture: USAR-like body-part boxes in Pascal VOC XML (1-based inclusive corners).
+#include "libdata/annotations/synth.hpp"
+#include "libdata/annotations/synth_common.hpp"
+#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::annotations {
+
+Dataset synth_voc(const SynthOptions& o) {
+  using namespace synth_detail;
+  Dataset truth;
+  truth.name = "voc";
+  truth.root = o.out;
+  for (const auto& c : usar_classes()) truth.ensure_category(c);
+  SplitMix64 rng(o.seed);
+  const auto plan = plan_usar(o.images);
+  for (const auto& frame : plan) {
+    const std::string xml = "Annotations/" + frame.stem + ".xml";
+    const std::size_t first = truth.annotations.size();
+    const int id = add_usar_frame(truth, frame, "JPEGImages/" + frame.stem + ".png", "Depth/" + frame.stem + ".png",
+                                  rng, o.write_images, xml);
+    VocAnnotation file;
+    file.folder = "USAR";
+    file.filename = frame.stem + ".png";
+    file.width = kUsarWidth;
+    file.height = kUsarHeight;
+    for (std::size_t k = first; k < truth.annotations.size(); ++k) {
+      const auto& a = truth.annotations[k];
+      if (a.image_id != id) continue;
+      file.objects.push_back({truth.category(a.category_id)->name, a.x + 1, a.y + 1, a.x + a.w, a.y + a.h, 0, -1});
+    }
+    write_file_atomic(o.out / xml, write_voc(file));
+  }
+  write_image_sets(o.out / "ImageSets", usar_lists(plan));
+  return truth;
+}
+
+}  // namespace timclr::annotations

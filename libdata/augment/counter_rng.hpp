@@ -1,0 +1,53 @@
+#pragma once
+// A counter-based random stream: draw number n of stream (seed, epoch, pair, view) is a pure
+// hash of those five integers, so any view (or any epoch's shuffle) is regenerated bit for bit
+// on any thread, in any order, without carrying generator state between pairs.
+#include <cstdint>
+
+namespace timclr::augment {
+
+// SplitMix64's finaliser (Steele, Lea, Flood 2014): a bijective 64-bit mix with full avalanche.
+constexpr std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+// The identity of one random stream. `view` is 0 or 1 for the two views of a pair; other users
+// (the per-epoch shuffle) pick a `pair`/`view` value no view can have (see kShuffleStream).
+struct StreamKey {
+  std::uint64_t seed = 0;
+  std::uint64_t epoch = 0;
+  std::uint64_t pair = 0;
+  std::uint64_t view = 0;
+};
+
+inline constexpr std::uint64_t kShuffleStream = ~std::uint64_t{0};
+
+class CounterRng {
+ public:
+  // Chains the four key words through the mixer, so (1, 2) and (2, 1) are unrelated streams.
+  explicit CounterRng(const StreamKey& key)
+      : base_(splitmix64(splitmix64(splitmix64(splitmix64(key.seed) ^ key.epoch) ^ key.pair) ^ key.view)) {}
+
+  // Draw number `counter_` of this stream; two mixing rounds decorrelate neighbouring counters.
+  std::uint64_t next_u64() { return splitmix64(base_ ^ splitmix64(counter_++)); }
+
+  // Uniform in [0, 1) with 53 random bits.
+  double uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  bool bernoulli(double p) { return uniform() < p; }
+
+  // Uniform integer in [0, n), n > 0 (scaled 53-bit draw; bias below 2^-20 for n < 2^32).
+  std::uint64_t below(std::uint64_t n) {
+    const auto k = static_cast<std::uint64_t>(uniform() * static_cast<double>(n));
+    return k < n ? k : n - 1;  // rounding of the product can reach n for very large n
+  }
+
+ private:
+  std::uint64_t base_;
+  std::uint64_t counter_ = 0;
+};
+
+}  // namespace timclr::augment

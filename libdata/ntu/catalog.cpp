@@ -1,0 +1,84 @@
+#include "libdata/ntu/catalog.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "libdata/core/error.hpp"
+
+namespace timclr::ntu {
+
+bool CatalogEntry::has_defect(const std::string& code) const {
+  return std::find(defects.begin(), defects.end(), code) != defects.end();
+}
+
+std::string CatalogEntry::depth_frame_path(long index) const {
+  char name[64];
+  std::snprintf(name, sizeof name, depth_pattern.c_str(), static_cast<int>(index + 1));
+  return depth_dir + "/" + name;
+}
+
+const CatalogEntry* Catalog::find(const std::string& sample_id) const {
+  const auto it = std::lower_bound(samples.begin(), samples.end(), sample_id,
+                                   [](const CatalogEntry& e, const std::string& id) { return e.id.str() < id; });
+  return it != samples.end() && it->id.str() == sample_id ? &*it : nullptr;
+}
+
+std::filesystem::path Catalog::resolve(const std::string& relative) const {
+  return std::filesystem::path(root) / relative;
+}
+
+nlohmann::json Catalog::to_json() const {
+  nlohmann::json j = {{"format", "timclr-ntu-catalog"}, {"version", 1}, {"root", root}};
+  j["samples"] = nlohmann::json::array();
+  for (const auto& e : samples) {
+    nlohmann::json s = {{"id", e.id.str()},
+                        {"rgb", e.rgb},
+                        {"depth_dir", e.depth_dir},
+                        {"depth_pattern", e.depth_pattern},
+                        {"skeleton", e.skeleton},
+                        {"rgb_frames", e.rgb_frames},
+                        {"depth_frames", e.depth_frames},
+                        {"skeleton_frames", e.skeleton_frames},
+                        {"usable_frames", e.usable_frames},
+                        {"defects", e.defects}};
+    for (const auto& st : e.stamps) s["stamps"].push_back({{"path", st.path}, {"size", st.size}, {"mtime_ns", st.mtime_ns}});
+    j["samples"].push_back(std::move(s));
+  }
+  return j;
+}
+
+Catalog Catalog::from_json(const nlohmann::json& j) {
+  if (j.value("format", "") != "timclr-ntu-catalog") fail("catalog: 'format' is not \"timclr-ntu-catalog\"");
+  Catalog c;
+  std::size_t i = 0;
+  try {
+    c.root = j.at("root").get<std::string>();
+    for (const auto& s : j.at("samples")) {
+      CatalogEntry e;
+      const auto id = SampleId::parse(s.at("id").get<std::string>());
+      if (!id) fail("catalog: samples[" + std::to_string(i) + "].id is not an NTU sample id");
+      e.id = *id;
+      e.rgb = s.value("rgb", "");
+      e.depth_dir = s.value("depth_dir", "");
+      e.depth_pattern = s.value("depth_pattern", "MDepth-%08d.png");
+      e.skeleton = s.value("skeleton", "");
+      e.rgb_frames = s.value("rgb_frames", -1L);
+      e.depth_frames = s.value("depth_frames", -1L);
+      e.skeleton_frames = s.value("skeleton_frames", -1L);
+      e.usable_frames = s.value("usable_frames", 0L);
+      e.defects = s.value("defects", std::vector<std::string>{});
+      if (s.contains("stamps"))
+        for (const auto& st : s["stamps"])
+          e.stamps.push_back({st.at("path").get<std::string>(), st.at("size").get<std::int64_t>(),
+                              st.at("mtime_ns").get<std::int64_t>()});
+      c.samples.push_back(std::move(e));
+      ++i;
+    }
+  } catch (const nlohmann::json::exception& e) {
+    fail("catalog: samples[" + std::to_string(i) + "]: " + e.what());
+  }
+  std::sort(c.samples.begin(), c.samples.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  return c;
+}
+
+}  // namespace timclr::ntu

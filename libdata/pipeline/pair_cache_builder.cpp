@@ -1,0 +1,234 @@
+#include "libdata/pipeline/pair_cache_builder.hpp"
+
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/pipeline/shard_sink.hpp"
+#include "libdata/shards/manifest.hpp"
+
+namespace timclr::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using shards::Manifest;
+
+void validate(const PairCacheOptions& o) {
+  if (o.out.empty()) fail("--out is required");
+  if (o.height <= 0 || o.width <= 0 || o.height % 2 || o.width % 2)
+    fail("the working size must be positive and even (got " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+         ")");
+  if (o.shard_pairs < 1) fail("--shard-pairs must be >= 1 (got " + std::to_string(o.shard_pairs) + ")");
+  if (o.threads < 0) fail("--threads must be >= 0 (got " + std::to_string(o.threads) + ")");
+  if (o.deflate_level < 0 || o.deflate_level > 9) fail("the deflate level must be in 0..9");
+}
+
+shards::BuildParameters parameters_of(const PairCacheOptions& o) {
+  shards::BuildParameters p;
+  p.delta_t = o.plan.delta_t;
+  p.pairs_per_video = o.plan.total_pairs > 0 ? 0 : o.plan.pairs_per_video;
+  p.total_pairs = o.plan.total_pairs;
+  p.mode = pairs::to_string(o.plan.mode);
+  p.seed = o.plan.seed;
+  p.height = o.height;
+  p.width = o.width;
+  p.shard_pairs = o.shard_pairs;
+  p.deflate_level = o.deflate_level;
+  p.filter = o.filter;
+  p.registration = o.registration;
+  p.worker = o.worker;
+  p.workers = o.workers;
+  return p;
+}
+
+bool is_partial(const fs::path& p) { return p.filename().string().find(".partial-") != std::string::npos; }
+
+// Removes what a cache directory may hold from us: the manifest, shards and partial files.
+void clear_cache(const fs::path& out) {
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    if (name == shards::kManifestName || is_partial(e.path()) || e.path().extension() == ".h5") fs::remove(e.path());
+  }
+}
+
+// Number of leading shards of `old` that are present and verify; the rest is redone.
+std::size_t verified_prefix(const fs::path& out, const Manifest& old) {
+  std::size_t k = 0;
+  for (; k < old.shards.size(); ++k) {
+    const fs::path f = out / old.shards[k].file;
+    if (!fs::exists(f) || file_digest(f) != old.shards[k].digest) break;
+  }
+  return k;
+}
+
+// Opens or starts the cache in `out`: refuses a cache of other parameters, keeps the verified
+// shards of an interrupted build, removes partial files. Returns the slice-local resume index.
+std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& slice, Manifest& fresh,
+                           const std::vector<pairs::SampleRun>& runs) {
+  const fs::path manifest_path = o.out / shards::kManifestName;
+  fs::create_directories(o.out);
+  if (!fs::exists(manifest_path)) {
+    bool foreign = false;
+    for (const auto& e : fs::directory_iterator(o.out)) foreign |= !is_partial(e.path());
+    if (foreign && !o.overwrite)
+      fail({o.out.string()},
+           "exists, is not empty and holds no manifest.json: not a pair cache (use --overwrite "
+           "to clear its .h5 files, or choose another --out)");
+    clear_cache(o.out);
+    return 0;
+  }
+  Manifest old;
+  try {
+    old = Manifest::load(o.out);
+  } catch (const DataError& e) {
+    if (!o.overwrite) fail(std::string(e.what()) + " (use --overwrite to rebuild the cache)");
+  }
+  if (o.overwrite) {
+    clear_cache(o.out);
+    return 0;
+  }
+  const std::string diff = shards::differing_parameter(old.parameters, fresh.parameters);
+  if (!diff.empty())
+    fail({manifest_path.string()}, "the cache was built with " + diff + " = " + old.parameters.to_json()[diff].dump() +
+                                       ", this build asks for " + fresh.parameters.to_json()[diff].dump() +
+                                       ": use --overwrite to rebuild it, or choose another --out");
+  if (old.plan.digest != fresh.plan.digest)
+    fail({manifest_path.string()},
+         "the pair plan differs from the cache's (the catalog or the filters changed): use "
+         "--overwrite to rebuild it, or choose another --out");
+  const std::size_t kept = verified_prefix(o.out, old);
+  const std::size_t resume = std::min(slice.pairs.size(), kept * static_cast<std::size_t>(o.shard_pairs));
+  fresh.shards.assign(old.shards.begin(), old.shards.begin() + static_cast<long>(kept));
+  // Load defects of samples with pairs in kept shards stay; later ones are found again.
+  std::map<std::string, std::size_t> first_pair;
+  for (const auto& r : runs) first_pair[slice.pairs[r.begin].sample.str()] = r.begin;
+  for (const auto& d : old.defects)
+    if (d.stage == "load" && first_pair.count(d.sample) && first_pair[d.sample] < resume) fresh.defects.push_back(d);
+  for (const auto& e : fs::directory_iterator(o.out)) {
+    bool keep = !is_partial(e.path());
+    if (e.path().extension() == ".h5") {
+      keep = false;
+      for (const auto& s : fresh.shards) keep |= e.path().filename() == s.file;
+    }
+    if (!keep) fs::remove(e.path());
+  }
+  return resume;
+}
+
+// Decodes one sample's frames and assembles its pairs; any failure makes it a defect.
+SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& run, const ntu::CatalogEntry& entry,
+                         const PairCacheOptions& o, const FrameLoader& load) {
+  SampleResult result{run, {}, {}};
+  try {
+    const std::vector<long> wanted = pairs::frames_needed(slice, run);
+    std::map<long, LoadedFrame> frames;
+    for (auto& f : load(entry, wanted, cv::Size(o.width, o.height))) frames[f.index] = std::move(f);
+    for (long t : wanted) {
+      const auto it = frames.find(t);
+      if (it == frames.end()) fail(Where::in_sample(entry.id.str(), t), "the loader did not deliver this frame");
+      const LoadedFrame& f = it->second;
+      if (f.rgb.type() != CV_8UC3 || f.depth.type() != CV_16UC1 || f.rgb.size() != cv::Size(o.width, o.height) ||
+          f.depth.size() != f.rgb.size())
+        fail(Where::in_sample(entry.id.str(), t), "frame has the wrong size or type for the cache");
+    }
+    const ntu::SampleId& id = entry.id;
+    for (std::size_t i = run.begin; i < run.end; ++i) {
+      const pairs::PlannedPair& p = slice.pairs[i];
+      shards::PairRecord rec;
+      rec.meta = {id.str(),  static_cast<int>(p.t1), static_cast<int>(p.t2), id.setup,
+                  id.camera, id.performer,           id.replication,         id.action};
+      rec.rgb[0] = frames[p.t1].rgb;
+      rec.depth[0] = frames[p.t1].depth;
+      rec.rgb[1] = frames[p.t2].rgb;
+      rec.depth[1] = frames[p.t2].depth;
+      result.pairs.push_back(std::move(rec));
+    }
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const std::exception& e) {
+    result.pairs.clear();
+    result.error = e.what();
+  }
+  return result;
+}
+
+}  // namespace
+
+int working_width(int height, int source_width, int source_height) {
+  if (height <= 0 || source_width <= 0 || source_height <= 0) fail("working_width: sizes must be positive");
+  const double w = static_cast<double>(height) * source_width / source_height;
+  return std::max(2, 2 * static_cast<int>(std::lround(w / 2)));
+}
+
+PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
+                                 const FrameLoader& load) {
+  const auto start = std::chrono::steady_clock::now();
+  validate(o);
+  const pairs::PairPlan whole = pairs::make_pair_plan(entries, o.plan);
+  const pairs::PairPlan slice = pairs::worker_slice(whole, o.worker, o.workers);
+  const std::vector<pairs::SampleRun> runs = pairs::sample_runs(slice);
+
+  Manifest manifest;
+  manifest.parameters = parameters_of(o);
+  manifest.plan = {whole.digest(), static_cast<std::int64_t>(whole.pairs.size()),
+                   static_cast<std::int64_t>(slice.offset),
+                   static_cast<std::int64_t>(slice.offset + slice.pairs.size())};
+  manifest.notes = o.notes;
+  const std::size_t resume = prepare_output(o, slice, manifest, runs);
+  const std::int64_t kept_shards = static_cast<std::int64_t>(manifest.shards.size());
+  std::vector<shards::Defect> defects;
+  for (const auto& s : slice.skipped) defects.push_back({s.sample, "plan", s.reason, 0});
+  defects.insert(defects.end(), manifest.defects.begin(), manifest.defects.end());
+  manifest.defects = defects;
+  manifest.save(o.out);
+
+  std::map<std::string, const ntu::CatalogEntry*> by_id;
+  for (const auto& e : entries) by_id[e.id.str()] = &e;
+  Progress progress("pairs build", slice.pairs.size() - resume, "pairs");
+  if (!o.progress) progress.set_interactive(false);
+  ShardSink sink(o, slice, manifest, resume, progress);
+  std::size_t next = 0;
+  while (next < runs.size() && runs[next].end <= resume) ++next;
+
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  const auto tokens = static_cast<std::size_t>(2 * arena.max_concurrency());
+  using Result = std::shared_ptr<SampleResult>;
+  arena.execute([&] {
+    tbb::parallel_pipeline(
+        tokens,
+        tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
+                                            [&](tbb::flow_control& fc) -> std::size_t {
+                                              if (next == runs.size()) fc.stop();
+                                              return next < runs.size() ? next++ : 0;
+                                            }) &
+            tbb::make_filter<std::size_t, Result>(tbb::filter_mode::parallel,
+                                                  [&](std::size_t k) {
+                                                    const pairs::SampleRun& run = runs[k];
+                                                    const auto& entry = *by_id.at(slice.pairs[run.begin].sample.str());
+                                                    return std::make_shared<SampleResult>(
+                                                        load_sample(slice, run, entry, o, load));
+                                                  }) &
+            tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, [&](const Result& r) { sink.take(*r); }));
+  });
+  sink.finish();
+  progress.finish();
+  manifest.complete = true;
+  manifest.save(o.out);
+
+  PairCacheReport report;
+  report.planned = static_cast<std::int64_t>(slice.pairs.size());
+  report.pairs = manifest.pairs();
+  report.kept_shards = kept_shards;
+  report.written_shards = sink.written_shards();
+  report.defects = static_cast<std::int64_t>(manifest.defects.size());
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace timclr::pipeline

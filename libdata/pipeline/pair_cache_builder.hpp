@@ -1,0 +1,69 @@
+#pragma once
+// Builds a pair cache: pair plan → decode each video once → pairs → HDF5 shards + manifest.
+// A TBB parallel_pipeline decodes several videos at once (bounded tokens: memory does not grow
+// with the dataset) and hands finished pairs, in plan order, to one serial writer stage. Shard k
+// always covers plan pairs [k * shard_pairs, (k + 1) * shard_pairs) of this worker's slice, so a
+// resumed build, a one-thread build and a many-thread build write byte-identical shards.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "libdata/ntu/catalog.hpp"
+#include "libdata/pairs/pair_plan.hpp"
+
+namespace timclr::pipeline {
+
+struct LoadedFrame {
+  long index = 0;
+  cv::Mat rgb;    // CV_8UC3 RGB at the working size
+  cv::Mat depth;  // CV_16UC1 millimetres, registered onto the RGB grid, same size
+};
+
+// Decodes exactly `frames` (ascending, unique) of one sample at `size`. Throws (DataError naming
+// sample and frame) on a defective sample; the builder records that and goes on. This is also the
+// seam through which tests inject samples and faults without videos.
+using FrameLoader = std::function<std::vector<LoadedFrame>(const ntu::CatalogEntry& entry,
+                                                           const std::vector<long>& frames, cv::Size size)>;
+
+struct PairCacheOptions {
+  std::filesystem::path out;
+  pairs::PlanOptions plan;
+  int height = 256, width = 0;  // shard frame size; both must be > 0
+  long shard_pairs = 1024;
+  int threads = 0;  // 0 = all cores
+  int worker = 0, workers = 1;
+  int deflate_level = 1;
+  std::string filter;        // how the entries were filtered, recorded in the manifest
+  std::string registration;  // digest of the registration table, or "defaults"
+  std::vector<std::string> notes;
+  bool overwrite = false;
+  bool progress = true;
+  // Test hook: called in the writer stage after each pair is appended, with the pairs written
+  // by this run so far (the CLI's --kill-after-pairs raises SIGKILL from here).
+  std::function<void(std::int64_t)> after_pair;
+};
+
+struct PairCacheReport {
+  std::int64_t planned = 0;      // pairs in this worker's slice
+  std::int64_t pairs = 0;        // pairs in the cache now
+  std::int64_t kept_shards = 0;  // complete shards kept from an earlier run
+  std::int64_t written_shards = 0;
+  std::int64_t defects = 0;  // samples skipped (plan) or failed (load)
+  double seconds = 0;
+};
+
+// The shard frame width for a working `height`: the source aspect ratio kept, rounded to even.
+int working_width(int height, int source_width, int source_height);
+
+// Plans `entries` (already filtered) and writes or resumes the cache in options.out.
+// Refuses (DataError naming the differing parameter) to touch a cache built with other
+// parameters unless options.overwrite. A sample whose load throws is recorded in the manifest's
+// defect report and skipped.
+PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& options,
+                                 const FrameLoader& load);
+
+}  // namespace timclr::pipeline

@@ -1,0 +1,76 @@
+#pragma once
+// A thin RAII layer over the HDF5 C API: owned handles, files, chunked datasets with row-wise
+// (first dimension) reads and writes, and scalar attributes. Every failure becomes a DataError
+// naming the file and object. HDF5 serialises all calls behind one global lock anyway, so
+// callers that share a file across threads must serialise access themselves.
+#include <hdf5.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace timclr::shards::h5 {
+
+// An owned hid_t, closed with the matching H5*close when it dies. Move-only. `what` names the
+// object in error messages ("shard-00000.h5:/rgb").
+class Handle {
+ public:
+  Handle() = default;
+  Handle(hid_t id, herr_t (*close)(hid_t), std::string what);
+  ~Handle();
+  Handle(Handle&& other) noexcept;
+  Handle& operator=(Handle&& other) noexcept;
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+
+  hid_t id() const { return id_; }
+  const std::string& what() const { return what_; }
+  explicit operator bool() const { return id_ >= 0; }
+  void close();  // closes now; DataError if HDF5 reports a failure (e.g. a flush on a full disk)
+
+ private:
+  hid_t id_ = -1;
+  herr_t (*close_)(hid_t) = nullptr;
+  std::string what_;
+};
+
+// A new file (truncating an existing one). Object modification times are not recorded, so equal
+// content written in the same order gives byte-identical files.
+Handle create_file(const std::filesystem::path& path);
+// An existing file, read-only unless `writable`.
+Handle open_file(const std::filesystem::path& path, bool writable = false);
+
+struct DatasetOptions {
+  std::vector<hsize_t> chunk;  // empty: contiguous layout
+  bool extendable = false;     // first dimension unlimited (needs a chunk)
+  bool shuffle = false;
+  int deflate = 0;  // 0 = no compression, 1..9 = zlib level
+};
+
+Handle create_dataset(const Handle& file, const std::string& name, hid_t type, const std::vector<hsize_t>& dims,
+                      const DatasetOptions& options = {});
+Handle open_dataset(const Handle& file, const std::string& name);
+bool exists(const Handle& file, const std::string& name);
+
+std::vector<hsize_t> dims(const Handle& dataset);
+// The stored element type of a dataset (its class and size, e.g. H5T_INTEGER of 1 byte).
+Handle dataset_type(const Handle& dataset);
+// Grows the first dimension to `rows` (dataset must be extendable).
+void set_rows(const Handle& dataset, hsize_t rows);
+// Rows [first, first + count) along the first dimension, `data` holding count whole rows of
+// `memory_type` elements.
+void write_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t count, const void* data);
+void read_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t count, void* data);
+
+// A fixed-length, NUL-padded ASCII string type of `length` bytes.
+Handle fixed_string_type(std::size_t length);
+
+void set_attribute(const Handle& object, const std::string& name, std::int64_t value);
+void set_attribute(const Handle& object, const std::string& name, double value);
+void set_attribute(const Handle& object, const std::string& name, const std::string& value);
+bool has_attribute(const Handle& object, const std::string& name);
+std::int64_t int_attribute(const Handle& object, const std::string& name);
+std::string string_attribute(const Handle& object, const std::string& name);
+
+}  // namespace timclr::shards::h5

@@ -1,0 +1,158 @@
+#include "libdata/shards/manifest.hpp"
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::shards {
+namespace {
+
+using nlohmann::json;
+
+// Reads j[key] as T, with a DataError naming the manifest and the key on a missing or mistyped
+// value (nlohmann's own messages do not say which file).
+template <typename T>
+T field(const json& j, const char* key, const std::string& source) {
+  if (!j.is_object() || !j.contains(key)) fail({source}, std::string("manifest: missing key '") + key + "'");
+  try {
+    return j.at(key).get<T>();
+  } catch (const json::exception&) {
+    fail({source}, std::string("manifest: key '") + key + "' has the wrong type");
+  }
+}
+
+const json& array_field(const json& j, const char* key, const std::string& source) {
+  if (!j.is_object() || !j.contains(key) || !j.at(key).is_array())
+    fail({source}, std::string("manifest: '") + key + "' must be an array");
+  return j.at(key);
+}
+
+ShardEntry shard_from_json(const json& j, const std::string& source) {
+  ShardEntry s;
+  s.file = field<std::string>(j, "file", source);
+  if (!stays_inside_root(s.file)) fail({source}, "manifest: shard file '" + s.file + "' leaves the cache directory");
+  s.pairs = field<std::int64_t>(j, "pairs", source);
+  s.first_plan_pair = field<std::int64_t>(j, "first_plan_pair", source);
+  s.plan_pairs = field<std::int64_t>(j, "plan_pairs", source);
+  s.digest = field<std::string>(j, "xxh128", source);
+  s.first_sample = field<std::string>(j, "first_sample", source);
+  s.last_sample = field<std::string>(j, "last_sample", source);
+  if (s.pairs < 0 || s.pairs > s.plan_pairs) fail({source}, "manifest: shard '" + s.file + "' has a bad pair count");
+  return s;
+}
+
+}  // namespace
+
+json BuildParameters::to_json() const {
+  return {{"delta_t", delta_t},
+          {"pairs_per_video", pairs_per_video},
+          {"total_pairs", total_pairs},
+          {"mode", mode},
+          {"seed", seed},
+          {"height", height},
+          {"width", width},
+          {"shard_pairs", shard_pairs},
+          {"deflate_level", deflate_level},
+          {"views", views},
+          {"filter", filter},
+          {"registration", registration},
+          {"worker", worker},
+          {"workers", workers}};
+}
+
+BuildParameters BuildParameters::from_json(const json& j) {
+  const std::string source = "manifest parameters";
+  BuildParameters p;
+  p.delta_t = field<std::int64_t>(j, "delta_t", source);
+  p.pairs_per_video = field<std::int64_t>(j, "pairs_per_video", source);
+  p.total_pairs = field<std::int64_t>(j, "total_pairs", source);
+  p.mode = field<std::string>(j, "mode", source);
+  p.seed = field<std::uint64_t>(j, "seed", source);
+  p.height = field<std::int64_t>(j, "height", source);
+  p.width = field<std::int64_t>(j, "width", source);
+  p.shard_pairs = field<std::int64_t>(j, "shard_pairs", source);
+  p.deflate_level = field<std::int64_t>(j, "deflate_level", source);
+  p.views = field<std::int64_t>(j, "views", source);
+  p.filter = field<std::string>(j, "filter", source);
+  p.registration = field<std::string>(j, "registration", source);
+  p.worker = field<std::int64_t>(j, "worker", source);
+  p.workers = field<std::int64_t>(j, "workers", source);
+  return p;
+}
+
+std::string differing_parameter(const BuildParameters& a, const BuildParameters& b, bool ignore_worker) {
+  const json ja = a.to_json(), jb = b.to_json();
+  for (auto it = ja.begin(); it != ja.end(); ++it) {
+    if (ignore_worker && (it.key() == "worker" || it.key() == "workers")) continue;
+    if (jb.at(it.key()) != it.value()) return it.key();
+  }
+  return {};
+}
+
+std::int64_t Manifest::pairs() const {
+  std::int64_t n = 0;
+  for (const auto& s : shards) n += s.pairs;
+  return n;
+}
+
+json Manifest::to_json() const {
+  json shard_list = json::array(), defect_list = json::array();
+  for (const auto& s : shards)
+    shard_list.push_back({{"file", s.file},
+                          {"pairs", s.pairs},
+                          {"first_plan_pair", s.first_plan_pair},
+                          {"plan_pairs", s.plan_pairs},
+                          {"xxh128", s.digest},
+                          {"first_sample", s.first_sample},
+                          {"last_sample", s.last_sample}});
+  for (const auto& d : defects)
+    defect_list.push_back(
+        {{"sample", d.sample}, {"stage", d.stage}, {"reason", d.reason}, {"pairs_lost", d.pairs_lost}});
+  json j = {{"format", "timclr-pair-cache"},
+            {"format_version", kManifestFormatVersion},
+            {"parameters", parameters.to_json()},
+            {"plan", {{"digest", plan.digest}, {"total", plan.total}, {"begin", plan.begin}, {"end", plan.end}}},
+            {"complete", complete},
+            {"pairs", pairs()},
+            {"shards", shard_list},
+            {"defects", defect_list},
+            {"notes", notes}};
+  if (!merged_from.empty()) j["merged_from"] = merged_from;
+  return j;
+}
+
+Manifest Manifest::from_json(const json& j, const std::string& source) {
+  if (field<std::string>(j, "format", source) != "timclr-pair-cache")
+    fail({source}, "not a pair-cache manifest ('format' is not \"timclr-pair-cache\")");
+  const auto version = field<std::int64_t>(j, "format_version", source);
+  if (version != kManifestFormatVersion)
+    fail({source}, "manifest format_version " + std::to_string(version) + " is not supported (expected " +
+                       std::to_string(kManifestFormatVersion) + ")");
+  Manifest m;
+  try {
+    m.parameters = BuildParameters::from_json(field<json>(j, "parameters", source));
+  } catch (const DataError& e) {
+    fail({source}, e.what());
+  }
+  const json plan = field<json>(j, "plan", source);
+  m.plan = {field<std::string>(plan, "digest", source), field<std::int64_t>(plan, "total", source),
+            field<std::int64_t>(plan, "begin", source), field<std::int64_t>(plan, "end", source)};
+  m.complete = field<bool>(j, "complete", source);
+  for (const auto& s : array_field(j, "shards", source)) m.shards.push_back(shard_from_json(s, source));
+  for (const auto& d : array_field(j, "defects", source))
+    m.defects.push_back({field<std::string>(d, "sample", source), field<std::string>(d, "stage", source),
+                         field<std::string>(d, "reason", source), field<std::int64_t>(d, "pairs_lost", source)});
+  m.notes = field<std::vector<std::string>>(j, "notes", source);
+  if (j.contains("merged_from")) m.merged_from = field<std::vector<std::string>>(j, "merged_from", source);
+  if (field<std::int64_t>(j, "pairs", source) != m.pairs())
+    fail({source}, "manifest: 'pairs' is not the sum of the shards' pair counts");
+  return m;
+}
+
+void Manifest::save(const std::filesystem::path& dir) const { write_json_atomic(dir / kManifestName, to_json()); }
+
+Manifest Manifest::load(const std::filesystem::path& dir) {
+  const auto path = dir / kManifestName;
+  return from_json(read_json(path), path.string());
+}
+
+}  // namespace timclr::shards

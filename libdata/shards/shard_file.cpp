@@ -1,0 +1,92 @@
+#include "libdata/shards/shard_file.hpp"
+
+#include "libdata/core/error.hpp"
+#include "libdata/shards/shard_writer.hpp"
+
+namespace timclr::shards {
+namespace {
+
+void expect_type(const h5::Handle& dataset, H5T_class_t cls, std::size_t bytes, const char* expected) {
+  h5::Handle type = h5::dataset_type(dataset);
+  if (H5Tget_class(type.id()) != cls || H5Tget_size(type.id()) != bytes)
+    fail({dataset.what()}, std::string("expected ") + expected + " elements");
+}
+
+void expect_dims(const h5::Handle& dataset, const std::vector<hsize_t>& expected) {
+  if (h5::dims(dataset) != expected) {
+    std::string shape;
+    for (hsize_t d : expected) shape += (shape.empty() ? "" : ",") + std::to_string(d);
+    fail({dataset.what()}, "expected shape [" + shape + "]");
+  }
+}
+
+std::vector<std::int32_t> read_ints(const h5::Handle& file, const char* name, std::size_t n) {
+  h5::Handle d = h5::open_dataset(file, name);
+  expect_type(d, H5T_INTEGER, 4, "int32");
+  expect_dims(d, {n});
+  std::vector<std::int32_t> values(n);
+  if (n > 0) h5::read_rows(d, H5T_NATIVE_INT32, 0, n, values.data());
+  return values;
+}
+
+}  // namespace
+
+PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.string()) {
+  file_ = h5::open_file(path);
+  height_ = static_cast<int>(h5::int_attribute(file_, "height"));
+  width_ = static_cast<int>(h5::int_attribute(file_, "width"));
+  const auto version = h5::int_attribute(file_, "format_version");
+  if (version != kPairShardFormatVersion)
+    fail({path_}, "shard format_version " + std::to_string(version) + " is not supported");
+  rgb_ = h5::open_dataset(file_, "rgb");
+  depth_ = h5::open_dataset(file_, "depth");
+  expect_type(rgb_, H5T_INTEGER, 1, "uint8");
+  expect_type(depth_, H5T_INTEGER, 2, "uint16");
+  const hsize_t n = h5::dims(rgb_).empty() ? 0 : h5::dims(rgb_)[0];
+  const auto h = static_cast<hsize_t>(height_), w = static_cast<hsize_t>(width_);
+  expect_dims(rgb_, {n, 2, h, w, 3});
+  expect_dims(depth_, {n, 2, h, w});
+
+  h5::Handle samples = h5::open_dataset(file_, "sample");
+  expect_dims(samples, {n});
+  h5::Handle string_type = h5::fixed_string_type(kSampleIdLength);
+  std::string packed(n * kSampleIdLength, '\0');
+  if (n > 0) h5::read_rows(samples, string_type.id(), 0, n, packed.data());
+  const char* names[] = {"t1", "t2", "setup", "camera", "performer", "replication", "action"};
+  std::vector<std::vector<std::int32_t>> columns;
+  for (const char* name : names) columns.push_back(read_ints(file_, name, n));
+  meta_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    PairMeta& m = meta_[i];
+    m.sample = packed.substr(i * kSampleIdLength, kSampleIdLength);
+    m.t1 = columns[0][i];
+    m.t2 = columns[1][i];
+    m.setup = columns[2][i];
+    m.camera = columns[3][i];
+    m.performer = columns[4][i];
+    m.replication = columns[5][i];
+    m.action = columns[6][i];
+  }
+}
+
+PairRecord PairShardFile::read(std::size_t row) const {
+  if (row >= meta_.size())
+    fail({path_}, "pair row " + std::to_string(row) + " out of range (" + std::to_string(meta_.size()) + " pairs)");
+  PairRecord pair;
+  pair.meta = meta_[row];
+  cv::Mat rgb(2 * height_, width_, CV_8UC3), depth(2 * height_, width_, CV_16UC1);
+  try {
+    h5::read_rows(rgb_, H5T_NATIVE_UINT8, row, 1, rgb.data);
+    h5::read_rows(depth_, H5T_NATIVE_UINT16, row, 1, depth.data);
+  } catch (const DataError& e) {
+    fail({path_}, "pair row " + std::to_string(row) + " (sample " + pair.meta.sample + "): " + e.what());
+  }
+  // Both frames of a pair share one buffer; each Mat is a view of its half.
+  for (int k = 0; k < 2; ++k) {
+    pair.rgb[k] = rgb.rowRange(k * height_, (k + 1) * height_);
+    pair.depth[k] = depth.rowRange(k * height_, (k + 1) * height_);
+  }
+  return pair;
+}
+
+}  // namespace timclr::shards

@@ -1,0 +1,62 @@
+#include "libdata/shards/shard_reader.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+#include "libdata/core/error.hpp"
+#include "libdata/shards/shard_file.hpp"
+
+namespace timclr::shards {
+
+ShardReader::ShardReader(const std::filesystem::path& cache_dir) : manifest_(Manifest::load(cache_dir)) {
+  const std::string where = (cache_dir / kManifestName).string();
+  if (!manifest_.complete)
+    fail({where}, "the cache build is not complete: re-run the same `timclr pairs build` command to finish it");
+  offsets_.push_back(0);
+  for (const ShardEntry& entry : manifest_.shards) {
+    auto file = std::make_unique<PairShardFile>(cache_dir / entry.file);
+    if (static_cast<std::int64_t>(file->size()) != entry.pairs)
+      fail({file->path()},
+           "holds " + std::to_string(file->size()) + " pairs, the manifest says " + std::to_string(entry.pairs));
+    if (file->height() != manifest_.parameters.height || file->width() != manifest_.parameters.width)
+      fail({file->path()}, "frame size differs from the manifest's parameters");
+    offsets_.push_back(offsets_.back() + entry.pairs);
+    files_.push_back(std::move(file));
+  }
+}
+
+ShardReader::~ShardReader() = default;
+
+std::pair<std::size_t, std::size_t> ShardReader::locate(std::size_t i) const {
+  if (i >= size())
+    fail("pair index " + std::to_string(i) + " out of range: the cache holds " + std::to_string(size()) + " pairs");
+  const auto it = std::upper_bound(offsets_.begin(), offsets_.end(), static_cast<std::int64_t>(i));
+  const auto shard = static_cast<std::size_t>(it - offsets_.begin() - 1);
+  return {shard, i - static_cast<std::size_t>(offsets_[shard])};
+}
+
+PairRecord ShardReader::read(std::size_t i) const {
+  const auto [shard, row] = locate(i);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return files_[shard]->read(row);
+}
+
+const PairMeta& ShardReader::meta(std::size_t i) const {
+  const auto [shard, row] = locate(i);
+  return files_[shard]->meta(row);
+}
+
+std::vector<PairRecord> ShardReader::read_batch(const std::vector<std::size_t>& indices) const {
+  std::vector<std::size_t> order(indices.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return indices[a] < indices[b]; });
+  std::vector<PairRecord> out(indices.size());
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (std::size_t k : order) {
+    const auto [shard, row] = locate(indices[k]);
+    out[k] = files_[shard]->read(row);
+  }
+  return out;
+}
+
+}  // namespace timclr::shards

@@ -1,0 +1,149 @@
+#include "libdata/shards/shard_writer.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <vector>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/shards/h5.hpp"
+
+namespace timclr::shards {
+
+struct ShardWriter::State {
+  std::filesystem::path target, partial;
+  ShardLayout layout;
+  h5::Handle file, rgb, depth;
+  std::vector<std::string> samples;
+  std::vector<std::int32_t> t1, t2, setup, camera, performer, replication, action;
+  bool finished = false;
+};
+
+namespace {
+
+void check_frame(const cv::Mat& m, int type, const ShardLayout& layout, const PairMeta& meta, int which,
+                 const char* name) {
+  if (m.type() != type || m.rows != layout.height || m.cols != layout.width)
+    fail(Where::in_sample(meta.sample, which == 0 ? meta.t1 : meta.t2),
+         std::string(name) + " frame is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " of type " +
+             std::to_string(m.type()) + ", the shard expects " + std::to_string(layout.width) + "x" +
+             std::to_string(layout.height) + " of type " + std::to_string(type));
+}
+
+// Copies the two frames of a pair into one contiguous [2, H, W, C] buffer (one HDF5 row).
+template <typename T>
+std::vector<T> pack(const cv::Mat (&frames)[2]) {
+  const std::size_t frame_elems = frames[0].total() * frames[0].elemSize() / sizeof(T);
+  std::vector<T> row(2 * frame_elems);
+  for (int k = 0; k < 2; ++k) {
+    const cv::Mat dense = frames[k].isContinuous() ? frames[k] : frames[k].clone();
+    std::copy_n(dense.ptr<T>(), frame_elems, row.data() + static_cast<std::size_t>(k) * frame_elems);
+  }
+  return row;
+}
+
+void write_ints(const h5::Handle& file, const std::string& name, const std::vector<std::int32_t>& values) {
+  const hsize_t n = values.size();
+  h5::DatasetOptions options;
+  if (n > 0) options = {{n}, false, true, 6};
+  h5::Handle d = h5::create_dataset(file, name, H5T_STD_I32LE, {n}, options);
+  if (n > 0) h5::write_rows(d, H5T_NATIVE_INT32, 0, n, values.data());
+}
+
+void write_samples(const h5::Handle& file, const std::vector<std::string>& samples) {
+  const hsize_t n = samples.size();
+  h5::Handle type = h5::fixed_string_type(kSampleIdLength);
+  h5::DatasetOptions options;
+  if (n > 0) options = {{n}, false, false, 6};
+  h5::Handle d = h5::create_dataset(file, "sample", type.id(), {n}, options);
+  std::string packed;
+  for (const auto& s : samples) packed += s;
+  if (n > 0) h5::write_rows(d, type.id(), 0, n, packed.data());
+}
+
+}  // namespace
+
+ShardWriter::ShardWriter(std::filesystem::path target, const ShardLayout& layout, const ShardAttributes& a)
+    : state_(std::make_unique<State>()) {
+  if (layout.height <= 0 || layout.width <= 0) fail({target.string()}, "shard frame size must be positive");
+  state_->target = std::move(target);
+  state_->partial = partial_path(state_->target);
+  state_->layout = layout;
+  state_->file = h5::create_file(state_->partial);
+  const auto h = static_cast<hsize_t>(layout.height), w = static_cast<hsize_t>(layout.width);
+  // One pair per chunk: a random read decompresses exactly the pair it asks for.
+  state_->rgb = h5::create_dataset(state_->file, "rgb", H5T_STD_U8LE, {0, 2, h, w, 3},
+                                   {{1, 2, h, w, 3}, true, true, layout.deflate_level});
+  state_->depth = h5::create_dataset(state_->file, "depth", H5T_STD_U16LE, {0, 2, h, w},
+                                     {{1, 2, h, w}, true, true, layout.deflate_level});
+  const h5::Handle& f = state_->file;
+  h5::set_attribute(f, "format_version", kPairShardFormatVersion);
+  h5::set_attribute(f, "delta_t", a.delta_t);
+  h5::set_attribute(f, "height", std::int64_t{layout.height});
+  h5::set_attribute(f, "width", std::int64_t{layout.width});
+  h5::set_attribute(f, "seed", a.seed);
+  h5::set_attribute(f, "mode", a.mode);
+  h5::set_attribute(f, "registration", a.registration);
+  h5::set_attribute(f, "shard_index", a.shard_index);
+  h5::set_attribute(f, "first_plan_pair", a.first_plan_pair);
+}
+
+ShardWriter::~ShardWriter() {
+  if (state_->finished) return;
+  state_->rgb = {};
+  state_->depth = {};
+  state_->file = {};
+  std::error_code ec;
+  std::filesystem::remove(state_->partial, ec);
+}
+
+void ShardWriter::append(const PairRecord& pair) {
+  if (pair.meta.sample.size() != kSampleIdLength)
+    fail(Where::in_sample(pair.meta.sample), "sample id must have 20 characters (SsssCcccPpppRrrrAaaa)");
+  for (int k = 0; k < 2; ++k) {
+    check_frame(pair.rgb[k], CV_8UC3, state_->layout, pair.meta, k, "rgb");
+    check_frame(pair.depth[k], CV_16UC1, state_->layout, pair.meta, k, "depth");
+  }
+  const hsize_t row = state_->samples.size();
+  h5::set_rows(state_->rgb, row + 1);
+  h5::set_rows(state_->depth, row + 1);
+  h5::write_rows(state_->rgb, H5T_NATIVE_UINT8, row, 1, pack<std::uint8_t>(pair.rgb).data());
+  h5::write_rows(state_->depth, H5T_NATIVE_UINT16, row, 1, pack<std::uint16_t>(pair.depth).data());
+  const PairMeta& m = pair.meta;
+  state_->samples.push_back(m.sample);
+  state_->t1.push_back(m.t1);
+  state_->t2.push_back(m.t2);
+  state_->setup.push_back(m.setup);
+  state_->camera.push_back(m.camera);
+  state_->performer.push_back(m.performer);
+  state_->replication.push_back(m.replication);
+  state_->action.push_back(m.action);
+}
+
+std::size_t ShardWriter::pairs() const { return state_->samples.size(); }
+
+void ShardWriter::finish() {
+  State& s = *state_;
+  write_samples(s.file, s.samples);
+  write_ints(s.file, "t1", s.t1);
+  write_ints(s.file, "t2", s.t2);
+  write_ints(s.file, "setup", s.setup);
+  write_ints(s.file, "camera", s.camera);
+  write_ints(s.file, "performer", s.performer);
+  write_ints(s.file, "replication", s.replication);
+  write_ints(s.file, "action", s.action);
+  s.rgb.close();
+  s.depth.close();
+  s.file.close();
+  // Durable before visible: a renamed shard is trusted by resume after a power loss too.
+  const int fd = ::open(s.partial.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  std::filesystem::rename(s.partial, s.target);
+  s.finished = true;
+}
+
+}  // namespace timclr::shards

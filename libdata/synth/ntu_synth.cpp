@@ -1,0 +1,255 @@
+#include "libdata/synth/ntu_synth.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
+#include "libdata/core/random.hpp"
+#include "libdata/ntu/skeleton.hpp"
+#include "libdata/synth/ntu_scene.hpp"
+#include "libdata/synth/video_encoder.hpp"
+
+namespace timclr::synth {
+
+const std::vector<std::string>& planted::all() {
+  static const std::vector<std::string> codes = {kMissingSkeleton, kEmptySkeletonFrames, kManyBodies,
+                                                 kCountMismatch,   kTruncatedVideo,      kUnreadableVideo,
+                                                 kMissingDepthFrame};
+  return codes;
+}
+
+cv::Matx23d synth_depth_to_color(int setup, int camera, std::uint64_t seed) {
+  // Around the Kinect v2 geometry (colour fx ~1060 px, depth fx ~365 px, both centred).
+  KeyedRandom r(hash_keys(seed, 0x5e7c, static_cast<std::uint64_t>(setup), static_cast<std::uint64_t>(camera)));
+  const double s = 2.9 + r.uniform(-0.08, 0.08);
+  const double theta = r.uniform(-1.0, 1.0) * M_PI / 180.0;
+  const double tx = 960 - s * 256 + r.uniform(-25, 25), ty = 540 - s * 212 + r.uniform(-25, 25);
+  return {s * std::cos(theta), -s * std::sin(theta), tx, s * std::sin(theta), s * std::cos(theta), ty};
+}
+
+std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed) {
+  std::vector<ntu::SampleId> ids;
+  std::set<std::string> seen;
+  for (int i = 0; static_cast<int>(ids.size()) < count; ++i) {
+    ntu::SampleId id;
+    id.setup = 1 + i % 4;
+    id.camera = 1 + (i / 4) % 3;
+    id.performer = 1 + static_cast<int>((7 * static_cast<std::uint64_t>(i) + seed) % 40);
+    id.replication = 1 + (i / 12) % 2;
+    id.action = i % 5 == 2 ? 50 + i % 11 : 1 + (11 * i + 3) % 49;  // A050-A060 are two-person actions
+    if (seen.insert(id.str()).second) ids.push_back(id);
+  }
+  return ids;
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+bool two_person_action(int action) { return (action >= 50 && action <= 60) || action >= 106; }
+
+std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t seed) {
+  KeyedRandom r(hash_keys(seed, hash_string(id.str())));
+  auto figure = [&](double x0, double z, double vx) {
+    FigureMotion m;
+    m.x0 = x0 + r.uniform(-0.1, 0.1);
+    m.z = z + r.uniform(-0.2, 0.2);
+    m.vx = vx * r.uniform(0.85, 1.15);
+    m.height = r.uniform(1.55, 1.85);
+    m.frequency = r.uniform(0.8, 1.3);
+    m.phase = r.uniform(0, 2 * M_PI);
+    auto colour = [&] {
+      return cv::Vec3b(static_cast<uchar>(r.below(200) + 30), static_cast<uchar>(r.below(200) + 30),
+                       static_cast<uchar>(r.below(200) + 30));
+    };
+    m.skin = cv::Vec3b(static_cast<uchar>(r.uniform(170, 240)), static_cast<uchar>(r.uniform(120, 190)), 110);
+    m.shirt = colour();
+    m.trousers = colour();
+    return m;
+  };
+  std::vector<FigureMotion> motions = {figure(-0.9, 2.7, 0.6)};
+  if (two_person_action(id.action)) motions.push_back(figure(0.9, 3.6, -0.6));  // they cross: occlusion
+  return motions;
+}
+
+// Colour coordinates carry the Kinect's mapping noise: Gaussian jitter (sigma 0.5 px) and 2 %
+// gross outliers, so that the registration fit must be robust to reproduce the known map.
+cv::Point2d noisy(const cv::Point2d& c, std::uint64_t key) {
+  KeyedRandom r(key);
+  const double u1 = std::max(r.uniform(), 1e-12), u2 = r.uniform();
+  const double g = std::sqrt(-2 * std::log(u1));
+  cv::Point2d out = c + 0.5 * cv::Point2d(g * std::cos(2 * M_PI * u2), g * std::sin(2 * M_PI * u2));
+  if (r.uniform() < 0.02) out += cv::Point2d(r.uniform(-60, 60), r.uniform(-60, 60));
+  return out;
+}
+
+ntu::Body skeleton_body(const Pose& pose, const SceneRenderer& scene, std::uint64_t body_id, std::uint64_t key) {
+  ntu::Body body;
+  body.id = body_id;
+  body.hand_left_confidence = body.hand_right_confidence = 1;
+  body.hand_left_state = body.hand_right_state = 1;
+  body.lean_x = 0.05f;
+  body.lean_y = 0.02f;
+  body.tracking_state = 2;
+  body.joints.resize(ntu::kJointCount);
+  for (int k = 0; k < ntu::kJointCount; ++k) {
+    ntu::Joint& j = body.joints[static_cast<std::size_t>(k)];
+    const cv::Point3d& p = pose[static_cast<std::size_t>(k)];
+    const cv::Point2d d = scene.camera().project(p);
+    const cv::Point2d c = noisy(scene.depth_to_color(d), hash_keys(key, static_cast<std::uint64_t>(k)));
+    j.x = static_cast<float>(p.x), j.y = static_cast<float>(p.y), j.z = static_cast<float>(p.z);
+    j.depth_x = static_cast<float>(d.x), j.depth_y = static_cast<float>(d.y);
+    j.color_x = static_cast<float>(c.x), j.color_y = static_cast<float>(c.y);
+    j.orientation_w = 1.0f;
+    j.tracking_state = (k == 22 || k == 24) ? 1 : 2;  // thumbs "inferred", as the Kinect often reports
+  }
+  return body;
+}
+
+void plant_skeleton_defects(ntu::SkeletonSequence& seq, const SynthSample& s) {
+  auto has = [&](const char* code) { return std::count(s.defects.begin(), s.defects.end(), code) > 0; };
+  if (has(planted::kEmptySkeletonFrames) && seq.frames.size() > 6) {
+    for (int f : {3, 4})
+      for (auto& b : seq.frames[static_cast<std::size_t>(f)].bodies)
+        for (auto& j : b.joints) j = ntu::Joint{};
+    for (auto& b : seq.frames[5].bodies) b.joints[0].x = std::nanf("");
+  }
+  if (has(planted::kManyBodies) && seq.frames.size() > 13) {
+    for (int f = 10; f <= 12; ++f) {
+      auto& bodies = seq.frames[static_cast<std::size_t>(f)].bodies;
+      while (bodies.size() < 3) {
+        ntu::Body extra = bodies.front();
+        extra.id += 1000 + bodies.size();
+        bodies.push_back(extra);
+      }
+    }
+  }
+}
+
+void damage_video(const fs::path& video, const SynthSample& s) {
+  auto has = [&](const char* code) { return std::count(s.defects.begin(), s.defects.end(), code) > 0; };
+  if (has(planted::kTruncatedVideo)) fs::resize_file(video, fs::file_size(video) * 45 / 100);
+  if (has(planted::kUnreadableVideo)) {
+    std::string garbage(4096, '\0');
+    KeyedRandom r(hash_string(s.id.str()));
+    for (char& c : garbage) c = static_cast<char>(r.below(256));
+    write_file_atomic(video, garbage);
+  }
+}
+
+void write_sample(const NtuSynthOptions& o, SynthSample& s) {
+  auto has = [&](const char* code) { return std::count(s.defects.begin(), s.defects.end(), code) > 0; };
+  const std::string id = s.id.str();
+  s.rgb_frames = o.frames;
+  s.depth_frames = has(planted::kCountMismatch) ? o.frames - 4 : o.frames;
+  s.skeleton_frames = has(planted::kCountMismatch) ? o.frames - 2 : o.frames;
+  const auto motions = draw_motions(s.id, o.seed);
+  s.figures = static_cast<int>(motions.size());
+  SceneRenderer scene(synth_depth_to_color(s.id.setup, s.id.camera, o.seed), cv::Size(o.width, o.height),
+                      hash_keys(o.seed, static_cast<std::uint64_t>(s.id.setup), static_cast<std::uint64_t>(s.id.camera)));
+  const fs::path video = o.out / "nturgb+d_rgb" / (id + "_rgb.avi");
+  const fs::path depth_dir = o.out / "nturgb+d_depth_masked" / id;
+  fs::create_directories(depth_dir);
+  EncoderOptions eo;
+  eo.codec = o.codec;
+  VideoEncoder encoder(video.string(), o.width, o.height, eo);
+  ntu::SkeletonSequence skeleton;
+  cv::Mat rgb, depth;
+  const int last = std::max({s.rgb_frames, s.depth_frames, s.skeleton_frames});
+  for (int f = 0; f < last; ++f) {
+    const double t = f / 30.0;
+    std::vector<Pose> poses;
+    for (const auto& m : motions) poses.push_back(pose_at(m, t));
+    scene.render(poses, motions, t, rgb, depth);
+    if (f < s.rgb_frames) encoder.write(rgb);
+    if (f < s.depth_frames && !(has(planted::kMissingDepthFrame) && f == o.frames / 2)) {
+      char name[32];
+      std::snprintf(name, sizeof name, "MDepth-%08d.png", f + 1);
+      if (!cv::imwrite((depth_dir / name).string(), depth, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+        fail(Where((depth_dir / name).string(), -1, f, id), "cannot write depth frame");
+    }
+    if (f < s.skeleton_frames) {
+      ntu::SkeletonFrame frame;
+      for (std::size_t b = 0; b < poses.size(); ++b)
+        frame.bodies.push_back(skeleton_body(poses[b], scene, 72057594037927936ULL + hash_string(id) % 100000 + b,
+                                             hash_keys(o.seed, hash_string(id), static_cast<std::uint64_t>(f), b)));
+      skeleton.frames.push_back(std::move(frame));
+    }
+  }
+  encoder.finish();
+  damage_video(video, s);
+  if (!has(planted::kMissingSkeleton)) {
+    plant_skeleton_defects(skeleton, s);
+    write_file_atomic(o.out / "nturgb+d_skeletons" / (id + ".skeleton"), ntu::format_skeleton(skeleton));
+  }
+}
+
+void check_options(const NtuSynthOptions& o) {
+  if (o.out.empty()) fail("synth ntu: --out is required");
+  if (o.samples < 1) fail("synth ntu: --samples must be at least 1");
+  if (o.frames < 8) fail("synth ntu: --frames must be at least 8 (defects need room)");
+  if (o.width < 16 || o.height < 16 || o.width % 2 || o.height % 2)
+    fail("synth ntu: --width and --height must be even and at least 16 (yuv420p video)");
+  for (const auto& d : o.defects)
+    if (std::find(planted::all().begin(), planted::all().end(), d) == planted::all().end())
+      fail("synth ntu: unknown defect '" + d + "' (known: missing-skeleton, empty-skeleton-frames, " +
+           "more-than-2-bodies, frame-count-mismatch, truncated-video, unreadable-video, missing-depth-frame)");
+  if (static_cast<int>(o.defects.size()) >= o.samples)
+    fail("synth ntu: " + std::to_string(o.defects.size()) + " defects need at least " +
+         std::to_string(o.defects.size() + 1) + " samples (sample 0 stays clean)");
+}
+
+nlohmann::json truth_json(const NtuSynthOptions& o, const NtuSynthResult& result) {
+  nlohmann::json j;
+  j["format"] = "timclr-synth-ntu-truth";
+  j["version"] = 1;
+  j["seed"] = o.seed;
+  j["rgb_size"] = {o.width, o.height};
+  for (const auto& [key, m] : result.depth_to_color)
+    j["depth_to_color"][key] = {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}};
+  for (const auto& s : result.samples)
+    j["samples"].push_back({{"id", s.id.str()}, {"rgb_frames", s.rgb_frames}, {"depth_frames", s.depth_frames},
+                            {"skeleton_frames", s.skeleton_frames}, {"figures", s.figures}, {"defects", s.defects}});
+  return j;
+}
+
+}  // namespace
+
+NtuSynthResult generate_ntu(const NtuSynthOptions& o) {
+  check_options(o);
+  for (const char* dir : {"nturgb+d_rgb", "nturgb+d_depth_masked", "nturgb+d_skeletons"})
+    fs::create_directories(o.out / dir);
+  NtuSynthResult result;
+  for (const auto& id : synth_sample_ids(o.samples, o.seed)) {
+    result.samples.push_back(SynthSample{id, 0, 0, 0, 1, {}});
+    result.depth_to_color[id.setup_camera()] = synth_depth_to_color(id.setup, id.camera, o.seed);
+  }
+  for (std::size_t d = 0; d < o.defects.size(); ++d) result.samples[d + 1].defects.push_back(o.defects[d]);
+  Progress progress("synth ntu", result.samples.size(), "samples");
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, result.samples.size(), [&](std::size_t i) {
+      write_sample(o, result.samples[i]);
+      progress.advance();
+    });
+  });
+  progress.finish();
+  std::string missing = "NTU RGB+D samples with missing skeletons (synthetic, timclr)\n"
+                        "One sample id per line.\n\n";
+  for (const auto& s : result.samples)
+    if (std::count(s.defects.begin(), s.defects.end(), planted::kMissingSkeleton)) missing += s.id.str() + "\n";
+  write_file_atomic(o.out / "NTU_RGBD120_samples_with_missing_skeletons.txt", missing);
+  write_json_atomic(o.out / "synth_truth.json", truth_json(o, result));
+  return result;
+}
+
+}  // namespace timclr::synth

@@ -1,0 +1,66 @@
+#pragma once
+// The synthetic NTU RGB+D generator: a tree in the exact release layout (FORMATS.md) —
+//   nturgb+d_rgb/<id>_rgb.avi                  RGB video through libavcodec (mpeg4 in AVI)
+//   nturgb+d_depth_masked/<id>/MDepth-%08d.png 16-bit 512x424 millimetres, numbered from 1
+//   nturgb+d_skeletons/<id>.skeleton           the official text format
+// plus `synth_truth.json` (the known depth->colour maps, the planted defects and frame counts)
+// and, when skeletons are missing, the official-style missing-skeleton list.
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "libdata/ntu/sample_id.hpp"
+
+namespace timclr::synth {
+
+// Defects of the real dataset that the generator can plant, one sample each (never sample 0).
+namespace planted {
+inline constexpr const char* kMissingSkeleton = "missing-skeleton";
+inline constexpr const char* kEmptySkeletonFrames = "empty-skeleton-frames";  // zero and NaN frames
+inline constexpr const char* kManyBodies = "more-than-2-bodies";
+inline constexpr const char* kCountMismatch = "frame-count-mismatch";  // fewer depth and skeleton frames
+inline constexpr const char* kTruncatedVideo = "truncated-video";
+inline constexpr const char* kUnreadableVideo = "unreadable-video";
+inline constexpr const char* kMissingDepthFrame = "missing-depth-frame";
+const std::vector<std::string>& all();
+}  // namespace planted
+
+struct NtuSynthOptions {
+  std::filesystem::path out;
+  int samples = 6;
+  int frames = 80;
+  int width = 1920, height = 1080;  // RGB video size; smaller sizes scale the full-HD frame
+  std::uint64_t seed = 0;
+  std::vector<std::string> defects;  // codes from `planted`; each goes to its own sample
+  std::string codec = "mpeg4";
+  int threads = 0;  // 0 = TBB default
+};
+
+struct SynthSample {
+  ntu::SampleId id;
+  int rgb_frames = 0, depth_frames = 0, skeleton_frames = 0;
+  int figures = 1;
+  std::vector<std::string> defects;
+};
+
+struct NtuSynthResult {
+  std::vector<SynthSample> samples;
+  std::map<std::string, cv::Matx23d> depth_to_color;  // by "SsssCccc", depth px -> full-HD colour px
+};
+
+// The known depth->colour map of a setup+camera (deterministic in seed, setup, camera).
+cv::Matx23d synth_depth_to_color(int setup, int camera, std::uint64_t seed);
+
+// The sample ids the generator uses for `count` samples (distinct, deterministic, spread over
+// setups, cameras, performers and actions so that the standard splits have both parts).
+std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed);
+
+// Writes the tree; DataError on bad options or an unwritable output directory.
+NtuSynthResult generate_ntu(const NtuSynthOptions& options);
+
+}  // namespace timclr::synth

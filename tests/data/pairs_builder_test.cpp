@@ -1,0 +1,255 @@
+// The pair-cache builder on synthetic in-memory samples (through the FrameLoader seam): content,
+// thread independence, resume, refusals, defects, workers + merge.
+#include <gtest/gtest.h>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/pipeline/pair_cache_builder.hpp"
+#include "libdata/pipeline/pair_cache_merge.hpp"
+#include "libdata/shards/shard_reader.hpp"
+#include "support/test_support.hpp"
+
+using namespace timclr;
+using namespace timclr::pipeline;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<ntu::CatalogEntry> entries(int n) {
+  std::vector<ntu::CatalogEntry> out;
+  for (int i = 0; i < n; ++i) {
+    ntu::CatalogEntry e;
+    e.id = {1 + i % 2, 1 + i % 3, 1 + i, 1, 1 + i % 60};
+    e.usable_frames = 60 + 7 * i;
+    out.push_back(e);
+  }
+  return out;
+}
+
+// Frames whose pixels encode (sample, frame), so that a misplaced frame is detected.
+std::vector<LoadedFrame> synthetic_frames(const ntu::CatalogEntry& e, const std::vector<long>& frames, cv::Size size) {
+  std::vector<LoadedFrame> out;
+  for (long t : frames) {
+    LoadedFrame f{t, cv::Mat(size, CV_8UC3), cv::Mat(size, CV_16UC1)};
+    f.rgb.forEach<cv::Vec3b>([&](cv::Vec3b& px, const int* p) {
+      px = cv::Vec3b(static_cast<uchar>(t), static_cast<uchar>(e.id.performer), static_cast<uchar>(p[0] + p[1]));
+    });
+    f.depth = cv::Scalar(1000 + 10 * t + e.id.performer);
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+PairCacheOptions options(const fs::path& out) {
+  PairCacheOptions o;
+  o.out = out;
+  o.plan.delta_t = 20;
+  o.plan.pairs_per_video = 3;
+  o.height = 16;
+  o.width = 24;
+  o.shard_pairs = 4;
+  o.threads = 2;
+  o.registration = "defaults";
+  o.progress = false;
+  return o;
+}
+
+std::vector<std::string> digests(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& s : shards::Manifest::load(dir).shards) out.push_back(s.digest);
+  return out;
+}
+
+bool same_pairs(const fs::path& a, const fs::path& b) {
+  shards::ShardReader ra(a), rb(b);
+  if (ra.size() != rb.size()) return false;
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    const auto pa = ra.read(i), pb = rb.read(i);
+    if (pa.meta.sample != pb.meta.sample || pa.meta.t1 != pb.meta.t1 || pa.meta.t2 != pb.meta.t2) return false;
+    for (int k = 0; k < 2; ++k)
+      if (cv::norm(pa.rgb[k], pb.rgb[k], cv::NORM_INF) != 0 || cv::norm(pa.depth[k], pb.depth[k], cv::NORM_INF) != 0)
+        return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST(PairCacheBuilder, WritesEveryPlannedPairWithItsFrames) {
+  test::ScratchDir dir("build");
+  const auto report = build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  EXPECT_EQ(report.planned, 15);
+  EXPECT_EQ(report.pairs, 15);
+  EXPECT_EQ(report.written_shards, 4);  // 4 + 4 + 4 + 3
+  shards::ShardReader reader(dir / "c");
+  ASSERT_EQ(reader.size(), 15u);
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const auto p = reader.read(i);
+    EXPECT_EQ(p.meta.t2 - p.meta.t1, 20);
+    EXPECT_EQ(p.rgb[0].at<cv::Vec3b>(0, 0)[0], p.meta.t1);
+    EXPECT_EQ(p.depth[1].at<std::uint16_t>(3, 3), 1000 + 10 * p.meta.t2 + p.meta.performer);
+  }
+  EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
+}
+
+TEST(PairCacheBuilder, ThreadCountDoesNotChangeTheShards) {
+  test::ScratchDir dir("build");
+  auto one = options(dir / "one"), four = options(dir / "four");
+  one.threads = 1;
+  four.threads = 4;
+  build_pair_cache(entries(6), one, synthetic_frames);
+  build_pair_cache(entries(6), four, synthetic_frames);
+  EXPECT_EQ(digests(dir / "one"), digests(dir / "four"));
+}
+
+TEST(PairCacheBuilder, DefectiveSampleIsRecordedAndSkipped) {
+  test::ScratchDir dir("build");
+  const auto all = entries(5);
+  const std::string bad = all[2].id.str();
+  auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    if (e.id.str() == bad) fail(Where::in_sample(bad, f[0]), "cannot decode");
+    return synthetic_frames(e, f, s);
+  };
+  const auto report = build_pair_cache(all, options(dir / "c"), loader);
+  EXPECT_EQ(report.pairs, 12);
+  const auto m = shards::Manifest::load(dir / "c");
+  ASSERT_EQ(m.defects.size(), 1u);
+  EXPECT_EQ(m.defects[0].sample, bad);
+  EXPECT_EQ(m.defects[0].stage, "load");
+  EXPECT_EQ(m.defects[0].pairs_lost, 3);
+  EXPECT_NE(m.defects[0].reason.find("cannot decode"), std::string::npos);
+  EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
+}
+
+TEST(PairCacheBuilder, ShortSampleIsAPlanDefect) {
+  test::ScratchDir dir("build");
+  auto all = entries(3);
+  all[1].usable_frames = 10;
+  build_pair_cache(all, options(dir / "c"), synthetic_frames);
+  const auto m = shards::Manifest::load(dir / "c");
+  ASSERT_EQ(m.defects.size(), 1u);
+  EXPECT_EQ(m.defects[0].stage, "plan");
+  EXPECT_EQ(m.pairs(), 6);
+}
+
+TEST(PairCacheBuilder, ResumeAfterACrashGivesTheSameShards) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(6), options(dir / "clean"), synthetic_frames);
+  // Interrupt a build mid-shard: the hook throws like a crash would stop the writer.
+  auto crashing = options(dir / "c");
+  crashing.after_pair = [](std::int64_t n) {
+    if (n == 10) throw std::runtime_error("simulated crash");
+  };
+  EXPECT_THROW(build_pair_cache(entries(6), crashing, synthetic_frames), std::runtime_error);
+  EXPECT_EQ(shards::Manifest::load(dir / "c").shards.size(), 2u);
+  std::ofstream(dir / "c" / "shard-00002.h5.partial-999") << "left by a killed process";
+  int loads = 0;
+  auto counting = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    ++loads;
+    return synthetic_frames(e, f, s);
+  };
+  const auto report = build_pair_cache(entries(6), options(dir / "c"), counting);
+  EXPECT_EQ(report.kept_shards, 2);
+  EXPECT_LT(loads, 6);  // samples wholly inside the kept shards are not decoded again
+  EXPECT_EQ(digests(dir / "c"), digests(dir / "clean"));
+  EXPECT_FALSE(fs::exists(dir / "c" / "shard-00002.h5.partial-999"));
+  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
+}
+
+TEST(PairCacheBuilder, CorruptKeptShardIsRedone) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);
+  const auto before = digests(dir / "c");
+  std::ofstream(dir / "c" / "shard-00001.h5", std::ios::binary | std::ios::trunc) << "damaged";
+  const auto report = build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);
+  EXPECT_EQ(report.kept_shards, 1);
+  EXPECT_EQ(digests(dir / "c"), before);
+}
+
+TEST(PairCacheBuilder, OtherParametersAreRefusedUnlessOverwrite) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(3), options(dir / "c"), synthetic_frames);
+  auto other = options(dir / "c");
+  other.plan.delta_t = 10;
+  try {
+    build_pair_cache(entries(3), other, synthetic_frames);
+    FAIL() << "no refusal";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("delta_t"), std::string::npos) << e.what();
+  }
+  other.overwrite = true;
+  build_pair_cache(entries(3), other, synthetic_frames);
+  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.delta_t, 10);
+}
+
+TEST(PairCacheBuilder, ChangedCatalogIsRefused) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(3), options(dir / "c"), synthetic_frames);
+  EXPECT_THROW(build_pair_cache(entries(4), options(dir / "c"), synthetic_frames), DataError);
+}
+
+TEST(PairCacheBuilder, ForeignDirectoryIsRefused) {
+  test::ScratchDir dir("build");
+  std::ofstream(dir / "notes.txt") << "mine";
+  EXPECT_THROW(build_pair_cache(entries(2), options(dir.path()), synthetic_frames), DataError);
+}
+
+TEST(PairCacheBuilder, BadSizeIsAClearError) {
+  test::ScratchDir dir("build");
+  auto o = options(dir / "c");
+  o.width = 23;
+  EXPECT_THROW(build_pair_cache(entries(2), o, synthetic_frames), DataError);
+}
+
+TEST(PairCacheMerge, ThreeWorkersEqualOneWorkerPairForPair) {
+  test::ScratchDir dir("build");
+  auto all = entries(7);
+  const std::string bad = all[4].id.str();
+  auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    if (e.id.str() == bad) fail(Where::in_sample(bad), "broken");
+    return synthetic_frames(e, f, s);
+  };
+  build_pair_cache(all, options(dir / "one"), loader);
+  std::vector<fs::path> parts;
+  for (int w = 0; w < 3; ++w) {
+    auto o = options(dir / ("w" + std::to_string(w)));
+    o.worker = w;
+    o.workers = 3;
+    build_pair_cache(all, o, loader);
+    parts.push_back(o.out);
+  }
+  std::swap(parts[0], parts[2]);  // merge does not depend on argument order
+  const auto merged = merge_pair_caches(parts, dir / "merged");
+  EXPECT_EQ(merged.defects.size(), 1u);
+  EXPECT_TRUE(shards::verify_cache(dir / "merged").ok());
+  EXPECT_TRUE(same_pairs(dir / "one", dir / "merged"));
+}
+
+TEST(PairCacheMerge, MissingWorkerIsRefused) {
+  test::ScratchDir dir("build");
+  std::vector<fs::path> parts;
+  for (int w = 0; w < 3; w += 2) {
+    auto o = options(dir / ("w" + std::to_string(w)));
+    o.worker = w;
+    o.workers = 3;
+    build_pair_cache(entries(6), o, synthetic_frames);
+    parts.push_back(o.out);
+  }
+  EXPECT_THROW(merge_pair_caches(parts, dir / "merged"), DataError);
+}
+
+TEST(PairCacheMerge, DifferentParametersAreRefused) {
+  test::ScratchDir dir("build");
+  auto a = options(dir / "a"), b = options(dir / "b");
+  a.workers = b.workers = 2;
+  b.worker = 1;
+  b.plan.seed = 5;
+  build_pair_cache(entries(4), a, synthetic_frames);
+  build_pair_cache(entries(4), b, synthetic_frames);
+  try {
+    merge_pair_caches({a.out, b.out}, dir / "merged");
+    FAIL() << "no refusal";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("seed"), std::string::npos) << e.what();
+  }
+}

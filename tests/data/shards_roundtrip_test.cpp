@@ -1,0 +1,193 @@
+// HDF5 pair shards: writer → reader round trip, byte-identical rewrites, verify catches damage.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/shards/manifest.hpp"
+#include "libdata/shards/shard_file.hpp"
+#include "libdata/shards/shard_reader.hpp"
+#include "libdata/shards/shard_writer.hpp"
+#include "support/test_support.hpp"
+
+using namespace timclr;
+using namespace timclr::shards;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kH = 24, kW = 32;
+
+PairRecord make_pair(int n) {
+  PairRecord p;
+  for (int k = 0; k < 2; ++k) {
+    p.rgb[k] = cv::Mat(kH, kW, CV_8UC3);
+    p.depth[k] = cv::Mat(kH, kW, CV_16UC1);
+    cv::randu(p.rgb[k], cv::Scalar::all(0), cv::Scalar::all(256));
+    cv::randu(p.depth[k], cv::Scalar(0), cv::Scalar(8000));
+    p.rgb[k].at<cv::Vec3b>(0, 0) = cv::Vec3b(static_cast<uchar>(n), static_cast<uchar>(k), 7);
+  }
+  p.meta = {"S001C002P003R002A0" + std::to_string(10 + n % 90), n, n + 50, 1, 2, 3, 2, 10 + n % 90};
+  return p;
+}
+
+void write_shard(const fs::path& path, int pairs, int first = 0) {
+  ShardWriter w(path, {kH, kW, 1}, {50, 0, "combined", "defaults", first});
+  for (int i = 0; i < pairs; ++i) w.append(make_pair(first + i));
+  w.finish();
+}
+
+bool same(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
+}
+
+// A one-shard cache with a manifest that describes it.
+void write_cache(const fs::path& dir, int pairs) {
+  fs::create_directories(dir);
+  write_shard(dir / "shard-00000.h5", pairs);
+  Manifest m;
+  m.parameters.height = kH;
+  m.parameters.width = kW;
+  m.parameters.registration = "defaults";
+  m.plan = {"plan", pairs, 0, pairs};
+  m.complete = true;
+  m.shards.push_back({"shard-00000.h5", pairs, 0, pairs, file_digest(dir / "shard-00000.h5"), make_pair(0).meta.sample,
+                      make_pair(pairs - 1).meta.sample});
+  m.save(dir);
+}
+
+}  // namespace
+
+TEST(ShardWriter, PairsReadBackBitForBit) {
+  test::ScratchDir dir("shards");
+  write_shard(dir / "a.h5", 3);
+  PairShardFile f(dir / "a.h5");
+  ASSERT_EQ(f.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    const PairRecord want = make_pair(i), got = f.read(static_cast<std::size_t>(i));
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_TRUE(same(want.rgb[k], got.rgb[k])) << "pair " << i << " frame " << k;
+      EXPECT_TRUE(same(want.depth[k], got.depth[k])) << "pair " << i << " frame " << k;
+    }
+    EXPECT_EQ(got.meta.sample, want.meta.sample);
+    EXPECT_EQ(got.meta.t1, want.meta.t1);
+    EXPECT_EQ(got.meta.t2, want.meta.t2);
+    EXPECT_EQ(got.meta.action, want.meta.action);
+    EXPECT_EQ(got.meta.performer, 3);
+  }
+}
+
+TEST(ShardWriter, EqualContentGivesByteIdenticalFiles) {
+  test::ScratchDir dir("shards");
+  write_shard(dir / "a.h5", 4);
+  write_shard(dir / "b.h5", 4);
+  EXPECT_EQ(file_digest(dir / "a.h5"), file_digest(dir / "b.h5"));
+}
+
+TEST(ShardWriter, UnfinishedShardLeavesNoFile) {
+  test::ScratchDir dir("shards");
+  {
+    ShardWriter w(dir / "a.h5", {kH, kW, 1}, {});
+    w.append(make_pair(0));
+  }
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
+TEST(ShardWriter, WrongFrameSizeNamesTheSample) {
+  test::ScratchDir dir("shards");
+  ShardWriter w(dir / "a.h5", {kH + 2, kW, 1}, {});
+  try {
+    w.append(make_pair(0));
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("S001C002P003R002A010"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ShardWriter, EmptyShardIsReadable) {
+  test::ScratchDir dir("shards");
+  write_shard(dir / "a.h5", 0);
+  EXPECT_EQ(PairShardFile(dir / "a.h5").size(), 0u);
+}
+
+TEST(ShardReader, ReadsPairsAndBatchesInRequestedOrder) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 5);
+  ShardReader reader(dir.path());
+  ASSERT_EQ(reader.size(), 5u);
+  const auto batch = reader.read_batch({4, 1, 3});
+  ASSERT_EQ(batch.size(), 3u);
+  EXPECT_EQ(batch[0].meta.t1, 4);
+  EXPECT_EQ(batch[1].meta.t1, 1);
+  EXPECT_TRUE(same(batch[2].rgb[1], make_pair(3).rgb[1]));
+  EXPECT_THROW(reader.read(5), DataError);
+}
+
+TEST(ShardReader, RefusesAnIncompleteCache) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 2);
+  Manifest m = Manifest::load(dir.path());
+  m.complete = false;
+  m.save(dir.path());
+  EXPECT_THROW(ShardReader{dir.path()}, DataError);
+}
+
+TEST(VerifyCache, AcceptsAnIntactCache) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 3);
+  const auto report = verify_cache(dir.path());
+  EXPECT_TRUE(report.ok()) << (report.problems.empty() ? "" : report.problems[0]);
+  EXPECT_EQ(report.pairs, 3);
+}
+
+TEST(VerifyCache, ReportsACorruptShard) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 3);
+  {
+    std::fstream f(dir / "shard-00000.h5", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(5000);
+    f.put('\x5a');
+  }
+  const auto report = verify_cache(dir.path());
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.problems[0].find("digest"), std::string::npos) << report.problems[0];
+}
+
+TEST(VerifyCache, ReportsAMissingShardAndAWrongCount) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 3);
+  Manifest m = Manifest::load(dir.path());
+  m.shards[0].pairs = 2;
+  m.save(dir.path());
+  EXPECT_FALSE(verify_cache(dir.path()).ok());
+  fs::remove(dir / "shard-00000.h5");
+  const auto report = verify_cache(dir.path());
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.problems.back().find("missing"), std::string::npos) << report.problems.back();
+}
+
+TEST(Manifest, MalformedManifestNamesTheKey) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 1);
+  auto j = read_json(dir / kManifestName);
+  j.erase("shards");
+  write_json_atomic(dir / kManifestName, j);
+  try {
+    Manifest::load(dir.path());
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("shards"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Manifest, DifferingParameterIsNamed) {
+  BuildParameters a, b;
+  EXPECT_EQ(differing_parameter(a, b), "");
+  b.delta_t = 30;
+  EXPECT_EQ(differing_parameter(a, b), "delta_t");
+  b = a;
+  b.worker = 2;
+  EXPECT_EQ(differing_parameter(a, b), "worker");
+  EXPECT_EQ(differing_parameter(a, b, true), "");
+}

@@ -1,0 +1,28 @@
+// timclr labels draw: a contact sheet of boxes on RGB and colour-mapped depth.
+#include <iostream>
+
+#include "libdata/annotations/contact_sheet.hpp"
+#include "tools/cli.hpp"
+
+namespace timclr::cli {
+
+int labels_draw(int argc, char** argv) {
+  std::string in, out;
+  int images = 16;
+  po::options_description options("options");
+  options.add_options()("dataset", po::value(&in)->required(), "unified dataset JSON")(
+      "images", po::value(&images)->default_value(16), "how many images (spread over the dataset)")(
+      "out", po::value(&out)->required(), "PNG to write");
+  po::positional_options_description positional;
+  positional.add("dataset", 1);
+  auto parsed = parse(argc, argv, "timclr labels draw dataset.json --images 16 --out sheet.png", options, positional);
+  if (parsed.exit) return parsed.status;
+  return guarded([&] {
+    const auto sheet = annotations::contact_sheet(annotations::read_dataset(in), images);
+    annotations::write_contact_sheet(out, sheet);
+    std::cout << "wrote " << out << " (" << sheet.cols << "x" << sheet.rows << ")\n";
+    return 0;
+  });
+}
+
+}  // namespace timclr::cli

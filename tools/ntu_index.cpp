@@ -1,0 +1,52 @@
+// timclr ntu index: catalog an NTU RGB+D root (frame counts, usable range, defects).
+#include <iostream>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/ntu/indexer.hpp"
+#include "tools/cli.hpp"
+#include "tools/ntu_filter_options.hpp"
+
+namespace timclr::cli {
+
+int ntu_index(int argc, char** argv) {
+  po::options_description options("options");
+  std::string root, out, missing, count_by;
+  int threads = 0;
+  options.add_options()("root", po::value(&root)->required(), "NTU RGB+D release root")(
+      "out", po::value(&out)->default_value("catalog.json"), "catalog file (re-used incrementally if it exists)")(
+      "missing-skeletons", po::value(&missing), "official missing-skeleton list (3 header lines, one id a line)")(
+      "count-by", po::value(&count_by)->default_value("packets"),
+      "RGB frame counting: packets (demux only) or decode (decode every frame)")(
+      "threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")(
+      "rebuild", "ignore an existing catalog at --out");
+  add_filter_options(options);
+  auto parsed = parse(argc, argv, "timclr ntu index --root DIR [--out catalog.json] [filters]", options);
+  if (parsed.exit) return parsed.status;
+  return guarded([&] {
+    ntu::IndexOptions o;
+    o.root = root;
+    o.filter = filter_from(parsed.vm);
+    o.missing_skeletons = missing;
+    o.threads = threads;
+    if (count_by == "decode") o.count_by = ntu::CountBy::kDecode;
+    else if (count_by != "packets") fail("--count-by must be 'packets' or 'decode'");
+    ntu::Catalog previous;
+    if (!parsed.vm.count("rebuild") && std::filesystem::exists(out)) {
+      try {
+        previous = ntu::Catalog::from_json(read_json(out));
+        o.previous = &previous;
+      } catch (const DataError& e) {
+        std::cerr << "timclr: warning: ignoring unreadable previous catalog: " << e.what() << "\n";
+      }
+    }
+    ntu::IndexStats stats;
+    const ntu::Catalog catalog = ntu::index_catalog(o, &stats);
+    write_json_atomic(out, catalog.to_json());
+    std::cout << ntu::defect_summary(catalog) << "indexed " << stats.indexed << ", reused " << stats.reused
+              << " unchanged; filter " << o.filter.describe() << "\nwrote " << out << "\n";
+    return 0;
+  });
+}
+
+}  // namespace timclr::cli
