@@ -24,7 +24,7 @@ int labels_import(int argc, char** argv) {
   auto parsed = parse(argc, argv, "timclr labels import --format F --root DIR --out dataset.json", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    o.root = fs::absolute(root).lexically_normal();
+    o.root = std::filesystem::absolute(root).lexically_normal();
     o.strict = parsed.vm.count("strict") > 0;
     o.check_images = !parsed.vm.count("no-check-images");
     const an::ImportResult r = an::find_importer(format).run(o);

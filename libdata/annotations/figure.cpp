@@ -50,6 +50,24 @@ std::vector<BodyPart> body_parts(const cv::Rect& box) {
   return parts;
 }
 
+std::vector<Figure> layout_figures(cv::Size size, int count, SplitMix64& rng) {
+  std::vector<Figure> figures;
+  const int slot_w = size.width / std::max(3, count);  // one slot per figure: they never overlap
+  for (int k = 0; k < count; ++k) {
+    Figure f;
+    const int h = rng.between(size.height * 35 / 100, size.height * 85 / 100);
+    const int w = std::min(slot_w - 2, std::max(8, static_cast<int>(h * 0.45)));
+    const int x = k * slot_w + rng.between(0, std::max(0, slot_w - w - 1));
+    const int y = rng.between(0, size.height - h - 1);
+    f.box = {x, y, w, h};
+    f.depth_mm = rng.between(1500, 4500);
+    f.parts = body_parts(f.box);
+    f.colour = cv::Scalar(rng.between(30, 250), rng.between(30, 250), rng.between(30, 250));
+    figures.push_back(std::move(f));
+  }
+  return figures;
+}
+
 Scene render_scene(cv::Size size, int count, SplitMix64& rng, bool dim) {
   Scene scene;
   scene.rgb.create(size, CV_8UC3);
@@ -64,24 +82,12 @@ Scene render_scene(cv::Size size, int count, SplitMix64& rng, bool dim) {
   }
   // A patch with no reading, as Kinect depth has around glossy surfaces.
   scene.depth(cv::Rect(0, 0, size.width / 10, size.height / 10)).setTo(0);
-  const int slots = std::max(1, count);
-  const int slot_w = size.width / std::max(3, slots);
-  for (int k = 0; k < count; ++k) {
-    Figure f;
-    const int h = rng.between(size.height * 35 / 100, size.height * 85 / 100);
-    const int w = std::min(slot_w - 2, std::max(8, static_cast<int>(h * 0.45)));
-    const int x = k * slot_w + rng.between(0, std::max(0, slot_w - w - 1));
-    const int y = rng.between(0, size.height - h - 1);
-    f.box = {x, y, w, h};
-    f.depth_mm = rng.between(1500, 4500);
-    f.parts = body_parts(f.box);
-    const cv::Scalar colour(rng.between(30, 250), rng.between(30, 250), rng.between(30, 250));
+  scene.figures = layout_figures(size, count, rng);
+  for (const auto& f : scene.figures)
     for (const auto& p : f.parts) {
-      fill_part(scene.rgb, p.name, p.box, colour);
+      fill_part(scene.rgb, p.name, p.box, f.colour);
       fill_part(scene.depth, p.name, p.box, cv::Scalar(f.depth_mm));
     }
-    scene.figures.push_back(std::move(f));
-  }
   if (dim) scene.rgb *= 0.25;
   return scene;
 }

@@ -19,6 +19,7 @@ struct BodyPart {
 struct Figure {
   cv::Rect box;      // the whole figure; every drawn pixel lies inside, and it touches all four edges
   int depth_mm = 0;  // distance of the figure's plane
+  cv::Scalar colour;  // BGR fill
   std::vector<BodyPart> parts;
 };
 
@@ -30,6 +31,10 @@ struct Scene {
 
 // The ten part boxes (2 arms, 2 hands, 2 legs, 2 feet, head, torso) of a figure filling `box`.
 std::vector<BodyPart> body_parts(const cv::Rect& box);
+
+// Places `count` non-overlapping figures (boxes, depths, colours) without drawing them: what
+// render_scene draws for the same generator state. Fixtures without images use it alone.
+std::vector<Figure> layout_figures(cv::Size size, int count, SplitMix64& rng);
 
 // Renders `count` non-overlapping figures (0 allowed) on a wall-and-floor background. `dim`
 // darkens the RGB image (the low-light test set). Deterministic in `rng`.

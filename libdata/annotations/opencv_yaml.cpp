@@ -106,8 +106,13 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
     if (!objects.isSeq()) fail({shown}, "annotation.object must be a list");
     // FileStorage keeps no line numbers: find each object's "name:" line in the text instead.
     std::vector<long> lines;
-    for (std::size_t pos = text.find("name:"); pos != std::string::npos; pos = text.find("name:", pos + 1))
-      lines.push_back(line_of(text, pos));
+    long n = 1;
+    for (std::size_t pos = 0; pos < text.size(); ++n) {
+      const std::size_t end = std::min(text.find('\n', pos), text.size());
+      const std::size_t first = text.find_first_not_of(" \t-", pos);
+      if (first < end && text.compare(first, 5, "name:") == 0) lines.push_back(n);
+      pos = end + 1;
+    }
     for (int k = 0; k < static_cast<int>(objects.size()); ++k) {
       const long line = lines.size() == objects.size() ? lines[static_cast<std::size_t>(k)] : -1;
       const Where where(shown, line);

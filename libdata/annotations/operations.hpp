@@ -61,4 +61,9 @@ std::string describe(const Dataset& dataset);
 // their annotations; DataError when nothing matches.
 Dataset select(const Dataset& dataset, const std::string& split, const std::string& testset);
 
+// Differences between two datasets' boxes, matching images by RGB path and boxes by class name
+// and position (each image's boxes sorted by class, x, y): one line per difference, empty when
+// every box agrees within `tolerance_px`. For checking conversions.
+std::vector<std::string> box_differences(const Dataset& expected, const Dataset& actual, double tolerance_px);
+
 }  // namespace timclr::annotations

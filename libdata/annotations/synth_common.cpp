@@ -60,7 +60,9 @@ std::map<std::string, std::vector<std::string>> usar_lists(const std::vector<Usa
 
 int add_usar_frame(Dataset& truth, const UsarFrame& frame, const std::string& rgb, const std::string& depth,
                    SplitMix64& rng, bool write, const std::string& source_file, Scene* scene_out) {
-  Scene scene = render_scene({kUsarWidth, kUsarHeight}, frame.figures, rng, frame.testset == "TS3");
+  const cv::Size size(kUsarWidth, kUsarHeight);
+  Scene scene = write ? render_scene(size, frame.figures, rng, frame.testset == "TS3")
+                      : Scene{{}, {}, layout_figures(size, frame.figures, rng)};
   if (write) {
     write_png(truth.root / rgb, scene.rgb);
     write_png(truth.root / depth, scene.depth);

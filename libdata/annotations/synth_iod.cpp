@@ -28,7 +28,8 @@ Dataset synth_iod(const SynthOptions& o) {
     std::snprintf(stem, sizeof stem, "frame_%06d", i);
     const std::string png = std::string(stem) + ".png";
     const int count = i % 4 == 3 ? 0 : 1 + i % std::max(1, o.max_figures);
-    const Scene scene = render_scene({width, height}, count, rng);
+    const Scene scene = o.write_images ? render_scene({width, height}, count, rng)
+                                       : Scene{{}, {}, layout_figures({width, height}, count, rng)};
     Image image;
     image.id = i + 1;
     image.rgb = rgb_dir + png;

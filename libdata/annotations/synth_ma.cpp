@@ -25,7 +25,7 @@ std::vector<std::string> lists_of(int seq) {
 }
 
 std::vector<std::string> tags_of(int seq) {
-  if (seq <= 2) return {"imageset:TrainSet_RGB", "imageset:TrainSet_DepthJet"};
+  if (seq <= 2) return {"imageset:TrainSet_DepthJet", "imageset:TrainSet_RGB"};  // lists are read in name order
   return {seq == 3 ? "testset:TS1" : "testset:TS2"};
 }
 
@@ -46,7 +46,8 @@ Dataset synth_ma(const SynthOptions& o) {
     std::snprintf(stem, sizeof stem, "seq%d_%06d", seq, i);
     const std::string png = std::string(stem) + ".png";
     const int count = i % 5 == 4 ? 0 : 1 + i % std::max(1, o.max_figures);
-    const Scene scene = render_scene({kWidth, kHeight}, count, rng);
+    const Scene scene = o.write_images ? render_scene({kWidth, kHeight}, count, rng)
+                                       : Scene{{}, {}, layout_figures({kWidth, kHeight}, count, rng)};
     Image image;
     image.id = i + 1;
     image.rgb = "Images_RGB/" + png;

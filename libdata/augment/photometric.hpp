@@ -21,8 +21,8 @@ void to_grayscale(cv::Mat& rgb);
 // 3 taps at sigma 0.1 and 13 at sigma 2.0; torchvision's GaussianBlur takes the size explicitly,
 // BYOL uses 23 at 224 px, whose taps beyond 3 sigma weigh under 0.3 %).
 int blur_kernel_size(double sigma);
-// Separable Gaussian blur, kernel side blur_kernel_size(sigma), reflected borders like
-// torchvision's F.gaussian_blur (padding mode "reflect").
+// Separable Gaussian blur (cv::getGaussianKernel weights), kernel side blur_kernel_size(sigma),
+// reflected borders like torchvision's F.gaussian_blur (padding mode "reflect").
 void gaussian_blur(cv::Mat& rgb, double sigma);
 // Pixels >= threshold become 255 - pixel (ImageOps.solarize).
 void solarize(cv::Mat& rgb, int threshold);

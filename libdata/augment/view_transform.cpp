@@ -71,10 +71,13 @@ View apply_view(const ViewParams& params, const AugmentConfig& config, const cv:
 void normalize_rgb(const cv::Mat& rgb, float* out) {
   CV_Assert(rgb.type() == CV_8UC3);
   // One table per channel turns the affine map into a load: 3 x 256 floats stay in L1.
-  std::array<std::array<float, 256>, 3> table;
-  for (int c = 0; c < 3; ++c) {
-    for (int v = 0; v < 256; ++v) table[c][v] = (static_cast<float>(v) / 255.0f - kImagenetMean[c]) / kImagenetStd[c];
-  }
+  static const auto table = [] {
+    std::array<std::array<float, 256>, 3> t;
+    for (int c = 0; c < 3; ++c) {
+      for (int v = 0; v < 256; ++v) t[c][v] = (static_cast<float>(v) / 255.0f - kImagenetMean[c]) / kImagenetStd[c];
+    }
+    return t;
+  }();
   const int width = rgb.cols;
   const std::size_t plane = rgb.total();
   float* r = out;

@@ -4,7 +4,6 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
-#include <cmath>
 #include <map>
 #include <memory>
 
@@ -159,12 +158,6 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
 }
 
 }  // namespace
-
-int working_width(int height, int source_width, int source_height) {
-  if (height <= 0 || source_width <= 0 || source_height <= 0) fail("working_width: sizes must be positive");
-  const double w = static_cast<double>(height) * source_width / source_height;
-  return std::max(2, 2 * static_cast<int>(std::lround(w / 2)));
-}
 
 PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
                                  const FrameLoader& load) {

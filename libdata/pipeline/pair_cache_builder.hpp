@@ -56,9 +56,6 @@ struct PairCacheReport {
   double seconds = 0;
 };
 
-// The shard frame width for a working `height`: the source aspect ratio kept, rounded to even.
-int working_width(int height, int source_width, int source_height);
-
 // Plans `entries` (already filtered) and writes or resumes the cache in options.out.
 // Refuses (DataError naming the differing parameter) to touch a cache built with other
 // parameters unless options.overwrite. A sample whose load throws is recorded in the manifest's

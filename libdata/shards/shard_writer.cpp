@@ -85,7 +85,6 @@ ShardWriter::ShardWriter(std::filesystem::path target, const ShardLayout& layout
   h5::set_attribute(f, "seed", a.seed);
   h5::set_attribute(f, "mode", a.mode);
   h5::set_attribute(f, "registration", a.registration);
-  h5::set_attribute(f, "shard_index", a.shard_index);
   h5::set_attribute(f, "first_plan_pair", a.first_plan_pair);
 }
 

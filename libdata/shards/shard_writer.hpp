@@ -23,7 +23,6 @@ struct ShardAttributes {
   std::int64_t seed = 0;
   std::string mode = "combined";
   std::string registration;  // digest of the registration table used
-  std::int64_t shard_index = 0;
   std::int64_t first_plan_pair = 0;  // plan index of the first pair this shard may hold
 };
 

@@ -2,6 +2,8 @@
 // thread independence, resume, refusals, defects, workers + merge.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
@@ -60,6 +62,12 @@ std::vector<std::string> digests(const fs::path& dir) {
   return out;
 }
 
+// Empty when the cache verifies, else the first problem (so a failure says why).
+std::string verify_problem(const fs::path& dir) {
+  const auto report = shards::verify_cache(dir);
+  return report.ok() ? std::string() : report.problems.front();
+}
+
 bool same_pairs(const fs::path& a, const fs::path& b) {
   shards::ShardReader ra(a), rb(b);
   if (ra.size() != rb.size()) return false;
@@ -89,7 +97,7 @@ TEST(PairCacheBuilder, WritesEveryPlannedPairWithItsFrames) {
     EXPECT_EQ(p.rgb[0].at<cv::Vec3b>(0, 0)[0], p.meta.t1);
     EXPECT_EQ(p.depth[1].at<std::uint16_t>(3, 3), 1000 + 10 * p.meta.t2 + p.meta.performer);
   }
-  EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
+  EXPECT_EQ(verify_problem(dir / "c"), "");
 }
 
 TEST(PairCacheBuilder, ThreadCountDoesNotChangeTheShards) {
@@ -118,7 +126,7 @@ TEST(PairCacheBuilder, DefectiveSampleIsRecordedAndSkipped) {
   EXPECT_EQ(m.defects[0].stage, "load");
   EXPECT_EQ(m.defects[0].pairs_lost, 3);
   EXPECT_NE(m.defects[0].reason.find("cannot decode"), std::string::npos);
-  EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
+  EXPECT_EQ(verify_problem(dir / "c"), "");
 }
 
 TEST(PairCacheBuilder, ShortSampleIsAPlanDefect) {
@@ -221,7 +229,7 @@ TEST(PairCacheMerge, ThreeWorkersEqualOneWorkerPairForPair) {
   std::swap(parts[0], parts[2]);  // merge does not depend on argument order
   const auto merged = merge_pair_caches(parts, dir / "merged");
   EXPECT_EQ(merged.defects.size(), 1u);
-  EXPECT_TRUE(shards::verify_cache(dir / "merged").ok());
+  EXPECT_EQ(verify_problem(dir / "merged"), "");
   EXPECT_TRUE(same_pairs(dir / "one", dir / "merged"));
 }
 

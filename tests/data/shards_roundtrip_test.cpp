@@ -21,11 +21,12 @@ constexpr int kH = 24, kW = 32;
 
 PairRecord make_pair(int n) {
   PairRecord p;
+  cv::RNG rng(static_cast<std::uint64_t>(n) + 1);  // the same pair for the same n
   for (int k = 0; k < 2; ++k) {
     p.rgb[k] = cv::Mat(kH, kW, CV_8UC3);
     p.depth[k] = cv::Mat(kH, kW, CV_16UC1);
-    cv::randu(p.rgb[k], cv::Scalar::all(0), cv::Scalar::all(256));
-    cv::randu(p.depth[k], cv::Scalar(0), cv::Scalar(8000));
+    rng.fill(p.rgb[k], cv::RNG::UNIFORM, 0, 256);
+    rng.fill(p.depth[k], cv::RNG::UNIFORM, 0, 8000);
     p.rgb[k].at<cv::Vec3b>(0, 0) = cv::Vec3b(static_cast<uchar>(n), static_cast<uchar>(k), 7);
   }
   p.meta = {"S001C002P003R002A0" + std::to_string(10 + n % 90), n, n + 50, 1, 2, 3, 2, 10 + n % 90};

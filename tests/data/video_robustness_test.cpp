@@ -92,8 +92,7 @@ TEST(VideoRobustness, GarbageFileIsADataErrorNamingIt) {
 }
 
 TEST(VideoRobustness, MissingFileIsADataErrorNamingIt) {
-  EXPECT_NE(message_of([] { probe_video("/nonexistent/clip.avi"); }).find("/nonexistent/clip.avi"),
-            std::string::npos);
+  EXPECT_NE(message_of([] { probe_video("/nonexistent/clip.avi"); }).find("/nonexistent/clip.avi"), std::string::npos);
 }
 
 TEST(VideoRobustness, WantedIndicesPastTheEndAreSimplyNotDelivered) {

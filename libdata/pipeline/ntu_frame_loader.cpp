@@ -1,0 +1,29 @@
+#include "libdata/pipeline/ntu_frame_loader.hpp"
+
+#include "libdata/ntu/rgbd_frames.hpp"
+#include "libdata/video/video_reader.hpp"
+
+namespace timclr::pipeline {
+
+FrameLoader ntu_frame_loader(const ntu::Catalog& catalog, const registration::RegistrationTable& table) {
+  return [&catalog, &table](const ntu::CatalogEntry& entry, const std::vector<long>& frames, cv::Size size) {
+    // One decoder thread per video: the pipeline already decodes one video per core.
+    std::vector<ntu::RgbdFrame> loaded =
+        ntu::load_rgbd_frames(catalog, entry, frames, size, table.for_sample(entry.id), 1);
+    std::vector<LoadedFrame> out;
+    out.reserve(loaded.size());
+    for (auto& f : loaded) out.push_back({f.index, std::move(f.rgb), std::move(f.depth)});
+    return out;
+  };
+}
+
+cv::Size cache_frame_size(const ntu::Catalog& catalog, const std::vector<ntu::CatalogEntry>& entries, int height) {
+  for (const auto& e : entries) {
+    if (!e.usable() || e.rgb.empty()) continue;
+    const video::VideoInfo info = video::probe_video(catalog.resolve(e.rgb).string());
+    return ntu::working_size(height, {info.width, info.height});
+  }
+  return ntu::working_size(height);
+}
+
+}  // namespace timclr::pipeline

@@ -1,0 +1,17 @@
+#pragma once
+// The FrameLoader of a real NTU RGB+D release: ntu::load_rgbd_frames with the registration map of
+// each sample's setup and camera.
+#include "libdata/ntu/catalog.hpp"
+#include "libdata/pipeline/pair_cache_builder.hpp"
+#include "libdata/register/depth_to_color.hpp"
+
+namespace timclr::pipeline {
+
+// Both referenced objects must outlive the loader.
+FrameLoader ntu_frame_loader(const ntu::Catalog& catalog, const registration::RegistrationTable& table);
+
+// The shard frame size for working `height`: the aspect ratio of the first usable sample's video
+// (probed, no decoding), 16:9 when there is none. Width rounded to even.
+cv::Size cache_frame_size(const ntu::Catalog& catalog, const std::vector<ntu::CatalogEntry>& entries, int height);
+
+}  // namespace timclr::pipeline
