@@ -87,6 +87,7 @@ void measure(const char* label, const shards::PairSource& source, int threads, s
       auto b = batches.next();
       if (!b) break;
       done += b->size();
+      batches.recycle(std::move(*b));
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

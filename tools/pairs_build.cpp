@@ -81,8 +81,8 @@ int pairs_build(int argc, char** argv) {
 
     pipeline::PairCacheOptions o;
     const bool defaults = a.registration.empty();
-    const auto table = defaults ? registration::RegistrationTable::defaults()
-                                : registration::RegistrationTable::load(a.registration);
+    const auto table =
+        defaults ? registration::RegistrationTable::defaults() : registration::RegistrationTable::load(a.registration);
     if (defaults) o.notes.push_back("registration: built-in defaults (no --registration given)");
     o.registration = table.digest();
     o.out = a.out;

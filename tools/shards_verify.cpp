@@ -17,8 +17,8 @@ int shards_verify(int argc, char** argv) {
   return guarded([&] {
     const auto report = shards::verify_cache(cache);
     for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
-    std::cout << cache << ": " << report.shards << " shards, " << report.pairs << " pairs: "
-              << (report.ok() ? "ok" : std::to_string(report.problems.size()) + " problems") << "\n";
+    std::cout << cache << ": " << report.shards << " shards, " << report.pairs
+              << " pairs: " << (report.ok() ? "ok" : std::to_string(report.problems.size()) + " problems") << "\n";
     return report.ok() ? 0 : 1;
   });
 }

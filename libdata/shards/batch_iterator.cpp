@@ -102,6 +102,9 @@ struct AugmentedBatchIterator::State {
   std::size_t in_flight = 0;
   bool cancelled = false;  // guarded by flight_mutex; read by workers before each batch
 
+  std::mutex spare_mutex;
+  std::vector<AugmentedBatch> spare;  // recycled batches whose buffers are reused
+
   std::uint64_t epoch = 0;
   std::shared_ptr<const std::vector<std::size_t>> slice;
   std::size_t batches = 0, next_submit = 0, next_take = 0;
@@ -114,6 +117,13 @@ AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::
   const std::size_t count = std::min(config.batch_size, order.size() - begin);
   const auto side = static_cast<std::size_t>(config.augment.size);
   AugmentedBatch batch;
+  {
+    std::lock_guard<std::mutex> lock(spare_mutex);
+    if (!spare.empty()) {
+      batch = std::move(spare.back());
+      spare.pop_back();
+    }
+  }
   batch.epoch = batch_epoch;
   batch.index = index;
   batch.image_size = config.augment.size;
@@ -208,6 +218,12 @@ std::optional<AugmentedBatch> AugmentedBatchIterator::next() {
   slot->done.wait(lock, [&] { return slot->ready; });
   if (slot->error) std::rethrow_exception(slot->error);
   return std::move(slot->batch);
+}
+
+void AugmentedBatchIterator::recycle(AugmentedBatch batch) {
+  State& s = *state_;
+  std::lock_guard<std::mutex> lock(s.spare_mutex);
+  if (s.spare.size() < s.config.prefetch + 1) s.spare.push_back(std::move(batch));
 }
 
 std::size_t AugmentedBatchIterator::batches_per_epoch() const { return state_->batches; }

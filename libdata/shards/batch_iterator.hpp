@@ -97,6 +97,10 @@ class AugmentedBatchIterator {
   // The next batch of the current epoch, or nullopt after its last. Rethrows a DataError raised
   // while making the batch (a pair that fails to read or to augment).
   std::optional<AugmentedBatch> next();
+  // Hands a consumed batch back so the next batches reuse its buffers instead of fresh memory,
+  // whose first-touch page faults cost about as much as the augmentation. Optional; the iterator
+  // keeps at most prefetch + 1 spare batches.
+  void recycle(AugmentedBatch batch);
   // Batches this rank gets per epoch (the same every epoch).
   std::size_t batches_per_epoch() const;
 
