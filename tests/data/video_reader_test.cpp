@@ -38,6 +38,12 @@ class VideoFixtures : public ::testing::Test {
       const auto r = run_command("ffmpeg -v error -y -f lavfi -i " + recipe + " " + (*dir_ / name).string());
       ASSERT_EQ(r.status, 0) << r.output;
     }
+    // Damaged payload: three runs of junk bytes inside the AVI's packets (the decoder conceals the macroblocks).
+    std::ifstream in((*dir_ / "mpeg4_nob.avi").string(), std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (double at : {0.3, 0.5, 0.7})
+      for (std::size_t i = 0; i < 200; ++i) bytes[static_cast<std::size_t>(at * bytes.size()) + i] = char(i * 37 + 11);
+    std::ofstream((*dir_ / "damaged.avi").string(), std::ios::binary) << bytes;
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -91,7 +97,8 @@ std::vector<long> probe_indices(long frames) {
 }
 
 // Compares read_frames (one sequential pass) and read_frame (random access, in reverse order) against ffmpeg.
-void expect_matches_ffmpeg(const std::string& video, DecoderOptions options, const std::string& scratch) {
+void expect_matches_ffmpeg(const std::string& video, DecoderOptions options, const std::string& scratch,
+                           bool clean_timestamps = true) {
   VideoReader frames_counter(video, options);
   const long count = frames_counter.count_frames();
   ASSERT_GT(count, 2) << video;
@@ -114,11 +121,11 @@ void expect_matches_ffmpeg(const std::string& video, DecoderOptions options, con
     EXPECT_EQ(max_abs_difference(bytes_of(random.read_frame(n)), reference[i]), 0)
         << video << " frame " << n << " (read_frame)";
   }
-  // Every fixture has clean timestamps: random access went by keyframe seeks, none missed (a miss would restart
-  // from frame 0 and distrust the timestamps from then on).
-  EXPECT_TRUE(verified) << video;
-  EXPECT_GT(random.stats().seeks, 0) << video;
-  EXPECT_TRUE(random.info().index_verified) << video;
+  // With clean timestamps random access went by keyframe seeks and none missed (a miss would restart from
+  // frame 0 and distrust the timestamps from then on); without them it never seeks.
+  EXPECT_EQ(verified, clean_timestamps) << video;
+  EXPECT_EQ(random.stats().seeks > 0, clean_timestamps) << video;
+  EXPECT_EQ(random.info().index_verified, clean_timestamps) << video;
 }
 
 }  // namespace
@@ -161,6 +168,17 @@ TEST_F(VideoFixtures, UpscaledOddSizeMatchesFfmpegScaleFilterByteForByte) {
   large.width = 640;
   large.height = 482;
   expect_matches_ffmpeg(video("mpeg4_b_odd.mkv"), large, dir_->path().string());
+}
+
+TEST_F(VideoFixtures, DamagedPayloadIsConcealedExactlyLikeFfmpeg) {
+  expect_matches_ffmpeg(video("damaged.avi"), {}, dir_->path().string());
+}
+
+TEST(VideoReader, BrokenTimestampsMegamindBugyMatchesFfmpegByteForByte) {
+  const std::string bugy = opencv_doc_video("Megamind_bugy.avi");
+  if (bugy.empty()) GTEST_SKIP() << "opencv-doc not installed";
+  ScratchDir scratch("bugy");
+  expect_matches_ffmpeg(bugy, {}, scratch.path().string(), /*clean_timestamps=*/false);
 }
 
 TEST(VideoReader, VtestAviMatchesFfmpegByteForByte) {
