@@ -1,5 +1,6 @@
 #!/bin/sh
-# Sequential decode of a 1920x1080 video: timclr's VideoReader (bench_decode) against the ffmpeg CLI, best of 3.
+# Sequential decode of a 1920x1080 video: timclr's VideoReader (bench_decode) against the ffmpeg CLI, best of 3
+# interleaved rounds (BENCH_RUNS to change), wall-clock and CPU seconds.
 #
 #   usage: benchmarks/decode_vs_ffmpeg.sh [VIDEO...]      (env BENCH_DECODE = path of the bench_decode binary)
 #
@@ -28,23 +29,31 @@ if [ "$#" -eq 0 ]; then
   set -- "$work/hd_h264.mp4" "$work/hd_mpeg4.avi"
 fi
 
-# Best wall-clock seconds of 3 runs of a command.
-best_of_3() {
-  best=
-  for _ in 1 2 3; do
-    start=$(date +%s.%N)
-    "$@" >/dev/null 2>&1
-    end=$(date +%s.%N)
-    best=$(echo "$start $end ${best:-1e9}" | awk '{t = $2 - $1; print (t < $3) ? t : $3}')
-  done
-  echo "$best"
+# One run of a command: "wall cpu" seconds (cpu = user + system, less disturbed by a busy machine than wall).
+timed() {
+  /usr/bin/time -f "%e %U %S" -o "$work/time" "$@" >/dev/null 2>&1
+  awk '{printf "%s %.3f\n", $1, $2 + $3}' "$work/time"
 }
 
+runs=${BENCH_RUNS:-3}
 for video in "$@"; do
   frames=$("$bench" "$video" --threads 1 | awk '/^frames/ {print $2}')
-  lib=$(best_of_3 "$bench" "$video" --threads 1)
-  null=$(best_of_3 ffmpeg -v error -nostdin -threads 1 -i "$video" -map 0:v:0 -f null -)
-  rgb=$(best_of_3 ffmpeg -v error -nostdin -threads 1 -filter_threads 1 -i "$video" -map 0:v:0 -pix_fmt rgb24 -f null -)
-  echo "$video: $frames frames"
-  echo "$lib $null $rgb" | awk '{printf "  library      %.3f s (%.1f fps)\n  ffmpeg null  %.3f s\n  ffmpeg rgb24 %.3f s\n  ratio library/ffmpeg-null  %.2f\n  ratio library/ffmpeg-rgb24 %.2f\n", $1, '"$frames"' / $1, $2, $3, $1 / $2, $1 / $3}'
+  : >"$work/results"
+  # Interleaved rounds, so that a burst of load elsewhere hits every side alike; the best of each side is kept.
+  for _ in $(seq "$runs"); do
+    echo "lib $(timed "$bench" "$video" --threads 1)" >>"$work/results"
+    echo "null $(timed ffmpeg -v error -nostdin -threads 1 -i "$video" -map 0:v:0 -f null -)" >>"$work/results"
+    echo "rgb $(timed ffmpeg -v error -nostdin -threads 1 -filter_threads 1 -i "$video" -map 0:v:0 -pix_fmt rgb24 \
+      -f null -)" >>"$work/results"
+  done
+  echo "$video: $frames frames, best of $runs (wall s / cpu s)"
+  awk -v frames="$frames" '
+    { if (!($1 in wall) || $2 < wall[$1]) wall[$1] = $2; if (!($1 in cpu) || $3 < cpu[$1]) cpu[$1] = $3 }
+    END {
+      printf "  library      %.3f / %.3f (%.1f fps wall)\n", wall["lib"], cpu["lib"], frames / wall["lib"]
+      printf "  ffmpeg null  %.3f / %.3f\n", wall["null"], cpu["null"]
+      printf "  ffmpeg rgb24 %.3f / %.3f\n", wall["rgb"], cpu["rgb"]
+      printf "  ratio library/ffmpeg-null  %.2f wall, %.2f cpu\n", wall["lib"] / wall["null"], cpu["lib"] / cpu["null"]
+      printf "  ratio library/ffmpeg-rgb24 %.2f wall, %.2f cpu\n", wall["lib"] / wall["rgb"], cpu["lib"] / cpu["rgb"]
+    }' "$work/results"
 done

@@ -12,12 +12,12 @@ int labels_relabel(int argc, char** argv) {
   po::options_description options("options");
   options.add_options()("dataset", po::value(&in)->required(), "unified dataset JSON")(
       "map", po::value(&map), "class map JSON: {\"map\": {\"source\": \"target\" or null}}")(
-      "preset", po::value(&preset), "built-in map: ma-person, usar-body-parts")(
-      "out", po::value(&out)->required(), "dataset JSON to write");
+      "preset", po::value(&preset), "built-in map: ma-person, usar-body-parts")("out", po::value(&out)->required(),
+                                                                                "dataset JSON to write");
   po::positional_options_description positional;
   positional.add("dataset", 1);
-  auto parsed = parse(argc, argv, "timclr labels relabel dataset.json (--map map.json | --preset P) --out OUT",
-                      options, positional);
+  auto parsed = parse(argc, argv, "timclr labels relabel dataset.json (--map map.json | --preset P) --out OUT", options,
+                      positional);
   if (parsed.exit) return parsed.status;
   if (map.empty() == preset.empty()) {
     std::cerr << "timclr: error: give exactly one of --map and --preset\n";

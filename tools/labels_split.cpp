@@ -14,9 +14,9 @@ int labels_split(int argc, char** argv) {
   options.add_options()("dataset", po::value(&in)->required(), "unified dataset JSON")(
       "ratios", po::value(&ratios)->required(), "name=fraction,... e.g. train=0.65,test=0.35")(
       "group-by", po::value(&group_by)->default_value("sequence"), "sequence (groups never straddle) or none")(
-      "stratify", "balance boxes per class across splits too")(
-      "seed", po::value(&seed)->default_value(0), "random seed")(
-      "out", po::value(&out)->required(), "dataset JSON to write");
+      "stratify", "balance boxes per class across splits too")("seed", po::value(&seed)->default_value(0),
+                                                               "random seed")("out", po::value(&out)->required(),
+                                                                              "dataset JSON to write");
   po::positional_options_description positional;
   positional.add("dataset", 1);
   auto parsed = parse(argc, argv, "timclr labels split dataset.json --ratios train=0.65,test=0.35 --out OUT", options,

@@ -36,7 +36,8 @@ po::options_description describe(Args& a) {
       "threads", po::value(&a.threads)->default_value(0), "videos decoded at once (0 = all cores)")(
       "worker", po::value(&a.worker)->default_value(0), "this worker's index, 0-based (with --workers)")(
       "workers", po::value(&a.workers)->default_value(1), "number of workers sharing the plan")(
-      "views", po::value(&a.views)->default_value(0), "augmented views to materialise per pair (not yet)")(
+      "views", po::value(&a.views)->default_value(0),
+      "augmented 224x224 view pairs to store per pair (view_rgb, view_depth)")(
       "deflate", po::value(&a.deflate)->default_value(1), "zlib level of the frame datasets (0-9)")(
       "overwrite", "rebuild a cache that was built with other parameters")(
       "kill-after-pairs", po::value(&a.kill_after)->default_value(0), "test hook: SIGKILL itself after N pairs");
@@ -70,7 +71,11 @@ int pairs_build(int argc, char** argv) {
                       describe(a));
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    if (a.views != 0) fail("--views is not available yet: augmented views are drawn online by the shard reader");
+    // Argument errors first: indexing a large root takes a while.
+    pairs::make_pair_plan({}, {a.delta_t, a.pairs_per_video, a.total_pairs, pairs::parse_pair_mode(a.mode), a.seed});
+    pairs::worker_slice({}, a.worker, a.workers);
+    if (a.size <= 0 || a.size % 2) fail("--size must be a positive even number (got " + std::to_string(a.size) + ")");
+    if (a.shard_pairs < 1) fail("--shard-pairs must be >= 1 (got " + std::to_string(a.shard_pairs) + ")");
     if (parsed.vm["total-pairs"].as<long>() > 0 && !parsed.vm["pairs-per-video"].defaulted())
       fail("give --pairs-per-video or --total-pairs, not both");
     const ntu::SampleFilter filter = filter_from(parsed.vm);
@@ -87,7 +92,6 @@ int pairs_build(int argc, char** argv) {
     o.registration = table.digest();
     o.out = a.out;
     o.plan = {a.delta_t, a.pairs_per_video, a.total_pairs, pairs::parse_pair_mode(a.mode), a.seed};
-    if (a.size <= 0 || a.size % 2) fail("--size must be a positive even number (got " + std::to_string(a.size) + ")");
     const cv::Size size = pipeline::cache_frame_size(catalog, entries, a.size);
     o.width = size.width;
     o.height = size.height;
@@ -96,6 +100,7 @@ int pairs_build(int argc, char** argv) {
     o.worker = a.worker;
     o.workers = a.workers;
     o.deflate_level = a.deflate;
+    o.views = a.views;
     o.filter = filter.describe();
     o.overwrite = parsed.vm.count("overwrite") > 0;
     if (a.kill_after > 0)

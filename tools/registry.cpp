@@ -9,6 +9,7 @@ int ntu_index(int, char**);
 int ntu_register(int, char**);
 int video_probe(int, char**);
 int video_frame(int, char**);
+int shards_preview(int, char**);
 int pairs_build(int, char**), pairs_merge(int, char**), pairs_dump(int, char**), shards_verify(int, char**), shards_inspect(int, char**);
 int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth_yolo(int, char**), synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**), labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**);
 #ifdef TIMCLR_HAS_LEARN
@@ -40,6 +41,7 @@ const std::vector<Command>& commands() {
       {"pairs", "dump", "write one pair as raw arrays + JSON, as the C++ reader sees it", pairs_dump},
       {"shards", "verify", "check a pair cache: checksums, layout, counts (exit 0 only if all check)", shards_verify},
       {"shards", "inspect", "summary table of a pair cache: shards, pairs, bytes, parameters, defects", shards_inspect},
+      {"shards", "preview", "contact sheet PNG: both frames, colour-mapped depth, two augmented views per pair", shards_preview},
       {"synth", "ma", "write a Mobility Aids (MA) fixture: OpenCV YAML, 16-bit depth, ImageSets", synth_ma},
       {"synth", "iod", "write an InOutDoor (IOD) fixture: full-HD box coordinates, seq0..3", synth_iod},
       {"synth", "voc", "write a USAR-like body-part fixture as Pascal VOC XML", synth_voc},

@@ -32,7 +32,10 @@ int shards_inspect(int argc, char** argv) {
   return guarded([&] {
     const auto m = shards::Manifest::load(cache);
     std::cout << "cache " << cache << (m.complete ? "" : " (build not complete)") << "\n\n";
-    std::cout << row("shard", 0, 0, "samples").replace(37, 40, "   pairs          bytes   bytes/pair");
+    char header[128];
+    std::snprintf(header, sizeof header, "%-36s %8s %14s %12s  %s\n", "shard", "pairs", "bytes", "bytes/pair",
+                  "samples");
+    std::cout << header;
     std::uintmax_t total = 0;
     for (std::size_t k = 0; k < m.shards.size(); ++k) {
       const auto& s = m.shards[k];
@@ -46,7 +49,8 @@ int shards_inspect(int argc, char** argv) {
     }
     std::cout << row("total (" + std::to_string(m.shards.size()) + " shards)", m.pairs(), total, "") << "\n";
     std::cout << "parameters:";
-    for (const auto& [key, value] : m.parameters.to_json().items()) std::cout << " " << key << "=" << value.dump();
+    const nlohmann::json parameters = m.parameters.to_json();  // items() must not outlive it
+    for (const auto& [key, value] : parameters.items()) std::cout << " " << key << "=" << value.dump();
     std::cout << "\nplan: pairs [" << m.plan.begin << ", " << m.plan.end << ") of " << m.plan.total << ", digest "
               << m.plan.digest << "\n";
     for (const auto& n : m.notes) std::cout << "note: " << n << "\n";

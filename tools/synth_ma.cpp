@@ -16,12 +16,14 @@ int detection_synth_main(const char* format, int argc, char** argv) {
   int seed = 1;
   po::options_description options("options");
   options.add_options()("out", po::value(&out)->required(), "output folder (created)")(
-      "images", po::value(&o.images)->default_value(12), "number of frames")(
-      "seed", po::value(&seed)->default_value(1), "random seed (same seed, same files)")(
+      "images", po::value(&o.images)->default_value(12), "number of frames")("seed", po::value(&seed)->default_value(1),
+                                                                             "random seed (same seed, same files)")(
       "max-figures", po::value(&o.max_figures)->default_value(3), "figures per frame cycle through 1..N")(
       "no-images", "write annotation files and lists only (benchmarks; import with --no-check-images)");
-  if (std::string(format) == "iod") options.add_options()("full-hd", "write Images/ at 1920x1080 instead of ImagesQhd/");
-  auto parsed = parse(argc, argv, std::string("timclr synth ") + format + " --out DIR [--images N] [--seed S]", options);
+  if (std::string(format) == "iod")
+    options.add_options()("full-hd", "write Images/ at 1920x1080 instead of ImagesQhd/");
+  auto parsed =
+      parse(argc, argv, std::string("timclr synth ") + format + " --out DIR [--images N] [--seed S]", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     o.out = out;

@@ -13,9 +13,7 @@ namespace {
 struct NamedBox {
   std::string cls;
   double x, y, w, h;
-  bool operator<(const NamedBox& o) const {
-    return std::tie(cls, x, y, w, h) < std::tie(o.cls, o.x, o.y, o.w, o.h);
-  }
+  bool operator<(const NamedBox& o) const { return std::tie(cls, x, y, w, h) < std::tie(o.cls, o.x, o.y, o.w, o.h); }
 };
 
 std::map<std::string, std::vector<NamedBox>> boxes_by_image(const Dataset& d) {

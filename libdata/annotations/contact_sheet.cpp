@@ -14,7 +14,7 @@ namespace timclr::annotations {
 namespace {
 
 cv::Scalar colour_of(int category_id) {
-  static const cv::Scalar palette[] = {{0, 255, 0},   {0, 0, 255},   {255, 0, 0},  {0, 255, 255},
+  static const cv::Scalar palette[] = {{0, 255, 0},   {0, 0, 255},   {255, 0, 0},   {0, 255, 255},
                                        {255, 0, 255}, {255, 255, 0}, {0, 128, 255}, {255, 128, 0}};
   return palette[static_cast<std::size_t>(category_id) % std::size(palette)];
 }

@@ -71,7 +71,8 @@ std::string default_supercategory(const std::string& class_name) {
 json to_json(const Dataset& d) {
   json out = {{"format_version", kFormatVersion}, {"name", d.name}, {"root", d.root.string()}};
   json cats = json::array(), imgs = json::array(), anns = json::array();
-  for (const auto& c : d.categories) cats.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
+  for (const auto& c : d.categories)
+    cats.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
   for (const auto& i : d.images) {
     json j = {{"id", i.id}, {"rgb", i.rgb}, {"width", i.width}, {"height", i.height}};
     if (!i.depth.empty()) j["depth"] = i.depth;
@@ -81,8 +82,11 @@ json to_json(const Dataset& d) {
     imgs.push_back(std::move(j));
   }
   for (const auto& a : d.annotations) {
-    json j = {{"id", a.id},          {"image_id", a.image_id}, {"category_id", a.category_id},
-              {"bbox", {a.x, a.y, a.w, a.h}}, {"iscrowd", a.iscrowd}};
+    json j = {{"id", a.id},
+              {"image_id", a.image_id},
+              {"category_id", a.category_id},
+              {"bbox", {a.x, a.y, a.w, a.h}},
+              {"iscrowd", a.iscrowd}};
     if (a.depth_m) j["depth_m"] = *a.depth_m;
     if (!a.source_file.empty()) {
       j["source"] = {{"file", a.source_file}};
@@ -183,8 +187,8 @@ Dataset from_json(const json& v, const std::string& file) {
   if (!v.is_object()) r.bad("$", "a dataset must be a JSON object");
   const long version = r.integer(v, "$", "format_version");
   if (version != kFormatVersion)
-    r.bad("format_version", std::to_string(version) + " is not supported (this timclr reads " +
-                                std::to_string(kFormatVersion) + ")");
+    r.bad("format_version",
+          std::to_string(version) + " is not supported (this timclr reads " + std::to_string(kFormatVersion) + ")");
   Dataset d;
   d.name = r.text(v, "$", "name");
   d.root = r.text(v, "$", "root", false);
@@ -198,7 +202,8 @@ Dataset from_json(const json& v, const std::string& file) {
     d.categories.push_back(std::move(c));
   }
   const json& imgs = r.array(v, "$", "images");
-  for (std::size_t k = 0; k < imgs.size(); ++k) d.images.push_back(read_image(r, imgs[k], "images[" + std::to_string(k) + "]"));
+  for (std::size_t k = 0; k < imgs.size(); ++k)
+    d.images.push_back(read_image(r, imgs[k], "images[" + std::to_string(k) + "]"));
   const json& anns = r.array(v, "$", "annotations");
   for (std::size_t k = 0; k < anns.size(); ++k)
     d.annotations.push_back(read_annotation(r, anns[k], "annotations[" + std::to_string(k) + "]"));
@@ -242,13 +247,15 @@ void validate(const Dataset& d, const std::string& file) {
     if (!ann_ids.insert(a.id).second) r.bad(p + ".id", "duplicate annotation id " + std::to_string(a.id));
     auto img = images.find(a.image_id);
     if (img == images.end()) r.bad(p + ".image_id", "no image with id " + std::to_string(a.image_id));
-    if (!cat_ids.count(a.category_id)) r.bad(p + ".category_id", "no category with id " + std::to_string(a.category_id));
+    if (!cat_ids.count(a.category_id))
+      r.bad(p + ".category_id", "no category with id " + std::to_string(a.category_id));
     if (!(a.w > 0)) r.bad(p + ".bbox", "width must be > 0");
     if (!(a.h > 0)) r.bad(p + ".bbox", "height must be > 0");
     // Half a pixel of slack: exporters round, and VOC's 1-based corners land on the border.
     const Image& im = *img->second;
     if (a.x < -0.5 || a.y < -0.5 || a.x + a.w > im.width + 0.5 || a.y + a.h > im.height + 0.5)
-      r.bad(p + ".bbox", "box lies outside its " + std::to_string(im.width) + "x" + std::to_string(im.height) + " image");
+      r.bad(p + ".bbox",
+            "box lies outside its " + std::to_string(im.width) + "x" + std::to_string(im.height) + " image");
     if (a.iscrowd != 0 && a.iscrowd != 1) r.bad(p + ".iscrowd", "must be 0 or 1");
     if (a.depth_m && !(*a.depth_m > 0)) r.bad(p + ".depth_m", "must be > 0 (leave it out when unknown)");
   }

@@ -17,18 +17,18 @@ namespace fs = std::filesystem;
 constexpr int kFormatVersion = 1;
 
 struct Category {
-  int id = 0;                          // >= 1, unique
-  std::string name;                    // unique
+  int id = 0;                            // >= 1, unique
+  std::string name;                      // unique
   std::string supercategory = "person";  // "person" or "body-part"
 };
 
 struct Image {
-  int id = 0;               // >= 1, unique
-  std::string rgb;          // path of the RGB image, relative to the dataset root
-  std::string depth;        // 16-bit depth PNG (millimetres), relative; empty when none
-  std::string depth_jet;    // optional 8-bit colour-mapped depth, relative
-  int width = 0, height = 0;  // of the RGB image; boxes are in these pixels
-  std::string group;        // sequence / group id: frames of one group never straddle a split
+  int id = 0;                     // >= 1, unique
+  std::string rgb;                // path of the RGB image, relative to the dataset root
+  std::string depth;              // 16-bit depth PNG (millimetres), relative; empty when none
+  std::string depth_jet;          // optional 8-bit colour-mapped depth, relative
+  int width = 0, height = 0;      // of the RGB image; boxes are in these pixels
+  std::string group;              // sequence / group id: frames of one group never straddle a split
   std::vector<std::string> tags;  // "split:train", "testset:TS2", "lighting:low", ...
 
   bool has_tag(const std::string& tag) const;

@@ -1,5 +1,6 @@
 // Exporter: YOLO txt labels + classes.txt + an image list, as darknet reads them.
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <set>
 #include <unordered_map>
@@ -31,15 +32,25 @@ void export_yolo(const Dataset& d, const fs::path& dir) {
     labels[a.image_id] += line;
   }
   std::set<std::string> stems;
+  for (const auto& im : d.images)
+    if (!stems.insert(fs::path(im.rgb).stem().string()).second)
+      fail("export yolo: two images share the file stem '" + fs::path(im.rgb).stem().string() + "' (" + im.rgb +
+           "); YOLO pairs labels with images by stem");
+  // The label folder is written under a temporary name and renamed whole: one rename instead of
+  // an fsync per file (100,000-box exports), and no half-written folder if interrupted.
+  const fs::path labels_dir = dir / "labels", temp = partial_path(labels_dir);
+  fs::remove_all(temp);
+  fs::create_directories(temp);
   std::string list;
   for (const auto& im : d.images) {
     const std::string stem = fs::path(im.rgb).stem().string();
-    if (!stems.insert(stem).second)
-      fail("export yolo: two images share the file stem '" + stem + "' (" + im.rgb +
-           "); YOLO pairs labels with images by stem");
-    write_file_atomic(dir / "labels" / (stem + ".txt"), labels[im.id]);
+    std::ofstream out(temp / (stem + ".txt"), std::ios::binary);
+    out << labels[im.id];
+    if (!out.flush()) fail({(temp / (stem + ".txt")).string()}, "write failed (disk full?)");
     list += (fs::absolute(d.root) / im.rgb).lexically_normal().string() + "\n";
   }
+  fs::remove_all(labels_dir);
+  fs::rename(temp, labels_dir);
   write_file_atomic(dir / "classes.txt", classes);
   write_file_atomic(dir / "images.txt", list);
 }

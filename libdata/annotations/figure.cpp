@@ -14,9 +14,9 @@ struct PartShape {
   double u0, v0, u1, v1;
 };
 constexpr PartShape kParts[] = {
-    {"head", 0.30, 0.00, 0.70, 0.18},  {"torso", 0.28, 0.18, 0.72, 0.55}, {"arm", 0.08, 0.18, 0.28, 0.48},
-    {"arm", 0.72, 0.18, 0.92, 0.48},   {"hand", 0.00, 0.48, 0.18, 0.58},  {"hand", 0.82, 0.48, 1.00, 0.58},
-    {"leg", 0.30, 0.55, 0.48, 0.92},   {"leg", 0.52, 0.55, 0.70, 0.92},   {"foot", 0.20, 0.92, 0.48, 1.00},
+    {"head", 0.30, 0.00, 0.70, 0.18}, {"torso", 0.28, 0.18, 0.72, 0.55}, {"arm", 0.08, 0.18, 0.28, 0.48},
+    {"arm", 0.72, 0.18, 0.92, 0.48},  {"hand", 0.00, 0.48, 0.18, 0.58},  {"hand", 0.82, 0.48, 1.00, 0.58},
+    {"leg", 0.30, 0.55, 0.48, 0.92},  {"leg", 0.52, 0.55, 0.70, 0.92},   {"foot", 0.20, 0.92, 0.48, 1.00},
     {"foot", 0.52, 0.92, 0.80, 1.00},
 };
 
@@ -32,7 +32,8 @@ void fill_part(cv::Mat& img, const std::string& name, const cv::Rect& r, const c
   if (name == "head") {
     // A filled ellipse inscribed in the box: a circle when the box is square.
     const cv::Point2f centre(r.x + (r.width - 1) / 2.0f, r.y + (r.height - 1) / 2.0f);
-    cv::ellipse(img, cv::RotatedRect(centre, cv::Size2f(r.width - 1.0f, r.height - 1.0f), 0), value, cv::FILLED, cv::LINE_8);
+    cv::ellipse(img, cv::RotatedRect(centre, cv::Size2f(r.width - 1.0f, r.height - 1.0f), 0), value, cv::FILLED,
+                cv::LINE_8);
     // The ellipse may stop a pixel short of the box edges; mark the extreme rows and columns so
     // the box is exact.
     cv::line(img, {r.x + r.width / 2, r.y}, {r.x + r.width / 2, r.y + r.height - 1}, value, 1);

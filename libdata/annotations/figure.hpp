@@ -17,8 +17,8 @@ struct BodyPart {
 };
 
 struct Figure {
-  cv::Rect box;      // the whole figure; every drawn pixel lies inside, and it touches all four edges
-  int depth_mm = 0;  // distance of the figure's plane
+  cv::Rect box;       // the whole figure; every drawn pixel lies inside, and it touches all four edges
+  int depth_mm = 0;   // distance of the figure's plane
   cv::Scalar colour;  // BGR fill
   std::vector<BodyPart> parts;
 };

@@ -121,7 +121,8 @@ ImportResult import_coco(const ImportOptions& o) {
         if (!r.dataset.category(b.category_id))
           fail({shown}, p + ".category_id: no category with id " + std::to_string(b.category_id));
         const json& box = anns[k].contains("bbox") ? anns[k]["bbox"] : json();
-        if (!box.is_array() || box.size() != 4 || !std::all_of(box.begin(), box.end(), [](const json& v) { return v.is_number(); }))
+        if (!box.is_array() || box.size() != 4 ||
+            !std::all_of(box.begin(), box.end(), [](const json& v) { return v.is_number(); }))
           fail({shown}, p + ".bbox: must be 4 numbers [x, y, w, h]");
         b.x = box[0].get<double>(), b.y = box[1].get<double>(), b.w = box[2].get<double>(), b.h = box[3].get<double>();
         b.iscrowd = anns[k].value("iscrowd", 0) ? 1 : 0;
@@ -132,8 +133,10 @@ ImportResult import_coco(const ImportOptions& o) {
         boxes[image_id].push_back(b);
       } catch (const std::exception& e) {  // DataError, or a json::exception for a value of the wrong type
         const std::string why = dynamic_cast<const DataError*>(&e) ? e.what() : shown + ": " + p + ": " + e.what();
-        if (index_of.count(image_id) && !broken.count(image_id)) broken[image_id] = why;
-        else if (!index_of.count(image_id)) r.report.skipped.push_back({shown, why});
+        if (index_of.count(image_id) && !broken.count(image_id))
+          broken[image_id] = why;
+        else if (!index_of.count(image_id))
+          r.report.skipped.push_back({shown, why});
       }
     }
   });

@@ -48,8 +48,8 @@ std::string testset_tag(const std::string& list) {
   return "imageset:" + list;
 }
 
-std::map<std::string, std::vector<std::string>> read_lists(const fs::path& dir,
-                                                           const std::function<std::string(const std::string&)>& tag_for) {
+std::map<std::string, std::vector<std::string>> read_lists(
+    const fs::path& dir, const std::function<std::string(const std::string&)>& tag_for) {
   std::map<std::string, std::vector<std::string>> tags;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return tags;

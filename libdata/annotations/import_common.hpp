@@ -23,8 +23,8 @@ std::string group_of_stem(const std::string& stem);
 
 // Reads every <dir>/*.txt list (one frame per line, as stem, file name or path) into
 // stem → tags, through `tag_for(list name)` (empty tag = list ignored). Missing dir = no lists.
-std::map<std::string, std::vector<std::string>> read_lists(const fs::path& dir,
-                                                           const std::function<std::string(const std::string&)>& tag_for);
+std::map<std::string, std::vector<std::string>> read_lists(
+    const fs::path& dir, const std::function<std::string(const std::string&)>& tag_for);
 // The default rule: "TS1".."TSn" and "TestSet<n>[_...]" → "testset:TSn"; others "imageset:<name>".
 std::string testset_tag(const std::string& list_name);
 

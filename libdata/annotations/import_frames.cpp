@@ -62,8 +62,10 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
   im.group = group_of_stem(stem);
   if (listed != c.lists.end())
     for (const auto& tag : listed->second) {
-      if (tag.compare(0, 6, "group:") == 0) im.group = tag.substr(6);
-      else im.tags.push_back(tag);
+      if (tag.compare(0, 6, "group:") == 0)
+        im.group = tag.substr(6);
+      else
+        im.tags.push_back(tag);
     }
   im.id = static_cast<int>(r.dataset.images.size()) + 1;
   std::vector<Annotation> boxes;
@@ -114,7 +116,8 @@ ImportResult import_frames(const ImportOptions& o, const FrameFormat& f) {
     r.report.notes.push_back(f.name + ": box coordinates are in full-HD pixels (1920x1080); rescaled to " + size +
                              " (" + c.rgb_dir + ") for " + std::to_string(n) + " images");
   if (c.aliased)
-    r.report.notes.push_back(f.name + ": " + std::to_string(c.aliased) + " boxes used an old class name, read as the current one");
+    r.report.notes.push_back(f.name + ": " + std::to_string(c.aliased) +
+                             " boxes used an old class name, read as the current one");
   finish(r);
   return r;
 }

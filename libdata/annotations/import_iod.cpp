@@ -16,9 +16,7 @@ ImportResult import_iod(const ImportOptions& options) {
   f.full_hd_coordinates = true;
   f.size_of_rgb_dir = {{"Images", {1920, 1080}}, {"ImagesQhd", {960, 540}}};
   // seq0.txt .. seq3.txt name the recording sequences; train.txt / test.txt become tags.
-  f.list_tag = [](const std::string& list) {
-    return (list.compare(0, 3, "seq") == 0 ? "group:" : "imageset:") + list;
-  };
+  f.list_tag = [](const std::string& list) { return (list.compare(0, 3, "seq") == 0 ? "group:" : "imageset:") + list; };
   return import_detail::import_frames(options, f);
 }
 

@@ -62,8 +62,9 @@ ImportResult import_yolo(const ImportOptions& o) {
   ImportOptions sized = o;
   sized.check_images = true;
   auto files = files_in(labels, ".txt");
-  files.erase(std::remove_if(files.begin(), files.end(), [](const fs::path& p) { return p.filename() == "classes.txt"; }),
-              files.end());
+  files.erase(
+      std::remove_if(files.begin(), files.end(), [](const fs::path& p) { return p.filename() == "classes.txt"; }),
+      files.end());
   for_each_file(files, o, r.report, [&](const fs::path& file, const std::string& shown) {
     const std::string text = read_file(file);
     if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)

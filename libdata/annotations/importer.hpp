@@ -12,8 +12,8 @@ namespace timclr::annotations {
 struct ImportOptions {
   fs::path root;                                    // dataset root; every path must stay inside
   std::string rgb_dir, depth_dir, annotations_dir;  // empty = the format's default folder
-  bool strict = false;        // boxes outside the image reject the file instead of being clipped
-  bool check_images = true;   // open image headers: file exists, size, depth is 16-bit grey
+  bool strict = false;                              // boxes outside the image reject the file instead of being clipped
+  bool check_images = true;                         // open image headers: file exists, size, depth is 16-bit grey
 };
 
 struct SkippedFile {

@@ -14,9 +14,10 @@ namespace {
 
 // OpenCV quotes a string scalar unless it is made of letters, digits, '_' and '-' only.
 std::string scalar(const std::string& s) {
-  const bool plain = !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) {
-    return std::isalnum(c) || c == '_' || c == '-';
-  }) && !std::isdigit(static_cast<unsigned char>(s[0])) && s[0] != '-';
+  const bool plain =
+      !s.empty() &&
+      std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-'; }) &&
+      !std::isdigit(static_cast<unsigned char>(s[0])) && s[0] != '-';
   return plain ? s : "\"" + s + "\"";
 }
 

@@ -31,8 +31,8 @@ Dataset relabel(const Dataset& dataset, const ClassMap& map);
 
 struct SplitOptions {
   std::vector<std::pair<std::string, double>> ratios;  // e.g. {{"train", 0.65}, {"test", 0.35}}
-  bool by_group = true;   // whole groups (sequences) go to one split
-  bool stratify = false;  // balance boxes per class across splits as well as images
+  bool by_group = true;                                // whole groups (sequences) go to one split
+  bool stratify = false;                               // balance boxes per class across splits as well as images
   std::uint64_t seed = 0;
 };
 

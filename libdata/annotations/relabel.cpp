@@ -14,9 +14,12 @@ ClassMap read_class_map(const fs::path& path) {
     fail({shown}, "$.map: missing; expected {\"map\": {\"source\": \"target\" or null}}");
   ClassMap m;
   for (const auto& [from, to] : j["map"].items()) {
-    if (to.is_null()) m.entries[from] = std::nullopt;
-    else if (to.is_string() && !to.get<std::string>().empty()) m.entries[from] = to.get<std::string>();
-    else fail({shown}, "map." + from + ": must be a class name or null (drop)");
+    if (to.is_null())
+      m.entries[from] = std::nullopt;
+    else if (to.is_string() && !to.get<std::string>().empty())
+      m.entries[from] = to.get<std::string>();
+    else
+      fail({shown}, "map." + from + ": must be a class name or null (drop)");
   }
   if (j.contains("supercategory")) {
     if (!j["supercategory"].is_object()) fail({shown}, "supercategory: must be an object");
@@ -59,8 +62,10 @@ Dataset relabel(const Dataset& d, const ClassMap& map) {
   for (const auto& c : d.categories) {
     auto e = map.entries.find(c.name);
     std::optional<std::string> target;
-    if (e != map.entries.end()) target = e->second;
-    else if (map.keep_unmapped) target = c.name;
+    if (e != map.entries.end())
+      target = e->second;
+    else if (map.keep_unmapped)
+      target = c.name;
     else {
       std::string where;
       for (const auto& a : d.annotations)

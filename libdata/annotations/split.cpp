@@ -61,8 +61,8 @@ std::vector<Unit> units_of(const Dataset& d, bool by_group) {
 
 Dataset split(const Dataset& d, const SplitOptions& o) {
   if (o.ratios.empty()) fail("split: no ratios given");
-  const double sum = std::accumulate(o.ratios.begin(), o.ratios.end(), 0.0,
-                                     [](double s, const auto& r) { return s + r.second; });
+  const double sum =
+      std::accumulate(o.ratios.begin(), o.ratios.end(), 0.0, [](double s, const auto& r) { return s + r.second; });
   if (std::fabs(sum - 1.0) > 1e-3) fail("split: ratios sum to " + std::to_string(sum) + ", not 1");
   std::vector<Unit> units = units_of(d, o.by_group);
   // Fisher-Yates with our own generator: the order must not depend on the standard library.
@@ -70,7 +70,8 @@ Dataset split(const Dataset& d, const SplitOptions& o) {
   for (std::size_t k = units.size(); k > 1; --k) std::swap(units[k - 1], units[rng.next() % k]);
   // Big units first, so that the small ones can even out what they leave (stable: ties keep the
   // shuffled order).
-  std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) { return a.images.size() > b.images.size(); });
+  std::stable_sort(units.begin(), units.end(),
+                   [](const Unit& a, const Unit& b) { return a.images.size() > b.images.size(); });
   const std::size_t n = o.ratios.size(), classes = d.categories.size();
   std::vector<double> images(n, 0.0);
   std::vector<std::vector<double>> boxes(n, std::vector<double>(classes, 0.0));
@@ -86,10 +87,12 @@ Dataset split(const Dataset& d, const SplitOptions& o) {
     double best_score = -1e300;
     for (std::size_t s = 0; s < n; ++s) {
       const double want = o.ratios[s].second;
-      double score = (want * image_total - images[s]) * static_cast<double>(u.images.size()) / std::max(1.0, image_total);
+      double score =
+          (want * image_total - images[s]) * static_cast<double>(u.images.size()) / std::max(1.0, image_total);
       if (o.stratify)
         for (std::size_t c = 0; c < classes; ++c)
-          if (u.boxes[c] > 0) score += (want * class_total[c] - boxes[s][c]) * u.boxes[c] / (class_total[c] * class_total[c]);
+          if (u.boxes[c] > 0)
+            score += (want * class_total[c] - boxes[s][c]) * u.boxes[c] / (class_total[c] * class_total[c]);
       if (score > best_score + 1e-12) best = s, best_score = score;
     }
     images[best] += static_cast<double>(u.images.size());

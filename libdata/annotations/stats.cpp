@@ -22,8 +22,8 @@ Dataset select(const Dataset& d, const std::string& split, const std::string& te
     out.images.push_back(im);
   }
   if (out.images.empty())
-    fail("no image has " + (split.empty() ? "" : "split:" + split + " ") + (testset.empty() ? "" : "testset:" + testset) +
-         " (see timclr labels stats)");
+    fail("no image has " + (split.empty() ? "" : "split:" + split + " ") +
+         (testset.empty() ? "" : "testset:" + testset) + " (see timclr labels stats)");
   for (const auto& a : d.annotations)
     if (kept.count(a.image_id)) out.annotations.push_back(a);
   return out;
@@ -31,8 +31,8 @@ Dataset select(const Dataset& d, const std::string& split, const std::string& te
 
 std::string describe(const Dataset& d) {
   std::ostringstream out;
-  out << d.name << ": " << d.images.size() << " images, " << d.annotations.size() << " boxes, "
-      << d.categories.size() << " classes\n\nboxes per class:\n";
+  out << d.name << ": " << d.images.size() << " images, " << d.annotations.size() << " boxes, " << d.categories.size()
+      << " classes\n\nboxes per class:\n";
   std::map<int, std::size_t> per_class;
   std::set<int> with_boxes;
   // COCO's small / medium / large cut-offs (32², 96²) plus finer bins, on sqrt(area).
@@ -46,7 +46,8 @@ std::string describe(const Dataset& d) {
     while (b < std::size(edges) && side >= edges[b]) ++b;
     ++bins[b];
   }
-  for (const auto& c : d.categories) out << "  " << c.name << " (" << c.supercategory << "): " << per_class[c.id] << "\n";
+  for (const auto& c : d.categories)
+    out << "  " << c.name << " (" << c.supercategory << "): " << per_class[c.id] << "\n";
   out << "images without boxes: " << d.images.size() - with_boxes.size() << "\n\nbox size (sqrt of area, px):\n";
   for (std::size_t b = 0; b < bins.size(); ++b) {
     const std::string lo = b == 0 ? "0" : std::to_string(static_cast<int>(edges[b - 1]));

@@ -40,11 +40,10 @@ Dataset synth_coco(const SynthOptions& o) {
                              {"iscrowd", 0}});
     }
   }
-  write_json_atomic(o.out / "annotations.json",
-                    {{"info", {{"description", "timclr synthetic USAR-like body parts"}}},
-                     {"images", images},
-                     {"annotations", annotations},
-                     {"categories", categories}});
+  write_json_atomic(o.out / "annotations.json", {{"info", {{"description", "timclr synthetic USAR-like body parts"}}},
+                                                 {"images", images},
+                                                 {"annotations", annotations},
+                                                 {"categories", categories}});
   write_image_sets(o.out / "ImageSets", usar_lists(plan));
   return truth;
 }

@@ -1,6 +1,7 @@
 #include "libdata/annotations/synth_common.hpp"
 
 #include <cstdio>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "libdata/annotations/synth.hpp"
@@ -18,6 +19,17 @@ const std::vector<Synthesizer>& synthesizers() {
 
 namespace synth_detail {
 
+void write_text(const fs::path& path, const std::string& contents) {
+  fs::create_directories(path.parent_path());
+  const fs::path temp = partial_path(path);
+  {
+    std::ofstream out(temp, std::ios::binary);
+    out << contents;
+    if (!out.flush()) fail({path.string()}, "write failed (disk full?)");
+  }
+  fs::rename(temp, path);
+}
+
 void write_png(const fs::path& path, const cv::Mat& image) {
   std::vector<unsigned char> bytes;
   if (!cv::imencode(".png", image, bytes)) fail({path.string()}, "PNG encoding failed");
@@ -28,7 +40,7 @@ void write_image_sets(const fs::path& dir, const std::map<std::string, std::vect
   for (const auto& [name, stems] : lists) {
     std::string text;
     for (const auto& s : stems) text += s + "\n";
-    write_file_atomic(dir / (name + ".txt"), text);
+    write_text(dir / (name + ".txt"), text);
   }
 }
 

@@ -11,6 +11,11 @@
 
 namespace timclr::annotations::synth_detail {
 
+// Writes a small fixture file through a temporary name and a rename, without the fsync of
+// write_file_atomic: fixtures are regenerated at will, and tens of thousands of fsyncs (the
+// benchmark's fixture) would take minutes.
+void write_text(const fs::path& path, const std::string& contents);
+
 // Encodes and writes a PNG atomically (8-bit BGR or 16-bit grey).
 void write_png(const fs::path& path, const cv::Mat& image);
 

@@ -57,7 +57,7 @@ Dataset synth_iod(const SynthOptions& o) {
           {"person", a.x * scale, a.y * scale, (a.x + a.w) * scale, (a.y + a.h) * scale, a.depth_m, -1});
       truth.annotations.push_back(a);
     }
-    write_file_atomic(o.out / yml, write_opencv_annotation(file));
+    write_text(o.out / yml, write_opencv_annotation(file));
     lists["seq" + std::to_string(seq)].push_back(stem);
     truth.images.push_back(std::move(image));
   }

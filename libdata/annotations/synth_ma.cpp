@@ -36,7 +36,8 @@ Dataset synth_ma(const SynthOptions& o) {
   Dataset truth;
   truth.name = "ma";
   truth.root = o.out;
-  for (const char* c : {"person", "crutches", "walking_frame", "wheelchair", "push_wheelchair"}) truth.ensure_category(c);
+  for (const char* c : {"person", "crutches", "walking_frame", "wheelchair", "push_wheelchair"})
+    truth.ensure_category(c);
   SplitMix64 rng(o.seed);
   std::map<std::string, std::vector<std::string>> lists;
   std::size_t written_name = 0;
@@ -77,7 +78,7 @@ Dataset synth_ma(const SynthOptions& o) {
       file.objects.push_back(obj);
       truth.annotations.push_back(a);
     }
-    write_file_atomic(o.out / yml, write_opencv_annotation(file));
+    write_text(o.out / yml, write_opencv_annotation(file));
     for (const auto& l : lists_of(seq)) lists[l].push_back(stem);
     truth.images.push_back(std::move(image));
   }

@@ -29,7 +29,7 @@ Dataset synth_voc(const SynthOptions& o) {
       if (a.image_id != id) continue;
       file.objects.push_back({truth.category(a.category_id)->name, a.x + 1, a.y + 1, a.x + a.w, a.y + a.h, 0, -1});
     }
-    write_file_atomic(o.out / xml, write_voc(file));
+    write_text(o.out / xml, write_voc(file));
   }
   write_image_sets(o.out / "ImageSets", usar_lists(plan));
   return truth;

@@ -23,8 +23,8 @@ Dataset synth_yolo(const SynthOptions& o) {
   for (const auto& frame : plan) {
     const std::string txt = "labels/" + frame.stem + ".txt";
     const std::size_t first = truth.annotations.size();
-    add_usar_frame(truth, frame, "images/" + frame.stem + ".png", "depth/" + frame.stem + ".png", rng,
-                   o.write_images, txt);
+    add_usar_frame(truth, frame, "images/" + frame.stem + ".png", "depth/" + frame.stem + ".png", rng, o.write_images,
+                   txt);
     std::string text;
     for (std::size_t k = first; k < truth.annotations.size(); ++k) {
       const auto& a = truth.annotations[k];
@@ -33,7 +33,7 @@ Dataset synth_yolo(const SynthOptions& o) {
                     (a.y + a.h / 2) / kUsarHeight, a.w / kUsarWidth, a.h / kUsarHeight);
       text += line;
     }
-    write_file_atomic(o.out / txt, text);  // empty file = an image without boxes
+    write_text(o.out / txt, text);  // empty file = an image without boxes
   }
   write_image_sets(o.out / "ImageSets", usar_lists(plan));
   return truth;

@@ -53,10 +53,14 @@ class XmlParser {
   void skip_misc() {
     for (;;) {
       skip_space();
-      if (starts("<?")) skip_until("?>");
-      else if (starts("<!--")) skip_until("-->");
-      else if (starts("<!DOCTYPE")) skip_until(">");
-      else return;
+      if (starts("<?"))
+        skip_until("?>");
+      else if (starts("<!--"))
+        skip_until("-->");
+      else if (starts("<!DOCTYPE"))
+        skip_until(">");
+      else
+        return;
     }
   }
   std::string name() {
@@ -115,15 +119,19 @@ class XmlParser {
         advance(1);
         break;
       }
-      if (starts("<!--")) skip_until("-->");
+      if (starts("<!--"))
+        skip_until("-->");
       else if (starts("<![CDATA[")) {
         const std::size_t at = s_.find("]]>", pos_);
         if (at == std::string::npos) bad("unterminated CDATA");
         text += s_.substr(pos_ + 9, at - pos_ - 9);
         advance(at - pos_ + 3);
-      } else if (starts("<?")) skip_until("?>");
-      else if (s_[pos_] == '<') e.children.push_back(element(depth + 1));
-      else if (s_[pos_] == '&') entity(text);
+      } else if (starts("<?"))
+        skip_until("?>");
+      else if (s_[pos_] == '<')
+        e.children.push_back(element(depth + 1));
+      else if (s_[pos_] == '&')
+        entity(text);
       else {
         text += s_[pos_];
         advance(1);
@@ -142,10 +150,14 @@ class XmlParser {
 std::string escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else
+      out += c;
   }
   return out;
 }
@@ -186,7 +198,8 @@ std::string write_voc(const VocAnnotation& a) {
                     std::to_string(a.height) + "</height>\n\t\t<depth>" + std::to_string(a.depth) +
                     "</depth>\n\t</size>\n\t<segmented>0</segmented>\n";
   for (const auto& o : a.objects) {
-    out += "\t<object>\n\t\t<name>" + escape(o.name) + "</name>\n\t\t<pose>Unspecified</pose>\n\t\t<truncated>0</truncated>\n";
+    out += "\t<object>\n\t\t<name>" + escape(o.name) +
+           "</name>\n\t\t<pose>Unspecified</pose>\n\t\t<truncated>0</truncated>\n";
     out += "\t\t<difficult>" + std::to_string(o.difficult) + "</difficult>\n\t\t<bndbox>\n";
     out += "\t\t\t<xmin>" + coord(o.xmin) + "</xmin>\n\t\t\t<ymin>" + coord(o.ymin) + "</ymin>\n";
     out += "\t\t\t<xmax>" + coord(o.xmax) + "</xmax>\n\t\t\t<ymax>" + coord(o.ymax) + "</ymax>\n";

@@ -20,6 +20,10 @@ struct View {
 // DataError when rgb is not CV_8UC3, depth not CV_16UC1, their sizes differ, or the crop is not
 // inside them.
 View apply_view(const ViewParams& params, const AugmentConfig& config, const cv::Mat& rgb, const cv::Mat& depth);
+// The same into `out`, reusing its buffers when they already have the output size (a worker that
+// keeps one View per thread allocates nothing per view).
+void apply_view_into(const ViewParams& params, const AugmentConfig& config, const cv::Mat& rgb, const cv::Mat& depth,
+                     View& out);
 
 // Depth normalisation: millimetres / kDepthScaleMm clipped to [0, 1], so 10 m maps to 1 (Kinect
 // v2 reads up to ~8 m) and "no reading" (0) stays 0.

@@ -9,6 +9,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/pipeline/pair_views.hpp"
 #include "libdata/pipeline/shard_sink.hpp"
 #include "libdata/shards/manifest.hpp"
 
@@ -26,6 +27,7 @@ void validate(const PairCacheOptions& o) {
   if (o.shard_pairs < 1) fail("--shard-pairs must be >= 1 (got " + std::to_string(o.shard_pairs) + ")");
   if (o.threads < 0) fail("--threads must be >= 0 (got " + std::to_string(o.threads) + ")");
   if (o.deflate_level < 0 || o.deflate_level > 9) fail("the deflate level must be in 0..9");
+  if (o.views < 0) fail("--views must be >= 0 (got " + std::to_string(o.views) + ")");
 }
 
 shards::BuildParameters parameters_of(const PairCacheOptions& o) {
@@ -39,6 +41,7 @@ shards::BuildParameters parameters_of(const PairCacheOptions& o) {
   p.width = o.width;
   p.shard_pairs = o.shard_pairs;
   p.deflate_level = o.deflate_level;
+  p.views = o.views;
   p.filter = o.filter;
   p.registration = o.registration;
   p.worker = o.worker;
@@ -120,7 +123,7 @@ std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
   return resume;
 }
 
-// Decodes one sample's frames and assembles its pairs; any failure makes it a defect.
+// Decodes one sample's frames and assembles and compresses its pairs; any failure makes it a defect.
 SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& run, const ntu::CatalogEntry& entry,
                          const PairCacheOptions& o, const FrameLoader& load) {
   SampleResult result{run, {}, {}};
@@ -146,7 +149,11 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
       rec.depth[0] = frames[p.t1].depth;
       rec.rgb[1] = frames[p.t2].rgb;
       rec.depth[1] = frames[p.t2].depth;
-      result.pairs.push_back(std::move(rec));
+      // Compressing here, on the pipeline's parallel stage, keeps the single writer cheap.
+      result.pairs.push_back(shards::encode_pair(rec, o.height, o.width, o.deflate_level));
+      if (o.views > 0)
+        encode_views(rec, o.views, augment::AugmentConfig::for_mode(pairs::to_string(o.plan.mode)), o.plan.seed,
+                     slice.offset + i, o.deflate_level, result.pairs.back());
     }
   } catch (const std::bad_alloc&) {
     throw;

@@ -37,6 +37,7 @@ struct PairCacheOptions {
   int threads = 0;  // 0 = all cores
   int worker = 0, workers = 1;
   int deflate_level = 1;
+  int views = 0;             // > 0: materialise this many augmented view pairs per pair (224 x 224)
   std::string filter;        // how the entries were filtered, recorded in the manifest
   std::string registration;  // digest of the registration table, or "defaults"
   std::vector<std::string> notes;

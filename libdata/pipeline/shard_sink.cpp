@@ -66,7 +66,7 @@ void ShardSink::open_shard() {
                             static_cast<std::int64_t>(slice_.offset + current_ * options_.shard_pairs)};
   writer_ = std::make_unique<shards::ShardWriter>(
       options_.out / shard_file_name(static_cast<std::int64_t>(current_), options_.worker, options_.workers),
-      shards::ShardLayout{options_.height, options_.width, options_.deflate_level}, a);
+      shards::ShardLayout{options_.height, options_.width, options_.deflate_level, options_.views}, a);
 }
 
 void ShardSink::close_shard() {

@@ -20,8 +20,8 @@ namespace timclr::pipeline {
 // One sample's outcome: its pairs, or why it failed.
 struct SampleResult {
   pairs::SampleRun run;
-  std::vector<shards::PairRecord> pairs;  // one per plan pair of the run, in order
-  std::string error;                      // non-empty: the sample is defective
+  std::vector<shards::EncodedPair> pairs;  // one per plan pair of the run, in order, compressed
+  std::string error;                       // non-empty: the sample is defective
 };
 
 // "shard-00003.h5", or "worker-1-of-3-shard-00003.h5" so that workers' files never collide.

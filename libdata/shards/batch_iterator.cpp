@@ -50,7 +50,8 @@ void augment_pair_into(const PairRecord& record, std::size_t pair, std::uint64_t
     const cv::Mat& rgb = record.rgb[view];
     try {
       const auto params = augment::draw_view_params(config.augment, {config.seed, epoch, pair, view}, rgb.size());
-      const auto out = augment::apply_view(params, config.augment, rgb, record.depth[view]);
+      thread_local augment::View out;  // reused: no allocation per view
+      augment::apply_view_into(params, config.augment, rgb, record.depth[view], out);
       augment::normalize_rgb(out.rgb, batch.views[view].rgb.data() + slot * 3 * plane);
       augment::normalize_depth(out.depth, batch.views[view].depth.data() + slot * plane);
     } catch (const DataError& error) {
@@ -134,6 +135,8 @@ AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::
     view.rgb.resize(count * 3 * side * side);
     view.depth.resize(count * side * side);
   }
+  // OpenCV's own threading is left alone (no process-wide cv::setNumThreads): on 224 px views its
+  // calls run as one stripe on the calling worker, measured no faster with setNumThreads(0).
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t slot = range.begin(); slot != range.end(); ++slot) {
       const PairRecord record = source.read(batch.pairs[slot]);

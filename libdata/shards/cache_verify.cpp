@@ -23,6 +23,15 @@ void check_attributes(const PairShardFile& f, const Manifest& m, const ShardEntr
   expect("mode", h5::string_attribute(file, "mode") == p.mode);
   expect("registration", h5::string_attribute(file, "registration") == p.registration);
   expect("first_plan_pair", h5::int_attribute(file, "first_plan_pair") == entry.first_plan_pair);
+  expect("views", h5::int_attribute(file, "views") == p.views);
+  if (p.views > 0) {
+    const auto s = static_cast<hsize_t>(h5::int_attribute(file, "view_size"));
+    const auto n = static_cast<hsize_t>(entry.pairs), v = static_cast<hsize_t>(p.views);
+    expect("view_rgb shape", h5::exists(file, "view_rgb") && h5::dims(h5::open_dataset(file, "view_rgb")) ==
+                                                                 std::vector<hsize_t>{n, v, 2, s, s, 3});
+    expect("view_depth shape", h5::exists(file, "view_depth") && h5::dims(h5::open_dataset(file, "view_depth")) ==
+                                                                     std::vector<hsize_t>{n, v, 2, s, s});
+  }
   expect("height", f.height() == p.height);
   expect("width", f.width() == p.width);
 }

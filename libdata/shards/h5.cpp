@@ -172,6 +172,12 @@ void read_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t 
           "read rows (corrupt chunk?)");
 }
 
+void write_chunk(const Handle& dataset, const std::vector<hsize_t>& offset, const void* data, std::size_t bytes) {
+  quiet();
+  checked(H5Dwrite_chunk(dataset.id(), H5P_DEFAULT, 0, offset.data(), bytes, data), dataset,
+          "write chunk (disk full?)");
+}
+
 Handle fixed_string_type(std::size_t length) {
   quiet();
   Handle type{checked(H5Tcopy(H5T_C_S1), "string type", "copy"), H5Tclose, "string type"};

@@ -63,6 +63,10 @@ void set_rows(const Handle& dataset, hsize_t rows);
 void write_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t count, const void* data);
 void read_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t count, void* data);
 
+// Stores one already-filtered chunk at element offset `offset` (all filters applied, as the
+// dataset's pipeline would). The caller filters; HDF5 only copies the bytes into the file.
+void write_chunk(const Handle& dataset, const std::vector<hsize_t>& offset, const void* data, std::size_t bytes);
+
 // A fixed-length, NUL-padded ASCII string type of `length` bytes.
 Handle fixed_string_type(std::size_t length);
 

@@ -14,34 +14,13 @@ namespace timclr::shards {
 struct ShardWriter::State {
   std::filesystem::path target, partial;
   ShardLayout layout;
-  h5::Handle file, rgb, depth;
+  h5::Handle file, rgb, depth, view_rgb, view_depth;
   std::vector<std::string> samples;
   std::vector<std::int32_t> t1, t2, setup, camera, performer, replication, action;
   bool finished = false;
 };
 
 namespace {
-
-void check_frame(const cv::Mat& m, int type, const ShardLayout& layout, const PairMeta& meta, int which,
-                 const char* name) {
-  if (m.type() != type || m.rows != layout.height || m.cols != layout.width)
-    fail(Where::in_sample(meta.sample, which == 0 ? meta.t1 : meta.t2),
-         std::string(name) + " frame is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " of type " +
-             std::to_string(m.type()) + ", the shard expects " + std::to_string(layout.width) + "x" +
-             std::to_string(layout.height) + " of type " + std::to_string(type));
-}
-
-// Copies the two frames of a pair into one contiguous [2, H, W, C] buffer (one HDF5 row).
-template <typename T>
-std::vector<T> pack(const cv::Mat (&frames)[2]) {
-  const std::size_t frame_elems = frames[0].total() * frames[0].elemSize() / sizeof(T);
-  std::vector<T> row(2 * frame_elems);
-  for (int k = 0; k < 2; ++k) {
-    const cv::Mat dense = frames[k].isContinuous() ? frames[k] : frames[k].clone();
-    std::copy_n(dense.ptr<T>(), frame_elems, row.data() + static_cast<std::size_t>(k) * frame_elems);
-  }
-  return row;
-}
 
 void write_ints(const h5::Handle& file, const std::string& name, const std::vector<std::int32_t>& values) {
   const hsize_t n = values.size();
@@ -77,7 +56,16 @@ ShardWriter::ShardWriter(std::filesystem::path target, const ShardLayout& layout
                                    {{1, 2, h, w, 3}, true, true, layout.deflate_level});
   state_->depth = h5::create_dataset(state_->file, "depth", H5T_STD_U16LE, {0, 2, h, w},
                                      {{1, 2, h, w}, true, true, layout.deflate_level});
+  if (layout.views > 0) {
+    const auto v = static_cast<hsize_t>(layout.views), sz = static_cast<hsize_t>(layout.view_size);
+    state_->view_rgb = h5::create_dataset(state_->file, "view_rgb", H5T_STD_U8LE, {0, v, 2, sz, sz, 3},
+                                          {{1, v, 2, sz, sz, 3}, true, true, layout.deflate_level});
+    state_->view_depth = h5::create_dataset(state_->file, "view_depth", H5T_STD_U16LE, {0, v, 2, sz, sz},
+                                            {{1, v, 2, sz, sz}, true, true, layout.deflate_level});
+  }
   const h5::Handle& f = state_->file;
+  h5::set_attribute(f, "views", std::int64_t{layout.views});
+  h5::set_attribute(f, "view_size", std::int64_t{layout.view_size});
   h5::set_attribute(f, "format_version", kPairShardFormatVersion);
   h5::set_attribute(f, "delta_t", a.delta_t);
   h5::set_attribute(f, "height", std::int64_t{layout.height});
@@ -92,23 +80,31 @@ ShardWriter::~ShardWriter() {
   if (state_->finished) return;
   state_->rgb = {};
   state_->depth = {};
+  state_->view_rgb = {};
+  state_->view_depth = {};
   state_->file = {};
   std::error_code ec;
   std::filesystem::remove(state_->partial, ec);
 }
 
 void ShardWriter::append(const PairRecord& pair) {
-  if (pair.meta.sample.size() != kSampleIdLength)
-    fail(Where::in_sample(pair.meta.sample), "sample id must have 20 characters (SsssCcccPpppRrrrAaaa)");
-  for (int k = 0; k < 2; ++k) {
-    check_frame(pair.rgb[k], CV_8UC3, state_->layout, pair.meta, k, "rgb");
-    check_frame(pair.depth[k], CV_16UC1, state_->layout, pair.meta, k, "depth");
-  }
+  append(encode_pair(pair, state_->layout.height, state_->layout.width, state_->layout.deflate_level));
+}
+
+void ShardWriter::append(const EncodedPair& pair) {
   const hsize_t row = state_->samples.size();
   h5::set_rows(state_->rgb, row + 1);
   h5::set_rows(state_->depth, row + 1);
-  h5::write_rows(state_->rgb, H5T_NATIVE_UINT8, row, 1, pack<std::uint8_t>(pair.rgb).data());
-  h5::write_rows(state_->depth, H5T_NATIVE_UINT16, row, 1, pack<std::uint16_t>(pair.depth).data());
+  h5::write_chunk(state_->rgb, {row, 0, 0, 0, 0}, pair.rgb.data(), pair.rgb.size());
+  h5::write_chunk(state_->depth, {row, 0, 0, 0}, pair.depth.data(), pair.depth.size());
+  if (state_->layout.views > 0) {
+    if (pair.view_rgb.empty() || pair.view_depth.empty())
+      fail(Where::in_sample(pair.meta.sample), "the shard materialises views but the pair has none");
+    h5::set_rows(state_->view_rgb, row + 1);
+    h5::set_rows(state_->view_depth, row + 1);
+    h5::write_chunk(state_->view_rgb, {row, 0, 0, 0, 0, 0}, pair.view_rgb.data(), pair.view_rgb.size());
+    h5::write_chunk(state_->view_depth, {row, 0, 0, 0, 0}, pair.view_depth.data(), pair.view_depth.size());
+  }
   const PairMeta& m = pair.meta;
   state_->samples.push_back(m.sample);
   state_->t1.push_back(m.t1);
@@ -134,6 +130,8 @@ void ShardWriter::finish() {
   write_ints(s.file, "action", s.action);
   s.rgb.close();
   s.depth.close();
+  s.view_rgb.close();
+  s.view_depth.close();
   s.file.close();
   // Durable before visible: a renamed shard is trusted by resume after a power loss too.
   const int fd = ::open(s.partial.c_str(), O_RDONLY);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "libdata/shards/pair_chunks.hpp"
 #include "libdata/shards/pair_record.hpp"
 
 namespace timclr::shards {
@@ -22,13 +23,15 @@ struct ShardAttributes {
   std::int64_t delta_t = 50;
   std::int64_t seed = 0;
   std::string mode = "combined";
-  std::string registration;  // digest of the registration table used
+  std::string registration;          // digest of the registration table used
   std::int64_t first_plan_pair = 0;  // plan index of the first pair this shard may hold
 };
 
 struct ShardLayout {
   int height = 0, width = 0;  // every frame of the shard has this size
   int deflate_level = kDefaultDeflateLevel;
+  int views = 0;        // > 0: datasets view_rgb [N, views, 2, S, S, 3] and view_depth [N, views, 2, S, S]
+  int view_size = 224;  // S
 };
 
 class ShardWriter {
@@ -42,6 +45,9 @@ class ShardWriter {
   // Appends one pair; DataError naming the sample when a frame has the wrong size or type, or
   // the sample id is not 20 characters.
   void append(const PairRecord& pair);
+  // Appends a pair encoded by encode_pair() with this shard's size and deflate level (and, when
+  // the layout has views, its view chunks; DataError when they are missing).
+  void append(const EncodedPair& pair);
   std::size_t pairs() const;
   // Writes the metadata datasets, closes the file and renames it to the target.
   void finish();

@@ -1,5 +1,6 @@
 #include "libdata/video/av_handles.hpp"
 
+#include <cstdlib>
 #include <mutex>
 
 #include "libdata/core/error.hpp"

@@ -16,6 +16,10 @@ long PacketIndex::keyframe_at_or_before(long index) const {
   return it == keyframes.begin() ? -1 : *(it - 1);
 }
 
+void PacketIndex::drop_keyframe(long index) {
+  keyframes.erase(std::remove(keyframes.begin(), keyframes.end(), index), keyframes.end());
+}
+
 void describe_stream(const OpenedVideo& opened, const std::string& path, VideoInfo& info) {
   const AVStream* st = opened.video();
   info.path = path;

@@ -19,6 +19,7 @@ struct PacketIndex {
   std::unordered_map<int64_t, long> index_of_pts;  // inverse of `pts`
   long frame_of(int64_t timestamp) const;          // -1 when unknown
   long keyframe_at_or_before(long index) const;    // -1 when none
+  void drop_keyframe(long index);                  // no longer a seek target (e.g. found damaged)
 };
 
 // Reads every packet of the video stream of `opened` (which is left at its end). Fills the demux-only fields

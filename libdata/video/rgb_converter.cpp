@@ -41,8 +41,8 @@ void RgbConverter::rebuild(const AVFrame& frame, const Key& key) {
   set_int(sws_, "dsth", out_h);
   set_int(sws_, "dst_format", AV_PIX_FMT_RGB24);
   set_int(sws_, "sws_flags", SWS_BICUBIC);  // ffmpeg's default for every scaler in a filter graph
-  // vf_scale places 4:2:0 chroma at the MPEG-2 position (vertically centred, 128/256) unless told otherwise;
-  // without this the generic (scaling or odd-height) path interpolates chroma differently from ffmpeg.
+  // vf_scale sets the MPEG-2 chroma position (vertically centred, 128/256) for 4:2:0 input explicitly; do the same
+  // so that the result never depends on swscale's own default.
   if (frame.format == AV_PIX_FMT_YUV420P) set_int(sws_, "src_v_chr_pos", 128);
   if (sws_init_context(sws_, nullptr, nullptr) < 0) {
     sws_freeContext(sws_);

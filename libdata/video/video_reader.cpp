@@ -14,6 +14,11 @@ namespace {
 // Thrown inside the reader when a seek did not land where the timestamps promised; the reader then stops
 // trusting timestamps and decodes from the first frame instead.
 struct SeekMissed {};
+// Thrown when the keyframe a seek landed on was damaged: its concealment borrowed from frames before it, which a
+// sequential decode has and a seek does not. That keyframe is no longer used for seeking; the read is redone.
+struct SeekLandedOnDamage {};
+
+bool damaged(const AVFrame& frame) { return frame.decode_error_flags != 0 || (frame.flags & AV_FRAME_FLAG_CORRUPT); }
 
 // A decoder that keeps failing on every call is not going to recover; give up on the stream then.
 constexpr long kMaxConsecutiveErrors = 10000;
@@ -53,12 +58,14 @@ class VideoReader::Impl {
         }
         if (index < 0) break;
         if (index != target) throw SeekMissed{};
-        sink(target, converter_.convert(*frame_));
+        sink(target, convert(target));
         delivered.push_back(target);
         ++i;
       } catch (const SeekMissed&) {
         distrust_timestamps();
         restart();
+      } catch (const SeekLandedOnDamage&) {
+        seek_target_ = -1;  // no seek is landing any more: position_for() picks an earlier keyframe or the start
       }
     }
     if (i < wanted.size() && frames_since_restart_ == 0 && info_.packets > 0)
@@ -97,6 +104,14 @@ class VideoReader::Impl {
     ++stats_.restarts;
   }
 
+  const cv::Mat& convert(long index) {
+    try {
+      return converter_.convert(*frame_);
+    } catch (const std::runtime_error& e) {
+      fail(Where(path_, -1, index), e.what());
+    }
+  }
+
   void distrust_timestamps() {
     index_.verified = false;
     info_.index_verified = false;
@@ -123,6 +138,7 @@ class VideoReader::Impl {
     ++stats_.seeks;
     next_ = -1;
     seek_target_ = target;
+    seek_keyframe_ = keyframe;
     draining_ = finished_ = false;
     await_key_ = seeked_ = true;
   }
@@ -141,6 +157,11 @@ class VideoReader::Impl {
       // Counting is the truth from the first frame on; after a seek the count itself came from timestamps.
       distrust_timestamps();
       if (seeked_) throw SeekMissed{};
+    }
+    if (seeked_ && index == seek_keyframe_ && damaged(*frame_)) {
+      index_.drop_keyframe(seek_keyframe_);
+      info_.keyframes = index_.keyframes;
+      throw SeekLandedOnDamage{};
     }
     next_ = index + 1;
     return index;
@@ -199,8 +220,9 @@ class VideoReader::Impl {
   detail::FrameHandle frame_ = detail::make_frame();
   detail::RgbConverter converter_;
   Stats stats_;
-  long next_ = 0;          // index of the next frame the decoder outputs; -1 after a seek until it lands
-  long seek_target_ = -1;  // the frame the last seek aimed for: landing past it means the seek missed
+  long next_ = 0;            // index of the next frame the decoder outputs; -1 after a seek until it lands
+  long seek_target_ = -1;    // the frame the last seek aimed for: landing past it means the seek missed
+  long seek_keyframe_ = -1;  // the keyframe the last seek went to
   long frames_since_restart_ = 0;
   bool draining_ = false;   // end of input reached, the decoder is emptying its queue
   bool finished_ = false;   // the decoder has no more frames

@@ -11,6 +11,8 @@
 
 namespace timclr::video {
 
+// threads > 1 gives the same frames as threads = 1 on intact streams; on damaged ones libavcodec's frame-threaded
+// error concealment varies from run to run (ffmpeg's own output too), so threads = 1 is the reproducible choice.
 struct DecoderOptions {
   int threads = 1;  // libavcodec frame threads; the caller caps it (pipelines parallelise across videos); 0 = auto
   int width = 0;    // output size; 0,0 = native; scaled at decode time with sws_scale (SWS_BICUBIC, like ffmpeg)
@@ -50,6 +52,8 @@ class VideoReader {
   // keyframe before a wanted frame instead of decoding a gap that holds a keyframe. Returns the indices delivered
   // (fewer when the video ends early or is truncated). Throws DataError naming file and frame only when the stream
   // cannot be decoded at all. The Mat handed to `sink` is reused: clone it to keep it past the callback.
+  // A keyframe that turns out damaged when a seek lands on it is dropped from info().keyframes (its error
+  // concealment borrows from earlier frames, which only a sequential decode has) and an earlier one is used.
   std::vector<long> read_frames(const std::vector<long>& wanted,
                                 const std::function<void(long index, const cv::Mat& rgb)>& sink);
 

@@ -105,7 +105,8 @@ TEST(AnnotationsDataset, WrongTypeNamesTheKey) {
 TEST(AnnotationsDataset, BoxOutsideItsImageIsRejected) {
   an::Dataset d = small_dataset();
   d.annotations[0].x = 600;
-  EXPECT_NE(error_of(an::to_json(d)).find("annotations[0].bbox: box lies outside its 640x480 image"), std::string::npos);
+  EXPECT_NE(error_of(an::to_json(d)).find("annotations[0].bbox: box lies outside its 640x480 image"),
+            std::string::npos);
 }
 
 TEST(AnnotationsDataset, UnknownSupercategoryIsRejected) {

@@ -275,5 +275,6 @@ TEST(AnnotationsImport, DuplicateCocoImageIdsAreReported) {
   doc["images"][1]["id"] = doc["images"][0]["id"];
   timclr::write_json_atomic(f->dir / "annotations.json", doc);
   const auto r = an::import_coco(f->options());
-  EXPECT_TRUE(any_reason_contains(r.report, "annotations.json: images[1].id: duplicate image id 1")) << r.report.summary();
+  EXPECT_TRUE(any_reason_contains(r.report, "annotations.json: images[1].id: duplicate image id 1"))
+      << r.report.summary();
 }

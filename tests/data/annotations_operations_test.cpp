@@ -1,6 +1,7 @@
 // Relabel presets and maps, group-aware splits, merge, selection.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "libdata/annotations/operations.hpp"
@@ -89,8 +90,7 @@ TEST(AnnotationsRelabel, ClassWithoutAMapEntryIsAnError) {
 
 TEST(AnnotationsRelabel, NullDropsBoxesAndRenameRenames) {
   timclr::test::ScratchDir dir("ann-ops");
-  timclr::write_file_atomic(dir / "map.json",
-                            R"({"map": {"class0": "walker", "class1": null}})");
+  timclr::write_file_atomic(dir / "map.json", R"({"map": {"class0": "walker", "class1": null}})");
   const an::Dataset r = an::relabel(synthetic(2, 4), an::read_class_map(dir / "map.json"));
   ASSERT_EQ(r.categories.size(), 1u);
   EXPECT_EQ(r.categories[0].name, "walker");

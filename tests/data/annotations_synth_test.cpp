@@ -19,16 +19,26 @@ namespace {
 
 std::string opencv_writes(const an::FrameAnnotation& a) {
   cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  fs << "annotation" << "{" << "filename" << a.filename << "size" << "{" << "width" << a.width << "height" << a.height
-     << "}";
+  fs << "annotation"
+     << "{"
+     << "filename" << a.filename << "size"
+     << "{"
+     << "width" << a.width << "height" << a.height << "}";
   if (!a.objects.empty()) {
-    fs << "object" << "[";
+    fs << "object"
+       << "[";
     for (const auto& o : a.objects) {
-      fs << "{" << "name" << o.name << "bndbox" << "{" << "xmin" << static_cast<int>(o.xmin) << "ymin"
-         << static_cast<int>(o.ymin) << "xmax" << static_cast<int>(o.xmax) << "ymax" << static_cast<int>(o.ymax);
-      if (o.depth_m) fs << "depth" << *o.depth_m;
-      else fs << "depth" << -1;
-      fs << "}" << "}";
+      fs << "{"
+         << "name" << o.name << "bndbox"
+         << "{"
+         << "xmin" << static_cast<int>(o.xmin) << "ymin" << static_cast<int>(o.ymin) << "xmax"
+         << static_cast<int>(o.xmax) << "ymax" << static_cast<int>(o.ymax);
+      if (o.depth_m)
+        fs << "depth" << *o.depth_m;
+      else
+        fs << "depth" << -1;
+      fs << "}"
+         << "}";
     }
     fs << "]";
   }
@@ -130,6 +140,8 @@ TEST(AnnotationsSynth, SameSeedSameFiles) {
   an::synth_voc(o);
   o.out = b.path();
   an::synth_voc(o);
-  EXPECT_EQ(timclr::file_digest(a / "JPEGImages/usar_s0_0000.png"), timclr::file_digest(b / "JPEGImages/usar_s0_0000.png"));
-  EXPECT_EQ(timclr::read_file(a / "Annotations/usar_s2_0001.xml"), timclr::read_file(b / "Annotations/usar_s2_0001.xml"));
+  EXPECT_EQ(timclr::file_digest(a / "JPEGImages/usar_s0_0000.png"),
+            timclr::file_digest(b / "JPEGImages/usar_s0_0000.png"));
+  EXPECT_EQ(timclr::read_file(a / "Annotations/usar_s2_0001.xml"),
+            timclr::read_file(b / "Annotations/usar_s2_0001.xml"));
 }

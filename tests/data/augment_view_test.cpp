@@ -220,6 +220,30 @@ TEST(AugmentPhotometric, BlurSmoothsAnEdgeButKeepsAFlatImage) {
   EXPECT_LT(mid, 200);
 }
 
+TEST(AugmentPhotometric, StepsNeverWriteIntoAnotherMatSharingTheInput) {
+  cv::Mat rgb(16, 16, CV_8UC3);
+  cv::randu(rgb, 0, 256);
+  const cv::Mat alias = rgb, before = rgb.clone();  // alias shares rgb's buffer
+  adjust_saturation(rgb, 1.2);
+  cv::Mat next(16, 16, CV_8UC3);
+  cv::randu(next, 0, 256);
+  gaussian_blur(next, 1.5);  // would reuse the buffer `alias` still holds, were it kept as scratch
+  adjust_saturation(next, 0.5);
+  EXPECT_TRUE(same_bytes(alias, before));
+}
+
+TEST(AugmentView, ReusedOutputGivesTheSameBytesAsAFreshOne) {
+  const PlantedFrame frame;
+  View reused;
+  for (std::uint64_t pair = 0; pair < 20; ++pair) {
+    const auto params = draw_view_params(AugmentConfig{}, {3, 0, pair, pair % 2}, frame.rgb.size());
+    apply_view_into(params, AugmentConfig{}, frame.rgb, frame.depth, reused);
+    const View fresh = apply_view(params, AugmentConfig{}, frame.rgb, frame.depth);
+    EXPECT_TRUE(same_bytes(reused.rgb, fresh.rgb)) << pair;
+    EXPECT_TRUE(same_bytes(reused.depth, fresh.depth)) << pair;
+  }
+}
+
 TEST(AugmentNormalize, RgbIsChwWithImagenetStatistics) {
   cv::Mat rgb(1, 2, CV_8UC3);
   rgb.at<cv::Vec3b>(0, 0) = {0, 255, 128};

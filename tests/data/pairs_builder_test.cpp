@@ -4,10 +4,12 @@
 
 #include <fstream>
 
+#include "libdata/augment/view_transform.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
 #include "libdata/pipeline/pair_cache_merge.hpp"
+#include "libdata/shards/h5.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "support/test_support.hpp"
 
@@ -260,4 +262,28 @@ TEST(PairCacheMerge, DifferentParametersAreRefused) {
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("seed"), std::string::npos) << e.what();
   }
+}
+
+TEST(PairCacheBuilder, MaterialisedViewsAreTheAugmentOfTheStoredPair) {
+  test::ScratchDir dir("build");
+  auto o = options(dir / "c");
+  o.height = 64;
+  o.width = 96;
+  o.views = 2;
+  o.shard_pairs = 100;
+  build_pair_cache(entries(2), o, synthetic_frames);
+  EXPECT_EQ(verify_problem(dir / "c"), "");
+  shards::ShardReader reader(dir / "c");
+  const auto pair = reader.read(1);
+  const auto config = augment::AugmentConfig::for_mode("combined");
+  const augment::StreamKey key{o.plan.seed, 1, 1, 1};  // view pair 1, view 1 (frame t2), plan pair 1
+  const auto want = augment::apply_view(augment::draw_view_params(config, key, pair.rgb[1].size()), config, pair.rgb[1],
+                                        pair.depth[1]);
+  const auto file = shards::h5::open_file(dir / "c" / "shard-00000.h5");
+  const auto views = shards::h5::open_dataset(file, "view_rgb");
+  ASSERT_EQ(shards::h5::dims(views), (std::vector<hsize_t>{6, 2, 2, 224, 224, 3}));
+  std::vector<std::uint8_t> row(2 * 2 * 224 * 224 * 3);
+  shards::h5::read_rows(views, H5T_NATIVE_UINT8, 1, 1, row.data());
+  const cv::Mat got(224, 224, CV_8UC3, row.data() + 3 * 224 * 224 * 3);  // [v = 1][k = 1]
+  EXPECT_EQ(cv::norm(got, want.rgb, cv::NORM_INF), 0);
 }

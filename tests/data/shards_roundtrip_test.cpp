@@ -1,7 +1,9 @@
 // HDF5 pair shards: writer → reader round trip, byte-identical rewrites, verify catches damage.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <fstream>
+#include <thread>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
@@ -191,4 +193,21 @@ TEST(Manifest, DifferingParameterIsNamed) {
   b.worker = 2;
   EXPECT_EQ(differing_parameter(a, b), "worker");
   EXPECT_EQ(differing_parameter(a, b, true), "");
+}
+
+TEST(ShardReader, ConcurrentReadsReturnTheRightPairs) {
+  test::ScratchDir dir("cache");
+  write_cache(dir.path(), 8);
+  const ShardReader reader(dir.path());
+  std::vector<std::thread> threads;
+  std::atomic<int> wrong{0};
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < 16; ++k) {
+        const int i = (t * 5 + k) % 8;
+        if (!same(reader.read(static_cast<std::size_t>(i)).depth[1], make_pair(i).depth[1])) ++wrong;
+      }
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(wrong.load(), 0);
 }

@@ -56,13 +56,13 @@ ScratchDir* VideoFixtures::dir_ = nullptr;
 
 // Frames `indices` as ffmpeg decodes, selects (and optionally scales) them, one string of RGB24 bytes each.
 std::vector<std::string> ffmpeg_frames(const std::string& video, const std::vector<long>& indices, int width,
-                                       int height, const std::string& scratch) {
+                                       int height, const std::string& scratch, const std::string& input_options = "") {
   std::string select;
   for (long n : indices) select += (select.empty() ? "" : "+") + ("eq(n\\," + std::to_string(n) + ")");
   std::string filter = "select='" + select + "'";
   if (width > 0) filter += ",scale=" + std::to_string(width) + ":" + std::to_string(height);
   const std::string raw = scratch + "/reference.rgb";
-  const auto r = run_command("ffmpeg -v error -y -i " + video + " -vf \"" + filter +
+  const auto r = run_command("ffmpeg -v error -y " + input_options + " -i " + video + " -vf \"" + filter +
                              "\" -vsync 0 -pix_fmt rgb24 -f rawvideo " + raw);
   EXPECT_EQ(r.status, 0) << r.output;
   std::ifstream in(raw, std::ios::binary);
@@ -98,12 +98,12 @@ std::vector<long> probe_indices(long frames) {
 
 // Compares read_frames (one sequential pass) and read_frame (random access, in reverse order) against ffmpeg.
 void expect_matches_ffmpeg(const std::string& video, DecoderOptions options, const std::string& scratch,
-                           bool clean_timestamps = true) {
+                           bool clean_timestamps = true, const std::string& reference_input_options = "") {
   VideoReader frames_counter(video, options);
   const long count = frames_counter.count_frames();
   ASSERT_GT(count, 2) << video;
   const auto indices = probe_indices(count);
-  const auto reference = ffmpeg_frames(video, indices, options.width, options.height, scratch);
+  const auto reference = ffmpeg_frames(video, indices, options.width, options.height, scratch, reference_input_options);
   ASSERT_EQ(reference.size(), indices.size()) << video;
 
   VideoReader sequential(video, options);
@@ -170,8 +170,10 @@ TEST_F(VideoFixtures, UpscaledOddSizeMatchesFfmpegScaleFilterByteForByte) {
   expect_matches_ffmpeg(video("mpeg4_b_odd.mkv"), large, dir_->path().string());
 }
 
-TEST_F(VideoFixtures, DamagedPayloadIsConcealedExactlyLikeFfmpeg) {
-  expect_matches_ffmpeg(video("damaged.avi"), {}, dir_->path().string());
+// Error concealment of a damaged stream is deterministic only without frame threads (ffmpeg's own default-threads
+// output of this file varies from run to run), so the reference decodes with -threads 1 like the reader does.
+TEST_F(VideoFixtures, DamagedPayloadIsConcealedExactlyLikeSingleThreadedFfmpeg) {
+  expect_matches_ffmpeg(video("damaged.avi"), {}, dir_->path().string(), true, "-threads 1");
 }
 
 TEST(VideoReader, BrokenTimestampsMegamindBugyMatchesFfmpegByteForByte) {

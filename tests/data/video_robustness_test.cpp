@@ -154,3 +154,26 @@ TEST(VideoRobustness, SizeWithOnlyOneDimensionIsADataError) {
   options.width = 64;
   EXPECT_NE(message_of([&] { VideoReader reader(video, options); }).find(video), std::string::npos);
 }
+
+TEST(VideoRobustness, WantedIndicesOutOfOrderAreRejected) {
+  ScratchDir dir("video-order");
+  const std::string video = make_video(dir, "v.avi", "testsrc2=size=160x120:rate=30 -frames:v 5 -c:v mpeg4");
+  VideoReader reader(video);
+  const auto ignore = [](long, const cv::Mat&) {};
+  EXPECT_THROW(reader.read_frames({3, 1}, ignore), std::invalid_argument);
+  EXPECT_THROW(reader.read_frames({2, 2}, ignore), std::invalid_argument);
+  EXPECT_THROW(reader.read_frames({-1}, ignore), std::invalid_argument);
+}
+
+TEST(VideoRobustness, ReadFramesAgainRewindsToEarlierFrames) {
+  ScratchDir dir("video-rewind");
+  const std::string video = make_video(dir, "v.mkv", "testsrc2=size=160x120:rate=30 -frames:v 60 -c:v libx264 -g 10");
+  VideoReader reader(video);
+  std::vector<cv::Mat> first, second;
+  reader.read_frames({5, 40}, [&](long, const cv::Mat& rgb) { first.push_back(rgb.clone()); });
+  reader.read_frames({5, 40}, [&](long, const cv::Mat& rgb) { second.push_back(rgb.clone()); });
+  ASSERT_EQ(first.size(), 2u);
+  ASSERT_EQ(second.size(), 2u);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(cv::norm(first[i], second[i], cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(first[0], first[1], cv::NORM_INF), 0.0);  // distinct frames, so the check above can fail
+}

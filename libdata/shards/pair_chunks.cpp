@@ -1,0 +1,66 @@
+#include "libdata/shards/pair_chunks.hpp"
+
+#include <zlib.h>
+
+#include "libdata/core/error.hpp"
+
+namespace timclr::shards {
+namespace {
+
+void check_frame(const cv::Mat& m, int type, int height, int width, const PairMeta& meta, int which, const char* name) {
+  if (m.type() != type || m.rows != height || m.cols != width)
+    fail(Where::in_sample(meta.sample, which == 0 ? meta.t1 : meta.t2),
+         std::string(name) + " frame is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " of type " +
+             std::to_string(m.type()) + ", the shard expects " + std::to_string(width) + "x" + std::to_string(height) +
+             " of type " + std::to_string(type));
+}
+
+// The frames as one chunk row [F, H, W, C], byte-shuffled like HDF5's shuffle filter: byte j
+// of every element first for j = 0 .. element size - 1 (a no-op for 1-byte elements).
+std::vector<std::uint8_t> shuffled_row(const std::vector<cv::Mat>& frames) {
+  const std::size_t element = frames[0].elemSize1();
+  const std::size_t frame_bytes = frames[0].total() * frames[0].elemSize();
+  std::vector<std::uint8_t> row(frames.size() * frame_bytes);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const cv::Mat dense = frames[k].isContinuous() ? frames[k] : frames[k].clone();
+    std::copy_n(dense.data, frame_bytes, row.data() + k * frame_bytes);
+  }
+  if (element == 1) return row;
+  std::vector<std::uint8_t> out(row.size());
+  const std::size_t n = row.size() / element;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < element; ++j) out[j * n + i] = row[i * element + j];
+  return out;
+}
+
+std::vector<std::uint8_t> deflate(const std::vector<std::uint8_t>& in, int level) {
+  if (level <= 0) return in;
+  uLongf size = compressBound(static_cast<uLong>(in.size()));
+  std::vector<std::uint8_t> out(size);
+  if (compress2(out.data(), &size, in.data(), static_cast<uLong>(in.size()), level) != Z_OK)
+    fail("zlib compression failed (out of memory?)");
+  out.resize(size);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_chunk(const std::vector<cv::Mat>& frames, int deflate_level) {
+  return deflate(shuffled_row(frames), deflate_level);
+}
+
+EncodedPair encode_pair(const PairRecord& pair, int height, int width, int deflate_level) {
+  if (pair.meta.sample.size() != 20)
+    fail(Where::in_sample(pair.meta.sample), "sample id must have 20 characters (SsssCcccPpppRrrrAaaa)");
+  for (int k = 0; k < 2; ++k) {
+    check_frame(pair.rgb[k], CV_8UC3, height, width, pair.meta, k, "rgb");
+    check_frame(pair.depth[k], CV_16UC1, height, width, pair.meta, k, "depth");
+  }
+  EncodedPair out;
+  out.rgb = encode_chunk({pair.rgb[0], pair.rgb[1]}, deflate_level);
+  out.depth = encode_chunk({pair.depth[0], pair.depth[1]}, deflate_level);
+  out.meta = pair.meta;
+  return out;
+}
+
+}  // namespace timclr::shards

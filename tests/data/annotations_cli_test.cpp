@@ -1,0 +1,82 @@
+// The `timclr synth <detection format>` and `timclr labels ...` verbs end to end.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "libdata/core/files.hpp"
+#include "support/test_support.hpp"
+
+using timclr::test::run_timclr;
+using timclr::test::ScratchDir;
+
+namespace {
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+}  // namespace
+
+TEST(AnnotationsCli, ImportPrintsTheSummaryAndWritesTheDataset) {
+  ScratchDir dir("ann-cli");
+  ASSERT_EQ(run_timclr("synth iod --out " + q(dir / "iod") + " --images 6").status, 0);
+  const auto r = run_timclr("labels import --format iod --root " + q(dir / "iod") + " --out " + q(dir / "d.json"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("imported 6 images"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rescaled to 960x540"), std::string::npos) << r.output;
+  EXPECT_EQ(timclr::read_json(dir / "d.json")["images"].size(), 6u);
+}
+
+TEST(AnnotationsCli, ImportOfAnEmptyTreeFailsAndWritesNothing) {
+  ScratchDir dir("ann-cli");
+  std::filesystem::create_directories(dir / "empty/Annotations_RGB");
+  const auto r = run_timclr("labels import --format ma --root " + q(dir / "empty") + " --out " + q(dir / "d.json"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "d.json"));
+}
+
+TEST(AnnotationsCli, UnknownFormatIsAClearError) {
+  ScratchDir dir("ann-cli");
+  const auto r = run_timclr("labels import --format kitti --root " + q(dir.path()) + " --out " + q(dir / "d.json"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("unknown dataset format 'kitti' (known: ma, iod, voc, yolo, coco)"), std::string::npos)
+      << r.output;
+}
+
+TEST(AnnotationsCli, RelabelSplitExportAndDrawChain) {
+  ScratchDir dir("ann-cli");
+  ASSERT_EQ(run_timclr("synth ma --out " + q(dir / "ma") + " --images 14 --seed 4").status, 0);
+  ASSERT_EQ(run_timclr("labels import --format ma --root " + q(dir / "ma") + " --out " + q(dir / "a.json")).status, 0);
+  auto r = run_timclr("labels relabel " + q(dir / "a.json") + " --preset ma-person --out " + q(dir / "b.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_timclr("labels split " + q(dir / "b.json") + " --ratios train=0.65,test=0.35 --seed 1 --out " +
+                 q(dir / "c.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("train: "), std::string::npos) << r.output;
+  r = run_timclr("labels stats " + q(dir / "c.json"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("TS2: 8 images"), std::string::npos) << r.output;
+  r = run_timclr("labels export " + q(dir / "c.json") + " --format coco --testset TS1 --out " + q(dir / "coco"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(timclr::read_json(dir / "coco/annotations.json")["images"].size(), 2u);
+  r = run_timclr("labels export " + q(dir / "c.json") + " --format yolo --split train --out " + q(dir / "yolo"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "yolo/classes.txt"));
+  r = run_timclr("labels draw " + q(dir / "c.json") + " --images 4 --out " + q(dir / "sheet.png"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_GT(std::filesystem::file_size(dir / "sheet.png"), 1000u);
+}
+
+TEST(AnnotationsCli, MergeJoinsTwoSources) {
+  ScratchDir dir("ann-cli");
+  ASSERT_EQ(run_timclr("synth voc --out " + q(dir / "voc") + " --images 3").status, 0);
+  ASSERT_EQ(run_timclr("synth coco --out " + q(dir / "coco") + " --images 4").status, 0);
+  ASSERT_EQ(run_timclr("labels import --format voc --root " + q(dir / "voc") + " --out " + q(dir / "v.json")).status,
+            0);
+  ASSERT_EQ(run_timclr("labels import --format coco --root " + q(dir / "coco") + " --out " + q(dir / "c.json")).status,
+            0);
+  const auto r =
+      run_timclr("labels merge " + q(dir / "v.json") + " " + q(dir / "c.json") + " --out " + q(dir / "m.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto m = timclr::read_json(dir / "m.json");
+  EXPECT_EQ(m["images"].size(), 7u);
+  EXPECT_EQ(m["categories"].size(), 6u);
+}
