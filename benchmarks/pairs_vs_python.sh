@@ -28,7 +28,9 @@ for threads in 1 2; do
     --out "$work/cache$threads" --pairs-per-video 4 --delta-t 50 --size 256 --threads "$threads" 2>&1 | grep -v '^ntu index'
   wall=$(grep 'Elapsed (wall' "$work/time$threads" | awk '{print $NF}')
   rss=$(grep 'Maximum resident' "$work/time$threads" | awk '{print $NF}')
-  echo "threads $threads: wall $wall, peak RSS $((rss / 1024)) MiB"
+  cpu=$(grep 'Percent of CPU' "$work/time$threads" | awk '{print $NF}')
+  # CPU share shows whether other load kept the threads from running (2 threads should get ~200%).
+  echo "threads $threads: wall $wall, CPU $cpu, peak RSS $((rss / 1024)) MiB"
 done
 cmp_digests=$(python3 -c 'import json,sys; a,b=(json.load(open(p))["shards"] for p in sys.argv[1:]); print(all(x["xxh128"]==y["xxh128"] for x,y in zip(a,b)))' \
   "$work/cache1/manifest.json" "$work/cache2/manifest.json")

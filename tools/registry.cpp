@@ -11,7 +11,7 @@ int video_probe(int, char**);
 int video_frame(int, char**);
 int shards_preview(int, char**);
 int pairs_build(int, char**), pairs_merge(int, char**), pairs_dump(int, char**), shards_verify(int, char**), shards_inspect(int, char**);
-int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth_yolo(int, char**), synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**), labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**);
+int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth_yolo(int, char**), synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**), labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**), labels_shards(int, char**);
 #ifdef TIMCLR_HAS_LEARN
 int learn_info(int, char**);
 #endif
@@ -54,6 +54,7 @@ const std::vector<Command>& commands() {
       {"labels", "stats", "images, boxes per class, box sizes, per split and test set", labels_stats},
       {"labels", "export", "write COCO JSON or YOLO txt (optionally one split / test set)", labels_export},
       {"labels", "draw", "contact sheet: boxes on RGB and colour-mapped depth", labels_draw},
+      {"labels", "shards", "letterboxed RGB + depth + boxes of one split as HDF5 detection shards", labels_shards},
 #ifdef TIMCLR_HAS_LEARN
       {"learn", "info", "libtorch version, threads and devices", learn_info},
 #endif

@@ -56,113 +56,149 @@ void read_categories(const json& doc, const std::string& shown, Dataset& d) {
   }
 }
 
-}  // namespace
+// One COCO file being read: images first, then annotations, then the checked images with
+// their boxes. A damaged entry skips its image; the rest goes on.
+class CocoReader {
+ public:
+  CocoReader(const ImportOptions& o, ImportResult& r)
+      : o_(o),
+        r_(r),
+        shown_(import_detail::relative_to_root(o, annotation_file(o))),
+        rgb_dir_(import_detail::folder(o, o.rgb_dir, "images")),
+        depth_dir_(import_detail::folder(o, o.depth_dir, "depth")),
+        lists_(import_detail::read_lists(o.root / "ImageSets", import_detail::testset_tag)) {}
 
-ImportResult import_coco(const ImportOptions& o) {
-  using namespace import_detail;
-  ImportResult r;
-  r.dataset.name = "coco";
-  r.dataset.root = o.root;
-  const fs::path file = annotation_file(o);
-  const std::string shown = relative_to_root(o, file);
-  const fs::path rgb_dir = folder(o, o.rgb_dir, "images"), depth_dir = folder(o, o.depth_dir, "depth");
-  const auto lists = read_lists(o.root / "ImageSets", testset_tag);
-  std::vector<Image> images;
-  std::map<long, std::size_t> index_of;  // COCO image id → position in `images`
-  std::map<long, std::vector<Annotation>> boxes;
-  std::map<long, std::string> broken;  // COCO image id → first error
-  for_each_file({file}, o, r.report, [&](const fs::path& path, const std::string&) {
-    const json doc = read_json(path);
-    read_categories(doc, shown, r.dataset);
-    const json& imgs = array_of(doc, "images", shown);
-    const json& anns = array_of(doc, "annotations", shown);
-    for (std::size_t k = 0; k < imgs.size(); ++k) {
+  void read(const json& doc) {
+    read_categories(doc, shown_, r_.dataset);
+    const json& images = array_of(doc, "images", shown_);
+    const json& annotations = array_of(doc, "annotations", shown_);
+    for (std::size_t k = 0; k < images.size(); ++k) {
       const std::string p = "images[" + std::to_string(k) + "]";
       try {
-        const long id = integer(imgs[k], "id", shown, p);
-        if (index_of.count(id)) fail({shown}, p + ".id: duplicate image id " + std::to_string(id));
-        Image im;
-        const std::string name = text(imgs[k], "file_name", shown, p);
-        im.rgb = image_path(o, rgb_dir, name, {shown});
-        const std::string depth = imgs[k].value("depth_file", fs::path(name).replace_extension(".png").string());
-        im.depth = image_path(o, depth_dir, depth, {shown});
-        im.width = static_cast<int>(integer(imgs[k], "width", shown, p));
-        im.height = static_cast<int>(integer(imgs[k], "height", shown, p));
-        if (im.width <= 0 || im.height <= 0) fail({shown}, p + ": width and height must be > 0");
-        const std::string stem = fs::path(name).stem().string();
-        im.group = imgs[k].contains("sequence") ? text(imgs[k], "sequence", shown, p) : group_of_stem(stem);
-        if (auto it = imgs[k].find("tags"); it != imgs[k].end() && it->is_array())
-          for (const auto& t : *it)
-            if (t.is_string()) im.tags.push_back(t.get<std::string>());
-        if (auto l = lists.find(stem); l != lists.end())
-          for (const auto& t : l->second)
-            if (!im.has_tag(t)) im.tags.push_back(t);
-        index_of[id] = images.size();
-        images.push_back(std::move(im));
+        read_image(images[k], p);
       } catch (const DataError& e) {
-        r.report.skipped.push_back({shown, e.what()});
+        r_.report.skipped.push_back({shown_, e.what()});
       } catch (const json::exception& e) {  // a value of the wrong type
-        r.report.skipped.push_back({shown, shown + ": " + p + ": " + e.what()});
+        r_.report.skipped.push_back({shown_, shown_ + ": " + p + ": " + e.what()});
       }
     }
-    std::set<long> ann_ids;
-    for (std::size_t k = 0; k < anns.size(); ++k) {
+    for (std::size_t k = 0; k < annotations.size(); ++k) {
       const std::string p = "annotations[" + std::to_string(k) + "]";
       long image_id = -1;
       try {
-        image_id = integer(anns[k], "image_id", shown, p);
-        const long id = integer(anns[k], "id", shown, p);
-        if (id < 1) fail({shown}, p + ".id: must be >= 1 (pycocotools treats 0 as unmatched)");
-        if (!ann_ids.insert(id).second) fail({shown}, p + ".id: duplicate annotation id " + std::to_string(id));
-        auto at = index_of.find(image_id);
-        if (at == index_of.end()) fail({shown}, p + ".image_id: no image with id " + std::to_string(image_id));
-        Annotation b;
-        b.category_id = static_cast<int>(integer(anns[k], "category_id", shown, p));
-        if (!r.dataset.category(b.category_id))
-          fail({shown}, p + ".category_id: no category with id " + std::to_string(b.category_id));
-        const json& box = anns[k].contains("bbox") ? anns[k]["bbox"] : json();
-        if (!box.is_array() || box.size() != 4 ||
-            !std::all_of(box.begin(), box.end(), [](const json& v) { return v.is_number(); }))
-          fail({shown}, p + ".bbox: must be 4 numbers [x, y, w, h]");
-        b.x = box[0].get<double>(), b.y = box[1].get<double>(), b.w = box[2].get<double>(), b.h = box[3].get<double>();
-        b.iscrowd = anns[k].value("iscrowd", 0) ? 1 : 0;
-        if (auto d = anns[k].find("depth_m"); d != anns[k].end() && d->is_number() && d->get<double>() > 0)
-          b.depth_m = d->get<double>();
-        b.source_file = shown;
-        place_box(b, images[at->second], o, Where(shown + ": " + p), r.report);
-        boxes[image_id].push_back(b);
+        read_annotation(annotations[k], p, image_id);
       } catch (const std::exception& e) {  // DataError, or a json::exception for a value of the wrong type
-        const std::string why = dynamic_cast<const DataError*>(&e) ? e.what() : shown + ": " + p + ": " + e.what();
-        if (index_of.count(image_id) && !broken.count(image_id))
-          broken[image_id] = why;
-        else if (!index_of.count(image_id))
-          r.report.skipped.push_back({shown, why});
+        const std::string why = dynamic_cast<const DataError*>(&e) ? e.what() : shown_ + ": " + p + ": " + e.what();
+        if (!index_of_.count(image_id))
+          r_.report.skipped.push_back({shown_, why});
+        else if (!broken_.count(image_id))
+          broken_[image_id] = why;
       }
     }
-  });
-  for (const auto& [id, why] : broken) r.report.skipped.push_back({shown, why + " (image skipped)"});
-  for (const auto& [coco_id, at] : index_of) {
-    if (broken.count(coco_id)) continue;
-    Image im = images[at];
-    try {
-      const Size size = check_rgb(o, im.rgb, {shown});
-      check_depth(o, im.depth, {shown});
-      if (size.width && (size.width != im.width || size.height != im.height))
-        fail({shown}, "image " + im.rgb + " is " + std::to_string(size.width) + "x" + std::to_string(size.height) +
-                          ", the file says " + std::to_string(im.width) + "x" + std::to_string(im.height));
-    } catch (const DataError& e) {
-      r.report.skipped.push_back({shown, e.what()});
-      continue;
-    }
-    im.id = static_cast<int>(r.dataset.images.size()) + 1;
-    for (auto b : boxes[coco_id]) {
-      b.id = static_cast<int>(r.dataset.annotations.size()) + 1;
-      b.image_id = im.id;
-      r.dataset.annotations.push_back(b);
-    }
-    r.dataset.images.push_back(std::move(im));
   }
-  finish(r);
+
+  // Adds the images whose entries and boxes all read, after checking their files.
+  void assemble() {
+    for (const auto& [id, why] : broken_) r_.report.skipped.push_back({shown_, why + " (image skipped)"});
+    for (const auto& [coco_id, at] : index_of_) {
+      if (broken_.count(coco_id)) continue;
+      Image im = images_[at];
+      try {
+        check_files(im);
+      } catch (const DataError& e) {
+        r_.report.skipped.push_back({shown_, e.what()});
+        continue;
+      }
+      im.id = static_cast<int>(r_.dataset.images.size()) + 1;
+      for (auto b : boxes_[coco_id]) {
+        b.id = static_cast<int>(r_.dataset.annotations.size()) + 1;
+        b.image_id = im.id;
+        r_.dataset.annotations.push_back(b);
+      }
+      r_.dataset.images.push_back(std::move(im));
+    }
+  }
+
+ private:
+  void read_image(const json& j, const std::string& p) {
+    using namespace import_detail;
+    const long id = integer(j, "id", shown_, p);
+    if (index_of_.count(id)) fail({shown_}, p + ".id: duplicate image id " + std::to_string(id));
+    Image im;
+    const std::string name = text(j, "file_name", shown_, p);
+    im.rgb = image_path(o_, rgb_dir_, name, {shown_});
+    const std::string depth = j.value("depth_file", fs::path(name).replace_extension(".png").string());
+    im.depth = image_path(o_, depth_dir_, depth, {shown_});
+    im.width = static_cast<int>(integer(j, "width", shown_, p));
+    im.height = static_cast<int>(integer(j, "height", shown_, p));
+    if (im.width <= 0 || im.height <= 0) fail({shown_}, p + ": width and height must be > 0");
+    const std::string stem = fs::path(name).stem().string();
+    im.group = j.contains("sequence") ? text(j, "sequence", shown_, p) : group_of_stem(stem);
+    if (auto it = j.find("tags"); it != j.end() && it->is_array())
+      for (const auto& t : *it)
+        if (t.is_string()) im.tags.push_back(t.get<std::string>());
+    if (auto l = lists_.find(stem); l != lists_.end())
+      for (const auto& t : l->second)
+        if (!im.has_tag(t)) im.tags.push_back(t);
+    index_of_[id] = images_.size();
+    images_.push_back(std::move(im));
+  }
+
+  void read_annotation(const json& j, const std::string& p, long& image_id) {
+    image_id = integer(j, "image_id", shown_, p);
+    const long id = integer(j, "id", shown_, p);
+    if (id < 1) fail({shown_}, p + ".id: must be >= 1 (pycocotools treats 0 as unmatched)");
+    if (!annotation_ids_.insert(id).second) fail({shown_}, p + ".id: duplicate annotation id " + std::to_string(id));
+    auto at = index_of_.find(image_id);
+    if (at == index_of_.end()) fail({shown_}, p + ".image_id: no image with id " + std::to_string(image_id));
+    Annotation b;
+    b.category_id = static_cast<int>(integer(j, "category_id", shown_, p));
+    if (!r_.dataset.category(b.category_id))
+      fail({shown_}, p + ".category_id: no category with id " + std::to_string(b.category_id));
+    const json& box = j.contains("bbox") ? j["bbox"] : json();
+    if (!box.is_array() || box.size() != 4 ||
+        !std::all_of(box.begin(), box.end(), [](const json& v) { return v.is_number(); }))
+      fail({shown_}, p + ".bbox: must be 4 numbers [x, y, w, h]");
+    b.x = box[0].get<double>(), b.y = box[1].get<double>(), b.w = box[2].get<double>(), b.h = box[3].get<double>();
+    b.iscrowd = j.value("iscrowd", 0) ? 1 : 0;
+    if (auto d = j.find("depth_m"); d != j.end() && d->is_number() && d->get<double>() > 0)
+      b.depth_m = d->get<double>();
+    b.source_file = shown_;
+    import_detail::place_box(b, images_[at->second], o_, Where(shown_ + ": " + p), r_.report);
+    boxes_[image_id].push_back(b);
+  }
+
+  void check_files(const Image& im) const {
+    const import_detail::Size size = import_detail::check_rgb(o_, im.rgb, {shown_});
+    import_detail::check_depth(o_, im.depth, {shown_});
+    if (size.width && (size.width != im.width || size.height != im.height))
+      fail({shown_}, "image " + im.rgb + " is " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                         ", the file says " + std::to_string(im.width) + "x" + std::to_string(im.height));
+  }
+
+  const ImportOptions& o_;
+  ImportResult& r_;
+  std::string shown_;
+  fs::path rgb_dir_, depth_dir_;
+  std::map<std::string, std::vector<std::string>> lists_;
+  std::vector<Image> images_;
+  std::map<long, std::size_t> index_of_;  // COCO image id → position in images_
+  std::map<long, std::vector<Annotation>> boxes_;
+  std::map<long, std::string> broken_;  // COCO image id → first error
+  std::set<long> annotation_ids_;
+};
+
+}  // namespace
+
+ImportResult import_coco(const ImportOptions& o) {
+  ImportResult r;
+  r.dataset.name = "coco";
+  r.dataset.root = o.root;
+  CocoReader reader(o, r);
+  import_detail::for_each_file({annotation_file(o)}, o, r.report,
+                               [&](const fs::path& path, const std::string&) { reader.read(read_json(path)); });
+  reader.assemble();
+  import_detail::finish(r);
   return r;
 }
 

@@ -164,6 +164,34 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
   return result;
 }
 
+// Decodes runs[first..] on o.threads threads, at most 2 samples per thread in flight (memory does
+// not grow with the dataset), and hands each result to the sink in plan order.
+void run_pipeline(const std::vector<ntu::CatalogEntry>& entries, const pairs::PairPlan& slice,
+                  const std::vector<pairs::SampleRun>& runs, std::size_t first, const PairCacheOptions& o,
+                  const FrameLoader& load, ShardSink& sink) {
+  std::map<std::string, const ntu::CatalogEntry*> by_id;
+  for (const auto& e : entries) by_id[e.id.str()] = &e;
+  std::size_t next = first;
+  auto source = [&](tbb::flow_control& fc) -> std::size_t {
+    if (next == runs.size()) fc.stop();
+    return next < runs.size() ? next++ : 0;
+  };
+  using Result = std::shared_ptr<SampleResult>;
+  auto decode = [&](std::size_t k) {
+    const pairs::SampleRun& run = runs[k];
+    const auto& entry = *by_id.at(slice.pairs[run.begin].sample.str());
+    return std::make_shared<SampleResult>(load_sample(slice, run, entry, o, load));
+  };
+  auto write = [&](const Result& r) { sink.take(*r); };
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  const auto tokens = static_cast<std::size_t>(2 * arena.max_concurrency());
+  arena.execute([&] {
+    tbb::parallel_pipeline(tokens, tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order, source) &
+                                       tbb::make_filter<std::size_t, Result>(tbb::filter_mode::parallel, decode) &
+                                       tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, write));
+  });
+}
+
 }  // namespace
 
 PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
@@ -188,34 +216,12 @@ PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, 
   manifest.defects = defects;
   manifest.save(o.out);
 
-  std::map<std::string, const ntu::CatalogEntry*> by_id;
-  for (const auto& e : entries) by_id[e.id.str()] = &e;
   Progress progress("pairs build", slice.pairs.size() - resume, "pairs");
   if (!o.progress) progress.set_interactive(false);
   ShardSink sink(o, slice, manifest, resume, progress);
-  std::size_t next = 0;
-  while (next < runs.size() && runs[next].end <= resume) ++next;
-
-  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
-  const auto tokens = static_cast<std::size_t>(2 * arena.max_concurrency());
-  using Result = std::shared_ptr<SampleResult>;
-  arena.execute([&] {
-    tbb::parallel_pipeline(
-        tokens,
-        tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
-                                            [&](tbb::flow_control& fc) -> std::size_t {
-                                              if (next == runs.size()) fc.stop();
-                                              return next < runs.size() ? next++ : 0;
-                                            }) &
-            tbb::make_filter<std::size_t, Result>(tbb::filter_mode::parallel,
-                                                  [&](std::size_t k) {
-                                                    const pairs::SampleRun& run = runs[k];
-                                                    const auto& entry = *by_id.at(slice.pairs[run.begin].sample.str());
-                                                    return std::make_shared<SampleResult>(
-                                                        load_sample(slice, run, entry, o, load));
-                                                  }) &
-            tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, [&](const Result& r) { sink.take(*r); }));
-  });
+  std::size_t first = 0;
+  while (first < runs.size() && runs[first].end <= resume) ++first;
+  run_pipeline(entries, slice, runs, first, o, load, sink);
   sink.finish();
   progress.finish();
   manifest.complete = true;

@@ -166,6 +166,20 @@ TEST(PairCacheBuilder, ResumeAfterACrashGivesTheSameShards) {
   EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
 }
 
+TEST(PairCacheBuilder, RerunOfACompleteCacheDecodesNothing) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);
+  int loads = 0;
+  auto counting = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    ++loads;
+    return synthetic_frames(e, f, s);
+  };
+  const auto report = build_pair_cache(entries(4), options(dir / "c"), counting);
+  EXPECT_EQ(loads, 0);
+  EXPECT_EQ(report.written_shards, 0);
+  EXPECT_EQ(report.pairs, 12);
+}
+
 TEST(PairCacheBuilder, CorruptKeptShardIsRedone) {
   test::ScratchDir dir("build");
   build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);

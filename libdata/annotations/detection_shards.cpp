@@ -1,0 +1,208 @@
+#include "libdata/annotations/detection_shards.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unordered_map>
+
+#include "libdata/annotations/operations.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/shards/h5.hpp"
+
+namespace timclr::annotations {
+
+namespace h5 = shards::h5;
+
+Letterbox letterbox_for(cv::Size source, int size) {
+  Letterbox l;
+  l.scale = std::min(static_cast<double>(size) / source.width, static_cast<double>(size) / source.height);
+  l.pad_x = std::floor((size - std::round(source.width * l.scale)) / 2);
+  l.pad_y = std::floor((size - std::round(source.height * l.scale)) / 2);
+  return l;
+}
+
+cv::Mat letterbox_image(const cv::Mat& source, int size, int interpolation, const cv::Scalar& fill) {
+  const Letterbox l = letterbox_for(source.size(), size);
+  const cv::Size scaled(static_cast<int>(std::round(source.cols * l.scale)),
+                        static_cast<int>(std::round(source.rows * l.scale)));
+  cv::Mat resized;
+  cv::resize(source, resized, scaled, 0, 0, interpolation);
+  cv::Mat out(size, size, source.type(), fill);
+  resized.copyTo(out(cv::Rect(static_cast<int>(l.pad_x), static_cast<int>(l.pad_y), scaled.width, scaled.height)));
+  return out;
+}
+
+namespace {
+
+struct ShardBuffers {
+  std::vector<double> letterbox;
+  std::vector<std::int32_t> source, box_count, box_category;
+  std::vector<std::int64_t> box_start;
+  std::vector<float> boxes;
+};
+
+template <typename T>
+void write_table(const h5::Handle& file, const char* name, hid_t file_type, hid_t memory_type,
+                 const std::vector<T>& values, hsize_t columns) {
+  const hsize_t rows = values.size() / columns;
+  std::vector<hsize_t> dims = {rows};
+  if (columns > 1) dims.push_back(columns);
+  const h5::Handle d = h5::create_dataset(file, name, file_type, dims);
+  if (rows > 0) h5::write_rows(d, memory_type, 0, rows, values.data());
+}
+
+class ShardWriter {
+ public:
+  ShardWriter(const fs::path& target, const Dataset& d, const DetectionShardOptions& o)
+      : target_(target), partial_(partial_path(target)), size_(static_cast<hsize_t>(o.size)) {
+    file_ = h5::create_file(partial_);
+    h5::DatasetOptions image_options;
+    image_options.chunk = {1, size_, size_, 3};
+    image_options.extendable = true;
+    image_options.deflate = o.deflate;
+    rgb_ = h5::create_dataset(file_, "rgb", H5T_STD_U8LE, {0, size_, size_, 3}, image_options);
+    image_options.chunk = {1, size_, size_};
+    depth_ = h5::create_dataset(file_, "depth", H5T_STD_U16LE, {0, size_, size_}, image_options);
+    h5::set_attribute(file_, "format_version", std::int64_t{1});
+    h5::set_attribute(file_, "size", static_cast<std::int64_t>(o.size));
+    h5::set_attribute(file_, "dataset", d.name);
+    h5::set_attribute(file_, "split", o.split);
+  }
+  ~ShardWriter() {
+    if (!done_) {
+      file_ = {};
+      std::error_code ec;
+      fs::remove(partial_, ec);
+    }
+  }
+
+  void add(const cv::Mat& rgb, const cv::Mat& depth, const Letterbox& l, const Image& im,
+           const std::vector<const Annotation*>& boxes) {
+    h5::set_rows(rgb_, rows_ + 1);
+    h5::set_rows(depth_, rows_ + 1);
+    h5::write_rows(rgb_, H5T_NATIVE_UINT8, rows_, 1, rgb.data);
+    h5::write_rows(depth_, H5T_NATIVE_UINT16, rows_, 1, depth.data);
+    ++rows_;
+    b_.letterbox.insert(b_.letterbox.end(), {l.scale, l.pad_x, l.pad_y});
+    b_.source.insert(b_.source.end(), {im.id, im.width, im.height});
+    b_.box_start.push_back(static_cast<std::int64_t>(b_.box_category.size()));
+    b_.box_count.push_back(static_cast<std::int32_t>(boxes.size()));
+    for (const Annotation* a : boxes) {
+      b_.boxes.insert(b_.boxes.end(),
+                      {static_cast<float>(a->x * l.scale + l.pad_x), static_cast<float>(a->y * l.scale + l.pad_y),
+                       static_cast<float>(a->w * l.scale), static_cast<float>(a->h * l.scale)});
+      b_.box_category.push_back(a->category_id);
+    }
+  }
+  std::size_t images() const { return static_cast<std::size_t>(rows_); }
+  std::size_t boxes() const { return b_.box_category.size(); }
+
+  // Writes the tables, closes, renames into place; returns the digest of the finished file.
+  std::string finish() {
+    write_table(file_, "letterbox", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, b_.letterbox, 3);
+    write_table(file_, "source", H5T_STD_I32LE, H5T_NATIVE_INT32, b_.source, 3);
+    write_table(file_, "box_start", H5T_STD_I64LE, H5T_NATIVE_INT64, b_.box_start, 1);
+    write_table(file_, "box_count", H5T_STD_I32LE, H5T_NATIVE_INT32, b_.box_count, 1);
+    write_table(file_, "boxes", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, b_.boxes, 4);
+    write_table(file_, "box_category", H5T_STD_I32LE, H5T_NATIVE_INT32, b_.box_category, 1);
+    rgb_.close();
+    depth_.close();
+    file_.close();
+    fs::rename(partial_, target_);
+    done_ = true;
+    return file_digest(target_);
+  }
+
+ private:
+  fs::path target_, partial_;
+  hsize_t size_, rows_ = 0;
+  h5::Handle file_, rgb_, depth_;
+  ShardBuffers b_;
+  bool done_ = false;
+};
+
+// RGB (in RGB order) and depth on the RGB grid, both letterboxed; DataError naming the file.
+std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int size) {
+  const fs::path rgb_path = d.root / im.rgb;
+  cv::Mat rgb = cv::imread(rgb_path.string(), cv::IMREAD_COLOR);
+  if (rgb.empty()) fail({im.rgb}, "missing or unreadable RGB image " + rgb_path.string());
+  if (rgb.cols != im.width || rgb.rows != im.height)
+    fail({im.rgb}, "image is " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) + ", dataset.json says " +
+                       std::to_string(im.width) + "x" + std::to_string(im.height));
+  cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
+  cv::Mat depth(rgb.size(), CV_16UC1, cv::Scalar(0));
+  if (!im.depth.empty()) {
+    depth = cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
+    if (depth.empty()) fail({im.depth}, "missing or unreadable depth image");
+    if (depth.type() != CV_16UC1) fail({im.depth}, "depth image is not 16-bit single-channel");
+    // Nearest-neighbour: interpolated depth would invent distances at object edges.
+    if (depth.size() != rgb.size()) cv::resize(depth, depth, rgb.size(), 0, 0, cv::INTER_NEAREST);
+  }
+  return {letterbox_image(rgb, size, cv::INTER_LINEAR, cv::Scalar::all(114)),
+          letterbox_image(depth, size, cv::INTER_NEAREST, cv::Scalar(0))};
+}
+
+}  // namespace
+
+DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path& out, const DetectionShardOptions& o) {
+  if (o.size < 32) fail("shards: --size must be at least 32");
+  if (o.images_per_shard < 1) fail("shards: images per shard must be at least 1");
+  const Dataset d = o.split.empty() ? all : select(all, o.split, "");
+  std::unordered_map<int, std::vector<const Annotation*>> boxes;
+  for (const auto& a : d.annotations) boxes[a.image_id].push_back(&a);
+  fs::create_directories(out);
+  DetectionShardSummary summary;
+  nlohmann::json shards = nlohmann::json::array();
+  std::unique_ptr<ShardWriter> writer;
+  std::string name;
+  auto close_shard = [&] {
+    if (!writer) return;
+    const std::size_t images = writer->images(), n = writer->boxes();
+    const std::string digest = writer->finish();
+    shards.push_back({{"file", name}, {"images", images}, {"boxes", n}, {"digest", digest}});
+    summary.images += images;
+    summary.boxes += n;
+    writer.reset();
+  };
+  for (const auto& im : d.images) {
+    std::pair<cv::Mat, cv::Mat> pair;
+    try {
+      pair = load_pair(d, im, o.size);
+    } catch (const DataError& e) {
+      summary.skipped.push_back({im.rgb, e.what()});
+      continue;
+    }
+    if (!writer) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "det-%05zu.h5", static_cast<std::size_t>(shards.size()));
+      name = buf;
+      writer = std::make_unique<ShardWriter>(out / name, d, o);
+    }
+    writer->add(pair.first, pair.second, letterbox_for({im.width, im.height}, o.size), im, boxes[im.id]);
+    if (writer->images() == static_cast<std::size_t>(o.images_per_shard)) close_shard();
+  }
+  close_shard();
+  summary.shards = shards.size();
+  if (summary.images == 0)
+    fail("shards: no image could be written (" + std::to_string(summary.skipped.size()) + " skipped)");
+  nlohmann::json categories = nlohmann::json::array();
+  for (const auto& c : d.categories) categories.push_back({{"id", c.id}, {"name", c.name}});
+  nlohmann::json skipped = nlohmann::json::array();
+  for (const auto& s : summary.skipped) skipped.push_back({{"image", s.file}, {"reason", s.reason}});
+  write_json_atomic(out / "manifest.json", {{"format_version", 1},
+                                            {"kind", "detection-shards"},
+                                            {"dataset", d.name},
+                                            {"split", o.split},
+                                            {"size", o.size},
+                                            {"categories", categories},
+                                            {"images", summary.images},
+                                            {"boxes", summary.boxes},
+                                            {"shards", shards},
+                                            {"skipped", skipped}});
+  return summary;
+}
+
+}  // namespace timclr::annotations

@@ -1,0 +1,50 @@
+#pragma once
+// Detection shards: one split of a dataset letterboxed to a square and stored in HDF5 for the
+// detector's loader. Layout of each det-NNNNN.h5 (h5py reads it unaided):
+//   /rgb        uint8  [N, S, S, 3]  RGB order, letterboxed (bilinear), padding 114 grey
+//   /depth      uint16 [N, S, S]     millimetres on the RGB grid, same letterbox, nearest-neighbour,
+//                                    padding 0 (= no reading)
+//   /letterbox  float64 [N, 3]       scale, pad_x, pad_y: shard = source * scale + pad
+//   /source     int32  [N, 3]        image id in dataset.json, source width, source height
+//   /box_start  int64  [N], /box_count int32 [N]   each image's rows in the box tables
+//   /boxes      float32 [M, 4]       x, y, w, h in shard pixels
+//   /box_category int32 [M]          category id (dataset.json's)
+//   attributes: format_version, size, dataset, split
+// Shards are written under a temporary name and renamed when complete; <out>/manifest.json lists
+// them with image and box counts and XXH3-128 digests, and is written last.
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "libdata/annotations/dataset.hpp"
+#include "libdata/annotations/importer.hpp"
+
+namespace timclr::annotations {
+
+struct Letterbox {
+  double scale = 1;
+  double pad_x = 0, pad_y = 0;
+};
+
+// The transform that fits `source` into a `size` x `size` square, centred, aspect kept.
+Letterbox letterbox_for(cv::Size source, int size);
+// Applies it (interpolation: cv::INTER_LINEAR for RGB, cv::INTER_NEAREST for depth).
+cv::Mat letterbox_image(const cv::Mat& source, int size, int interpolation, const cv::Scalar& fill);
+
+struct DetectionShardOptions {
+  std::string split;  // images tagged split:<split>; empty = all images
+  int size = 416;
+  int images_per_shard = 512;
+  int deflate = 1;
+};
+
+struct DetectionShardSummary {
+  std::size_t shards = 0, images = 0, boxes = 0;
+  std::vector<SkippedFile> skipped;  // images that could not be read (recorded, the job goes on)
+};
+
+// Writes the shards and manifest into `out`. DataError when no image could be written.
+DetectionShardSummary write_detection_shards(const Dataset& dataset, const fs::path& out,
+                                             const DetectionShardOptions& options);
+
+}  // namespace timclr::annotations

@@ -1,0 +1,93 @@
+// Detection shards: letterbox geometry, HDF5 layout, depth kept exact, manifest digests.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+
+#include "libdata/annotations/detection_shards.hpp"
+#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/synth.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/shards/h5.hpp"
+#include "support/test_support.hpp"
+
+namespace an = timclr::annotations;
+namespace h5 = timclr::shards::h5;
+using timclr::test::ScratchDir;
+
+namespace {
+
+an::Dataset imported_ma(const ScratchDir& dir, int images) {
+  an::SynthOptions o;
+  o.out = dir / "ma";
+  o.images = images;
+  an::synth_ma(o);
+  an::ImportOptions io;
+  io.root = dir / "ma";
+  return an::import_ma(io).dataset;
+}
+
+}  // namespace
+
+TEST(AnnotationsShards, LetterboxCentresAndKeepsAspect) {
+  const an::Letterbox l = an::letterbox_for({960, 540}, 416);
+  EXPECT_DOUBLE_EQ(l.scale, 416.0 / 960);
+  EXPECT_EQ(l.pad_x, 0);
+  EXPECT_EQ(l.pad_y, std::floor((416 - 234) / 2.0));
+}
+
+TEST(AnnotationsShards, LayoutBoxesAndManifest) {
+  ScratchDir dir("ann-shards");
+  const an::Dataset d = imported_ma(dir, 5);
+  an::DetectionShardOptions o;
+  o.size = 128;
+  o.images_per_shard = 3;
+  const auto s = an::write_detection_shards(d, dir / "out", o);
+  EXPECT_EQ(s.shards, 2u);
+  EXPECT_EQ(s.images, 5u);
+  EXPECT_EQ(s.boxes, d.annotations.size());
+  const auto manifest = timclr::read_json(dir / "out/manifest.json");
+  ASSERT_EQ(manifest["shards"].size(), 2u);
+  EXPECT_EQ(manifest["shards"][0]["digest"], timclr::file_digest(dir / "out/det-00000.h5"));
+  const h5::Handle f = h5::open_file(dir / "out/det-00000.h5");
+  EXPECT_EQ(h5::dims(h5::open_dataset(f, "rgb")), (std::vector<hsize_t>{3, 128, 128, 3}));
+  EXPECT_EQ(h5::dims(h5::open_dataset(f, "depth")), (std::vector<hsize_t>{3, 128, 128}));
+  // The first box maps back to its source pixels through the stored letterbox.
+  std::vector<double> lb(9);
+  h5::read_rows(h5::open_dataset(f, "letterbox"), H5T_NATIVE_DOUBLE, 0, 3, lb.data());
+  std::vector<float> box(4);
+  h5::read_rows(h5::open_dataset(f, "boxes"), H5T_NATIVE_FLOAT, 0, 1, box.data());
+  const auto& a = d.annotations[0];
+  EXPECT_NEAR((box[0] - lb[1]) / lb[0], a.x, 1e-3);
+  EXPECT_NEAR((box[1] - lb[2]) / lb[0], a.y, 1e-3);
+  EXPECT_NEAR(box[3] / lb[0], a.h, 1e-3);
+}
+
+TEST(AnnotationsShards, DepthIsResampledNearestNeighbour) {
+  ScratchDir dir("ann-shards");
+  const an::Dataset d = imported_ma(dir, 1);
+  an::DetectionShardOptions o;
+  o.size = 96;
+  an::write_detection_shards(d, dir / "out", o);
+  const h5::Handle f = h5::open_file(dir / "out/det-00000.h5");
+  std::vector<std::uint16_t> depth(96 * 96);
+  h5::read_rows(h5::open_dataset(f, "depth"), H5T_NATIVE_UINT16, 0, 1, depth.data());
+  const cv::Mat source = cv::imread((d.root / d.images[0].depth).string(), cv::IMREAD_UNCHANGED);
+  std::set<std::uint16_t> allowed(source.begin<std::uint16_t>(), source.end<std::uint16_t>());
+  allowed.insert(0);
+  for (auto v : depth) ASSERT_TRUE(allowed.count(v)) << v << " is not a source depth value";
+}
+
+TEST(AnnotationsShards, MissingImageIsSkippedAndRecorded) {
+  ScratchDir dir("ann-shards");
+  const an::Dataset d = imported_ma(dir, 3);
+  std::filesystem::remove(d.root / d.images[1].rgb);
+  an::DetectionShardOptions o;
+  o.size = 64;
+  const auto s = an::write_detection_shards(d, dir / "out", o);
+  EXPECT_EQ(s.images, 2u);
+  ASSERT_EQ(s.skipped.size(), 1u);
+  EXPECT_NE(s.skipped[0].reason.find(d.images[1].rgb), std::string::npos);
+  EXPECT_EQ(timclr::read_json(dir / "out/manifest.json")["skipped"].size(), 1u);
+}
