@@ -17,7 +17,8 @@ void print_overview(std::ostream& out) {
       << "       timclr <group> --help      verbs of a group\n"
       << "       timclr <group> <verb> --help\n"
       << "       timclr --version\n\ngroups:\n";
-  for (const auto& g : groups()) out << "  " << g.name << std::string(10 - std::strlen(g.name), ' ') << g.summary << "\n";
+  for (const auto& g : groups())
+    out << "  " << g.name << std::string(10 - std::strlen(g.name), ' ') << g.summary << "\n";
 }
 
 bool print_group(const std::string& group, std::ostream& out) {

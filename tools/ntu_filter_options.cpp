@@ -4,10 +4,10 @@ namespace timclr::cli {
 
 void add_filter_options(po::options_description& options) {
   options.add_options()("setups", po::value<std::string>(), "setups, e.g. S001-S017 or 1,3,5")(
-      "cameras", po::value<std::string>(), "cameras, e.g. C001,C003")(
-      "performers", po::value<std::string>(), "performers, e.g. P001-P040")(
-      "replications", po::value<std::string>(), "replications, e.g. R001")(
-      "actions", po::value<std::string>(), "actions, e.g. A001-A060,A102")(
+      "cameras", po::value<std::string>(), "cameras, e.g. C001,C003")("performers", po::value<std::string>(),
+                                                                      "performers, e.g. P001-P040")(
+      "replications", po::value<std::string>(), "replications, e.g. R001")("actions", po::value<std::string>(),
+                                                                           "actions, e.g. A001-A060,A102")(
       "split", po::value<std::string>()->default_value("none"), "cross-subject | cross-view | cross-setup | none")(
       "part", po::value<std::string>()->default_value("train"), "train | test (with --split)")(
       "benchmark", po::value<std::string>()->default_value("ntu120"),

@@ -29,8 +29,10 @@ int ntu_index(int argc, char** argv) {
     o.filter = filter_from(parsed.vm);
     o.missing_skeletons = missing;
     o.threads = threads;
-    if (count_by == "decode") o.count_by = ntu::CountBy::kDecode;
-    else if (count_by != "packets") fail("--count-by must be 'packets' or 'decode'");
+    if (count_by == "decode")
+      o.count_by = ntu::CountBy::kDecode;
+    else if (count_by != "packets")
+      fail("--count-by must be 'packets' or 'decode'");
     ntu::Catalog previous;
     if (!parsed.vm.count("rebuild") && std::filesystem::exists(out)) {
       try {

@@ -23,8 +23,8 @@ int ntu_register(int argc, char** argv) {
       "max-joints", po::value(&fit.max_joints_per_key)->default_value(20000), "joints per setup+camera at most")(
       "threads", po::value(&fit.threads)->default_value(0), "worker threads (0 = all cores)");
   add_filter_options(options);
-  auto parsed = parse(argc, argv, "timclr ntu register (--root DIR | --catalog catalog.json) [--out registration.json]",
-                      options);
+  auto parsed =
+      parse(argc, argv, "timclr ntu register (--root DIR | --catalog catalog.json) [--out registration.json]", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     ntu::Catalog catalog;

@@ -10,8 +10,12 @@ int ntu_register(int, char**);
 int video_probe(int, char**);
 int video_frame(int, char**);
 int shards_preview(int, char**);
-int pairs_build(int, char**), pairs_merge(int, char**), pairs_dump(int, char**), shards_verify(int, char**), shards_inspect(int, char**);
-int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth_yolo(int, char**), synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**), labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**), labels_shards(int, char**);
+int pairs_build(int, char**), pairs_merge(int, char**), pairs_dump(int, char**), shards_verify(int, char**),
+    shards_inspect(int, char**);
+int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth_yolo(int, char**),
+    synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**),
+    labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**),
+    labels_shards(int, char**);
 #ifdef TIMCLR_HAS_LEARN
 int learn_info(int, char**);
 #endif
@@ -41,14 +45,16 @@ const std::vector<Command>& commands() {
       {"pairs", "dump", "write one pair as raw arrays + JSON, as the C++ reader sees it", pairs_dump},
       {"shards", "verify", "check a pair cache: checksums, layout, counts (exit 0 only if all check)", shards_verify},
       {"shards", "inspect", "summary table of a pair cache: shards, pairs, bytes, parameters, defects", shards_inspect},
-      {"shards", "preview", "contact sheet PNG: both frames, colour-mapped depth, two augmented views per pair", shards_preview},
+      {"shards", "preview", "contact sheet PNG: both frames, colour-mapped depth, two augmented views per pair",
+       shards_preview},
       {"synth", "ma", "write a Mobility Aids (MA) fixture: OpenCV YAML, 16-bit depth, ImageSets", synth_ma},
       {"synth", "iod", "write an InOutDoor (IOD) fixture: full-HD box coordinates, seq0..3", synth_iod},
       {"synth", "voc", "write a USAR-like body-part fixture as Pascal VOC XML", synth_voc},
       {"synth", "yolo", "write a USAR-like body-part fixture as YOLO txt", synth_yolo},
       {"synth", "coco", "write a USAR-like body-part fixture as COCO JSON", synth_coco},
       {"labels", "import", "read an MA / IOD / VOC / YOLO / COCO tree into one dataset.json", labels_import},
-      {"labels", "relabel", "map classes (many-to-one, rename, drop; presets ma-person, usar-body-parts)", labels_relabel},
+      {"labels", "relabel", "map classes (many-to-one, rename, drop; presets ma-person, usar-body-parts)",
+       labels_relabel},
       {"labels", "split", "group-aware deterministic train/test split, optionally stratified", labels_split},
       {"labels", "merge", "join several datasets into one", labels_merge},
       {"labels", "stats", "images, boxes per class, box sizes, per split and test set", labels_stats},

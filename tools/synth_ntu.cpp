@@ -16,19 +16,21 @@ int synth_ntu(int argc, char** argv) {
   options.add_options()("out", po::value(&out)->required(), "output root (created)")(
       "samples", po::value(&o.samples)->default_value(6), "number of samples")(
       "frames", po::value(&o.frames)->default_value(80), "frames per sample")(
-      "size", po::value(&size)->default_value("1920x1080"), "RGB video size WxH (smaller sizes scale the full-HD frame)")(
-      "seed", po::value(&o.seed)->default_value(0), "random seed")(
+      "size", po::value(&size)->default_value("1920x1080"),
+      "RGB video size WxH (smaller sizes scale the full-HD frame)")("seed", po::value(&o.seed)->default_value(0),
+                                                                    "random seed")(
       "defects", po::value(&defects)->default_value(""),
       "comma-separated defects to plant, one sample each: missing-skeleton, empty-skeleton-frames, "
       "more-than-2-bodies, frame-count-mismatch, truncated-video, unreadable-video, missing-depth-frame; "
       "'all' plants every one")("codec", po::value(&o.codec)->default_value("mpeg4"), "libavcodec encoder")(
       "threads", po::value(&o.threads)->default_value(0), "worker threads (0 = all cores)");
-  auto parsed = parse(argc, argv, "timclr synth ntu --out DIR [--samples N] [--frames F] [--size WxH] [--seed S]",
-                      options);
+  auto parsed =
+      parse(argc, argv, "timclr synth ntu --out DIR [--samples N] [--frames F] [--size WxH] [--seed S]", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     o.out = out;
-    if (std::sscanf(size.c_str(), "%dx%d", &o.width, &o.height) != 2) fail("synth ntu: --size must be WxH, got '" + size + "'");
+    if (std::sscanf(size.c_str(), "%dx%d", &o.width, &o.height) != 2)
+      fail("synth ntu: --size must be WxH, got '" + size + "'");
     if (defects == "all") {
       o.defects = synth::planted::all();
     } else {

@@ -18,7 +18,9 @@ struct Where {
   Where() = default;
   Where(std::string file_, long line_ = -1, long frame_ = -1, std::string sample_ = {})  // NOLINT
       : file(std::move(file_)), line(line_), frame(frame_), sample(std::move(sample_)) {}
-  static Where in_sample(std::string sample_id, long frame_ = -1) { return Where({}, -1, frame_, std::move(sample_id)); }
+  static Where in_sample(std::string sample_id, long frame_ = -1) {
+    return Where({}, -1, frame_, std::move(sample_id));
+  }
 
   std::string file;
   long line = -1;

@@ -41,7 +41,8 @@ nlohmann::json Catalog::to_json() const {
                         {"skeleton_frames", e.skeleton_frames},
                         {"usable_frames", e.usable_frames},
                         {"defects", e.defects}};
-    for (const auto& st : e.stamps) s["stamps"].push_back({{"path", st.path}, {"size", st.size}, {"mtime_ns", st.mtime_ns}});
+    for (const auto& st : e.stamps)
+      s["stamps"].push_back({{"path", st.path}, {"size", st.size}, {"mtime_ns", st.mtime_ns}});
     j["samples"].push_back(std::move(s));
   }
   return j;

@@ -18,12 +18,12 @@ namespace timclr::ntu {
 namespace defect {
 inline constexpr const char* kMissingRgb = "missing-rgb";
 inline constexpr const char* kMissingDepth = "missing-depth";
-inline constexpr const char* kMissingSkeleton = "missing-skeleton";          // no .skeleton file
+inline constexpr const char* kMissingSkeleton = "missing-skeleton";               // no .skeleton file
 inline constexpr const char* kListedMissingSkeleton = "listed-missing-skeleton";  // in the official list
 inline constexpr const char* kUnreadableRgb = "unreadable-rgb";
 inline constexpr const char* kUnreadableSkeleton = "unreadable-skeleton";
 inline constexpr const char* kUnreadableDepth = "unreadable-depth";  // first frame not 16-bit 512x424
-inline constexpr const char* kDepthGap = "depth-gap";          // a numbered depth frame is absent
+inline constexpr const char* kDepthGap = "depth-gap";                // a numbered depth frame is absent
 inline constexpr const char* kFrameCountMismatch = "frame-count-mismatch";
 inline constexpr const char* kEmptySkeletonFrames = "empty-skeleton-frames";  // all-zero / NaN frames
 inline constexpr const char* kManyBodies = "more-than-2-bodies";
@@ -41,11 +41,11 @@ struct FileStamp {
 
 struct CatalogEntry {
   SampleId id;
-  std::string rgb;        // relative path of the video, empty when missing
-  std::string depth_dir;  // relative path of the depth frame directory, empty when missing
+  std::string rgb;                                // relative path of the video, empty when missing
+  std::string depth_dir;                          // relative path of the depth frame directory, empty when missing
   std::string depth_pattern = "MDepth-%08d.png";  // or "Depth-%08d.png" for the unmasked release
-  std::string skeleton;   // relative path of the .skeleton file, empty when missing
-  long rgb_frames = -1;   // counted, -1 when unknown (missing / unreadable)
+  std::string skeleton;                           // relative path of the .skeleton file, empty when missing
+  long rgb_frames = -1;                           // counted, -1 when unknown (missing / unreadable)
   long depth_frames = -1;
   long skeleton_frames = -1;
   long usable_frames = 0;  // frames [0, usable_frames) exist in RGB and depth (smallest count)
@@ -60,7 +60,7 @@ struct CatalogEntry {
 };
 
 struct Catalog {
-  std::string root;  // absolute path of the release root
+  std::string root;                   // absolute path of the release root
   std::vector<CatalogEntry> samples;  // sorted by sample id
 
   nlohmann::json to_json() const;

@@ -88,8 +88,8 @@ Benchmark parse_benchmark(std::string_view t) {
 const std::vector<int>& cross_subject_training_performers(Benchmark benchmark) {
   // NTU RGB+D (Shahroudy et al., CVPR 2016) and NTU RGB+D 120 (Liu et al., TPAMI 2019).
   static const std::vector<int> ntu60 = {1, 2, 4, 5, 8, 9, 13, 14, 15, 16, 17, 18, 19, 25, 27, 28, 31, 34, 35, 38};
-  static const std::vector<int> ntu120 = {1,  2,  4,  5,  8,  9,  13, 14, 15, 16, 17, 18, 19, 25, 27, 28, 31, 34,
-                                          35, 38, 45, 46, 47, 49, 50, 52, 53, 54, 55, 56, 57, 58, 59, 70, 74, 78,
+  static const std::vector<int> ntu120 = {1,  2,  4,  5,  8,  9,  13, 14, 15, 16, 17, 18, 19, 25, 27, 28,  31, 34,
+                                          35, 38, 45, 46, 47, 49, 50, 52, 53, 54, 55, 56, 57, 58, 59, 70,  74, 78,
                                           80, 81, 82, 83, 84, 85, 86, 89, 91, 92, 93, 94, 95, 97, 98, 100, 103};
   return benchmark == Benchmark::kNtu60 ? ntu60 : ntu120;
 }

@@ -29,7 +29,7 @@ enum class Benchmark { kNtu60, kNtu120 };
 
 // "cross-subject" | "cross-view" | "cross-setup" | "none"; DataError otherwise.
 Split parse_split(std::string_view text);
-Part parse_part(std::string_view text);          // "train" | "test"
+Part parse_part(std::string_view text);            // "train" | "test"
 Benchmark parse_benchmark(std::string_view text);  // "ntu60" | "ntu120"
 
 // The training performers of the cross-subject split (NTU60: 20 ids; NTU120: 53 ids).

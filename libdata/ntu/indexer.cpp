@@ -57,7 +57,8 @@ std::map<std::string, CatalogEntry> discover(const fs::path& root) {
     if (pos == std::string::npos || !f.is_regular_file()) continue;
     if (auto* e = entry(name.substr(0, pos))) e->rgb = std::string(kRgbDir) + "/" + name;
   }
-  for (const auto& [dir, pattern] : {std::pair{kDepthDir, "Depth-%08d.png"}, std::pair{kMaskedDepthDir, "MDepth-%08d.png"}}) {
+  for (const auto& [dir, pattern] :
+       {std::pair{kDepthDir, "Depth-%08d.png"}, std::pair{kMaskedDepthDir, "MDepth-%08d.png"}}) {
     for (const auto& f : fs::directory_iterator(root / dir, ec)) {
       if (!f.is_directory()) continue;
       if (auto* e = entry(f.path().filename().string())) {  // masked wins: it is listed second
@@ -68,7 +69,8 @@ std::map<std::string, CatalogEntry> discover(const fs::path& root) {
   }
   for (const auto& f : fs::directory_iterator(root / kSkeletonDir, ec)) {
     if (f.path().extension() != ".skeleton") continue;
-    if (auto* e = entry(f.path().stem().string())) e->skeleton = std::string(kSkeletonDir) + "/" + f.path().filename().string();
+    if (auto* e = entry(f.path().stem().string()))
+      e->skeleton = std::string(kSkeletonDir) + "/" + f.path().filename().string();
   }
   return found;
 }
@@ -85,7 +87,8 @@ void index_rgb(const fs::path& root, CatalogEntry& e, CountBy count_by) {
   if (e.rgb.empty()) return e.defects.push_back(defect::kMissingRgb);
   try {
     const std::string path = (root / e.rgb).string();
-    e.rgb_frames = count_by == CountBy::kDecode ? video::VideoReader(path).count_frames() : video::probe_video(path).packets;
+    e.rgb_frames =
+        count_by == CountBy::kDecode ? video::VideoReader(path).count_frames() : video::probe_video(path).packets;
     if (e.rgb_frames <= 0) {
       e.rgb_frames = -1;
       e.defects.push_back(defect::kUnreadableRgb);
@@ -155,7 +158,8 @@ void index_entry(const fs::path& root, CatalogEntry& e, CountBy count_by) {
   std::vector<long> counts;
   for (long c : {e.rgb_frames, e.depth_frames, e.skeleton_frames})
     if (c >= 0) counts.push_back(c);
-  if (!counts.empty() && *std::min_element(counts.begin(), counts.end()) != *std::max_element(counts.begin(), counts.end()))
+  if (!counts.empty() &&
+      *std::min_element(counts.begin(), counts.end()) != *std::max_element(counts.begin(), counts.end()))
     e.defects.push_back(defect::kFrameCountMismatch);
 }
 
@@ -179,8 +183,9 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
   const bool any = fs::is_directory(o.root / kRgbDir) || fs::is_directory(o.root / kMaskedDepthDir) ||
                    fs::is_directory(o.root / kDepthDir) || fs::is_directory(o.root / kSkeletonDir);
   if (!any)
-    fail(Where(o.root.string()), "not an NTU RGB+D root: none of nturgb+d_rgb/, nturgb+d_depth_masked/, "
-                                 "nturgb+d_depth/, nturgb+d_skeletons/ is there");
+    fail(Where(o.root.string()),
+         "not an NTU RGB+D root: none of nturgb+d_rgb/, nturgb+d_depth_masked/, "
+         "nturgb+d_depth/, nturgb+d_skeletons/ is there");
   const fs::path root = fs::canonical(o.root);
   std::set<std::string> listed;
   if (!o.missing_skeletons.empty())
@@ -201,7 +206,8 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
       CatalogEntry& e = catalog.samples[i];
       e.stamps = stamps_of(root, e);
       const CatalogEntry* old = o.previous && o.previous->root == catalog.root ? o.previous->find(e.id.str()) : nullptr;
-      if (old && old->stamps == e.stamps && old->rgb == e.rgb && old->depth_dir == e.depth_dir && old->skeleton == e.skeleton) {
+      if (old && old->stamps == e.stamps && old->rgb == e.rgb && old->depth_dir == e.depth_dir &&
+          old->skeleton == e.skeleton) {
         e = *old;
         ++reused;
       } else {

@@ -61,10 +61,17 @@ float parse_float(const std::string& token, bool& ok) {
 void read_joint(LineReader& reader, Joint& j) {
   std::string t[12];
   reader.read("joint line (12 values)", t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8], t[9], t[10], t[11]);
-  float* fields[] = {&j.x,       &j.y,       &j.z,
-                     &j.depth_x, &j.depth_y, &j.color_x,
-                     &j.color_y, &j.orientation_w, &j.orientation_x,
-                     &j.orientation_y, &j.orientation_z};
+  float* fields[] = {&j.x,
+                     &j.y,
+                     &j.z,
+                     &j.depth_x,
+                     &j.depth_y,
+                     &j.color_x,
+                     &j.color_y,
+                     &j.orientation_w,
+                     &j.orientation_x,
+                     &j.orientation_y,
+                     &j.orientation_z};
   bool ok = true;
   for (int i = 0; i < 11 && ok; ++i) *fields[i] = parse_float(t[i], ok);
   if (ok) j.tracking_state = std::atoi(t[11].c_str());
@@ -77,7 +84,8 @@ SkeletonSequence parse_skeleton(const std::string& text, const std::string& name
   LineReader reader(text, name);
   long frame_count = 0;
   reader.read("frame count", frame_count);
-  if (frame_count < 0 || frame_count > 100000) fail(Where(name, 1), "implausible frame count " + std::to_string(frame_count));
+  if (frame_count < 0 || frame_count > 100000)
+    fail(Where(name, 1), "implausible frame count " + std::to_string(frame_count));
   SkeletonSequence seq;
   seq.frames.resize(static_cast<std::size_t>(frame_count));
   for (auto& frame : seq.frames) {
@@ -86,12 +94,13 @@ SkeletonSequence parse_skeleton(const std::string& text, const std::string& name
     if (body_count < 0 || body_count > 16) fail(Where(name), "implausible body count " + std::to_string(body_count));
     frame.bodies.resize(static_cast<std::size_t>(body_count));
     for (auto& body : frame.bodies) {
-      reader.read("body line (10 values)", body.id, body.clipped_edges, body.hand_left_confidence,
-                  body.hand_left_state, body.hand_right_confidence, body.hand_right_state, body.restricted,
-                  body.lean_x, body.lean_y, body.tracking_state);
+      reader.read("body line (10 values)", body.id, body.clipped_edges, body.hand_left_confidence, body.hand_left_state,
+                  body.hand_right_confidence, body.hand_right_state, body.restricted, body.lean_x, body.lean_y,
+                  body.tracking_state);
       long joint_count = 0;
       reader.read("joint count", joint_count);
-      if (joint_count < 0 || joint_count > 64) fail(Where(name), "implausible joint count " + std::to_string(joint_count));
+      if (joint_count < 0 || joint_count > 64)
+        fail(Where(name), "implausible joint count " + std::to_string(joint_count));
       body.joints.resize(static_cast<std::size_t>(joint_count));
       for (auto& joint : body.joints) read_joint(reader, joint);
     }

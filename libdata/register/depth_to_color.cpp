@@ -12,7 +12,8 @@
 namespace timclr::registration {
 
 cv::Point2d DepthToColorMap::apply(const cv::Point2d& d) const {
-  return {affine(0, 0) * d.x + affine(0, 1) * d.y + affine(0, 2), affine(1, 0) * d.x + affine(1, 1) * d.y + affine(1, 2)};
+  return {affine(0, 0) * d.x + affine(0, 1) * d.y + affine(0, 2),
+          affine(1, 0) * d.x + affine(1, 1) * d.y + affine(1, 2)};
 }
 
 nlohmann::json DepthToColorMap::to_json() const {
@@ -30,7 +31,8 @@ DepthToColorMap DepthToColorMap::from_json(const nlohmann::json& j) {
   if (!a.is_array() || a.size() != 2 || a[0].size() != 3 || a[1].size() != 3)
     fail("registration: 'affine' must be a 2x3 array");
   for (int r = 0; r < 2; ++r)
-    for (int c = 0; c < 3; ++c) m.affine(r, c) = a[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>();
+    for (int c = 0; c < 3; ++c)
+      m.affine(r, c) = a[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>();
   m.source = j.value("source", "fitted");
   m.joints_used = j.value("joints_used", 0L);
   m.inliers = j.value("inliers", 0L);

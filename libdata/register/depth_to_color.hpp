@@ -57,7 +57,7 @@ DepthToColorMap fit_depth_to_color(const std::vector<cv::Point2f>& depth, const 
                                    double threshold = 3.0);
 
 struct FitOptions {
-  double ransac_threshold = 3.0;       // colour pixels
+  double ransac_threshold = 3.0;           // colour pixels
   std::size_t max_joints_per_key = 20000;  // deterministic subsample above this
   int threads = 0;
 };

@@ -12,8 +12,30 @@ namespace {
 
 // Kinect v2 joint indices.
 enum J {
-  kSpineBase, kSpineMid, kNeck, kHead, kShoulderL, kElbowL, kWristL, kHandL, kShoulderR, kElbowR, kWristR, kHandR,
-  kHipL, kKneeL, kAnkleL, kFootL, kHipR, kKneeR, kAnkleR, kFootR, kSpineShoulder, kHandTipL, kThumbL, kHandTipR,
+  kSpineBase,
+  kSpineMid,
+  kNeck,
+  kHead,
+  kShoulderL,
+  kElbowL,
+  kWristL,
+  kHandL,
+  kShoulderR,
+  kElbowR,
+  kWristR,
+  kHandR,
+  kHipL,
+  kKneeL,
+  kAnkleL,
+  kFootL,
+  kHipR,
+  kKneeR,
+  kAnkleR,
+  kFootR,
+  kSpineShoulder,
+  kHandTipL,
+  kThumbL,
+  kHandTipR,
   kThumbR
 };
 
@@ -28,13 +50,30 @@ cv::Point fixed(const cv::Point2d& p) { return {cvRound(p.x * (1 << kShift)), cv
 }  // namespace
 
 const std::vector<std::pair<int, int>>& kinect_bones() {
-  static const std::vector<std::pair<int, int>> bones = {
-      {kSpineBase, kSpineMid}, {kSpineMid, kSpineShoulder}, {kSpineShoulder, kNeck}, {kNeck, kHead},
-      {kSpineShoulder, kShoulderL}, {kShoulderL, kElbowL}, {kElbowL, kWristL}, {kWristL, kHandL},
-      {kHandL, kHandTipL}, {kWristL, kThumbL}, {kSpineShoulder, kShoulderR}, {kShoulderR, kElbowR},
-      {kElbowR, kWristR}, {kWristR, kHandR}, {kHandR, kHandTipR}, {kWristR, kThumbR},
-      {kSpineBase, kHipL}, {kHipL, kKneeL}, {kKneeL, kAnkleL}, {kAnkleL, kFootL},
-      {kSpineBase, kHipR}, {kHipR, kKneeR}, {kKneeR, kAnkleR}, {kAnkleR, kFootR}};
+  static const std::vector<std::pair<int, int>> bones = {{kSpineBase, kSpineMid},
+                                                         {kSpineMid, kSpineShoulder},
+                                                         {kSpineShoulder, kNeck},
+                                                         {kNeck, kHead},
+                                                         {kSpineShoulder, kShoulderL},
+                                                         {kShoulderL, kElbowL},
+                                                         {kElbowL, kWristL},
+                                                         {kWristL, kHandL},
+                                                         {kHandL, kHandTipL},
+                                                         {kWristL, kThumbL},
+                                                         {kSpineShoulder, kShoulderR},
+                                                         {kShoulderR, kElbowR},
+                                                         {kElbowR, kWristR},
+                                                         {kWristR, kHandR},
+                                                         {kHandR, kHandTipR},
+                                                         {kWristR, kThumbR},
+                                                         {kSpineBase, kHipL},
+                                                         {kHipL, kKneeL},
+                                                         {kKneeL, kAnkleL},
+                                                         {kAnkleL, kFootL},
+                                                         {kSpineBase, kHipR},
+                                                         {kHipR, kKneeR},
+                                                         {kKneeR, kAnkleR},
+                                                         {kAnkleR, kFootR}};
   return bones;
 }
 
@@ -86,7 +125,8 @@ SceneRenderer::SceneRenderer(const cv::Matx23d& depth_to_color, cv::Size color_s
     background_.row(y).setTo(cv::Scalar(c[0], c[1], c[2]));
   }
   for (int i = 0; i < 5; ++i) {
-    const int w = rng.uniform(size_.width / 12, size_.width / 5), hgt = rng.uniform(size_.height / 10, size_.height / 3);
+    const int w = rng.uniform(size_.width / 12, size_.width / 5),
+              hgt = rng.uniform(size_.height / 10, size_.height / 3);
     const int x = rng.uniform(0, size_.width - w), y = rng.uniform(horizon - hgt, horizon + hgt / 3);
     cv::rectangle(background_, cv::Rect(x, y, w, hgt),
                   cv::Scalar(rng.uniform(40, 220), rng.uniform(40, 220), rng.uniform(40, 220)), cv::FILLED);
@@ -116,8 +156,8 @@ void SceneRenderer::render(const std::vector<Pose>& figures, const std::vector<F
       const double z = 0.5 * (a.z + b.z);
       const cv::Point2d da = camera_.project(a), db = camera_.project(b);
       const double thick_d = 2 * radius * camera_.fx / z;
-      cv::line(depth, fixed(da), fixed(db), cv::Scalar(std::round(z * 1000)), std::max(1, cvRound(thick_d)),
-               cv::LINE_8, kShift);
+      cv::line(depth, fixed(da), fixed(db), cv::Scalar(std::round(z * 1000)), std::max(1, cvRound(thick_d)), cv::LINE_8,
+               kShift);
       const cv::Point2d ca = depth_to_color(da) * scale_, cb = depth_to_color(db) * scale_;
       cv::line(rgb, fixed(ca), fixed(cb), cv::Scalar(colour[0], colour[1], colour[2]),
                std::max(1, cvRound(thick_d * map_scale * scale_)), cv::LINE_AA, kShift);

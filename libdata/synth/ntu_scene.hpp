@@ -18,11 +18,11 @@ struct DepthCamera {
 
 // How one figure moves; every field is drawn from the sample's seed.
 struct FigureMotion {
-  double x0 = 0, z = 3.0;   // start position (metres; x right, z away from the camera)
-  double vx = 0.5;          // walking speed along x (m/s)
-  double height = 1.7;      // metres
-  double frequency = 1.0;   // limb swings per second
-  double phase = 0;         // radians
+  double x0 = 0, z = 3.0;                            // start position (metres; x right, z away from the camera)
+  double vx = 0.5;                                   // walking speed along x (m/s)
+  double height = 1.7;                               // metres
+  double frequency = 1.0;                            // limb swings per second
+  double phase = 0;                                  // radians
   double arm_amplitude = 0.6, leg_amplitude = 0.35;  // radians
   cv::Vec3b skin, shirt, trousers;                   // RGB colours
 };

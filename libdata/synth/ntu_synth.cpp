@@ -21,8 +21,8 @@
 namespace timclr::synth {
 
 const std::vector<std::string>& planted::all() {
-  static const std::vector<std::string> codes = {kMissingSkeleton, kEmptySkeletonFrames, kManyBodies,
-                                                 kCountMismatch,   kTruncatedVideo,      kUnreadableVideo,
+  static const std::vector<std::string> codes = {kMissingSkeleton,  kEmptySkeletonFrames, kManyBodies,
+                                                 kCountMismatch,    kTruncatedVideo,      kUnreadableVideo,
                                                  kMissingDepthFrame};
   return codes;
 }
@@ -154,8 +154,9 @@ void write_sample(const NtuSynthOptions& o, SynthSample& s) {
   s.skeleton_frames = has(planted::kCountMismatch) ? o.frames - 2 : o.frames;
   const auto motions = draw_motions(s.id, o.seed);
   s.figures = static_cast<int>(motions.size());
-  SceneRenderer scene(synth_depth_to_color(s.id.setup, s.id.camera, o.seed), cv::Size(o.width, o.height),
-                      hash_keys(o.seed, static_cast<std::uint64_t>(s.id.setup), static_cast<std::uint64_t>(s.id.camera)));
+  SceneRenderer scene(
+      synth_depth_to_color(s.id.setup, s.id.camera, o.seed), cv::Size(o.width, o.height),
+      hash_keys(o.seed, static_cast<std::uint64_t>(s.id.setup), static_cast<std::uint64_t>(s.id.camera)));
   const fs::path video = o.out / "nturgb+d_rgb" / (id + "_rgb.avi");
   const fs::path depth_dir = o.out / "nturgb+d_depth_masked" / id;
   fs::create_directories(depth_dir);
@@ -217,8 +218,12 @@ nlohmann::json truth_json(const NtuSynthOptions& o, const NtuSynthResult& result
   for (const auto& [key, m] : result.depth_to_color)
     j["depth_to_color"][key] = {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}};
   for (const auto& s : result.samples)
-    j["samples"].push_back({{"id", s.id.str()}, {"rgb_frames", s.rgb_frames}, {"depth_frames", s.depth_frames},
-                            {"skeleton_frames", s.skeleton_frames}, {"figures", s.figures}, {"defects", s.defects}});
+    j["samples"].push_back({{"id", s.id.str()},
+                            {"rgb_frames", s.rgb_frames},
+                            {"depth_frames", s.depth_frames},
+                            {"skeleton_frames", s.skeleton_frames},
+                            {"figures", s.figures},
+                            {"defects", s.defects}});
   return j;
 }
 
@@ -243,8 +248,9 @@ NtuSynthResult generate_ntu(const NtuSynthOptions& o) {
     });
   });
   progress.finish();
-  std::string missing = "NTU RGB+D samples with missing skeletons (synthetic, timclr)\n"
-                        "One sample id per line.\n\n";
+  std::string missing =
+      "NTU RGB+D samples with missing skeletons (synthetic, timclr)\n"
+      "One sample id per line.\n\n";
   for (const auto& s : result.samples)
     if (std::count(s.defects.begin(), s.defects.end(), planted::kMissingSkeleton)) missing += s.id.str() + "\n";
   write_file_atomic(o.out / "NTU_RGBD120_samples_with_missing_skeletons.txt", missing);

@@ -84,7 +84,8 @@ VideoEncoder::VideoEncoder(const std::string& path, int width, int height, Encod
   s.check(opened, "cannot open encoder");
   s.check(avcodec_parameters_from_context(s.stream->codecpar, s.codec), "codec parameters");
   s.stream->time_base = s.codec->time_base;
-  if (!(s.format->oformat->flags & AVFMT_NOFILE)) s.check(avio_open(&s.format->pb, path.c_str(), AVIO_FLAG_WRITE), "cannot create file");
+  if (!(s.format->oformat->flags & AVFMT_NOFILE))
+    s.check(avio_open(&s.format->pb, path.c_str(), AVIO_FLAG_WRITE), "cannot create file");
   s.check(avformat_write_header(s.format, nullptr), "cannot write header");
   s.frame = av_frame_alloc();
   s.frame->format = AV_PIX_FMT_YUV420P;

@@ -11,9 +11,9 @@ namespace timclr::synth {
 struct EncoderOptions {
   std::string codec = "mpeg4";  // any libavcodec encoder name
   int fps = 30;
-  int gop = 15;       // keyframe interval
-  int b_frames = 0;   // B-frames between references
-  int quality = 4;    // fixed quantiser (codecs that take one); lower is better
+  int gop = 15;      // keyframe interval
+  int b_frames = 0;  // B-frames between references
+  int quality = 4;   // fixed quantiser (codecs that take one); lower is better
 };
 
 class VideoEncoder {

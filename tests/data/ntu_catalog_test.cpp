@@ -46,7 +46,8 @@ TEST(NtuCatalog, CleanSampleHasAllCountsAndNoDefect) {
   EXPECT_EQ(clean->depth_frames, 60);
   EXPECT_EQ(clean->skeleton_frames, 60);
   EXPECT_EQ(clean->usable_frames, 60);
-  EXPECT_EQ(clean->depth_frame_path(0), "nturgb+d_depth_masked/" + truth["id"].get<std::string>() + "/MDepth-00000001.png");
+  EXPECT_EQ(clean->depth_frame_path(0),
+            "nturgb+d_depth_masked/" + truth["id"].get<std::string>() + "/MDepth-00000001.png");
   EXPECT_LE(e.id.str(), clean->id.str());
 }
 
@@ -134,8 +135,9 @@ TEST(NtuCatalog, NotAReleaseRootIsAClearError) {
 TEST(NtuCatalog, CliPrintsTheDefectTable) {
   test::ScratchDir scratch("catalog-cli");
   const fs::path root = test::ntu_fixture(test::small_ntu_options());
-  const auto r = test::run_timclr("ntu index --root " + root.string() + " --out " + (scratch / "c.json").string() +
-                                  " --missing-skeletons " + (root / "NTU_RGBD120_samples_with_missing_skeletons.txt").string());
+  const auto r =
+      test::run_timclr("ntu index --root " + root.string() + " --out " + (scratch / "c.json").string() +
+                       " --missing-skeletons " + (root / "NTU_RGBD120_samples_with_missing_skeletons.txt").string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("unreadable-rgb"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("8 samples, 7 usable"), std::string::npos) << r.output;

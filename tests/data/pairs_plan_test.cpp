@@ -95,7 +95,9 @@ TEST(PairPlan, StartFramesOfASampleAreDistinctAndSorted) {
   std::set<long> starts;
   for (std::size_t i = 0; i < plan.pairs.size(); ++i) {
     starts.insert(plan.pairs[i].t1);
-    if (i) EXPECT_LT(plan.pairs[i - 1].t1, plan.pairs[i].t1);
+    if (i) {
+      EXPECT_LT(plan.pairs[i - 1].t1, plan.pairs[i].t1);
+    }
   }
   EXPECT_EQ(starts.size(), 20u);
 }

@@ -106,7 +106,8 @@ TEST(Registration, RegisteredDepthLandsOnTheFigure) {
   int on_figure = 0, tested = 0;
   for (const auto& f : frames) {
     for (int joint : {0, 1, 20}) {  // spine base, mid, shoulder: inside the torso
-      const auto& j = skeleton.frames[static_cast<std::size_t>(f.index)].bodies[0].joints[static_cast<std::size_t>(joint)];
+      const auto& j =
+          skeleton.frames[static_cast<std::size_t>(f.index)].bodies[0].joints[static_cast<std::size_t>(joint)];
       const int x = cvRound(j.color_x * size.width / 1920.0), y = cvRound(j.color_y * size.height / 1080.0);
       ++tested;
       const auto d = f.depth.at<std::uint16_t>(y, x);

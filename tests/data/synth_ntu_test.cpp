@@ -51,8 +51,10 @@ TEST(SynthNtu, FfprobeReadsTheAskedSizeAndFrameCount) {
   const auto t = truth(root);
   const auto& clean = t["samples"][0];
   const std::string video = (root / "nturgb+d_rgb" / (clean["id"].get<std::string>() + "_rgb.avi")).string();
-  const auto r = test::run_command("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                                   "stream=width,height,nb_read_frames -of csv=p=0 '" + video + "'");
+  const auto r = test::run_command(
+      "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+      "stream=width,height,nb_read_frames -of csv=p=0 '" +
+      video + "'");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(r.output, "160,90,60\n");
 }
@@ -60,16 +62,17 @@ TEST(SynthNtu, FfprobeReadsTheAskedSizeAndFrameCount) {
 TEST(SynthNtu, DepthFramesAre16BitKinectSizeMillimetres) {
   const fs::path root = test::ntu_fixture(test::small_ntu_options());
   const std::string id = truth(root)["samples"][0]["id"];
-  const cv::Mat d = cv::imread((root / "nturgb+d_depth_masked" / id / "MDepth-00000030.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat d =
+      cv::imread((root / "nturgb+d_depth_masked" / id / "MDepth-00000030.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(d.empty());
   EXPECT_EQ(d.type(), CV_16UC1);
   EXPECT_EQ(d.size(), cv::Size(512, 424));
   double lo, hi;
   cv::minMaxLoc(d, &lo, &hi);
-  EXPECT_EQ(lo, 0.0);                      // masked: background has no reading
-  EXPECT_GT(hi, 2000.0);                   // figures stand 2.4-4 m away
+  EXPECT_EQ(lo, 0.0);     // masked: background has no reading
+  EXPECT_GT(hi, 2000.0);  // figures stand 2.4-4 m away
   EXPECT_LT(hi, 4500.0);
-  EXPECT_GT(cv::countNonZero(d), 1000);    // a figure is there
+  EXPECT_GT(cv::countNonZero(d), 1000);  // a figure is there
 }
 
 TEST(SynthNtu, SkeletonsParseBackAndAgreeWithTheKnownMap) {
@@ -118,11 +121,15 @@ TEST(SynthNtu, EveryPlantedDefectIsPresent) {
   EXPECT_TRUE(fs::exists(root / "nturgb+d_depth_masked" / gap / "MDepth-00000032.png"));
 
   const std::string garbage = sample_with(t, synth::planted::kUnreadableVideo)["id"];
-  EXPECT_NE(test::run_command("ffprobe -v error '" + (root / "nturgb+d_rgb" / (garbage + "_rgb.avi")).string() + "'").status, 0);
+  EXPECT_NE(
+      test::run_command("ffprobe -v error '" + (root / "nturgb+d_rgb" / (garbage + "_rgb.avi")).string() + "'").status,
+      0);
 
   const std::string cut = sample_with(t, synth::planted::kTruncatedVideo)["id"];
-  const auto r = test::run_command("ffprobe -v error -count_packets -select_streams v:0 -show_entries stream=nb_read_packets "
-                                   "-of csv=p=0 '" + (root / "nturgb+d_rgb" / (cut + "_rgb.avi")).string() + "'");
+  const auto r = test::run_command(
+      "ffprobe -v error -count_packets -select_streams v:0 -show_entries stream=nb_read_packets "
+      "-of csv=p=0 '" +
+      (root / "nturgb+d_rgb" / (cut + "_rgb.avi")).string() + "'");
   EXPECT_LT(std::atoi(r.output.c_str()), 60) << r.output;
 }
 
@@ -136,7 +143,8 @@ TEST(SynthNtu, SameSeedSameBytesAndTwoPersonActionsHaveTwoFigures) {
   const auto result = synth::generate_ntu(o);
   for (const auto& s : result.samples) {
     const std::string id = s.id.str();
-    EXPECT_EQ(file_digest(a / "nturgb+d_rgb" / (id + "_rgb.avi")), file_digest(o.out / "nturgb+d_rgb" / (id + "_rgb.avi")));
+    EXPECT_EQ(file_digest(a / "nturgb+d_rgb" / (id + "_rgb.avi")),
+              file_digest(o.out / "nturgb+d_rgb" / (id + "_rgb.avi")));
     EXPECT_EQ(s.figures, (s.id.action >= 50 && s.id.action <= 60) ? 2 : 1) << id;
   }
 }
