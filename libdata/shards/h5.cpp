@@ -178,6 +178,31 @@ void write_chunk(const Handle& dataset, const std::vector<hsize_t>& offset, cons
           "write chunk (disk full?)");
 }
 
+std::vector<std::uint8_t> read_chunk(const Handle& dataset, const std::vector<hsize_t>& offset,
+                                     std::uint32_t* filter_mask) {
+  quiet();
+  hsize_t bytes = 0;
+  checked(H5Dget_chunk_storage_size(dataset.id(), offset.data(), &bytes), dataset, "chunk size (corrupt file?)");
+  std::vector<std::uint8_t> data(static_cast<std::size_t>(bytes));
+  checked(H5Dread_chunk(dataset.id(), H5P_DEFAULT, offset.data(), filter_mask, data.data()), dataset,
+          "read chunk (corrupt file?)");
+  return data;
+}
+
+std::vector<H5Z_filter_t> filters(const Handle& dataset) {
+  quiet();
+  Handle dcpl{checked(H5Dget_create_plist(dataset.id()), dataset.what(), "creation properties"), H5Pclose,
+              dataset.what() + " creation properties"};
+  std::vector<H5Z_filter_t> out;
+  const int n = H5Pget_nfilters(dcpl.id());
+  for (int i = 0; i < n; ++i) {
+    unsigned flags = 0, config = 0;
+    std::size_t values = 0;
+    out.push_back(H5Pget_filter2(dcpl.id(), static_cast<unsigned>(i), &flags, &values, nullptr, 0, nullptr, &config));
+  }
+  return out;
+}
+
 Handle fixed_string_type(std::size_t length) {
   quiet();
   Handle type{checked(H5Tcopy(H5T_C_S1), "string type", "copy"), H5Tclose, "string type"};

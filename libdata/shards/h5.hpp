@@ -68,6 +68,14 @@ void read_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t 
 void write_chunk(const Handle& dataset, const std::vector<hsize_t>& offset, const void* data, std::size_t bytes);
 
 // A fixed-length, NUL-padded ASCII string type of `length` bytes.
+// The stored (filtered) bytes of the chunk at `offset`, as H5Dwrite_chunk took them, and the
+// filter mask (0 = every filter of the pipeline was applied). Reading the chunk this way keeps
+// decompression out of HDF5's global lock: the caller decodes it on its own thread.
+std::vector<std::uint8_t> read_chunk(const Handle& dataset, const std::vector<hsize_t>& offset,
+                                     std::uint32_t* filter_mask);
+// The filters of a dataset's pipeline, in order (H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE, ...).
+std::vector<H5Z_filter_t> filters(const Handle& dataset);
+
 Handle fixed_string_type(std::size_t length);
 
 void set_attribute(const Handle& object, const std::string& name, std::int64_t value);

@@ -1,6 +1,8 @@
 #include "libdata/shards/pair_chunks.hpp"
 
-#include <zlib.h>
+#include <libdeflate.h>
+
+#include <memory>
 
 #include "libdata/core/error.hpp"
 
@@ -35,10 +37,22 @@ std::vector<std::uint8_t> shuffled_row(const std::vector<cv::Mat>& frames) {
 
 std::vector<std::uint8_t> deflate(const std::vector<std::uint8_t>& in, int level) {
   if (level <= 0) return in;
-  uLongf size = compressBound(static_cast<uLong>(in.size()));
-  std::vector<std::uint8_t> out(size);
-  if (compress2(out.data(), &size, in.data(), static_cast<uLong>(in.size()), level) != Z_OK)
-    fail("zlib compression failed (out of memory?)");
+  // libdeflate writes the zlib format of HDF5's deflate filter (h5py reads it unaided), faster
+  // and smaller than zlib at the same level. One compressor per thread and level.
+  struct Compressor {
+    int level = -1;
+    std::unique_ptr<libdeflate_compressor, decltype(&libdeflate_free_compressor)> handle{nullptr,
+                                                                                         &libdeflate_free_compressor};
+  };
+  thread_local Compressor c;
+  if (c.level != level) {
+    c.handle.reset(libdeflate_alloc_compressor(level));
+    c.level = level;
+  }
+  if (!c.handle) fail("deflate level " + std::to_string(level) + " is not available (0-9)");
+  std::vector<std::uint8_t> out(libdeflate_zlib_compress_bound(c.handle.get(), in.size()));
+  const std::size_t size = libdeflate_zlib_compress(c.handle.get(), in.data(), in.size(), out.data(), out.size());
+  if (size == 0) fail("deflate compression failed");
   out.resize(size);
   return out;
 }
@@ -47,6 +61,36 @@ std::vector<std::uint8_t> deflate(const std::vector<std::uint8_t>& in, int level
 
 std::vector<std::uint8_t> encode_chunk(const std::vector<cv::Mat>& frames, int deflate_level) {
   return deflate(shuffled_row(frames), deflate_level);
+}
+
+void decode_chunk(const std::vector<std::uint8_t>& chunk, bool deflated, std::size_t element_size, std::uint8_t* out,
+                  std::size_t out_bytes) {
+  std::vector<std::uint8_t> plain;
+  const std::vector<std::uint8_t>* shuffled = &chunk;
+  if (deflated) {
+    // libdeflate reads the zlib streams of HDF5's deflate filter about twice as fast as zlib.
+    thread_local std::unique_ptr<libdeflate_decompressor, decltype(&libdeflate_free_decompressor)> inflater(
+        libdeflate_alloc_decompressor(), &libdeflate_free_decompressor);
+    plain.resize(out_bytes);
+    std::size_t size = 0;
+    if (!inflater ||
+        libdeflate_zlib_decompress(inflater.get(), chunk.data(), chunk.size(), plain.data(), out_bytes, &size) !=
+            LIBDEFLATE_SUCCESS ||
+        size != out_bytes)
+      fail("corrupt chunk: it does not inflate to " + std::to_string(out_bytes) + " bytes");
+    shuffled = &plain;
+  } else if (chunk.size() != out_bytes) {
+    fail("corrupt chunk: " + std::to_string(chunk.size()) + " bytes, expected " + std::to_string(out_bytes));
+  }
+  const std::size_t n = out_bytes / element_size;
+  if (element_size == 1) {
+    std::copy_n(shuffled->data(), out_bytes, out);
+    return;
+  }
+  for (std::size_t j = 0; j < element_size; ++j) {
+    const std::uint8_t* plane = shuffled->data() + j * n;
+    for (std::size_t i = 0; i < n; ++i) out[i * element_size + j] = plane[i];
+  }
 }
 
 EncodedPair encode_pair(const PairRecord& pair, int height, int width, int deflate_level) {

@@ -20,6 +20,11 @@ struct EncodedPair {
 // shuffle filter and zlib-compressed at `deflate_level` (0 = shuffle only).
 std::vector<std::uint8_t> encode_chunk(const std::vector<cv::Mat>& frames, int deflate_level);
 
+// The inverse of encode_chunk: inflates (when `deflated`) and un-shuffles `chunk` into exactly
+// `out_bytes` bytes at `out`. DataError when the bytes do not decode to that size (a corrupt chunk).
+void decode_chunk(const std::vector<std::uint8_t>& chunk, bool deflated, std::size_t element_size, std::uint8_t* out,
+                  std::size_t out_bytes);
+
 // Validates the frames (CV_8UC3 / CV_16UC1 of height x width; DataError naming sample and frame
 // otherwise), then byte-shuffles and, when deflate_level > 0, zlib-compresses each chunk.
 EncodedPair encode_pair(const PairRecord& pair, int height, int width, int deflate_level);

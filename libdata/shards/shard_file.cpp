@@ -1,6 +1,7 @@
 #include "libdata/shards/shard_file.hpp"
 
 #include "libdata/core/error.hpp"
+#include "libdata/shards/pair_chunks.hpp"
 #include "libdata/shards/shard_writer.hpp"
 
 namespace timclr::shards {
@@ -47,6 +48,15 @@ PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.str
   expect_dims(rgb_, {n, 2, h, w, 3});
   expect_dims(depth_, {n, 2, h, w});
 
+  // Chunks of exactly one pair filtered as [shuffle] [+ deflate] are what ShardWriter writes;
+  // those are read raw and decoded outside HDF5's lock. Anything else goes through H5Dread.
+  auto pipeline = [](const h5::Handle& d, bool& deflated) {
+    const auto f = h5::filters(d);
+    deflated = f.size() == 2 && f[1] == H5Z_FILTER_DEFLATE;
+    return !f.empty() && f[0] == H5Z_FILTER_SHUFFLE && (f.size() == 1 || deflated);
+  };
+  direct_ = pipeline(rgb_, rgb_deflated_) && pipeline(depth_, depth_deflated_);
+
   h5::Handle samples = h5::open_dataset(file_, "sample");
   expect_dims(samples, {n});
   h5::Handle string_type = h5::fixed_string_type(kSampleIdLength);
@@ -69,19 +79,47 @@ PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.str
   }
 }
 
-PairRecord PairShardFile::read(std::size_t row) const {
+PairShardFile::StoredPair PairShardFile::read_stored(std::size_t row) const {
   if (row >= meta_.size())
     fail({path_}, "pair row " + std::to_string(row) + " out of range (" + std::to_string(meta_.size()) + " pairs)");
-  PairRecord pair;
-  pair.meta = meta_[row];
-  cv::Mat rgb(2 * height_, width_, CV_8UC3), depth(2 * height_, width_, CV_16UC1);
+  StoredPair stored;
+  stored.row = row;
   try {
+    if (direct_) {
+      std::uint32_t rgb_mask = 0, depth_mask = 0;
+      stored.rgb = h5::read_chunk(rgb_, {row, 0, 0, 0, 0}, &rgb_mask);
+      stored.depth = h5::read_chunk(depth_, {row, 0, 0, 0}, &depth_mask);
+      if (rgb_mask != 0 || depth_mask != 0) fail("chunk stored with a filter skipped (not written by timclr?)");
+      return stored;
+    }
+    // Any other filter pipeline: let HDF5 decode it (under the caller's lock).
+    PairRecord& pair = stored.decoded;
+    pair.meta = meta_[row];
+    cv::Mat rgb(2 * height_, width_, CV_8UC3), depth(2 * height_, width_, CV_16UC1);
     h5::read_rows(rgb_, H5T_NATIVE_UINT8, row, 1, rgb.data);
     h5::read_rows(depth_, H5T_NATIVE_UINT16, row, 1, depth.data);
+    for (int k = 0; k < 2; ++k) {
+      pair.rgb[k] = rgb.rowRange(k * height_, (k + 1) * height_);
+      pair.depth[k] = depth.rowRange(k * height_, (k + 1) * height_);
+    }
   } catch (const DataError& e) {
-    fail({path_}, "pair row " + std::to_string(row) + " (sample " + pair.meta.sample + "): " + e.what());
+    fail({path_}, "pair row " + std::to_string(row) + " (sample " + meta_[row].sample + "): " + e.what());
   }
+  return stored;
+}
+
+PairRecord PairShardFile::decode(StoredPair stored) const {
+  if (!direct_) return std::move(stored.decoded);
+  PairRecord pair;
+  pair.meta = meta_[stored.row];
   // Both frames of a pair share one buffer; each Mat is a view of its half.
+  cv::Mat rgb(2 * height_, width_, CV_8UC3), depth(2 * height_, width_, CV_16UC1);
+  try {
+    decode_chunk(stored.rgb, rgb_deflated_, 1, rgb.data, rgb.total() * rgb.elemSize());
+    decode_chunk(stored.depth, depth_deflated_, 2, depth.data, depth.total() * depth.elemSize());
+  } catch (const DataError& e) {
+    fail({path_}, "pair row " + std::to_string(stored.row) + " (sample " + pair.meta.sample + "): " + e.what());
+  }
   for (int k = 0; k < 2; ++k) {
     pair.rgb[k] = rgb.rowRange(k * height_, (k + 1) * height_);
     pair.depth[k] = depth.rowRange(k * height_, (k + 1) * height_);

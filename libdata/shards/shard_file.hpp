@@ -1,6 +1,7 @@
 #pragma once
 // One pair shard opened for reading (layout: schemas/pair-shards.md). Not thread-safe on its
 // own: ShardReader serialises access. The metadata datasets are read once, at open.
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -20,8 +21,17 @@ class PairShardFile {
   int height() const { return height_; }
   int width() const { return width_; }
   const PairMeta& meta(std::size_t row) const { return meta_.at(row); }
-  // Pair `row` with its frames; DataError naming the file and row on a failed read.
-  PairRecord read(std::size_t row) const;
+  // The stored bytes of pair `row` (I/O only, the part that needs HDF5's lock) ...
+  struct StoredPair {
+    std::size_t row = 0;
+    std::vector<std::uint8_t> rgb, depth;  // filtered chunk bytes; empty when read through HDF5 below
+    PairRecord decoded;                    // filled already when the pipeline is not ours to decode
+  };
+  StoredPair read_stored(std::size_t row) const;
+  // ... and their decoding (inflate + un-shuffle), safe to run on any thread without the lock.
+  PairRecord decode(StoredPair stored) const;
+  // Pair `row` with its frames (read_stored + decode); DataError naming the file and row on failure.
+  PairRecord read(std::size_t row) const { return decode(read_stored(row)); }
   const h5::Handle& file() const { return file_; }
   const std::string& path() const { return path_; }
 
@@ -29,6 +39,8 @@ class PairShardFile {
   std::string path_;
   h5::Handle file_, rgb_, depth_;
   int height_ = 0, width_ = 0;
+  bool direct_ = false;  // both datasets filter as [shuffle] + [deflate]: read chunks and decode them ourselves
+  bool rgb_deflated_ = false, depth_deflated_ = false;
   std::vector<PairMeta> meta_;
 };
 

@@ -37,8 +37,12 @@ std::pair<std::size_t, std::size_t> ShardReader::locate(std::size_t i) const {
 
 PairRecord ShardReader::read(std::size_t i) const {
   const auto [shard, row] = locate(i);
-  std::lock_guard<std::mutex> lock(mutex_);
-  return files_[shard]->read(row);
+  PairShardFile::StoredPair stored;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);  // HDF5 serialises every call; keep only the I/O in here
+    stored = files_[shard]->read_stored(row);
+  }
+  return files_[shard]->decode(std::move(stored));
 }
 
 const PairMeta& ShardReader::meta(std::size_t i) const {
@@ -50,12 +54,14 @@ std::vector<PairRecord> ShardReader::read_batch(const std::vector<std::size_t>& 
   std::vector<std::size_t> order(indices.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return indices[a] < indices[b]; });
-  std::vector<PairRecord> out(indices.size());
-  std::lock_guard<std::mutex> lock(mutex_);
-  for (std::size_t k : order) {
-    const auto [shard, row] = locate(indices[k]);
-    out[k] = files_[shard]->read(row);
+  std::vector<PairShardFile::StoredPair> stored(indices.size());
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (std::size_t k : order) stored[k] = files_[locate(indices[k]).first]->read_stored(locate(indices[k]).second);
   }
+  std::vector<PairRecord> out(indices.size());
+  for (std::size_t k = 0; k < indices.size(); ++k)
+    out[k] = files_[locate(indices[k]).first]->decode(std::move(stored[k]));
   return out;
 }
 

@@ -211,3 +211,44 @@ TEST(ShardReader, ConcurrentReadsReturnTheRightPairs) {
   for (auto& th : threads) th.join();
   EXPECT_EQ(wrong.load(), 0);
 }
+
+TEST(PairShardFile, DirectChunkDecodingEqualsHdf5sOwnFilterPipeline) {
+  test::ScratchDir dir("shards-direct");
+  write_shard(dir / "a.h5", 2);
+  const PairShardFile f(dir / "a.h5");
+  const PairRecord ours = f.read(1);
+  // HDF5 decoding the same row through its shuffle + deflate filters.
+  cv::Mat rgb(2 * kH, kW, CV_8UC3), depth(2 * kH, kW, CV_16UC1);
+  h5::read_rows(h5::open_dataset(f.file(), "rgb"), H5T_NATIVE_UINT8, 1, 1, rgb.data);
+  h5::read_rows(h5::open_dataset(f.file(), "depth"), H5T_NATIVE_UINT16, 1, 1, depth.data);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_TRUE(same(ours.rgb[k], rgb.rowRange(k * kH, (k + 1) * kH))) << k;
+    EXPECT_TRUE(same(ours.depth[k], depth.rowRange(k * kH, (k + 1) * kH))) << k;
+  }
+}
+
+TEST(PairShardFile, CorruptChunkIsAnErrorNamingFileAndRow) {
+  test::ScratchDir dir("shards-corrupt-chunk");
+  write_shard(dir / "a.h5", 2);
+  std::vector<std::uint8_t> stored;
+  {
+    const PairShardFile f(dir / "a.h5");
+    stored = f.read_stored(1).rgb;
+  }
+  // Flip bytes inside the stored rgb chunk of row 1, found by its content in the file.
+  std::string bytes = read_file(dir / "a.h5");
+  const auto at = bytes.find(std::string(stored.begin(), stored.begin() + 64));
+  ASSERT_NE(at, std::string::npos);
+  for (std::size_t i = at + 8; i < at + 40; ++i) bytes[i] = static_cast<char>(~bytes[i]);
+  std::ofstream(dir / "a.h5", std::ios::binary | std::ios::trunc) << bytes;
+  const PairShardFile f(dir / "a.h5");
+  EXPECT_NO_THROW(f.read(0));
+  try {
+    f.read(1);
+    FAIL() << "a corrupt chunk decoded";
+  } catch (const DataError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("a.h5"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("row 1"), std::string::npos) << msg;
+  }
+}
