@@ -28,7 +28,7 @@ std::filesystem::path Catalog::resolve(const std::string& relative) const {
 }
 
 nlohmann::json Catalog::to_json() const {
-  nlohmann::json j = {{"format", "timclr-ntu-catalog"}, {"version", 1}, {"root", root}};
+  nlohmann::json j = {{"format", "timclr-ntu-catalog"}, {"version", 1}, {"root", root}, {"count_by", count_by}};
   j["samples"] = nlohmann::json::array();
   for (const auto& e : samples) {
     nlohmann::json s = {{"id", e.id.str()},
@@ -49,11 +49,13 @@ nlohmann::json Catalog::to_json() const {
 }
 
 Catalog Catalog::from_json(const nlohmann::json& j) {
-  if (j.value("format", "") != "timclr-ntu-catalog") fail("catalog: 'format' is not \"timclr-ntu-catalog\"");
+  if (!j.is_object() || j.value("format", "") != "timclr-ntu-catalog")
+    fail("catalog: 'format' is not \"timclr-ntu-catalog\"");
   Catalog c;
   std::size_t i = 0;
   try {
     c.root = j.at("root").get<std::string>();
+    c.count_by = j.value("count_by", "packets");
     for (const auto& s : j.at("samples")) {
       CatalogEntry e;
       const auto id = SampleId::parse(s.at("id").get<std::string>());

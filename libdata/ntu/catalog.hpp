@@ -61,6 +61,7 @@ struct CatalogEntry {
 
 struct Catalog {
   std::string root;                   // absolute path of the release root
+  std::string count_by = "packets";   // RGB frames counted from a verified packet index ("packets") or by "decode"
   std::vector<CatalogEntry> samples;  // sorted by sample id
 
   nlohmann::json to_json() const;

@@ -87,8 +87,14 @@ void index_rgb(const fs::path& root, CatalogEntry& e, CountBy count_by) {
   if (e.rgb.empty()) return e.defects.push_back(defect::kMissingRgb);
   try {
     const std::string path = (root / e.rgb).string();
-    e.rgb_frames =
-        count_by == CountBy::kDecode ? video::VideoReader(path).count_frames() : video::probe_video(path).packets;
+    if (count_by == CountBy::kDecode) {
+      e.rgb_frames = video::VideoReader(path).count_frames();
+    } else {
+      // A packet count is a frame count only when the timestamps check out (one frame per
+      // stamped, non-discarded packet); otherwise count by decoding this one video.
+      const video::VideoInfo info = video::probe_video(path);
+      e.rgb_frames = info.index_verified ? info.presented : video::VideoReader(path).count_frames();
+    }
     if (e.rgb_frames <= 0) {
       e.rgb_frames = -1;
       e.defects.push_back(defect::kUnreadableRgb);
@@ -106,13 +112,18 @@ long index_depth(const fs::path& root, CatalogEntry& e) {
   }
   const std::string prefix = e.depth_pattern.substr(0, e.depth_pattern.find('%'));
   std::set<long> numbers;
-  for (const auto& f : fs::directory_iterator(root / e.depth_dir)) {
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(root / e.depth_dir, ec)) {
     const std::string name = f.path().filename().string();
     if (name.rfind(prefix, 0) != 0 || f.path().extension() != ".png") continue;
     try {
       numbers.insert(std::stol(name.substr(prefix.size())));
     } catch (const std::exception&) {
     }
+  }
+  if (ec) {
+    e.defects.push_back(defect::kUnreadableDepth);
+    return 0;
   }
   if (numbers.empty()) {
     e.defects.push_back(defect::kMissingDepth);
@@ -193,6 +204,7 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
 
   Catalog catalog;
   catalog.root = root.string();
+  catalog.count_by = o.count_by == CountBy::kDecode ? "decode" : "packets";
   for (auto& [id, e] : discover(root))
     if (o.filter.accepts(e.id)) catalog.samples.push_back(std::move(e));
 
@@ -205,7 +217,9 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
     tbb::parallel_for(std::size_t{0}, catalog.samples.size(), [&](std::size_t i) {
       CatalogEntry& e = catalog.samples[i];
       e.stamps = stamps_of(root, e);
-      const CatalogEntry* old = o.previous && o.previous->root == catalog.root ? o.previous->find(e.id.str()) : nullptr;
+      const bool comparable =
+          o.previous && o.previous->root == catalog.root && o.previous->count_by == catalog.count_by;
+      const CatalogEntry* old = comparable ? o.previous->find(e.id.str()) : nullptr;
       if (old && old->stamps == e.stamps && old->rgb == e.rgb && old->depth_dir == e.depth_dir &&
           old->skeleton == e.skeleton) {
         e = *old;

@@ -36,7 +36,9 @@ std::vector<RgbdFrame> load_rgbd_frames(const Catalog& catalog, const CatalogEnt
   });
   if (delivered.size() != indices.size())
     fail(Where(catalog.resolve(entry.rgb).string(), -1, indices[delivered.size()], sample),
-         "video ended after " + std::to_string(reader.stats().frames_decoded) + " frames");
+         "video ended before this frame (" + std::to_string(delivered.size()) + " of " +
+             std::to_string(indices.size()) + " asked frames delivered" +
+             (delivered.empty() ? ")" : ", the last was frame " + std::to_string(delivered.back()) + ")"));
   for (auto& f : frames) {
     const cv::Mat raw = depth::read_depth_frame(catalog.resolve(entry.depth_frame_path(f.index)), sample, f.index);
     f.depth = registration::register_depth(raw, map, size);

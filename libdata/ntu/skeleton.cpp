@@ -41,8 +41,10 @@ class LineReader {
   template <typename... T>
   void read(const char* what, T&... values) {
     auto line = next_line(what);
-    if (!((line >> values) && ...)) fail(Where(name_, line_number_), std::string("cannot parse ") + what);
+    if (!((line >> values) && ...)) fail_here(std::string("cannot parse ") + what);
   }
+
+  [[noreturn]] void fail_here(const std::string& message) const { fail(Where(name_, line_number_), message); }
 
  private:
   std::istringstream in_;
@@ -72,10 +74,15 @@ void read_joint(LineReader& reader, Joint& j) {
                      &j.orientation_x,
                      &j.orientation_y,
                      &j.orientation_z};
-  bool ok = true;
-  for (int i = 0; i < 11 && ok; ++i) *fields[i] = parse_float(t[i], ok);
-  if (ok) j.tracking_state = std::atoi(t[11].c_str());
-  if (!ok) reader.read("a numeric joint line");  // re-read fails with the line number
+  for (int i = 0; i < 11; ++i) {
+    bool ok = true;
+    *fields[i] = parse_float(t[i], ok);
+    if (!ok) reader.fail_here("joint value " + std::to_string(i + 1) + " '" + t[i] + "' is not a number");
+  }
+  char* end = nullptr;
+  j.tracking_state = static_cast<int>(std::strtol(t[11].c_str(), &end, 10));
+  if (!end || *end != '\0' || end == t[11].c_str())
+    reader.fail_here("joint trackingState '" + t[11] + "' is not an integer");
 }
 
 }  // namespace
@@ -91,7 +98,7 @@ SkeletonSequence parse_skeleton(const std::string& text, const std::string& name
   for (auto& frame : seq.frames) {
     long body_count = 0;
     reader.read("body count", body_count);
-    if (body_count < 0 || body_count > 16) fail(Where(name), "implausible body count " + std::to_string(body_count));
+    if (body_count < 0 || body_count > 16) reader.fail_here("implausible body count " + std::to_string(body_count));
     frame.bodies.resize(static_cast<std::size_t>(body_count));
     for (auto& body : frame.bodies) {
       reader.read("body line (10 values)", body.id, body.clipped_edges, body.hand_left_confidence, body.hand_left_state,
@@ -100,7 +107,7 @@ SkeletonSequence parse_skeleton(const std::string& text, const std::string& name
       long joint_count = 0;
       reader.read("joint count", joint_count);
       if (joint_count < 0 || joint_count > 64)
-        fail(Where(name), "implausible joint count " + std::to_string(joint_count));
+        reader.fail_here("implausible joint count " + std::to_string(joint_count));
       body.joints.resize(static_cast<std::size_t>(joint_count));
       for (auto& joint : body.joints) read_joint(reader, joint);
     }

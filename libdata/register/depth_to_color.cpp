@@ -62,7 +62,7 @@ nlohmann::json RegistrationTable::to_json() const {
 }
 
 RegistrationTable RegistrationTable::from_json(const nlohmann::json& j) {
-  if (j.value("format", "") != "timclr-registration")
+  if (!j.is_object() || j.value("format", "") != "timclr-registration")
     fail("registration file: 'format' is not \"timclr-registration\"");
   RegistrationTable t;
   try {
@@ -117,7 +117,9 @@ cv::Mat register_depth(const cv::Mat& depth, const DepthToColorMap& map, cv::Siz
   const double sx = static_cast<double>(rgb_size.width) / kFullHd.width;
   const double sy = static_cast<double>(rgb_size.height) / kFullHd.height;
   const cv::Matx23d& a = map.affine;
-  const cv::Matx23d to_rgb(sx * a(0, 0), sx * a(0, 1), sx * a(0, 2), sy * a(1, 0), sy * a(1, 1), sy * a(1, 2));
+  // Scaling aligns pixel centres (as sws_scale and cv::resize do): x_rgb = (x_hd + 0.5) sx - 0.5.
+  const cv::Matx23d to_rgb(sx * a(0, 0), sx * a(0, 1), sx * a(0, 2) + 0.5 * sx - 0.5, sy * a(1, 0), sy * a(1, 1),
+                           sy * a(1, 2) + 0.5 * sy - 0.5);
   cv::Mat out;
   cv::warpAffine(depth, out, to_rgb, rgb_size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
   return out;

@@ -158,7 +158,10 @@ void SceneRenderer::render(const std::vector<Pose>& figures, const std::vector<F
       const double thick_d = 2 * radius * camera_.fx / z;
       cv::line(depth, fixed(da), fixed(db), cv::Scalar(std::round(z * 1000)), std::max(1, cvRound(thick_d)), cv::LINE_8,
                kShift);
-      const cv::Point2d ca = depth_to_color(da) * scale_, cb = depth_to_color(db) * scale_;
+      // Full-HD to output pixels with centres aligned, as sws_scale and register_depth do.
+      const cv::Point2d half(0.5, 0.5);
+      const cv::Point2d ca = (depth_to_color(da) + half) * scale_ - half,
+                        cb = (depth_to_color(db) + half) * scale_ - half;
       cv::line(rgb, fixed(ca), fixed(cb), cv::Scalar(colour[0], colour[1], colour[2]),
                std::max(1, cvRound(thick_d * map_scale * scale_)), cv::LINE_AA, kShift);
     };

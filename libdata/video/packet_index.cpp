@@ -49,6 +49,7 @@ PacketIndex scan_packets(OpenedVideo& opened, VideoInfo& info) {
       stamps.push_back({packet->pts, (packet->flags & AV_PKT_FLAG_KEY) != 0});
     }
     if (ours) ++info.packets;
+    if (ours && !(packet->flags & AV_PKT_FLAG_DISCARD)) ++info.presented;
     av_packet_unref(packet.get());
   }
 

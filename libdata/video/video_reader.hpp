@@ -24,6 +24,7 @@ struct VideoInfo {
   int width = 0, height = 0;
   double fps = 0;               // from the stream's average/real frame rate (informational)
   long packets = 0;             // video packets with data (demux only, no decoding)
+  long presented = 0;           // of those, the ones not flagged DISCARD: the frame count when index_verified
   std::vector<long> keyframes;  // presentation-order frame indices of keyframes (when the index is verified)
   bool index_verified = false;  // timestamps give a consistent frame index: random access by seeking is safe
   bool has_b_frames = false;

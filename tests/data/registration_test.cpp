@@ -108,7 +108,8 @@ TEST(Registration, RegisteredDepthLandsOnTheFigure) {
     for (int joint : {0, 1, 20}) {  // spine base, mid, shoulder: inside the torso
       const auto& j =
           skeleton.frames[static_cast<std::size_t>(f.index)].bodies[0].joints[static_cast<std::size_t>(joint)];
-      const int x = cvRound(j.color_x * size.width / 1920.0), y = cvRound(j.color_y * size.height / 1080.0);
+      const int x = cvRound((j.color_x + 0.5) * size.width / 1920.0 - 0.5);
+      const int y = cvRound((j.color_y + 0.5) * size.height / 1080.0 - 0.5);
       ++tested;
       const auto d = f.depth.at<std::uint16_t>(y, x);
       on_figure += d > 0 && std::abs(d - 1000.0 * j.z) < 250;
@@ -167,4 +168,30 @@ TEST(DepthFrame, EightBitOrWrongSizeOrMissingIsAClearError) {
       EXPECT_NE(msg.find("S001C001P001R001A001"), std::string::npos) << msg;
     }
   }
+}
+
+TEST(Registration, WarpSamplesTheDepthPixelUnderEachRgbPixelCentre) {
+  // RGB pixel (x, y) at working scale s covers full-HD point ((x + 0.5) / s - 0.5, ...), whose
+  // depth pixel under the map is the one sampled (nearest).
+  cv::Mat depth(424, 512, CV_16UC1);
+  cv::RNG(3).fill(depth, cv::RNG::UNIFORM, 1, 60000);
+  const auto map = registration::default_map();
+  const cv::Size size(456, 256);
+  const cv::Mat out = registration::register_depth(depth, map, size);
+  cv::Matx33d a(map.affine(0, 0), map.affine(0, 1), map.affine(0, 2), map.affine(1, 0), map.affine(1, 1),
+                map.affine(1, 2), 0, 0, 1);
+  const cv::Matx33d inv = a.inv();
+  const double sx = size.width / 1920.0, sy = size.height / 1080.0;
+  int compared = 0, equal = 0;
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      const cv::Vec3d hd((x + 0.5) / sx - 0.5, (y + 0.5) / sy - 0.5, 1.0);
+      const cv::Vec3d d = inv * hd;
+      const int dx = cvRound(d[0]), dy = cvRound(d[1]);
+      if (dx < 1 || dy < 1 || dx > 510 || dy > 422) continue;
+      ++compared;
+      equal += out.at<std::uint16_t>(y, x) == depth.at<std::uint16_t>(dy, dx);
+    }
+  ASSERT_GT(compared, 50000);
+  EXPECT_GT(equal, compared * 99 / 100);  // ties at exactly half a pixel may round either way
 }
