@@ -46,6 +46,7 @@ int pairs_dump(int argc, char** argv) {
                                                                  {"sample", m.sample},
                                                                  {"t1", m.t1},
                                                                  {"t2", m.t2},
+                                                                 {"plan_pair", m.plan_pair},
                                                                  {"setup", m.setup},
                                                                  {"camera", m.camera},
                                                                  {"performer", m.performer},

@@ -10,8 +10,9 @@ namespace timclr::pipeline {
 // Both referenced objects must outlive the loader.
 FrameLoader ntu_frame_loader(const ntu::Catalog& catalog, const registration::RegistrationTable& table);
 
-// The shard frame size for working `height`: the aspect ratio of the first usable sample's video
-// (probed, no decoding), 16:9 when there is none. Width rounded to even.
+// The shard frame size for working `height`: the aspect ratio of the first usable sample whose
+// video probes (no decoding; samples whose probe throws are skipped, the build records them as
+// load defects), 16:9 when there is no usable sample. DataError when none of them probes.
 cv::Size cache_frame_size(const ntu::Catalog& catalog, const std::vector<ntu::CatalogEntry>& entries, int height);
 
 }  // namespace timclr::pipeline

@@ -69,9 +69,17 @@ std::size_t verified_prefix(const fs::path& out, const Manifest& old) {
   return k;
 }
 
+// Where prepare_output leaves a build: the shards kept from an earlier run, and whether that run
+// had finished (its manifest complete and every shard verified), so there is nothing to do.
+struct ResumePoint {
+  std::size_t kept_shards = 0;
+  bool finished = false;
+};
+
 // Opens or starts the cache in `out`: refuses a cache of other parameters, keeps the verified
-// shards of an interrupted build, removes partial files. Returns the slice-local resume index.
-std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& slice, Manifest& fresh,
+// shards of an interrupted build, removes partial files. A finished cache is left as it is (its
+// manifest is copied into `fresh`).
+ResumePoint prepare_output(const PairCacheOptions& o, const pairs::PairPlan& slice, Manifest& fresh,
                            const std::vector<pairs::SampleRun>& runs) {
   const fs::path manifest_path = o.out / shards::kManifestName;
   fs::create_directories(o.out);
@@ -83,7 +91,7 @@ std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
            "exists, is not empty and holds no manifest.json: not a pair cache (use --overwrite "
            "to clear its .h5 files, or choose another --out)");
     clear_cache(o.out);
-    return 0;
+    return {};
   }
   Manifest old;
   try {
@@ -93,7 +101,7 @@ std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
   }
   if (o.overwrite) {
     clear_cache(o.out);
-    return 0;
+    return {};
   }
   const std::string diff = shards::differing_parameter(old.parameters, fresh.parameters);
   if (!diff.empty())
@@ -105,6 +113,10 @@ std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
          "the pair plan differs from the cache's (the catalog or the filters changed): use "
          "--overwrite to rebuild it, or choose another --out");
   const std::size_t kept = verified_prefix(o.out, old);
+  if (old.complete && kept == old.shards.size()) {
+    fresh = old;
+    return {kept, true};
+  }
   const std::size_t resume = std::min(slice.pairs.size(), kept * static_cast<std::size_t>(o.shard_pairs));
   fresh.shards.assign(old.shards.begin(), old.shards.begin() + static_cast<long>(kept));
   // Load defects of samples with pairs in kept shards stay; later ones are found again.
@@ -120,7 +132,7 @@ std::size_t prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
     }
     if (!keep) fs::remove(e.path());
   }
-  return resume;
+  return {kept, false};
 }
 
 // Decodes one sample's frames and assembles and compresses its pairs; any failure makes it a defect.
@@ -143,8 +155,15 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
     for (std::size_t i = run.begin; i < run.end; ++i) {
       const pairs::PlannedPair& p = slice.pairs[i];
       shards::PairRecord rec;
-      rec.meta = {id.str(),  static_cast<int>(p.t1), static_cast<int>(p.t2), id.setup,
-                  id.camera, id.performer,           id.replication,         id.action};
+      rec.meta = {id.str(),
+                  static_cast<int>(p.t1),
+                  static_cast<int>(p.t2),
+                  id.setup,
+                  id.camera,
+                  id.performer,
+                  id.replication,
+                  id.action,
+                  static_cast<std::int64_t>(slice.offset + i)};
       rec.rgb[0] = frames[p.t1].rgb;
       rec.depth[0] = frames[p.t1].depth;
       rec.rgb[1] = frames[p.t2].rgb;
@@ -208,8 +227,18 @@ PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, 
                    static_cast<std::int64_t>(slice.offset),
                    static_cast<std::int64_t>(slice.offset + slice.pairs.size())};
   manifest.notes = o.notes;
-  const std::size_t resume = prepare_output(o, slice, manifest, runs);
+  const ResumePoint point = prepare_output(o, slice, manifest, runs);
   const std::int64_t kept_shards = static_cast<std::int64_t>(manifest.shards.size());
+  PairCacheReport report;
+  report.planned = static_cast<std::int64_t>(slice.pairs.size());
+  report.kept_shards = kept_shards;
+  if (point.finished) {  // a rerun of a finished build: decode nothing, rewrite nothing
+    report.pairs = manifest.pairs();
+    report.defects = static_cast<std::int64_t>(manifest.defects.size());
+    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return report;
+  }
+  const std::size_t resume = std::min(slice.pairs.size(), point.kept_shards * static_cast<std::size_t>(o.shard_pairs));
   std::vector<shards::Defect> defects;
   for (const auto& s : slice.skipped) defects.push_back({s.sample, "plan", s.reason, 0});
   defects.insert(defects.end(), manifest.defects.begin(), manifest.defects.end());
@@ -218,7 +247,7 @@ PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, 
 
   Progress progress("pairs build", slice.pairs.size() - resume, "pairs");
   if (!o.progress) progress.set_interactive(false);
-  ShardSink sink(o, slice, manifest, resume, progress);
+  ShardSink sink(o, slice, manifest, point.kept_shards, progress);
   std::size_t first = 0;
   while (first < runs.size() && runs[first].end <= resume) ++first;
   run_pipeline(entries, slice, runs, first, o, load, sink);
@@ -227,10 +256,7 @@ PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, 
   manifest.complete = true;
   manifest.save(o.out);
 
-  PairCacheReport report;
-  report.planned = static_cast<std::int64_t>(slice.pairs.size());
   report.pairs = manifest.pairs();
-  report.kept_shards = kept_shards;
   report.written_shards = sink.written_shards();
   report.defects = static_cast<std::int64_t>(manifest.defects.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

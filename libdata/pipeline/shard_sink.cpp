@@ -17,12 +17,14 @@ std::string shard_file_name(std::int64_t shard, int worker, int workers) {
 }
 
 ShardSink::ShardSink(const PairCacheOptions& options, const pairs::PairPlan& slice, shards::Manifest& manifest,
-                     std::size_t resume, Progress& progress)
+                     std::size_t kept_shards, Progress& progress)
     : options_(options),
       slice_(slice),
       manifest_(manifest),
-      resume_(resume),
-      current_(resume / static_cast<std::size_t>(options.shard_pairs)),
+      resume_(std::min(slice.pairs.size(), kept_shards * static_cast<std::size_t>(options.shard_pairs))),
+      // Counted in shards, not pairs: when every shard is kept the last one may be short, and
+      // resume_ / S would point back at it.
+      current_(kept_shards),
       progress_(progress) {
   for (const auto& d : manifest_.defects) defective_.insert(d.sample);
 }

@@ -29,10 +29,11 @@ std::string shard_file_name(std::int64_t shard, int worker, int workers);
 
 class ShardSink {
  public:
-  // `manifest` holds the kept shards and defects; pairs before `resume` (slice-local index) are
-  // already in kept shards and are dropped when they arrive again.
+  // `manifest` holds the kept shards (the first `kept_shards` of the slice) and defects; pairs in
+  // those shards (slice-local index < kept_shards * S) are dropped when they arrive again, and
+  // writing starts at shard `kept_shards`.
   ShardSink(const PairCacheOptions& options, const pairs::PairPlan& slice, shards::Manifest& manifest,
-            std::size_t resume, Progress& progress);
+            std::size_t kept_shards, Progress& progress);
   ~ShardSink();
   void take(const SampleResult& result);
   // Closes every remaining shard (empty ones too) up to the end of the slice.

@@ -140,7 +140,10 @@ AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t slot = range.begin(); slot != range.end(); ++slot) {
       const PairRecord record = source.read(batch.pairs[slot]);
-      augment_pair_into(record, batch.pairs[slot], batch_epoch, config, batch, slot);
+      // Keyed on the plan index when the shard has one, as `pairs build --views` draws.
+      const std::size_t key =
+          record.meta.plan_pair >= 0 ? static_cast<std::size_t>(record.meta.plan_pair) : batch.pairs[slot];
+      augment_pair_into(record, key, batch_epoch, config, batch, slot);
       batch.meta[slot] = record.meta;
     }
   });

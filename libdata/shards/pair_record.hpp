@@ -2,6 +2,7 @@
 // One TimCLR training pair as it travels between the builder, the shards and the readers, and
 // the interface every pair source (a shard cache, an in-memory list in tests) implements.
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -13,6 +14,7 @@ struct PairMeta {
   int t1 = 0;          // frame indices (0-based) in the sample's usable range
   int t2 = 0;
   int setup = 0, camera = 0, performer = 0, replication = 0, action = 0;
+  std::int64_t plan_pair = -1;  // index of the pair in the whole build's plan; -1 when the source has none
 };
 
 struct PairRecord {

@@ -59,9 +59,11 @@ void render_row(cv::Mat& sheet, const PairRecord& record, std::size_t pair, cons
     x = paste(sheet, colorize_depth(record.depth[t], config.depth_near_mm, config.depth_far_mm), x, y,
               layout.frame_width, layout.height);
   }
+  // Keyed on the plan index when the shard has one, as training and `pairs build --views` draw.
+  const std::uint64_t key = meta.plan_pair >= 0 ? static_cast<std::uint64_t>(meta.plan_pair) : pair;
   for (std::uint64_t v = 0; v < 2; ++v) {
     const auto params =
-        augment::draw_view_params(config.augment, {config.seed, config.epoch, pair, v}, record.rgb[v].size());
+        augment::draw_view_params(config.augment, {config.seed, config.epoch, key, v}, record.rgb[v].size());
     const auto view = augment::apply_view(params, config.augment, record.rgb[v], record.depth[v]);
     x = paste(sheet, to_bgr(view.rgb), x, y, layout.view_width, layout.height);
     x = paste(sheet, colorize_depth(view.depth, config.depth_near_mm, config.depth_far_mm), x, y, layout.view_width,

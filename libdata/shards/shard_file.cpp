@@ -30,6 +30,17 @@ std::vector<std::int32_t> read_ints(const h5::Handle& file, const char* name, st
   return values;
 }
 
+// The plan index of each pair; all -1 for shards written before the dataset existed.
+std::vector<std::int64_t> read_plan_pairs(const h5::Handle& file, std::size_t n) {
+  std::vector<std::int64_t> values(n, -1);
+  if (!h5::exists(file, "plan_pair")) return values;
+  h5::Handle d = h5::open_dataset(file, "plan_pair");
+  expect_type(d, H5T_INTEGER, 8, "int64");
+  expect_dims(d, {n});
+  if (n > 0) h5::read_rows(d, H5T_NATIVE_INT64, 0, n, values.data());
+  return values;
+}
+
 }  // namespace
 
 PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.string()) {
@@ -65,6 +76,7 @@ PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.str
   const char* names[] = {"t1", "t2", "setup", "camera", "performer", "replication", "action"};
   std::vector<std::vector<std::int32_t>> columns;
   for (const char* name : names) columns.push_back(read_ints(file_, name, n));
+  const std::vector<std::int64_t> plan_pairs = read_plan_pairs(file_, n);
   meta_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     PairMeta& m = meta_[i];
@@ -76,6 +88,7 @@ PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.str
     m.performer = columns[4][i];
     m.replication = columns[5][i];
     m.action = columns[6][i];
+    m.plan_pair = plan_pairs[i];
   }
 }
 

@@ -17,6 +17,7 @@ struct ShardWriter::State {
   h5::Handle file, rgb, depth, view_rgb, view_depth;
   std::vector<std::string> samples;
   std::vector<std::int32_t> t1, t2, setup, camera, performer, replication, action;
+  std::vector<std::int64_t> plan_pair;
   bool finished = false;
 };
 
@@ -28,6 +29,14 @@ void write_ints(const h5::Handle& file, const std::string& name, const std::vect
   if (n > 0) options = {{n}, false, true, 6};
   h5::Handle d = h5::create_dataset(file, name, H5T_STD_I32LE, {n}, options);
   if (n > 0) h5::write_rows(d, H5T_NATIVE_INT32, 0, n, values.data());
+}
+
+void write_int64s(const h5::Handle& file, const std::string& name, const std::vector<std::int64_t>& values) {
+  const hsize_t n = values.size();
+  h5::DatasetOptions options;
+  if (n > 0) options = {{n}, false, true, 6};
+  h5::Handle d = h5::create_dataset(file, name, H5T_STD_I64LE, {n}, options);
+  if (n > 0) h5::write_rows(d, H5T_NATIVE_INT64, 0, n, values.data());
 }
 
 void write_samples(const h5::Handle& file, const std::vector<std::string>& samples) {
@@ -114,6 +123,7 @@ void ShardWriter::append(const EncodedPair& pair) {
   state_->performer.push_back(m.performer);
   state_->replication.push_back(m.replication);
   state_->action.push_back(m.action);
+  state_->plan_pair.push_back(m.plan_pair);
 }
 
 std::size_t ShardWriter::pairs() const { return state_->samples.size(); }
@@ -128,6 +138,7 @@ void ShardWriter::finish() {
   write_ints(s.file, "performer", s.performer);
   write_ints(s.file, "replication", s.replication);
   write_ints(s.file, "action", s.action);
+  write_int64s(s.file, "plan_pair", s.plan_pair);
   s.rgb.close();
   s.depth.close();
   s.view_rgb.close();

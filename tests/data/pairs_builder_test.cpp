@@ -2,6 +2,8 @@
 // thread independence, resume, refusals, defects, workers + merge.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
 #include <fstream>
 
 #include "libdata/augment/view_transform.hpp"
@@ -9,6 +11,7 @@
 #include "libdata/core/files.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
 #include "libdata/pipeline/pair_cache_merge.hpp"
+#include "libdata/shards/batch_iterator.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "support/test_support.hpp"
@@ -300,4 +303,100 @@ TEST(PairCacheBuilder, MaterialisedViewsAreTheAugmentOfTheStoredPair) {
   shards::h5::read_rows(views, H5T_NATIVE_UINT8, 1, 1, row.data());
   const cv::Mat got(224, 224, CV_8UC3, row.data() + 3 * 224 * 224 * 3);  // [v = 1][k = 1]
   EXPECT_EQ(cv::norm(got, want.rgb, cv::NORM_INF), 0);
+}
+
+TEST(PairCacheBuilder, RerunOfACompleteCacheWithAShortLastShardChangesNothing) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);  // 15 pairs: 4 + 4 + 4 + 3
+  const std::string manifest = read_file(dir / "c" / "manifest.json");
+  const auto before = digests(dir / "c");
+  ASSERT_EQ(before.size(), 4u);
+  int loads = 0;
+  auto counting = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    ++loads;
+    return synthetic_frames(e, f, s);
+  };
+  const auto report = build_pair_cache(entries(5), options(dir / "c"), counting);
+  EXPECT_EQ(loads, 0);
+  EXPECT_EQ(report.written_shards, 0);
+  EXPECT_EQ(report.pairs, 15);
+  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), manifest);
+  EXPECT_EQ(digests(dir / "c"), before);
+  EXPECT_EQ(verify_problem(dir / "c"), "");
+}
+
+TEST(PairCacheBuilder, KillAfterTheLastShardBeforeTheCompleteSaveIsFinishedByARerun) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(5), options(dir / "clean"), synthetic_frames);
+  build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  // What a kill -9 between the last shard's manifest save and the final one leaves behind.
+  auto m = shards::Manifest::load(dir / "c");
+  m.complete = false;
+  m.save(dir / "c");
+  const auto report = build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  EXPECT_EQ(report.kept_shards, 4);
+  EXPECT_EQ(report.written_shards, 0);
+  EXPECT_EQ(digests(dir / "c"), digests(dir / "clean"));
+  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
+  EXPECT_EQ(verify_problem(dir / "c"), "");
+}
+
+TEST(PairCacheBuilder, KillBetweenTheLastShardsRenameAndItsManifestEntryRedoesThatShard) {
+  test::ScratchDir dir("build");
+  build_pair_cache(entries(5), options(dir / "clean"), synthetic_frames);
+  build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  auto m = shards::Manifest::load(dir / "c");  // shard-00003.h5 renamed, not yet in the manifest
+  m.complete = false;
+  m.shards.pop_back();
+  m.save(dir / "c");
+  const auto report = build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  EXPECT_EQ(report.kept_shards, 3);
+  EXPECT_EQ(report.written_shards, 1);
+  EXPECT_EQ(digests(dir / "c"), digests(dir / "clean"));
+  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
+  EXPECT_EQ(verify_problem(dir / "c"), "");
+}
+
+TEST(PairCacheBuilder, MaterialisedViewsMatchTheBatchIteratorAfterADefectiveSample) {
+  test::ScratchDir dir("build");
+  const auto all = entries(3);
+  const std::string bad = all[0].id.str();  // plan pairs 0..2 fail: cache pair 0 is plan pair 3
+  auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    if (e.id.str() == bad) fail(Where::in_sample(bad, f[0]), "cannot decode");
+    return synthetic_frames(e, f, s);
+  };
+  auto o = options(dir / "c");
+  o.height = 64;
+  o.width = 96;
+  o.views = 1;
+  o.shard_pairs = 100;
+  build_pair_cache(all, o, loader);
+  shards::ShardReader reader(dir / "c");
+  ASSERT_EQ(reader.size(), 6u);
+  EXPECT_EQ(reader.meta(0).plan_pair, 3);
+  EXPECT_EQ(reader.meta(5).plan_pair, 8);
+
+  shards::BatchConfig config;
+  config.batch_size = 6;
+  config.drop_last = false;
+  config.seed = o.plan.seed;
+  config.threads = 1;
+  config.augment = augment::AugmentConfig::for_mode("combined");
+  shards::AugmentedBatchIterator batches(reader, config);
+  const auto batch = batches.next();  // epoch 0 = view pair 0 of the stored views
+  ASSERT_TRUE(batch.has_value());
+  const std::size_t slot =
+      static_cast<std::size_t>(std::find(batch->pairs.begin(), batch->pairs.end(), 0) - batch->pairs.begin());
+  ASSERT_LT(slot, batch->size());
+
+  const auto file = shards::h5::open_file(dir / "c" / "shard-00000.h5");
+  std::vector<std::uint8_t> row(2 * 224 * 224 * 3);
+  shards::h5::read_rows(shards::h5::open_dataset(file, "view_rgb"), H5T_NATIVE_UINT8, 0, 1, row.data());
+  const std::size_t plane = 224 * 224;
+  std::vector<float> want(3 * plane);
+  for (int k = 0; k < 2; ++k) {
+    augment::normalize_rgb(cv::Mat(224, 224, CV_8UC3, row.data() + k * 3 * plane), want.data());
+    EXPECT_EQ(0, std::memcmp(want.data(), batch->views[k].rgb.data() + slot * 3 * plane, 3 * plane * sizeof(float)))
+        << "view " << k;
+  }
 }

@@ -31,7 +31,7 @@ PairRecord make_pair(int n) {
     rng.fill(p.depth[k], cv::RNG::UNIFORM, 0, 8000);
     p.rgb[k].at<cv::Vec3b>(0, 0) = cv::Vec3b(static_cast<uchar>(n), static_cast<uchar>(k), 7);
   }
-  p.meta = {"S001C002P003R002A0" + std::to_string(10 + n % 90), n, n + 50, 1, 2, 3, 2, 10 + n % 90};
+  p.meta = {"S001C002P003R002A0" + std::to_string(10 + n % 90), n, n + 50, 1, 2, 3, 2, 10 + n % 90, 100 + n};
   return p;
 }
 
@@ -77,6 +77,7 @@ TEST(ShardWriter, PairsReadBackBitForBit) {
     EXPECT_EQ(got.meta.t1, want.meta.t1);
     EXPECT_EQ(got.meta.t2, want.meta.t2);
     EXPECT_EQ(got.meta.action, want.meta.action);
+    EXPECT_EQ(got.meta.plan_pair, want.meta.plan_pair);
     EXPECT_EQ(got.meta.performer, 3);
   }
 }

@@ -1,6 +1,7 @@
 #!/bin/sh
 # A sample that breaks after indexing (its depth frames deleted, its video overwritten) is recorded
-# in the manifest's defect report and skipped: the build still succeeds and verifies.
+# in the manifest's defect report and skipped: the build still succeeds and verifies. The broken
+# video is the first sample's, the one the frame size would be probed from.
 set -eu
 T=${TIMCLR:-timclr}
 tmp=$(mktemp -d /tmp/timclr-defects-XXXXXX)
@@ -9,9 +10,9 @@ fail() { echo "FAIL: $*"; exit 1; }
 
 "$T" synth ntu --out "$tmp/ntu" --samples 4 --frames 60 --size 320x180 >/dev/null 2>&1
 "$T" ntu index --root "$tmp/ntu" --out "$tmp/catalog.json" >/dev/null 2>&1
-depth=$(ls -d "$tmp"/ntu/nturgb+d_depth_masked/* | head -1)
+depth=$(ls -d "$tmp"/ntu/nturgb+d_depth_masked/* | tail -1)
 rm -f "$depth"/*.png
-video=$(ls "$tmp"/ntu/nturgb+d_rgb/*.avi | tail -1)
+video=$(ls "$tmp"/ntu/nturgb+d_rgb/*.avi | head -1)
 head -c 4096 /dev/urandom > "$video"
 
 out=$("$T" pairs build --root "$tmp/ntu" --catalog "$tmp/catalog.json" --out "$tmp/cache" --size 64 \

@@ -37,8 +37,11 @@ def main():
             if h5["rgb"].chunks != (1, 2, h, w, 3):
                 failures.append(f"rgb chunks {h5['rgb'].chunks}, expected one pair per chunk")
             rgb, depth = h5["rgb"][0], h5["depth"][0]
-            meta = {k: h5[k][0] for k in ("t1", "t2", "setup", "camera", "performer", "replication", "action")}
+            keys = ("t1", "t2", "setup", "camera", "performer", "replication", "action", "plan_pair")
+            meta = {k: h5[k][0] for k in keys}
             sample = h5["sample"][0].decode()
+            if h5["plan_pair"].dtype != np.int64 or list(h5["plan_pair"][:]) != list(range(n)):
+                failures.append(f"plan_pair of the first shard is {h5['plan_pair'][:]}, expected 0..{n - 1}")
             if int(h5.attrs["delta_t"]) != 20 or h5.attrs["mode"].decode() != "combined":
                 failures.append("attributes delta_t / mode do not match the build")
         run("pairs", "dump", cache, "--pair", "0", "--out", dump)
