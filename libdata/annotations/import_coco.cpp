@@ -1,6 +1,8 @@
 // Importer: COCO JSON. A damaged image entry or annotation skips that image (its boxes would be
 // incomplete); damage to the file's structure skips the file. timclr's extensions per image:
 // `depth_file`, `sequence`, `tags` (written by the COCO exporter so that a round trip keeps them).
+#include <cstdint>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -27,11 +29,39 @@ const json& array_of(const json& doc, const char* key, const std::string& shown)
   return *it;
 }
 
-long integer(const json& j, const char* key, const std::string& shown, const std::string& path) {
+// An integer member within [lo, hi]. Values beyond it are errors, not wrapped: a width of
+// 2^32 + 1 must not become 1, nor a category id 2^32 + 1 category 1.
+long integer(const json& j, const char* key, const std::string& shown, const std::string& path,
+             long lo = std::numeric_limits<long>::min(), long hi = std::numeric_limits<long>::max()) {
   if (!j.is_object()) fail({shown}, path + ": must be an object");
   auto it = j.find(key);
   if (it == j.end() || !it->is_number_integer()) fail({shown}, path + "." + key + ": missing or not an integer");
+  bool fits;
+  if (it->is_number_unsigned()) {  // JSON's non-negative integers, up to 2^64 - 1
+    const std::uint64_t u = it->get<std::uint64_t>();
+    fits = hi >= 0 && u <= static_cast<std::uint64_t>(hi) && (lo <= 0 || u >= static_cast<std::uint64_t>(lo));
+  } else {
+    const std::int64_t v = it->get<std::int64_t>();
+    fits = v >= lo && v <= hi;
+  }
+  if (!fits)
+    fail({shown}, path + "." + key + ": " + it->dump() + " is out of range [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "]");
   return it->get<long>();
+}
+
+// An int-sized member (ids, sizes): the range of the field it is stored in.
+int int_member(const json& j, const char* key, const std::string& shown, const std::string& path) {
+  return static_cast<int>(
+      integer(j, key, shown, path, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+}
+
+// COCO's iscrowd flag: 0 or 1 (or a JSON boolean); absent means 0.
+int crowd_flag(const json& j, const std::string& shown, const std::string& path) {
+  auto it = j.find("iscrowd");
+  if (it == j.end()) return 0;
+  if (it->is_boolean()) return it->get<bool>() ? 1 : 0;
+  return static_cast<int>(integer(j, "iscrowd", shown, path, 0, 1));
 }
 
 std::string text(const json& j, const char* key, const std::string& shown, const std::string& path) {
@@ -45,7 +75,7 @@ void read_categories(const json& doc, const std::string& shown, Dataset& d) {
   for (std::size_t k = 0; k < cats.size(); ++k) {
     const std::string p = "categories[" + std::to_string(k) + "]";
     Category c;
-    c.id = static_cast<int>(integer(cats[k], "id", shown, p));
+    c.id = int_member(cats[k], "id", shown, p);
     c.name = text(cats[k], "name", shown, p);
     if (c.id < 1) fail({shown}, p + ".id: must be >= 1");
     if (d.category(c.id)) fail({shown}, p + ".id: duplicate category id " + std::to_string(c.id));
@@ -129,8 +159,8 @@ class CocoReader {
     im.rgb = image_path(o_, rgb_dir_, name, {shown_});
     const std::string depth = j.value("depth_file", fs::path(name).replace_extension(".png").string());
     im.depth = image_path(o_, depth_dir_, depth, {shown_});
-    im.width = static_cast<int>(integer(j, "width", shown_, p));
-    im.height = static_cast<int>(integer(j, "height", shown_, p));
+    im.width = int_member(j, "width", shown_, p);
+    im.height = int_member(j, "height", shown_, p);
     if (im.width <= 0 || im.height <= 0) fail({shown_}, p + ": width and height must be > 0");
     const std::string stem = fs::path(name).stem().string();
     im.group = j.contains("sequence") ? text(j, "sequence", shown_, p) : group_of_stem(stem);
@@ -152,7 +182,7 @@ class CocoReader {
     auto at = index_of_.find(image_id);
     if (at == index_of_.end()) fail({shown_}, p + ".image_id: no image with id " + std::to_string(image_id));
     Annotation b;
-    b.category_id = static_cast<int>(integer(j, "category_id", shown_, p));
+    b.category_id = int_member(j, "category_id", shown_, p);
     if (!r_.dataset.category(b.category_id))
       fail({shown_}, p + ".category_id: no category with id " + std::to_string(b.category_id));
     const json& box = j.contains("bbox") ? j["bbox"] : json();
@@ -160,7 +190,7 @@ class CocoReader {
         !std::all_of(box.begin(), box.end(), [](const json& v) { return v.is_number(); }))
       fail({shown_}, p + ".bbox: must be 4 numbers [x, y, w, h]");
     b.x = box[0].get<double>(), b.y = box[1].get<double>(), b.w = box[2].get<double>(), b.h = box[3].get<double>();
-    b.iscrowd = j.value("iscrowd", 0) ? 1 : 0;
+    b.iscrowd = crowd_flag(j, shown_, p);
     if (auto d = j.find("depth_m"); d != j.end() && d->is_number() && d->get<double>() > 0)
       b.depth_m = d->get<double>();
     b.source_file = shown_;

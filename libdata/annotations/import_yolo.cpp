@@ -17,14 +17,25 @@ std::vector<std::string> read_classes(const fs::path& labels, const ImportOption
   for (const fs::path& p : {o.root / "classes.txt", labels.parent_path() / "classes.txt", labels / "classes.txt"}) {
     std::error_code ec;
     if (!fs::is_regular_file(p, ec)) continue;
+    // Line k names class k-1: a blank or repeated name would shift or merge the ids of every
+    // class after it, so both are errors here (blank lines at the end are harmless).
+    const std::string shown = import_detail::relative_to_root(o, p);
     std::vector<std::string> names;
+    std::set<std::string> seen;
     std::istringstream in(read_file(p));
     std::string line;
-    while (std::getline(in, line)) {
+    long blank = -1;  // first blank line not yet followed by a name
+    for (long n = 1; std::getline(in, line); ++n) {
       line.erase(line.find_last_not_of(" \t\r") + 1);
-      if (!line.empty()) names.push_back(line);
+      if (line.empty()) {
+        if (blank < 0) blank = n;
+        continue;
+      }
+      if (blank > 0) fail({shown, blank}, "empty class name (class " + std::to_string(names.size()) + ")");
+      if (!seen.insert(line).second) fail({shown, n}, "duplicate class name '" + line + "'");
+      names.push_back(line);
     }
-    if (names.empty()) fail({p.string()}, "no class names");
+    if (names.empty()) fail({shown}, "no class names");
     return names;
   }
   fail({(o.root / "classes.txt").string()}, "classes.txt not found (one class name per line, index 0 first)");

@@ -1,8 +1,11 @@
 #include "libdata/annotations/opencv_yaml.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <opencv2/core.hpp>
 
 #include "libdata/core/error.hpp"
@@ -45,6 +48,28 @@ double read_number(const cv::FileNode& node, const std::string& key, const Where
   return x;
 }
 
+// FileStorage reads an integer scalar with strtol and keeps an int, so "width: 4294967297"
+// silently becomes 1. Block-style "key: <digits>" lines are checked in the text instead.
+void check_integers_fit(const std::string& text, const std::string& shown) {
+  long n = 1;
+  for (std::size_t pos = 0; pos < text.size(); ++n) {
+    const std::size_t end = std::min(text.find('\n', pos), text.size());
+    const std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    const std::size_t colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const std::size_t first = line.find_first_not_of(" \t", colon + 1);
+    if (first == std::string::npos) continue;
+    const std::string value = line.substr(first, line.find_last_not_of(" \t\r") + 1 - first);
+    const std::size_t digits = value.find_first_not_of("+-") == 1 ? 1 : 0;
+    if (value.size() == digits || value.find_first_not_of("0123456789", digits) != std::string::npos) continue;
+    errno = 0;
+    const long long v = std::strtoll(value.c_str(), nullptr, 10);
+    if (errno == ERANGE || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      fail({shown, n}, "integer " + value + " is out of the 32-bit range OpenCV reads");
+  }
+}
+
 }  // namespace
 
 std::string write_opencv_annotation(const FrameAnnotation& a) {
@@ -83,6 +108,7 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
     fail({shown, line_of(text, bad)}, "not UTF-8 (byte " + std::to_string(bad) + "); re-save the file as UTF-8");
   if (text.find('\0') != std::string::npos) fail({shown, line_of(text, text.find('\0'))}, "contains a NUL byte");
   if (text.compare(0, 5, "%YAML") != 0) fail({shown, 1}, "missing the OpenCV '%YAML:1.0' header line");
+  check_integers_fit(text, shown);
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "libdata/annotations/opencv_yaml.hpp"
 #include "libdata/core/error.hpp"
@@ -163,7 +164,8 @@ std::string escape(const std::string& s) {
 }
 
 std::string coord(double v) {
-  if (v == std::floor(v)) return std::to_string(static_cast<long long>(v));
+  // Only integral values that fit a long long may go through the cast (else it is undefined).
+  if (v == std::floor(v) && std::fabs(v) < 1e15) return std::to_string(static_cast<long long>(v));
   return std::to_string(v);
 }
 
@@ -180,6 +182,14 @@ double need_number(const XmlElement& e, const char* n, const std::string& shown)
   if (c.text.empty() || *end != '\0' || !std::isfinite(v))
     fail({shown, c.line}, "<" + std::string(n) + "> is not a number: '" + c.text + "'");
   return v;
+}
+
+// An integer field (<width>, <height>): a number within int range, so that the cast is defined.
+int need_int(const XmlElement& e, const char* n, const std::string& shown) {
+  const double v = need_number(e, n, shown);
+  if (!(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max()))
+    fail({shown, e.child(n)->line}, "<" + std::string(n) + "> is out of range: '" + e.child(n)->text + "'");
+  return static_cast<int>(v);
 }
 
 }  // namespace
@@ -215,8 +225,8 @@ VocAnnotation read_voc(const std::filesystem::path& file, const std::string& sho
   if (const auto* f = root.child("folder")) a.folder = f->text;
   if (const auto* f = root.child("filename")) a.filename = f->text;
   const XmlElement& size = need(root, "size", shown);
-  a.width = static_cast<int>(need_number(size, "width", shown));
-  a.height = static_cast<int>(need_number(size, "height", shown));
+  a.width = need_int(size, "width", shown);
+  a.height = need_int(size, "height", shown);
   if (a.width <= 0 || a.height <= 0) fail({shown, size.line}, "<size> must be positive");
   for (const auto& o : root.children) {
     if (o.name != "object") continue;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <iterator>
 
 #include "libdata/annotations/importer.hpp"
 #include "libdata/annotations/random.hpp"
@@ -20,7 +21,7 @@ constexpr int kMutationsPerImporter = 240;
 
 std::string mutate(std::string text, an::SplitMix64& rng) {
   const auto at = [&] { return text.empty() ? 0 : static_cast<std::size_t>(rng.next() % text.size()); };
-  switch (rng.next() % 8) {
+  switch (rng.next() % 9) {
     case 0:  // truncated file
       return text.substr(0, at());
     case 1:  // flipped bytes
@@ -46,6 +47,13 @@ std::string mutate(std::string text, an::SplitMix64& rng) {
     case 6: {  // a duplicated chunk (duplicate keys, ids, objects)
       const std::size_t from = at(), len = std::min<std::size_t>(text.size() - from, 1 + rng.next() % 200);
       return text.insert(from, text.substr(from, len));
+    }
+    case 8: {  // a number no int can hold, or not a number at all (a cast of it would be undefined)
+      const std::size_t from = text.find_first_of("0123456789", at());
+      if (from == std::string::npos) return text;
+      const std::size_t len = text.find_first_not_of("0123456789.", from) - from;
+      static const char* const odd[] = {"1e300", "-1e20", "nan", "inf", "4294967297", "-2147483649"};
+      return text.replace(from, len, odd[rng.next() % std::size(odd)]);
     }
     default:  // structural noise
       return text.insert(at(), std::string(1, "{}[]:<>\"'&\\-\n\t,#%"[rng.next() % 17]));
