@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <unordered_map>
@@ -129,6 +130,13 @@ class Reader {
     if (!v.is_number_integer()) bad(path + "." + key, "must be an integer");
     return v.get<long>();
   }
+  // An integer that must fit the int fields of the record (ids, sizes, flags).
+  int int32(const json& obj, const std::string& path, const char* key) const {
+    const long v = integer(obj, path, key);
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      bad(path + "." + key, std::to_string(v) + " is out of range for a 32-bit integer");
+    return static_cast<int>(v);
+  }
   double number(const json& v, const std::string& path) const {
     if (!v.is_number()) bad(path, "must be a number");
     const double x = v.get<double>();
@@ -142,12 +150,12 @@ class Reader {
 
 Image read_image(const Reader& r, const json& j, const std::string& p) {
   Image i;
-  i.id = static_cast<int>(r.integer(j, p, "id"));
+  i.id = r.int32(j, p, "id");
   i.rgb = r.text(j, p, "rgb");
   i.depth = r.text(j, p, "depth", false);
   i.depth_jet = r.text(j, p, "depth_jet", false);
-  i.width = static_cast<int>(r.integer(j, p, "width"));
-  i.height = static_cast<int>(r.integer(j, p, "height"));
+  i.width = r.int32(j, p, "width");
+  i.height = r.int32(j, p, "height");
   i.group = r.text(j, p, "group", false);
   if (j.contains("tags")) {
     const json& tags = r.array(j, p, "tags");
@@ -161,16 +169,16 @@ Image read_image(const Reader& r, const json& j, const std::string& p) {
 
 Annotation read_annotation(const Reader& r, const json& j, const std::string& p) {
   Annotation a;
-  a.id = static_cast<int>(r.integer(j, p, "id"));
-  a.image_id = static_cast<int>(r.integer(j, p, "image_id"));
-  a.category_id = static_cast<int>(r.integer(j, p, "category_id"));
+  a.id = r.int32(j, p, "id");
+  a.image_id = r.int32(j, p, "image_id");
+  a.category_id = r.int32(j, p, "category_id");
   const json& box = r.array(j, p, "bbox");
   if (box.size() != 4) r.bad(p + ".bbox", "must hold 4 numbers [x, y, w, h]");
   a.x = r.number(box[0], p + ".bbox[0]");
   a.y = r.number(box[1], p + ".bbox[1]");
   a.w = r.number(box[2], p + ".bbox[2]");
   a.h = r.number(box[3], p + ".bbox[3]");
-  if (j.contains("iscrowd")) a.iscrowd = static_cast<int>(r.integer(j, p, "iscrowd"));
+  if (j.contains("iscrowd")) a.iscrowd = r.int32(j, p, "iscrowd");
   if (j.contains("depth_m") && !j["depth_m"].is_null()) a.depth_m = r.number(j["depth_m"], p + ".depth_m");
   if (j.contains("source")) {
     const json& s = j["source"];
@@ -196,7 +204,7 @@ Dataset from_json(const json& v, const std::string& file) {
   for (std::size_t k = 0; k < cats.size(); ++k) {
     const std::string p = "categories[" + std::to_string(k) + "]";
     Category c;
-    c.id = static_cast<int>(r.integer(cats[k], p, "id"));
+    c.id = r.int32(cats[k], p, "id");
     c.name = r.text(cats[k], p, "name");
     c.supercategory = r.text(cats[k], p, "supercategory");
     d.categories.push_back(std::move(c));

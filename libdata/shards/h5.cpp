@@ -87,6 +87,11 @@ void Handle::close() {
   if (status < 0) fail({what_}, "HDF5: close failed (disk full?)");
 }
 
+std::mutex& library_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 Handle create_file(const std::filesystem::path& path) {
   quiet();
   const std::string what = path.string();

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,11 @@ class Handle {
 
 // A new file (truncating an existing one). Object modification times are not recorded, so equal
 // content written in the same order gives byte-identical files.
+// One process-wide lock for callers that use HDF5 from several threads. Debian's HDF5 is built
+// thread-safe (it serialises every call itself), but another build may not be: readers take
+// this lock around their HDF5 calls so that sharing stays correct with either.
+std::mutex& library_mutex();
+
 Handle create_file(const std::filesystem::path& path);
 // An existing file, read-only unless `writable`.
 Handle open_file(const std::filesystem::path& path, bool writable = false);

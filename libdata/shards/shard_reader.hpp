@@ -1,8 +1,8 @@
 #pragma once
 // Random access to the pairs of a pair cache (a directory with manifest.json and its shards).
 // Pair i is found through the manifest's shard list; all shards stay open for the reader's life.
-// HDF5 has one global lock, so reads are serialised with a mutex: several threads may call
-// read() at once, and decompression-heavy callers gain by batching.
+// Thread-safe: only the chunk I/O runs under h5::library_mutex(); inflating and un-shuffling
+// run on the calling threads, so several readers scale with cores.
 #include <cstddef>
 #include <filesystem>
 #include <memory>
@@ -38,7 +38,6 @@ class ShardReader : public PairSource {
   Manifest manifest_;
   std::vector<std::unique_ptr<PairShardFile>> files_;
   std::vector<std::int64_t> offsets_;  // offsets_[k] = pairs before shard k; back() = total
-  mutable std::mutex mutex_;
 };
 
 struct VerifyReport {

@@ -145,3 +145,12 @@ TEST(AnnotationsDataset, SchemaFileIsDraft202012AndVersioned) {
   for (const auto& [k, v] : j["annotations"][0].items())
     EXPECT_TRUE(schema["properties"]["annotations"]["items"]["properties"].contains(k)) << k;
 }
+
+TEST(AnnotationsDataset, IntegersBeyond32BitsAreRejectedNotWrapped) {
+  json j = an::to_json(small_dataset());
+  j["images"][0]["width"] = 4294967297LL;  // would wrap to 1
+  EXPECT_EQ(error_of(j), "dataset.json: images[0].width: 4294967297 is out of range for a 32-bit integer");
+  j = an::to_json(small_dataset());
+  j["annotations"][0]["category_id"] = -4294967295LL;
+  EXPECT_NE(error_of(j).find("annotations[0].category_id"), std::string::npos) << error_of(j);
+}
