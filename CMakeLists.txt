@@ -36,12 +36,16 @@ endif()
 # Warnings and sanitizers apply to our own targets only (third-party headers are SYSTEM).
 add_library(timclr_warnings INTERFACE)
 target_compile_options(timclr_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# Sanitizers travel with the libraries (PUBLIC): whoever links an instrumented static libdata,
+# an installed one included, must link the sanitizer runtimes too.
+add_library(timclr_sanitize INTERFACE)
 if(TIMCLR_SANITIZE)
-  target_compile_options(timclr_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+  target_compile_options(timclr_sanitize INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                    -fno-sanitize-recover=undefined)
-  target_link_options(timclr_warnings INTERFACE -fsanitize=address,undefined)
+  target_link_options(timclr_sanitize INTERFACE -fsanitize=address,undefined)
 endif()
-install(TARGETS timclr_warnings EXPORT timclrTargets)
+target_link_libraries(timclr_warnings INTERFACE timclr_sanitize)
+install(TARGETS timclr_warnings timclr_sanitize EXPORT timclrTargets)
 
 add_subdirectory(libdata)
 if(TIMCLR_BUILD_LEARN)
