@@ -9,24 +9,12 @@
 #include "libdata/annotations/synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "support/annotation_fixture.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
+using timclr::test::imported_ma;
 using timclr::test::ScratchDir;
-
-namespace {
-
-an::Dataset imported_ma(const ScratchDir& dir, int images) {
-  an::SynthOptions o;
-  o.out = dir / "ma";
-  o.images = images;
-  an::synth_ma(o);
-  an::ImportOptions io;
-  io.root = dir / "ma";
-  return an::import_ma(io).dataset;
-}
-
-}  // namespace
 
 TEST(AnnotationsRoundTrip, CocoKeepsBoxesGroupsAndTags) {
   ScratchDir dir("ann-rt");

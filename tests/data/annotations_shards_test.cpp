@@ -10,25 +10,13 @@
 #include "libdata/annotations/synth.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/h5.hpp"
+#include "support/annotation_fixture.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
 namespace h5 = timclr::shards::h5;
+using timclr::test::imported_ma;
 using timclr::test::ScratchDir;
-
-namespace {
-
-an::Dataset imported_ma(const ScratchDir& dir, int images) {
-  an::SynthOptions o;
-  o.out = dir / "ma";
-  o.images = images;
-  an::synth_ma(o);
-  an::ImportOptions io;
-  io.root = dir / "ma";
-  return an::import_ma(io).dataset;
-}
-
-}  // namespace
 
 TEST(AnnotationsShards, LetterboxCentresAndKeepsAspect) {
   const an::Letterbox l = an::letterbox_for({960, 540}, 416);

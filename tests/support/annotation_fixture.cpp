@@ -1,0 +1,18 @@
+#include "support/annotation_fixture.hpp"
+
+#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/synth.hpp"
+
+namespace timclr::test {
+
+annotations::Dataset imported_ma(const ScratchDir& dir, int images) {
+  annotations::SynthOptions o;
+  o.out = dir / "ma";
+  o.images = images;
+  annotations::synth_ma(o);
+  annotations::ImportOptions io;
+  io.root = dir / "ma";
+  return annotations::import_ma(io).dataset;
+}
+
+}  // namespace timclr::test
