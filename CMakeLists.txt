@@ -10,11 +10,24 @@ option(TIMCLR_BUILD_BENCHMARKS "Build the benchmark programs" ON)
 option(TIMCLR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TIMCLR_BUILD_LEARN "Build liblearn (needs libtorch)" ON)
 
+option(TIMCLR_MODEL_ONLY "Build only liblearn's model code and bench_pretrain_step (needs libtorch alone)" OFF)
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# A machine with libtorch and nothing else (a GPU box with PyTorch's libtorch): the model code
+# and the step benchmark, no data layer.
+if(TIMCLR_MODEL_ONLY)
+  find_package(Torch REQUIRED)
+  find_package(nlohmann_json 3.9 REQUIRED)
+  add_subdirectory(liblearn)
+  add_executable(bench_pretrain_step benchmarks/bench_pretrain_step.cpp)
+  target_link_libraries(bench_pretrain_step PRIVATE timclr_learn_model)
+  return()
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

@@ -1,11 +1,37 @@
 # liblearn: the learners (TimCLR, MYOLOv4, baselines), on libtorch; reads shards through libdata.
+# timclr_learn_model: the model code alone (backbones, learners, losses, optimisers), which
+# needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
+# (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
+set(TIMCLR_LEARN_MODEL_DIRS backbones learners)
+set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp)
+foreach(dir ${TIMCLR_LEARN_MODEL_DIRS})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  list(APPEND TIMCLR_LEARN_MODEL_SOURCES ${sources})
+endforeach()
+add_library(timclr_learn_model STATIC ${TIMCLR_LEARN_MODEL_SOURCES})
+target_include_directories(timclr_learn_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(timclr_learn_model PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+target_compile_options(timclr_learn_model PRIVATE ${TORCH_CXX_FLAGS})
+if(TARGET timclr_warnings)
+  target_link_libraries(timclr_learn_model PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
+endif()
+# libtorch's headers dominate compile time (~40 s per file); parse them once per target.
+target_precompile_headers(timclr_learn_model PRIVATE <torch/torch.h>)
+if(TIMCLR_MODEL_ONLY)
+  return()
+endif()
+
 file(GLOB_RECURSE TIMCLR_LEARN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES})
 add_library(timclr_learn ${TIMCLR_LEARN_SOURCES})
 add_library(timclr::learn ALIAS timclr_learn)
 set_target_properties(timclr_learn PROPERTIES EXPORT_NAME learn)
-target_link_libraries(timclr_learn PUBLIC timclr_data ${TORCH_LIBRARIES} PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
+target_link_libraries(timclr_learn PUBLIC timclr_learn_model timclr_data ${TORCH_LIBRARIES}
+                      PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
 target_compile_options(timclr_learn PRIVATE ${TORCH_CXX_FLAGS})
-install(TARGETS timclr_learn EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+target_precompile_headers(timclr_learn PRIVATE <torch/torch.h>)
+install(TARGETS timclr_learn_model timclr_learn EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/liblearn
         FILES_MATCHING PATTERN "*.hpp")

@@ -16,6 +16,8 @@ if(TIMCLR_BUILD_LEARN)
     target_link_libraries(timclr_learn_tests PRIVATE timclr_learn GTest::gtest_main timclr_warnings)
     target_compile_definitions(timclr_learn_tests PRIVATE TIMCLR_BINARY="$<TARGET_FILE:timclr>"
                                                           TIMCLR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    add_dependencies(timclr_learn_tests timclr timclr-learn)
+    target_precompile_headers(timclr_learn_tests PRIVATE <torch/torch.h>)
     gtest_discover_tests(timclr_learn_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
   endif()
 endif()

@@ -12,9 +12,9 @@ using CommandMain = int (*)(int argc, char** argv);
 
 struct Command {
   const char* group;
-  const char* verb;
+  const char* verb;  // "" = the group's default verb (`timclr pretrain --learner ...`)
   const char* summary;
-  CommandMain run;
+  CommandMain run;  // nullptr: the verb lives in the sibling executable timclr-learn
 };
 
 struct Group {

@@ -1,5 +1,9 @@
 // `timclr <group> <verb> [options]`: dispatch to the registered verb.
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -27,10 +31,28 @@ bool print_group(const std::string& group, std::ostream& out) {
     if (group != c.group) continue;
     if (!any) out << "usage: timclr " << group << " <verb> [options]\n\nverbs:\n";
     any = true;
-    out << "  " << c.verb << std::string(c.verb[0] && std::strlen(c.verb) < 12 ? 12 - std::strlen(c.verb) : 1, ' ')
-        << c.summary << "\n";
+    const std::string verb = c.verb[0] ? c.verb : "[options]";
+    out << "  " << verb << std::string(verb.size() < 12 ? 12 - verb.size() : 1, ' ') << c.summary << "\n";
   }
   return any;
+}
+
+// Learner verbs run in timclr-learn beside this executable (only they load libtorch).
+int run_in_learn_executable(char** argv) {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const auto learn = (ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path()) / "timclr-learn";
+  execv(learn.c_str(), argv);
+  std::cerr << "timclr: cannot run " << learn.string() << ": " << std::strerror(errno)
+            << " (the learner verbs live there; was timclr built with TIMCLR_BUILD_LEARN?)\n";
+  return 127;
+}
+
+int run_command(const timclr::cli::Command& c, int argc, char** argv, int consumed, char** original) {
+  if (!c.run) return run_in_learn_executable(original);
+  std::string name = std::string("timclr ") + c.group + (c.verb[0] ? std::string(" ") + c.verb : "");
+  argv[consumed - 1] = name.data();
+  return c.run(argc - (consumed - 1), argv + (consumed - 1));
 }
 
 }  // namespace
@@ -45,6 +67,15 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::string group = argv[1];
+  if (argc >= 3 && (!std::strcmp(argv[2], "--help") || !std::strcmp(argv[2], "-h"))) {
+    for (const auto& c : commands()) {  // a group with a default verb: its verbs, then its options
+      if (group != c.group || c.verb[0]) continue;
+      if (!c.run) return run_in_learn_executable(argv);
+      print_group(group, std::cout);
+      std::cout << "\n" << std::flush;
+      return run_command(c, argc, argv, 2, argv);
+    }
+  }
   if (argc < 3 || !std::strcmp(argv[2], "--help") || !std::strcmp(argv[2], "-h")) {
     if (!print_group(group, argc < 3 ? std::cerr : std::cout)) {
       std::cerr << "timclr: unknown group '" << group << "' (see timclr --help)\n";
@@ -54,11 +85,11 @@ int main(int argc, char** argv) {
   }
   const std::string verb = argv[2];
   for (const auto& c : commands()) {
-    if (group == c.group && verb == c.verb) {
-      std::string name = "timclr " + group + " " + verb;
-      argv[2] = name.data();
-      return c.run(argc - 2, argv + 2);
-    }
+    if (group == c.group && verb == c.verb) return run_command(c, argc, argv, 3, argv);
+  }
+  if (verb.rfind("-", 0) == 0) {  // options straight after the group: its default verb
+    for (const auto& c : commands())
+      if (group == c.group && !c.verb[0]) return run_command(c, argc, argv, 2, argv);
   }
   std::cerr << "timclr: unknown command '" << group << " " << verb << "'\n";
   print_group(group, std::cerr);

@@ -1,6 +1,17 @@
-// The one table of subcommands. Adding a verb = one file tools/<group>_<verb>.cpp defining
-// `int <group>_<verb>(int, char**)` + one declaration and one row here.
+// The one table of subcommands. Adding a verb = one file tools/<group>_<verb>.cpp (learner verbs:
+// tools/learn/<group>_<verb>.cpp) defining `int <group>_<verb>(int, char**)` + one declaration and
+// one row here. This file is compiled into both executables: `timclr` holds the data verbs and
+// `timclr-learn` (linked with libtorch) the learner verbs, so each binary's rows point at its own
+// verbs and name the other's as nullptr (main runs those in the other executable).
 #include "tools/command.hpp"
+
+#ifdef TIMCLR_LEARN_EXECUTABLE
+#define fn nullptr
+#define LEARN_VERB(fn) fn
+#else
+#define fn fn
+#define LEARN_VERB(fn) nullptr
+#endif
 
 namespace timclr::cli {
 
@@ -17,7 +28,7 @@ int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth
     labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**),
     labels_shards(int, char**);
 #ifdef TIMCLR_HAS_LEARN
-int learn_info(int, char**);
+int learn_info(int, char**), pretrain(int, char**), pretrain_export(int, char**), pretrain_eval(int, char**);
 #endif
 
 const std::vector<Group>& groups() {
@@ -28,7 +39,10 @@ const std::vector<Group>& groups() {
       {"pairs", "build pair-shard caches for TimCLR"},
       {"shards", "verify, inspect and preview shard caches"},
       {"labels", "import, relabel, split and export detection datasets"},
+#ifdef TIMCLR_HAS_LEARN
+      {"pretrain", "TimCLR / MoCo v3 / SimCLR / Barlow Twins pretraining on pair shards (libtorch)"},
       {"learn", "training runtime (libtorch)"},
+#endif
   };
   return table;
 }
@@ -62,7 +76,10 @@ const std::vector<Command>& commands() {
       {"labels", "draw", "contact sheet: boxes on RGB and colour-mapped depth", labels_draw},
       {"labels", "shards", "letterboxed RGB + depth + boxes of one split as HDF5 detection shards", labels_shards},
 #ifdef TIMCLR_HAS_LEARN
-      {"learn", "info", "libtorch version, threads and devices", learn_info},
+      {"pretrain", "", "train a learner on a pair cache (see --list-learners)", LEARN_VERB(pretrain)},
+      {"pretrain", "export", "the run's encoder as a state dict Python's torch.load reads", LEARN_VERB(pretrain_export)},
+      {"pretrain", "eval", "pair retrieval on held-out videos, trained vs random encoder", LEARN_VERB(pretrain_eval)},
+      {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
 #endif
   };
   return table;

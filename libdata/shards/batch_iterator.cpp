@@ -201,7 +201,7 @@ AugmentedBatchIterator::AugmentedBatchIterator(const PairSource& source, BatchCo
 
 AugmentedBatchIterator::~AugmentedBatchIterator() { state_->drain(); }
 
-void AugmentedBatchIterator::start_epoch(std::uint64_t epoch) {
+void AugmentedBatchIterator::start_epoch(std::uint64_t epoch, std::size_t first_batch) {
   State& s = *state_;
   s.drain();
   s.epoch = epoch;
@@ -209,8 +209,8 @@ void AugmentedBatchIterator::start_epoch(std::uint64_t epoch) {
       epoch_order(s.source.size(), s.config.seed, epoch), s.config.rank, s.config.world_size, s.config.drop_last));
   const std::size_t b = s.config.batch_size;
   s.batches = s.config.drop_last ? s.slice->size() / b : (s.slice->size() + b - 1) / b;
-  s.next_submit = s.next_take = 0;
-  s.submit_until(s.config.prefetch);
+  s.next_submit = s.next_take = std::min(first_batch, s.batches);
+  s.submit_until(s.next_take + s.config.prefetch);
 }
 
 std::optional<AugmentedBatch> AugmentedBatchIterator::next() {

@@ -92,8 +92,9 @@ class AugmentedBatchIterator {
   AugmentedBatchIterator(const AugmentedBatchIterator&) = delete;
   AugmentedBatchIterator& operator=(const AugmentedBatchIterator&) = delete;
 
-  // Restarts at the first batch of `epoch`, dropping batches prefetched for the previous one.
-  void start_epoch(std::uint64_t epoch);
+  // Restarts at batch `first_batch` of `epoch` (0 = its first; a resumed trainer passes the batch
+  // it stopped at), dropping batches prefetched before. Batches before `first_batch` are not made.
+  void start_epoch(std::uint64_t epoch, std::size_t first_batch = 0);
   // The next batch of the current epoch, or nullopt after its last. Rethrows a DataError raised
   // while making the batch (a pair that fails to read or to augment).
   std::optional<AugmentedBatch> next();

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Does each learner learn? Trains every learner for the same budget on one cache and prints
+# first/last loss and `pretrain eval` retrieval (trained vs random encoder) side by side.
+#   benchmarks/pretrain_learners.sh CACHE [STEPS=300] [OUT=out/bench-learners]
+# A cache with enough held-out videos: e.g. timclr synth ntu --samples 40 --frames 90 --size 320x180,
+# then pairs build --delta-t 50 --pairs-per-video 6 --size 96.
+set -euo pipefail
+timclr=${TIMCLR:-build/tools/timclr}
+cache=$1
+steps=${2:-300}
+out=${3:-out/bench-learners}
+common="--shards $cache --size 64 --batch 16 --width 0.25 --mlp-hidden 256 --proj-dim 64 --epochs 1000 --max-steps $steps
+        --warmup-epochs 2 --holdout 0.25 --threads 2 --data-threads 1 --quiet --checkpoint-every $steps"
+for spec in "timclr" "mocov3 --modality rgb" "simclr --modality rgb" "barlowtwins --modality rgb --mlp-hidden 512 --proj-dim 512"; do
+  name=${spec%% *}
+  rm -rf "$out/$name"
+  start=$(date +%s.%N)
+  # shellcheck disable=SC2086
+  "$timclr" pretrain --learner $spec $common --out "$out/$name" | tail -1
+  end=$(date +%s.%N)
+  python3 - "$out/$name/metrics.jsonl" "$name" "$(echo "$end - $start" | bc)" <<'PY'
+import json, sys
+r = [json.loads(l) for l in open(sys.argv[1])]
+k = max(1, len(r) // 10)
+first = sum(x["loss"] for x in r[:k]) / k
+last = sum(x["loss"] for x in r[-k:]) / k
+print(f"{sys.argv[2]}: {len(r)} steps in {float(sys.argv[3]):.0f} s, mean loss first 10 % {first:.4f} -> last 10 % {last:.4f}")
+PY
+  "$timclr" pretrain eval "$out/$name" --out "$out/$name/eval.json"
+done

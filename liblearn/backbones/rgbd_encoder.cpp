@@ -1,0 +1,45 @@
+#include "liblearn/backbones/rgbd_encoder.hpp"
+
+namespace timclr::learn {
+
+namespace nn = torch::nn;
+
+RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {
+  rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, Block::c5, 3, config.width));
+  depth_trunk = register_module("depth", ResNetTrunk(Block::c1, Block::c5, 1, config.width));
+  const auto c = block_channels(config.fuse_at, config.width);
+  auto fusion = std::make_shared<nn::Module>();
+  fusion_conv = fusion->register_module("conv", nn::Conv2d(nn::Conv2dOptions(2 * c, c, 1).bias(false)));
+  fusion_bn = fusion->register_module("bn", nn::BatchNorm2d(c));
+  register_module("fusion", fusion);
+  if (config.fuse_at != Block::c5) {
+    const auto next = static_cast<Block>(static_cast<int>(config.fuse_at) + 1);
+    fused_trunk = register_module("rgbd", ResNetTrunk(next, Block::c5, c, config.width));
+  }
+  init_resnet_weights(*this);
+}
+
+Representations RgbdEncoderImpl::forward(const torch::Tensor& rgb, const torch::Tensor& depth, Needs needs) {
+  Representations out;
+  const auto pool = [](const torch::Tensor& x) { return x.mean({2, 3}); };
+  const int fuse = static_cast<int>(config_.fuse_at);
+  torch::Tensor rgb_at_fuse, depth_at_fuse;
+  if (needs.rgb || needs.rgbd) {
+    const auto maps = rgb_trunk->forward_blocks(rgb);
+    rgb_at_fuse = maps[fuse - 1];
+    if (needs.rgb) out.rgb = pool(maps.back());
+  }
+  if (needs.depth || needs.rgbd) {
+    const auto maps = depth_trunk->forward_blocks(depth);
+    depth_at_fuse = maps[fuse - 1];
+    if (needs.depth) out.depth = pool(maps.back());
+  }
+  if (needs.rgbd) {
+    auto x = torch::relu(fusion_bn(fusion_conv(torch::cat({rgb_at_fuse, depth_at_fuse}, 1))));  // concat + 1x1
+    if (fused_trunk) x = fused_trunk->forward(x);
+    out.rgbd = pool(x);
+  }
+  return out;
+}
+
+}  // namespace timclr::learn

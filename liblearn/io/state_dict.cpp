@@ -1,0 +1,460 @@
+#include "liblearn/io/state_dict.hpp"
+
+#include <caffe2/serialize/inline_container.h>
+#include <torch/serialize.h>
+
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <variant>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::learn {
+
+namespace {
+
+// ---- a pickle interpreter for the subset torch.save emits -------------------------------------
+
+struct Value;
+using ValuePtr = std::shared_ptr<Value>;
+
+struct Global {
+  std::string module, name;
+};
+struct Storage {
+  torch::Tensor flat;  // 1-D tensor over the record's bytes
+};
+struct Mark {};
+
+struct Value {
+  enum class Kind { none, boolean, integer, real, string, tuple, list, dict, global, tensor, storage, mark };
+  Kind kind = Kind::none;
+  bool b = false;
+  std::int64_t i = 0;
+  double f = 0;
+  std::string s;
+  std::vector<ValuePtr> items;                             // tuple / list
+  std::vector<std::pair<ValuePtr, ValuePtr>> entries;      // dict, in insertion order
+  Global global;
+  torch::Tensor tensor;
+
+  static ValuePtr make(Kind k) {
+    auto v = std::make_shared<Value>();
+    v->kind = k;
+    return v;
+  }
+};
+
+class Unpickler {
+ public:
+  Unpickler(std::string bytes, caffe2::serialize::PyTorchStreamReader& zip, std::string file)
+      : data_(std::move(bytes)), zip_(zip), file_(std::move(file)) {}
+
+  ValuePtr run() {
+    while (true) {
+      const auto op = static_cast<unsigned char>(byte());
+      switch (op) {
+        case 0x80: byte(); break;                       // PROTO
+        case 0x95: bytes(8); break;                     // FRAME
+        case 0x94: memo_.push_back(top()); break;       // MEMOIZE
+        case '.': return pop();                         // STOP
+        case '(': push(Value::make(Value::Kind::mark)); break;
+        case 'N': push(Value::make(Value::Kind::none)); break;
+        case 0x88: push(boolean(true)); break;
+        case 0x89: push(boolean(false)); break;
+        case 'K': push(integer(static_cast<unsigned char>(byte()))); break;
+        case 'M': push(integer(le_uint(2))); break;
+        case 'J': push(integer(static_cast<std::int32_t>(le_uint(4)))); break;
+        case 0x8a: push(long1()); break;
+        case 'G': push(binfloat()); break;
+        case 'X': push(string(static_cast<std::size_t>(le_uint(4)))); break;
+        case 0x8c: push(string(static_cast<unsigned char>(byte()))); break;
+        case 'U': push(string(static_cast<unsigned char>(byte()))); break;
+        case 'T': push(string(static_cast<std::size_t>(le_uint(4)))); break;
+        case 'c': {
+          auto g = Value::make(Value::Kind::global);
+          g->global.module = line();
+          g->global.name = line();
+          push(g);
+          break;
+        }
+        case 0x93: {  // STACK_GLOBAL
+          auto name = pop(), module = pop();
+          auto g = Value::make(Value::Kind::global);
+          g->global = {module->s, name->s};
+          push(g);
+          break;
+        }
+        case '}': push(Value::make(Value::Kind::dict)); break;
+        case ']': push(Value::make(Value::Kind::list)); break;
+        case ')': push(Value::make(Value::Kind::tuple)); break;
+        case 't': push(collect(Value::Kind::tuple)); break;
+        case 'l': push(collect(Value::Kind::list)); break;
+        case 0x85: push(tuple_of(1)); break;
+        case 0x86: push(tuple_of(2)); break;
+        case 0x87: push(tuple_of(3)); break;
+        case 'q': memo_put(static_cast<unsigned char>(byte())); break;
+        case 'r': memo_put(static_cast<std::size_t>(le_uint(4))); break;
+        case 'h': push(memo_get(static_cast<unsigned char>(byte()))); break;
+        case 'j': push(memo_get(static_cast<std::size_t>(le_uint(4)))); break;
+        case 'a': {
+          auto v = pop();
+          list_target(top())->items.push_back(v);
+          break;
+        }
+        case 'e': {
+          auto items = since_mark();
+          auto& list = list_target(top())->items;
+          list.insert(list.end(), items.begin(), items.end());
+          break;
+        }
+        case 's': {
+          auto v = pop(), k = pop();
+          dict_target(top())->entries.emplace_back(k, v);
+          break;
+        }
+        case 'u': {
+          auto items = since_mark();
+          if (items.size() % 2) fail("SETITEMS with an odd number of items");
+          auto d = dict_target(top());
+          for (std::size_t k = 0; k < items.size(); k += 2) d->entries.emplace_back(items[k], items[k + 1]);
+          break;
+        }
+        case 'R': {
+          auto args = pop(), callable = pop();
+          push(reduce(*callable, *args));
+          break;
+        }
+        case 'b': pop(); break;  // BUILD: the state of an OrderedDict (_metadata) carries no tensors
+        case 'Q': {
+          auto pid = pop();
+          push(persistent(*pid));
+          break;
+        }
+        default: {
+          std::ostringstream msg;
+          msg << "pickle opcode 0x" << std::hex << static_cast<int>(op) << " at byte " << std::dec << pos_ - 1
+              << " is not one torch.save writes for a state dict";
+          fail(msg.str());
+        }
+      }
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const { throw DataError(file_ + ": " + what); }
+  char byte() {
+    if (pos_ >= data_.size()) fail("the pickle ends early");
+    return data_[pos_++];
+  }
+  std::string bytes(std::size_t n) {
+    if (pos_ + n > data_.size()) fail("the pickle ends early");
+    std::string out = data_.substr(pos_, n);
+    pos_ += n;
+    return out;
+  }
+  std::uint64_t le_uint(int n) {
+    std::uint64_t v = 0;
+    for (int k = 0; k < n; ++k) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(byte())) << (8 * k);
+    return v;
+  }
+  std::string line() {
+    const auto end = data_.find('\n', pos_);
+    if (end == std::string::npos) fail("unterminated GLOBAL");
+    std::string out = data_.substr(pos_, end - pos_);
+    pos_ = end + 1;
+    return out;
+  }
+  static ValuePtr boolean(bool b) {
+    auto v = Value::make(Value::Kind::boolean);
+    v->b = b;
+    return v;
+  }
+  static ValuePtr integer(std::int64_t i) {
+    auto v = Value::make(Value::Kind::integer);
+    v->i = i;
+    return v;
+  }
+  ValuePtr long1() {
+    const auto n = static_cast<unsigned char>(byte());
+    if (n > 8) fail("integer wider than 64 bits");
+    std::uint64_t v = 0;
+    for (int k = 0; k < n; ++k) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(byte())) << (8 * k);
+    if (n > 0 && n < 8 && (v >> (8 * n - 1)) & 1) v |= ~std::uint64_t{0} << (8 * n);  // sign-extend
+    return integer(static_cast<std::int64_t>(v));
+  }
+  ValuePtr binfloat() {
+    std::uint64_t bits = 0;
+    for (int k = 0; k < 8; ++k) bits = (bits << 8) | static_cast<unsigned char>(byte());  // big-endian
+    auto v = Value::make(Value::Kind::real);
+    std::memcpy(&v->f, &bits, sizeof bits);
+    return v;
+  }
+  ValuePtr string(std::size_t n) {
+    auto v = Value::make(Value::Kind::string);
+    v->s = bytes(n);
+    return v;
+  }
+  void push(ValuePtr v) { stack_.push_back(std::move(v)); }
+  ValuePtr pop() {
+    if (stack_.empty()) fail("pickle stack underflow");
+    auto v = stack_.back();
+    stack_.pop_back();
+    return v;
+  }
+  ValuePtr& top() {
+    if (stack_.empty()) fail("pickle stack underflow");
+    return stack_.back();
+  }
+  std::vector<ValuePtr> since_mark() {
+    std::vector<ValuePtr> items;
+    while (true) {
+      auto v = pop();
+      if (v->kind == Value::Kind::mark) break;
+      items.push_back(v);
+    }
+    return {items.rbegin(), items.rend()};
+  }
+  ValuePtr collect(Value::Kind kind) {
+    auto v = Value::make(kind);
+    v->items = since_mark();
+    return v;
+  }
+  ValuePtr tuple_of(std::size_t n) {
+    auto v = Value::make(Value::Kind::tuple);
+    v->items.resize(n);
+    for (std::size_t k = n; k-- > 0;) v->items[k] = pop();
+    return v;
+  }
+  void memo_put(std::size_t index) {
+    if (memo_.size() <= index) memo_.resize(index + 1);
+    memo_[index] = top();
+  }
+  ValuePtr memo_get(std::size_t index) {
+    if (index >= memo_.size() || !memo_[index]) fail("pickle memo entry " + std::to_string(index) + " unset");
+    return memo_[index];
+  }
+  ValuePtr list_target(const ValuePtr& v) {
+    if (v->kind != Value::Kind::list) fail("APPEND on something that is not a list");
+    return v;
+  }
+  ValuePtr dict_target(const ValuePtr& v) {
+    if (v->kind != Value::Kind::dict) fail("SETITEM on something that is not a dict");
+    return v;
+  }
+
+  ValuePtr reduce(const Value& callable, const Value& args) {
+    if (callable.kind != Value::Kind::global) fail("REDUCE of something that is not a global");
+    const auto& g = callable.global;
+    const auto arg = [&](std::size_t k) -> const Value& {
+      if (k >= args.items.size()) fail(g.module + "." + g.name + ": too few arguments");
+      return *args.items[k];
+    };
+    if (g.module == "collections" && g.name == "OrderedDict") return Value::make(Value::Kind::dict);
+    if (g.module == "torch._utils" && g.name == "_rebuild_tensor_v2") {
+      const auto& storage = arg(0);
+      if (storage.kind != Value::Kind::storage) fail("_rebuild_tensor_v2 without a storage");
+      const auto ints = [&](const Value& t) {
+        std::vector<std::int64_t> out;
+        for (const auto& v : t.items) out.push_back(v->i);
+        return out;
+      };
+      auto t = storage.tensor.as_strided(ints(arg(2)), ints(arg(3)), arg(1).i).clone();
+      auto v = Value::make(Value::Kind::tensor);
+      v->tensor = t;
+      return v;
+    }
+    if (g.module == "torch._utils" && g.name == "_rebuild_parameter") {
+      auto v = Value::make(Value::Kind::tensor);
+      v->tensor = arg(0).tensor;
+      return v;
+    }
+    if (g.module == "torch.jit._pickle" && g.name == "restore_type_tag") return args.items.at(0);
+    if (g.module == "torch.jit._pickle" && g.name.rfind("build_", 0) == 0) return args.items.at(0);
+    fail("the pickle calls " + g.module + "." + g.name + ", which a state dict does not use");
+  }
+
+  ValuePtr persistent(const Value& pid) {
+    // ('storage', torch.<Type>Storage, key, location, numel)
+    if (pid.kind != Value::Kind::tuple || pid.items.size() < 5 || pid.items[0]->s != "storage")
+      fail("unexpected persistent id");
+    const std::string& type = pid.items[1]->global.name;
+    const std::string& key = pid.items[2]->s;
+    auto cached = storages_.find(key);
+    if (cached == storages_.end()) {
+      static const std::map<std::string, torch::Dtype> dtypes = {
+          {"FloatStorage", torch::kFloat32}, {"DoubleStorage", torch::kFloat64}, {"HalfStorage", torch::kFloat16},
+          {"BFloat16Storage", torch::kBFloat16}, {"LongStorage", torch::kInt64}, {"IntStorage", torch::kInt32},
+          {"ShortStorage", torch::kInt16}, {"CharStorage", torch::kInt8}, {"ByteStorage", torch::kUInt8},
+          {"BoolStorage", torch::kBool}};
+      const auto dtype = dtypes.find(type);
+      if (dtype == dtypes.end()) fail("storage type " + type + " is not supported");
+      const std::string record = "data/" + key;
+      if (!zip_.hasRecord(record)) fail("the archive has no record " + record);
+      auto [ptr, size] = zip_.getRecord(record);
+      const auto element = torch::elementSize(dtype->second);
+      auto flat = torch::empty({static_cast<std::int64_t>(size / element)}, torch::TensorOptions(dtype->second));
+      std::memcpy(flat.data_ptr(), ptr.get(), size);
+      cached = storages_.emplace(key, flat).first;
+    }
+    auto v = Value::make(Value::Kind::storage);
+    v->tensor = cached->second;
+    return v;
+  }
+
+  std::string data_;
+  std::size_t pos_ = 0;
+  caffe2::serialize::PyTorchStreamReader& zip_;
+  std::string file_;
+  std::vector<ValuePtr> stack_, memo_;
+  std::map<std::string, torch::Tensor> storages_;
+};
+
+nlohmann::json to_json(const Value& v) {
+  switch (v.kind) {
+    case Value::Kind::boolean: return v.b;
+    case Value::Kind::integer: return v.i;
+    case Value::Kind::real: return v.f;
+    case Value::Kind::string: return v.s;
+    case Value::Kind::tuple:
+    case Value::Kind::list: {
+      auto out = nlohmann::json::array();
+      for (const auto& item : v.items) out.push_back(to_json(*item));
+      return out;
+    }
+    case Value::Kind::dict: {
+      auto out = nlohmann::json::object();
+      for (const auto& [k, val] : v.entries)
+        if (k->kind == Value::Kind::string) out[k->s] = to_json(*val);
+      return out;
+    }
+    default: return nullptr;
+  }
+}
+
+c10::IValue to_ivalue(const nlohmann::json& j) {
+  if (j.is_object()) {
+    c10::impl::GenericDict dict(c10::StringType::get(), c10::AnyType::get());
+    for (const auto& [k, v] : j.items()) dict.insert(k, to_ivalue(v));
+    return dict;
+  }
+  if (j.is_boolean()) return j.get<bool>();
+  if (j.is_number_integer()) return j.get<std::int64_t>();
+  if (j.is_number()) return j.get<double>();
+  if (j.is_string()) return j.get<std::string>();
+  if (j.is_array()) {
+    c10::impl::GenericList list(c10::AnyType::get());
+    for (const auto& v : j) list.push_back(to_ivalue(v));
+    return list;
+  }
+  return c10::IValue();
+}
+
+std::string shape(const torch::Tensor& t) {
+  std::ostringstream s;
+  s << t.sizes();
+  return s.str();
+}
+
+}  // namespace
+
+StateDict read_state_dict(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw DataError(name + ": cannot open file");
+  char magic[2] = {0, 0};
+  in.read(magic, 2);
+  if (!in || magic[0] != 'P' || magic[1] != 'K') {
+    throw DataError(name +
+                    ": not a zip-format PyTorch file (a legacy torch.save file from before PyTorch 1.6?). Convert it "
+                    "in Python: python3 -c \"import torch,sys; torch.save(dict(torch.load(sys.argv[1], "
+                    "map_location='cpu')), sys.argv[2], _use_new_zipfile_serialization=True)\" OLD.pth NEW.pt");
+  }
+  in.close();
+  try {
+    caffe2::serialize::PyTorchStreamReader zip(name);
+    if (!zip.hasRecord("data.pkl")) throw DataError(name + ": the archive has no data.pkl");
+    auto [ptr, size] = zip.getRecord("data.pkl");
+    Unpickler unpickler(std::string(static_cast<const char*>(ptr.get()), size), zip, name);
+    const auto root = unpickler.run();
+    if (root->kind != Value::Kind::dict)
+      throw DataError(name + ": the file holds no dict (a whole pickled model?). Save model.state_dict() instead");
+    StateDict out;
+    for (const auto& [k, v] : root->entries) {
+      if (k->kind != Value::Kind::string) continue;
+      if (v->kind == Value::Kind::tensor) {
+        out.tensors[k->s] = v->tensor.contiguous();
+      } else {
+        out.metadata[k->s] = to_json(*v);
+      }
+    }
+    if (out.metadata.contains("__metadata__")) out.metadata = out.metadata["__metadata__"];
+    return out;
+  } catch (const DataError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw DataError(name + ": cannot read the archive: " + std::string(e.what()).substr(0, 200));
+  }
+}
+
+void write_state_dict(const std::filesystem::path& file, const StateDict& dict) {
+  c10::impl::GenericDict out(c10::StringType::get(), c10::AnyType::get());
+  for (const auto& [name, tensor] : dict.tensors) out.insert(name, tensor.detach().to(torch::kCPU).contiguous());
+  if (!dict.metadata.empty()) out.insert("__metadata__", to_ivalue(dict.metadata));
+  const std::vector<char> bytes = torch::pickle_save(out);
+  write_file_atomic(file, std::string(bytes.begin(), bytes.end()));
+}
+
+std::map<std::string, torch::Tensor> named_state(const torch::nn::Module& module, const std::string& prefix) {
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& p : module.named_parameters(true))
+    if (p.key().rfind(prefix, 0) == 0) out[p.key()] = p.value();
+  for (const auto& b : module.named_buffers(true))
+    if (b.key().rfind(prefix, 0) == 0) out[b.key()] = b.value();
+  return out;
+}
+
+LoadReport load_into(torch::nn::Module& module, const StateDict& dict, const std::string& from_prefix,
+                     const std::string& to_prefix, bool average_input_channels) {
+  LoadReport report;
+  auto targets = named_state(module, to_prefix);
+  torch::NoGradGuard no_grad;
+  std::set<std::string> used;
+  for (const auto& [name, source] : dict.tensors) {
+    if (name.rfind(from_prefix, 0) != 0) continue;
+    const std::string target_name = to_prefix + name.substr(from_prefix.size());
+    auto target = targets.find(target_name);
+    if (target == targets.end()) {
+      report.skipped.push_back(name);
+      continue;
+    }
+    used.insert(target_name);
+    auto& dst = target->second;
+    if (source.sizes() == dst.sizes()) {
+      dst.copy_(source.to(dst.dtype()));
+      report.loaded.push_back(target_name);
+    } else if (average_input_channels && source.dim() == 4 && dst.dim() == 4 && source.size(0) == dst.size(0) &&
+               source.size(2) == dst.size(2) && source.size(3) == dst.size(3) && dst.size(1) == 1) {
+      dst.copy_(source.to(dst.dtype()).mean(1, /*keepdim=*/true));
+      report.adapted.push_back(target_name + " (averaged over " + std::to_string(source.size(1)) + " input channels)");
+    } else {
+      report.mismatched.push_back(target_name + ": file " + shape(source) + " vs model " + shape(dst));
+    }
+  }
+  for (const auto& [name, _] : targets)
+    if (!used.count(name)) report.missing.push_back(name);
+  return report;
+}
+
+std::string LoadReport::summary() const {
+  std::ostringstream s;
+  s << loaded.size() << " loaded, " << adapted.size() << " adapted, " << skipped.size() << " skipped, "
+    << missing.size() << " missing (kept as initialised), " << mismatched.size() << " shape-mismatched";
+  return s.str();
+}
+
+}  // namespace timclr::learn

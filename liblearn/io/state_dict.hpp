@@ -1,0 +1,56 @@
+#pragma once
+// State dicts as files that Python's torch.load reads and writes.
+//
+// Reading: any zip-format file written by torch.save(state_dict) (an OrderedDict, as
+// torchvision's checkpoints are; libtorch 1.13's pickle_load turns those into None) or by
+// torch::pickle_save (a plain dict). The pickle is read by a small interpreter of the opcodes
+// torch.save emits (protocol 2, plus the protocol-4 framing opcodes), tensors from the zip's
+// data/ records. Pre-1.6 "legacy" files are refused with the one-line conversion to run in Python.
+//
+// Writing: a plain dict str -> tensor (plus str -> dict metadata entries) through
+// torch::pickle_save, written atomically.
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+namespace timclr::learn {
+
+struct StateDict {
+  std::map<std::string, torch::Tensor> tensors;  // CPU tensors, contiguous
+  nlohmann::json metadata = nlohmann::json::object();  // non-tensor entries (nested dicts, numbers, strings)
+};
+
+// DataError naming the file: unreadable, not a zip, a legacy file (with the conversion command),
+// or a pickle construct a state dict does not use.
+StateDict read_state_dict(const std::filesystem::path& file);
+
+// Writes `tensors` (moved to CPU) and, when not empty, `metadata` under the key "__metadata__"
+// (nested str -> str / int / float / bool / dict), atomically.
+void write_state_dict(const std::filesystem::path& file, const StateDict& dict);
+
+// What loading weights into a module did, for the user's report.
+struct LoadReport {
+  std::vector<std::string> loaded;      // module names that got a tensor
+  std::vector<std::string> adapted;     // loaded after a documented adaptation (e.g. conv1 averaged)
+  std::vector<std::string> skipped;     // file entries that the module has no use for
+  std::vector<std::string> missing;     // module tensors the file does not have (left as initialised)
+  std::vector<std::string> mismatched;  // same name, other shape: "name: file [..] vs model [..]"
+  std::string summary() const;          // one line with the counts
+};
+
+// Copies the entries of `dict` whose name starts with `from_prefix` into the parameters and
+// buffers of `module` named `to_prefix` + the rest. With `average_input_channels`, a 4-D weight
+// whose only difference is the input channel count (3 in the file, 1 in the module) is averaged
+// over its input channels (RGB conv1 -> depth conv1). Shape mismatches are reported, not loaded;
+// the caller decides whether they are fatal.
+LoadReport load_into(torch::nn::Module& module, const StateDict& dict, const std::string& from_prefix,
+                     const std::string& to_prefix, bool average_input_channels = false);
+
+// The parameters and buffers of `module` whose names start with `prefix` (prefix kept).
+std::map<std::string, torch::Tensor> named_state(const torch::nn::Module& module, const std::string& prefix = "");
+
+}  // namespace timclr::learn

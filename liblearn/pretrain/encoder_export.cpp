@@ -1,0 +1,36 @@
+#include "liblearn/pretrain/encoder_export.hpp"
+
+#include "libdata/augment/view_transform.hpp"
+#include "libdata/core/files.hpp"
+#include "liblearn/io/state_dict.hpp"
+#include "liblearn/pretrain/pretrain_job.hpp"
+#include "liblearn/train/runner.hpp"
+
+namespace timclr::learn {
+
+ExportSummary export_encoder(const std::filesystem::path& run_dir, const std::filesystem::path& out) {
+  const auto run = load_pretrain_run(run_dir);
+  const auto encoder = run.learner->encoder();
+  StateDict dict;
+  dict.tensors = named_state(*encoder);
+  const auto ckpt_meta = read_json(run_dir / "config.json");
+  dict.metadata = {
+      {"format", "timclr-encoder"},
+      {"format_version", 1},
+      {"learner", run.config["learner"]},
+      {"width", encoder->config().width},
+      {"fuse_at", block_name(encoder->config().fuse_at)},
+      {"representations", run.learner->representations()},
+      {"input",
+       {{"rgb", "RGB order, (v / 255 - mean) / std"},
+        {"rgb_mean", {0.485, 0.456, 0.406}},
+        {"rgb_std", {0.229, 0.224, 0.225}},
+        {"depth", "min(millimetres / depth_scale_mm, 1)"},
+        {"depth_scale_mm", static_cast<double>(augment::kDepthScaleMm)}}},
+      {"cache_manifest_digest", run.config["cache"]["manifest_digest"]},
+  };
+  write_state_dict(out, dict);
+  return {dict.tensors.size(), dict.metadata};
+}
+
+}  // namespace timclr::learn

@@ -1,0 +1,306 @@
+#include "liblearn/pretrain/pretrain_job.hpp"
+
+#include <iostream>
+#include <optional>
+#include <set>
+
+#include <torch/torch.h>
+
+#include "libdata/augment/view_params.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/version.hpp"
+#include "libdata/shards/batch_iterator.hpp"
+#include "libdata/shards/shard_reader.hpp"
+#include "liblearn/io/state_dict.hpp"
+#include "liblearn/pretrain/pair_sources.hpp"
+#include "liblearn/train/checkpoint.hpp"
+
+namespace timclr::learn {
+
+namespace fs = std::filesystem;
+
+const std::vector<OptionDecl>& pretrain_options() {
+  static const std::vector<OptionDecl> options = {
+      {"learner", "timclr", "learner to train (timclr pretrain --list-learners)"},
+      {"shards", "", "pair-shard cache to train on (a `timclr pairs build` output)"},
+      {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
+      {"epochs", 100, "passes over the training pairs"},
+      {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
+      {"batch", 32, "pairs per step"},
+      {"size", 224, "side of the square views (at most the cache's frame height)"},
+      {"pairs", "combined", "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
+                            "natural-only (no augmentation)"},
+      {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)"},
+      {"optimizer", "lars", "lars (MoCo v3), adamw or sgd"},
+      {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw"},
+      {"wd", 1e-6, "weight decay (never on biases and BN parameters)"},
+      {"warmup-epochs", 10.0, "linear warm-up before the cosine decay"},
+      {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)"},
+      {"seed", 0, "seeds the weights, the shuffle and every augmentation"},
+      {"threads", 0, "libtorch threads (0 = all cores)"},
+      {"data-threads", 1, "augmentation threads, working ahead of the model"},
+      {"checkpoint-every", 100, "optimiser steps between checkpoints"},
+      {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
+      {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
+      {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
+      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)"},
+      {"verify", true, "verify the cache's checksums before training"},
+  };
+  return options;
+}
+
+bool setting_may_change_on_resume(const std::string& name) {
+  static const std::set<std::string> free = {"threads", "data-threads", "checkpoint-every", "keep-checkpoints",
+                                             "verify", "out", "timclr-version"};
+  return free.count(name) > 0;
+}
+
+namespace {
+
+torch::Device parse_device(const std::string& name) {
+  if (name == "cpu") return torch::kCPU;
+  if (name == "cuda") {
+    if (!torch::cuda::is_available())
+      throw DataError("--device cuda: the linked libtorch has no CUDA or no GPU is visible (timclr learn info)");
+    return torch::kCUDA;
+  }
+  throw DataError("unknown --device '" + name + "' (expected cpu or cuda)");
+}
+
+double default_lr(const nlohmann::json& c) {
+  const double b = c.at("batch").get<double>();
+  return c.at("optimizer") == "adamw" ? 1.5e-4 * b / 256.0 : 0.6 * b / 256.0;
+}
+
+// Wraps the augmented batches of a pair source for the runner (no copy: torch::from_blob over
+// the iterator's buffers, which live until release()).
+class PairTask : public TrainTask {
+ public:
+  PairTask(Learner& learner, const shards::PairSource& source, shards::BatchConfig config, torch::Device device)
+      : learner_(learner), iterator_(source, std::move(config)), device_(device) {}
+  torch::nn::Module& model() override { return learner_; }
+  std::int64_t batches_per_epoch() const override { return static_cast<std::int64_t>(iterator_.batches_per_epoch()); }
+  void start_epoch(std::int64_t epoch, std::int64_t first) override {
+    iterator_.start_epoch(static_cast<std::uint64_t>(epoch), static_cast<std::size_t>(first));
+  }
+  bool fetch() override {
+    batch_ = iterator_.next();
+    return batch_.has_value();
+  }
+  LossOutput loss(const StepContext& ctx) override {
+    const auto b = static_cast<std::int64_t>(batch_->size());
+    const std::int64_t s = batch_->image_size;
+    PairBatch pb;
+    for (int v = 0; v < 2; ++v) {
+      pb.rgb[v] = torch::from_blob(batch_->views[v].rgb.data(), {b, 3, s, s}).to(device_);
+      pb.depth[v] = torch::from_blob(batch_->views[v].depth.data(), {b, 1, s, s}).to(device_);
+    }
+    return learner_.loss(pb, ctx);
+  }
+  std::int64_t batch_samples() const override { return static_cast<std::int64_t>(batch_->size()); }
+  void release() override {
+    iterator_.recycle(std::move(*batch_));
+    batch_.reset();
+  }
+  void after_step(const StepContext& ctx) override { learner_.after_step(ctx); }
+  std::vector<std::pair<std::string, double>> scalars(const StepContext& ctx) const override {
+    return learner_.scalars(ctx);
+  }
+
+ private:
+  Learner& learner_;
+  shards::AugmentedBatchIterator iterator_;
+  std::optional<shards::AugmentedBatch> batch_;
+  torch::Device device_;
+};
+
+nlohmann::json typed(const OptionDecl& d, const nlohmann::json& v, const std::string& owner) {
+  const auto& def = d.value;
+  const bool ok = (def.is_number() && v.is_number() && (!def.is_number_integer() || v.is_number_integer())) ||
+                  (def.is_string() && v.is_string()) || (def.is_boolean() && v.is_boolean());
+  if (!ok) throw DataError(owner + ": --" + d.name + " wants a value like " + def.dump() + ", got " + v.dump());
+  return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
+}
+
+}  // namespace
+
+nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
+  nlohmann::json c = nlohmann::json::object();
+  for (const auto& d : pretrain_options()) c[d.name] = d.value;
+  for (const auto& [k, v] : settings.items()) {
+    if (k == "learner-options" || k == "cache" || k == "timclr-version") continue;
+    const auto it = std::find_if(pretrain_options().begin(), pretrain_options().end(),
+                                 [&](const OptionDecl& d) { return d.name == k; });
+    if (it == pretrain_options().end()) throw DataError("timclr pretrain has no option --" + k);
+    c[k] = typed(*it, v, "timclr pretrain");
+  }
+  const auto& info = find_learner(c["learner"].get<std::string>());
+  c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
+  if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
+  if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
+  if (c["batch"].get<std::int64_t>() < 2) throw DataError("--batch must be at least 2 (contrastive losses need negatives)");
+  if (c["size"].get<std::int64_t>() < 32) throw DataError("--size must be at least 32 (ResNet-18 downsamples 32x)");
+  const double holdout = c["holdout"].get<double>();
+  if (!(holdout >= 0 && holdout < 1)) throw DataError("--holdout must be in [0, 1)");
+  if (c["lr"].get<double>() == 0) c["lr"] = default_lr(c);
+  const fs::path cache = c["shards"].get<std::string>();
+  if (!fs::exists(cache / shards::kManifestName))
+    throw DataError(cache.string() + ": not a pair cache (no manifest.json)");
+  c["cache"] = {{"manifest_digest", file_digest(cache / shards::kManifestName)}};
+  c["timclr-version"] = kVersion;
+  return c;
+}
+
+std::shared_ptr<Learner> make_learner(const nlohmann::json& config) {
+  torch::manual_seed(config.at("seed").get<std::uint64_t>());
+  const auto& info = find_learner(config.at("learner").get<std::string>());
+  return info.make(resolve_options(info, config.at("learner-options")));
+}
+
+LoadReport init_trunk_from_file(RgbdEncoderImpl& encoder, const fs::path& file, const std::string& prefix,
+                                std::ostream& log) {
+  const auto dict = read_state_dict(file);
+  // A torchvision file names its tensors "conv1.weight"; a timclr export names them "rgb.conv1.weight".
+  bool exported = false;
+  for (const auto& [name, _] : dict.tensors) exported = exported || name.rfind(prefix, 0) == 0;
+  const auto report = load_into(encoder, dict, exported ? prefix : "", prefix, prefix == "depth.");
+  log << "init " << prefix.substr(0, prefix.size() - 1) << " from " << file.string() << ": " << report.summary()
+      << "\n";
+  for (const auto& a : report.adapted) log << "  adapted " << a << "\n";
+  for (const auto& s : report.skipped) log << "  skipped " << s << "\n";
+  if (!report.mismatched.empty()) {
+    std::string all;
+    for (const auto& m : report.mismatched) all += "\n  " + m;
+    throw DataError(file.string() + ": " + std::to_string(report.mismatched.size()) +
+                    " tensors do not fit the model (another width? a ResNet other than 18?):" + all);
+  }
+  if (report.loaded.empty() && report.adapted.empty())
+    throw DataError(file.string() + ": no tensor matches the " + prefix + " trunk (not a ResNet-18 state dict?)");
+  return report;
+}
+
+RunSummary run_pretrain(const PretrainRequest& request) {
+  nlohmann::json c = resolve_pretrain_config(request.settings);
+  const fs::path run_dir = c["out"].get<std::string>();
+  const fs::path config_file = run_dir / "config.json";
+  const bool has_run = fs::exists(checkpoint_path(run_dir));
+  if (request.resume) {
+    if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": nothing to resume (no config.json)");
+    const auto saved = read_json(config_file);
+    for (const auto& [k, v] : c["learner-options"].items()) {
+      const auto was = saved.value("learner-options", nlohmann::json::object());
+      if (!was.contains(k) || was[k] != v)
+        throw DataError("--resume: " + run_dir.string() + " was made with another --" + k + " (" +
+                        (was.contains(k) ? was[k].dump() : "unset") + " there, " + v.dump() + " now)");
+    }
+    for (const auto& [k, v] : c.items()) {
+      if (setting_may_change_on_resume(k)) continue;
+      if (!saved.contains(k) || saved[k] != v)
+        throw DataError("--resume: " + run_dir.string() + " was made with another " +
+                        (k == "cache" ? std::string("cache (its manifest.json changed)") : "--" + k) + " (" +
+                        (saved.contains(k) ? saved[k].dump() : "unset") + " there, " + v.dump() + " now)");
+    }
+  } else if (has_run) {
+    throw DataError(run_dir.string() + " already holds a run: pass --resume to continue it or choose another --out");
+  }
+
+  const fs::path cache = c["shards"].get<std::string>();
+  if (c["verify"].get<bool>()) {
+    const auto report = shards::verify_cache(cache);
+    if (!report.ok()) {
+      std::string lines;
+      for (std::size_t i = 0; i < std::min<std::size_t>(5, report.problems.size()); ++i) lines += "\n  " + report.problems[i];
+      throw DataError(cache.string() + ": the cache fails verification (" + std::to_string(report.problems.size()) +
+                      " problems; run timclr shards verify):" + lines);
+    }
+  }
+  shards::ShardReader reader(cache);
+  if (reader.size() == 0) throw DataError(cache.string() + ": the cache holds no pairs");
+  const auto first = reader.read(0);
+  const int side = std::min(first.rgb[0].rows, first.rgb[0].cols);
+  const auto size = c["size"].get<int>();
+  if (size > side)
+    throw DataError("--size " + std::to_string(size) + " is larger than the cache's frames (" +
+                    std::to_string(first.rgb[0].cols) + "x" + std::to_string(first.rgb[0].rows) +
+                    "): rebuild the cache with a larger --size or train smaller views");
+
+  // Held-out videos never reach training.
+  std::vector<std::size_t> train;
+  std::set<std::string> held, trained;
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const auto& sample = reader.meta(i).sample;
+    if (held_out(sample, c["holdout"].get<double>())) {
+      held.insert(sample);
+    } else {
+      train.push_back(i);
+      trained.insert(sample);
+    }
+  }
+  if (train.size() < static_cast<std::size_t>(c["batch"].get<std::int64_t>()))
+    throw DataError("only " + std::to_string(train.size()) + " training pairs (after holding out " +
+                    std::to_string(held.size()) + " videos): fewer than one --batch");
+
+  fs::create_directories(run_dir);
+  if (!request.resume) write_json_atomic(config_file, c);
+  write_json_atomic(run_dir / "holdout.json", {{"fraction", c["holdout"]},
+                                               {"held_out_samples", held},
+                                               {"trained_samples", trained},
+                                               {"training_pairs", train.size()}});
+
+  const auto threads = c["threads"].get<int>();
+  if (threads > 0) torch::set_num_threads(threads);
+  const auto device = parse_device(c["device"].get<std::string>());
+  auto learner = make_learner(c);
+  if (!request.resume) {
+    for (const auto& [flag, prefix] : {std::pair{"init-rgb", "rgb."}, std::pair{"init-depth", "depth."}}) {
+      const auto file = c[flag].get<std::string>();
+      if (file.empty()) continue;
+      init_trunk_from_file(*learner->encoder(), file, prefix, std::cerr);
+      learner->on_weights_loaded();
+    }
+  }
+
+  SubsetPairs train_pairs(reader, train);
+  SameFramePairs same_frame(train_pairs);
+  const auto mode = c["pairs"].get<std::string>();
+  const shards::PairSource& source = mode == "augment-only" ? static_cast<const shards::PairSource&>(same_frame)
+                                                            : static_cast<const shards::PairSource&>(train_pairs);
+  shards::BatchConfig batches;
+  batches.batch_size = c["batch"].get<std::size_t>();
+  batches.seed = c["seed"].get<std::uint64_t>();
+  batches.threads = c["data-threads"].get<int>();
+  batches.augment = augment::AugmentConfig::for_mode(mode);
+  batches.augment.size = size;
+  batches.augment.scale_min = c["crop-min"].get<double>();
+
+  PairTask task(*learner, source, batches, device);
+  RunnerConfig rc;
+  rc.run_dir = run_dir;
+  rc.epochs = c["epochs"].get<std::int64_t>();
+  rc.max_steps = c["max-steps"].get<std::int64_t>();
+  rc.lr = c["lr"].get<double>();
+  rc.warmup_epochs = c["warmup-epochs"].get<double>();
+  rc.optimizer.kind = c["optimizer"].get<std::string>();
+  rc.optimizer.weight_decay = c["wd"].get<double>();
+  rc.checkpoint_every = c["checkpoint-every"].get<std::int64_t>();
+  rc.keep_checkpoints = c["keep-checkpoints"].get<bool>();
+  rc.resume = request.resume;
+  rc.quiet = request.quiet;
+  rc.device = device;
+  return Runner(task, rc).run();
+}
+
+LoadedRun load_pretrain_run(const fs::path& run_dir) {
+  const fs::path config_file = run_dir / "config.json";
+  if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": not a pretraining run (no config.json)");
+  LoadedRun run;
+  run.config = read_json(config_file);
+  if (!run.config.contains("learner") || !run.config.contains("learner-options"))
+    throw DataError(config_file.string() + ": not a timclr pretrain config");
+  run.learner = make_learner(run.config);
+  load_checkpoint(checkpoint_path(run_dir), *run.learner);
+  return run;
+}
+
+}  // namespace timclr::learn

@@ -1,0 +1,83 @@
+#pragma once
+// The one training loop both stages share (Detectron2's "one loop plus hooks" in small): a
+// TrainTask supplies batches and losses; the runner owns the optimiser and its warm-up + cosine
+// schedule, gradient accumulation, the checkpoints (atomic, every N steps and at the end, with
+// exact resume), metrics.jsonl, loss.png, the progress line, and the non-finite-loss policy.
+//
+// Exactness: a step's batch is a pure function of (seed, epoch, batch index) in the tasks, and
+// the checkpoint holds every tensor that changes during training plus the optimiser state, so
+// a resumed run (same threads) reproduces the uninterrupted run's losses bit for bit.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include "liblearn/learners/learner.hpp"
+#include "liblearn/train/optimizer.hpp"
+
+namespace timclr::learn {
+
+class TrainTask {
+ public:
+  virtual ~TrainTask() = default;
+  // Everything trained and checkpointed (parameters that require grad are optimised).
+  virtual torch::nn::Module& model() = 0;
+  virtual std::int64_t batches_per_epoch() const = 0;
+  // The next batches come from `epoch`, starting at batch `first_batch`.
+  virtual void start_epoch(std::int64_t epoch, std::int64_t first_batch) = 0;
+  // Waits for the next batch of the epoch (timed by the runner as data wait); false after the last.
+  virtual bool fetch() = 0;
+  // Loss of the fetched batch (training mode); the samples it holds.
+  virtual LossOutput loss(const StepContext& ctx) = 0;
+  virtual std::int64_t batch_samples() const = 0;
+  // Called after backward: the batch's buffers may be reused.
+  virtual void release() {}
+  virtual void after_step(const StepContext& /*ctx*/) {}
+  virtual std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const { return {}; }
+};
+
+struct RunnerConfig {
+  std::filesystem::path run_dir;
+  std::int64_t epochs = 1;
+  std::int64_t max_steps = 0;  // stop after this many steps in total (0 = all epochs)
+  double lr = 0.1;
+  double warmup_epochs = 0;
+  OptimizerConfig optimizer;
+  std::int64_t accumulate = 1;          // batches per optimiser step (nominal batch = batch × accumulate)
+  std::int64_t checkpoint_every = 100;  // optimiser steps; a checkpoint is also written at 0 and at the end
+  bool keep_checkpoints = false;        // also keep checkpoints/step-NNNNNNN.pt for every checkpoint
+  bool resume = false;
+  bool quiet = false;
+  std::string unit = "pairs";  // what batch_samples() counts, for the rate
+  torch::Device device = torch::kCPU;
+};
+
+struct RunSummary {
+  std::int64_t steps = 0;
+  double last_loss = 0;
+  double seconds = 0;
+  double samples_per_second = 0;
+  double data_wait_fraction = 0;
+};
+
+// The checkpoint file of a run directory.
+std::filesystem::path checkpoint_path(const std::filesystem::path& run_dir);
+
+class Runner {
+ public:
+  Runner(TrainTask& task, RunnerConfig config);
+  // Trains to the end (or resumes to it). DataError on a non-finite loss that a retry from the
+  // last checkpoint did not cure (naming the step and every loss term).
+  RunSummary run();
+
+ private:
+  TrainTask& task_;
+  RunnerConfig config_;
+};
+
+}  // namespace timclr::learn

@@ -1,0 +1,57 @@
+#include "learn/learn_fixture.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <stdexcept>
+
+#include "support/test_support.hpp"
+
+namespace timclr::test {
+
+namespace fs = std::filesystem;
+
+fs::path learn_pair_cache() {
+  static const fs::path cache = [] {
+    const fs::path root = fs::temp_directory_path() / "timclr-learn-fixture-v1";
+    const fs::path done = root / "pairs" / "manifest.json";
+    fs::create_directories(root);
+    // Test processes run in parallel: one builds, the others wait on the lock.
+    const int fd = ::open((root / ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ::flock(fd, LOCK_EX);
+    if (!fs::exists(root / "ok")) {
+      fs::remove_all(root / "ntu");
+      fs::remove_all(root / "pairs");
+      const std::string r = root.string();
+      for (const std::string& args :
+           {"synth ntu --out " + r + "/ntu --samples 12 --frames 80 --size 320x180 --seed 1",
+            "ntu index --root " + r + "/ntu --out " + r + "/catalog.json",
+            "ntu register --catalog " + r + "/catalog.json --out " + r + "/registration.json",
+            "pairs build --root " + r + "/ntu --catalog " + r + "/catalog.json --registration " + r +
+                "/registration.json --out " + r + "/pairs --delta-t 20 --pairs-per-video 4 --size 64 --shard-pairs 16"}) {
+        const auto res = run_timclr(args);
+        if (res.status != 0) {
+          ::close(fd);
+          throw std::runtime_error("fixture step failed: timclr " + args + "\n" + res.output);
+        }
+      }
+      run_command("touch " + (root / "ok").string());
+    }
+    ::close(fd);
+    return root / "pairs";
+  }();
+  return cache;
+}
+
+std::string torch_python() {
+  static const std::string python = [] {
+    const auto r = run_command("/usr/bin/python3 -c 'import torch, torchvision' 2>&1");
+    return r.status == 0 ? std::string("/usr/bin/python3") : std::string();
+  }();
+  return python;
+}
+
+std::string reference_script() { return std::string(TIMCLR_SOURCE_DIR) + "/tests/learn/reference.py"; }
+
+}  // namespace timclr::test

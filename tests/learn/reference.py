@@ -1,0 +1,145 @@
+#!/usr/bin/python3
+"""PyTorch references for liblearn, run by tests/learn/reference_test.cpp.
+
+  reference.py backbone DIR   writes DIR/resnet18.pth (torch.save of a torchvision resnet18
+                              state_dict: an OrderedDict), DIR/input.pt and DIR/blocks.pt (C1..C5
+                              of torchvision's network in eval mode)
+  reference.py losses FILE    FILE was written by the C++ side (q, k, z1, z2, tau, lambdas and
+                              its loss values); recomputes every loss here and exits 1 on a miss
+  reference.py lars FILE      FILE holds the C++ LARS trajectory; replays it in Python
+  reference.py export FILE    FILE is a `timclr pretrain export`: loads it with torch.load and
+                              into torchvision's resnet18 (strict=False, no unexpected key)
+"""
+import sys
+
+import torch
+import torch.nn.functional as F
+import torchvision
+
+
+def backbone(out):
+    torch.manual_seed(7)
+    net = torchvision.models.resnet18()
+    # Non-trivial BN buffers so that loading them is tested too.
+    for m in net.modules():
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.uniform_(-0.2, 0.2)
+            m.running_var.uniform_(0.5, 1.5)
+            m.weight.data.uniform_(0.5, 1.5)
+            m.bias.data.uniform_(-0.1, 0.1)
+    net.eval()
+    torch.save(net.state_dict(), out + "/resnet18.pth")  # an OrderedDict, as real checkpoints
+    x = torch.randn(2, 3, 64, 64)
+    torch.save({"x": x}, out + "/input.pt")
+    with torch.no_grad():
+        c1 = net.maxpool(net.relu(net.bn1(net.conv1(x))))
+        c2 = net.layer1(c1)
+        c3 = net.layer2(c2)
+        c4 = net.layer3(c3)
+        c5 = net.layer4(c4)
+    torch.save({"c1": c1, "c2": c2, "c3": c3, "c4": c4, "c5": c5}, out + "/blocks.pt")
+
+
+def l_cl(q, k, tau):
+    q = F.normalize(q, dim=1)
+    k = F.normalize(k, dim=1)
+    logits = q @ k.t() / tau
+    return F.cross_entropy(logits, torch.arange(q.shape[0])) * 2 * tau
+
+
+def nt_xent(z1, z2, tau):
+    z = F.normalize(torch.cat([z1, z2]), dim=1)
+    n = z1.shape[0]
+    sim = z @ z.t() / tau
+    sim.fill_diagonal_(float("-inf"))
+    target = torch.cat([torch.arange(n, 2 * n), torch.arange(0, n)])
+    return F.cross_entropy(sim, target)
+
+
+def barlow(z1, z2, lam):
+    bn = torch.nn.BatchNorm1d(z1.shape[1], affine=False).train()
+    c = bn(z1).t() @ bn(z2) / z1.shape[0]
+    on = (torch.diagonal(c) - 1).pow(2).sum()
+    off = (c - torch.diag(torch.diagonal(c))).pow(2).sum()
+    return on + lam * off
+
+
+def close(name, got, want, tol):
+    err = abs(float(got) - float(want))
+    ok = err <= tol * max(1.0, abs(float(want)))
+    print(f"{name}: C++ {float(got):.9g} PyTorch {float(want):.9g} |diff| {err:.3g} {'ok' if ok else 'MISMATCH'}")
+    return ok
+
+
+def losses(path):
+    d = torch.load(path)
+    tau, lam = float(d["tau"]), float(d["lambda_offdiag"])
+    q1, q2, k1, k2 = d["q1"].double(), d["q2"].double(), d["k1"].double(), d["k2"].double()
+    # The TimCLR terms, each the symmetric L_CL of METHOD.md, on the same tensors.
+    qr1, qr2, kr1, kr2 = d["qr1"].double(), d["qr2"].double(), d["kr1"].double(), d["kr2"].double()
+    qd1, qd2, kd1, kd2 = d["qd1"].double(), d["qd2"].double(), d["kd1"].double(), d["kd2"].double()
+    l_rgbd = l_cl(q1, k2, tau) + l_cl(q2, k1, tau)
+    l_rgb_d = l_cl(qr1, kd2, tau) + l_cl(qr2, kd1, tau)
+    l_d_rgb = l_cl(qd1, kr2, tau) + l_cl(qd2, kr1, tau)
+    lr, lrd, ldr = float(d["lambda_rgbd"]), float(d["lambda_rgb_d"]), float(d["lambda_d_rgb"])
+    ok = all([
+        close("L_CL", d["l_cl"], l_cl(q1, k2, tau), 1e-5),
+        close("L_RGBD", d["l_rgbd"], l_rgbd, 1e-5),
+        close("L_RGB,D", d["l_rgb_d"], l_rgb_d, 1e-5),
+        close("L_D,RGB", d["l_d_rgb"], l_d_rgb, 1e-5),
+        close("L_MCL", d["l_mcl"], lr * l_rgbd + lrd * l_rgb_d + ldr * l_d_rgb, 1e-5),
+        close("NT-Xent", d["nt_xent"], nt_xent(d["z1"].double(), d["z2"].double(), tau), 1e-5),
+        close("Barlow Twins", d["barlow"], barlow(d["z1"].double(), d["z2"].double(), lam), 1e-5),
+    ])
+    sys.exit(0 if ok else 1)
+
+
+def lars(path):
+    # MoCo v3's LARS (moco/optimizer.py), rewritten here from its description.
+    d = torch.load(path)
+    lr, wd, mom, trust = (float(d[k]) for k in ("lr", "wd", "momentum", "trust"))
+    steps = int(d["steps"])
+    ok = True
+    for name in ("w", "b"):
+        p = d[name + "_0"].double().clone()
+        buf = torch.zeros_like(p)
+        for t in range(steps):
+            g = d[f"{name}_grad_{t}"].double()
+            dp = g
+            if p.ndim > 1:
+                dp = dp + wd * p
+                pn, un = torch.norm(p), torch.norm(dp)
+                q = torch.where(pn > 0, torch.where(un > 0, trust * pn / un, torch.ones_like(pn)), torch.ones_like(pn))
+                dp = dp * q
+            buf = buf * mom + dp
+            p = p - lr * buf
+            got = d[f"{name}_{t + 1}"].double()
+            err = (got - p).abs().max().item()
+            print(f"LARS {name} step {t + 1}: max |C++ - Python| {err:.3g}")
+            ok = ok and err <= 1e-6
+    sys.exit(0 if ok else 1)
+
+
+def export(path):
+    d = torch.load(path)
+    assert isinstance(d, dict), type(d)
+    meta = d["__metadata__"]
+    print("metadata:", meta)
+    for trunk in ("rgb", "depth"):
+        sd = {k[len(trunk) + 1:]: v for k, v in d.items() if k.startswith(trunk + ".")}
+        net = torchvision.models.resnet18(width_per_group=64)
+        if trunk == "depth":
+            net.conv1 = torch.nn.Conv2d(1, 64, 7, 2, 3, bias=False)
+        res = net.load_state_dict(sd, strict=False)
+        print(trunk, "missing:", res.missing_keys, "unexpected:", res.unexpected_keys)
+        if res.unexpected_keys or set(res.missing_keys) != {"fc.weight", "fc.bias"}:
+            sys.exit(1)
+    for key in ("fusion.conv.weight", "rgbd.layer3.0.conv1.weight"):
+        if key not in d:
+            print("missing", key)
+            sys.exit(1)
+    sys.exit(0)
+
+
+if __name__ == "__main__":
+    {"backbone": backbone, "losses": losses, "lars": lars, "export": export}[sys.argv[1]](sys.argv[2])
