@@ -16,6 +16,7 @@ int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth
     synth_coco(int, char**), labels_import(int, char**), labels_relabel(int, char**), labels_split(int, char**),
     labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**),
     labels_shards(int, char**);
+int eval_coco(int, char**);
 #ifdef TIMCLR_HAS_LEARN
 int learn_info(int, char**);
 #endif
@@ -29,6 +30,7 @@ const std::vector<Group>& groups() {
       {"shards", "verify, inspect and preview shard caches"},
       {"labels", "import, relabel, split and export detection datasets"},
       {"learn", "training runtime (libtorch)"},
+      {"eval", "score detections: COCO AP/AR with pycocotools' rules"},
   };
   return table;
 }
@@ -61,6 +63,7 @@ const std::vector<Command>& commands() {
       {"labels", "export", "write COCO JSON or YOLO txt (optionally one split / test set)", labels_export},
       {"labels", "draw", "contact sheet: boxes on RGB and colour-mapped depth", labels_draw},
       {"labels", "shards", "letterboxed RGB + depth + boxes of one split as HDF5 detection shards", labels_shards},
+      {"eval", "coco", "score a COCO results JSON against a COCO ground truth (pycocotools' 12 numbers)", eval_coco},
 #ifdef TIMCLR_HAS_LEARN
       {"learn", "info", "libtorch version, threads and devices", learn_info},
 #endif

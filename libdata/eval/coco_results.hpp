@@ -1,0 +1,36 @@
+#pragma once
+// The evaluator's ways in and out: a COCO ground-truth JSON, a COCO results JSON (a list of
+// {image_id, category_id, bbox, score}, as pycocotools' loadRes reads it), the unified
+// dataset, and the metrics JSON written by `timclr eval coco --out`.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "libdata/annotations/dataset.hpp"
+#include "libdata/eval/coco_evaluator.hpp"
+
+namespace timclr::eval {
+
+// Reads images[].id, categories[].{id,name} and annotations[].{id, image_id, category_id,
+// bbox, area, iscrowd (absent = 0)}. DataError naming the file and the entry (e.g.
+// "gt.json: annotations[4].area: missing") for a missing or mistyped member; the id and box
+// checks are CocoEvaluator's.
+CocoGroundTruthSet read_coco_ground_truth(const std::filesystem::path& file);
+
+// Reads a results list. Every entry needs an integer image_id and category_id, a bbox of 4
+// finite numbers with w, h >= 0 and a finite score; anything else is a DataError naming the
+// file and the entry's index ("dt.json: [17].score: missing"). NaN and Infinity, which
+// Python's json writes, are reported as non-finite values rather than as a syntax error. An
+// empty list is valid (no detections). Other members (id, area, segmentation) are ignored:
+// as in loadRes, ids are the entries' positions and the area is w*h.
+std::vector<CocoDetection> read_coco_results(const std::filesystem::path& file);
+
+// The ground truth of a unified dataset's images (all when `image_ids` is empty): area = w*h,
+// as the COCO exporter writes it.
+CocoGroundTruthSet coco_ground_truth(const annotations::Dataset& dataset, const std::vector<int>& image_ids = {});
+
+// {"stats": {"AP": ..., ...}, "pycocotools_stats": [12 numbers in summary order], "images",
+// "detections", "categories": [{"id", "name", "AP", "AP50", "AP75", "AR100"}], "summary"}.
+nlohmann::json metrics_json(const CocoMetrics& metrics);
+
+}  // namespace timclr::eval

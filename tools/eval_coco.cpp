@@ -1,0 +1,67 @@
+// timclr eval coco: scores any detector's COCO results file against a COCO ground truth with
+// pycocotools' rules, prints pycocotools' 12-line summary, optionally writes metrics JSON and
+// a precision-recall PNG.
+#include <iostream>
+#include <sstream>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/eval/coco_results.hpp"
+#include "libdata/eval/pr_plot.hpp"
+#include "tools/cli.hpp"
+
+namespace timclr::cli {
+
+namespace {
+
+std::vector<std::int64_t> parse_ids(const std::string& list) {
+  std::vector<std::int64_t> ids;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    long long v = 0;
+    try {
+      v = std::stoll(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) fail("--image-ids: '" + item + "' is not an integer image id");
+    ids.push_back(v);
+  }
+  if (ids.empty()) fail("--image-ids: give at least one image id");
+  return ids;
+}
+
+}  // namespace
+
+int eval_coco(int argc, char** argv) {
+  std::string gt, dt, out, plot, iou_type = "bbox", image_ids;
+  po::options_description options("options");
+  options.add_options()("gt", po::value(&gt)->required(), "COCO ground-truth JSON")(
+      "dt", po::value(&dt)->required(), "COCO results JSON: [{image_id, category_id, bbox, score}, ...]")(
+      "out", po::value(&out), "write the metrics as JSON")("pr-plot", po::value(&plot),
+                                                           "write the precision-recall plot as PNG")(
+      "iou-type", po::value(&iou_type)->default_value("bbox"), "bbox (segm and keypoints are not supported)")(
+      "image-ids", po::value(&image_ids), "evaluate only these images (comma-separated ids), as params.imgIds");
+  auto parsed = parse(argc, argv, "timclr eval coco --gt gt.json --dt results.json [--out metrics.json]", options);
+  if (parsed.exit) return parsed.status;
+  return guarded([&] {
+    if (iou_type != "bbox") fail("--iou-type " + iou_type + ": only bbox is supported");
+    const eval::CocoEvaluator evaluator(eval::read_coco_ground_truth(gt));
+    const std::vector<eval::CocoDetection> detections = eval::read_coco_results(dt);
+    const std::vector<std::int64_t> subset = image_ids.empty() ? std::vector<std::int64_t>{} : parse_ids(image_ids);
+    eval::CocoMetrics metrics;
+    try {
+      metrics = evaluator.evaluate(detections, subset);
+    } catch (const DataError& e) {
+      fail({dt}, e.what());
+    }
+    std::cout << eval::coco_summary(metrics) << std::flush;
+    if (!out.empty()) write_json_atomic(out, eval::metrics_json(metrics));
+    if (!plot.empty()) eval::write_precision_recall_png(plot, metrics, fs::path(dt).filename().string());
+    return 0;
+  });
+}
+
+}  // namespace timclr::cli
