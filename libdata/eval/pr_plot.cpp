@@ -74,7 +74,7 @@ void axes(cv::Mat& image, const Frame& f) {
 
 cv::Mat draw_precision_recall(const CocoMetrics& m, const std::string& title, int width, int height) {
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
-  const Frame f{cv::Rect(56, 48, width - 56 - 200, height - 48 - 50)};
+  const Frame f{cv::Rect(56, 48, width - 56 - 240, height - 48 - 50)};
   axes(image, f);
   text(image, title, {8, 22}, 0.55);
   for (std::size_t k = 0; k < m.categories.size() && m.categories.size() <= 30; ++k) {
