@@ -1,25 +1,72 @@
 #include "tools/cli.hpp"
 
+#include <algorithm>
 #include <iostream>
+#include <regex>
+#include <set>
+#include <vector>
 
 #include "libdata/core/error.hpp"
+#include "tools/suggest.hpp"
 
 namespace timclr::cli {
+
+namespace {
+
+// The synopsis as written, plus every flag it does not name yet ("[--seed ARG]"), so that the
+// usage line printed with --help and with an error always lists every option.
+std::string full_usage(const std::string& usage, const po::options_description& options,
+                       const po::positional_options_description& positional) {
+  std::set<std::string> positional_names;
+  for (unsigned k = 0; k < std::min(positional.max_total_count(), 16u); ++k)
+    positional_names.insert(positional.name_for_position(k));
+  std::string out = usage;
+  for (const auto& o : options.options()) {
+    const std::string& name = o->long_name();
+    if (name == "help" || name.empty() || positional_names.count(name)) continue;
+    const std::regex named("--" + name + "([^a-z0-9-]|$)");
+    if (std::regex_search(usage, named)) continue;
+    const std::string flag = "--" + name;
+    const auto& value = o->semantic();
+    const std::string arg = value->max_tokens() > 0 ? " ARG" : "";
+    out += value->is_required() ? " " + flag + arg : " [" + flag + arg + "]";
+  }
+  return out;
+}
+
+// " (did you mean '--format'?)" for an unknown "--fromat".
+std::string flag_hint(const std::string& typed, const po::options_description& options) {
+  std::string name = typed;
+  name.erase(0, name.find_first_not_of('-'));
+  name = name.substr(0, name.find('='));
+  std::vector<std::string> flags;
+  for (const auto& o : options.options())
+    if (!o->long_name().empty()) flags.push_back(o->long_name());
+  return did_you_mean(nearest(name, flags), "--");
+}
+
+}  // namespace
 
 Parsed parse(int argc, char** argv, const std::string& usage, po::options_description options,
              const po::positional_options_description& positional) {
   Parsed out;
   options.add_options()("help,h", "show this help");
+  const std::string synopsis = full_usage(usage, options, positional);
   try {
     po::store(po::command_line_parser(argc, argv).options(options).positional(positional).run(), out.vm);
     if (out.vm.count("help")) {
-      std::cout << "usage: " << usage << "\n\n" << options << "\n";
+      std::cout << "usage: " << synopsis << "\n\n" << options << "\n";
       out.exit = true;
       return out;
     }
     po::notify(out.vm);
+  } catch (const po::unknown_option& e) {
+    std::cerr << "timclr: error: " << e.what() << flag_hint(e.get_option_name(), options) << "\nusage: " << synopsis
+              << "\n(try --help)\n";
+    out.exit = true;
+    out.status = 2;
   } catch (const po::error& e) {
-    std::cerr << "timclr: error: " << e.what() << "\nusage: " << usage << "\n(try --help)\n";
+    std::cerr << "timclr: error: " << e.what() << "\nusage: " << synopsis << "\n(try --help)\n";
     out.exit = true;
     out.status = 2;
   }

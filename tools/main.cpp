@@ -1,24 +1,43 @@
 // `timclr <group> <verb> [options]`: dispatch to the registered verb.
+#include <algorithm>
 #include <cstring>
 #include <iostream>
 #include <string>
 
 #include "libdata/core/version.hpp"
 #include "tools/command.hpp"
+#include "tools/suggest.hpp"
 
 namespace {
 
 using timclr::cli::commands;
 using timclr::cli::groups;
 
+void print_groups(std::ostream& out) {
+  out << "groups:\n";
+  for (const auto& g : groups())
+    out << "  " << g.name << std::string(10 - std::strlen(g.name), ' ') << g.summary << "\n";
+}
+
 void print_overview(std::ostream& out) {
   out << "timclr " << timclr::kVersion << ": RGB-D person detection (TimCLR pretraining, MYOLOv4)\n\n"
       << "usage: timclr <group> <verb> [options]\n"
       << "       timclr <group> --help      verbs of a group\n"
       << "       timclr <group> <verb> --help\n"
-      << "       timclr --version\n\ngroups:\n";
-  for (const auto& g : groups())
-    out << "  " << g.name << std::string(10 - std::strlen(g.name), ' ') << g.summary << "\n";
+      << "       timclr --version\n\n";
+  print_groups(out);
+}
+
+// "labl import" → " (did you mean 'labels import'?)": nearest full command, else nearest group.
+std::string suggestion(const std::string& group, const std::string& verb) {
+  std::vector<std::string> names;
+  if (!verb.empty())
+    for (const auto& c : commands()) names.push_back(std::string(c.group) + " " + c.verb);
+  std::string hint = timclr::cli::did_you_mean(timclr::cli::nearest(verb.empty() ? group : group + " " + verb, names));
+  names.clear();
+  for (const auto& g : groups()) names.push_back(g.name);
+  if (!hint.empty() || std::find(names.begin(), names.end(), group) != names.end()) return hint;
+  return timclr::cli::did_you_mean(timclr::cli::nearest(group, names));
 }
 
 bool print_group(const std::string& group, std::ostream& out) {
@@ -47,7 +66,8 @@ int main(int argc, char** argv) {
   const std::string group = argv[1];
   if (argc < 3 || !std::strcmp(argv[2], "--help") || !std::strcmp(argv[2], "-h")) {
     if (!print_group(group, argc < 3 ? std::cerr : std::cout)) {
-      std::cerr << "timclr: unknown group '" << group << "' (see timclr --help)\n";
+      std::cerr << "timclr: unknown group '" << group << "'" << suggestion(group, "") << "\n\n";
+      print_groups(std::cerr);
       return 2;
     }
     return argc < 3 ? 2 : 0;
@@ -60,7 +80,7 @@ int main(int argc, char** argv) {
       return c.run(argc - 2, argv + 2);
     }
   }
-  std::cerr << "timclr: unknown command '" << group << " " << verb << "'\n";
-  print_group(group, std::cerr);
+  std::cerr << "timclr: unknown command '" << group << " " << verb << "'" << suggestion(group, verb) << "\n\n";
+  if (!print_group(group, std::cerr)) print_groups(std::cerr);
   return 2;
 }

@@ -65,7 +65,7 @@ int pairs_build(int argc, char** argv) {
   Args a;
   auto parsed = parse(argc, argv,
                       "timclr pairs build --root NTU_DIR --out CACHE [--catalog catalog.json] "
-                      "[--registration registration.json] [filters] [--delta-t 50] [--pairs-per-video 4 | "
+                      "[--registration registration.json] [--delta-t 50] [--pairs-per-video 4 | "
                       "--total-pairs N] [--mode combined] [--seed 0] [--size 256] [--shard-pairs 1024] "
                       "[--threads T] [--worker I --workers N] [--overwrite]",
                       describe(a));
