@@ -15,19 +15,31 @@ int ntu_index(int argc, char** argv) {
   int threads = 0;
   options.add_options()("root", po::value(&root)->required(), "NTU RGB+D release root")(
       "out", po::value(&out)->default_value("catalog.json"), "catalog file (re-used incrementally if it exists)")(
-      "missing-skeletons", po::value(&missing), "official missing-skeleton list (3 header lines, one id a line)")(
+      "missing-skeletons", po::value(&missing),
+      "official missing-skeleton list (3 header lines, one id a line); default: the list under its official "
+      "name in --root, if there (NTU_RGBD120_samples_with_missing_skeletons.txt, else the NTU60 one)")(
       "count-by", po::value(&count_by)->default_value("packets"),
       "RGB frame counting: packets (demux only) or decode (decode every frame)")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")(
       "rebuild", "ignore an existing catalog at --out");
   add_filter_options(options);
-  auto parsed = parse(argc, argv, "timclr ntu index --root DIR [--out catalog.json] [filters]", options);
+  auto parsed =
+      parse(argc, argv, "timclr ntu index --root DIR [--out catalog.json] [--missing-skeletons FILE]", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     ntu::IndexOptions o;
     o.root = root;
     o.filter = filter_from(parsed.vm);
     o.missing_skeletons = missing;
+    if (missing.empty())
+      for (const char* official :
+           {"NTU_RGBD120_samples_with_missing_skeletons.txt", "NTU_RGBD_samples_with_missing_skeletons.txt"})
+        if (std::filesystem::is_regular_file(std::filesystem::path(root) / official)) {
+          o.missing_skeletons = std::filesystem::path(root) / official;
+          std::cout << "using the official missing-skeleton list " << o.missing_skeletons.string()
+                    << " (found in --root; --missing-skeletons FILE picks another)\n";
+          break;
+        }
     o.threads = threads;
     if (count_by == "decode")
       o.count_by = ntu::CountBy::kDecode;

@@ -14,7 +14,8 @@ int synth_ntu(int argc, char** argv) {
   std::string out, size, defects;
   synth::NtuSynthOptions o;
   options.add_options()("out", po::value(&out)->required(), "output root (created)")(
-      "samples", po::value(&o.samples)->default_value(6), "number of samples")(
+      "samples", po::value(&o.samples)->default_value(6),
+      "number of samples (raised to defects + 1 when --defects needs more and --samples is not given)")(
       "frames", po::value(&o.frames)->default_value(80), "frames per sample")(
       "size", po::value(&size)->default_value("1920x1080"),
       "RGB video size WxH (smaller sizes scale the full-HD frame)")("seed", po::value(&o.seed)->default_value(0),
@@ -24,8 +25,9 @@ int synth_ntu(int argc, char** argv) {
       "more-than-2-bodies, frame-count-mismatch, truncated-video, unreadable-video, missing-depth-frame; "
       "'all' plants every one")("codec", po::value(&o.codec)->default_value("mpeg4"), "libavcodec encoder")(
       "threads", po::value(&o.threads)->default_value(0), "worker threads (0 = all cores)");
-  auto parsed =
-      parse(argc, argv, "timclr synth ntu --out DIR [--samples N] [--frames F] [--size WxH] [--seed S]", options);
+  auto parsed = parse(
+      argc, argv, "timclr synth ntu --out DIR [--samples N] [--frames F] [--size WxH] [--seed S] [--defects LIST|all]",
+      options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     o.out = out;
@@ -40,6 +42,14 @@ int synth_ntu(int argc, char** argv) {
         if (comma > start) o.defects.push_back(defects.substr(start, comma - start));
         start = comma + 1;
       }
+    }
+    // Sample 0 stays clean and each defect takes a sample of its own: at the default count,
+    // make room instead of failing (an explicit --samples that is too small still fails).
+    const int needed = static_cast<int>(o.defects.size()) + 1;
+    if (parsed.vm["samples"].defaulted() && o.samples < needed) {
+      std::cout << "note: " << o.defects.size() << " defects: writing " << needed << " samples instead of the default "
+                << o.samples << " (one clean sample + one per defect)\n";
+      o.samples = needed;
     }
     const auto result = synth::generate_ntu(o);
     std::cout << "wrote " << result.samples.size() << " samples (" << o.frames << " frames, " << o.width << "x"

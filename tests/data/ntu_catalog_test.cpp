@@ -143,3 +143,29 @@ TEST(NtuCatalog, CliPrintsTheDefectTable) {
   EXPECT_NE(r.output.find("8 samples, 7 usable"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(scratch / "c.json"));
 }
+
+TEST(NtuCatalog, CliReadsTheOfficialMissingSkeletonListFromTheRootAndSaysSo) {
+  test::ScratchDir scratch("catalog-cli");
+  const fs::path root = test::ntu_fixture(test::small_ntu_options());
+  const auto r = test::run_timclr("ntu index --root " + root.string() + " --out " + (scratch / "c.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("using the official missing-skeleton list " +
+                          (root / "NTU_RGBD120_samples_with_missing_skeletons.txt").string()),
+            std::string::npos)
+      << r.output;
+  const auto c = ntu::Catalog::from_json(read_json(scratch / "c.json"));
+  EXPECT_TRUE(planted_in(c, root, "missing-skeleton").has_defect(ntu::defect::kListedMissingSkeleton));
+}
+
+TEST(NtuCatalog, CliWithoutAListInTheRootMarksNoSampleAsListed) {
+  test::ScratchDir scratch("catalog-cli");
+  const fs::path root = test::ntu_fixture(test::small_ntu_options());
+  const fs::path copy = scratch / "root";
+  fs::copy(root, copy, fs::copy_options::recursive);
+  fs::remove(copy / "NTU_RGBD120_samples_with_missing_skeletons.txt");
+  const auto r = test::run_timclr("ntu index --root " + copy.string() + " --out " + (scratch / "c.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("official missing-skeleton list"), std::string::npos) << r.output;
+  const auto c = ntu::Catalog::from_json(read_json(scratch / "c.json"));
+  EXPECT_FALSE(planted_in(c, copy, "missing-skeleton").has_defect(ntu::defect::kListedMissingSkeleton));
+}

@@ -160,3 +160,20 @@ TEST(SynthNtu, BadOptionsAreClearErrors) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
 }
+
+TEST(SynthNtu, DefectsAllAtTheDefaultSampleCountWritesEnoughSamplesAndSaysSo) {
+  test::ScratchDir scratch("synth-cli");
+  const auto r = test::run_timclr("synth ntu --out " + (scratch / "x").string() +
+                                  " --frames 12 --size 64x48 --defects all --threads 2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("writing 8 samples instead of the default 6"), std::string::npos) << r.output;
+  EXPECT_EQ(read_json(scratch / "x/synth_truth.json")["samples"].size(), 8u);
+}
+
+TEST(SynthNtu, DefectsAllWithTooFewExplicitSamplesIsStillAnError) {
+  test::ScratchDir scratch("synth-cli");
+  const auto r = test::run_timclr("synth ntu --out " + (scratch / "x").string() +
+                                  " --samples 6 --frames 12 --size 64x48 --defects all");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("7 defects need at least 8 samples"), std::string::npos) << r.output;
+}
