@@ -1,7 +1,10 @@
-// Conversions keep boxes: unified → COCO → unified and unified → YOLO → unified.
+// Conversions keep boxes: unified → COCO → unified and unified → YOLO → unified; exports open
+// in the layouts their trainers expect (Ultralytics images/ + labels/, COCO with an images root).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "libdata/annotations/exporter.hpp"
 #include "libdata/annotations/importer.hpp"
@@ -72,4 +75,98 @@ TEST(AnnotationsRoundTrip, YoloExportRejectsCollidingStems) {
   an::Dataset d = imported_ma(dir, 3);
   d.images[1].rgb = "other/" + std::filesystem::path(d.images[0].rgb).filename().string();
   EXPECT_THROW(an::export_yolo(d, dir / "yolo"), timclr::DataError);
+}
+
+namespace {
+
+an::Dataset split_ma(const ScratchDir& dir, int images) {
+  an::SplitOptions o;
+  o.ratios = {{"train", 0.65}, {"test", 0.35}};
+  return an::split(imported_ma(dir, images), o);
+}
+
+std::vector<std::filesystem::path> files_under(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (!e.is_directory()) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+TEST(AnnotationsExport, YoloImagePathsNameTheirLabelsTheUltralyticsWay) {
+  ScratchDir dir("ann-yolo");
+  const an::Dataset d = split_ma(dir, 12);
+  an::export_yolo(d, dir / "yolo");
+  const auto images = files_under(dir / "yolo/images");
+  ASSERT_EQ(images.size(), d.images.size());
+  std::set<std::string> splits;
+  for (const auto& image : images) {
+    // Ultralytics' rule: replace the last /images/ by /labels/ and the extension by .txt.
+    std::string label = image.string();
+    const auto at = label.rfind("/images/");
+    ASSERT_NE(at, std::string::npos) << label;
+    label.replace(at, 8, "/labels/");
+    label = std::filesystem::path(label).replace_extension(".txt").string();
+    EXPECT_TRUE(std::filesystem::is_regular_file(label)) << image << " has no label " << label;
+    EXPECT_TRUE(std::filesystem::is_symlink(image)) << image;
+    EXPECT_TRUE(std::filesystem::is_regular_file(image)) << image << " is a dangling link";
+    splits.insert(image.parent_path().filename().string());
+  }
+  EXPECT_EQ(splits, (std::set<std::string>{"test", "train"}));
+  EXPECT_EQ(files_under(dir / "yolo/labels").size(), images.size());
+  const std::string yaml = timclr::read_file(dir / "yolo/data.yaml");
+  EXPECT_NE(yaml.find("\ntrain: images/train\n"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("\ntest: images/test\n"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("\nval: images/test"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("path: \"" + std::filesystem::absolute(dir / "yolo").string() + "\""), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("names:\n  0: \"" + d.categories.front().name + "\""), std::string::npos) << yaml;
+}
+
+TEST(AnnotationsExport, YoloCopyImagesWritesFilesNotLinks) {
+  ScratchDir dir("ann-yolo");
+  const an::Dataset d = split_ma(dir, 4);
+  an::ExportOptions o;
+  o.images = an::ExportOptions::Images::kCopy;
+  an::export_yolo(d, dir / "yolo", o);
+  for (const auto& image : files_under(dir / "yolo/images")) {
+    EXPECT_FALSE(std::filesystem::is_symlink(image)) << image;
+    EXPECT_GT(std::filesystem::file_size(image), 0u) << image;
+  }
+  EXPECT_EQ(files_under(dir / "yolo/depth").size(), d.images.size());
+}
+
+TEST(AnnotationsExport, CocoFileNamesResolveAgainstTheImagesRootItStates) {
+  ScratchDir dir("ann-coco");
+  const an::Dataset d = split_ma(dir, 6);
+  const auto j = timclr::read_json(an::export_coco(d, dir / "coco"));
+  const std::string root = j["info"]["images_root"];
+  EXPECT_EQ(root, "images");
+  for (const auto& im : j["images"]) {
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir / "coco" / root / im["file_name"].get<std::string>()))
+        << im["file_name"];
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir / "coco" / root / im["depth_file"].get<std::string>()))
+        << im["depth_file"];
+  }
+}
+
+TEST(AnnotationsExport, CocoWithoutImagesStatesTheSourceRoot) {
+  ScratchDir dir("ann-coco");
+  const an::Dataset d = split_ma(dir, 3);
+  an::ExportOptions o;
+  o.images = an::ExportOptions::Images::kNone;
+  const auto j = timclr::read_json(an::export_coco(d, dir / "coco", o));
+  const std::filesystem::path root = j["info"]["images_root"].get<std::string>();
+  EXPECT_TRUE(root.is_absolute()) << root;
+  EXPECT_FALSE(std::filesystem::exists(dir / "coco/images"));
+  for (const auto& im : j["images"])
+    EXPECT_TRUE(std::filesystem::is_regular_file(root / im["file_name"].get<std::string>())) << im["file_name"];
+}
+
+TEST(AnnotationsExport, YoloRefusesToWriteWithoutImages) {
+  ScratchDir dir("ann-yolo");
+  an::ExportOptions o;
+  o.images = an::ExportOptions::Images::kNone;
+  EXPECT_THROW(an::export_yolo(imported_ma(dir, 2), dir / "yolo", o), timclr::DataError);
 }
