@@ -15,12 +15,16 @@ int labels_draw(int argc, char** argv) {
       "out", po::value(&out)->required(), "PNG to write");
   po::positional_options_description positional;
   positional.add("dataset", 1);
-  auto parsed = parse(argc, argv, "timclr labels draw dataset.json --images 16 --out sheet.png", options, positional);
+  auto parsed = parse(argc, argv, "timclr labels draw dataset.json [--images 16] --out sheet.png", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    const auto sheet = annotations::contact_sheet(annotations::read_dataset(in), images);
+    const annotations::Dataset d = annotations::read_dataset(in);
+    const auto sheet = annotations::contact_sheet(d, images);
     annotations::write_contact_sheet(out, sheet);
-    std::cout << "wrote " << out << " (" << sheet.cols << "x" << sheet.rows << ")\n";
+    std::cout << "wrote " << out << " (" << sheet.cols << "x" << sheet.rows << ")";
+    if (images > static_cast<int>(d.images.size()))
+      std::cout << ": all " << d.images.size() << " images of the dataset (--images asked for " << images << ")";
+    std::cout << "\n";
     return 0;
   });
 }

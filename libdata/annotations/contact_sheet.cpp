@@ -19,6 +19,11 @@ cv::Scalar colour_of(int category_id) {
   return palette[static_cast<std::size_t>(category_id) % std::size(palette)];
 }
 
+// Black on the bright palette colours, white on the dark ones.
+cv::Scalar text_colour_on(const cv::Scalar& c) {
+  return 0.114 * c[0] + 0.587 * c[1] + 0.299 * c[2] > 140 ? cv::Scalar::all(0) : cv::Scalar::all(255);
+}
+
 cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, const std::string& what) {
   cv::Mat m = path.empty() ? cv::Mat() : cv::imread(path.string(), flags);
   if (!m.empty()) return m;
@@ -42,20 +47,28 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width) {
     cv::Mat rgb = load_or_placeholder(d.root / im.rgb, cv::IMREAD_COLOR, size, "RGB");
     cv::Mat depth = im.depth.empty() ? cv::Mat() : cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
     depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
-    cv::resize(rgb, rgb, size);
-    cv::resize(depth, depth, size, 0, 0, cv::INTER_NEAREST);
+    // Boxes and names are drawn at the tile's scale, so a label stays readable whatever the
+    // image size: the name on a box of the class colour.
+    const double scale = static_cast<double>(tile_width) / size.width;
+    const cv::Size tile(tile_width, std::max(1, cvRound(size.height * scale)));
+    cv::resize(rgb, rgb, tile, 0, 0, cv::INTER_AREA);
+    cv::resize(depth, depth, tile, 0, 0, cv::INTER_NEAREST);
     for (const Annotation* a : boxes[im.id]) {
-      const cv::Rect r(cvRound(a->x), cvRound(a->y), cvRound(a->w), cvRound(a->h));
+      const cv::Rect r(cvRound(a->x * scale), cvRound(a->y * scale), cvRound(a->w * scale), cvRound(a->h * scale));
+      const std::string& name = d.category(a->category_id)->name;
+      int baseline = 0;
+      const cv::Size text = cv::getTextSize(name, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline);
+      const cv::Point corner(r.x, std::max(text.height + 4, r.y));
       for (cv::Mat* m : {&rgb, &depth}) {
         cv::rectangle(*m, r, colour_of(a->category_id), 2);
-        cv::putText(*m, d.category(a->category_id)->name, {r.x, std::max(12, r.y - 4)}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                    colour_of(a->category_id), 1);
+        cv::rectangle(*m, {corner.x, corner.y - text.height - 4}, {corner.x + text.width + 4, corner.y},
+                      colour_of(a->category_id), cv::FILLED);
+        cv::putText(*m, name, {corner.x + 2, corner.y - 3}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                    text_colour_on(colour_of(a->category_id)), 1, cv::LINE_AA);
       }
     }
     cv::Mat pair;
     cv::hconcat(rgb, depth, pair);
-    const double scale = 2.0 * tile_width / pair.cols;
-    cv::resize(pair, pair, {}, scale, scale, cv::INTER_AREA);
     tile_height = std::max(tile_height, pair.rows);
     tiles.push_back(pair);
   }

@@ -37,7 +37,7 @@ struct Context {
   std::map<std::string, std::vector<std::string>> lists;
   std::set<std::string> seen_images;
   std::map<std::string, std::size_t> rescaled;  // "960x540" → images
-  std::size_t aliased = 0;
+  std::map<std::string, std::size_t> aliased;   // "pedestrian -> person" → boxes
 };
 
 void import_one(Context& c, ImportResult& r, const fs::path& file, const std::string& shown) {
@@ -72,7 +72,8 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
   for (const auto& obj : a.objects) {
     const Where where(shown, obj.line);
     std::string cls = obj.name;
-    if (auto alias = c.f.aliases.find(cls); alias != c.f.aliases.end()) cls = alias->second, ++c.aliased;
+    if (auto alias = c.f.aliases.find(cls); alias != c.f.aliases.end())
+      ++c.aliased[cls + " -> " + alias->second], cls = alias->second;
     const Category* cat = r.dataset.category_named(cls);
     if (!cat) {
       std::string known_names;
@@ -104,7 +105,7 @@ ImportResult import_frames(const ImportOptions& o, const FrameFormat& f) {
   r.dataset.name = f.name;
   r.dataset.root = o.root;
   for (const auto& cls : f.classes) r.dataset.ensure_category(cls);
-  Context c{o, f, pick_rgb_dir(o, f), {}, {}, {}, {}, {}, {}, 0};
+  Context c{o, f, pick_rgb_dir(o, f), {}, {}, {}, {}, {}, {}, {}};
   c.rgb_folder = folder(o, c.rgb_dir, "");
   c.depth_folder = folder(o, o.depth_dir.empty() ? f.depth_dir : o.depth_dir, "");
   if (auto jet = f.jet_dir_for_rgb.find(c.rgb_dir); jet != f.jet_dir_for_rgb.end() && o.rgb_dir.empty())
@@ -115,9 +116,9 @@ ImportResult import_frames(const ImportOptions& o, const FrameFormat& f) {
   for (const auto& [size, n] : c.rescaled)
     r.report.notes.push_back(f.name + ": box coordinates are in full-HD pixels (1920x1080); rescaled to " + size +
                              " (" + c.rgb_dir + ") for " + std::to_string(n) + " images");
-  if (c.aliased)
-    r.report.notes.push_back(f.name + ": " + std::to_string(c.aliased) +
-                             " boxes used an old class name, read as the current one");
+  for (const auto& [renamed, n] : c.aliased)
+    r.report.notes.push_back(f.name + ": " + std::to_string(n) + " boxes used the old class name " + renamed +
+                             " (read as the current one)");
   finish(r);
   return r;
 }

@@ -1,5 +1,6 @@
 // The one table of importers, and the import summary.
 #include <map>
+#include <set>
 
 #include "libdata/annotations/importer.hpp"
 #include "libdata/core/error.hpp"
@@ -28,9 +29,16 @@ const Importer& find_importer(const std::string& name) {
 
 std::string ImportReport::summary() const {
   std::string out = "imported " + std::to_string(images) + " images, " + std::to_string(boxes) + " boxes from " +
-                    std::to_string(files) + " files";
+                    std::to_string(files) + (files == 1 ? " file" : " files");
   if (clipped) out += "; " + std::to_string(clipped) + " boxes clipped to their image";
-  out += "; skipped " + std::to_string(skipped.size()) + " files\n";
+  // A COCO file holds many records: say "records" when several skips share one file.
+  std::set<std::string> skipped_files;
+  for (const auto& s : skipped) skipped_files.insert(s.file);
+  if (skipped_files.size() == skipped.size())
+    out += "; skipped " + std::to_string(skipped.size()) + (skipped.size() == 1 ? " file\n" : " files\n");
+  else
+    out += "; skipped " + std::to_string(skipped.size()) + " records in " + std::to_string(skipped_files.size()) +
+           (skipped_files.size() == 1 ? " file\n" : " files\n");
   for (const auto& n : notes) out += "note: " + n + "\n";
   constexpr std::size_t kShown = 20;  // a broken tree would otherwise flood the terminal
   for (std::size_t k = 0; k < skipped.size() && k < kShown; ++k) out += "skipped: " + skipped[k].reason + "\n";

@@ -70,6 +70,29 @@ void check_integers_fit(const std::string& text, const std::string& shown) {
   }
 }
 
+struct ParseProblem {
+  long line = -1;
+  std::string text;
+};
+
+// OpenCV's FileStorage parser reports "<file>(<line>): <problem>", but passes it as the
+// exception's function name and its own function name ("parseValue") as the message; look
+// in every field for the "(<line>): " form so the user gets the line and the problem.
+ParseProblem parse_problem(const cv::Exception& e) {
+  // In memory mode the "file name" is the document itself, so search from the end.
+  for (const std::string& field : {e.func, e.err, e.msg}) {
+    const std::size_t close = field.rfind("): ");
+    const std::size_t open = close == std::string::npos ? close : field.rfind('(', close);
+    if (open == std::string::npos) continue;
+    const std::string digits = field.substr(open + 1, close - open - 1);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string text = field.substr(close + 3);
+    text = text.substr(0, text.find('\n'));
+    return {std::atol(digits.c_str()), text};
+  }
+  return {-1, e.err.empty() ? e.msg : e.err};
+}
+
 }  // namespace
 
 std::string write_opencv_annotation(const FrameAnnotation& a) {
@@ -113,7 +136,8 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   } catch (const cv::Exception& e) {
-    fail({shown}, "YAML does not parse: " + std::string(e.err));
+    const ParseProblem p = parse_problem(e);
+    fail({shown, p.line}, "YAML does not parse: " + p.text);
   }
   if (!fs.isOpened()) fail({shown}, "YAML does not parse");
   const cv::FileNode root = fs["annotation"];

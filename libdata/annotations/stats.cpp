@@ -47,7 +47,8 @@ std::string describe(const Dataset& d) {
     ++bins[b];
   }
   for (const auto& c : d.categories)
-    out << "  " << c.name << " (" << c.supercategory << "): " << per_class[c.id] << "\n";
+    out << "  " << c.name << (c.supercategory == c.name ? "" : " (" + c.supercategory + ")") << ": " << per_class[c.id]
+        << "\n";
   out << "images without boxes: " << d.images.size() - with_boxes.size() << "\n\nbox size (sqrt of area, px):\n";
   for (std::size_t b = 0; b < bins.size(); ++b) {
     const std::string lo = b == 0 ? "0" : std::to_string(static_cast<int>(edges[b - 1]));

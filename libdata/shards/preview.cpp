@@ -1,6 +1,7 @@
 #include "libdata/shards/preview.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,24 @@ void render_titles(cv::Mat& sheet, const Layout& layout) {
   }
 }
 
+// The depth colour scale under the rows: near ... far in metres, and what black means.
+void render_legend(cv::Mat& sheet, const PreviewConfig& config, int y) {
+  char near[32], far[32];
+  std::snprintf(near, sizeof near, "%.1f m", config.depth_near_mm / 1000.0);
+  std::snprintf(far, sizeof far, "%.1f m", config.depth_far_mm / 1000.0);
+  put_label(sheet, std::string("depth ") + near, cv::Point(kGap, y));
+  const int bar_x = kGap + 90, bar_width = std::max(16, std::min(256, sheet.cols - bar_x - 260));
+  cv::Mat ramp(1, bar_width, CV_16UC1);
+  for (int i = 0; i < bar_width; ++i)
+    ramp.at<std::uint16_t>(0, i) = static_cast<std::uint16_t>(
+        config.depth_near_mm + (config.depth_far_mm - config.depth_near_mm) * i / std::max(1, bar_width - 1));
+  cv::Mat bar;
+  cv::resize(colorize_depth(ramp, config.depth_near_mm, config.depth_far_mm), bar, cv::Size(bar_width, 12), 0, 0,
+             cv::INTER_NEAREST);
+  if (bar_x + bar_width <= sheet.cols && y + 17 <= sheet.rows) bar.copyTo(sheet(cv::Rect(bar_x, y + 5, bar_width, 12)));
+  put_label(sheet, std::string(far) + " (clipped outside; black = no reading)", cv::Point(bar_x + bar_width + 6, y));
+}
+
 }  // namespace
 
 cv::Mat colorize_depth(const cv::Mat& depth, float near_mm, float far_mm) {
@@ -106,12 +125,14 @@ cv::Mat render_contact_sheet(const PairSource& source, const PreviewConfig& conf
   layout.view_width = config.cell_height;
   layout.frame_width = std::max(1, first.rgb[0].cols * config.cell_height / std::max(1, first.rgb[0].rows));
   const int row_height = kLabelHeight + layout.height + kGap;
-  cv::Mat sheet(kLabelHeight + static_cast<int>(rows) * row_height, layout.row_width(), CV_8UC3, kBackground);
+  const int legend_y = kLabelHeight + static_cast<int>(rows) * row_height;
+  cv::Mat sheet(legend_y + kLabelHeight, layout.row_width(), CV_8UC3, kBackground);
   render_titles(sheet, layout);
   for (std::size_t r = 0; r < rows; ++r) {
     const PairRecord record = r == 0 ? std::move(first) : source.read(picks[r]);
     render_row(sheet, record, picks[r], config, layout, kLabelHeight + static_cast<int>(r) * row_height);
   }
+  render_legend(sheet, config, legend_y);
   return sheet;
 }
 

@@ -27,8 +27,9 @@ cv::Mat colorize_depth(const cv::Mat& depth, float near_mm, float far_mm);
 
 // The sheet (CV_8UC3, BGR for cv::imwrite): a title row naming the columns, then per pair a label
 // (pair index, sample id, t1, t2) above t1 RGB, t1 depth, t2 RGB, t2 depth, view 1 RGB, view 1
-// depth, view 2 RGB, view 2 depth. Rows = min(config.pairs, source.size()). DataError when the
-// source is empty or config.pairs is 0; a pair that fails to read throws its own DataError.
+// depth, view 2 RGB, view 2 depth; last a legend row (the depth colour scale, near to far).
+// Pair rows = min(config.pairs, source.size()). DataError when the source is empty or
+// config.pairs is 0; a pair that fails to read throws its own DataError.
 cv::Mat render_contact_sheet(const PairSource& source, const PreviewConfig& config);
 
 // render_contact_sheet written as PNG to `out` atomically. Returns the number of pair rows.

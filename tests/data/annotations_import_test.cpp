@@ -74,7 +74,7 @@ TEST(AnnotationsImport, MaReadsPedestrianAsPersonAndSaysSo) {
   EXPECT_EQ(r.dataset.category_named("pedestrian"), nullptr);
   ASSERT_NE(r.dataset.category_named("person"), nullptr);
   ASSERT_FALSE(r.report.notes.empty());
-  EXPECT_NE(r.report.notes[0].find("old class name"), std::string::npos);
+  EXPECT_NE(r.report.notes[0].find("old class name pedestrian -> person"), std::string::npos) << r.report.notes[0];
 }
 
 TEST(AnnotationsImport, MaFramesWithoutObjectKeyAreImagesWithoutBoxes) {
@@ -259,13 +259,29 @@ TEST(AnnotationsImport, UnknownMaClassNamesTheClassAndLine) {
   EXPECT_TRUE(any_reason_contains(r.report, "seq1_000000.yml:10: unknown ma class 'bicycle'")) << r.report.summary();
 }
 
+TEST(AnnotationsImport, BrokenMaYamlNamesTheLineOpenCvStoppedAt) {
+  auto f = make("ma", 2);
+  const auto file = f->dir / "Annotations_RGB/seq1_000000.yml";
+  std::string text = timclr::read_file(file);
+  // Line 7 ("      height: 540") loses its colon: OpenCV's parser stops there.
+  const auto at = text.find("height:");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 7, "height");
+  timclr::write_file_atomic(file, text);
+  const auto r = an::import_ma(f->options());
+  ASSERT_EQ(r.report.skipped.size(), 1u) << r.report.summary();
+  const std::string reason = r.report.skipped.front().reason;
+  EXPECT_NE(reason.find("seq1_000000.yml:7: YAML does not parse: Missing ':'"), std::string::npos) << reason;
+  EXPECT_EQ(reason.find("parseValue"), std::string::npos) << reason;
+}
+
 TEST(AnnotationsImport, SummaryCountsImportedAndSkipped) {
   auto f = make("ma", 4);
   timclr::write_file_atomic(f->dir / "Annotations_RGB/broken.yml", "%YAML:1.0\n---\nannotation: [1, 2\n");
   const auto r = an::import_ma(f->options());
   const std::string s = r.report.summary();
   EXPECT_NE(s.find("imported 4 images"), std::string::npos) << s;
-  EXPECT_NE(s.find("skipped 1 files"), std::string::npos) << s;
+  EXPECT_NE(s.find("skipped 1 file\n"), std::string::npos) << s;
   EXPECT_NE(s.find("Annotations_RGB/broken.yml"), std::string::npos) << s;
 }
 

@@ -44,13 +44,13 @@ TEST(AugmentPreview, SheetHasOneRowPerPairAndEightColumns) {
   const cv::Mat sheet = render_contact_sheet(source, small_preview(3));
   // Columns: 4 frames 16:9 at height 64 (113 px) and 4 square views (64 px), with 4 px gaps.
   EXPECT_EQ(sheet.cols, 4 * 113 + 4 * 64 + 9 * 4);
-  EXPECT_EQ(sheet.rows, 22 + 3 * (22 + 64 + 4));
+  EXPECT_EQ(sheet.rows, 22 + 3 * (22 + 64 + 4) + 22);  // titles, rows, depth legend
   EXPECT_EQ(sheet.type(), CV_8UC3);
 }
 
 TEST(AugmentPreview, RowsAreCappedBySourceSize) {
   const GrayPairs source(2);
-  EXPECT_EQ(render_contact_sheet(source, small_preview(8)).rows, 22 + 2 * (22 + 64 + 4));
+  EXPECT_EQ(render_contact_sheet(source, small_preview(8)).rows, 22 + 2 * (22 + 64 + 4) + 22);
 }
 
 TEST(AugmentPreview, MissingDepthIsBlackAndValidDepthIsColoured) {
