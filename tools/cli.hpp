@@ -1,6 +1,7 @@
 #pragma once
 // Option parsing shared by every verb (Boost.Program_options): --help handling, positional
-// arguments, and errors turned into one clear line and exit status 2.
+// arguments, and errors turned into one clear line (with a "did you mean" for a mistyped flag)
+// and exit status 2.
 #include <boost/program_options.hpp>
 #include <functional>
 #include <string>
@@ -16,7 +17,9 @@ struct Parsed {
 };
 
 // Parses argv against `options` (+ `--help`, added here). `positional` maps names to counts
-// (-1 = all remaining). `usage` is the one-line synopsis printed with --help.
+// (-1 = all remaining). `usage` is the one-line synopsis printed with --help and with errors;
+// every flag it does not name is appended ("[--seed ARG]", required ones unbracketed), so the
+// printed line names every flag. An unknown flag's error suggests the nearest known one.
 Parsed parse(int argc, char** argv, const std::string& usage, po::options_description options,
              const po::positional_options_description& positional = {});
 
