@@ -80,3 +80,36 @@ TEST(AnnotationsCli, MergeJoinsTwoSources) {
   EXPECT_EQ(m["images"].size(), 7u);
   EXPECT_EQ(m["categories"].size(), 6u);
 }
+
+TEST(AnnotationsCli, RelabelMapTakesAPresetNameUnlessAFileHasThatName) {
+  ScratchDir dir("ann-cli");
+  ASSERT_EQ(run_timclr("synth ma --out " + q(dir / "ma") + " --images 6").status, 0);
+  ASSERT_EQ(run_timclr("labels import --format ma --root " + q(dir / "ma") + " --out " + q(dir / "a.json")).status, 0);
+  auto r = run_timclr("labels relabel " + q(dir / "a.json") + " --map ma-person --out " + q(dir / "b.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("using the built-in preset"), std::string::npos) << r.output;
+  EXPECT_EQ(timclr::read_json(dir / "b.json")["categories"].size(), 1u);
+  // A file named like the preset wins: this one maps every class to "someone".
+  timclr::write_file_atomic(dir / "ma-person",
+                            R"({"map": {"person": "someone", "pedestrian": "someone", "crutches": "someone",
+                                        "walking_frame": "someone", "wheelchair": "someone",
+                                        "push_wheelchair": "someone"}})");
+  r = timclr::test::run_command("cd " + q(dir.path()) + " && " + TIMCLR_BINARY +
+                                " labels relabel a.json --map ma-person --out c.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(timclr::read_json(dir / "c.json")["categories"][0]["name"], "someone");
+}
+
+TEST(AnnotationsCli, StatsNameAClassOnceAndDrawSaysWhenItHasFewerImages) {
+  ScratchDir dir("ann-cli");
+  ASSERT_EQ(run_timclr("synth ma --out " + q(dir / "ma") + " --images 5").status, 0);
+  ASSERT_EQ(run_timclr("labels import --format ma --root " + q(dir / "ma") + " --out " + q(dir / "a.json")).status, 0);
+  ASSERT_EQ(run_timclr("labels relabel " + q(dir / "a.json") + " --preset ma-person --out " + q(dir / "b.json")).status,
+            0);
+  auto r = run_timclr("labels stats " + q(dir / "b.json"));
+  EXPECT_NE(r.output.find("\n  person: "), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("person (person)"), std::string::npos) << r.output;
+  r = run_timclr("labels draw " + q(dir / "b.json") + " --images 16 --out " + q(dir / "sheet.png"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("all 5 images of the dataset (--images asked for 16)"), std::string::npos) << r.output;
+}

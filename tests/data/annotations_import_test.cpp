@@ -294,3 +294,17 @@ TEST(AnnotationsImport, DuplicateCocoImageIdsAreReported) {
   EXPECT_TRUE(any_reason_contains(r.report, "annotations.json: images[1].id: duplicate image id 1"))
       << r.report.summary();
 }
+
+TEST(AnnotationsImport, SkippedCocoRecordsAreCountedAsRecordsOfOneFile) {
+  auto f = make("coco", 4);
+  auto doc = timclr::read_json(f->dir / "annotations.json");
+  doc["images"][1]["width"] = -5;
+  doc["images"][2]["width"] = -5;
+  timclr::write_json_atomic(f->dir / "annotations.json", doc);
+  const auto r = an::import_coco(f->options());
+  const std::string s = r.report.summary();
+  EXPECT_NE(s.find("from 1 file;"), std::string::npos) << s;
+  // Two broken images, and the boxes that pointed at them: records, all of one file.
+  EXPECT_NE(s.find(" records in 1 file\n"), std::string::npos) << s;
+  EXPECT_EQ(s.find(" files\n"), std::string::npos) << s;
+}
