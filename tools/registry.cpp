@@ -5,6 +5,7 @@
 namespace timclr::cli {
 
 int synth_ntu(int, char**);
+int synth_people(int, char**);
 int ntu_index(int, char**);
 int ntu_register(int, char**);
 int video_probe(int, char**);
@@ -52,6 +53,8 @@ const std::vector<Command>& commands() {
       {"synth", "voc", "write a USAR-like body-part fixture as Pascal VOC XML", synth_voc},
       {"synth", "yolo", "write a USAR-like body-part fixture as YOLO txt", synth_yolo},
       {"synth", "coco", "write a USAR-like body-part fixture as COCO JSON", synth_coco},
+      {"synth", "people", "write the hard RGB-D people set (occlusion, light, pose, aids, distractors, depth defects)",
+       synth_people},
       {"labels", "import", "read an MA / IOD / VOC / YOLO / COCO tree into one dataset.json", labels_import},
       {"labels", "relabel", "map classes (many-to-one, rename, drop; presets ma-person, usar-body-parts)",
        labels_relabel},

@@ -1,6 +1,7 @@
 #include "libdata/annotations/contact_sheet.hpp"
 
 #include <algorithm>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
@@ -13,10 +14,28 @@ namespace timclr::annotations {
 
 namespace {
 
-cv::Scalar colour_of(int category_id) {
+cv::Scalar colour_of(int index) {
   static const cv::Scalar palette[] = {{0, 255, 0},   {0, 0, 255},   {255, 0, 0},   {0, 255, 255},
                                        {255, 0, 255}, {255, 255, 0}, {0, 128, 255}, {255, 128, 0}};
-  return palette[static_cast<std::size_t>(category_id) % std::size(palette)];
+  return palette[static_cast<std::size_t>(index) % std::size(palette)];
+}
+
+// The value a box is coloured by: the factor's text, fractions binned in fifths; "-" when absent.
+std::string colour_key(const Annotation& a, const Image& im, const std::string& factor) {
+  const FactorValue* v = find_factor(a.factors, im.factors, factor);
+  if (!v) return "-";
+  if (const double* x = std::get_if<double>(v); x && *x >= 0 && *x <= 1) {
+    const int bin = std::min(4, static_cast<int>(*x * 5));
+    return factor_text(bin / 5.0) + "-" + factor_text((bin + 1) / 5.0);
+  }
+  return factor_text(*v);
+}
+
+std::string caption(const Image& im) {
+  std::string out;
+  for (const auto& [k, v] : im.factors)
+    if (std::holds_alternative<std::string>(v)) out += (out.empty() ? "" : " ") + k + ":" + std::get<std::string>(v);
+  return out;
 }
 
 cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, const std::string& what) {
@@ -29,8 +48,16 @@ cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, cons
 
 }  // namespace
 
-cv::Mat contact_sheet(const Dataset& d, int count, int tile_width) {
+cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::string& color_by) {
   if (d.images.empty()) fail("draw: the dataset has no images");
+  std::map<std::string, int> colour_index;  // factor value -> palette index, in sorted order
+  std::unordered_map<int, const Image*> image_of;
+  for (const auto& im : d.images) image_of[im.id] = &im;
+  if (!color_by.empty()) {
+    for (const auto& a : d.annotations) colour_index[colour_key(a, *image_of.at(a.image_id), color_by)] = 0;
+    int next = 0;
+    for (auto& [value, index] : colour_index) index = next++;
+  }
   const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, count)), d.images.size());
   std::unordered_map<int, std::vector<const Annotation*>> boxes;
   for (const auto& a : d.annotations) boxes[a.image_id].push_back(&a);
@@ -44,13 +71,27 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width) {
     depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
     cv::resize(rgb, rgb, size);
     cv::resize(depth, depth, size, 0, 0, cv::INTER_NEAREST);
+    const double text_scale = std::max(0.5, im.width / 960.0);
     for (const Annotation* a : boxes[im.id]) {
       const cv::Rect r(cvRound(a->x), cvRound(a->y), cvRound(a->w), cvRound(a->h));
-      for (cv::Mat* m : {&rgb, &depth}) {
-        cv::rectangle(*m, r, colour_of(a->category_id), 2);
-        cv::putText(*m, d.category(a->category_id)->name, {r.x, std::max(12, r.y - 4)}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                    colour_of(a->category_id), 1);
+      std::string label = d.category(a->category_id)->name;
+      int colour = a->category_id;
+      if (!color_by.empty()) {
+        const std::string value = colour_key(*a, im, color_by);
+        label += " " + value;
+        colour = colour_index.at(value);
       }
+      for (cv::Mat* m : {&rgb, &depth}) {
+        cv::rectangle(*m, r, colour_of(colour), 2);
+        cv::putText(*m, label, {r.x, std::max(12, r.y - 4)}, cv::FONT_HERSHEY_SIMPLEX, 0.5 * text_scale,
+                    colour_of(colour), std::max(1, cvRound(text_scale)));
+      }
+    }
+    if (!color_by.empty()) {
+      const std::string text = caption(im);
+      cv::rectangle(rgb, cv::Rect(0, 0, rgb.cols, cvRound(26 * text_scale)), cv::Scalar::all(0), cv::FILLED);
+      cv::putText(rgb, text, {4, cvRound(19 * text_scale)}, cv::FONT_HERSHEY_SIMPLEX, 0.5 * text_scale,
+                  cv::Scalar::all(255), std::max(1, cvRound(text_scale)));
     }
     cv::Mat pair;
     cv::hconcat(rgb, depth, pair);

@@ -1,6 +1,8 @@
 #pragma once
 // A contact sheet for checking a conversion by eye: each image's boxes drawn on the RGB image and
 // on its colour-mapped depth, side by side.
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "libdata/annotations/dataset.hpp"
@@ -8,8 +10,11 @@
 namespace timclr::annotations {
 
 // Up to `count` images spread evenly over the dataset, each pair scaled to `tile_width` per
-// half; missing or unreadable images are drawn as a grey tile naming the problem.
-cv::Mat contact_sheet(const Dataset& dataset, int count, int tile_width = 320);
+// half; missing or unreadable images are drawn as a grey tile naming the problem. With
+// `color_by` (a factor name), boxes are coloured by that factor's value (of the box, else of its
+// image; fractions in [0, 1] binned in fifths) and labelled "class value", and each tile is
+// captioned with its image's categorical factors.
+cv::Mat contact_sheet(const Dataset& dataset, int count, int tile_width = 320, const std::string& color_by = {});
 
 // Encodes as PNG and writes atomically.
 void write_contact_sheet(const fs::path& path, const cv::Mat& sheet);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -14,6 +15,47 @@
 namespace timclr::annotations {
 
 using nlohmann::json;
+
+std::string factor_text(const FactorValue& v) {
+  if (const auto* text = std::get_if<std::string>(&v)) return *text;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", std::get<double>(v));
+  std::string s = buf;
+  s.erase(s.find_last_not_of('0') + 1);
+  if (s.back() == '.') s.pop_back();
+  return s;
+}
+
+const FactorValue* find_factor(const Factors& box, const Factors& image, const std::string& key) {
+  if (auto it = box.find(key); it != box.end()) return &it->second;
+  if (auto it = image.find(key); it != image.end()) return &it->second;
+  return nullptr;
+}
+
+json factors_json(const Factors& f) {
+  json out = json::object();
+  for (const auto& [k, v] : f) {
+    if (const auto* text = std::get_if<std::string>(&v))
+      out[k] = *text;
+    else
+      out[k] = std::get<double>(v);
+  }
+  return out;
+}
+
+Factors factors_from_json(const json& obj, const std::string& file, const std::string& path) {
+  if (!obj.is_object()) fail({file}, path + ": must be an object of factor: category or amount");
+  Factors f;
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    if (it->is_string())
+      f[it.key()] = it->get<std::string>();
+    else if (it->is_number() && std::isfinite(it->get<double>()))
+      f[it.key()] = it->get<double>();
+    else
+      fail({file}, path + "." + it.key() + ": must be a string or a finite number");
+  }
+  return f;
+}
 
 bool Image::has_tag(const std::string& tag) const { return std::find(tags.begin(), tags.end(), tag) != tags.end(); }
 
@@ -80,6 +122,7 @@ json to_json(const Dataset& d) {
     if (!i.depth_jet.empty()) j["depth_jet"] = i.depth_jet;
     j["group"] = i.group;
     j["tags"] = i.tags;
+    if (!i.factors.empty()) j["factors"] = factors_json(i.factors);
     imgs.push_back(std::move(j));
   }
   for (const auto& a : d.annotations) {
@@ -89,6 +132,7 @@ json to_json(const Dataset& d) {
               {"bbox", {a.x, a.y, a.w, a.h}},
               {"iscrowd", a.iscrowd}};
     if (a.depth_m) j["depth_m"] = *a.depth_m;
+    if (!a.factors.empty()) j["factors"] = factors_json(a.factors);
     if (!a.source_file.empty()) {
       j["source"] = {{"file", a.source_file}};
       if (a.source_line >= 0) j["source"]["line"] = a.source_line;
@@ -107,6 +151,7 @@ namespace {
 class Reader {
  public:
   explicit Reader(std::string file) : file_(std::move(file)) {}
+  const std::string& file() const { return file_; }
   [[noreturn]] void bad(const std::string& path, const std::string& what) const { fail({file_}, path + ": " + what); }
   const json& member(const json& obj, const std::string& path, const char* key) const {
     if (!obj.is_object()) bad(path, "must be an object");
@@ -164,6 +209,7 @@ Image read_image(const Reader& r, const json& j, const std::string& p) {
       i.tags.push_back(tags[k].get<std::string>());
     }
   }
+  if (j.contains("factors")) i.factors = factors_from_json(j["factors"], r.file(), p + ".factors");
   return i;
 }
 
@@ -180,6 +226,7 @@ Annotation read_annotation(const Reader& r, const json& j, const std::string& p)
   a.h = r.number(box[3], p + ".bbox[3]");
   if (j.contains("iscrowd")) a.iscrowd = r.int32(j, p, "iscrowd");
   if (j.contains("depth_m") && !j["depth_m"].is_null()) a.depth_m = r.number(j["depth_m"], p + ".depth_m");
+  if (j.contains("factors")) a.factors = factors_from_json(j["factors"], r.file(), p + ".factors");
   if (j.contains("source")) {
     const json& s = j["source"];
     a.source_file = r.text(s, p + ".source", "file", false);

@@ -3,8 +3,10 @@
 // reads (mirrors schemas/detection-dataset.schema.json). Image paths are relative to `root`.
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -15,6 +17,18 @@ namespace fs = std::filesystem;
 
 // Version of the on-disk JSON layout; bumped when a field changes meaning.
 constexpr int kFormatVersion = 1;
+
+// A recorded factor of an image or box: a category ("low", "sitting") or an amount (0.42).
+using FactorValue = std::variant<std::string, double>;
+using Factors = std::map<std::string, FactorValue>;
+// The value as text: categories as they are, amounts with up to 3 decimals.
+std::string factor_text(const FactorValue& value);
+// {"name": "category" or amount, ...}, and back (DataError "<file>: <path>.<name>: ..." when a
+// value is neither a string nor a finite number).
+nlohmann::json factors_json(const Factors& factors);
+Factors factors_from_json(const nlohmann::json& value, const std::string& file, const std::string& path);
+// The factor `key` of a box, else of its image; nullptr when neither records it.
+const FactorValue* find_factor(const Factors& box, const Factors& image, const std::string& key);
 
 struct Category {
   int id = 0;                            // >= 1, unique
@@ -30,6 +44,7 @@ struct Image {
   int width = 0, height = 0;      // of the RGB image; boxes are in these pixels
   std::string group;              // sequence / group id: frames of one group never straddle a split
   std::vector<std::string> tags;  // "split:train", "testset:TS2", "lighting:low", ...
+  Factors factors;                // what makes the image hard (synthetic sets): light, depth defects, ...
 
   bool has_tag(const std::string& tag) const;
   // Value of the first "key:value" tag with this key, or empty.
@@ -45,6 +60,7 @@ struct Annotation {
   double x = 0, y = 0, w = 0, h = 0;  // top-left corner and size, RGB pixels
   std::optional<double> depth_m;      // centroid depth in metres, when known
   int iscrowd = 0;
+  Factors factors;          // what makes the box hard (synthetic sets): pose, visible fraction, ...
   std::string source_file;  // the annotation file it came from (relative to root), for errors
   long source_line = -1;
 };

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "libdata/annotations/factor_sidecar.hpp"
 #include "libdata/core/files.hpp"
 
 namespace timclr::annotations::import_detail {
@@ -163,6 +164,7 @@ void for_each_file(const std::vector<fs::path>& files, const ImportOptions& o, I
 }
 
 void finish(ImportResult& r) {
+  attach_factor_sidecar(r);
   r.report.images = r.dataset.images.size();
   r.report.boxes = r.dataset.annotations.size();
   validate(r.dataset, r.dataset.name + " import");

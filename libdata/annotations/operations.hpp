@@ -33,6 +33,9 @@ struct SplitOptions {
   std::vector<std::pair<std::string, double>> ratios;  // e.g. {{"train", 0.65}, {"test", 0.35}}
   bool by_group = true;                                // whole groups (sequences) go to one split
   bool stratify = false;                               // balance boxes per class across splits as well as images
+  // Factors to balance too: each category of a box factor (or of an image factor, counted per
+  // image) is a stratum, e.g. {"pose", "occlusion", "light"}. Amounts are not stratified.
+  std::vector<std::string> stratify_factors;
   std::uint64_t seed = 0;
 };
 
@@ -56,6 +59,11 @@ Dataset merge(const std::vector<Dataset>& datasets, const std::string& name);
 
 // Images, boxes per class, box size histogram (sqrt of area), per split and per test set.
 std::string describe(const Dataset& dataset);
+
+// The factor histogram (empty when no image or box records factors): per factor, each
+// category's count, and for amounts min / mean / max plus a histogram in fifths when they are
+// fractions in [0, 1]; images and boxes separately.
+std::string describe_factors(const Dataset& dataset);
 
 // Images selected by optional "split:<s>" and "testset:<t>" tags (empty = no filter), with only
 // their annotations; DataError when nothing matches.

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -31,28 +32,60 @@ namespace {
 
 struct Unit {
   std::vector<std::size_t> images;  // indices into dataset.images
-  std::vector<double> boxes;        // per category index
-  double box_total = 0;
+  std::vector<double> strata;       // boxes (or images) per stratum
 };
 
-std::vector<Unit> units_of(const Dataset& d, bool by_group) {
-  std::unordered_map<int, std::size_t> cat_index, image_index;
-  for (std::size_t k = 0; k < d.categories.size(); ++k) cat_index[d.categories[k].id] = k;
+// The strata a split balances: one per class when stratifying, one per category of each
+// requested factor ("pose=sitting"), numbered in order of first appearance.
+class Strata {
+ public:
+  Strata(const Dataset& d, const SplitOptions& o) : o_(o) {
+    if (o.stratify)
+      for (const auto& c : d.categories) index_["class:" + std::to_string(c.id)] = index_.size();
+  }
+  // Strata of a box (or, when `a` is null, of an image by its own factors).
+  std::vector<std::size_t> of(const Image& im, const Annotation* a) {
+    std::vector<std::size_t> out;
+    if (a && o_.stratify) out.push_back(index_.at("class:" + std::to_string(a->category_id)));
+    for (const auto& key : o_.stratify_factors) {
+      const Factors& f = a ? a->factors : im.factors;
+      auto it = f.find(key);
+      if (it == f.end() || !std::holds_alternative<std::string>(it->second)) continue;
+      out.push_back(index_.emplace(key + "=" + std::get<std::string>(it->second), index_.size()).first->second);
+    }
+    return out;
+  }
+  std::size_t size() const { return index_.size(); }
+
+ private:
+  const SplitOptions& o_;
+  std::map<std::string, std::size_t> index_;
+};
+
+std::vector<Unit> units_of(const Dataset& d, const SplitOptions& o, std::size_t& strata_count) {
+  Strata strata(d, o);
+  std::unordered_map<int, std::size_t> image_index;
   std::vector<Unit> units;
+  std::vector<std::vector<std::size_t>> hits;        // per unit: stratum of each box / image
   std::map<std::string, std::size_t> unit_of_group;  // ordered: the shuffle below fixes the order
   std::vector<std::size_t> unit_of_image(d.images.size());
   for (std::size_t k = 0; k < d.images.size(); ++k) {
     image_index[d.images[k].id] = k;
-    const std::string key = by_group && !d.images[k].group.empty() ? d.images[k].group : "\x01" + std::to_string(k);
+    const std::string key = o.by_group && !d.images[k].group.empty() ? d.images[k].group : "\x01" + std::to_string(k);
     auto [it, fresh] = unit_of_group.emplace(key, units.size());
-    if (fresh) units.push_back({{}, std::vector<double>(d.categories.size(), 0.0), 0});
+    if (fresh) units.push_back({}), hits.emplace_back();
     units[it->second].images.push_back(k);
     unit_of_image[k] = it->second;
+    for (std::size_t s : strata.of(d.images[k], nullptr)) hits[it->second].push_back(s);
   }
   for (const auto& a : d.annotations) {
-    Unit& u = units[unit_of_image[image_index.at(a.image_id)]];
-    u.boxes[cat_index.at(a.category_id)] += 1;
-    u.box_total += 1;
+    const std::size_t k = image_index.at(a.image_id);
+    for (std::size_t s : strata.of(d.images[k], &a)) hits[unit_of_image[k]].push_back(s);
+  }
+  strata_count = strata.size();
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    units[u].strata.assign(strata_count, 0.0);
+    for (std::size_t s : hits[u]) units[u].strata[s] += 1;
   }
   return units;
 }
@@ -64,7 +97,8 @@ Dataset split(const Dataset& d, const SplitOptions& o) {
   const double sum =
       std::accumulate(o.ratios.begin(), o.ratios.end(), 0.0, [](double s, const auto& r) { return s + r.second; });
   if (std::fabs(sum - 1.0) > 1e-3) fail("split: ratios sum to " + std::to_string(sum) + ", not 1");
-  std::vector<Unit> units = units_of(d, o.by_group);
+  std::size_t classes = 0;  // strata: classes and factor categories
+  std::vector<Unit> units = units_of(d, o, classes);
   // Fisher-Yates with our own generator: the order must not depend on the standard library.
   SplitMix64 rng(o.seed);
   for (std::size_t k = units.size(); k > 1; --k) std::swap(units[k - 1], units[rng.next() % k]);
@@ -72,12 +106,12 @@ Dataset split(const Dataset& d, const SplitOptions& o) {
   // shuffled order).
   std::stable_sort(units.begin(), units.end(),
                    [](const Unit& a, const Unit& b) { return a.images.size() > b.images.size(); });
-  const std::size_t n = o.ratios.size(), classes = d.categories.size();
+  const std::size_t n = o.ratios.size();
   std::vector<double> images(n, 0.0);
   std::vector<std::vector<double>> boxes(n, std::vector<double>(classes, 0.0));
   std::vector<double> class_total(classes, 0.0);
   for (const auto& u : units)
-    for (std::size_t c = 0; c < classes; ++c) class_total[c] += u.boxes[c];
+    for (std::size_t c = 0; c < classes; ++c) class_total[c] += u.strata[c];
   const double image_total = static_cast<double>(d.images.size());
   Dataset out = d;
   for (const auto& u : units) {
@@ -89,14 +123,13 @@ Dataset split(const Dataset& d, const SplitOptions& o) {
       const double want = o.ratios[s].second;
       double score =
           (want * image_total - images[s]) * static_cast<double>(u.images.size()) / std::max(1.0, image_total);
-      if (o.stratify)
-        for (std::size_t c = 0; c < classes; ++c)
-          if (u.boxes[c] > 0)
-            score += (want * class_total[c] - boxes[s][c]) * u.boxes[c] / (class_total[c] * class_total[c]);
+      for (std::size_t c = 0; c < classes; ++c)
+        if (u.strata[c] > 0)
+          score += (want * class_total[c] - boxes[s][c]) * u.strata[c] / (class_total[c] * class_total[c]);
       if (score > best_score + 1e-12) best = s, best_score = score;
     }
     images[best] += static_cast<double>(u.images.size());
-    for (std::size_t c = 0; c < classes; ++c) boxes[best][c] += u.boxes[c];
+    for (std::size_t c = 0; c < classes; ++c) boxes[best][c] += u.strata[c];
     for (std::size_t k : u.images) out.images[k].set_tag("split", o.ratios[best].first);
   }
   return out;

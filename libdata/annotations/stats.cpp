@@ -66,6 +66,7 @@ std::string describe(const Dataset& d) {
   if (testsets.empty()) out << "  (none)\n";
   for (const auto& [t, n] : testsets) out << "  " << t << ": " << n << " images\n";
   out << "groups (sequences): " << groups.size() << "\n";
+  out << describe_factors(d);
   return out.str();
 }
 

@@ -10,34 +10,7 @@ namespace timclr::synth {
 
 namespace {
 
-// Kinect v2 joint indices.
-enum J {
-  kSpineBase,
-  kSpineMid,
-  kNeck,
-  kHead,
-  kShoulderL,
-  kElbowL,
-  kWristL,
-  kHandL,
-  kShoulderR,
-  kElbowR,
-  kWristR,
-  kHandR,
-  kHipL,
-  kKneeL,
-  kAnkleL,
-  kFootL,
-  kHipR,
-  kKneeR,
-  kAnkleR,
-  kFootR,
-  kSpineShoulder,
-  kHandTipL,
-  kThumbL,
-  kHandTipR,
-  kThumbR
-};
+using namespace kinect;
 
 cv::Point3d along(const cv::Point3d& from, double length, double angle, double dz = 0) {
   // angle 0 points straight down; positive swings towards +x.
@@ -112,28 +85,47 @@ Pose pose_at(const FigureMotion& m, double t) {
   return p;
 }
 
-SceneRenderer::SceneRenderer(const cv::Matx23d& depth_to_color, cv::Size color_size, std::uint64_t background_seed)
-    : map_(depth_to_color), size_(color_size), scale_(color_size.width / 1920.0) {
-  // A static room: wall gradient, floor, a few pieces of furniture and a fine texture.
-  cv::RNG rng(background_seed);
-  background_.create(size_, CV_8UC3);
-  const int horizon = size_.height * 6 / 10;
-  for (int y = 0; y < size_.height; ++y) {
-    const double a = static_cast<double>(y) / size_.height;
+cv::Mat room_background(cv::Size size, std::uint64_t seed) {
+  cv::RNG rng(seed);
+  cv::Mat background(size, CV_8UC3);
+  const int horizon = size.height * 6 / 10;
+  for (int y = 0; y < size.height; ++y) {
+    const double a = static_cast<double>(y) / size.height;
     const cv::Vec3b c = y < horizon ? cv::Vec3b(cv::saturate_cast<uchar>(150 + 40 * a), 140, 120)
                                     : cv::Vec3b(90, cv::saturate_cast<uchar>(80 + 30 * a), 70);
-    background_.row(y).setTo(cv::Scalar(c[0], c[1], c[2]));
+    background.row(y).setTo(cv::Scalar(c[0], c[1], c[2]));
   }
   for (int i = 0; i < 5; ++i) {
-    const int w = rng.uniform(size_.width / 12, size_.width / 5),
-              hgt = rng.uniform(size_.height / 10, size_.height / 3);
-    const int x = rng.uniform(0, size_.width - w), y = rng.uniform(horizon - hgt, horizon + hgt / 3);
-    cv::rectangle(background_, cv::Rect(x, y, w, hgt),
+    const int w = rng.uniform(size.width / 12, size.width / 5), hgt = rng.uniform(size.height / 10, size.height / 3);
+    const int x = rng.uniform(0, size.width - w), y = rng.uniform(horizon - hgt, horizon + hgt / 3);
+    cv::rectangle(background, cv::Rect(x, y, w, hgt),
                   cv::Scalar(rng.uniform(40, 220), rng.uniform(40, 220), rng.uniform(40, 220)), cv::FILLED);
   }
-  cv::Mat noise(size_, CV_8UC3);
+  cv::Mat noise(size, CV_8UC3);
   rng.fill(noise, cv::RNG::UNIFORM, 0, 24);
-  cv::add(background_, noise, background_);
+  cv::add(background, noise, background);
+  return background;
+}
+
+std::vector<Capsule> figure_capsules(const Pose& pose, const FigureMotion& m) {
+  std::vector<Capsule> out;
+  for (const auto& [i, j] : kinect_bones()) {
+    const bool leg = i >= kHipL && i <= kFootR;
+    const bool arm = (i >= kShoulderL && i <= kHandR) || j >= kHandTipL;
+    const bool torso = i == kSpineBase || i == kSpineMid;
+    const double radius = torso ? 0.15 : (leg ? 0.07 : (arm ? 0.045 : 0.06));
+    const std::size_t a = static_cast<std::size_t>(i), b = static_cast<std::size_t>(j);
+    out.push_back(
+        {pose[a], pose[b], radius, leg ? m.trousers : (arm && j != kHandTipL && j != kHandTipR ? m.shirt : m.skin)});
+    if (torso) out.push_back({pose[a], pose[b], radius, m.shirt});
+  }
+  out.push_back({pose[kHead], pose[kHead] + cv::Point3d(0, 0.001, 0), 0.11, m.skin});
+  return out;
+}
+
+SceneRenderer::SceneRenderer(const cv::Matx23d& depth_to_color, cv::Size color_size, std::uint64_t background_seed)
+    : map_(depth_to_color), size_(color_size), scale_(color_size.width / 1920.0) {
+  background_ = room_background(size_, background_seed);
 }
 
 cv::Point2d SceneRenderer::depth_to_color(const cv::Point2d& d) const {
@@ -165,15 +157,7 @@ void SceneRenderer::render(const std::vector<Pose>& figures, const std::vector<F
       cv::line(rgb, fixed(ca), fixed(cb), cv::Scalar(colour[0], colour[1], colour[2]),
                std::max(1, cvRound(thick_d * map_scale * scale_)), cv::LINE_AA, kShift);
     };
-    for (const auto& [i, j] : kinect_bones()) {
-      const bool leg = i >= kHipL && i <= kFootR;
-      const bool arm = (i >= kShoulderL && i <= kHandR) || j >= kHandTipL;
-      const bool torso = i == kSpineBase || i == kSpineMid;
-      const double radius = torso ? 0.15 : (leg ? 0.07 : (arm ? 0.045 : 0.06));
-      draw(pose[i], pose[j], radius, leg ? m.trousers : (arm && j != kHandTipL && j != kHandTipR ? m.shirt : m.skin));
-      if (torso) draw(pose[i], pose[j], radius, m.shirt);
-    }
-    draw(pose[kHead], pose[kHead] + cv::Point3d(0, 0.001, 0), 0.11, m.skin);
+    for (const Capsule& c : figure_capsules(pose, m)) draw(c.a, c.b, c.radius, c.colour);
   }
   // Lighting that changes over time: a global level plus a slow light sweep across the room.
   const double level = 0.8 + 0.2 * std::sin(2 * M_PI * t / 3.0);

@@ -29,6 +29,52 @@ struct FigureMotion {
 
 using Pose = std::array<cv::Point3d, 25>;  // camera space, metres, Kinect v2 joint order
 
+// Kinect v2 joint indices (the order of Pose and of the .skeleton files).
+namespace kinect {
+enum Joint {
+  kSpineBase,
+  kSpineMid,
+  kNeck,
+  kHead,
+  kShoulderL,
+  kElbowL,
+  kWristL,
+  kHandL,
+  kShoulderR,
+  kElbowR,
+  kWristR,
+  kHandR,
+  kHipL,
+  kKneeL,
+  kAnkleL,
+  kFootL,
+  kHipR,
+  kKneeR,
+  kAnkleR,
+  kFootR,
+  kSpineShoulder,
+  kHandTipL,
+  kThumbL,
+  kHandTipR,
+  kThumbR
+};
+}  // namespace kinect
+
+// One solid body segment: a round-ended cylinder from `a` to `b` (camera space, metres).
+struct Capsule {
+  cv::Point3d a, b;
+  double radius = 0;
+  cv::Vec3b colour;  // RGB
+};
+
+// The segments a figure is drawn with, in drawing order (bones, torso over-painted in the shirt
+// colour, then the head).
+std::vector<Capsule> figure_capsules(const Pose& pose, const FigureMotion& motion);
+
+// The static room behind the figures (RGB, `size`): wall gradient, floor, painted furniture and a
+// fine texture, deterministic in `seed`.
+cv::Mat room_background(cv::Size size, std::uint64_t seed);
+
 // The 25 joints of `motion` at time `t` seconds.
 Pose pose_at(const FigureMotion& motion, double t);
 
