@@ -33,9 +33,11 @@ std::string colour_key(const Annotation& a, const Image& im, const std::string& 
 
 std::string caption(const Image& im) {
   std::string out;
-  for (const auto& [k, v] : im.factors)
-    if (std::holds_alternative<std::string>(v)) out += (out.empty() ? "" : " ") + k + ":" + std::get<std::string>(v);
-  return out;
+  for (const auto& [k, v] : im.factors) {
+    const auto* text = std::get_if<std::string>(&v);
+    if (text && *text != "none" && *text != "normal") out += (out.empty() ? "" : " ") + k + ":" + *text;
+  }
+  return out.empty() ? "(no image factor)" : out;
 }
 
 cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, const std::string& what) {
@@ -71,7 +73,8 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::st
     depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
     cv::resize(rgb, rgb, size);
     cv::resize(depth, depth, size, 0, 0, cv::INTER_NEAREST);
-    const double text_scale = std::max(0.5, im.width / 960.0);
+    // Factor labels are read on the sheet: sized for the scaled tile (the class labels keep their size).
+    const double text_scale = color_by.empty() ? 1.0 : std::max(1.0, 0.9 * im.width / tile_width);
     for (const Annotation* a : boxes[im.id]) {
       const cv::Rect r(cvRound(a->x), cvRound(a->y), cvRound(a->w), cvRound(a->h));
       std::string label = d.category(a->category_id)->name;
@@ -90,7 +93,7 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::st
     if (!color_by.empty()) {
       const std::string text = caption(im);
       cv::rectangle(rgb, cv::Rect(0, 0, rgb.cols, cvRound(26 * text_scale)), cv::Scalar::all(0), cv::FILLED);
-      cv::putText(rgb, text, {4, cvRound(19 * text_scale)}, cv::FONT_HERSHEY_SIMPLEX, 0.5 * text_scale,
+      cv::putText(rgb, text, {4, cvRound(19 * text_scale)}, cv::FONT_HERSHEY_SIMPLEX, 0.35 * text_scale,
                   cv::Scalar::all(255), std::max(1, cvRound(text_scale)));
     }
     cv::Mat pair;

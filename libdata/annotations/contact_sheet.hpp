@@ -13,7 +13,7 @@ namespace timclr::annotations {
 // half; missing or unreadable images are drawn as a grey tile naming the problem. With
 // `color_by` (a factor name), boxes are coloured by that factor's value (of the box, else of its
 // image; fractions in [0, 1] binned in fifths) and labelled "class value", and each tile is
-// captioned with its image's categorical factors.
+// captioned with its image's categorical factors that are set (not "none" or "normal").
 cv::Mat contact_sheet(const Dataset& dataset, int count, int tile_width = 320, const std::string& color_by = {});
 
 // Encodes as PNG and writes atomically.

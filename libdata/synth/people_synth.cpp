@@ -100,7 +100,10 @@ struct ImageResult {
 
 void write_png(const fs::path& path, const cv::Mat& image) {
   std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+  // Fast settings: PNG encoding is most of the generation time, and run-length matching suits
+  // the flat synthetic images (smaller and a third faster than the default strategy).
+  if (!cv::imencode(".png", image, bytes,
+                    {cv::IMWRITE_PNG_COMPRESSION, 1, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_RLE}))
     fail({path.string()}, "PNG encoding failed");
   an::synth_detail::write_text(path, std::string(bytes.begin(), bytes.end()));
 }
