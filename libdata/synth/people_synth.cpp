@@ -174,6 +174,13 @@ ImageResult make_image(const PeopleSynthOptions& o, const people_detail::PeopleL
   r.boxes = people_boxes(o, w, room.camera, scene, layout.format == "iod");
   apply_light(scene.rgb, w.light, hash_keys(key, 0x11647));
   apply_depth_defects(scene.depth, w.depth, hash_keys(key, 0xde9));
+  for (auto& a : r.boxes) {  // what the depth defects took from each person
+    const cv::Rect box(static_cast<int>(a.x), static_cast<int>(a.y), static_cast<int>(a.w), static_cast<int>(a.h));
+    const auto id = static_cast<int>(std::get<double>(a.factors.at("instance")));
+    const cv::Mat mine = scene.mask(box) == id;
+    const double missing = cv::countNonZero(mine & (scene.depth(box) == 0));
+    a.factors["depth_missing"] = missing / std::max(1, cv::countNonZero(mine));
+  }
   char stem[64];
   std::snprintf(stem, sizeof stem, "people_s%03d_%06d", index / 50, index);
   an::Image& im = r.image;

@@ -277,3 +277,20 @@ TEST(SynthPeople, SplitStratifiedByAFactorSpreadsItsRareCategoryOverTheSplits) {
     EXPECT_EQ(lying_train, 2) << "seed " << seed;
   }
 }
+
+TEST(SynthPeople, DepthMissingIsTheShareOfEachPersonsPixelsWithoutAReading) {
+  ScratchDir dir("people-depth");
+  auto o = small(dir.path(), 12);
+  o.depth_holes = o.range_limit = 1;
+  const an::Dataset d = sy::generate_people(o);
+  int some_missing = 0;
+  for (const auto& a : d.annotations) {
+    const an::Image& im = d.images[static_cast<std::size_t>(a.image_id - 1)];
+    const cv::Mat mine = mask_of(d, im) == number(a.factors, "instance");
+    const cv::Mat depth = cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
+    const double measured = cv::countNonZero(mine & (depth == 0)) / static_cast<double>(cv::countNonZero(mine));
+    EXPECT_NEAR(number(a.factors, "depth_missing"), measured, 1e-9) << im.rgb;
+    if (measured > 0.05) ++some_missing;
+  }
+  EXPECT_GT(some_missing, 0);
+}
