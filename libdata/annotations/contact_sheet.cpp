@@ -1,6 +1,7 @@
 #include "libdata/annotations/contact_sheet.hpp"
 
 #include <algorithm>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
@@ -13,10 +14,30 @@ namespace timclr::annotations {
 
 namespace {
 
-cv::Scalar colour_of(int category_id) {
+cv::Scalar colour_of(int index) {
   static const cv::Scalar palette[] = {{0, 255, 0},   {0, 0, 255},   {255, 0, 0},   {0, 255, 255},
                                        {255, 0, 255}, {255, 255, 0}, {0, 128, 255}, {255, 128, 0}};
-  return palette[static_cast<std::size_t>(category_id) % std::size(palette)];
+  return palette[static_cast<std::size_t>(index) % std::size(palette)];
+}
+
+// The value a box is coloured by: the factor's text, fractions binned in fifths; "-" when absent.
+std::string colour_key(const Annotation& a, const Image& im, const std::string& factor) {
+  const FactorValue* v = find_factor(a.factors, im.factors, factor);
+  if (!v) return "-";
+  if (const double* x = std::get_if<double>(v); x && *x >= 0 && *x <= 1) {
+    const int bin = std::min(4, static_cast<int>(*x * 5));
+    return factor_text(bin / 5.0) + "-" + factor_text((bin + 1) / 5.0);
+  }
+  return factor_text(*v);
+}
+
+std::string caption(const Image& im) {
+  std::string out;
+  for (const auto& [k, v] : im.factors) {
+    const auto* text = std::get_if<std::string>(&v);
+    if (text && *text != "none" && *text != "normal") out += (out.empty() ? "" : " ") + k + ":" + *text;
+  }
+  return out.empty() ? "(no image factor)" : out;
 }
 
 // Black on the bright palette colours, white on the dark ones.
@@ -34,8 +55,16 @@ cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, cons
 
 }  // namespace
 
-cv::Mat contact_sheet(const Dataset& d, int count, int tile_width) {
+cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::string& color_by) {
   if (d.images.empty()) fail("draw: the dataset has no images");
+  std::map<std::string, int> colour_index;  // factor value -> palette index, in sorted order
+  std::unordered_map<int, const Image*> image_of;
+  for (const auto& im : d.images) image_of[im.id] = &im;
+  if (!color_by.empty()) {
+    for (const auto& a : d.annotations) colour_index[colour_key(a, *image_of.at(a.image_id), color_by)] = 0;
+    int next = 0;
+    for (auto& [value, index] : colour_index) index = next++;
+  }
   const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, count)), d.images.size());
   std::unordered_map<int, std::vector<const Annotation*>> boxes;
   for (const auto& a : d.annotations) boxes[a.image_id].push_back(&a);
@@ -48,24 +77,35 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width) {
     cv::Mat depth = im.depth.empty() ? cv::Mat() : cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
     depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
     // Boxes and names are drawn at the tile's scale, so a label stays readable whatever the
-    // image size: the name on a box of the class colour.
+    // image size: the name (and the factor value with --color-by) on a box of its colour.
     const double scale = static_cast<double>(tile_width) / size.width;
     const cv::Size tile(tile_width, std::max(1, cvRound(size.height * scale)));
     cv::resize(rgb, rgb, tile, 0, 0, cv::INTER_AREA);
     cv::resize(depth, depth, tile, 0, 0, cv::INTER_NEAREST);
     for (const Annotation* a : boxes[im.id]) {
       const cv::Rect r(cvRound(a->x * scale), cvRound(a->y * scale), cvRound(a->w * scale), cvRound(a->h * scale));
-      const std::string& name = d.category(a->category_id)->name;
+      std::string name = d.category(a->category_id)->name;
+      int colour = a->category_id;
+      if (!color_by.empty()) {
+        const std::string value = colour_key(*a, im, color_by);
+        name += " " + value;
+        colour = colour_index.at(value);
+      }
       int baseline = 0;
       const cv::Size text = cv::getTextSize(name, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline);
       const cv::Point corner(r.x, std::max(text.height + 4, r.y));
       for (cv::Mat* m : {&rgb, &depth}) {
-        cv::rectangle(*m, r, colour_of(a->category_id), 2);
+        cv::rectangle(*m, r, colour_of(colour), 2);
         cv::rectangle(*m, {corner.x, corner.y - text.height - 4}, {corner.x + text.width + 4, corner.y},
-                      colour_of(a->category_id), cv::FILLED);
+                      colour_of(colour), cv::FILLED);
         cv::putText(*m, name, {corner.x + 2, corner.y - 3}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                    text_colour_on(colour_of(a->category_id)), 1, cv::LINE_AA);
+                    text_colour_on(colour_of(colour)), 1, cv::LINE_AA);
       }
+    }
+    if (!color_by.empty()) {
+      const std::string text = caption(im);
+      cv::rectangle(rgb, cv::Rect(0, 0, rgb.cols, 18), cv::Scalar::all(0), cv::FILLED);
+      cv::putText(rgb, text, {4, 13}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar::all(255), 1, cv::LINE_AA);
     }
     cv::Mat pair;
     cv::hconcat(rgb, depth, pair);
