@@ -79,7 +79,10 @@ int guarded(const std::function<int()>& body) {
   } catch (const DataError& e) {
     std::cerr << "timclr: error: " << e.what() << "\n";
   } catch (const std::exception& e) {
-    std::cerr << "timclr: error: " << e.what() << "\n";
+    // libtorch's errors carry a C++ backtrace after their message: the message is what helps.
+    std::string what = e.what();
+    const auto trace = what.find("\nException raised from");
+    std::cerr << "timclr: error: " << what.substr(0, trace) << "\n";
   }
   return 1;
 }

@@ -85,7 +85,8 @@ torch::Tensor ResNetTrunkImpl::forward(torch::Tensor x) { return forward_blocks(
 
 void init_resnet_weights(torch::nn::Module& module) {
   torch::NoGradGuard no_grad;
-  for (auto& m : module.modules(/*include_self=*/true)) {
+  // Children only: a module under construction is not yet owned by a shared_ptr.
+  for (auto& m : module.modules(/*include_self=*/false)) {
     if (auto* c = m->as<nn::Conv2d>()) {
       nn::init::kaiming_normal_(c->weight, 0.0, torch::kFanOut, torch::kReLU);
     } else if (auto* bn = m->as<nn::BatchNorm2d>()) {

@@ -49,7 +49,7 @@ class ResNetTrunkImpl : public torch::nn::Module {
   Block first_, last_;
   torch::nn::Conv2d conv1{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr};
-  torch::nn::Sequential layers[4];  // layer1..layer4, null when outside [first, last]
+  torch::nn::Sequential layers[4] = {nullptr, nullptr, nullptr, nullptr};  // layer1..4, null outside [first, last]
 };
 TORCH_MODULE(ResNetTrunk);
 

@@ -70,6 +70,27 @@ def alternatives(tokens):
     return [list(c) for c in itertools.product(*choices)]
 
 
+# A training line runs for 2 steps on tiny views and a tiny network (the flags the README shows
+# stay; these values replace theirs), holding half the videos out so `pretrain eval` has pairs.
+FAST_TRAINING = {"--max-steps": "2", "--size": "32", "--batch": "4", "--width": "0.125", "--mlp-hidden": "32",
+                 "--proj-dim": "16", "--holdout": "0.5", "--threads": "1", "--warmup-epochs": "0"}
+
+
+def fast_training(tokens):
+    out, k = [], 0
+    while k < len(tokens):
+        out.append(tokens[k])
+        if tokens[k] in FAST_TRAINING and k + 1 < len(tokens):
+            out.append(FAST_TRAINING[tokens[k]])
+            k += 2
+            continue
+        k += 1
+    for flag, value in FAST_TRAINING.items():
+        if flag not in out:
+            out += [flag, value]
+    return out + (["--quiet"] if "--quiet" not in out else [])
+
+
 class Runner:
     def __init__(self, work):
         self.work = work
@@ -100,7 +121,9 @@ class Runner:
             if prev == "--out" and out_prefix:
                 t = out_prefix + t
             filled.append(t)
-        if "--out" in filled:
+        if filled[1:2] == ["pretrain"] and filled[2:3] and filled[2].startswith("-"):
+            filled = fast_training(filled)
+        if "--out" in filled and "--resume" not in filled:
             out = os.path.join(self.work, filled[filled.index("--out") + 1])
             if os.path.isdir(out):
                 shutil.rmtree(out)

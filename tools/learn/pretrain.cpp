@@ -1,4 +1,5 @@
 // timclr pretrain: train a contrastive learner on a pair-shard cache (or list the learners).
+#include <filesystem>
 #include <iostream>
 
 #include "libdata/core/error.hpp"
@@ -29,11 +30,17 @@ int pretrain(int argc, char** argv) {
   return guarded([&] {
     // Pass 1: which learner (its options join the parser) and which config file.
     po::options_description first("first pass");
-    first.add_options()("learner", po::value<std::string>())("config", po::value<std::string>());
+    first.add_options()("learner", po::value<std::string>())("config", po::value<std::string>())(
+        "out", po::value<std::string>())("resume", po::bool_switch());
     po::variables_map vm1;
     po::store(po::command_line_parser(argc, argv).options(first).allow_unregistered().run(), vm1);
     nlohmann::json base = nlohmann::json::object();
-    if (vm1.count("config")) base = read_json(vm1["config"].as<std::string>());
+    if (vm1.count("config")) {
+      base = read_json(vm1["config"].as<std::string>());
+    } else if (vm1["resume"].as<bool>() && vm1.count("out")) {  // `--out RUN --resume`: the run's own settings
+      const auto saved = std::filesystem::path(vm1["out"].as<std::string>()) / "config.json";
+      if (std::filesystem::exists(saved)) base = read_json(saved);
+    }
     std::string learner = base.value("learner", std::string("timclr"));
     if (vm1.count("learner")) learner = vm1["learner"].as<std::string>();
     const auto& info = learn::find_learner(learner);
@@ -55,11 +62,13 @@ int pretrain(int argc, char** argv) {
       return 0;
     }
     nlohmann::json settings = base;
-    for (const auto& [k, v] : given_values(parsed.vm, learn::pretrain_options()).items()) settings[k] = v;
+    const auto given = given_values(parsed.vm, learn::pretrain_options());  // named: items() would dangle
+    for (const auto& [k, v] : given.items()) settings[k] = v;
     settings["learner"] = learner;
     if (vm1.count("learner") && base.value("learner", learner) != learner) settings.erase("learner-options");
     auto lopts = settings.value("learner-options", nlohmann::json::object());
-    for (const auto& [k, v] : given_values(parsed.vm, info.options).items()) lopts[k] = v;
+    const auto given_learner = given_values(parsed.vm, info.options);
+    for (const auto& [k, v] : given_learner.items()) lopts[k] = v;
     settings["learner-options"] = lopts;
     for (const auto* key : {"cache", "timclr-version"}) settings.erase(key);
 
