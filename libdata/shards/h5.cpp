@@ -7,6 +7,17 @@
 namespace timclr::shards::h5 {
 namespace {
 
+// HDF5 registers H5_term_library with atexit on its first call, and that shutdown closes every
+// file still registered. A file whose H5Fclose failed (its final flush hit a full disk or a file
+// size limit) stays registered half-destroyed, and closing it again at exit segfaults. So the
+// library is never shut down at exit: the handles are closed by their owners (RAII) and the OS
+// reclaims the rest. H5dont_atexit only works before the library initialises, hence a static
+// initialiser (no other static initialiser calls HDF5).
+[[maybe_unused]] const bool kNoShutdownAtExit = [] {
+  H5dont_atexit();
+  return true;
+}();
+
 // HDF5 prints its error stack to stderr by default; we report through DataError instead. The
 // setting is per thread in thread-safe builds, so every entry point calls this.
 void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
@@ -149,6 +160,11 @@ std::vector<hsize_t> dims(const Handle& dataset) {
   std::vector<hsize_t> out(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(space.id(), out.data(), nullptr);
   return out;
+}
+
+hsize_t storage_bytes(const Handle& dataset) {
+  quiet();
+  return H5Dget_storage_size(dataset.id());
 }
 
 Handle dataset_type(const Handle& dataset) {
