@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::pipeline {
@@ -27,6 +28,14 @@ void check_compatible(const Input& first, const Input& other) {
   if (other.manifest.parameters.workers != first.manifest.parameters.workers)
     fail({where}, "built as one of " + std::to_string(other.manifest.parameters.workers) + " workers, but " +
                       first.dir.string() + " as one of " + std::to_string(first.manifest.parameters.workers));
+}
+
+// Missing, or holding nothing but a writer's lock file.
+bool is_empty_output(const fs::path& out) {
+  if (!fs::exists(out)) return true;
+  for (const auto& e : fs::directory_iterator(out))
+    if (!is_lock_file(e.path())) return false;
+  return true;
 }
 
 void link_or_copy(const fs::path& from, const fs::path& to) {
@@ -59,8 +68,10 @@ Manifest merge_pair_caches(const std::vector<fs::path>& dirs, const fs::path& ou
   if (next != inputs.front().manifest.plan.total)
     fail("pairs merge: the workers cover plan pairs [0, " + std::to_string(next) + ") of " +
          std::to_string(inputs.front().manifest.plan.total) + ": a worker is missing");
-  if (fs::exists(out) && !fs::is_empty(out)) fail({out.string()}, "exists and is not empty: choose another --out");
-  fs::create_directories(out);
+  if (!is_empty_output(out)) fail({out.string()}, "exists and is not empty: choose another --out");
+  // One writer per output; checked again under the lock (another merge may have just filled it).
+  const DirectoryLock lock(out, "pairs merge");
+  if (!is_empty_output(out)) fail({out.string()}, "exists and is not empty: choose another --out");
 
   Manifest merged;
   merged.parameters = inputs.front().manifest.parameters;
