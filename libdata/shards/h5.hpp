@@ -60,6 +60,8 @@ Handle open_dataset(const Handle& file, const std::string& name);
 bool exists(const Handle& file, const std::string& name);
 
 std::vector<hsize_t> dims(const Handle& dataset);
+// Bytes the dataset's data occupies in the file (0 for a chunked dataset never written).
+hsize_t storage_bytes(const Handle& dataset);
 // The stored element type of a dataset (its class and size, e.g. H5T_INTEGER of 1 byte).
 Handle dataset_type(const Handle& dataset);
 // Grows the first dimension to `rows` (dataset must be extendable).

@@ -41,12 +41,30 @@ std::vector<std::int64_t> read_plan_pairs(const h5::Handle& file, std::size_t n)
   return values;
 }
 
+// The header's pair count, refused before it sizes any buffer.
+void check_claimed_pairs(const std::string& path, const h5::Handle& rgb, hsize_t n, std::int64_t expected) {
+  if (expected >= 0 && n != static_cast<hsize_t>(expected))
+    fail({path}, "holds " + std::to_string(n) + " pairs, the manifest says " + std::to_string(expected));
+  if (n > kMaxShardPairs)
+    fail({path}, "claims " + std::to_string(n) + " pairs, more than a shard may hold (" +
+                     std::to_string(kMaxShardPairs) + "): forged or corrupt");
+  // Every pair's frames are one stored chunk of at least one byte.
+  const hsize_t stored = h5::storage_bytes(rgb);
+  if (stored < n)
+    fail({path}, "claims " + std::to_string(n) + " pairs but its frames occupy " + std::to_string(stored) +
+                     " bytes: forged or never written");
+}
+
 }  // namespace
 
-PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.string()) {
+PairShardFile::PairShardFile(const std::filesystem::path& path, std::int64_t expected_pairs) : path_(path.string()) {
   file_ = h5::open_file(path);
-  height_ = static_cast<int>(h5::int_attribute(file_, "height"));
-  width_ = static_cast<int>(h5::int_attribute(file_, "width"));
+  const std::int64_t height = h5::int_attribute(file_, "height"), width = h5::int_attribute(file_, "width");
+  if (height < 1 || height > kMaxFrameSide || width < 1 || width > kMaxFrameSide)
+    fail({path_}, "frame size " + std::to_string(width) + "x" + std::to_string(height) + " outside 1.." +
+                      std::to_string(kMaxFrameSide));
+  height_ = static_cast<int>(height);
+  width_ = static_cast<int>(width);
   const auto version = h5::int_attribute(file_, "format_version");
   if (version != kPairShardFormatVersion)
     fail({path_}, "shard format_version " + std::to_string(version) + " is not supported");
@@ -58,6 +76,7 @@ PairShardFile::PairShardFile(const std::filesystem::path& path) : path_(path.str
   const auto h = static_cast<hsize_t>(height_), w = static_cast<hsize_t>(width_);
   expect_dims(rgb_, {n, 2, h, w, 3});
   expect_dims(depth_, {n, 2, h, w});
+  check_claimed_pairs(path_, rgb_, n, expected_pairs);
 
   // Chunks of exactly one pair filtered as [shuffle] [+ deflate] are what ShardWriter writes;
   // those are read raw and decoded outside HDF5's lock. Anything else goes through H5Dread.

@@ -11,11 +11,19 @@
 
 namespace timclr::shards {
 
+// Bounds on what a shard's own header may claim, checked before anything is allocated from it:
+// a forged or never-written shard must not make a reader allocate gigabytes.
+inline constexpr std::uint64_t kMaxShardPairs = std::uint64_t{1} << 20;
+inline constexpr int kMaxFrameSide = 16384;
+
 class PairShardFile {
  public:
   // Opens the file and checks the layout: datasets present with the right types, shapes that
-  // agree with each other and with the height/width attributes. DataError naming the file.
-  explicit PairShardFile(const std::filesystem::path& path);
+  // agree with each other and with the height/width attributes. Before reading the metadata it
+  // checks the pair count against `expected_pairs` (the manifest's; < 0: unknown), against
+  // kMaxShardPairs and against the bytes the frames actually occupy, and the frame size against
+  // kMaxFrameSide. DataError naming the file.
+  explicit PairShardFile(const std::filesystem::path& path, std::int64_t expected_pairs = -1);
 
   std::size_t size() const { return meta_.size(); }
   int height() const { return height_; }

@@ -14,7 +14,7 @@ ShardReader::ShardReader(const std::filesystem::path& cache_dir) : manifest_(Man
     fail({where}, "the cache build is not complete: re-run the same `timclr pairs build` command to finish it");
   offsets_.push_back(0);
   for (const ShardEntry& entry : manifest_.shards) {
-    auto file = std::make_unique<PairShardFile>(cache_dir / entry.file);
+    auto file = std::make_unique<PairShardFile>(cache_dir / entry.file, entry.pairs);
     if (static_cast<std::int64_t>(file->size()) != entry.pairs)
       fail({file->path()},
            "holds " + std::to_string(file->size()) + " pairs, the manifest says " + std::to_string(entry.pairs));
