@@ -59,26 +59,6 @@ void check_pairs(const PairShardFile& f, const Manifest& m, const ShardEntry& en
   }
 }
 
-void check_shard(const std::filesystem::path& dir, const Manifest& m, const ShardEntry& entry,
-                 std::vector<std::string>& problems) {
-  const auto path = dir / entry.file;
-  if (!std::filesystem::exists(path)) {
-    problems.push_back(path.string() + ": missing");
-    return;
-  }
-  if (file_digest(path) != entry.digest) {
-    problems.push_back(path.string() + ": xxh128 digest differs from the manifest (corrupt or replaced)");
-    return;
-  }
-  try {
-    PairShardFile f(path);
-    check_attributes(f, m, entry, problems);
-    check_pairs(f, m, entry, problems);
-  } catch (const DataError& e) {
-    problems.push_back(e.what());
-  }
-}
-
 // The shards must tile the cache's plan slice, and every planned pair must be either in a shard
 // or accounted for by a defect.
 void check_coverage(const Manifest& m, const std::string& where, std::vector<std::string>& problems) {
@@ -95,7 +75,34 @@ void check_coverage(const Manifest& m, const std::string& where, std::vector<std
                        " lost to defects != " + std::to_string(m.plan.end - m.plan.begin) + " planned");
 }
 
+void check_shard(const std::filesystem::path& dir, const Manifest& m, const ShardEntry& entry,
+                 std::vector<std::string>& problems) {
+  const auto path = dir / entry.file;
+  if (!std::filesystem::exists(path)) {
+    problems.push_back(path.string() + ": missing");
+    return;
+  }
+  if (file_digest(path) != entry.digest) {
+    problems.push_back(path.string() + ": xxh128 digest differs from the manifest (corrupt or replaced)");
+    return;
+  }
+  try {
+    PairShardFile f(path, entry.pairs);
+    check_attributes(f, m, entry, problems);
+    check_pairs(f, m, entry, problems);
+  } catch (const DataError& e) {
+    problems.push_back(e.what());
+  }
+}
+
 }  // namespace
+
+std::vector<std::string> verify_shard(const std::filesystem::path& cache_dir, const Manifest& manifest,
+                                      const ShardEntry& entry) {
+  std::vector<std::string> problems;
+  check_shard(cache_dir, manifest, entry, problems);
+  return problems;
+}
 
 VerifyReport verify_cache(const std::filesystem::path& cache_dir) {
   VerifyReport report;

@@ -51,4 +51,10 @@ struct VerifyReport {
 // range and frame offsets. Never throws for a bad cache: every problem goes in the report.
 VerifyReport verify_cache(const std::filesystem::path& cache_dir);
 
+// The per-shard part of verify_cache for one manifest entry (present, digest, layout,
+// attributes, pair count, sample range): empty when the shard verifies. A resumed build keeps
+// a shard only when this is empty.
+std::vector<std::string> verify_shard(const std::filesystem::path& cache_dir, const Manifest& manifest,
+                                      const ShardEntry& entry);
+
 }  // namespace timclr::shards
