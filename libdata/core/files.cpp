@@ -4,13 +4,16 @@
 #include <unistd.h>
 #include <xxhash.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <vector>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/write_env.hpp"
 
 namespace timclr {
 
@@ -21,21 +24,22 @@ fs::path partial_path(const fs::path& target) {
 void write_file_atomic(const fs::path& target, const std::string& contents) {
   if (target.has_parent_path()) fs::create_directories(target.parent_path());
   const fs::path temp = partial_path(target);
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) fail({target.string()}, "cannot create temporary file " + temp.string());
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail({target.string()}, "cannot create temporary file " + temp.string() + ": " + std::strerror(errno));
   std::size_t written = 0;
   while (written < contents.size()) {
-    const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
+    const ssize_t n = write_env().write(fd, contents.data() + written, contents.size() - written);
     if (n <= 0) {
+      const int error = n < 0 ? errno : ENOSPC;
       ::close(fd);
-      fs::remove(temp);
-      fail({target.string()}, "write failed (disk full?)");
+      std::error_code ignored;
+      fs::remove(temp, ignored);
+      fail({target.string()}, std::string("write failed: ") + std::strerror(error) + " (disk full?)");
     }
     written += static_cast<std::size_t>(n);
   }
-  ::fsync(fd);
   ::close(fd);
-  fs::rename(temp, target);
+  commit_file(temp, target);
 }
 
 void write_json_atomic(const fs::path& target, const nlohmann::json& value) {

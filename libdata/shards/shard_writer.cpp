@@ -1,12 +1,10 @@
 #include "libdata/shards/shard_writer.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <vector>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/write_env.hpp"
 #include "libdata/shards/h5.hpp"
 
 namespace timclr::shards {
@@ -144,13 +142,7 @@ void ShardWriter::finish() {
   s.view_rgb.close();
   s.view_depth.close();
   s.file.close();
-  // Durable before visible: a renamed shard is trusted by resume after a power loss too.
-  const int fd = ::open(s.partial.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-  std::filesystem::rename(s.partial, s.target);
+  commit_file(s.partial, s.target);  // fsync + rename; the partial file is removed on failure
   s.finished = true;
 }
 
