@@ -7,11 +7,14 @@
 #include <map>
 #include <memory>
 
+#include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/pipeline/cache_swap.hpp"
 #include "libdata/pipeline/pair_views.hpp"
 #include "libdata/pipeline/shard_sink.hpp"
 #include "libdata/shards/manifest.hpp"
+#include "libdata/shards/shard_reader.hpp"
 
 namespace timclr::pipeline {
 namespace {
@@ -59,13 +62,11 @@ void clear_cache(const fs::path& out) {
   }
 }
 
-// Number of leading shards of `old` that are present and verify; the rest is redone.
+// Number of leading shards of `old` that pass what `shards verify` checks (digest, layout,
+// attributes, pair count, sample range); the rest is redone.
 std::size_t verified_prefix(const fs::path& out, const Manifest& old) {
   std::size_t k = 0;
-  for (; k < old.shards.size(); ++k) {
-    const fs::path f = out / old.shards[k].file;
-    if (!fs::exists(f) || file_digest(f) != old.shards[k].digest) break;
-  }
+  while (k < old.shards.size() && shards::verify_shard(out, old, old.shards[k]).empty()) ++k;
   return k;
 }
 
@@ -85,7 +86,8 @@ ResumePoint prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
   fs::create_directories(o.out);
   if (!fs::exists(manifest_path)) {
     bool foreign = false;
-    for (const auto& e : fs::directory_iterator(o.out)) foreign |= !is_partial(e.path());
+    for (const auto& e : fs::directory_iterator(o.out))
+      foreign |= !is_partial(e.path()) && !is_lock_file(e.path()) && e.path().filename() != kStagingName;
     if (foreign && !o.overwrite)
       fail({o.out.string()},
            "exists, is not empty and holds no manifest.json: not a pair cache (use --overwrite "
@@ -211,12 +213,10 @@ void run_pipeline(const std::vector<ntu::CatalogEntry>& entries, const pairs::Pa
   });
 }
 
-}  // namespace
-
-PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
-                                 const FrameLoader& load) {
+// The build proper, into o.out, under the caller's lock.
+PairCacheReport build_locked(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
+                             const FrameLoader& load) {
   const auto start = std::chrono::steady_clock::now();
-  validate(o);
   const pairs::PairPlan whole = pairs::make_pair_plan(entries, o.plan);
   const pairs::PairPlan slice = pairs::worker_slice(whole, o.worker, o.workers);
   const std::vector<pairs::SampleRun> runs = pairs::sample_runs(slice);
@@ -261,6 +261,42 @@ PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, 
   report.defects = static_cast<std::int64_t>(manifest.defects.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+// A staging cache left by an interrupted overwrite that this build cannot resume goes.
+void discard_incompatible_staging(const PairCacheOptions& staged, const std::vector<ntu::CatalogEntry>& entries) {
+  if (!fs::exists(staged.out)) return;
+  try {
+    const Manifest m = Manifest::load(staged.out);
+    if (shards::differing_parameter(m.parameters, parameters_of(staged)).empty() &&
+        m.plan.digest == pairs::make_pair_plan(entries, staged.plan).digest())
+      return;
+  } catch (const DataError&) {
+  }
+  fs::remove_all(staged.out);
+}
+
+}  // namespace
+
+PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
+                                 const FrameLoader& load) {
+  validate(o);
+  // One writer per cache, for the whole build: a second one fails here, naming the holder.
+  const DirectoryLock lock(o.out, "pairs build");
+  finish_pending_swap(o.out);
+  if (o.overwrite && fs::exists(o.out / shards::kManifestName)) {
+    // Replacing a cache: build beside it, swap at the end; the old one stays usable meanwhile.
+    PairCacheOptions staged = o;
+    staged.out = staging_dir(o.out);
+    staged.overwrite = false;
+    discard_incompatible_staging(staged, entries);
+    const PairCacheReport report = build_locked(entries, staged, load);
+    swap_in_staged_cache(o.out);
+    return report;
+  }
+  // Not replacing: a staging folder of an abandoned overwrite is only dead weight.
+  fs::remove_all(staging_dir(o.out));
+  return build_locked(entries, o, load);
 }
 
 }  // namespace timclr::pipeline
