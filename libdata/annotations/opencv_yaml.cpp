@@ -40,6 +40,31 @@ long line_of(const std::string& text, std::size_t offset) {
   return 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n'));
 }
 
+// An MA or IOD annotation is a few KB nested four levels deep. FileStorage recurses once per
+// "[" or "{" and overflows the stack on deep nesting, so anything far beyond that shape is
+// refused here, before FileStorage sees it.
+constexpr std::size_t kMaxAnnotationBytes = 1 << 20;
+constexpr int kMaxFlowNesting = 64;
+
+void check_size_and_nesting(const std::string& text, const std::string& shown) {
+  if (text.size() > kMaxAnnotationBytes)
+    fail({shown}, "file is " + std::to_string(text.size()) + " bytes, more than an annotation file can be (" +
+                      std::to_string(kMaxAnnotationBytes) + ")");
+  // Brackets inside quoted strings and comments count too: that over-counts only for names
+  // holding dozens of brackets, and an unclosed quote cannot hide a deep nest.
+  int depth = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '[' || c == '{') {
+      if (++depth > kMaxFlowNesting)
+        fail({shown, line_of(text, i)},
+             "nested more than " + std::to_string(kMaxFlowNesting) + " levels deep: not an annotation file");
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+}
+
 double read_number(const cv::FileNode& node, const std::string& key, const Where& where) {
   const cv::FileNode v = node[key];
   if (v.empty() || !(v.isInt() || v.isReal())) fail(where, "bndbox." + key + " is missing or not a number");
@@ -104,6 +129,7 @@ std::size_t first_invalid_utf8(const std::string& text) {
 FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const std::string& shown) {
   const std::string text = read_file(file);
   if (text.empty()) fail({shown}, "empty annotation file");
+  check_size_and_nesting(text, shown);
   if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
     fail({shown, line_of(text, bad)}, "not UTF-8 (byte " + std::to_string(bad) + "); re-save the file as UTF-8");
   if (text.find('\0') != std::string::npos) fail({shown, line_of(text, text.find('\0'))}, "contains a NUL byte");
