@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "libdata/core/files.hpp"
+#include "libdata/core/untrusted_input.hpp"
 
 namespace timclr::annotations::import_detail {
 
@@ -80,6 +81,8 @@ std::string image_path(const ImportOptions& o, const fs::path& dir, const std::s
   if (!stays_inside_root(name)) fail(where, "image path '" + name + "' is absolute or leaves the dataset root");
   const std::string rel = relative_to_root(o, dir / name);
   if (!stays_inside_root(rel)) fail(where, "image path '" + rel + "' leaves the dataset root " + o.root.string());
+  if (!resolves_inside(o.root, o.root / rel))
+    fail(where, "image path '" + rel + "' is a symbolic link that leads out of the dataset root " + o.root.string());
   return rel;
 }
 
@@ -152,6 +155,8 @@ void for_each_file(const std::vector<fs::path>& files, const ImportOptions& o, I
     ++report.files;
     const std::string shown = relative_to_root(o, f);
     try {
+      // The README promises that nothing outside the root is read: not through a link either.
+      if (!resolves_inside(o.root, f)) fail({shown}, "is a symbolic link that leads out of the dataset root");
       body(f, shown);
     } catch (const DataError& e) {
       report.skipped.push_back({shown, e.what()});

@@ -8,6 +8,7 @@
 #include "libdata/annotations/import_common.hpp"
 #include "libdata/annotations/opencv_yaml.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/untrusted_input.hpp"
 
 namespace timclr::annotations {
 
@@ -32,7 +33,7 @@ std::vector<std::string> read_classes(const fs::path& labels, const ImportOption
         continue;
       }
       if (blank > 0) fail({shown, blank}, "empty class name (class " + std::to_string(names.size()) + ")");
-      if (!seen.insert(line).second) fail({shown, n}, "duplicate class name '" + line + "'");
+      if (!seen.insert(line).second) fail({shown, n}, "duplicate class name '" + excerpt(line) + "'");
       names.push_back(line);
     }
     if (names.empty()) fail({shown}, "no class names");
@@ -46,7 +47,7 @@ double field(std::istringstream& in, const Where& where, const char* what) {
   if (!(in >> token)) fail(where, std::string("missing ") + what + " (expected: class cx cy w h)");
   char* end = nullptr;
   const double v = std::strtod(token.c_str(), &end);
-  if (*end != '\0' || !std::isfinite(v)) fail(where, std::string(what) + " is not a number: '" + token + "'");
+  if (*end != '\0' || !std::isfinite(v)) fail(where, std::string(what) + " is not a number: '" + excerpt(token) + "'");
   return v;
 }
 
