@@ -4,7 +4,11 @@
 #include <iostream>
 #include <map>
 
+#include "libdata/annotations/detection_shards.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
 #include "libdata/shards/manifest.hpp"
+#include "libdata/shards/shard_file.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {
@@ -16,6 +20,33 @@ std::string row(const std::string& file, std::int64_t pairs, std::uintmax_t byte
                 static_cast<unsigned long long>(bytes), pairs ? static_cast<double>(bytes) / pairs : 0.0,
                 samples.c_str());
   return line;
+}
+
+// Detection shards: one line per shard from the manifest; a missing shard fails the summary.
+int inspect_detection_shards(const std::string& cache) {
+  const auto m = read_json(std::filesystem::path(cache) / "manifest.json");
+  std::cout << "detection shards " << cache << ": dataset " << m.value("dataset", "") << ", split "
+            << m.value("split", "") << ", " << m.value("size", 0) << " px\n\n";
+  char header[128];
+  std::snprintf(header, sizeof header, "%-36s %8s %8s %14s\n", "shard", "images", "boxes", "bytes");
+  std::cout << header;
+  int missing = 0;
+  for (const auto& s : m.at("shards")) {
+    const std::string file = s.value("file", "");
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(std::filesystem::path(cache) / file, ec);
+    char line[256];
+    std::snprintf(line, sizeof line, "%-36s %8lld %8lld %14s\n", file.c_str(),
+                  static_cast<long long>(s.value("images", 0)), static_cast<long long>(s.value("boxes", 0)),
+                  ec ? "MISSING" : std::to_string(bytes).c_str());
+    std::cout << line;
+    if (ec) {
+      ++missing;
+      std::cerr << "timclr: error: " << (std::filesystem::path(cache) / file).string() << ": missing\n";
+    }
+  }
+  std::cout << "total: " << m.value("images", 0) << " images, " << m.value("boxes", 0) << " boxes\n";
+  return missing ? 1 : 0;
 }
 
 }  // namespace
@@ -30,6 +61,7 @@ int shards_inspect(int argc, char** argv) {
   auto parsed = parse(argc, argv, "timclr shards inspect CACHE [--all-shards]", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
+    if (annotations::is_detection_shard_folder(cache)) return inspect_detection_shards(cache);
     const auto m = shards::Manifest::load(cache);
     std::cout << "cache " << cache << (m.complete ? "" : " (build not complete)") << "\n\n";
     char header[128];
@@ -37,13 +69,30 @@ int shards_inspect(int argc, char** argv) {
                   "samples");
     std::cout << header;
     std::uintmax_t total = 0;
+    // A missing or unreadable shard, or one whose header disagrees with the manifest, makes the
+    // summary fail (status 1) after the table; `shards verify` checks everything else.
+    std::vector<std::string> problems;
     for (std::size_t k = 0; k < m.shards.size(); ++k) {
       const auto& s = m.shards[k];
+      const std::filesystem::path path = std::filesystem::path(cache) / s.file;
       std::error_code ec;
-      const auto bytes = std::filesystem::file_size(std::filesystem::path(cache) / s.file, ec);
+      const auto bytes = std::filesystem::file_size(path, ec);
       total += ec ? 0 : bytes;
-      if (k < 10 || parsed.vm.count("all-shards"))
-        std::cout << row(s.file, s.pairs, ec ? 0 : bytes, s.first_sample + " .. " + s.last_sample);
+      std::string note = s.first_sample + " .. " + s.last_sample;
+      const std::size_t before = problems.size();
+      if (ec) {
+        note = "MISSING";
+        problems.push_back(path.string() + ": missing");
+      } else {
+        try {
+          shards::PairShardFile file(path, s.pairs);
+        } catch (const DataError& e) {
+          note = "UNREADABLE (see below)";
+          problems.push_back(e.what());
+        }
+      }
+      if (k < 10 || parsed.vm.count("all-shards") || problems.size() > before)
+        std::cout << row(s.file, s.pairs, ec ? 0 : bytes, note);
       else if (k == 10)
         std::cout << "... (" << m.shards.size() - 10 << " more; --all-shards lists them)\n";
     }
@@ -61,7 +110,8 @@ int shards_inspect(int argc, char** argv) {
     std::cout << "\n";
     for (std::size_t k = 0; k < m.defects.size() && k < 10; ++k)
       std::cout << "  " << m.defects[k].sample << " (" << m.defects[k].stage << "): " << m.defects[k].reason << "\n";
-    return 0;
+    for (const auto& p : problems) std::cerr << "timclr: error: " << p << "\n";
+    return problems.empty() ? 0 : 1;
   });
 }
 

@@ -1,6 +1,7 @@
-// timclr shards verify: checksums, layout and counts of a pair cache; exit 0 only if all check.
+// timclr shards verify: checksums, layout and counts of a pair cache or detection shards; exit 0 only if all check.
 #include <iostream>
 
+#include "libdata/annotations/detection_shards.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "tools/cli.hpp"
 
@@ -15,6 +16,14 @@ int shards_verify(int argc, char** argv) {
   auto parsed = parse(argc, argv, "timclr shards verify CACHE", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
+    if (annotations::is_detection_shard_folder(cache)) {
+      const auto report = annotations::verify_detection_shards(cache);
+      for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
+      std::cout << cache << ": detection shards, " << report.shards << " shards, " << report.images << " images, "
+                << report.boxes
+                << " boxes: " << (report.ok() ? "ok" : std::to_string(report.problems.size()) + " problems") << "\n";
+      return report.ok() ? 0 : 1;
+    }
     const auto report = shards::verify_cache(cache);
     for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
     std::cout << cache << ": " << report.shards << " shards, " << report.pairs

@@ -8,8 +8,10 @@
 #include <unordered_map>
 
 #include "libdata/annotations/operations.hpp"
+#include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/write_env.hpp"
 #include "libdata/shards/h5.hpp"
 
 namespace timclr::annotations {
@@ -111,7 +113,7 @@ class ShardWriter {
     rgb_.close();
     depth_.close();
     file_.close();
-    fs::rename(partial_, target_);
+    commit_file(partial_, target_);
     done_ = true;
     return file_digest(target_);
   }
@@ -123,6 +125,26 @@ class ShardWriter {
   ShardBuffers b_;
   bool done_ = false;
 };
+
+void remove_previous_output(const fs::path& out) {
+  const fs::path manifest = out / "manifest.json";
+  if (fs::exists(manifest)) {
+    bool ours = false;
+    try {
+      const auto j = read_json(manifest);
+      ours = j.is_object() && j.value("kind", "") == "detection-shards";
+    } catch (const DataError&) {
+    }
+    if (!ours) fail({manifest.string()}, "is not a detection-shard manifest: choose another --out");
+  }
+  fs::remove(manifest);
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    const bool partial = name.find(".partial-") != std::string::npos;
+    if (name.rfind("det-", 0) == 0 && (e.path().extension() == ".h5" || partial)) fs::remove(e.path());
+    if (partial && name.rfind("manifest.json", 0) == 0) fs::remove(e.path());
+  }
+}
 
 // RGB (in RGB order) and depth on the RGB grid, both letterboxed; DataError naming the file.
 std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int size) {
@@ -153,7 +175,11 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
   const Dataset d = o.split.empty() ? all : select(all, o.split, "");
   std::unordered_map<int, std::vector<const Annotation*>> boxes;
   for (const auto& a : d.annotations) boxes[a.image_id].push_back(&a);
-  fs::create_directories(out);
+  // One writer per output folder, and a clean restart: the old manifest goes first (so that an
+  // interrupted run never leaves a manifest describing shards of another run), then every shard
+  // and partial file a previous run left, so that a run writing fewer shards leaves no stale ones.
+  const DirectoryLock lock(out, "labels shards");
+  remove_previous_output(out);
   DetectionShardSummary summary;
   nlohmann::json shards = nlohmann::json::array();
   std::unique_ptr<ShardWriter> writer;

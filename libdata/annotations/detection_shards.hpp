@@ -47,4 +47,17 @@ struct DetectionShardSummary {
 DetectionShardSummary write_detection_shards(const Dataset& dataset, const fs::path& out,
                                              const DetectionShardOptions& options);
 
+struct DetectionVerifyReport {
+  std::vector<std::string> problems;  // one line each, naming the file
+  std::int64_t shards = 0, images = 0, boxes = 0;
+  bool ok() const { return problems.empty(); }
+};
+
+// True when `dir` holds a manifest.json of kind "detection-shards".
+bool is_detection_shard_folder(const fs::path& dir);
+// Checks a folder written by write_detection_shards: every listed shard present with its digest,
+// its size attribute and its image and box counts as the manifest says, and the totals. Never
+// throws for a bad folder: every problem goes in the report.
+DetectionVerifyReport verify_detection_shards(const fs::path& dir);
+
 }  // namespace timclr::annotations
