@@ -50,6 +50,8 @@ struct CatalogEntry {
   long skeleton_frames = -1;
   long usable_frames = 0;  // frames [0, usable_frames) exist in RGB and depth (smallest count)
   std::vector<std::string> defects;
+  // Why the skeleton file is unreadable ("file:line: reason"), with the unreadable-skeleton defect.
+  std::string skeleton_error;
   std::vector<FileStamp> stamps;  // for incremental re-indexing
 
   bool has_defect(const std::string& code) const;

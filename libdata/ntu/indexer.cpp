@@ -155,13 +155,15 @@ void index_skeleton(const fs::path& root, CatalogEntry& e) {
     }
     if (empty) e.defects.push_back(defect::kEmptySkeletonFrames);
     if (many) e.defects.push_back(defect::kManyBodies);
-  } catch (const DataError&) {
+  } catch (const DataError& error) {
     e.defects.push_back(defect::kUnreadableSkeleton);
+    e.skeleton_error = error.what();
   }
 }
 
 void index_entry(const fs::path& root, CatalogEntry& e, CountBy count_by) {
   e.defects.clear();
+  e.skeleton_error.clear();
   index_rgb(root, e, count_by);
   const long depth_usable = index_depth(root, e);
   index_skeleton(root, e);
