@@ -155,8 +155,11 @@ void for_each_file(const std::vector<fs::path>& files, const ImportOptions& o, I
     ++report.files;
     const std::string shown = relative_to_root(o, f);
     try {
-      // The README promises that nothing outside the root is read: not through a link either.
-      if (!resolves_inside(o.root, f)) fail({shown}, "is a symbolic link that leads out of the dataset root");
+      // The annotation folders are the user's choice (they may lie outside the root), but a link
+      // inside one must not lead elsewhere: it resolves into the root or into its own folder.
+      std::error_code ec;
+      if (fs::is_symlink(f, ec) && !resolves_inside(o.root, f) && !resolves_inside(f.parent_path(), f))
+        fail({shown}, "is a symbolic link that leads out of the dataset root and its folder");
       body(f, shown);
     } catch (const DataError& e) {
       report.skipped.push_back({shown, e.what()});
