@@ -14,6 +14,7 @@
 #include "libdata/pipeline/pair_views.hpp"
 #include "libdata/pipeline/shard_sink.hpp"
 #include "libdata/shards/manifest.hpp"
+#include "libdata/shards/shard_file.hpp"
 #include "libdata/shards/shard_reader.hpp"
 
 namespace timclr::pipeline {
@@ -27,7 +28,9 @@ void validate(const PairCacheOptions& o) {
   if (o.height <= 0 || o.width <= 0 || o.height % 2 || o.width % 2)
     fail("the working size must be positive and even (got " + std::to_string(o.width) + "x" + std::to_string(o.height) +
          ")");
-  if (o.shard_pairs < 1) fail("--shard-pairs must be >= 1 (got " + std::to_string(o.shard_pairs) + ")");
+  if (o.shard_pairs < 1 || static_cast<std::uint64_t>(o.shard_pairs) > shards::kMaxShardPairs)
+    fail("--shard-pairs must be in 1.." + std::to_string(shards::kMaxShardPairs) + " (got " +
+         std::to_string(o.shard_pairs) + ")");
   if (o.threads < 0) fail("--threads must be >= 0 (got " + std::to_string(o.threads) + ")");
   if (o.deflate_level < 0 || o.deflate_level > 9) fail("the deflate level must be in 0..9");
   if (o.views < 0) fail("--views must be >= 0 (got " + std::to_string(o.views) + ")");

@@ -429,3 +429,12 @@ TEST(DetectionShards, VerifyChecksDigestsAndCounts) {
   EXPECT_NE(bad.problems[0].find("det-00000.h5: missing"), std::string::npos) << bad.problems[0];
   EXPECT_NE(bad.problems[1].find("det-00001.h5: xxh128 digest differs"), std::string::npos) << bad.problems[1];
 }
+
+TEST(PairCacheBuilder, ShardsLargerThanReadersAcceptAreRefusedUpFront) {
+  test::ScratchDir dir("big-shards");
+  auto o = options(dir / "c");
+  o.shard_pairs = static_cast<long>(shards::kMaxShardPairs) + 1;
+  const std::string error = error_of([&] { pipeline::build_pair_cache(entries(2), o, frames); });
+  EXPECT_NE(error.find("--shard-pairs must be in 1..1048576"), std::string::npos) << error;
+  EXPECT_FALSE(fs::exists(dir / "c"));
+}
