@@ -9,6 +9,7 @@
 
 #include "libdata/annotations/factor_sidecar.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/untrusted_input.hpp"
 
 namespace timclr::annotations::import_detail {
 
@@ -81,6 +82,8 @@ std::string image_path(const ImportOptions& o, const fs::path& dir, const std::s
   if (!stays_inside_root(name)) fail(where, "image path '" + name + "' is absolute or leaves the dataset root");
   const std::string rel = relative_to_root(o, dir / name);
   if (!stays_inside_root(rel)) fail(where, "image path '" + rel + "' leaves the dataset root " + o.root.string());
+  if (!resolves_inside(o.root, o.root / rel))
+    fail(where, "image path '" + rel + "' is a symbolic link that leads out of the dataset root " + o.root.string());
   return rel;
 }
 
@@ -153,6 +156,11 @@ void for_each_file(const std::vector<fs::path>& files, const ImportOptions& o, I
     ++report.files;
     const std::string shown = relative_to_root(o, f);
     try {
+      // The annotation folders are the user's choice (they may lie outside the root), but a link
+      // inside one must not lead elsewhere: it resolves into the root or into its own folder.
+      std::error_code ec;
+      if (fs::is_symlink(f, ec) && !resolves_inside(o.root, f) && !resolves_inside(f.parent_path(), f))
+        fail({shown}, "is a symbolic link that leads out of the dataset root and its folder");
       body(f, shown);
     } catch (const DataError& e) {
       report.skipped.push_back({shown, e.what()});

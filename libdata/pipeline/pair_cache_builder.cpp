@@ -7,11 +7,15 @@
 #include <map>
 #include <memory>
 
+#include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/pipeline/cache_swap.hpp"
 #include "libdata/pipeline/pair_views.hpp"
 #include "libdata/pipeline/shard_sink.hpp"
 #include "libdata/shards/manifest.hpp"
+#include "libdata/shards/shard_file.hpp"
+#include "libdata/shards/shard_reader.hpp"
 
 namespace timclr::pipeline {
 namespace {
@@ -24,7 +28,9 @@ void validate(const PairCacheOptions& o) {
   if (o.height <= 0 || o.width <= 0 || o.height % 2 || o.width % 2)
     fail("the working size must be positive and even (got " + std::to_string(o.width) + "x" + std::to_string(o.height) +
          ")");
-  if (o.shard_pairs < 1) fail("--shard-pairs must be >= 1 (got " + std::to_string(o.shard_pairs) + ")");
+  if (o.shard_pairs < 1 || static_cast<std::uint64_t>(o.shard_pairs) > shards::kMaxShardPairs)
+    fail("--shard-pairs must be in 1.." + std::to_string(shards::kMaxShardPairs) + " (got " +
+         std::to_string(o.shard_pairs) + ")");
   if (o.threads < 0) fail("--threads must be >= 0 (got " + std::to_string(o.threads) + ")");
   if (o.deflate_level < 0 || o.deflate_level > 9) fail("the deflate level must be in 0..9");
   if (o.views < 0) fail("--views must be >= 0 (got " + std::to_string(o.views) + ")");
@@ -59,13 +65,11 @@ void clear_cache(const fs::path& out) {
   }
 }
 
-// Number of leading shards of `old` that are present and verify; the rest is redone.
+// Number of leading shards of `old` that pass what `shards verify` checks (digest, layout,
+// attributes, pair count, sample range); the rest is redone.
 std::size_t verified_prefix(const fs::path& out, const Manifest& old) {
   std::size_t k = 0;
-  for (; k < old.shards.size(); ++k) {
-    const fs::path f = out / old.shards[k].file;
-    if (!fs::exists(f) || file_digest(f) != old.shards[k].digest) break;
-  }
+  while (k < old.shards.size() && shards::verify_shard(out, old, old.shards[k]).empty()) ++k;
   return k;
 }
 
@@ -85,7 +89,8 @@ ResumePoint prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
   fs::create_directories(o.out);
   if (!fs::exists(manifest_path)) {
     bool foreign = false;
-    for (const auto& e : fs::directory_iterator(o.out)) foreign |= !is_partial(e.path());
+    for (const auto& e : fs::directory_iterator(o.out))
+      foreign |= !is_partial(e.path()) && !is_lock_file(e.path()) && e.path().filename() != kStagingName;
     if (foreign && !o.overwrite)
       fail({o.out.string()},
            "exists, is not empty and holds no manifest.json: not a pair cache (use --overwrite "
@@ -211,12 +216,10 @@ void run_pipeline(const std::vector<ntu::CatalogEntry>& entries, const pairs::Pa
   });
 }
 
-}  // namespace
-
-PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
-                                 const FrameLoader& load) {
+// The build proper, into o.out, under the caller's lock.
+PairCacheReport build_locked(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
+                             const FrameLoader& load) {
   const auto start = std::chrono::steady_clock::now();
-  validate(o);
   const pairs::PairPlan whole = pairs::make_pair_plan(entries, o.plan);
   const pairs::PairPlan slice = pairs::worker_slice(whole, o.worker, o.workers);
   const std::vector<pairs::SampleRun> runs = pairs::sample_runs(slice);
@@ -261,6 +264,42 @@ PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, 
   report.defects = static_cast<std::int64_t>(manifest.defects.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+// A staging cache left by an interrupted overwrite that this build cannot resume goes.
+void discard_incompatible_staging(const PairCacheOptions& staged, const std::vector<ntu::CatalogEntry>& entries) {
+  if (!fs::exists(staged.out)) return;
+  try {
+    const Manifest m = Manifest::load(staged.out);
+    if (shards::differing_parameter(m.parameters, parameters_of(staged)).empty() &&
+        m.plan.digest == pairs::make_pair_plan(entries, staged.plan).digest())
+      return;
+  } catch (const DataError&) {
+  }
+  fs::remove_all(staged.out);
+}
+
+}  // namespace
+
+PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& o,
+                                 const FrameLoader& load) {
+  validate(o);
+  // One writer per cache, for the whole build: a second one fails here, naming the holder.
+  const DirectoryLock lock(o.out, "pairs build");
+  finish_pending_swap(o.out);
+  if (o.overwrite && fs::exists(o.out / shards::kManifestName)) {
+    // Replacing a cache: build beside it, swap at the end; the old one stays usable meanwhile.
+    PairCacheOptions staged = o;
+    staged.out = staging_dir(o.out);
+    staged.overwrite = false;
+    discard_incompatible_staging(staged, entries);
+    const PairCacheReport report = build_locked(entries, staged, load);
+    swap_in_staged_cache(o.out);
+    return report;
+  }
+  // Not replacing: a staging folder of an abandoned overwrite is only dead weight.
+  fs::remove_all(staging_dir(o.out));
+  return build_locked(entries, o, load);
 }
 
 }  // namespace timclr::pipeline
