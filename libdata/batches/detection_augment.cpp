@@ -1,0 +1,167 @@
+#include "libdata/batches/detection_augment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "libdata/augment/counter_rng.hpp"
+#include "libdata/core/error.hpp"
+
+namespace timclr::batches {
+namespace {
+
+constexpr int kPadRgb = 114;
+
+struct Canvas {
+  cv::Mat rgb, depth, mask;  // mask: 255 where a placed image's letterbox content landed
+  bool has_depth = false;
+};
+
+// The letterbox content of a shard image: the rectangle the writer filled from the source.
+cv::Rect content_rect(const shards::DetectionRecord& r) {
+  const int side = r.rgb.cols;
+  const cv::Rect rect(static_cast<int>(r.letterbox.pad_x), static_cast<int>(r.letterbox.pad_y),
+                      static_cast<int>(std::lround(r.source_width * r.letterbox.scale)),
+                      static_cast<int>(std::lround(r.source_height * r.letterbox.scale)));
+  return rect & cv::Rect(0, 0, side, side);
+}
+
+// Warps `r` by `a` into canvas(region). warpAffine maps pixel centres, so the continuous
+// transform X' = sX + t becomes i' = s i + (t + s / 2 - 1 / 2) on pixel indices.
+void place(const shards::DetectionRecord& r, const AxisAffine& a, const cv::Rect& region, Canvas& canvas) {
+  if (region.area() <= 0) return;
+  const cv::Matx23d m(a.sx, 0, a.tx + 0.5 * a.sx - 0.5 - region.x, 0, a.sy, a.ty + 0.5 * a.sy - 0.5 - region.y);
+  cv::Mat rgb = canvas.rgb(region), depth = canvas.depth(region), mask = canvas.mask(region);
+  cv::warpAffine(r.rgb, rgb, m, region.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(kPadRgb));
+  if (r.depth.empty()) {
+    depth.setTo(0);
+  } else {
+    cv::warpAffine(r.depth, depth, m, region.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+    canvas.has_depth = true;
+  }
+  cv::Mat content(r.rgb.size(), CV_8UC1, cv::Scalar(0));
+  content(content_rect(r)).setTo(255);
+  cv::warpAffine(content, mask, m, region.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+}
+
+int class_index(const shards::DetectionSource& source, const shards::DetectionRecord& r, int category) {
+  const auto& ids = source.category_ids();
+  const auto it = std::find(ids.begin(), ids.end(), category);
+  if (it == ids.end()) fail(r.where + ": category id " + std::to_string(category) + " is not in the shards' list");
+  return static_cast<int>(it - ids.begin());
+}
+
+void add_boxes(const shards::DetectionSource& source, const shards::DetectionRecord& r, const AxisAffine& a,
+               const cv::Rect& region, const DetectionAugmentConfig& config, AugmentedDetection& out) {
+  for (std::size_t b = 0; b < r.boxes.size(); ++b) {
+    if (const auto box = transform_box(r.boxes[b], a, region, config)) {
+      out.boxes.push_back(*box);
+      out.classes.push_back(class_index(source, r, r.categories[b]));
+    }
+  }
+}
+
+// Flip and zoom of one placed image; the shard side `in` maps to `out_side` before the zoom.
+AxisAffine draw_scale_flip(augment::CounterRng& rng, const DetectionAugmentConfig& c, double in, double out_side) {
+  const bool flip = rng.bernoulli(c.flip);
+  const double s = rng.uniform(1 - c.scale, 1 + c.scale) * out_side / in;
+  return {flip ? -s : s, 0, s, 0};
+}
+
+void hsv_jitter(augment::CounterRng& rng, const DetectionAugmentConfig& c, Canvas& canvas) {
+  const double gh = rng.uniform(1 - c.hsv_h, 1 + c.hsv_h), gs = rng.uniform(1 - c.hsv_s, 1 + c.hsv_s),
+               gv = rng.uniform(1 - c.hsv_v, 1 + c.hsv_v);
+  if (gh == 1 && gs == 1 && gv == 1) return;
+  cv::Mat lut(1, 256, CV_8UC3);
+  for (int x = 0; x < 256; ++x) {
+    lut.at<cv::Vec3b>(0, x) = {static_cast<uchar>(static_cast<int>(x * gh) % 180), cv::saturate_cast<uchar>(x * gs),
+                               cv::saturate_cast<uchar>(x * gv)};
+  }
+  cv::Mat hsv;
+  cv::cvtColor(canvas.rgb, hsv, cv::COLOR_RGB2HSV);
+  cv::LUT(hsv, lut, hsv);
+  cv::cvtColor(hsv, canvas.rgb, cv::COLOR_HSV2RGB);
+}
+
+}  // namespace
+
+std::optional<std::array<float, 4>> transform_box(const std::array<float, 4>& box, const AxisAffine& a,
+                                                  const cv::Rect& region, const DetectionAugmentConfig& config) {
+  double x0 = a.sx * box[0] + a.tx, x1 = a.sx * (box[0] + box[2]) + a.tx;
+  double y0 = a.sy * box[1] + a.ty, y1 = a.sy * (box[1] + box[3]) + a.ty;
+  if (x0 > x1) std::swap(x0, x1);
+  if (y0 > y1) std::swap(y0, y1);
+  const double area = (x1 - x0) * (y1 - y0);
+  const double cx0 = std::max<double>(x0, region.x), cx1 = std::min<double>(x1, region.x + region.width);
+  const double cy0 = std::max<double>(y0, region.y), cy1 = std::min<double>(y1, region.y + region.height);
+  const double w = cx1 - cx0, h = cy1 - cy0;
+  if (w < config.min_box_side || h < config.min_box_side) return std::nullopt;
+  if (w * h < config.min_box_visible * area) return std::nullopt;
+  return std::array<float, 4>{static_cast<float>(cx0), static_cast<float>(cy0), static_cast<float>(w),
+                              static_cast<float>(h)};
+}
+
+AugmentedDetection augment_detection(const shards::DetectionSource& source, std::size_t image, std::uint64_t seed,
+                                     std::uint64_t epoch, const DetectionAugmentConfig& c) {
+  augment::CounterRng rng({seed, epoch, image, 0});
+  const int side = c.size;
+  const double in = source.image_size();
+  Canvas canvas{cv::Mat(side, side, CV_8UC3, cv::Scalar::all(kPadRgb)), cv::Mat(side, side, CV_16UC1, cv::Scalar(0)),
+                cv::Mat(side, side, CV_8UC1, cv::Scalar(0))};
+  AugmentedDetection out;
+  const shards::DetectionRecord first = source.read(image);
+  out.image_id = first.image_id;
+  const cv::Rect whole(0, 0, side, side);
+  if (c.mosaic > 0 && rng.bernoulli(c.mosaic)) {
+    // Four tiles around a centre (xc, yc); each tile's letterbox content touches the centre with
+    // its inner corner and is clipped to its quadrant. Tile 0 (top left) is the image itself.
+    const double xc = std::round(rng.uniform(0.25, 0.75) * side), yc = std::round(rng.uniform(0.25, 0.75) * side);
+    const int ixc = static_cast<int>(xc), iyc = static_cast<int>(yc);
+    const cv::Rect quadrant[4] = {
+        {0, 0, ixc, iyc}, {ixc, 0, side - ixc, iyc}, {0, iyc, ixc, side - iyc}, {ixc, iyc, side - ixc, side - iyc}};
+    for (int k = 0; k < 4; ++k) {
+      const shards::DetectionRecord other = k == 0 ? shards::DetectionRecord{} : source.read(rng.below(source.size()));
+      const shards::DetectionRecord& r = k == 0 ? first : other;
+      AxisAffine a = draw_scale_flip(rng, c, in, side / 2.0);
+      const cv::Rect content = content_rect(r);
+      const double lo = std::min(a.sx * content.x, a.sx * (content.x + content.width));
+      const double hi = std::max(a.sx * content.x, a.sx * (content.x + content.width));
+      a.tx = (k % 2 == 0) ? xc - hi : xc - lo;
+      a.ty = (k < 2) ? yc - a.sy * (content.y + content.height) : yc - a.sy * content.y;
+      place(r, a, quadrant[k], canvas);
+      add_boxes(source, r, a, quadrant[k], c, out);
+    }
+  } else {
+    AxisAffine a = draw_scale_flip(rng, c, in, side);
+    const double shift_x = rng.uniform(-c.translate, c.translate) * side;
+    const double shift_y = rng.uniform(-c.translate, c.translate) * side;
+    a.tx = side / 2.0 + shift_x - a.sx * in / 2;
+    a.ty = side / 2.0 + shift_y - a.sy * in / 2;
+    place(first, a, whole, canvas);
+    add_boxes(source, first, a, whole, c, out);
+  }
+  hsv_jitter(rng, c, canvas);
+  // Letterbox-aware: whatever bilinear resampling and the gains did, padding stays padding.
+  cv::Mat padding;
+  cv::bitwise_not(canvas.mask, padding);
+  canvas.rgb.setTo(cv::Scalar::all(kPadRgb), padding);
+  canvas.depth.setTo(0, padding);
+  out.rgb = canvas.rgb;
+  out.depth = canvas.depth;
+  out.has_depth = canvas.has_depth;
+  return out;
+}
+
+void normalize_detection_rgb(const cv::Mat& rgb, const DetectionAugmentConfig& config, float* out) {
+  CV_Assert(rgb.type() == CV_8UC3);
+  thread_local cv::Mat planes[3];
+  cv::split(rgb, planes);
+  const std::size_t plane = rgb.total();
+  for (int c = 0; c < 3; ++c) {
+    cv::Mat target(rgb.rows, rgb.cols, CV_32F, out + c * plane);
+    const double alpha = 1.0 / (255.0 * config.rgb_std[c]);
+    planes[c].convertTo(target, CV_32F, alpha, -static_cast<double>(config.rgb_mean[c]) / config.rgb_std[c]);
+  }
+}
+
+}  // namespace timclr::batches
