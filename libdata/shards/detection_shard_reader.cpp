@@ -9,6 +9,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/h5.hpp"
+#include "libdata/shards/pair_chunks.hpp"
 
 namespace timclr::shards {
 namespace {
@@ -57,6 +58,22 @@ std::int64_t int_member(const nlohmann::json& j, const char* key, const std::str
   return v.get<std::int64_t>();
 }
 
+// True when `dataset` stores one image per chunk (chunk {1, rest of the shape}) with no filter
+// or deflate alone, the layout write_detection_shards uses: such chunks are read raw and
+// inflated outside HDF5's lock. Anything else goes through H5Dread.
+bool one_image_chunks(const h5::Handle& dataset, bool* deflated) {
+  const std::vector<H5Z_filter_t> f = h5::filters(dataset);
+  if (!(f.empty() || (f.size() == 1 && f[0] == H5Z_FILTER_DEFLATE))) return false;
+  *deflated = !f.empty();
+  const h5::Handle plist(H5Dget_create_plist(dataset.id()), H5Pclose, dataset.what());
+  if (!plist || H5Pget_layout(plist.id()) != H5D_CHUNKED) return false;
+  std::vector<hsize_t> shape = h5::dims(dataset), chunk(shape.size());
+  if (H5Pget_chunk(plist.id(), static_cast<int>(chunk.size()), chunk.data()) != static_cast<int>(shape.size()))
+    return false;
+  shape[0] = 1;
+  return chunk == shape;
+}
+
 }  // namespace
 
 // One open shard: its handles and its small tables, checked against the manifest entry.
@@ -80,6 +97,9 @@ class DetectionShardFile {
     depth_ = h5::open_dataset(file_, "depth");
     expect_type(depth_, H5T_INTEGER, 2, "uint16");
     expect_dims(depth_, {n, size_, size_});
+    // Raw chunks hold the file's byte order; the writer stores little-endian, as x86 and ARM use.
+    direct_ = one_image_chunks(rgb_, &rgb_deflated_) && one_image_chunks(depth_, &depth_deflated_) &&
+              H5Tget_order(h5::dataset_type(depth_).id()) == H5T_order_t(H5Tget_order(H5T_NATIVE_UINT16));
     letterbox_ = read_table<double>(file_, "letterbox", H5T_FLOAT, H5T_NATIVE_DOUBLE, {n, 3}, "float64");
     source_ = read_table<std::int32_t>(file_, "source", H5T_INTEGER, H5T_NATIVE_INT32, {n, 3}, "int32");
     box_start_ = read_table<std::int64_t>(file_, "box_start", H5T_INTEGER, H5T_NATIVE_INT64, {n}, "int64");
@@ -109,9 +129,23 @@ class DetectionShardFile {
     r.rgb.create(s, s, CV_8UC3);
     cv::Mat depth(s, s, CV_16UC1);
     try {
-      std::lock_guard<std::mutex> lock(h5::library_mutex());  // HDF5 serialises every call anyway
-      h5::read_rows(rgb_, H5T_NATIVE_UINT8, row, 1, r.rgb.data);
-      h5::read_rows(depth_, H5T_NATIVE_UINT16, row, 1, depth.data);
+      if (direct_) {
+        // Only the chunk I/O holds the lock; inflating runs on the calling thread.
+        std::vector<std::uint8_t> rgb_chunk, depth_chunk;
+        {
+          std::lock_guard<std::mutex> lock(h5::library_mutex());
+          std::uint32_t rgb_mask = 0, depth_mask = 0;
+          rgb_chunk = h5::read_chunk(rgb_, {row, 0, 0, 0}, &rgb_mask);
+          depth_chunk = h5::read_chunk(depth_, {row, 0, 0}, &depth_mask);
+          if (rgb_mask != 0 || depth_mask != 0) fail("a chunk was stored with a filter skipped");
+        }
+        decode_chunk(rgb_chunk, rgb_deflated_, 1, r.rgb.data, r.rgb.total() * 3);
+        decode_chunk(depth_chunk, depth_deflated_, 1, depth.data, depth.total() * 2);  // no shuffle: bytes as stored
+      } else {
+        std::lock_guard<std::mutex> lock(h5::library_mutex());  // HDF5 serialises every call anyway
+        h5::read_rows(rgb_, H5T_NATIVE_UINT8, row, 1, r.rgb.data);
+        h5::read_rows(depth_, H5T_NATIVE_UINT16, row, 1, depth.data);
+      }
     } catch (const DataError& e) {
       fail({path_}, where(row) + ": " + e.what());
     }
@@ -138,6 +172,7 @@ class DetectionShardFile {
   std::size_t images_;
   hsize_t size_;
   h5::Handle file_, rgb_, depth_;
+  bool direct_ = false, rgb_deflated_ = false, depth_deflated_ = false;
   std::vector<double> letterbox_;
   std::vector<std::int32_t> source_, box_count_, box_category_;
   std::vector<std::int64_t> box_start_;
