@@ -1,21 +1,16 @@
 #include "libdata/shards/batch_iterator.hpp"
 
 #include <algorithm>
-#include <condition_variable>
-#include <deque>
-#include <exception>
 #include <mutex>
 #include <numeric>
 #include <string>
 
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
-#include <tbb/info.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "libdata/augment/counter_rng.hpp"
 #include "libdata/augment/view_transform.hpp"
+#include "libdata/batches/batch_prefetcher.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::shards {
@@ -61,55 +56,24 @@ void augment_pair_into(const PairRecord& record, std::size_t pair, std::uint64_t
   }
 }
 
-namespace {
-
-// One batch being made: the caller waits on `ready`, a worker fills `batch` or `error`.
-struct Slot {
-  std::mutex mutex;
-  std::condition_variable done;
-  bool ready = false;
-  AugmentedBatch batch;
-  std::exception_ptr error;
-};
-
-int resolve_threads(int threads) { return threads > 0 ? threads : tbb::info::default_concurrency(); }
-
-}  // namespace
-
 struct AugmentedBatchIterator::State {
   State(const PairSource& source_, BatchConfig config_)
-      : source(source_), config(std::move(config_)), threads(resolve_threads(config.threads)) {
-    // The caller never works in the arena (it consumes batches meanwhile), so the arena needs
-    // `threads` TBB workers; TBB's default pool has one fewer than the cores.
-    const auto wanted = static_cast<std::size_t>(threads) + 1;
-    if (tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) < wanted) {
-      parallelism = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, wanted);
-    }
-    arena.initialize(threads, 0);
-  }
+      : source(source_),
+        config(std::move(config_)),
+        prefetcher(config.threads, config.prefetch,
+                   [this](std::uint64_t epoch, std::size_t index) { return make_batch(*slice, epoch, index); }) {}
 
   AugmentedBatch make_batch(const std::vector<std::size_t>& slice, std::uint64_t batch_epoch, std::size_t index);
-  void submit_until(std::size_t limit);
-  void drain();
 
   const PairSource& source;
   BatchConfig config;
-  int threads;
-  std::unique_ptr<tbb::global_control> parallelism;
-  tbb::task_arena arena;
-
-  std::mutex flight_mutex;
-  std::condition_variable flight_done;
-  std::size_t in_flight = 0;
-  bool cancelled = false;  // guarded by flight_mutex; read by workers before each batch
 
   std::mutex spare_mutex;
   std::vector<AugmentedBatch> spare;  // recycled batches whose buffers are reused
 
-  std::uint64_t epoch = 0;
-  std::shared_ptr<const std::vector<std::size_t>> slice;
-  std::size_t batches = 0, next_submit = 0, next_take = 0;
-  std::deque<std::shared_ptr<Slot>> pending;
+  std::shared_ptr<const std::vector<std::size_t>> slice;  // replaced only while nothing is in flight
+  std::size_t batches = 0;
+  batches::BatchPrefetcher<AugmentedBatch> prefetcher;  // last: its destructor waits for the workers
 };
 
 AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::size_t>& order,
@@ -150,46 +114,6 @@ AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::
   return batch;
 }
 
-void AugmentedBatchIterator::State::submit_until(std::size_t limit) {
-  for (; next_submit < std::min(limit, batches); ++next_submit) {
-    auto slot = std::make_shared<Slot>();
-    pending.push_back(slot);
-    {
-      std::lock_guard<std::mutex> lock(flight_mutex);
-      ++in_flight;
-    }
-    arena.enqueue([this, slot, order = slice, batch_epoch = epoch, index = next_submit] {
-      bool skip;
-      {
-        std::lock_guard<std::mutex> lock(flight_mutex);
-        skip = cancelled;
-      }
-      if (!skip) {
-        try {
-          slot->batch = make_batch(*order, batch_epoch, index);
-        } catch (...) {
-          slot->error = std::current_exception();
-        }
-      }
-      {
-        std::lock_guard<std::mutex> lock(slot->mutex);
-        slot->ready = true;
-      }
-      slot->done.notify_all();
-      std::lock_guard<std::mutex> lock(flight_mutex);
-      if (--in_flight == 0) flight_done.notify_all();
-    });
-  }
-}
-
-void AugmentedBatchIterator::State::drain() {
-  std::unique_lock<std::mutex> lock(flight_mutex);
-  cancelled = true;
-  flight_done.wait(lock, [this] { return in_flight == 0; });
-  cancelled = false;
-  pending.clear();
-}
-
 AugmentedBatchIterator::AugmentedBatchIterator(const PairSource& source, BatchConfig config) {
   if (config.batch_size == 0) fail("batch size must be at least 1");
   if (config.prefetch == 0) fail("prefetch must be at least 1 batch");
@@ -199,32 +123,19 @@ AugmentedBatchIterator::AugmentedBatchIterator(const PairSource& source, BatchCo
   start_epoch(0);
 }
 
-AugmentedBatchIterator::~AugmentedBatchIterator() { state_->drain(); }
+AugmentedBatchIterator::~AugmentedBatchIterator() = default;
 
 void AugmentedBatchIterator::start_epoch(std::uint64_t epoch) {
   State& s = *state_;
-  s.drain();
-  s.epoch = epoch;
+  s.prefetcher.restart(epoch, 0);  // waits for the batches of the previous epoch
   s.slice = std::make_shared<const std::vector<std::size_t>>(rank_slice(
       epoch_order(s.source.size(), s.config.seed, epoch), s.config.rank, s.config.world_size, s.config.drop_last));
   const std::size_t b = s.config.batch_size;
   s.batches = s.config.drop_last ? s.slice->size() / b : (s.slice->size() + b - 1) / b;
-  s.next_submit = s.next_take = 0;
-  s.submit_until(s.config.prefetch);
+  s.prefetcher.restart(epoch, s.batches);
 }
 
-std::optional<AugmentedBatch> AugmentedBatchIterator::next() {
-  State& s = *state_;
-  if (s.next_take >= s.batches) return std::nullopt;
-  s.submit_until(s.next_take + 1 + s.config.prefetch);  // this batch plus `prefetch` behind it
-  const auto slot = s.pending.front();
-  s.pending.pop_front();
-  ++s.next_take;
-  std::unique_lock<std::mutex> lock(slot->mutex);
-  slot->done.wait(lock, [&] { return slot->ready; });
-  if (slot->error) std::rethrow_exception(slot->error);
-  return std::move(slot->batch);
-}
+std::optional<AugmentedBatch> AugmentedBatchIterator::next() { return state_->prefetcher.next(); }
 
 void AugmentedBatchIterator::recycle(AugmentedBatch batch) {
   State& s = *state_;
