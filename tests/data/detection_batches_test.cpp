@@ -16,11 +16,13 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
+#include "libdata/shards/h5.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
 namespace b = timclr::batches;
 namespace sh = timclr::shards;
+namespace h5 = timclr::shards::h5;
 using timclr::test::ScratchDir;
 
 namespace {
@@ -202,6 +204,54 @@ TEST(DetectionShardReader, RecordsMatchTheDataset) {
   EXPECT_EQ(r.rgb.at<cv::Vec3b>(cy, cx), kColours[(3 + 1) % 6]);
   EXPECT_EQ(r.depth.at<std::uint16_t>(cy, cx), box_depth((3 + 1) % 6));
   EXPECT_THROW(reader.read(5), timclr::DataError);
+}
+
+TEST(DetectionShardReader, ReadsUncompressedShards) {
+  ScratchDir dir("det-batches");
+  const an::Dataset d = planted_dataset(dir, 3, 120, 90, true);
+  an::DetectionShardOptions o;
+  o.size = 64;
+  o.deflate = 0;
+  an::write_detection_shards(d, dir / "raw", o);
+  o.deflate = 6;
+  an::write_detection_shards(d, dir / "deflated", o);
+  const sh::DetectionShardReader raw(dir / "raw"), deflated(dir / "deflated");
+  for (std::size_t i = 0; i < 3; ++i) {
+    const sh::DetectionRecord a = raw.read(i), c = deflated.read(i);
+    EXPECT_EQ(cv::norm(a.rgb, c.rgb, cv::NORM_INF), 0);
+    EXPECT_EQ(cv::norm(a.depth, c.depth, cv::NORM_INF), 0);
+    EXPECT_GT(cv::countNonZero(a.depth), 0);
+  }
+}
+
+TEST(DetectionShardReader, CorruptImageChunkNamesShardAndImage) {
+  ScratchDir dir("det-batches");
+  const auto shards = planted_shards(dir, 3, 64);
+  haddr_t address = 0;
+  hsize_t bytes = 0;
+  {
+    const h5::Handle f = h5::open_file(shards / "det-00000.h5");
+    const h5::Handle rgb = h5::open_dataset(f, "rgb");
+    const hsize_t offset[4] = {1, 0, 0, 0};
+    unsigned mask = 0;
+    ASSERT_GE(H5Dget_chunk_info_by_coord(rgb.id(), offset, &mask, &address, &bytes), 0);
+  }
+  {
+    std::fstream file(shards / "det-00000.h5", std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(static_cast<std::streamoff>(address + bytes / 4));
+    const std::string garbage(static_cast<std::size_t>(bytes / 2), '\x5a');
+    file.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+  const sh::DetectionShardReader reader(shards);
+  EXPECT_NO_THROW(reader.read(0));
+  try {
+    reader.read(1);
+    FAIL() << "a corrupt chunk was read";
+  } catch (const timclr::DataError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("det-00000.h5"), std::string::npos) << what;
+    EXPECT_NE(what.find("image 1 (id 11)"), std::string::npos) << what;
+  }
 }
 
 TEST(DetectionShardReader, ToleratesUnknownManifestKeys) {
