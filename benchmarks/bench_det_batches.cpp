@@ -25,6 +25,18 @@ int main(int argc, char** argv) {
     const int epochs = argc > 4 ? std::atoi(argv[4]) : 3;
     std::printf("%zu images of %d px in the shards, output %d px, batch %zu, %d epochs per row\n", reader.size(),
                 reader.image_size(), size, batch, epochs);
+    {
+      // The process's first batches run measurably slower (allocator and page-cache warm-up):
+      // two unmeasured epochs before any row.
+      batches::DetectionBatchConfig c;
+      c.batch_size = batch;
+      c.augment.size = size;
+      batches::DetectionBatchIterator it(reader, c);
+      for (std::uint64_t e = 0; e < 2; ++e) {
+        it.start_epoch(e);
+        while (auto b = it.next()) it.recycle(std::move(*b));
+      }
+    }
     std::printf("%8s %8s %10s %10s\n", "threads", "mosaic", "images/s", "ms/batch");
     for (double mosaic : {0.0, 0.5}) {
       for (int threads : {1, 2}) {

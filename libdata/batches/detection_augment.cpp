@@ -13,7 +13,9 @@ namespace {
 constexpr int kPadRgb = 114;
 
 struct Canvas {
-  cv::Mat rgb, depth, mask;  // mask: 255 where a placed image's letterbox content landed
+  cv::Mat& rgb;
+  cv::Mat& depth;
+  cv::Mat& mask;  // 255 where a placed image's letterbox content landed
   bool has_depth = false;
 };
 
@@ -39,7 +41,9 @@ void place(const shards::DetectionRecord& r, const AxisAffine& a, const cv::Rect
     cv::warpAffine(r.depth, depth, m, region.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
     canvas.has_depth = true;
   }
-  cv::Mat content(r.rgb.size(), CV_8UC1, cv::Scalar(0));
+  thread_local cv::Mat content;  // per worker: large Mats freed per image cost a page fault each
+  content.create(r.rgb.size(), CV_8UC1);
+  content.setTo(0);
   content(content_rect(r)).setTo(255);
   cv::warpAffine(content, mask, m, region.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
 }
@@ -77,7 +81,7 @@ void hsv_jitter(augment::CounterRng& rng, const DetectionAugmentConfig& c, Canva
     lut.at<cv::Vec3b>(0, x) = {static_cast<uchar>(static_cast<int>(x * gh) % 180), cv::saturate_cast<uchar>(x * gs),
                                cv::saturate_cast<uchar>(x * gv)};
   }
-  cv::Mat hsv;
+  thread_local cv::Mat hsv;
   cv::cvtColor(canvas.rgb, hsv, cv::COLOR_RGB2HSV);
   cv::LUT(hsv, lut, hsv);
   cv::cvtColor(hsv, canvas.rgb, cv::COLOR_HSV2RGB);
@@ -102,13 +106,27 @@ std::optional<std::array<float, 4>> transform_box(const std::array<float, 4>& bo
 }
 
 AugmentedDetection augment_detection(const shards::DetectionSource& source, std::size_t image, std::uint64_t seed,
-                                     std::uint64_t epoch, const DetectionAugmentConfig& c) {
+                                     std::uint64_t epoch, const DetectionAugmentConfig& config) {
+  AugmentedDetection out;
+  augment_detection_into(source, image, seed, epoch, config, out);
+  return out;
+}
+
+void augment_detection_into(const shards::DetectionSource& source, std::size_t image, std::uint64_t seed,
+                            std::uint64_t epoch, const DetectionAugmentConfig& c, AugmentedDetection& out) {
   augment::CounterRng rng({seed, epoch, image, 0});
   const int side = c.size;
   const double in = source.image_size();
-  Canvas canvas{cv::Mat(side, side, CV_8UC3, cv::Scalar::all(kPadRgb)), cv::Mat(side, side, CV_16UC1, cv::Scalar(0)),
-                cv::Mat(side, side, CV_8UC1, cv::Scalar(0))};
-  AugmentedDetection out;
+  thread_local cv::Mat mask;
+  out.rgb.create(side, side, CV_8UC3);
+  out.rgb.setTo(cv::Scalar::all(kPadRgb));
+  out.depth.create(side, side, CV_16UC1);
+  out.depth.setTo(0);
+  mask.create(side, side, CV_8UC1);
+  mask.setTo(0);
+  Canvas canvas{out.rgb, out.depth, mask};
+  out.boxes.clear();
+  out.classes.clear();
   const shards::DetectionRecord first = source.read(image);
   out.image_id = first.image_id;
   const cv::Rect whole(0, 0, side, side);
@@ -142,14 +160,11 @@ AugmentedDetection augment_detection(const shards::DetectionSource& source, std:
   }
   hsv_jitter(rng, c, canvas);
   // Letterbox-aware: whatever bilinear resampling and the gains did, padding stays padding.
-  cv::Mat padding;
+  thread_local cv::Mat padding;
   cv::bitwise_not(canvas.mask, padding);
   canvas.rgb.setTo(cv::Scalar::all(kPadRgb), padding);
   canvas.depth.setTo(0, padding);
-  out.rgb = canvas.rgb;
-  out.depth = canvas.depth;
   out.has_depth = canvas.has_depth;
-  return out;
 }
 
 void normalize_detection_rgb(const cv::Mat& rgb, const DetectionAugmentConfig& config, float* out) {

@@ -67,6 +67,10 @@ struct AugmentedDetection {
 // DataError on a category id the source does not list.
 AugmentedDetection augment_detection(const shards::DetectionSource& source, std::size_t image, std::uint64_t seed,
                                      std::uint64_t epoch, const DetectionAugmentConfig& config);
+// The same into `out`, reusing its buffers (a worker keeping one AugmentedDetection allocates no
+// S x S plane per image).
+void augment_detection_into(const shards::DetectionSource& source, std::size_t image, std::uint64_t seed,
+                            std::uint64_t epoch, const DetectionAugmentConfig& config, AugmentedDetection& out);
 
 // Writes rgb as CHW float32 ((v / 255 - mean) / std) into out[3 * S * S].
 void normalize_detection_rgb(const cv::Mat& rgb, const DetectionAugmentConfig& config, float* out);

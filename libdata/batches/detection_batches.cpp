@@ -89,8 +89,8 @@ DetectionBatch DetectionBatchIterator::State::make_batch(std::uint64_t batch_epo
   std::vector<std::vector<float>> rows(count);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t slot = range.begin(); slot != range.end(); ++slot) {
-      const AugmentedDetection a =
-          augment_detection(source, batch.images[slot], config.seed, batch_epoch, config.augment);
+      thread_local AugmentedDetection a;  // reused: no S x S allocation per image
+      augment_detection_into(source, batch.images[slot], config.seed, batch_epoch, config.augment, a);
       normalize_detection_rgb(a.rgb, config.augment, batch.rgb + slot * 3 * plane);
       augment::normalize_depth(a.depth, batch.depth + slot * plane);
       batch.image_ids[slot] = a.image_id;
