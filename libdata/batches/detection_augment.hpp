@@ -3,7 +3,8 @@
 // S x S canvas, with its boxes. Steps, all drawn from the counter stream (seed, epoch, image, 0)
 // so the result depends on nothing else (not thread count, not order):
 //   geometric: horizontal flip, zoom, shift (one axis-aligned affine per placed image; mosaic
-//     places four images, each clipped to its quadrant around a random centre). RGB is resampled
+//     places the image and three others drawn uniformly from the whole source, each clipped to
+//     its quadrant around a random centre, inner content corners at the centre). RGB is resampled
 //     bilinearly, depth and the content mask nearest-neighbour, so depth values are always values
 //     of the input (or 0) and never interpolated across an edge. Pixels outside the placed images'
 //     letterbox content are padding: 114 grey in RGB, 0 in depth, whatever the steps did.

@@ -335,6 +335,9 @@ TEST(DetectionBatches, BoxesStayOnTheirPixelsThroughEveryGeometricStep) {
       expect_boxes_on_pattern(whole_epoch(it), &seen);
     }
     EXPECT_GE(seen, 8u * kBoxesPerImage / 2) << "too few boxes were checked";
+    if (step.mosaic == 1) {  // four tiles of three boxes each, some clipped away at the quadrants
+      EXPECT_GT(seen, 2u * 8 * kBoxesPerImage * 3 / 2) << "the mosaic did not bring in the other tiles' boxes";
+    }
     if (std::string(step.name) == "none" || std::string(step.name) == "flip") {
       EXPECT_EQ(seen, 2u * 8 * kBoxesPerImage) << "a box was lost without any clipping";
     }
