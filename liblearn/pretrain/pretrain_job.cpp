@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include "libdata/augment/view_params.hpp"
+#include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/version.hpp"
@@ -184,6 +185,8 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   nlohmann::json c = resolve_pretrain_config(request.settings);
   const fs::path run_dir = c["out"].get<std::string>();
   const fs::path config_file = run_dir / "config.json";
+  // One writer per run directory: a second `pretrain --out RUN` fails at once naming the holder.
+  const DirectoryLock lock(run_dir, "pretrain");
   const bool has_run = fs::exists(checkpoint_path(run_dir));
   if (request.resume) {
     if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": nothing to resume (no config.json)");

@@ -24,11 +24,19 @@ using test::run_command;
 using test::run_timclr;
 using test::ScratchDir;
 
-// A tiny TimCLR: width 1/8, 32-pixel views, batch 8, one thread (bit-exact).
-std::string tiny(const fs::path& out, const std::string& extra = "") {
-  return "pretrain --learner timclr --shards " + learn_pair_cache().string() + " --out " + out.string() +
-         " --size 32 --batch 8 --width 0.125 --mlp-hidden 64 --proj-dim 32 --epochs 4 --warmup-epochs 1"
-         " --threads 1 --data-threads 1 --quiet " + extra;
+// A tiny TimCLR: width 1/8, 32-pixel views, batch 8, one thread (bit-exact). `overrides` replace
+// or add flags ("--size" -> "96"); a flag mapped to "" is dropped.
+std::string tiny(const fs::path& out, const std::map<std::string, std::string>& overrides = {}) {
+  std::map<std::string, std::string> flags = {
+      {"--learner", "timclr"}, {"--shards", learn_pair_cache().string()}, {"--out", out.string()},
+      {"--size", "32"},        {"--batch", "8"},                          {"--width", "0.125"},
+      {"--mlp-hidden", "64"},  {"--proj-dim", "32"},                      {"--epochs", "4"},
+      {"--warmup-epochs", "1"}, {"--threads", "1"},                        {"--data-threads", "1"}};
+  for (const auto& [k, v] : overrides) flags[k] = v;
+  std::string cmd = "pretrain --quiet";
+  for (const auto& [k, v] : flags)
+    if (!v.empty()) cmd += " " + k + (v == "-" ? "" : " " + v);
+  return cmd;
 }
 
 std::map<std::string, torch::Tensor> checkpoint_model(const fs::path& file) {
@@ -52,7 +60,7 @@ TEST(PretrainRunner, RunsMoCoMomentumAlgebraAcrossCheckpoints) {
   ScratchDir dir("pretrain-moco");
   const auto run = dir / "run";
   const double m = 0.9;
-  const auto res = run_timclr(tiny(run, "--max-steps 3 --checkpoint-every 1 --keep-checkpoints --momentum 0.9"));
+  const auto res = run_timclr(tiny(run, {{"--max-steps", "3"}, {"--checkpoint-every", "1"}, {"--keep-checkpoints", "-"}, {"--momentum", "0.9"}}));
   ASSERT_EQ(res.status, 0) << res.output;
   std::map<std::string, torch::Tensor> ck[4];
   for (int s = 0; s <= 3; ++s) {
@@ -94,7 +102,9 @@ TEST(PretrainRunner, RunsMoCoMomentumAlgebraAcrossCheckpoints) {
 TEST(PretrainRunner, ResumeAfterKill9ReproducesTheLossesBitForBit) {
   ScratchDir dir("pretrain-resume");
   const auto straight = dir / "straight", killed = dir / "killed";
-  const std::string opts = "--max-steps 12 --checkpoint-every 3";
+  const std::map<std::string, std::string> opts = {{"--max-steps", "12"}, {"--checkpoint-every", "3"}};
+  auto resume = opts;
+  resume["--resume"] = "-";
   ASSERT_EQ(run_timclr(tiny(straight, opts)).status, 0);
   // Start the same run, kill -9 it once it has logged 7 steps (checkpoint at 6), then resume.
   const std::string cmd = std::string(TIMCLR_BINARY) + " " + tiny(killed, opts) + " > " + (dir / "log").string() + " 2>&1 & echo $!";
@@ -106,7 +116,7 @@ TEST(PretrainRunner, ResumeAfterKill9ReproducesTheLossesBitForBit) {
   const auto logged = metrics(killed).size();
   ASSERT_GE(logged, 7u);
   ASSERT_LT(logged, 12u) << "the run finished before it was killed";
-  const auto resumed = run_timclr(tiny(killed, opts + " --resume"));
+  const auto resumed = run_timclr(tiny(killed, resume));
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   const auto a = metrics(straight), b = metrics(killed);
   ASSERT_EQ(a.size(), 12u);
@@ -135,30 +145,30 @@ TEST(PretrainRunner, ExportLoadsInPythonAndIntoTorchvision) {
 TEST(PretrainRunner, BadInputIsAClearError) {
   ScratchDir dir("pretrain-bad");
   const auto run = dir / "run";
-  auto res = run_timclr(tiny(run, "--size 96"));
+  auto res = run_timclr(tiny(run, {{"--size", "96"}}));
   EXPECT_EQ(res.status, 1);
   EXPECT_NE(res.output.find("larger than the cache's frames"), std::string::npos) << res.output;
-  res = run_timclr(tiny(run, "--learner nosuch"));
+  res = run_timclr(tiny(run, {{"--learner", "nosuch"}}));
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("unknown learner 'nosuch'"), std::string::npos) << res.output;
-  res = run_timclr(tiny(run, "--no-such-option 3"));
+  res = run_timclr(tiny(run, {{"--no-such-option", "3"}}));
   EXPECT_NE(res.status, 0);
   // --resume with another setting names it.
-  ASSERT_EQ(run_timclr(tiny(run, "--max-steps 1")).status, 0);
-  res = run_timclr(tiny(run, "--max-steps 1 --resume --tau 0.5"));
+  ASSERT_EQ(run_timclr(tiny(run, {{"--max-steps", "1"}})).status, 0);
+  res = run_timclr(tiny(run, {{"--max-steps", "1"}, {"--resume", "-"}, {"--tau", "0.5"}}));
   EXPECT_EQ(res.status, 1);
   EXPECT_NE(res.output.find("another --tau"), std::string::npos) << res.output;
-  res = run_timclr(tiny(run, "--max-steps 2 --resume --seed 3"));
+  res = run_timclr(tiny(run, {{"--max-steps", "1"}, {"--resume", "-"}, {"--seed", "3"}}));
   EXPECT_NE(res.output.find("another --seed"), std::string::npos) << res.output;
   // A second fresh run into the same directory is refused.
-  res = run_timclr(tiny(run, "--max-steps 1"));
+  res = run_timclr(tiny(run, {{"--max-steps", "1"}}));
   EXPECT_NE(res.output.find("already holds a run"), std::string::npos) << res.output;
   // A state dict whose shapes do not fit.
   ASSERT_FALSE(test::torch_python().empty());
   const auto wrong = (dir / "r34.pth").string();
   ASSERT_EQ(run_command(test::torch_python() + " -c \"import torch, torchvision; torch.save(torchvision.models."
                         "resnet18().state_dict(), '" + wrong + "')\"").status, 0);
-  res = run_timclr(tiny(dir / "run2", "--init-rgb " + wrong));  // width 0.125 vs torchvision's 64 channels
+  res = run_timclr(tiny(dir / "run2", {{"--init-rgb", wrong}}));  // width 0.125 vs torchvision's 64 channels
   EXPECT_EQ(res.status, 1);
   EXPECT_NE(res.output.find("do not fit the model"), std::string::npos) << res.output;
   // An incomplete cache.

@@ -57,7 +57,7 @@ def nt_xent(z1, z2, tau):
 
 
 def barlow(z1, z2, lam):
-    bn = torch.nn.BatchNorm1d(z1.shape[1], affine=False).train()
+    bn = torch.nn.BatchNorm1d(z1.shape[1], affine=False).double().train()
     c = bn(z1).t() @ bn(z2) / z1.shape[0]
     on = (torch.diagonal(c) - 1).pow(2).sum()
     off = (c - torch.diag(torch.diagonal(c))).pow(2).sum()

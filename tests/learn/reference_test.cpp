@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "learn/learn_fixture.hpp"
+#include "libdata/core/error.hpp"
 #include "liblearn/backbones/rgbd_encoder.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/learners/losses.hpp"
@@ -35,7 +36,7 @@ TEST(Reference, TrunkLoadedFromTorchvisionFileGivesTorchvisionBlocks) {
   RgbdEncoder encoder(EncoderConfig{1.0, Block::c3});
   std::ostringstream log;
   const auto report = init_trunk_from_file(*encoder, dir / "resnet18.pth", "rgb.", log);  // an OrderedDict file
-  EXPECT_EQ(report.loaded.size(), 102u) << log.str();  // 62 parameters + 40 BN buffers; fc.* skipped
+  EXPECT_EQ(report.loaded.size(), 120u) << log.str();  // resnet18's 122 entries but fc.weight and fc.bias
   EXPECT_EQ(report.skipped.size(), 2u);
   EXPECT_TRUE(report.mismatched.empty());
   encoder->eval();
