@@ -6,7 +6,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/ntu/indexer.hpp"
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
 #include "tools/cli.hpp"
 #include "tools/ntu_filter_options.hpp"
 

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "libdata/core/error.hpp"
-#include "libdata/ntu/rgbd_frames.hpp"
+#include "libdata/rgbd/rgbd_frames.hpp"
 #include "libdata/video/video_reader.hpp"
 
 namespace timclr::pipeline {
@@ -11,8 +11,8 @@ namespace timclr::pipeline {
 FrameLoader ntu_frame_loader(const ntu::Catalog& catalog, const registration::RegistrationTable& table) {
   return [&catalog, &table](const ntu::CatalogEntry& entry, const std::vector<long>& frames, cv::Size size) {
     // One decoder thread per video: the pipeline already decodes one video per core.
-    std::vector<ntu::RgbdFrame> loaded =
-        ntu::load_rgbd_frames(catalog, entry, frames, size, table.for_sample(entry.id), 1);
+    std::vector<rgbd::RgbdFrame> loaded =
+        rgbd::load_rgbd_frames(catalog, entry, frames, size, table.for_sample(entry.id), 1);
     std::vector<LoadedFrame> out;
     out.reserve(loaded.size());
     for (auto& f : loaded) out.push_back({f.index, std::move(f.rgb), std::move(f.depth)});
@@ -26,7 +26,7 @@ cv::Size cache_frame_size(const ntu::Catalog& catalog, const std::vector<ntu::Ca
     if (!e.usable() || e.rgb.empty()) continue;
     try {
       const video::VideoInfo info = video::probe_video(catalog.resolve(e.rgb).string());
-      return ntu::working_size(height, {info.width, info.height});
+      return rgbd::working_size(height, {info.width, info.height});
     } catch (const DataError& error) {
       // A broken video is recorded as a load defect when the build reaches it; try the next.
       if (first_error.empty()) first_error = error.what();
@@ -35,7 +35,7 @@ cv::Size cache_frame_size(const ntu::Catalog& catalog, const std::vector<ntu::Ca
   if (!first_error.empty())
     fail("cannot choose the shard frame size: no usable sample's RGB video can be probed (first failure: " +
          first_error + ")");
-  return ntu::working_size(height);
+  return rgbd::working_size(height);
 }
 
 }  // namespace timclr::pipeline

@@ -1,9 +1,9 @@
 #pragma once
-// The FrameLoader of a real NTU RGB+D release: ntu::load_rgbd_frames with the registration map of
+// The FrameLoader of a real NTU RGB+D release: rgbd::load_rgbd_frames with the registration map of
 // each sample's setup and camera.
 #include "libdata/ntu/catalog.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
 
 namespace timclr::pipeline {
 

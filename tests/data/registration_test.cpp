@@ -7,9 +7,9 @@
 #include "libdata/core/files.hpp"
 #include "libdata/depth/depth_frame.hpp"
 #include "libdata/ntu/indexer.hpp"
-#include "libdata/ntu/rgbd_frames.hpp"
 #include "libdata/ntu/skeleton.hpp"
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
+#include "libdata/rgbd/rgbd_frames.hpp"
 #include "support/ntu_fixture.hpp"
 #include "support/test_support.hpp"
 
@@ -100,8 +100,8 @@ TEST(Registration, RegisteredDepthLandsOnTheFigure) {
   const auto table = registration::fit_registration(catalog);
   const std::string id = read_json(root / "synth_truth.json")["samples"][0]["id"];
   const auto& entry = *catalog.find(id);
-  const cv::Size size = ntu::working_size(256);
-  const auto frames = ntu::load_rgbd_frames(catalog, entry, {5, 40}, size, table.for_sample(entry.id));
+  const cv::Size size = rgbd::working_size(256);
+  const auto frames = rgbd::load_rgbd_frames(catalog, entry, {5, 40}, size, table.for_sample(entry.id));
   const auto skeleton = ntu::read_skeleton(catalog.resolve(entry.skeleton));
   int on_figure = 0, tested = 0;
   for (const auto& f : frames) {
@@ -119,16 +119,16 @@ TEST(Registration, RegisteredDepthLandsOnTheFigure) {
 }
 
 TEST(RgbdFrames, WorkingSizeKeepsAspectAndIsEven) {
-  EXPECT_EQ(ntu::working_size(256), cv::Size(456, 256));
-  EXPECT_EQ(ntu::working_size(1080), cv::Size(1920, 1080));
-  EXPECT_EQ(ntu::working_size(90), cv::Size(160, 90));
+  EXPECT_EQ(rgbd::working_size(256), cv::Size(456, 256));
+  EXPECT_EQ(rgbd::working_size(1080), cv::Size(1920, 1080));
+  EXPECT_EQ(rgbd::working_size(90), cv::Size(160, 90));
 }
 
 TEST(RgbdFrames, LoadsTheAskedFramesAtTheWorkingSize) {
   const fs::path root = test::ntu_fixture(test::small_ntu_options());
   const auto catalog = catalog_of(root);
   const auto& entry = catalog.samples.front();
-  const auto frames = ntu::load_rgbd_frames(catalog, entry, {0, 1, 50}, {80, 46}, registration::default_map());
+  const auto frames = rgbd::load_rgbd_frames(catalog, entry, {0, 1, 50}, {80, 46}, registration::default_map());
   ASSERT_EQ(frames.size(), 3u);
   EXPECT_EQ(frames[2].index, 50);
   for (const auto& f : frames) {
@@ -145,12 +145,12 @@ TEST(RgbdFrames, IndicesOutsideTheUsableRangeAreRejectedWithTheSample) {
   const auto catalog = catalog_of(root);
   const auto& entry = catalog.samples.front();
   try {
-    ntu::load_rgbd_frames(catalog, entry, {3, 60}, {80, 46}, registration::default_map());
+    rgbd::load_rgbd_frames(catalog, entry, {3, 60}, {80, 46}, registration::default_map());
     FAIL();
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find(entry.id.str()), std::string::npos) << e.what();
   }
-  EXPECT_THROW(ntu::load_rgbd_frames(catalog, entry, {5, 5}, {80, 46}, registration::default_map()), DataError);
+  EXPECT_THROW(rgbd::load_rgbd_frames(catalog, entry, {5, 5}, {80, 46}, registration::default_map()), DataError);
 }
 
 TEST(DepthFrame, EightBitOrWrongSizeOrMissingIsAClearError) {

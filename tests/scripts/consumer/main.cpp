@@ -3,7 +3,7 @@
 
 #include "libdata/core/version.hpp"
 #include "libdata/ntu/sample_id.hpp"
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
 
 int main() {
   const auto id = timclr::ntu::SampleId::parse("S001C002P003R002A013");

@@ -1,4 +1,4 @@
-#include "libdata/ntu/rgbd_frames.hpp"
+#include "libdata/rgbd/rgbd_frames.hpp"
 
 #include <cmath>
 
@@ -6,14 +6,14 @@
 #include "libdata/depth/depth_frame.hpp"
 #include "libdata/video/video_reader.hpp"
 
-namespace timclr::ntu {
+namespace timclr::rgbd {
 
 cv::Size working_size(int height, cv::Size source) {
   const int width = 2 * static_cast<int>(std::lround(0.5 * height * source.width / source.height));
   return {width, height};
 }
 
-std::vector<RgbdFrame> load_rgbd_frames(const Catalog& catalog, const CatalogEntry& entry,
+std::vector<RgbdFrame> load_rgbd_frames(const ntu::Catalog& catalog, const ntu::CatalogEntry& entry,
                                         const std::vector<long>& indices, cv::Size size,
                                         const registration::DepthToColorMap& map, int decoder_threads) {
   const std::string sample = entry.id.str();
@@ -46,4 +46,4 @@ std::vector<RgbdFrame> load_rgbd_frames(const Catalog& catalog, const CatalogEnt
   return frames;
 }
 
-}  // namespace timclr::ntu
+}  // namespace timclr::rgbd

@@ -1,4 +1,4 @@
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -9,7 +9,7 @@
 #include "libdata/core/progress.hpp"
 #include "libdata/core/random.hpp"
 #include "libdata/ntu/skeleton.hpp"
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
 
 namespace timclr::registration {
 

@@ -2,14 +2,16 @@
 // "Give me RGB-D frames t1, t2, ... of sample X at size WxH, registered": the call the pair
 // builder makes. The video is decoded once, sequentially, keeping only the asked frames
 // (scaled at decode time); each depth frame is read and warped onto the RGB grid.
+// This module sits above ntu/ (the catalog) and registration/ (the depth-to-colour map), which
+// does not depend on it: loading a registered frame needs both, neither needs the loader.
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "libdata/ntu/catalog.hpp"
-#include "libdata/register/depth_to_color.hpp"
+#include "libdata/registration/depth_to_color.hpp"
 
-namespace timclr::ntu {
+namespace timclr::rgbd {
 
 struct RgbdFrame {
   long index = 0;
@@ -24,8 +26,8 @@ cv::Size working_size(int height, cv::Size source = {1920, 1080});
 // Loads frames `indices` (ascending, unique, each < entry.usable_frames) of one sample.
 // DataError naming the sample and frame when the video ends early, a depth frame is missing or
 // malformed, or the indices are invalid.
-std::vector<RgbdFrame> load_rgbd_frames(const Catalog& catalog, const CatalogEntry& entry,
+std::vector<RgbdFrame> load_rgbd_frames(const ntu::Catalog& catalog, const ntu::CatalogEntry& entry,
                                         const std::vector<long>& indices, cv::Size size,
                                         const registration::DepthToColorMap& map, int decoder_threads = 1);
 
-}  // namespace timclr::ntu
+}  // namespace timclr::rgbd

@@ -1,0 +1,133 @@
+#!/usr/bin/python3
+"""libdata's folders form a layered graph: if any file of folder A includes
+"libdata/B/...", A depends on B, and no chain of such dependencies may lead back to its
+start. The script first proves on a small synthetic graph that it finds a cycle (so a broken
+detector cannot pass silently), then builds the real graph and prints every cycle it finds."""
+import os
+import re
+import sys
+
+SOURCE = os.environ.get("TIMCLR_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+INCLUDE = re.compile(r'^\s*#\s*include\s+"libdata/([^/"]+)/')
+
+
+def folder_graph(libdata_dir):
+    """{folder: {folder it includes: first 'file:line' that does so}}, self-edges left out."""
+    graph = {}
+    for root, _, files in os.walk(libdata_dir):
+        rel = os.path.relpath(root, libdata_dir)
+        if rel == ".":
+            continue
+        folder = rel.split(os.sep)[0]
+        graph.setdefault(folder, {})
+        for name in sorted(files):
+            if not name.endswith((".hpp", ".cpp", ".h", ".hpp.in")):
+                continue
+            path = os.path.join(root, name)
+            with open(path, encoding="utf-8") as f:
+                for n, line in enumerate(f, 1):
+                    m = INCLUDE.match(line)
+                    if m and m.group(1) != folder:
+                        where = "%s:%d" % (os.path.relpath(path, libdata_dir), n)
+                        graph[folder].setdefault(m.group(1), where)
+    return graph
+
+
+def find_cycles(graph):
+    """One cycle (list of nodes, first == last) per strongly connected component that has
+    more than one node; deterministic order."""
+    index, low, on_stack, stack, sccs = {}, {}, set(), [], []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, {})):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            scc = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                scc.append(w)
+                if w == v:
+                    break
+            if len(scc) > 1:
+                sccs.append(sorted(scc))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+
+    cycles = []
+    for scc in sccs:
+        members = set(scc)
+        start = scc[0]
+        # Shortest path back to `start` inside the component (breadth first).
+        previous = {start: None}
+        frontier = [start]
+        found = None
+        while frontier and found is None:
+            nxt = []
+            for v in frontier:
+                for w in sorted(graph.get(v, {})):
+                    if w not in members:
+                        continue
+                    if w == start:
+                        found = v
+                        break
+                    if w not in previous:
+                        previous[w] = v
+                        nxt.append(w)
+                if found is not None:
+                    break
+            frontier = nxt
+        path = [start]
+        v = found
+        while v is not None and v != start:
+            path.append(v)
+            v = previous[v]
+        path.append(start)
+        cycles.append([path[0]] + list(reversed(path[1:-1])) + [start])
+    return cycles
+
+
+def self_check():
+    synthetic = {"a": {"b": "a/x.hpp:1"}, "b": {"c": "b/y.hpp:2"}, "c": {"a": "c/z.hpp:3"}, "d": {"a": "d/w.hpp:4"}}
+    cycles = find_cycles(synthetic)
+    if cycles != [["a", "b", "c", "a"]]:
+        print("FAIL: the detector missed the synthetic cycle a -> b -> c -> a: got %r" % cycles)
+        return False
+    if find_cycles({"a": {"b": ""}, "b": {"c": ""}, "c": {}}):
+        print("FAIL: the detector reported a cycle in the acyclic chain a -> b -> c")
+        return False
+    return True
+
+
+def main():
+    if not self_check():
+        return 1
+    libdata = os.path.join(SOURCE, "libdata")
+    graph = folder_graph(libdata)
+    if len(graph) < 5:
+        print("FAIL: found only %d folders under %s" % (len(graph), libdata))
+        return 1
+    cycles = find_cycles(graph)
+    for cycle in cycles:
+        steps = ["%s -> %s (%s)" % (a, b, graph[a][b]) for a, b in zip(cycle, cycle[1:])]
+        print("FAIL: folder include cycle %s\n  %s" % (" -> ".join(cycle), "\n  ".join(steps)))
+    if cycles:
+        return 1
+    print("ok: %d libdata folders, %d folder-level edges, no cycle"
+          % (len(graph), sum(len(e) for e in graph.values())))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
