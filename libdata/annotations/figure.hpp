@@ -7,7 +7,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "libdata/annotations/random.hpp"
+#include "libdata/core/random.hpp"
 
 namespace timclr::annotations {
 

@@ -8,8 +8,8 @@
 #include <unordered_map>
 
 #include "libdata/annotations/operations.hpp"
-#include "libdata/annotations/random.hpp"
 #include "libdata/core/error.hpp"
+#include "libdata/core/random.hpp"
 
 namespace timclr::annotations {
 

@@ -2,17 +2,12 @@
 // A counter-based random stream: draw number n of stream (seed, epoch, pair, view) is a pure
 // hash of those five integers, so any view (or any epoch's shuffle) is regenerated bit for bit
 // on any thread, in any order, without carrying generator state between pairs.
+// Every mixing step is core/random.hpp's mix64 (one SplitMix64 step).
 #include <cstdint>
 
-namespace timclr::augment {
+#include "libdata/core/random.hpp"
 
-// SplitMix64's finaliser (Steele, Lea, Flood 2014): a bijective 64-bit mix with full avalanche.
-constexpr std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
+namespace timclr::augment {
 
 // The identity of one random stream. `view` is 0 or 1 for the two views of a pair; other users
 // (the per-epoch shuffle) pick a `pair`/`view` value no view can have (see kShuffleStream).
@@ -29,10 +24,10 @@ class CounterRng {
  public:
   // Chains the four key words through the mixer, so (1, 2) and (2, 1) are unrelated streams.
   explicit CounterRng(const StreamKey& key)
-      : base_(splitmix64(splitmix64(splitmix64(splitmix64(key.seed) ^ key.epoch) ^ key.pair) ^ key.view)) {}
+      : base_(mix64(mix64(mix64(mix64(key.seed) ^ key.epoch) ^ key.pair) ^ key.view)) {}
 
   // Draw number `counter_` of this stream; two mixing rounds decorrelate neighbouring counters.
-  std::uint64_t next_u64() { return splitmix64(base_ ^ splitmix64(counter_++)); }
+  std::uint64_t next_u64() { return mix64(base_ ^ mix64(counter_++)); }
 
   // Uniform in [0, 1) with 53 random bits.
   double uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }

@@ -7,30 +7,27 @@
 #include <set>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/random.hpp"
 
 namespace timclr::pairs {
 namespace {
 
-// SplitMix64 finaliser: a counter-based generator, draw n of a stream is mix(key + n * gamma).
-std::uint64_t mix(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-// The random stream of one sample: depends on the seed and the sample id only.
+// The random stream of one sample: depends on the seed and the sample id only. Its key chains
+// the finaliser f: f(seed ^ f(xxh3(id) ^ f(purpose))); draw n (n = 1, 2, ...) is then the
+// SplitMix64 sequence from that key, f(key + n * gamma).
 class SampleStream {
  public:
-  SampleStream(std::uint64_t seed, const ntu::SampleId& id, std::uint64_t purpose) {
-    const std::string text = id.str();
-    key_ = mix(seed ^ mix(XXH3_64bits(text.data(), text.size()) ^ mix(purpose)));
-  }
-  std::uint64_t next() { return mix(key_ + 0x9e3779b97f4a7c15ULL * ++counter_); }
+  SampleStream(std::uint64_t seed, const ntu::SampleId& id, std::uint64_t purpose) : stream_(key(seed, id, purpose)) {}
+  std::uint64_t next() { return stream_.next(); }
   // Uniform in [0, n); the modulo bias is below 2^-40 for any realistic frame count.
   long below(long n) { return static_cast<long>(next() % static_cast<std::uint64_t>(n)); }
 
  private:
-  std::uint64_t key_ = 0, counter_ = 0;
+  static std::uint64_t key(std::uint64_t seed, const ntu::SampleId& id, std::uint64_t purpose) {
+    const std::string text = id.str();
+    return mix64_finalise(seed ^ mix64_finalise(XXH3_64bits(text.data(), text.size()) ^ mix64_finalise(purpose)));
+  }
+  SplitMix64 stream_;
 };
 
 constexpr std::uint64_t kStartFrames = 1, kExtraPair = 2;

@@ -6,10 +6,10 @@
 #include <iterator>
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/random.hpp"
 #include "libdata/annotations/synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/random.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
@@ -19,7 +19,7 @@ namespace {
 
 constexpr int kMutationsPerImporter = 240;
 
-std::string mutate(std::string text, an::SplitMix64& rng) {
+std::string mutate(std::string text, timclr::SplitMix64& rng) {
   const auto at = [&] { return text.empty() ? 0 : static_cast<std::size_t>(rng.next() % text.size()); };
   switch (rng.next() % 9) {
     case 0:  // truncated file
@@ -77,7 +77,7 @@ void fuzz(const Target& t, std::uint64_t seed) {
   const auto& importer = an::find_importer(t.format);
   const std::size_t clean_images = importer.run(io).dataset.images.size();
   ASSERT_GT(clean_images, 0u);
-  an::SplitMix64 rng(seed);
+  timclr::SplitMix64 rng(seed);
   int rejected = 0;  // mutations that were noticed (a skipped file or a DataError)
   for (int k = 0; k < kMutationsPerImporter; ++k) {
     const std::string rel = t.files[rng.next() % t.files.size()];

@@ -64,7 +64,7 @@ TEST(AnnotationsSynth, FrameWithoutBoxesHasNoObjectKeyLikeOpenCv) {
 }
 
 TEST(AnnotationsSynth, FigureBoxIsTheExactExtentOfItsDepthPixels) {
-  an::SplitMix64 rng(5);
+  timclr::SplitMix64 rng(5);
   const an::Scene s = an::render_scene({640, 480}, 3, rng);
   const an::Scene empty = an::render_scene({640, 480}, 0, rng);  // the same background, no figures
   ASSERT_EQ(s.figures.size(), 3u);
