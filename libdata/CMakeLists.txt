@@ -11,7 +11,8 @@ target_include_directories(timclr_data SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(timclr_data
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${HDF5_C_LIBRARIES} TBB::tbb
          nlohmann_json::nlohmann_json Threads::Threads timclr_sanitize
-  PRIVATE PkgConfig::FFMPEG PkgConfig::XXHASH PkgConfig::LIBDEFLATE $<BUILD_INTERFACE:timclr_warnings>)
+  PRIVATE PkgConfig::FFMPEG PkgConfig::XXHASH PkgConfig::LIBDEFLATE PkgConfig::PUGIXML
+          $<BUILD_INTERFACE:timclr_warnings>)
 target_include_directories(timclr_data SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 install(TARGETS timclr_data EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <limits>
 
+#include <pugixml.hpp>
+
 #include "libdata/annotations/opencv_yaml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
@@ -21,132 +23,45 @@ namespace {
 
 constexpr int kMaxDepth = 64;  // VOC files nest 3 deep; anything deeper is damage, not data
 
-class XmlParser {
+// 1-based line of byte `offset` of `text`, from the sorted offsets of its newlines.
+class LineTable {
  public:
-  XmlParser(const std::string& text, const std::string& shown) : s_(text), shown_(shown) {}
-
-  XmlElement document() {
-    skip_misc();
-    if (at_end() || s_[pos_] != '<') bad("expected the root element");
-    XmlElement root = element(0);
-    skip_misc();
-    if (!at_end()) bad("text after the root element");
-    return root;
+  explicit LineTable(const std::string& text) {
+    for (std::size_t i = 0; i < text.size(); ++i)
+      if (text[i] == '\n') newlines_.push_back(i);
+  }
+  long line(std::ptrdiff_t offset) const {
+    const auto before = std::lower_bound(newlines_.begin(), newlines_.end(),
+                                         static_cast<std::size_t>(std::max<std::ptrdiff_t>(offset, 0)));
+    return 1 + static_cast<long>(before - newlines_.begin());
   }
 
  private:
-  [[noreturn]] void bad(const std::string& what) const { fail({shown_, line_}, "malformed XML: " + what); }
-  bool at_end() const { return pos_ >= s_.size(); }
-  bool starts(const char* p) const { return s_.compare(pos_, std::char_traits<char>::length(p), p) == 0; }
-  void advance(std::size_t n) {
-    for (std::size_t k = 0; k < n && pos_ < s_.size(); ++k)
-      if (s_[pos_++] == '\n') ++line_;
-  }
-  void skip_until(const char* end) {
-    const std::size_t at = s_.find(end, pos_);
-    if (at == std::string::npos) bad(std::string("unterminated construct, expected '") + end + "'");
-    advance(at - pos_ + std::char_traits<char>::length(end));
-  }
-  void skip_space() {
-    while (!at_end() && std::isspace(static_cast<unsigned char>(s_[pos_]))) advance(1);
-  }
-  // Whitespace, comments, the prolog and processing instructions between elements.
-  void skip_misc() {
-    for (;;) {
-      skip_space();
-      if (starts("<?"))
-        skip_until("?>");
-      else if (starts("<!--"))
-        skip_until("-->");
-      else if (starts("<!DOCTYPE"))
-        skip_until(">");
-      else
-        return;
-    }
-  }
-  std::string name() {
-    const std::size_t start = pos_;
-    while (!at_end() && (std::isalnum(static_cast<unsigned char>(s_[pos_])) || s_[pos_] == '_' || s_[pos_] == '-' ||
-                         s_[pos_] == ':' || s_[pos_] == '.'))
-      advance(1);
-    if (pos_ == start) bad("expected a tag name");
-    return s_.substr(start, pos_ - start);
-  }
-  void entity(std::string& out) {
-    static const std::pair<const char*, char> known[] = {
-        {"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}};
-    for (const auto& [text, c] : known)
-      if (starts(text)) {
-        out += c;
-        advance(std::char_traits<char>::length(text));
-        return;
-      }
-    bad("unknown entity");
-  }
-  XmlElement element(int depth) {
-    if (depth > kMaxDepth) bad("elements nested too deep");
-    XmlElement e;
-    e.line = line_;
-    advance(1);  // '<'
-    e.name = name();
-    // Attributes are not used by VOC: skip them, respecting quotes.
-    while (!at_end() && s_[pos_] != '>' && !starts("/>")) {
-      if (s_[pos_] == '"' || s_[pos_] == '\'') {
-        const char q = s_[pos_];
-        advance(1);
-        while (!at_end() && s_[pos_] != q) advance(1);
-      }
-      advance(1);
-    }
-    if (at_end()) bad("unterminated start tag <" + e.name + ">");
-    if (starts("/>")) {
-      advance(2);
-      return e;
-    }
-    advance(1);
-    content(e, depth);
-    return e;
-  }
-  void content(XmlElement& e, int depth) {
-    std::string text;
-    for (;;) {
-      if (at_end()) bad("<" + e.name + "> is never closed");
-      if (starts("</")) {
-        advance(2);
-        const std::string closing = name();
-        if (closing != e.name) bad("</" + closing + "> closes <" + e.name + ">");
-        skip_space();
-        if (at_end() || s_[pos_] != '>') bad("unterminated end tag");
-        advance(1);
-        break;
-      }
-      if (starts("<!--"))
-        skip_until("-->");
-      else if (starts("<![CDATA[")) {
-        const std::size_t at = s_.find("]]>", pos_);
-        if (at == std::string::npos) bad("unterminated CDATA");
-        text += s_.substr(pos_ + 9, at - pos_ - 9);
-        advance(at - pos_ + 3);
-      } else if (starts("<?"))
-        skip_until("?>");
-      else if (s_[pos_] == '<')
-        e.children.push_back(element(depth + 1));
-      else if (s_[pos_] == '&')
-        entity(text);
-      else {
-        text += s_[pos_];
-        advance(1);
-      }
-    }
-    const auto first = text.find_first_not_of(" \t\r\n");
-    e.text = first == std::string::npos ? "" : text.substr(first, text.find_last_not_of(" \t\r\n") - first + 1);
-  }
-
-  const std::string& s_;
-  const std::string& shown_;
-  std::size_t pos_ = 0;
-  long line_ = 1;
+  std::vector<std::size_t> newlines_;
 };
+
+std::string trimmed(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  return first == std::string::npos ? "" : text.substr(first, text.find_last_not_of(" \t\r\n") - first + 1);
+}
+
+// Copies pugixml's tree into ours: element names, their own character data (text and CDATA,
+// comments and processing instructions left out) and the line of each start tag.
+XmlElement convert(const pugi::xml_node& node, const LineTable& lines, const std::string& shown, int depth) {
+  XmlElement e;
+  e.name = node.name();
+  e.line = lines.line(node.offset_debug());
+  if (depth > kMaxDepth) fail({shown, e.line}, "malformed XML: elements nested too deep");
+  std::string text;
+  for (const pugi::xml_node& c : node.children()) {
+    if (c.type() == pugi::node_element)
+      e.children.push_back(convert(c, lines, shown, depth + 1));
+    else if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata)
+      text += c.value();
+  }
+  e.text = trimmed(text);
+  return e;
+}
 
 std::string escape(const std::string& s) {
   std::string out;
@@ -199,7 +114,29 @@ XmlElement parse_xml(const std::string& text, const std::string& shown) {
   if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
     fail({shown, 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(bad), '\n'))},
          "not UTF-8 (byte " + std::to_string(bad) + "); re-save the file as UTF-8");
-  return XmlParser(text, shown).document();
+  const LineTable lines(text);
+  // parse_fragment keeps character data outside the root so that text after the root element
+  // can be refused; without parse_eol, line ends stay as written and offsets map to lines.
+  const unsigned options = (pugi::parse_default | pugi::parse_fragment) & ~pugi::parse_eol;
+  pugi::xml_document doc;
+  const pugi::xml_parse_result result = doc.load_buffer(text.data(), text.size(), options, pugi::encoding_utf8);
+  if (!result) fail({shown, lines.line(result.offset)}, std::string("malformed XML: ") + result.description());
+  pugi::xml_node root;
+  for (const pugi::xml_node& c : doc.children()) {
+    if (c.type() == pugi::node_element) {
+      if (root)
+        fail({shown, lines.line(c.offset_debug())},
+             "malformed XML: a second root element <" + std::string(c.name()) + ">");
+      root = c;
+    } else if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) && !trimmed(c.value()).empty()) {
+      // The node starts where the whitespace before the text does: name the text's own line.
+      const std::string value = c.value();
+      const auto first = static_cast<std::ptrdiff_t>(value.find_first_not_of(" \t\r\n"));
+      fail({shown, lines.line(c.offset_debug() + first)}, "malformed XML: text outside the root element");
+    }
+  }
+  if (!root) fail({shown}, "malformed XML: expected the root element");
+  return convert(root, lines, shown, 0);
 }
 
 std::string write_voc(const VocAnnotation& a) {

@@ -1,6 +1,7 @@
 #pragma once
-// Pascal VOC annotation XML: a small reader of our own (elements, text, comments, the five
-// predefined entities; attributes are skipped) and the writer used by the fixtures.
+// Pascal VOC annotation XML: a reader on pugixml (Debian libpugixml-dev) that keeps elements,
+// their character data and the line of each start tag (attributes, comments and processing
+// instructions are dropped), and the writer used by the fixtures.
 #include <filesystem>
 #include <string>
 #include <vector>
