@@ -43,14 +43,15 @@ for i in 0 7 17; do
     || fail "pair $i differs between the merged and the one-worker cache"
 done
 
-# The manifests match their JSON Schema (when python3 has jsonschema; Debian: python3-jsonschema).
-if python3 -c 'import jsonschema' 2>/dev/null; then
-  for c in clean killed merged w1; do
-    python3 -c 'import json,sys,jsonschema; jsonschema.validate(json.load(open(sys.argv[1])), json.load(open(sys.argv[2])))' \
-      "$tmp/$c/manifest.json" "${TIMCLR_SOURCE_DIR:-.}/schemas/pair-cache-manifest.schema.json" \
-      || fail "$c/manifest.json does not match schemas/pair-cache-manifest.schema.json"
-  done
-fi
+# The manifests match their JSON Schema. Debian's python3 (python3-jsonschema, from
+# scripts/setup) validates; a missing module fails the test instead of skipping the check.
+/usr/bin/python3 -c 'import jsonschema' 2>/dev/null \
+  || fail "python3-jsonschema is missing (scripts/setup installs it): the manifests cannot be validated"
+for c in clean killed merged w1; do
+  /usr/bin/python3 -c 'import json,sys,jsonschema; jsonschema.validate(json.load(open(sys.argv[1])), json.load(open(sys.argv[2])))' \
+    "$tmp/$c/manifest.json" "${TIMCLR_SOURCE_DIR:-.}/schemas/pair-cache-manifest.schema.json" \
+    || fail "$c/manifest.json does not match schemas/pair-cache-manifest.schema.json"
+done
 
 # Refusals and bad arguments.
 out=$(build --out "$tmp/clean" --seed 3 2>&1) && fail "a changed seed was accepted"
