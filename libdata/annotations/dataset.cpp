@@ -106,6 +106,22 @@ int Dataset::next_annotation_id() const {
   return id;
 }
 
+int Dataset::add_image(Image image, std::vector<Annotation> boxes) {
+  image.id = static_cast<int>(images.size()) + 1;
+  for (auto& b : boxes) {
+    b.image_id = image.id;
+    add_annotation(std::move(b));
+  }
+  images.push_back(std::move(image));
+  return images.back().id;
+}
+
+int Dataset::add_annotation(Annotation box) {
+  box.id = static_cast<int>(annotations.size()) + 1;
+  annotations.push_back(std::move(box));
+  return annotations.back().id;
+}
+
 std::string default_supercategory(const std::string& class_name) {
   static const std::set<std::string> parts = {"arm", "foot", "hand", "head", "leg", "torso"};
   return parts.count(class_name) ? "body-part" : "person";

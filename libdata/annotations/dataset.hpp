@@ -78,6 +78,12 @@ struct Dataset {
   int ensure_category(const std::string& name, const std::string& supercategory = {});
   int next_image_id() const;
   int next_annotation_id() const;
+  // The one place sequential ids are given: appends `image` as id images.size() + 1 and its
+  // `boxes` (in order) as annotations.size() + 1, ..., each pointing at the image. Returns the
+  // image's id.
+  int add_image(Image image, std::vector<Annotation> boxes = {});
+  // Appends one box as id annotations.size() + 1, keeping its image_id. Returns the id.
+  int add_annotation(Annotation box);
 };
 
 // "body-part" for the six USAR body-part classes, "person" otherwise.

@@ -139,13 +139,7 @@ class CocoReader {
         r_.report.skipped.push_back({shown_, e.what()});
         continue;
       }
-      im.id = static_cast<int>(r_.dataset.images.size()) + 1;
-      for (auto b : boxes_[coco_id]) {
-        b.id = static_cast<int>(r_.dataset.annotations.size()) + 1;
-        b.image_id = im.id;
-        r_.dataset.annotations.push_back(b);
-      }
-      r_.dataset.images.push_back(std::move(im));
+      r_.dataset.add_image(std::move(im), boxes_[coco_id]);
     }
   }
 

@@ -67,7 +67,6 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
       else
         im.tags.push_back(tag);
     }
-  im.id = static_cast<int>(r.dataset.images.size()) + 1;
   std::vector<Annotation> boxes;
   for (const auto& obj : a.objects) {
     const Where where(shown, obj.line);
@@ -81,7 +80,6 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
       fail(where, "unknown " + c.f.name + " class '" + obj.name + "' (known: " + known_names + ")");
     }
     Annotation b;
-    b.image_id = im.id;
     b.category_id = cat->id;
     b.x = obj.xmin * sx, b.y = obj.ymin * sy, b.w = (obj.xmax - obj.xmin) * sx, b.h = (obj.ymax - obj.ymin) * sy;
     b.depth_m = obj.depth_m;
@@ -91,11 +89,7 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
     boxes.push_back(b);
   }
   // Only a fully read file is added: a half-annotated image would teach false negatives.
-  for (auto& b : boxes) {
-    b.id = static_cast<int>(r.dataset.annotations.size()) + 1;
-    r.dataset.annotations.push_back(b);
-  }
-  r.dataset.images.push_back(std::move(im));
+  r.dataset.add_image(std::move(im), std::move(boxes));
 }
 
 }  // namespace

@@ -39,7 +39,6 @@ ImportResult import_voc(const ImportOptions& o) {
   for (const auto& p : parsed) {
     try {
       Image im;
-      im.id = static_cast<int>(r.dataset.images.size()) + 1;
       const std::string name = p.voc.filename.empty() ? p.stem + ".png" : p.voc.filename;
       im.rgb = image_path(o, rgb_dir, name, {p.shown});
       if (!seen.insert(im.rgb).second) fail({p.shown}, "a second annotation file for image " + im.rgb);
@@ -53,7 +52,6 @@ ImportResult import_voc(const ImportOptions& o) {
       std::vector<Annotation> boxes;
       for (const auto& obj : p.voc.objects) {
         Annotation b;
-        b.image_id = im.id;
         b.category_id = r.dataset.category_named(obj.name)->id;
         b.x = obj.xmin - 1, b.y = obj.ymin - 1, b.w = obj.xmax - obj.xmin + 1, b.h = obj.ymax - obj.ymin + 1;
         b.source_file = p.shown;
@@ -61,11 +59,7 @@ ImportResult import_voc(const ImportOptions& o) {
         place_box(b, im, o, {p.shown, obj.line}, r.report);
         boxes.push_back(b);
       }
-      for (auto& b : boxes) {
-        b.id = static_cast<int>(r.dataset.annotations.size()) + 1;
-        r.dataset.annotations.push_back(b);
-      }
-      r.dataset.images.push_back(std::move(im));
+      r.dataset.add_image(std::move(im), std::move(boxes));
     } catch (const DataError& e) {
       r.report.skipped.push_back({p.shown, e.what()});
     }

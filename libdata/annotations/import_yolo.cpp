@@ -82,7 +82,6 @@ ImportResult import_yolo(const ImportOptions& o) {
       fail({shown}, "not UTF-8 (byte " + std::to_string(bad) + ")");
     const std::string stem = file.stem().string();
     Image im;
-    im.id = static_cast<int>(r.dataset.images.size()) + 1;
     im.rgb = image_path(o, rgb_dir, find_image(rgb_dir, stem, {shown}), {shown});
     im.depth = image_path(o, depth_dir, stem + ".png", {shown});
     const Size size = check_rgb(sized, im.rgb, {shown});
@@ -104,7 +103,6 @@ ImportResult import_yolo(const ImportOptions& o) {
       const double cx = field(in, where, "cx"), cy = field(in, where, "cy");
       const double w = field(in, where, "w"), h = field(in, where, "h");
       Annotation b;
-      b.image_id = im.id;
       b.category_id = static_cast<int>(cls) + 1;
       b.x = (cx - w / 2) * im.width, b.y = (cy - h / 2) * im.height, b.w = w * im.width, b.h = h * im.height;
       b.source_file = shown;
@@ -112,11 +110,7 @@ ImportResult import_yolo(const ImportOptions& o) {
       place_box(b, im, o, where, r.report);
       boxes.push_back(b);
     }
-    for (auto& b : boxes) {
-      b.id = static_cast<int>(r.dataset.annotations.size()) + 1;
-      r.dataset.annotations.push_back(b);
-    }
-    r.dataset.images.push_back(std::move(im));
+    r.dataset.add_image(std::move(im), std::move(boxes));
   });
   finish(r);
   return r;

@@ -45,16 +45,13 @@ Dataset merge(const std::vector<Dataset>& ds, const std::string& name) {
         fail("merge: image " + m.rgb + " appears twice (dataset " + std::to_string(k + 1) + ", '" + d.name + "')");
       // Groups keep their source's name so that equal sequence names from two sources stay apart.
       if (!m.group.empty()) m.group = d.name + "/" + m.group;
-      m.id = static_cast<int>(out.images.size()) + 1;
-      img[im.id] = m.id;
-      out.images.push_back(std::move(m));
+      img[im.id] = out.add_image(std::move(m));
     }
     for (const auto& a : d.annotations) {
       Annotation b = a;
-      b.id = static_cast<int>(out.annotations.size()) + 1;
       b.image_id = img.at(a.image_id);
       b.category_id = cat.at(a.category_id);
-      out.annotations.push_back(b);
+      out.add_annotation(std::move(b));
     }
   }
   return out;

@@ -89,8 +89,7 @@ Dataset relabel(const Dataset& d, const ClassMap& map) {
     if (id == 0) continue;
     Annotation b = a;
     b.category_id = id;
-    b.id = static_cast<int>(out.annotations.size()) + 1;
-    out.annotations.push_back(b);
+    out.add_annotation(std::move(b));
   }
   return out;
 }

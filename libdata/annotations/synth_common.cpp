@@ -80,27 +80,23 @@ int add_usar_frame(Dataset& truth, const UsarFrame& frame, const std::string& rg
     write_png(truth.root / depth, scene.depth);
   }
   Image image;
-  image.id = static_cast<int>(truth.images.size()) + 1;  // ids are sequential in fixtures
   image.rgb = rgb;
   image.depth = depth;
   image.width = kUsarWidth;
   image.height = kUsarHeight;
   image.group = frame.group;
   if (!frame.testset.empty()) image.tags.push_back("testset:" + frame.testset);
-  truth.images.push_back(image);
-  int next = static_cast<int>(truth.annotations.size()) + 1;
+  std::vector<Annotation> boxes;
   for (const auto& f : scene.figures)
     for (const auto& p : f.parts) {
       Annotation a;
-      a.id = next++;
-      a.image_id = image.id;
       a.category_id = truth.ensure_category(p.name);
       a.x = p.box.x, a.y = p.box.y, a.w = p.box.width, a.h = p.box.height;
       a.source_file = source_file;
-      truth.annotations.push_back(a);
+      boxes.push_back(a);
     }
   if (scene_out) *scene_out = std::move(scene);
-  return image.id;
+  return truth.add_image(std::move(image), std::move(boxes));  // ids are sequential in fixtures
 }
 
 }  // namespace synth_detail

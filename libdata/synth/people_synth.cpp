@@ -269,12 +269,7 @@ an::Dataset generate_people(const PeopleSynthOptions& o) {
     for (const char* c : {"person", "crutches", "walking_frame", "wheelchair", "push_wheelchair"})
       truth.ensure_category(c);
   for (auto& r : results) {
-    for (auto& a : r.boxes) {
-      a.id = static_cast<int>(truth.annotations.size()) + 1;
-      a.image_id = r.image.id;
-      truth.annotations.push_back(std::move(a));
-    }
-    truth.images.push_back(std::move(r.image));
+    truth.add_image(std::move(r.image), std::move(r.boxes));
   }
   people_detail::write_people_annotations(layout, truth);
   return truth;

@@ -154,3 +154,31 @@ TEST(AnnotationsDataset, IntegersBeyond32BitsAreRejectedNotWrapped) {
   j["annotations"][0]["category_id"] = -4294967295LL;
   EXPECT_NE(error_of(j).find("annotations[0].category_id"), std::string::npos) << error_of(j);
 }
+
+TEST(AnnotationsDataset, AddImageGivesSequentialIdsAndPointsBoxesAtTheImage) {
+  an::Dataset d;
+  an::Image first;
+  first.id = 40;  // an id given by a source is replaced
+  an::Annotation box;
+  box.id = 7, box.image_id = 99;
+  EXPECT_EQ(d.add_image(first, {box, box}), 1);
+  EXPECT_EQ(d.add_image(an::Image{}, {box}), 2);
+  ASSERT_EQ(d.images.size(), 2u);
+  EXPECT_EQ(d.images[0].id, 1);
+  EXPECT_EQ(d.images[1].id, 2);
+  ASSERT_EQ(d.annotations.size(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(d.annotations[k].id, k + 1);
+  EXPECT_EQ(d.annotations[0].image_id, 1);
+  EXPECT_EQ(d.annotations[1].image_id, 1);
+  EXPECT_EQ(d.annotations[2].image_id, 2);
+}
+
+TEST(AnnotationsDataset, AddAnnotationKeepsItsImage) {
+  an::Dataset d;
+  d.add_image(an::Image{});
+  an::Annotation box;
+  box.image_id = 1;
+  EXPECT_EQ(d.add_annotation(box), 1);
+  EXPECT_EQ(d.add_annotation(box), 2);
+  EXPECT_EQ(d.annotations[1].image_id, 1);
+}
