@@ -22,14 +22,22 @@ int main(int argc, char** argv) {
   std::string device_name = "cpu", learner_name = "timclr";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--size") size = std::stoi(v);
-    else if (a == "--batch") batch = std::stoi(v);
-    else if (a == "--steps") steps = std::stoi(v);
-    else if (a == "--warmup") warmup = std::stoi(v);
-    else if (a == "--width") width = std::stod(v);
-    else if (a == "--threads") threads = std::stoi(v);
-    else if (a == "--device") device_name = v;
-    else if (a == "--learner") learner_name = v;
+    if (a == "--size")
+      size = std::stoi(v);
+    else if (a == "--batch")
+      batch = std::stoi(v);
+    else if (a == "--steps")
+      steps = std::stoi(v);
+    else if (a == "--warmup")
+      warmup = std::stoi(v);
+    else if (a == "--width")
+      width = std::stod(v);
+    else if (a == "--threads")
+      threads = std::stoi(v);
+    else if (a == "--device")
+      device_name = v;
+    else if (a == "--learner")
+      learner_name = v;
     else {
       std::fprintf(stderr, "bench_pretrain_step: unknown option %s\n", a.c_str());
       return 2;

@@ -16,7 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "libdata/augment/view_transform.hpp"
-#include "libdata/shards/batch_iterator.hpp"
+#include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/shards/shard_reader.hpp"
 
 namespace {

@@ -9,9 +9,12 @@ timclr=${TIMCLR:-build/tools/timclr}
 cache=$1
 steps=${2:-300}
 out=${3:-out/bench-learners}
-common="--shards $cache --size 64 --batch 16 --width 0.25 --mlp-hidden 256 --proj-dim 64 --epochs 1000 --max-steps $steps
-        --warmup-epochs 2 --holdout 0.25 --threads 2 --data-threads 1 --quiet --checkpoint-every $steps"
-for spec in "timclr" "mocov3 --modality rgb" "simclr --modality rgb" "barlowtwins --modality rgb --mlp-hidden 512 --proj-dim 512"; do
+common="--shards $cache --size 64 --batch 16 --width 0.25 --epochs 1000 --max-steps $steps
+        --warmup-epochs 2 --holdout 0.25 --threads 2 --data-threads 1 --quiet --checkpoint-every $steps
+        --optimizer adamw --lr 0.001 --wd 0.01 --crop-min 0.3"
+heads="--mlp-hidden 256 --proj-dim 64"
+for spec in "timclr $heads" "mocov3 --modality rgb $heads" "simclr --modality rgb $heads" \
+  "barlowtwins --modality rgb --mlp-hidden 512 --proj-dim 512"; do
   name=${spec%% *}
   rm -rf "$out/$name"
   start=$(date +%s.%N)

@@ -1,7 +1,7 @@
 // timclr labels shards: one split letterboxed into HDF5 detection shards + manifest.
 #include <iostream>
 
-#include "libdata/annotations/detection_shards.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

@@ -83,7 +83,8 @@ const std::vector<Command>& commands() {
       {"eval", "coco", "score a COCO results JSON against a COCO ground truth (pycocotools' 12 numbers)", eval_coco},
 #ifdef TIMCLR_HAS_LEARN
       {"pretrain", "", "train a learner on a pair cache (see --list-learners)", LEARN_VERB(pretrain)},
-      {"pretrain", "export", "the run's encoder as a state dict Python's torch.load reads", LEARN_VERB(pretrain_export)},
+      {"pretrain", "export", "the run's encoder as a state dict Python's torch.load reads",
+       LEARN_VERB(pretrain_export)},
       {"pretrain", "eval", "pair retrieval on held-out videos, trained vs random encoder", LEARN_VERB(pretrain_eval)},
       {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
 #endif

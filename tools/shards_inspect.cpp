@@ -4,9 +4,9 @@
 #include <iostream>
 #include <map>
 
-#include "libdata/annotations/detection_shards.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/manifest.hpp"
 #include "libdata/shards/shard_file.hpp"
 #include "tools/cli.hpp"

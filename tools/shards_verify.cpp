@@ -1,7 +1,7 @@
 // timclr shards verify: checksums, layout and counts of a pair cache or detection shards; exit 0 only if all check.
 #include <iostream>
 
-#include "libdata/annotations/detection_shards.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "tools/cli.hpp"
 

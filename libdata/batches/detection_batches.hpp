@@ -1,5 +1,5 @@
 #pragma once
-// Augmented detection batches for a trainer, beside the pair iterator (shards/batch_iterator.hpp)
+// Augmented detection batches for a trainer, beside the pair iterator (batches/pair_batch_iterator.hpp)
 // and sharing its epoch shuffle (epoch_order), rank slicing (rank_slice) and buffers
 // (FloatArray): each epoch a shuffled order of a DetectionSource, this rank's slice of it, cut
 // into batches that TBB workers make a few batches ahead of the caller. Each image is augmented
@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "libdata/batches/detection_augment.hpp"
-#include "libdata/shards/batch_iterator.hpp"
+#include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
 
 namespace timclr::batches {

@@ -1,6 +1,6 @@
 #pragma once
 // Random access to the images of a detection-shard directory (what `timclr labels shards` writes:
-// manifest.json plus det-NNNNN.h5, layout in libdata/annotations/detection_shards.hpp and
+// manifest.json plus det-NNNNN.h5, layout in libdata/shards/detection_shard_writer.hpp and
 // schemas/detection-shards.md). The manifest and every shard's small tables (letterbox, source,
 // boxes, categories) are read and checked when the reader opens; the image planes are read per
 // call. Thread-safe: HDF5 calls run under h5::library_mutex(), everything else on the caller.
@@ -14,7 +14,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "libdata/annotations/detection_shards.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 
 namespace timclr::shards {
 

@@ -1,13 +1,14 @@
 #include "liblearn/eval/retrieval.hpp"
 
+#include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/error.hpp"
-#include "libdata/shards/batch_iterator.hpp"
 
 namespace timclr::learn {
 
 std::vector<RetrievalScore> pair_retrieval(RgbdEncoder encoder, const shards::PairSource& pairs, int size,
                                            torch::Device device, std::size_t batch) {
-  if (pairs.size() < 2) throw DataError("pair retrieval needs at least 2 held-out pairs, got " + std::to_string(pairs.size()));
+  if (pairs.size() < 2)
+    throw DataError("pair retrieval needs at least 2 held-out pairs, got " + std::to_string(pairs.size()));
   shards::BatchConfig config;
   config.batch_size = std::min(batch, pairs.size());
   config.drop_last = false;

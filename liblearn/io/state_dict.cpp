@@ -37,8 +37,8 @@ struct Value {
   std::int64_t i = 0;
   double f = 0;
   std::string s;
-  std::vector<ValuePtr> items;                             // tuple / list
-  std::vector<std::pair<ValuePtr, ValuePtr>> entries;      // dict, in insertion order
+  std::vector<ValuePtr> items;                         // tuple / list
+  std::vector<std::pair<ValuePtr, ValuePtr>> entries;  // dict, in insertion order
   Global global;
   torch::Tensor tensor;
 
@@ -58,23 +58,56 @@ class Unpickler {
     while (true) {
       const auto op = static_cast<unsigned char>(byte());
       switch (op) {
-        case 0x80: byte(); break;                       // PROTO
-        case 0x95: bytes(8); break;                     // FRAME
-        case 0x94: memo_.push_back(top()); break;       // MEMOIZE
-        case '.': return pop();                         // STOP
-        case '(': push(Value::make(Value::Kind::mark)); break;
-        case 'N': push(Value::make(Value::Kind::none)); break;
-        case 0x88: push(boolean(true)); break;
-        case 0x89: push(boolean(false)); break;
-        case 'K': push(integer(static_cast<unsigned char>(byte()))); break;
-        case 'M': push(integer(le_uint(2))); break;
-        case 'J': push(integer(static_cast<std::int32_t>(le_uint(4)))); break;
-        case 0x8a: push(long1()); break;
-        case 'G': push(binfloat()); break;
-        case 'X': push(string(static_cast<std::size_t>(le_uint(4)))); break;
-        case 0x8c: push(string(static_cast<unsigned char>(byte()))); break;
-        case 'U': push(string(static_cast<unsigned char>(byte()))); break;
-        case 'T': push(string(static_cast<std::size_t>(le_uint(4)))); break;
+        case 0x80:
+          byte();
+          break;  // PROTO
+        case 0x95:
+          bytes(8);
+          break;  // FRAME
+        case 0x94:
+          memo_.push_back(top());
+          break;  // MEMOIZE
+        case '.':
+          return pop();  // STOP
+        case '(':
+          push(Value::make(Value::Kind::mark));
+          break;
+        case 'N':
+          push(Value::make(Value::Kind::none));
+          break;
+        case 0x88:
+          push(boolean(true));
+          break;
+        case 0x89:
+          push(boolean(false));
+          break;
+        case 'K':
+          push(integer(static_cast<unsigned char>(byte())));
+          break;
+        case 'M':
+          push(integer(le_uint(2)));
+          break;
+        case 'J':
+          push(integer(static_cast<std::int32_t>(le_uint(4))));
+          break;
+        case 0x8a:
+          push(long1());
+          break;
+        case 'G':
+          push(binfloat());
+          break;
+        case 'X':
+          push(string(static_cast<std::size_t>(le_uint(4))));
+          break;
+        case 0x8c:
+          push(string(static_cast<unsigned char>(byte())));
+          break;
+        case 'U':
+          push(string(static_cast<unsigned char>(byte())));
+          break;
+        case 'T':
+          push(string(static_cast<std::size_t>(le_uint(4))));
+          break;
         case 'c': {
           auto g = Value::make(Value::Kind::global);
           g->global.module = line();
@@ -89,18 +122,42 @@ class Unpickler {
           push(g);
           break;
         }
-        case '}': push(Value::make(Value::Kind::dict)); break;
-        case ']': push(Value::make(Value::Kind::list)); break;
-        case ')': push(Value::make(Value::Kind::tuple)); break;
-        case 't': push(collect(Value::Kind::tuple)); break;
-        case 'l': push(collect(Value::Kind::list)); break;
-        case 0x85: push(tuple_of(1)); break;
-        case 0x86: push(tuple_of(2)); break;
-        case 0x87: push(tuple_of(3)); break;
-        case 'q': memo_put(static_cast<unsigned char>(byte())); break;
-        case 'r': memo_put(static_cast<std::size_t>(le_uint(4))); break;
-        case 'h': push(memo_get(static_cast<unsigned char>(byte()))); break;
-        case 'j': push(memo_get(static_cast<std::size_t>(le_uint(4)))); break;
+        case '}':
+          push(Value::make(Value::Kind::dict));
+          break;
+        case ']':
+          push(Value::make(Value::Kind::list));
+          break;
+        case ')':
+          push(Value::make(Value::Kind::tuple));
+          break;
+        case 't':
+          push(collect(Value::Kind::tuple));
+          break;
+        case 'l':
+          push(collect(Value::Kind::list));
+          break;
+        case 0x85:
+          push(tuple_of(1));
+          break;
+        case 0x86:
+          push(tuple_of(2));
+          break;
+        case 0x87:
+          push(tuple_of(3));
+          break;
+        case 'q':
+          memo_put(static_cast<unsigned char>(byte()));
+          break;
+        case 'r':
+          memo_put(static_cast<std::size_t>(le_uint(4)));
+          break;
+        case 'h':
+          push(memo_get(static_cast<unsigned char>(byte())));
+          break;
+        case 'j':
+          push(memo_get(static_cast<std::size_t>(le_uint(4))));
+          break;
         case 'a': {
           auto v = pop();
           list_target(top())->items.push_back(v);
@@ -129,7 +186,9 @@ class Unpickler {
           push(reduce(*callable, *args));
           break;
         }
-        case 'b': pop(); break;  // BUILD: the state of an OrderedDict (_metadata) carries no tensors
+        case 'b':
+          pop();
+          break;  // BUILD: the state of an OrderedDict (_metadata) carries no tensors
         case 'Q': {
           auto pid = pop();
           push(persistent(*pid));
@@ -287,9 +346,9 @@ class Unpickler {
     auto cached = storages_.find(key);
     if (cached == storages_.end()) {
       static const std::map<std::string, torch::Dtype> dtypes = {
-          {"FloatStorage", torch::kFloat32}, {"DoubleStorage", torch::kFloat64}, {"HalfStorage", torch::kFloat16},
-          {"BFloat16Storage", torch::kBFloat16}, {"LongStorage", torch::kInt64}, {"IntStorage", torch::kInt32},
-          {"ShortStorage", torch::kInt16}, {"CharStorage", torch::kInt8}, {"ByteStorage", torch::kUInt8},
+          {"FloatStorage", torch::kFloat32},     {"DoubleStorage", torch::kFloat64}, {"HalfStorage", torch::kFloat16},
+          {"BFloat16Storage", torch::kBFloat16}, {"LongStorage", torch::kInt64},     {"IntStorage", torch::kInt32},
+          {"ShortStorage", torch::kInt16},       {"CharStorage", torch::kInt8},      {"ByteStorage", torch::kUInt8},
           {"BoolStorage", torch::kBool}};
       const auto dtype = dtypes.find(type);
       if (dtype == dtypes.end()) fail("storage type " + type + " is not supported");
@@ -316,10 +375,14 @@ class Unpickler {
 
 nlohmann::json to_json(const Value& v) {
   switch (v.kind) {
-    case Value::Kind::boolean: return v.b;
-    case Value::Kind::integer: return v.i;
-    case Value::Kind::real: return v.f;
-    case Value::Kind::string: return v.s;
+    case Value::Kind::boolean:
+      return v.b;
+    case Value::Kind::integer:
+      return v.i;
+    case Value::Kind::real:
+      return v.f;
+    case Value::Kind::string:
+      return v.s;
     case Value::Kind::tuple:
     case Value::Kind::list: {
       auto out = nlohmann::json::array();
@@ -332,7 +395,8 @@ nlohmann::json to_json(const Value& v) {
         if (k->kind == Value::Kind::string) out[k->s] = to_json(*val);
       return out;
     }
-    default: return nullptr;
+    default:
+      return nullptr;
   }
 }
 

@@ -14,13 +14,13 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 namespace timclr::learn {
 
 struct StateDict {
-  std::map<std::string, torch::Tensor> tensors;  // CPU tensors, contiguous
+  std::map<std::string, torch::Tensor> tensors;        // CPU tensors, contiguous
   nlohmann::json metadata = nlohmann::json::object();  // non-tensor entries (nested dicts, numbers, strings)
 };
 

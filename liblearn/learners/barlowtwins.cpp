@@ -13,9 +13,9 @@ std::shared_ptr<Learner> make(const nlohmann::json& o) {
   // Its own projector: 3 layers, wide output, no BN after the last layer (the loss standardises).
   MlpConfig proj{o.at("proj-layers").get<int>(), 0, o.at("mlp-hidden").get<std::int64_t>(),
                  o.at("proj-dim").get<std::int64_t>(), false};
-  return std::make_shared<SiameseLearner>(o, proj, "barlow", [lambda](const torch::Tensor& z1, const torch::Tensor& z2) {
-    return barlow_twins_loss(z1, z2, lambda);
-  });
+  return std::make_shared<SiameseLearner>(
+      o, proj, "barlow",
+      [lambda](const torch::Tensor& z1, const torch::Tensor& z2) { return barlow_twins_loss(z1, z2, lambda); });
 }
 
 }  // namespace

@@ -19,11 +19,12 @@ nlohmann::json resolve_options(const LearnerInfo& info, const nlohmann::json& op
   for (const auto& [name, value] : options.items()) {
     if (!out.contains(name)) throw DataError("learner '" + info.name + "' has no option --" + name);
     const auto& def = out[name];
-    const bool same_kind = (def.is_number() && value.is_number() && (!def.is_number_integer() || value.is_number_integer())) ||
-                           (def.is_string() && value.is_string()) || (def.is_boolean() && value.is_boolean());
+    const bool same_kind =
+        (def.is_number() && value.is_number() && (!def.is_number_integer() || value.is_number_integer())) ||
+        (def.is_string() && value.is_string()) || (def.is_boolean() && value.is_boolean());
     if (!same_kind)
-      throw DataError("learner '" + info.name + "': option --" + name + " wants a value like " + def.dump() +
-                      ", got " + value.dump());
+      throw DataError("learner '" + info.name + "': option --" + name + " wants a value like " + def.dump() + ", got " +
+                      value.dump());
     out[name] = def.is_number_float() ? nlohmann::json(value.get<double>()) : value;
   }
   return out;

@@ -13,8 +13,8 @@
 #include <utility>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "liblearn/backbones/rgbd_encoder.hpp"
 
@@ -39,7 +39,7 @@ struct StepContext {
 };
 
 struct LossOutput {
-  torch::Tensor loss;                                         // the scalar to back-propagate
+  torch::Tensor loss;                                        // the scalar to back-propagate
   std::vector<std::pair<std::string, torch::Tensor>> terms;  // its named parts (detached)
 };
 

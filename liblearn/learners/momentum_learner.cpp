@@ -73,7 +73,8 @@ LossOutput MomentumLearner::loss(const PairBatch& batch, const StepContext& /*ct
   std::map<std::string, torch::Tensor> q[2], k[2];
   for (int v = 0; v < 2; ++v) {
     const auto reps = encoder_->forward(batch.rgb[v], batch.depth[v], needs_);
-    for (const auto& r : reps_) q[v][r] = query_heads_[r].predictor->forward(query_heads_[r].projector->forward(representation(reps, r)));
+    for (const auto& r : reps_)
+      q[v][r] = query_heads_[r].predictor->forward(query_heads_[r].projector->forward(representation(reps, r)));
   }
   // Key side: no predictor, no gradient, BN in training mode (batch statistics, own running stats).
   {
@@ -87,7 +88,8 @@ LossOutput MomentumLearner::loss(const PairBatch& batch, const StepContext& /*ct
   out.loss = torch::zeros({}, batch.rgb[0].options());
   for (const auto& t : terms_) {
     // e.g. L_RGB,D = L_CL(q1^RGB, k2^D) + L_CL(q2^RGB, k1^D)
-    const auto term = contrastive_loss(q[0][t.query], k[1][t.key], tau_) + contrastive_loss(q[1][t.query], k[0][t.key], tau_);
+    const auto term =
+        contrastive_loss(q[0][t.query], k[1][t.key], tau_) + contrastive_loss(q[1][t.query], k[0][t.key], tau_);
     out.terms.emplace_back("loss_" + t.name, term.detach());
     if (t.weight != 0) out.loss = out.loss + t.weight * term;
   }

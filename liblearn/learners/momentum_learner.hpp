@@ -46,7 +46,7 @@ class MomentumLearner : public Learner {
   double tau_, m0_;
   bool cosine_;
   RgbdEncoder encoder_{nullptr}, key_encoder_{nullptr};
-  std::map<std::string, Heads> query_heads_, key_heads_;  // key heads have no predictor
+  std::map<std::string, Heads> query_heads_, key_heads_;               // key heads have no predictor
   std::vector<std::pair<torch::Tensor, torch::Tensor>> param_pairs_;   // (θ_q, θ_k)
   std::vector<std::pair<torch::Tensor, torch::Tensor>> buffer_pairs_;  // BN buffers, copied at start only
 };

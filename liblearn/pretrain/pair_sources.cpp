@@ -15,7 +15,8 @@ shards::PairRecord SameFramePairs::read(std::size_t i) const {
 bool held_out(const std::string& sample, double fraction) {
   if (fraction <= 0) return false;
   const auto digest = bytes_digest("holdout:" + sample);
-  const double u = static_cast<double>(std::stoull(digest.substr(0, 13), nullptr, 16)) / static_cast<double>(1ULL << 52);
+  const double u =
+      static_cast<double>(std::stoull(digest.substr(0, 13), nullptr, 16)) / static_cast<double>(1ULL << 52);
   return u < fraction;
 }
 

@@ -7,11 +7,11 @@
 #include <torch/torch.h>
 
 #include "libdata/augment/view_params.hpp"
+#include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/version.hpp"
-#include "libdata/shards/batch_iterator.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
@@ -30,8 +30,9 @@ const std::vector<OptionDecl>& pretrain_options() {
       {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
       {"batch", 32, "pairs per step"},
       {"size", 224, "side of the square views (at most the cache's frame height)"},
-      {"pairs", "combined", "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
-                            "natural-only (no augmentation)"},
+      {"pairs", "combined",
+       "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
+       "natural-only (no augmentation)"},
       {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)"},
       {"optimizer", "lars", "lars (MoCo v3), adamw or sgd"},
       {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw"},
@@ -53,7 +54,7 @@ const std::vector<OptionDecl>& pretrain_options() {
 
 bool setting_may_change_on_resume(const std::string& name) {
   static const std::set<std::string> free = {"threads", "data-threads", "checkpoint-every", "keep-checkpoints",
-                                             "verify", "out", "timclr-version"};
+                                             "verify",  "out",          "timclr-version"};
   return free.count(name) > 0;
 }
 
@@ -140,7 +141,8 @@ nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
   c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
   if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
   if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
-  if (c["batch"].get<std::int64_t>() < 2) throw DataError("--batch must be at least 2 (contrastive losses need negatives)");
+  if (c["batch"].get<std::int64_t>() < 2)
+    throw DataError("--batch must be at least 2 (contrastive losses need negatives)");
   if (c["size"].get<std::int64_t>() < 32) throw DataError("--size must be at least 32 (ResNet-18 downsamples 32x)");
   const double holdout = c["holdout"].get<double>();
   if (!(holdout >= 0 && holdout < 1)) throw DataError("--holdout must be in [0, 1)");
@@ -213,7 +215,8 @@ RunSummary run_pretrain(const PretrainRequest& request) {
     const auto report = shards::verify_cache(cache);
     if (!report.ok()) {
       std::string lines;
-      for (std::size_t i = 0; i < std::min<std::size_t>(5, report.problems.size()); ++i) lines += "\n  " + report.problems[i];
+      for (std::size_t i = 0; i < std::min<std::size_t>(5, report.problems.size()); ++i)
+        lines += "\n  " + report.problems[i];
       throw DataError(cache.string() + ": the cache fails verification (" + std::to_string(report.problems.size()) +
                       " problems; run timclr shards verify):" + lines);
     }

@@ -18,8 +18,8 @@ namespace timclr::learn {
 struct OptimizerConfig {
   std::string kind = "lars";  // sgd | adamw | lars
   double weight_decay = 1e-6;
-  double momentum = 0.9;  // sgd, lars
-  bool nesterov = false;  // sgd
+  double momentum = 0.9;                          // sgd, lars
+  bool nesterov = false;                          // sgd
   double beta1 = 0.9, beta2 = 0.999, eps = 1e-8;  // adamw
   double trust = 0.001;                           // lars η
 };

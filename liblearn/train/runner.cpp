@@ -118,8 +118,10 @@ RunSummary Runner::run() {
         loss_value += value / static_cast<double>(config_.accumulate);
         for (std::size_t k = 0; k < out.terms.size(); ++k) {
           const double v = out.terms[k].second.item<double>() / static_cast<double>(config_.accumulate);
-          if (a == 0) terms.emplace_back(out.terms[k].first, v);
-          else terms[k].second += v;
+          if (a == 0)
+            terms.emplace_back(out.terms[k].first, v);
+          else
+            terms[k].second += v;
         }
       }
       if (!finite) {

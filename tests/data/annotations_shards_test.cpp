@@ -5,10 +5,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
-#include "libdata/annotations/detection_shards.hpp"
 #include "libdata/annotations/importer.hpp"
 #include "libdata/annotations/synth.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 #include "support/annotation_fixture.hpp"
 #include "support/test_support.hpp"

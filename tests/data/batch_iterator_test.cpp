@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "libdata/augment/view_transform.hpp"
+#include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/error.hpp"
-#include "libdata/shards/batch_iterator.hpp"
 
 namespace timclr::shards {
 namespace {

@@ -11,11 +11,11 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 
-#include "libdata/annotations/detection_shards.hpp"
 #include "libdata/batches/detection_batches.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 #include "support/test_support.hpp"
 

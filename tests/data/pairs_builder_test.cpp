@@ -7,11 +7,11 @@
 #include <fstream>
 
 #include "libdata/augment/view_transform.hpp"
+#include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
 #include "libdata/pipeline/pair_cache_merge.hpp"
-#include "libdata/shards/batch_iterator.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "support/test_support.hpp"

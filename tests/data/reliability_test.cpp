@@ -8,7 +8,6 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 
-#include "libdata/annotations/detection_shards.hpp"
 #include "libdata/annotations/import_common.hpp"
 #include "libdata/annotations/opencv_yaml.hpp"
 #include "libdata/core/directory_lock.hpp"
@@ -17,6 +16,7 @@
 #include "libdata/core/untrusted_input.hpp"
 #include "libdata/core/write_env.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/shards/shard_file.hpp"
 #include "libdata/shards/shard_reader.hpp"

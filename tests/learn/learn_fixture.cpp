@@ -24,12 +24,12 @@ fs::path learn_pair_cache() {
       fs::remove_all(root / "ntu");
       fs::remove_all(root / "pairs");
       const std::string r = root.string();
-      for (const std::string& args :
-           {"synth ntu --out " + r + "/ntu --samples 12 --frames 80 --size 320x180 --seed 1",
-            "ntu index --root " + r + "/ntu --out " + r + "/catalog.json",
-            "ntu register --catalog " + r + "/catalog.json --out " + r + "/registration.json",
-            "pairs build --root " + r + "/ntu --catalog " + r + "/catalog.json --registration " + r +
-                "/registration.json --out " + r + "/pairs --delta-t 20 --pairs-per-video 4 --size 64 --shard-pairs 16"}) {
+      for (const std::string& args : {"synth ntu --out " + r + "/ntu --samples 12 --frames 80 --size 320x180 --seed 1",
+                                      "ntu index --root " + r + "/ntu --out " + r + "/catalog.json",
+                                      "ntu register --catalog " + r + "/catalog.json --out " + r + "/registration.json",
+                                      "pairs build --root " + r + "/ntu --catalog " + r +
+                                          "/catalog.json --registration " + r + "/registration.json --out " + r +
+                                          "/pairs --delta-t 20 --pairs-per-video 4 --size 64 --shard-pairs 16"}) {
         const auto res = run_timclr(args);
         if (res.status != 0) {
           ::close(fd);

@@ -53,8 +53,8 @@ TEST(Learners, NoGradientReachesTheMomentumEncoder) {
   ASSERT_EQ(out.terms.size(), 3u);
   EXPECT_EQ(out.terms[0].first, "loss_rgbd");
   // L_MCL with λ = 1 is the plain sum of its terms.
-  const double sum = out.terms[0].second.item<double>() + out.terms[1].second.item<double>() +
-                     out.terms[2].second.item<double>();
+  const double sum =
+      out.terms[0].second.item<double>() + out.terms[1].second.item<double>() + out.terms[2].second.item<double>();
   EXPECT_NEAR(out.loss.item<double>(), sum, 1e-4);
 }
 

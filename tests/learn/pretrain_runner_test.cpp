@@ -8,8 +8,8 @@
 #include <fstream>
 #include <thread>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "learn/learn_fixture.hpp"
 #include "libdata/core/files.hpp"
@@ -27,11 +27,12 @@ using test::ScratchDir;
 // A tiny TimCLR: width 1/8, 32-pixel views, batch 8, one thread (bit-exact). `overrides` replace
 // or add flags ("--size" -> "96"); a flag mapped to "" is dropped.
 std::string tiny(const fs::path& out, const std::map<std::string, std::string>& overrides = {}) {
-  std::map<std::string, std::string> flags = {
-      {"--learner", "timclr"}, {"--shards", learn_pair_cache().string()}, {"--out", out.string()},
-      {"--size", "32"},        {"--batch", "8"},                          {"--width", "0.125"},
-      {"--mlp-hidden", "64"},  {"--proj-dim", "32"},                      {"--epochs", "4"},
-      {"--warmup-epochs", "1"}, {"--threads", "1"},                        {"--data-threads", "1"}};
+  std::map<std::string, std::string> flags = {{"--learner", "timclr"}, {"--shards", learn_pair_cache().string()},
+                                              {"--out", out.string()}, {"--size", "32"},
+                                              {"--batch", "8"},        {"--width", "0.125"},
+                                              {"--mlp-hidden", "64"},  {"--proj-dim", "32"},
+                                              {"--epochs", "4"},       {"--warmup-epochs", "1"},
+                                              {"--threads", "1"},      {"--data-threads", "1"}};
   for (const auto& [k, v] : overrides) flags[k] = v;
   std::string cmd = "pretrain --quiet";
   for (const auto& [k, v] : flags)
@@ -60,7 +61,8 @@ TEST(PretrainRunner, RunsMoCoMomentumAlgebraAcrossCheckpoints) {
   ScratchDir dir("pretrain-moco");
   const auto run = dir / "run";
   const double m = 0.9;
-  const auto res = run_timclr(tiny(run, {{"--max-steps", "3"}, {"--checkpoint-every", "1"}, {"--keep-checkpoints", "-"}, {"--momentum", "0.9"}}));
+  const auto res = run_timclr(tiny(
+      run, {{"--max-steps", "3"}, {"--checkpoint-every", "1"}, {"--keep-checkpoints", "-"}, {"--momentum", "0.9"}}));
   ASSERT_EQ(res.status, 0) << res.output;
   std::map<std::string, torch::Tensor> ck[4];
   for (int s = 0; s <= 3; ++s) {
@@ -92,8 +94,8 @@ TEST(PretrainRunner, RunsMoCoMomentumAlgebraAcrossCheckpoints) {
   // Every record names its loss terms, lr, m, grad norm and rates.
   const auto log = metrics(run);
   ASSERT_EQ(log.size(), 3u);
-  for (const char* key : {"loss", "loss_rgbd", "loss_rgb_d", "loss_d_rgb", "lr", "m", "grad_norm", "pairs_per_s",
-                          "data_wait"})
+  for (const char* key :
+       {"loss", "loss_rgbd", "loss_rgb_d", "loss_d_rgb", "lr", "m", "grad_norm", "pairs_per_s", "data_wait"})
     EXPECT_TRUE(log[0].contains(key)) << key;
   EXPECT_TRUE(fs::exists(run / "loss.png"));
   EXPECT_TRUE(fs::exists(run / "config.json"));
@@ -107,10 +109,12 @@ TEST(PretrainRunner, ResumeAfterKill9ReproducesTheLossesBitForBit) {
   resume["--resume"] = "-";
   ASSERT_EQ(run_timclr(tiny(straight, opts)).status, 0);
   // Start the same run, kill -9 it once it has logged 7 steps (checkpoint at 6), then resume.
-  const std::string cmd = std::string(TIMCLR_BINARY) + " " + tiny(killed, opts) + " > " + (dir / "log").string() + " 2>&1 & echo $!";
+  const std::string cmd =
+      std::string(TIMCLR_BINARY) + " " + tiny(killed, opts) + " > " + (dir / "log").string() + " 2>&1 & echo $!";
   const auto started = run_command(cmd);
   const int pid = std::stoi(started.output);
-  for (int i = 0; i < 600 && metrics(killed).size() < 7; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < 600 && metrics(killed).size() < 7; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ::kill(pid, SIGKILL);
   run_command("while kill -0 " + std::to_string(pid) + " 2>/dev/null; do sleep 0.05; done");
   const auto logged = metrics(killed).size();
@@ -166,8 +170,12 @@ TEST(PretrainRunner, BadInputIsAClearError) {
   // A state dict whose shapes do not fit.
   ASSERT_FALSE(test::torch_python().empty());
   const auto wrong = (dir / "r34.pth").string();
-  ASSERT_EQ(run_command(test::torch_python() + " -c \"import torch, torchvision; torch.save(torchvision.models."
-                        "resnet18().state_dict(), '" + wrong + "')\"").status, 0);
+  ASSERT_EQ(run_command(test::torch_python() +
+                        " -c \"import torch, torchvision; torch.save(torchvision.models."
+                        "resnet18().state_dict(), '" +
+                        wrong + "')\"")
+                .status,
+            0);
   res = run_timclr(tiny(dir / "run2", {{"--init-rgb", wrong}}));  // width 0.125 vs torchvision's 64 channels
   EXPECT_EQ(res.status, 1);
   EXPECT_NE(res.output.find("do not fit the model"), std::string::npos) << res.output;
@@ -175,7 +183,8 @@ TEST(PretrainRunner, BadInputIsAClearError) {
   const auto broken = dir / "broken";
   fs::copy(learn_pair_cache(), broken, fs::copy_options::recursive);
   fs::remove(broken / "shard-00001.h5");
-  res = run_timclr("pretrain --learner timclr --shards " + broken.string() + " --out " + (dir / "run3").string() + " --size 32");
+  res = run_timclr("pretrain --learner timclr --shards " + broken.string() + " --out " + (dir / "run3").string() +
+                   " --size 32");
   EXPECT_EQ(res.status, 1);
   EXPECT_NE(res.output.find(broken.string()), std::string::npos) << res.output;
 }

@@ -79,8 +79,10 @@ TEST(Reference, LossesAgreeWithPyTorch) {
   const auto& t = d.tensors;
   const double lr = 1.0, lrd = 0.5, ldr = 0.25;
   const auto l_rgbd = contrastive_loss(t.at("q1"), t.at("k2"), tau) + contrastive_loss(t.at("q2"), t.at("k1"), tau);
-  const auto l_rgb_d = contrastive_loss(t.at("qr1"), t.at("kd2"), tau) + contrastive_loss(t.at("qr2"), t.at("kd1"), tau);
-  const auto l_d_rgb = contrastive_loss(t.at("qd1"), t.at("kr2"), tau) + contrastive_loss(t.at("qd2"), t.at("kr1"), tau);
+  const auto l_rgb_d =
+      contrastive_loss(t.at("qr1"), t.at("kd2"), tau) + contrastive_loss(t.at("qr2"), t.at("kd1"), tau);
+  const auto l_d_rgb =
+      contrastive_loss(t.at("qd1"), t.at("kr2"), tau) + contrastive_loss(t.at("qd2"), t.at("kr1"), tau);
   d.tensors["l_cl"] = contrastive_loss(t.at("q1"), t.at("k2"), tau);
   d.tensors["l_rgbd"] = l_rgbd;
   d.tensors["l_rgb_d"] = l_rgb_d;
@@ -137,8 +139,10 @@ TEST(Reference, PlainDictWrittenByTorchSaveReadsToo) {
   ASSERT_FALSE(torch_python().empty());
   ScratchDir dir("learn-plain");
   const auto file = (dir / "plain.pt").string();
-  const auto res = run_command(torch_python() + " -c \"import torch; torch.save({'a': torch.arange(6.).view(2,3)[:, 1:], "
-                               "'n': torch.tensor([7], dtype=torch.int64), 'meta': {'k': 1.5, 's': 'x'}}, '" + file + "')\"");
+  const auto res = run_command(torch_python() +
+                               " -c \"import torch; torch.save({'a': torch.arange(6.).view(2,3)[:, 1:], "
+                               "'n': torch.tensor([7], dtype=torch.int64), 'meta': {'k': 1.5, 's': 'x'}}, '" +
+                               file + "')\"");
   ASSERT_EQ(res.status, 0) << res.output;
   const auto d = read_state_dict(file);
   EXPECT_TRUE(torch::equal(d.tensors.at("a"), torch::tensor({{1.f, 2.f}, {4.f, 5.f}})));  // a strided view

@@ -175,6 +175,15 @@ def prepare(work):
                "--delta-t", "50", "--pairs-per-video", "4", "--size", "256", "--worker", str(w), "--workers", "2")
     for fmt in ("ma", "iod", "voc", "yolo", "coco"):
         timclr("synth", fmt, "--out", f"fixture-{fmt}", "--images", "12")
+    # `eval coco`'s gt.json / results.json: one image, one box, one detection on it.
+    import json
+    with open(os.path.join(work, "gt.json"), "w") as f:
+        json.dump({"images": [{"id": i, "file_name": f"{i}.png", "width": 64, "height": 48} for i in (1, 5, 9)],
+                   "annotations": [{"id": 1, "image_id": 1, "category_id": 1, "bbox": [4, 4, 20, 30], "area": 600,
+                                    "iscrowd": 0}],
+                   "categories": [{"id": 1, "name": "person"}]}, f)
+    with open(os.path.join(work, "results.json"), "w") as f:
+        json.dump([{"image_id": 1, "category_id": 1, "bbox": [5, 4, 20, 30], "score": 0.9}], f)
 
 
 def main():

@@ -24,9 +24,12 @@ nlohmann::json given_values(const po::variables_map& vm, const std::vector<learn
     try {
       std::size_t used = 0;
       if (d.value.is_boolean()) {
-        if (text == "true" || text == "1" || text == "yes") out[d.name] = true;
-        else if (text == "false" || text == "0" || text == "no") out[d.name] = false;
-        else throw std::invalid_argument("not a boolean");
+        if (text == "true" || text == "1" || text == "yes")
+          out[d.name] = true;
+        else if (text == "false" || text == "0" || text == "no")
+          out[d.name] = false;
+        else
+          throw std::invalid_argument("not a boolean");
       } else if (d.value.is_number_integer()) {
         out[d.name] = std::stoll(text, &used);
         if (used != text.size()) throw std::invalid_argument("trailing characters");
@@ -38,9 +41,9 @@ nlohmann::json given_values(const po::variables_map& vm, const std::vector<learn
       }
     } catch (const std::exception&) {
       throw DataError("--" + d.name + " " + text + ": expected " +
-                      (d.value.is_boolean() ? "true or false"
+                      (d.value.is_boolean()          ? "true or false"
                        : d.value.is_number_integer() ? "an integer"
-                                                      : "a number"));
+                                                     : "a number"));
     }
   }
   return out;

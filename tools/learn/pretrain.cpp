@@ -50,7 +50,7 @@ int pretrain(int argc, char** argv) {
     runner.add_options()("resume", po::bool_switch(), "continue the run in --out from its last checkpoint")(
         "config", po::value<std::string>(), "settings of an earlier run (RUN_DIR/config.json); flags given override")(
         "quiet", po::bool_switch(), "no progress line")("list-learners", po::bool_switch(),
-                                                         "list the learners with their options and defaults");
+                                                        "list the learners with their options and defaults");
     po::options_description learner_options("options of learner '" + info.name + "'");
     add_declared(learner_options, info.options);
     po::options_description all;

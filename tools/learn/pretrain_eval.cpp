@@ -19,13 +19,13 @@ int pretrain_eval(int argc, char** argv) {
   options.add_options()("run", po::value<std::string>()->required(), "pretraining run directory")(
       "shards", po::value<std::string>(), "pair cache to take held-out pairs from (default: the run's)")(
       "max-pairs", po::value<std::size_t>()->default_value(512), "candidates N (the first N held-out pairs)")(
-      "size", po::value<int>(), "view side (default: the run's --size)")(
-      "out", po::value<std::string>(), "write the scores as JSON");
+      "size", po::value<int>(), "view side (default: the run's --size)")("out", po::value<std::string>(),
+                                                                         "write the scores as JSON");
   po::positional_options_description positional;
   positional.add("run", 1);
-  auto parsed = parse(argc, argv,
-                      "timclr pretrain eval RUN_DIR [--shards CACHE] [--max-pairs N] [--size S] [--out metrics.json]",
-                      options, positional);
+  auto parsed =
+      parse(argc, argv, "timclr pretrain eval RUN_DIR [--shards CACHE] [--max-pairs N] [--size S] [--out metrics.json]",
+            options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     const std::filesystem::path run_dir = parsed.vm["run"].as<std::string>();
@@ -58,8 +58,8 @@ int pretrain_eval(int argc, char** argv) {
     const auto random_scores = learn::pair_retrieval(random->encoder(), pairs, size, device);
     std::set<std::string> videos;
     for (auto i : picked) videos.insert(reader.meta(i).sample);
-    std::printf("pair retrieval on %zu held-out pairs from %zu videos (chance top-1 %.3f, top-5 %.3f)\n",
-                picked.size(), videos.size(), 1.0 / picked.size(), std::min(1.0, 5.0 / picked.size()));
+    std::printf("pair retrieval on %zu held-out pairs from %zu videos (chance top-1 %.3f, top-5 %.3f)\n", picked.size(),
+                videos.size(), 1.0 / picked.size(), std::min(1.0, 5.0 / picked.size()));
     std::printf("%-8s %10s %10s %12s %12s\n", "repr", "top-1", "top-5", "random top-1", "random top-5");
     nlohmann::json out = {{"pairs", picked.size()}, {"videos", videos.size()}, {"scores", nlohmann::json::array()}};
     for (std::size_t r = 0; r < trained_scores.size(); ++r) {

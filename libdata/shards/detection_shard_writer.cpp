@@ -1,4 +1,4 @@
-#include "libdata/annotations/detection_shards.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -2,9 +2,9 @@
 // detection-shard folder.
 #include <nlohmann/json.hpp>
 
-#include "libdata/annotations/detection_shards.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 
 namespace timclr::annotations {

@@ -1,4 +1,4 @@
-#include "libdata/shards/batch_iterator.hpp"
+#include "libdata/batches/pair_batch_iterator.hpp"
 
 #include <algorithm>
 #include <mutex>
