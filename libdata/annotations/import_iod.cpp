@@ -1,5 +1,5 @@
 // Importer: InOutDoor People (IOD). Same YAML as MA, but coordinates are full-HD pixels whatever
-// images pair with them, so boxes are rescaled to the paired image (FORMATS.md "InOutDoor").
+// images pair with them, so boxes are rescaled to the paired image (schemas/source-formats.md "InOutDoor").
 #include "libdata/annotations/import_common.hpp"
 #include "libdata/annotations/import_frames.hpp"
 

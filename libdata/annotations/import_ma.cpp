@@ -1,4 +1,4 @@
-// Importer: Mobility Aids (MA), OpenCV YAML per frame (FORMATS.md "Mobility Aids").
+// Importer: Mobility Aids (MA), OpenCV YAML per frame (schemas/source-formats.md "Mobility Aids").
 #include "libdata/annotations/import_common.hpp"
 #include "libdata/annotations/import_frames.hpp"
 

@@ -1,6 +1,6 @@
 #pragma once
 // Fixture generators: each writes a small dataset tree in the exact on-disk form of its source
-// (FORMATS.md, quirks included) and returns the ground truth as the importer should produce it.
+// (schemas/source-formats.md, quirks included) and returns the ground truth as the importer should produce it.
 #include <cstdint>
 #include <filesystem>
 #include <string>

@@ -1,5 +1,5 @@
 // Fixture: an InOutDoor People (IOD) tree; boxes are written in FULL-HD pixels even for the
-// qHD images, the trap every loader has to rescale (FORMATS.md "InOutDoor People").
+// qHD images, the trap every loader has to rescale (schemas/source-formats.md "InOutDoor People").
 #include <cstdio>
 #include <map>
 

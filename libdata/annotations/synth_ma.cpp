@@ -1,4 +1,4 @@
-// Fixture: a Mobility Aids (MA) tree in its release layout (FORMATS.md "Mobility Aids").
+// Fixture: a Mobility Aids (MA) tree in its release layout (schemas/source-formats.md "Mobility Aids").
 #include <cstdio>
 #include <map>
 

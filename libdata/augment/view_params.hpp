@@ -1,5 +1,5 @@
 #pragma once
-// The random part of a MoCo v3 view (METHOD.md, augmentation table): which crop, flip, jitter,
+// The random part of a MoCo v3 view (docs/method.md, augmentation table): which crop, flip, jitter,
 // grayscale, blur and solarize one view gets. Drawing is separate from applying so that tests can
 // check the statistics of the draws and a caller can re-apply a recorded view exactly.
 #include <array>

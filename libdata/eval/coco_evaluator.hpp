@@ -2,7 +2,7 @@
 // COCO box AP/AR with pycocotools' exact rules (COCOeval, iouType "bbox"), in memory: the
 // detector calls it in-process, `timclr eval coco` feeds it from JSON (coco_results.hpp).
 //
-// The rules, as pycocotools applies them (../shared/FORMATS.md):
+// The rules, as pycocotools applies them (schemas/source-formats.md):
 // - Images are taken in ascending id order, categories in ascending id order.
 // - Per image and category: ground truth is ignored when crowd or when its `area` field lies
 //   outside the area range (borders inclusive: area 32^2 is both small and medium) and is

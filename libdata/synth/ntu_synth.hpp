@@ -1,5 +1,5 @@
 #pragma once
-// The synthetic NTU RGB+D generator: a tree in the exact release layout (FORMATS.md) —
+// The synthetic NTU RGB+D generator: a tree in the exact release layout (schemas/source-formats.md) —
 //   nturgb+d_rgb/<id>_rgb.avi                  RGB video through libavcodec (mpeg4 in AVI)
 //   nturgb+d_depth_masked/<id>/MDepth-%08d.png 16-bit 512x424 millimetres, numbered from 1
 //   nturgb+d_skeletons/<id>.skeleton           the official text format

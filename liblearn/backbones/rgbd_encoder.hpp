@@ -1,5 +1,5 @@
 #pragma once
-// The RGB-D encoder of TimCLR (METHOD.md, stage 1): an RGB ResNet-18 and a depth ResNet-18, whose
+// The RGB-D encoder of TimCLR (docs/method.md, stage 1): an RGB ResNet-18 and a depth ResNet-18, whose
 // maps at the fusion point are concatenated and reduced by a 1x1 conv + BN + ReLU back to that
 // block's width, then the remaining blocks of a fused trunk and global average pooling.
 //

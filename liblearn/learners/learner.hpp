@@ -45,7 +45,7 @@ struct LossOutput {
 
 class Learner : public torch::nn::Module {
  public:
-  // Eq. numbers and names follow METHOD.md. Runs in training mode.
+  // Eq. numbers and names follow docs/method.md. Runs in training mode.
   virtual LossOutput loss(const PairBatch& batch, const StepContext& ctx) = 0;
   // After each optimiser step (the momentum update θ_k ← m θ_k + (1 − m) θ_q).
   virtual void after_step(const StepContext& /*ctx*/) {}

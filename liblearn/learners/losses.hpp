@@ -5,7 +5,7 @@
 
 namespace timclr::learn {
 
-// MoCo v3 / TimCLR L_CL(q, k) (METHOD.md): cross-entropy of (q̂ · k̂ᵀ / τ) against the diagonal,
+// MoCo v3 / TimCLR L_CL(q, k) (docs/method.md): cross-entropy of (q̂ · k̂ᵀ / τ) against the diagonal,
 // times 2τ; q̂, k̂ L2-normalised rows. `k` carries no gradient (the caller passes momentum keys).
 // In data-parallel training `k` is the all-gathered global batch and `offset` this rank's first
 // row in it, so the positive of q row i is k row offset + i.

@@ -1,6 +1,6 @@
 #pragma once
 // The MoCo v3 machinery that TimCLR and the MoCo v3 baseline share (moco-v3 moco/builder.py,
-// METHOD.md): a query encoder with projectors and predictors, a momentum (key) encoder with
+// docs/method.md): a query encoder with projectors and predictors, a momentum (key) encoder with
 // projectors only, θ_k starting as an exact copy of θ_q and updated as θ_k ← m θ_k + (1 − m) θ_q
 // over parameters only (BN buffers are the key encoder's own, from running it in training mode),
 // no gradient into the key side, and a loss that is a weighted sum of L_CL terms between a query

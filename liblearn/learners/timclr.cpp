@@ -1,6 +1,6 @@
 // TimCLR (Fung, Benhabib, Nejat 2023): MoCo v3 over natural pairs Δt apart, with three
 // representations per view and the multimodal contrastive loss
-//   L_MCL = λ_RGBD L_RGBD + λ_RGB,D L_RGB,D + λ_D,RGB L_D,RGB            (METHOD.md, stage 1)
+//   L_MCL = λ_RGBD L_RGBD + λ_RGB,D L_RGB,D + λ_D,RGB L_D,RGB            (docs/method.md, stage 1)
 // "No crossmodal loss" (the paper's ablation) is --lambda-rgb-d 0 --lambda-d-rgb 0.
 #include "liblearn/learners/momentum_learner.hpp"
 

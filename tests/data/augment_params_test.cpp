@@ -1,4 +1,4 @@
-// The draws of the MoCo v3 recipe obey METHOD.md's augmentation table: bounds hold for every draw,
+// The draws of the MoCo v3 recipe obey docs/method.md's augmentation table: bounds hold for every draw,
 // and the rates of the random steps match their probabilities within binomial tolerances.
 #include <gtest/gtest.h>
 

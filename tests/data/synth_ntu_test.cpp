@@ -1,4 +1,4 @@
-// The synthetic NTU RGB+D generator writes the release layout of FORMATS.md, with the planted defects.
+// The synthetic NTU RGB+D generator writes the release layout of schemas/source-formats.md, with the planted defects.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -75,7 +75,7 @@ def losses(path):
     d = torch.load(path)
     tau, lam = float(d["tau"]), float(d["lambda_offdiag"])
     q1, q2, k1, k2 = d["q1"].double(), d["q2"].double(), d["k1"].double(), d["k2"].double()
-    # The TimCLR terms, each the symmetric L_CL of METHOD.md, on the same tensors.
+    # The TimCLR terms, each the symmetric L_CL of docs/method.md, on the same tensors.
     qr1, qr2, kr1, kr2 = d["qr1"].double(), d["qr2"].double(), d["kr1"].double(), d["kr2"].double()
     qd1, qd2, kd1, kd2 = d["qd1"].double(), d["qd2"].double(), d["kd1"].double(), d["kd2"].double()
     l_rgbd = l_cl(q1, k2, tau) + l_cl(q2, k1, tau)

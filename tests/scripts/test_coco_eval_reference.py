@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """`timclr eval coco` against an independent reference of pycocotools' box AP/AR rules
-(../shared/FORMATS.md), written here with numpy alone, on a large random case: 500 images,
+(schemas/source-formats.md), written here with numpy alone, on a large random case: 500 images,
 5 categories (one without ground truth), crowds, area fields unlike w*h, boxes on the area
 borders, duplicates, score ties, images without ground truth, images with > 100 detections.
 All 12 numbers must agree to 1e-6, for all images and for a subset (--image-ids).
