@@ -2,7 +2,7 @@
 # timclr_learn_model: the model code alone (backbones, learners, losses, optimisers), which
 # needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
 # (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
-set(TIMCLR_LEARN_MODEL_DIRS backbones learners)
+set(TIMCLR_LEARN_MODEL_DIRS backbones detect learners)
 set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp)
 foreach(dir ${TIMCLR_LEARN_MODEL_DIRS})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)

@@ -31,6 +31,8 @@ int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth
 int eval_coco(int, char**);
 #ifdef TIMCLR_HAS_LEARN
 int learn_info(int, char**), pretrain(int, char**), pretrain_export(int, char**), pretrain_eval(int, char**);
+int finetune(int, char**), finetune_anchors(int, char**), finetune_export(int, char**), eval_model(int, char**),
+    detect(int, char**), bench_detector(int, char**);
 #endif
 
 const std::vector<Group>& groups() {
@@ -43,6 +45,9 @@ const std::vector<Group>& groups() {
       {"labels", "import, relabel, split and export detection datasets"},
 #ifdef TIMCLR_HAS_LEARN
       {"pretrain", "TimCLR / MoCo v3 / SimCLR / Barlow Twins pretraining on pair shards (libtorch)"},
+      {"finetune", "MYOLOv4 RGB-D detector training on detection shards (libtorch)"},
+      {"detect", "find people in RGB-D images with a trained detector (libtorch)"},
+      {"bench", "speed and memory of the learners (libtorch)"},
       {"learn", "training runtime (libtorch)"},
 #endif
       {"eval", "score detections: COCO AP/AR with pycocotools' rules"},
@@ -86,6 +91,14 @@ const std::vector<Command>& commands() {
       {"pretrain", "export", "the run's encoder as a state dict Python's torch.load reads",
        LEARN_VERB(pretrain_export)},
       {"pretrain", "eval", "pair retrieval on held-out videos, trained vs random encoder", LEARN_VERB(pretrain_eval)},
+      {"finetune", "", "train MYOLOv4 on detection shards (--init a pretrain export)", LEARN_VERB(finetune)},
+      {"finetune", "anchors", "k-means anchors (IoU distance) of a shard folder's boxes", LEARN_VERB(finetune_anchors)},
+      {"finetune", "export", "the detector's EMA weights as a state dict Python's torch.load reads",
+       LEARN_VERB(finetune_export)},
+      {"eval", "", "score a trained detector (--model RUN_DIR) on shards or a dataset.json", LEARN_VERB(eval_model)},
+      {"detect", "", "detections of one image (PNG + JSON) or a folder (COCO results JSON)", LEARN_VERB(detect)},
+      {"bench", "detector", "MYOLOv4 images/s, latency p50/p99 and peak RSS at batch 1 and 8",
+       LEARN_VERB(bench_detector)},
       {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
 #endif
   };

@@ -115,7 +115,7 @@ DetectionBatchIterator::DetectionBatchIterator(const shards::DetectionSource& so
 
 DetectionBatchIterator::~DetectionBatchIterator() = default;
 
-void DetectionBatchIterator::start_epoch(std::uint64_t epoch) {
+void DetectionBatchIterator::start_epoch(std::uint64_t epoch, std::size_t first_batch) {
   State& s = *state_;
   s.prefetcher.restart(epoch, 0);  // drains the batches of the previous epoch first
   s.slice = std::make_shared<const std::vector<std::size_t>>(
@@ -123,7 +123,7 @@ void DetectionBatchIterator::start_epoch(std::uint64_t epoch) {
                          s.config.drop_last));
   const std::size_t b = s.config.batch_size;
   s.batches = s.config.drop_last ? s.slice->size() / b : (s.slice->size() + b - 1) / b;
-  s.prefetcher.restart(epoch, s.batches);
+  s.prefetcher.restart(epoch, s.batches, first_batch);
 }
 
 std::optional<DetectionBatch> DetectionBatchIterator::next() { return state_->prefetcher.next(); }

@@ -81,8 +81,9 @@ class DetectionBatchIterator {
   DetectionBatchIterator(const DetectionBatchIterator&) = delete;
   DetectionBatchIterator& operator=(const DetectionBatchIterator&) = delete;
 
-  // Restarts at the first batch of `epoch`, dropping batches prefetched for the previous one.
-  void start_epoch(std::uint64_t epoch);
+  // Restarts at batch `first_batch` of `epoch` (a resumed run skips the batches it has trained
+  // on without making them), dropping batches prefetched for the previous one.
+  void start_epoch(std::uint64_t epoch, std::size_t first_batch = 0);
   // The next batch of the current epoch, or nullopt after its last. Rethrows a DataError raised
   // while making it (naming the shard file and image).
   std::optional<DetectionBatch> next();

@@ -123,8 +123,12 @@ class DetectionShardFile {
 
   std::size_t images() const { return images_; }
 
-  DetectionRecord read(std::size_t row) const {
+  DetectionRecord read(std::size_t row, bool planes = true) const {
     DetectionRecord r;
+    if (!planes) {
+      fill_labels(row, r);
+      return r;
+    }
     const int s = static_cast<int>(size_);
     r.rgb.create(s, s, CV_8UC3);
     cv::Mat depth(s, s, CV_16UC1);
@@ -150,6 +154,11 @@ class DetectionShardFile {
       fail({path_}, where(row) + ": " + e.what());
     }
     if (cv::countNonZero(depth) > 0) r.depth = depth;
+    fill_labels(row, r);
+    return r;
+  }
+
+  void fill_labels(std::size_t row, DetectionRecord& r) const {
     r.letterbox = {letterbox_[3 * row], letterbox_[3 * row + 1], letterbox_[3 * row + 2]};
     r.image_id = source_[3 * row];
     r.source_width = source_[3 * row + 1];
@@ -160,7 +169,6 @@ class DetectionShardFile {
       r.categories.push_back(box_category_[b]);
     }
     r.where = path_ + ": " + where(row);
-    return r;
   }
 
   std::string where(std::size_t row) const {
@@ -234,6 +242,14 @@ DetectionRecord DetectionShardReader::read(std::size_t i) const {
   const auto it = std::upper_bound(offsets_.begin(), offsets_.end(), i);
   const auto shard = static_cast<std::size_t>(it - offsets_.begin() - 1);
   return files_[shard]->read(i - offsets_[shard]);
+}
+
+DetectionRecord DetectionShardReader::read_labels(std::size_t i) const {
+  if (i >= size())
+    fail("image index " + std::to_string(i) + " out of range: the shards hold " + std::to_string(size()) + " images");
+  const auto it = std::upper_bound(offsets_.begin(), offsets_.end(), i);
+  const auto shard = static_cast<std::size_t>(it - offsets_.begin() - 1);
+  return files_[shard]->read(i - offsets_[shard], /*planes=*/false);
 }
 
 }  // namespace timclr::shards

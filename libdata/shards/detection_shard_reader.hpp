@@ -64,6 +64,8 @@ class DetectionShardReader : public DetectionSource {
   // an image without a depth file (RGB-only datasets such as COCO), and a plane with no reading
   // at all carries nothing a detector could use either.
   DetectionRecord read(std::size_t i) const override;
+  // Image i without its planes (rgb and depth empty): letterbox, source, boxes. No file I/O.
+  DetectionRecord read_labels(std::size_t i) const;
   const std::string& dataset() const { return dataset_; }
   const std::string& split() const { return split_; }
 

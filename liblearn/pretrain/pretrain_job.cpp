@@ -16,6 +16,7 @@
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/job_config.hpp"
 
 namespace timclr::learn {
 
@@ -52,23 +53,13 @@ const std::vector<OptionDecl>& pretrain_options() {
   return options;
 }
 
-bool setting_may_change_on_resume(const std::string& name) {
+const std::set<std::string>& resume_free_settings() {
   static const std::set<std::string> free = {"threads", "data-threads", "checkpoint-every", "keep-checkpoints",
                                              "verify",  "out",          "timclr-version"};
-  return free.count(name) > 0;
+  return free;
 }
 
 namespace {
-
-torch::Device parse_device(const std::string& name) {
-  if (name == "cpu") return torch::kCPU;
-  if (name == "cuda") {
-    if (!torch::cuda::is_available())
-      throw DataError("--device cuda: the linked libtorch has no CUDA or no GPU is visible (timclr learn info)");
-    return torch::kCUDA;
-  }
-  throw DataError("unknown --device '" + name + "' (expected cpu or cuda)");
-}
 
 double default_lr(const nlohmann::json& c) {
   const double b = c.at("batch").get<double>();
@@ -117,26 +108,11 @@ class PairTask : public TrainTask {
   torch::Device device_;
 };
 
-nlohmann::json typed(const OptionDecl& d, const nlohmann::json& v, const std::string& owner) {
-  const auto& def = d.value;
-  const bool ok = (def.is_number() && v.is_number() && (!def.is_number_integer() || v.is_number_integer())) ||
-                  (def.is_string() && v.is_string()) || (def.is_boolean() && v.is_boolean());
-  if (!ok) throw DataError(owner + ": --" + d.name + " wants a value like " + def.dump() + ", got " + v.dump());
-  return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
-}
-
 }  // namespace
 
 nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
-  nlohmann::json c = nlohmann::json::object();
-  for (const auto& d : pretrain_options()) c[d.name] = d.value;
-  for (const auto& [k, v] : settings.items()) {
-    if (k == "learner-options" || k == "cache" || k == "timclr-version") continue;
-    const auto it = std::find_if(pretrain_options().begin(), pretrain_options().end(),
-                                 [&](const OptionDecl& d) { return d.name == k; });
-    if (it == pretrain_options().end()) throw DataError("timclr pretrain has no option --" + k);
-    c[k] = typed(*it, v, "timclr pretrain");
-  }
+  nlohmann::json c =
+      resolve_declared(pretrain_options(), settings, "timclr pretrain", {"learner-options", "cache", "timclr-version"});
   const auto& info = find_learner(c["learner"].get<std::string>());
   c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
   if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
@@ -189,25 +165,9 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const fs::path config_file = run_dir / "config.json";
   // One writer per run directory: a second `pretrain --out RUN` fails at once naming the holder.
   const DirectoryLock lock(run_dir, "pretrain");
-  const bool has_run = fs::exists(checkpoint_path(run_dir));
+  const auto saved = check_run_directory(run_dir, request.resume);
   if (request.resume) {
-    if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": nothing to resume (no config.json)");
-    const auto saved = read_json(config_file);
-    for (const auto& [k, v] : c["learner-options"].items()) {
-      const auto was = saved.value("learner-options", nlohmann::json::object());
-      if (!was.contains(k) || was[k] != v)
-        throw DataError("--resume: " + run_dir.string() + " was made with another --" + k + " (" +
-                        (was.contains(k) ? was[k].dump() : "unset") + " there, " + v.dump() + " now)");
-    }
-    for (const auto& [k, v] : c.items()) {
-      if (setting_may_change_on_resume(k)) continue;
-      if (!saved.contains(k) || saved[k] != v)
-        throw DataError("--resume: " + run_dir.string() + " was made with another " +
-                        (k == "cache" ? std::string("cache (its manifest.json changed)") : "--" + k) + " (" +
-                        (saved.contains(k) ? saved[k].dump() : "unset") + " there, " + v.dump() + " now)");
-    }
-  } else if (has_run) {
-    throw DataError(run_dir.string() + " already holds a run: pass --resume to continue it or choose another --out");
+    check_resume_settings(run_dir, saved, c, resume_free_settings());
   }
 
   const fs::path cache = c["shards"].get<std::string>();

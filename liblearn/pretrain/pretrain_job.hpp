@@ -7,6 +7,7 @@
 //   RUN_DIR/metrics.jsonl   one record per step;  RUN_DIR/loss.png  the loss curve
 // The settings are declared once in pretrain_options() and the learner's LearnerInfo.
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,7 @@ const std::vector<OptionDecl>& pretrain_options();
 
 // Settings that may differ between a run and its --resume (they do not change the numbers,
 // or only as thread counts do).
-bool setting_may_change_on_resume(const std::string& name);
+const std::set<std::string>& resume_free_settings();
 
 struct PretrainRequest {
   nlohmann::json settings;  // runner options (pretrain_options names) + "learner-options" object

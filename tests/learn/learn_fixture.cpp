@@ -44,6 +44,36 @@ fs::path learn_pair_cache() {
   return cache;
 }
 
+fs::path learn_detection_fixture() {
+  static const fs::path root = [] {
+    const fs::path root = fs::temp_directory_path() / "timclr-detect-fixture-v1";
+    fs::create_directories(root);
+    const int fd = ::open((root / ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ::flock(fd, LOCK_EX);
+    if (!fs::exists(root / "ok")) {
+      const std::string r = root.string();
+      for (const std::string& args :
+           {"synth people --out " + r + "/people --images 48 --size 320x180 --seed 3",
+            "labels import --format ma --root " + r + "/people --out " + r + "/people.json",
+            "labels relabel " + r + "/people.json --map ma-person --out " + r + "/person.json",
+            "labels split " + r + "/person.json --ratios train=0.75,test=0.25 --group-by none --seed 0 --out " + r +
+                "/split.json",
+            "labels shards " + r + "/split.json --split train --size 64 --out " + r + "/train",
+            "labels shards " + r + "/split.json --split test --size 64 --out " + r + "/test"}) {
+        const auto res = run_timclr(args);
+        if (res.status != 0) {
+          ::close(fd);
+          throw std::runtime_error("fixture step failed: timclr " + args + "\n" + res.output);
+        }
+      }
+      run_command("touch " + (root / "ok").string());
+    }
+    ::close(fd);
+    return root;
+  }();
+  return root;
+}
+
 std::string torch_python() {
   static const std::string python = [] {
     const auto r = run_command("/usr/bin/python3 -c 'import torch, torchvision' 2>&1");

@@ -9,6 +9,10 @@
   reference.py lars FILE      FILE holds the C++ LARS trajectory; replays it in Python
   reference.py export FILE    FILE is a `timclr pretrain export`: loads it with torch.load and
                               into torchvision's resnet18 (strict=False, no unexpected key)
+  reference.py detection FILE FILE holds boxes, the C++ CIoU and NMS results: recomputes the
+                              CIoU loss with torchvision.ops.complete_box_iou_loss and NMS with
+                              torchvision.ops.batched_nms (distinct scores: its order on ties is
+                              not specified)
 """
 import sys
 
@@ -62,6 +66,23 @@ def barlow(z1, z2, lam):
     on = (torch.diagonal(c) - 1).pow(2).sum()
     off = (c - torch.diag(torch.diagonal(c))).pow(2).sum()
     return on + lam * off
+
+
+def detection(path):
+    import torchvision.ops as ops
+    d = torch.load(path)
+    a, b = d["a"].double(), d["b"].double()  # cx, cy, w, h
+
+    def xyxy(t):
+        return torch.cat([t[:, :2] - t[:, 2:] / 2, t[:, :2] + t[:, 2:] / 2], 1)
+
+    want = ops.complete_box_iou_loss(xyxy(a), xyxy(b), reduction="none", eps=1e-7)
+    err = (want - (1 - d["ciou"].double())).abs().max().item()
+    print(f"1 - CIoU vs torchvision.ops.complete_box_iou_loss: max |diff| {err:.3g} over {len(a)} pairs")
+    keep = ops.batched_nms(d["boxes"], d["scores"], d["classes"], float(d["iou"]))
+    same = keep.tolist() == d["keep"].tolist()
+    print(f"NMS: C++ kept {len(d['keep'])}, torchvision kept {len(keep)}, {'same' if same else 'DIFFERENT'} order")
+    sys.exit(0 if err < 1e-5 and same else 1)
 
 
 def close(name, got, want, tol):
@@ -142,4 +163,4 @@ def export(path):
 
 
 if __name__ == "__main__":
-    {"backbone": backbone, "losses": losses, "lars": lars, "export": export}[sys.argv[1]](sys.argv[2])
+    {"detection": detection, "backbone": backbone, "losses": losses, "lars": lars, "export": export}[sys.argv[1]](sys.argv[2])

@@ -1,0 +1,252 @@
+#include "liblearn/finetune/detector_run.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/runner.hpp"
+
+namespace timclr::learn {
+
+namespace fs = std::filesystem;
+
+const std::vector<OptionDecl>& finetune_options() {
+  static const std::vector<OptionDecl> options = {
+      {"data", "", "detection shards to train on (a `timclr labels shards` output, e.g. the train split)"},
+      {"val", "", "detection shards scored with COCO AP at the end of the run (val-metrics.json)"},
+      {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
+      {"init", "", "one file for every branch: a `timclr pretrain export` (or a finetune RUN_DIR)"},
+      {"init-rgb", "", "RGB branch: an export, a torchvision ResNet-18 file or a finetune RUN_DIR"},
+      {"init-depth", "", "depth branch: an export, a torchvision ResNet-18 file or a finetune RUN_DIR"},
+      {"init-fusion", "", "fusion conv and fused C4: an export or a finetune RUN_DIR"},
+      {"modality", "rgbd", "rgbd (MYOLOv4), rgb (YOLOv4 on RGB) or depth"},
+      {"depth-encoding", "raw", "raw (1 channel) or colorjet (depth as a ColorJet image: CJ-MYOLOv4)"},
+      {"fuse-at", "c3", "fusion point, as the encoder's: c3, c4 or c5"},
+      {"width", 1.0, "channel multiplier of trunks and neck (1 = ResNet-18; match the export's)"},
+      {"anchors", "", "6 anchors w,h,... in pixels at --size (empty = k-means on the training boxes)"},
+      {"epochs", 26, "passes over the training images"},
+      {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
+      {"batch", 8, "images per forward pass"},
+      {"nominal-batch", 64, "images per optimiser step, reached by gradient accumulation"},
+      {"size", 416, "training side in pixels (a multiple of 16)"},
+      {"lr", 0.01, "SGD learning rate (for the nominal batch)"},
+      {"momentum", 0.937, "SGD momentum (Nesterov)"},
+      {"wd", 5e-4, "weight decay on weights only (never on biases and BN parameters)"},
+      {"warmup-epochs", 3.0, "linear warm-up before the cosine decay"},
+      {"mosaic", 0.5, "probability that a training image is a 4-image mosaic"},
+      {"multi-scale", 0.0, "per batch, resize to a side drawn in size x [1 - f, 1 + f] (multiples of 16)"},
+      {"flip", 0.5, "horizontal flip probability"},
+      {"scale", 0.5, "zoom uniform in 1 +- scale"},
+      {"translate", 0.1, "shift uniform in +- translate x size"},
+      {"hsv-h", 0.015, "hue gain 1 +- h (RGB only)"},
+      {"hsv-s", 0.7, "saturation gain 1 +- s (RGB only)"},
+      {"hsv-v", 0.4, "value gain 1 +- v (RGB only)"},
+      {"ema-decay", 0.9999, "EMA of the weights: decay at the end of the ramp"},
+      {"ema-tau", 2000.0, "EMA ramp: decay x (1 - exp(-updates / tau))"},
+      {"freeze-bn", false, "keep the feature extractor's BatchNorm statistics and affine frozen"},
+      {"anchor-iou", 0.213, "a box also takes every anchor above this IoU (YOLOv4's iou_thresh)"},
+      {"neighbour-cells", true, "a box also goes to the two nearer neighbour cells (YOLOv5)"},
+      {"box-weight", 0.07, "weight of 1 - CIoU (YOLOv4's iou_normalizer)"},
+      {"obj-weight", 1.0, "weight of the objectness BCE"},
+      {"cls-weight", 0.5, "weight of the class BCE"},
+      {"seed", 0, "seeds the weights, the shuffle and every augmentation"},
+      {"threads", 0, "libtorch threads (0 = all cores)"},
+      {"data-threads", 1, "augmentation threads, working ahead of the model"},
+      {"checkpoint-every", 50, "optimiser steps between checkpoints"},
+      {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
+      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)"},
+      {"verify", true, "verify the shards' digests before training"},
+  };
+  return options;
+}
+
+const std::set<std::string>& finetune_resume_free() {
+  static const std::set<std::string> free = {"threads", "data-threads", "checkpoint-every", "keep-checkpoints",
+                                             "verify",  "out",          "timclr-version",   "val"};
+  return free;
+}
+
+std::vector<std::array<float, 2>> parse_anchors(const std::string& text) {
+  std::vector<float> v;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    float f = 0;
+    try {
+      f = std::stof(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !(f > 0) || !std::isfinite(f))
+      throw DataError("--anchors '" + text + "': '" + item + "' is not a positive number");
+    v.push_back(f);
+  }
+  if (v.size() != 2 * kAnchorsPerScale * kDetectionScales)
+    throw DataError("--anchors '" + text + "': expected 12 numbers (6 anchors w,h), got " + std::to_string(v.size()));
+  std::vector<std::array<float, 2>> out;
+  for (std::size_t i = 0; i < v.size(); i += 2) out.push_back({v[i], v[i + 1]});
+  return out;
+}
+
+std::string format_anchors(const std::vector<std::array<float, 2>>& anchors) {
+  std::ostringstream out;
+  out.precision(5);
+  for (std::size_t i = 0; i < anchors.size(); ++i) out << (i ? "," : "") << anchors[i][0] << "," << anchors[i][1];
+  return out.str();
+}
+
+DetectorConfig detector_config(const nlohmann::json& c) {
+  DetectorConfig d;
+  d.modality = c.at("modality").get<std::string>();
+  d.depth_encoding = c.at("depth-encoding").get<std::string>();
+  d.width = c.at("width").get<double>();
+  d.fuse_at = parse_block(c.at("fuse-at").get<std::string>());
+  d.classes = static_cast<std::int64_t>(c.at("categories").size());
+  d.anchors = parse_anchors(c.at("anchors").get<std::string>());
+  d.prior_size = c.at("size").get<std::int64_t>();
+  validate(d);
+  return d;
+}
+
+DetectorStateImpl::DetectorStateImpl(const DetectorConfig& config) {
+  model = register_module("model", MYoloV4(config));
+  ema = register_module("ema", MYoloV4(config));
+  for (auto& p : ema->parameters()) p.requires_grad_(false);
+  updates = register_buffer("ema_updates", torch::zeros({}, torch::kLong));
+  reset_ema();
+}
+
+void DetectorStateImpl::reset_ema() {
+  torch::NoGradGuard no_grad;
+  const auto from = named_state(*model), to = named_state(*ema);
+  for (const auto& [name, t] : to) t.copy_(from.at(name));
+  updates.zero_();
+}
+
+void DetectorStateImpl::update_ema(double decay, double tau) {
+  torch::NoGradGuard no_grad;
+  updates += 1;
+  const double d = decay * (1 - std::exp(-static_cast<double>(updates.item<std::int64_t>()) / tau));
+  const auto from = named_state(*model), to = named_state(*ema);
+  for (const auto& [name, t] : to) {
+    const auto& m = from.at(name);
+    if (t.is_floating_point())
+      t.mul_(d).add_(m.detach(), 1 - d);
+    else
+      t.copy_(m);
+  }
+}
+
+DetectorRun load_detector_run(const fs::path& run_dir) {
+  const fs::path config_file = run_dir / "config.json";
+  if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": not a finetune run (no config.json)");
+  DetectorRun run;
+  run.config = read_json(config_file);
+  const auto learner = run.config.value("learner", std::string());
+  if (learner != "myolov4")
+    throw DataError(run_dir.string() + ": a run of learner '" + learner +
+                    "', not a MYOLOv4 detector (timclr finetune writes those; a pretraining run is used through "
+                    "`timclr pretrain export` and finetune --init)");
+  if (!fs::exists(checkpoint_path(run_dir))) throw DataError(run_dir.string() + ": no checkpoint.pt (not trained yet)");
+  DetectorState state(detector_config(run.config));
+  load_checkpoint(checkpoint_path(run_dir), *state);
+  run.model = state->ema;
+  run.model->eval();
+  for (const auto& c : run.config.at("categories")) {
+    run.category_ids.push_back(c.at("id").get<int>());
+    run.category_names.push_back(c.at("name").get<std::string>());
+  }
+  run.size = run.config.at("size").get<int>();
+  return run;
+}
+
+StateDict detector_state_dict(const DetectorRun& run) {
+  StateDict dict;
+  dict.tensors = named_state(*run.model);
+  nlohmann::json cats = nlohmann::json::array();
+  for (std::size_t i = 0; i < run.category_ids.size(); ++i)
+    cats.push_back({{"id", run.category_ids[i]}, {"name", run.category_names[i]}});
+  const auto& c = run.config;
+  dict.metadata = {{"format", "timclr-detector"},
+                   {"format_version", 1},
+                   {"learner", "myolov4"},
+                   {"modality", c["modality"]},
+                   {"depth_encoding", c["depth-encoding"]},
+                   {"fuse_at", c["fuse-at"]},
+                   {"width", c["width"]},
+                   {"size", c["size"]},
+                   {"anchors", c["anchors"]},
+                   {"strides", "8,16"},
+                   {"categories", {{"ids", run.category_ids}, {"names", run.category_names}}},
+                   {"input", c["input"]},
+                   {"output",
+                    "per stride: [B, 3, H, W, 5 + classes] logits; centre (2 sigmoid - 0.5 + cell) x stride, size "
+                    "(2 sigmoid)^2 x anchor, objectness and classes sigmoid"}};
+  return dict;
+}
+
+namespace {
+
+std::vector<std::string> branch_prefixes(const std::string& branch) {
+  if (branch == "rgb") return {"rgb."};
+  if (branch == "depth") return {"depth."};
+  if (branch == "fusion") return {"fusion.", "rgbd.", "join3.", "join4."};
+  throw DataError("unknown branch '" + branch + "' (rgb, depth or fusion)");
+}
+
+}  // namespace
+
+LoadReport init_detector_branch(MYoloV4Impl& model, const fs::path& source, const std::string& branch,
+                                std::ostream& log) {
+  StateDict dict;
+  if (fs::is_directory(source)) {
+    const auto run = load_detector_run(source);
+    dict.tensors = named_state(*run.model);
+  } else {
+    dict = read_state_dict(source);
+  }
+  const auto module_state = named_state(model);
+  LoadReport total;
+  for (const auto& prefix : branch_prefixes(branch)) {
+    bool in_module = false, in_file = false;
+    for (const auto& [name, _] : module_state) in_module = in_module || name.rfind(prefix, 0) == 0;
+    for (const auto& [name, _] : dict.tensors) in_file = in_file || name.rfind(prefix, 0) == 0;
+    if (!in_module) continue;
+    std::string from = prefix;
+    if (!in_file) {
+      // A torchvision ResNet-18 file names its tensors "conv1.weight": it fits a trunk.
+      if ((prefix == "rgb." || prefix == "depth.") && dict.tensors.count("conv1.weight")) {
+        from = "";
+      } else {
+        continue;
+      }
+    }
+    const auto r = load_into(model, dict, from, prefix, prefix == "depth.");
+    using List = std::vector<std::string> LoadReport::*;
+    for (List list : {&LoadReport::loaded, &LoadReport::adapted, &LoadReport::skipped, &LoadReport::missing,
+                      &LoadReport::mismatched})
+      (total.*list).insert((total.*list).end(), (r.*list).begin(), (r.*list).end());
+  }
+  log << "init " << branch << " from " << source.string() << ": " << total.summary() << "\n";
+  for (const auto& a : total.adapted) log << "  adapted " << a << "\n";
+  if (!total.skipped.empty())
+    log << "  skipped " << total.skipped.size() << " tensors the detector does not use (e.g. " << total.skipped.front()
+        << ")\n";
+  for (const auto& m : total.missing) log << "  new " << m << "\n";
+  if (!total.mismatched.empty()) {
+    std::string all;
+    for (const auto& m : total.mismatched) all += "\n  " + m;
+    throw DataError(source.string() + ": " + std::to_string(total.mismatched.size()) + " tensors of the " + branch +
+                    " branch do not fit the detector (another --width, --fuse-at or --depth-encoding?):" + all);
+  }
+  if (total.loaded.empty() && total.adapted.empty())
+    throw DataError(source.string() + ": nothing for the " + branch + " branch (no " + branch_prefixes(branch)[0] +
+                    "* tensors" + (branch == "fusion" ? "" : " and not a torchvision ResNet-18 file") + ")");
+  return total;
+}
+
+}  // namespace timclr::learn

@@ -1,0 +1,74 @@
+#pragma once
+// A MYOLOv4 run directory, as `timclr finetune` writes it and `eval --model`, `detect` and
+// `finetune export` read it:
+//   RUN_DIR/config.json     every setting (finetune_options), "learner": "myolov4", the resolved
+//                           anchors, the categories in class-index order, the input spec and the
+//                           training shards' manifest digest; `--config` reruns the job
+//   RUN_DIR/checkpoint.pt   "model/model.*" (trained weights), "model/ema.*" (their EMA, used for
+//                           evaluation, detection and export), optimiser state, position
+//   RUN_DIR/metrics.jsonl, RUN_DIR/loss.png, RUN_DIR/val-metrics.json (with --val)
+#include <array>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "liblearn/detect/myolov4.hpp"
+#include "liblearn/io/state_dict.hpp"
+#include "liblearn/learners/learner.hpp"
+
+namespace timclr::learn {
+
+// The settings of `timclr finetune`, with their defaults (the paper's schedule: SGD, lr 0.01,
+// 26 epochs, nominal batch 64).
+const std::vector<OptionDecl>& finetune_options();
+// Settings that may differ on --resume (they do not change the numbers, or only as threads do).
+const std::set<std::string>& finetune_resume_free();
+
+// "w,h,w,h,..." (12 numbers) -> 6 anchors; DataError naming the text otherwise.
+std::vector<std::array<float, 2>> parse_anchors(const std::string& text);
+std::string format_anchors(const std::vector<std::array<float, 2>>& anchors);
+
+// The model a resolved config describes.
+DetectorConfig detector_config(const nlohmann::json& config);
+
+// The training state a run checkpoints: the model and the EMA of its weights (no gradient).
+class DetectorStateImpl : public torch::nn::Module {
+ public:
+  explicit DetectorStateImpl(const DetectorConfig& config);
+  // ema ← d ema + (1 − d) model over floating parameters and buffers (integer buffers copied),
+  // d = decay (1 − exp(−updates / tau)) (YOLOv5's ramp: early steps follow the model closely).
+  void update_ema(double decay, double tau);
+  // ema ← model exactly (after the initial weights are loaded).
+  void reset_ema();
+  MYoloV4 model{nullptr}, ema{nullptr};
+  torch::Tensor updates;  // int64 scalar buffer
+};
+TORCH_MODULE(DetectorState);
+
+struct DetectorRun {
+  nlohmann::json config;
+  MYoloV4 model{nullptr};  // the EMA weights, in eval mode
+  std::vector<int> category_ids;
+  std::vector<std::string> category_names;
+  int size = 0;  // training side
+};
+
+// Loads a finetune run. DataError naming the directory when it is not a run (no config.json),
+// was made by another learner (e.g. a pretraining run), or has no checkpoint.
+DetectorRun load_detector_run(const std::filesystem::path& run_dir);
+
+// The detector's weights as a plain state dict with metadata (documented names, see myolov4.hpp).
+StateDict detector_state_dict(const DetectorRun& run);
+
+// Initialises a branch of `model` ("rgb", "depth" or "fusion" = fusion / rgbd / join tensors)
+// from `source`: a `timclr pretrain export` file, a torchvision ResNet-18 state dict (rgb and
+// depth only; depth averages conv1 over its input channels), or a finetune RUN_DIR (its EMA
+// weights). Prints the report to `log`; DataError on a shape mismatch (naming every tensor) or
+// when nothing of the branch was found in the source.
+LoadReport init_detector_branch(MYoloV4Impl& model, const std::filesystem::path& source, const std::string& branch,
+                                std::ostream& log);
+
+}  // namespace timclr::learn

@@ -1,0 +1,280 @@
+#include "liblearn/finetune/finetune_job.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <optional>
+
+#include <torch/torch.h>
+
+#include "libdata/augment/view_transform.hpp"
+#include "libdata/batches/detection_batches.hpp"
+#include "libdata/core/directory_lock.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/random.hpp"
+#include "libdata/core/version.hpp"
+#include "libdata/eval/coco_results.hpp"
+#include "libdata/eval/pr_plot.hpp"
+#include "libdata/shards/detection_shard_reader.hpp"
+#include "liblearn/detect/anchors.hpp"
+#include "liblearn/detect/yolo_loss.hpp"
+#include "liblearn/finetune/detector_eval.hpp"
+#include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/train/job_config.hpp"
+
+namespace timclr::learn {
+
+namespace fs = std::filesystem;
+namespace F = torch::nn::functional;
+
+namespace {
+
+nlohmann::json input_spec() {
+  return {{"rgb", "RGB order, (v / 255 - mean) / std, letterboxed with 114 grey"},
+          {"rgb_mean", {augment::kImagenetMean[0], augment::kImagenetMean[1], augment::kImagenetMean[2]}},
+          {"rgb_std", {augment::kImagenetStd[0], augment::kImagenetStd[1], augment::kImagenetStd[2]}},
+          {"depth", "min(millimetres / depth_scale_mm, 1), 0 = no reading or padding"},
+          {"depth_scale_mm", static_cast<double>(augment::kDepthScaleMm)}};
+}
+
+// Wraps the augmented detection batches for the runner.
+class DetectTask : public TrainTask {
+ public:
+  DetectTask(DetectorState state, const shards::DetectionSource& source, batches::DetectionBatchConfig batches,
+             YoloLossConfig loss, const nlohmann::json& c, torch::Device device)
+      : state_(std::move(state)),
+        iterator_(source, std::move(batches)),
+        loss_(loss),
+        device_(device),
+        seed_(c["seed"].get<std::uint64_t>()),
+        multi_scale_(c["multi-scale"].get<double>()),
+        ema_decay_(c["ema-decay"].get<double>()),
+        ema_tau_(c["ema-tau"].get<double>()),
+        freeze_bn_(c["freeze-bn"].get<bool>()),
+        use_rgb_(c["modality"] != "depth"),
+        use_depth_(c["modality"] != "rgb") {
+    if (freeze_bn_)
+      for (const auto& m : state_->model->mfef_modules())
+        for (auto& sub : m->modules())
+          if (auto* bn = sub->as<torch::nn::BatchNorm2d>())
+            for (auto& p : bn->parameters()) p.requires_grad_(false);
+  }
+  torch::nn::Module& model() override { return *state_; }
+  std::int64_t batches_per_epoch() const override { return static_cast<std::int64_t>(iterator_.batches_per_epoch()); }
+  void start_epoch(std::int64_t epoch, std::int64_t first) override {
+    iterator_.start_epoch(static_cast<std::uint64_t>(epoch), static_cast<std::size_t>(first));
+  }
+  bool fetch() override {
+    batch_ = iterator_.next();
+    return batch_.has_value();
+  }
+  LossOutput loss(const StepContext& /*ctx*/) override {
+    if (freeze_bn_)
+      for (const auto& m : state_->model->mfef_modules())
+        for (auto& sub : m->modules())
+          if (sub->as<torch::nn::BatchNorm2d>()) sub->eval();
+    const auto b = static_cast<std::int64_t>(batch_->size());
+    const std::int64_t s = batch_->image_size;
+    auto rgb = torch::from_blob(batch_->rgb, {b, 3, s, s}).to(device_);
+    auto depth = torch::from_blob(batch_->depth, {b, 1, s, s}).to(device_);
+    const auto k = static_cast<std::int64_t>(batch_->box_count());
+    auto boxes = k > 0 ? torch::from_blob(batch_->boxes.data(), {k, 6}).clone() : torch::zeros({0, 6});
+    if (multi_scale_ > 0) {
+      // A side drawn per (seed, epoch, batch): a resumed run draws the same.
+      KeyedRandom rng(hash_keys(seed_, batch_->epoch, batch_->index, 0x6d73));
+      const double f = rng.uniform(1 - multi_scale_, 1 + multi_scale_);
+      const auto side = std::max<std::int64_t>(32, static_cast<std::int64_t>(std::llround(s * f / 16.0)) * 16);
+      if (side != s) {
+        const std::vector<std::int64_t> size{side, side};
+        rgb = F::interpolate(rgb, F::InterpolateFuncOptions().size(size).mode(torch::kBilinear).align_corners(false));
+        depth = F::interpolate(depth, F::InterpolateFuncOptions().size(size).mode(torch::kNearest));
+        boxes.narrow(1, 2, 4).mul_(static_cast<double>(side) / static_cast<double>(s));
+      }
+    }
+    const auto out = state_->model->forward(use_rgb_ ? rgb : torch::Tensor(), use_depth_ ? depth : torch::Tensor());
+    const auto l = yolo_loss(out, boxes, state_->model->config().anchors, loss_);
+    positives_ = static_cast<double>(l.positives);
+    return {l.total, {{"box", l.box}, {"obj", l.obj}, {"cls", l.cls}}};
+  }
+  std::int64_t batch_samples() const override { return static_cast<std::int64_t>(batch_->size()); }
+  void release() override {
+    iterator_.recycle(std::move(*batch_));
+    batch_.reset();
+  }
+  void after_step(const StepContext& /*ctx*/) override { state_->update_ema(ema_decay_, ema_tau_); }
+  std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const override {
+    return {{"positives", positives_}};
+  }
+
+ private:
+  DetectorState state_;
+  batches::DetectionBatchIterator iterator_;
+  std::optional<batches::DetectionBatch> batch_;
+  YoloLossConfig loss_;
+  torch::Device device_;
+  std::uint64_t seed_;
+  double multi_scale_, ema_decay_, ema_tau_;
+  bool freeze_bn_, use_rgb_, use_depth_;
+  double positives_ = 0;
+};
+
+void check_shards(const fs::path& dir, bool verify) {
+  if (!annotations::is_detection_shard_folder(dir))
+    throw DataError(dir.string() + ": not a detection-shard folder (a `timclr labels shards` output)");
+  if (!verify) return;
+  const auto report = annotations::verify_detection_shards(dir);
+  if (!report.ok()) {
+    std::string lines;
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, report.problems.size()); ++i)
+      lines += "\n  " + report.problems[i];
+    throw DataError(dir.string() + ": the shards fail verification (" + std::to_string(report.problems.size()) +
+                    " problems; run timclr shards verify):" + lines);
+  }
+}
+
+}  // namespace
+
+nlohmann::json resolve_finetune_config(const nlohmann::json& settings) {
+  nlohmann::json c = resolve_declared(finetune_options(), settings, "timclr finetune",
+                                      {"learner", "categories", "input", "cache", "timclr-version"});
+  if (settings.contains("learner") && settings["learner"] != "myolov4")
+    throw DataError("a config of learner " + settings["learner"].dump() + " is not a finetune config");
+  if (c["data"].get<std::string>().empty()) throw DataError("--data DET_SHARDS is required");
+  if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
+  const auto size = c["size"].get<std::int64_t>();
+  if (size < 32 || size % 16 != 0) throw DataError("--size must be a multiple of 16, at least 32");
+  if (c["batch"].get<std::int64_t>() < 1) throw DataError("--batch must be at least 1");
+  if (c["nominal-batch"].get<std::int64_t>() < c["batch"].get<std::int64_t>())
+    throw DataError("--nominal-batch must be at least --batch");
+  const double ms = c["multi-scale"].get<double>();
+  if (!(ms >= 0 && ms < 1)) throw DataError("--multi-scale must be in [0, 1)");
+  if (!(c["ema-tau"].get<double>() > 0)) throw DataError("--ema-tau must be positive");
+  const fs::path data = c["data"].get<std::string>();
+  if (!annotations::is_detection_shard_folder(data))
+    throw DataError(data.string() + ": not a detection-shard folder (a `timclr labels shards` output)");
+  const shards::DetectionShardReader reader(data);
+  nlohmann::json cats = nlohmann::json::array();
+  for (std::size_t k = 0; k < reader.category_ids().size(); ++k)
+    cats.push_back({{"id", reader.category_ids()[k]}, {"name", reader.category_names()[k]}});
+  if (cats.empty()) throw DataError(data.string() + ": the shards list no category");
+  c["categories"] = cats;
+  if (c["anchors"].get<std::string>().empty()) {
+    // k-means on the training boxes, scaled from the shards' side to the training side.
+    std::vector<std::array<float, 2>> sizes;
+    const double f = static_cast<double>(size) / reader.image_size();
+    for (std::size_t i = 0; i < reader.size(); ++i)
+      for (const auto& b : reader.read_labels(i).boxes)
+        if (b[2] > 0 && b[3] > 0) sizes.push_back({static_cast<float>(b[2] * f), static_cast<float>(b[3] * f)});
+    if (sizes.size() < 6)
+      throw DataError(data.string() + ": " + std::to_string(sizes.size()) +
+                      " boxes, too few for k-means anchors: give --anchors");
+    c["anchors"] = format_anchors(fit_anchors(sizes, 6, c["seed"].get<std::uint64_t>()).anchors);
+  } else {
+    parse_anchors(c["anchors"].get<std::string>());
+  }
+  detector_config(c);  // validates modality, encoding, fuse-at, anchors
+  c["learner"] = "myolov4";
+  c["input"] = input_spec();
+  c["cache"] = {{"manifest_digest", file_digest(data / "manifest.json")}};
+  c["timclr-version"] = kVersion;
+  return c;
+}
+
+RunSummary run_finetune(const FinetuneRequest& request) {
+  const nlohmann::json c = resolve_finetune_config(request.settings);
+  const fs::path run_dir = c["out"].get<std::string>();
+  const DirectoryLock lock(run_dir, "finetune");
+  const auto saved = check_run_directory(run_dir, request.resume);
+  if (request.resume) check_resume_settings(run_dir, saved, c, finetune_resume_free());
+  const fs::path data = c["data"].get<std::string>();
+  check_shards(data, c["verify"].get<bool>());
+  const fs::path val = c["val"].get<std::string>();
+  if (!val.empty()) check_shards(val, c["verify"].get<bool>());
+  const shards::DetectionShardReader reader(data);
+  const auto batch = c["batch"].get<std::int64_t>();
+  if (reader.size() < static_cast<std::size_t>(batch))
+    throw DataError(data.string() + ": " + std::to_string(reader.size()) + " images, fewer than one --batch");
+
+  fs::create_directories(run_dir);
+  if (!request.resume) write_json_atomic(run_dir / "config.json", c);
+  const auto threads = c["threads"].get<int>();
+  if (threads > 0) torch::set_num_threads(threads);
+  const auto device = parse_device(c["device"].get<std::string>());
+
+  torch::manual_seed(c["seed"].get<std::uint64_t>());
+  DetectorState state(detector_config(c));
+  if (!request.resume) {
+    const std::string all = c["init"].get<std::string>();
+    for (const auto* branch : {"rgb", "depth", "fusion"}) {
+      std::string file = c[std::string("init-") + branch].get<std::string>();
+      if (file.empty()) file = all;
+      if (file.empty() || file == "none") continue;
+      const bool has_branch = (std::string(branch) == "rgb" && c["modality"] != "depth") ||
+                              (std::string(branch) == "depth" && c["modality"] != "rgb") ||
+                              (std::string(branch) == "fusion" && c["modality"] == "rgbd");
+      if (!has_branch) continue;
+      init_detector_branch(*state->model, file, branch, std::cerr);
+    }
+    state->reset_ema();
+  }
+  state->to(device);
+
+  batches::DetectionBatchConfig bc;
+  bc.batch_size = static_cast<std::size_t>(batch);
+  bc.seed = c["seed"].get<std::uint64_t>();
+  bc.threads = c["data-threads"].get<int>();
+  bc.augment.size = c["size"].get<int>();
+  bc.augment.flip = c["flip"].get<double>();
+  bc.augment.scale = c["scale"].get<double>();
+  bc.augment.translate = c["translate"].get<double>();
+  bc.augment.hsv_h = c["hsv-h"].get<double>();
+  bc.augment.hsv_s = c["hsv-s"].get<double>();
+  bc.augment.hsv_v = c["hsv-v"].get<double>();
+  bc.augment.mosaic = c["mosaic"].get<double>();
+  for (int i = 0; i < 3; ++i) {
+    bc.augment.rgb_mean[i] = augment::kImagenetMean[i];
+    bc.augment.rgb_std[i] = augment::kImagenetStd[i];
+  }
+  const auto accumulate =
+      std::max<std::int64_t>(1, std::llround(c["nominal-batch"].get<double>() / static_cast<double>(batch)));
+  YoloLossConfig lc;
+  lc.anchor_iou = c["anchor-iou"].get<double>();
+  lc.neighbour_cells = c["neighbour-cells"].get<bool>();
+  lc.box_weight = c["box-weight"].get<double>();
+  lc.obj_weight = c["obj-weight"].get<double>();
+  lc.cls_weight = c["cls-weight"].get<double>();
+  lc.loss_scale = static_cast<double>(batch * accumulate);
+
+  DetectTask task(state, reader, bc, lc, c, device);
+  RunnerConfig rc;
+  rc.run_dir = run_dir;
+  rc.epochs = c["epochs"].get<std::int64_t>();
+  rc.max_steps = c["max-steps"].get<std::int64_t>();
+  rc.lr = c["lr"].get<double>();
+  rc.warmup_epochs = c["warmup-epochs"].get<double>();
+  rc.optimizer.kind = "sgd";
+  rc.optimizer.momentum = c["momentum"].get<double>();
+  rc.optimizer.nesterov = true;
+  rc.optimizer.weight_decay = c["wd"].get<double>();
+  rc.accumulate = accumulate;
+  rc.checkpoint_every = c["checkpoint-every"].get<std::int64_t>();
+  rc.keep_checkpoints = c["keep-checkpoints"].get<bool>();
+  rc.resume = request.resume;
+  rc.quiet = request.quiet;
+  rc.unit = "images";
+  rc.device = device;
+  const auto summary = Runner(task, rc).run();
+
+  if (!val.empty()) {
+    auto run = load_detector_run(run_dir);
+    run.model->to(device);
+    const shards::DetectionShardReader val_reader(val);
+    const eval::CocoEvaluator evaluator(shard_ground_truth(val_reader));
+    const auto metrics = evaluator.evaluate(predict_shards(run, val_reader, NmsConfig::evaluation()));
+    if (!request.quiet) std::cout << "val " << val.string() << ":\n" << eval::coco_summary(metrics);
+    write_json_atomic(run_dir / "val-metrics.json", eval::metrics_json(metrics));
+  }
+  return summary;
+}
+
+}  // namespace timclr::learn

@@ -1,0 +1,81 @@
+#include "liblearn/train/job_config.hpp"
+
+#include <algorithm>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "liblearn/train/runner.hpp"
+
+namespace timclr::learn {
+
+namespace fs = std::filesystem;
+
+torch::Device parse_device(const std::string& name) {
+  if (name == "cpu") return torch::kCPU;
+  if (name == "cuda") {
+    if (!torch::cuda::is_available())
+      throw DataError("--device cuda: the linked libtorch has no CUDA or no GPU is visible (timclr learn info)");
+    return torch::kCUDA;
+  }
+  throw DataError("unknown --device '" + name + "' (expected cpu or cuda)");
+}
+
+nlohmann::json typed_option(const OptionDecl& d, const nlohmann::json& v, const std::string& owner) {
+  const auto& def = d.value;
+  const bool ok = (def.is_number() && v.is_number() && (!def.is_number_integer() || v.is_number_integer())) ||
+                  (def.is_string() && v.is_string()) || (def.is_boolean() && v.is_boolean());
+  if (!ok) throw DataError(owner + ": --" + d.name + " wants a value like " + def.dump() + ", got " + v.dump());
+  return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
+}
+
+nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,
+                                const std::string& command, const std::set<std::string>& ignored) {
+  nlohmann::json c = nlohmann::json::object();
+  for (const auto& d : decls) c[d.name] = d.value;
+  for (const auto& [k, v] : settings.items()) {
+    if (ignored.count(k)) continue;
+    const auto it = std::find_if(decls.begin(), decls.end(), [&](const OptionDecl& d) { return d.name == k; });
+    if (it == decls.end()) throw DataError(command + " has no option --" + k);
+    c[k] = typed_option(*it, v, command);
+  }
+  return c;
+}
+
+namespace {
+
+void check_equal(const fs::path& run_dir, const std::string& key, const nlohmann::json& saved,
+                 const nlohmann::json& now) {
+  if (saved == now) return;
+  const std::string what = key == "cache" ? std::string("cache (its manifest.json changed)") : "--" + key;
+  throw DataError("--resume: " + run_dir.string() + " was made with another " + what + " (" +
+                  (saved.is_null() ? std::string("unset") : saved.dump()) + " there, " + now.dump() + " now)");
+}
+
+}  // namespace
+
+void check_resume_settings(const fs::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
+                           const std::set<std::string>& free) {
+  for (const auto& [k, v] : now.items()) {
+    if (free.count(k)) continue;
+    const nlohmann::json was = saved.contains(k) ? saved[k] : nlohmann::json();
+    if (v.is_object() && k != "cache") {
+      for (const auto& [sub, sv] : v.items())
+        check_equal(run_dir, sub, was.is_object() && was.contains(sub) ? was[sub] : nlohmann::json(), sv);
+      continue;
+    }
+    check_equal(run_dir, k, was, v);
+  }
+}
+
+nlohmann::json check_run_directory(const fs::path& run_dir, bool resume) {
+  const fs::path config_file = run_dir / "config.json";
+  if (resume) {
+    if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": nothing to resume (no config.json)");
+    return read_json(config_file);
+  }
+  if (fs::exists(checkpoint_path(run_dir)))
+    throw DataError(run_dir.string() + " already holds a run: pass --resume to continue it or choose another --out");
+  return nullptr;
+}
+
+}  // namespace timclr::learn

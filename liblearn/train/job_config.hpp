@@ -1,0 +1,38 @@
+#pragma once
+// What `timclr pretrain` and `timclr finetune` share about a job's settings: declared options
+// resolved against the user's values, the device, and the --resume rule (a run continues only
+// with the settings it was made with, except those that cannot change its numbers).
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+#include <nlohmann/json.hpp>
+
+#include "liblearn/learners/learner.hpp"
+
+namespace timclr::learn {
+
+// "cpu" or "cuda"; DataError for another name or when CUDA is not there.
+torch::Device parse_device(const std::string& name);
+
+// `v` as the type of the declaration's default; DataError naming `owner` and the flag otherwise.
+nlohmann::json typed_option(const OptionDecl& decl, const nlohmann::json& v, const std::string& owner);
+
+// The declarations' defaults overridden by `settings` (keys in `ignored` are skipped). DataError
+// "<command> has no option --x" for an undeclared key.
+nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,
+                                const std::string& command, const std::set<std::string>& ignored);
+
+// For --resume: every key of `now` (recursing one level into object-valued keys such as
+// "learner-options") must equal the one in `saved`, except `free` ones; DataError naming the
+// first that differs ("was made with another --tau (0.2 there, 0.5 now)").
+void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
+                           const std::set<std::string>& free);
+
+// Refuses a run directory that already holds a run (a checkpoint) unless resuming, and one
+// without config.json when resuming. Returns the saved config when resuming.
+nlohmann::json check_run_directory(const std::filesystem::path& run_dir, bool resume);
+
+}  // namespace timclr::learn

@@ -1,0 +1,378 @@
+// MYOLOv4: NMS against a brute-force reference and torchvision, CIoU against torchvision, the box
+// path exact without training (targets -> logits -> decode -> NMS -> un-letterbox -> COCO AP 1),
+// weight transfer from a pretrain export, and `timclr finetune` / `eval` / `detect` end to end.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+
+#include <torch/torch.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "learn/learn_fixture.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/random.hpp"
+#include "libdata/eval/coco_evaluator.hpp"
+#include "libdata/shards/detection_shard_reader.hpp"
+#include "liblearn/backbones/rgbd_encoder.hpp"
+#include "liblearn/detect/anchors.hpp"
+#include "liblearn/detect/myolov4.hpp"
+#include "liblearn/detect/nms.hpp"
+#include "liblearn/detect/yolo_loss.hpp"
+#include "liblearn/finetune/detector_eval.hpp"
+#include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/io/state_dict.hpp"
+#include "support/test_support.hpp"
+
+namespace timclr::learn {
+namespace {
+
+namespace fs = std::filesystem;
+using test::learn_detection_fixture;
+using test::run_command;
+using test::run_timclr;
+using test::ScratchDir;
+
+// Random boxes x1, y1, x2, y2 in a 100 x 100 field, scores on 8 levels (many ties), 3 classes.
+struct RandomBoxes {
+  torch::Tensor boxes, scores, classes;
+};
+RandomBoxes random_boxes(int n, std::uint64_t seed, bool distinct_scores) {
+  SplitMix64 rng(seed);
+  std::vector<float> b, s;
+  std::vector<std::int64_t> c;
+  for (int i = 0; i < n; ++i) {
+    const float x = static_cast<float>(rng.uniform() * 80), y = static_cast<float>(rng.uniform() * 80);
+    const float w = static_cast<float>(2 + rng.uniform() * 30), h = static_cast<float>(2 + rng.uniform() * 30);
+    b.insert(b.end(), {x, y, x + w, y + h});
+    s.push_back(distinct_scores ? static_cast<float>(rng.uniform()) : static_cast<float>(rng.next() % 8) / 8.0f);
+    c.push_back(static_cast<std::int64_t>(rng.next() % 3));
+  }
+  return {torch::tensor(b).view({n, 4}), torch::tensor(s), torch::tensor(c, torch::kLong)};
+}
+
+// NMS from its definition, written apart from nms(): repeatedly take the best remaining box
+// (highest score, lowest index on a tie), keep it, drop every remaining box of its class whose
+// IoU with it is above the threshold.
+std::vector<std::int64_t> brute_force_nms(const RandomBoxes& r, double threshold) {
+  const auto b = r.boxes.accessor<float, 2>();
+  const auto s = r.scores.accessor<float, 1>();
+  const auto c = r.classes.accessor<std::int64_t, 1>();
+  std::vector<bool> left(static_cast<std::size_t>(r.boxes.size(0)), true);
+  std::vector<std::int64_t> kept;
+  while (true) {
+    std::int64_t best = -1;
+    for (std::int64_t i = 0; i < r.boxes.size(0); ++i)
+      if (left[i] && (best < 0 || s[i] > s[best])) best = i;
+    if (best < 0) break;
+    kept.push_back(best);
+    left[best] = false;
+    for (std::int64_t j = 0; j < r.boxes.size(0); ++j) {
+      if (!left[j] || c[j] != c[best]) continue;
+      const double iw = std::max(0.0f, std::min(b[best][2], b[j][2]) - std::max(b[best][0], b[j][0]));
+      const double ih = std::max(0.0f, std::min(b[best][3], b[j][3]) - std::max(b[best][1], b[j][1]));
+      const double inter = iw * ih;
+      const double area_b = (b[best][2] - b[best][0]) * (b[best][3] - b[best][1]);
+      const double area_j = (b[j][2] - b[j][0]) * (b[j][3] - b[j][1]);
+      if (inter / (area_b + area_j - inter) > threshold) left[j] = false;
+    }
+  }
+  return kept;
+}
+
+TEST(Nms, MatchesBruteForceWithTies) {
+  for (std::uint64_t seed = 1; seed <= 5; ++seed)
+    for (const double threshold : {0.0, 0.3, 0.5, 0.65, 0.9}) {
+      const auto r = random_boxes(400, seed, /*distinct_scores=*/false);
+      const auto keep = nms(r.boxes, r.scores, threshold, r.classes);
+      const std::vector<std::int64_t> got(keep.data_ptr<std::int64_t>(), keep.data_ptr<std::int64_t>() + keep.size(0));
+      const auto want = brute_force_nms(r, threshold);
+      EXPECT_EQ(got, want) << "seed " << seed << ", IoU threshold " << threshold;
+      EXPECT_GT(want.size(), 3u);
+    }
+}
+
+TEST(Nms, SelectDetectionsAppliesTheScoreThresholdClassesAndCap) {
+  // Rows cx, cy, w, h, objectness, p(class 0), p(class 1).
+  const auto rows = torch::tensor({10.f,  10.f, 4.f, 4.f, 0.9f, 0.9f, 0.8f,   // both classes pass
+                                   10.5f, 10.f, 4.f, 4.f, 0.8f, 0.9f, 0.0f,   // suppressed by row 0 (class 0)
+                                   50.f,  50.f, 4.f, 4.f, 0.5f, 0.4f, 0.0f,   // 0.2
+                                   80.f,  80.f, 4.f, 4.f, 0.1f, 0.1f, 0.1f})  // 0.01: below 0.25
+                        .view({4, 7});
+  NmsConfig c = NmsConfig::detection();
+  c.score_threshold = 0.1;
+  auto d = select_detections(rows, c);
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_NEAR(d[0].score, 0.81, 1e-6);
+  EXPECT_EQ(d[0].cls, 0);
+  EXPECT_NEAR(d[1].score, 0.72, 1e-6);
+  EXPECT_EQ(d[1].cls, 1);
+  EXPECT_NEAR(d[2].score, 0.2, 1e-6);
+  EXPECT_NEAR(d[0].x1, 8.0, 1e-6);
+  EXPECT_NEAR(d[0].y2, 12.0, 1e-6);
+  c.max_detections = 1;
+  EXPECT_EQ(select_detections(rows, c).size(), 1u);
+  c = NmsConfig::detection();
+  EXPECT_EQ(select_detections(rows, c).size(), 2u);  // 0.25: the 0.2 and 0.01 rows go
+}
+
+TEST(Reference, CiouAndNmsMatchTorchvision) {
+  if (test::torch_python().empty()) GTEST_SKIP() << "python3-torch / python3-torchvision not installed";
+  ScratchDir dir("det-reference");
+  torch::manual_seed(3);
+  const auto a = torch::cat({torch::rand({500, 2}) * 50, torch::rand({500, 2}) * 20 + 0.5}, 1);
+  const auto b = torch::cat({a.narrow(1, 0, 2) + torch::randn({500, 2}) * 5, torch::rand({500, 2}) * 20 + 0.5}, 1);
+  const auto r = random_boxes(300, 11, /*distinct_scores=*/true);
+  StateDict d;
+  d.tensors = {{"a", a},
+               {"b", b},
+               {"ciou", complete_iou(a, b)},
+               {"boxes", r.boxes},
+               {"scores", r.scores},
+               {"classes", r.classes},
+               {"iou", torch::tensor(0.5)},
+               {"keep", nms(r.boxes, r.scores, 0.5, r.classes)}};
+  write_state_dict(dir / "det.pt", d);
+  const auto res = run_command(test::torch_python() + " " + test::reference_script() + " detection " +
+                               (dir / "det.pt").string() + " 2>&1");
+  EXPECT_EQ(res.status, 0) << res.output;
+}
+
+// The logit whose sigmoid is p.
+float logit(double p) { return static_cast<float>(std::log(p / (1 - p))); }
+
+TEST(BoxPath, TargetsAsLogitsGiveApOneThroughDecodeNmsAndUnletterbox) {
+  const shards::DetectionShardReader reader(learn_detection_fixture() / "test");
+  const int size = reader.image_size();
+  // Anchors fitted to the data, so every box has an anchor within the 4x size ratio.
+  std::vector<std::array<float, 2>> sizes;
+  for (std::size_t i = 0; i < reader.size(); ++i)
+    for (const auto& bx : reader.read_labels(i).boxes) sizes.push_back({bx[2], bx[3]});
+  const auto anchors = fit_anchors(sizes).anchors;
+  YoloLossConfig config;
+  config.anchor_iou = 1.0;         // best anchor only ...
+  config.neighbour_cells = false;  // ... in its own cell: one positive per box
+  const int classes = 2;           // a second class that never occurs: category ids must still map
+  std::vector<eval::CocoDetection> detections;
+  std::size_t boxes = 0, collisions = 0;
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const auto r = reader.read_labels(i);
+    std::vector<float> rows;
+    for (const auto& bx : r.boxes)
+      rows.insert(rows.end(), {0.f, 0.f, bx[0] + bx[2] / 2, bx[1] + bx[3] / 2, bx[2], bx[3]});
+    boxes += r.boxes.size();
+    const auto k = static_cast<std::int64_t>(r.boxes.size());
+    const auto box_rows = torch::tensor(rows).view({k, 6});
+    DetectorOutput out;
+    std::array<std::array<std::int64_t, 2>, kDetectionScales> grids{};
+    for (int s = 0; s < kDetectionScales; ++s) {
+      const std::int64_t g = size / kDetectionStrides[s];
+      grids[s] = {g, g};
+      out.maps[s] = torch::full({1, kAnchorsPerScale, g, g, 5 + classes}, -12.0f);
+    }
+    const auto targets = build_targets(box_rows, anchors, grids, config);
+    std::int64_t positives = 0;
+    for (int s = 0; s < kDetectionScales; ++s) {
+      const auto& t = targets[s];
+      auto map = out.maps[s].accessor<float, 5>();
+      for (std::int64_t p = 0; p < t.batch.size(0); ++p) {
+        const auto a = t.anchor[p].item<std::int64_t>(), y = t.gy[p].item<std::int64_t>(),
+                   x = t.gx[p].item<std::int64_t>();
+        if (map[0][a][y][x][4] > 0) ++collisions;  // two boxes on one cell and anchor: the later wins
+        const auto box = t.box[p], wh = t.anchor_wh[p];
+        map[0][a][y][x][0] = logit((box[0].item<double>() + 0.5) / 2);
+        map[0][a][y][x][1] = logit((box[1].item<double>() + 0.5) / 2);
+        map[0][a][y][x][2] = logit(std::sqrt(box[2].item<double>() / wh[0].item<double>()) / 2);
+        map[0][a][y][x][3] = logit(std::sqrt(box[3].item<double>() / wh[1].item<double>()) / 2);
+        map[0][a][y][x][4] = 12;
+        map[0][a][y][x][5 + t.cls[p].item<std::int64_t>()] = 12;
+        ++positives;
+      }
+    }
+    EXPECT_EQ(positives, k) << "image " << i << ": every box has exactly one positive";
+    const auto loss = yolo_loss(out, box_rows, anchors, config);
+    EXPECT_LT(loss.box.item<double>(), 1e-4) << "image " << i << ": 1 - CIoU of the exact logits";
+    const auto rows_decoded = decode(out, anchors);
+    const auto dets = select_detections(rows_decoded[0], NmsConfig::evaluation());
+    const std::vector<int> category_ids{reader.category_ids()[0], 999};
+    const auto mapped = to_source(dets, r.letterbox, r.source_width, r.source_height, r.image_id, category_ids);
+    detections.insert(detections.end(), mapped.begin(), mapped.end());
+  }
+  ASSERT_GT(boxes, 20u);
+  ASSERT_EQ(collisions, 0u) << "the fixture has two boxes on one cell and anchor; the test cannot be exact";
+  const eval::CocoEvaluator evaluator(shard_ground_truth(reader));
+  const auto m = evaluator.evaluate(detections);
+  EXPECT_NEAR(m.stats[eval::AP], 1.0, 1e-9);
+  EXPECT_NEAR(m.stats[eval::AP75], 1.0, 1e-9);
+  EXPECT_NEAR(m.stats[eval::AP50], 1.0, 1e-9);
+}
+
+TEST(MYoloV4, OutputShapesForEveryModalityAndFusionPoint) {
+  DetectorConfig c;
+  c.width = 0.125;
+  c.classes = 3;
+  c.anchors = {{4, 5}, {6, 8}, {9, 12}, {14, 18}, {20, 24}, {30, 40}};
+  for (const std::string modality : {"rgbd", "rgb", "depth"})
+    for (const std::string fuse : {"c3", "c4", "c5"})
+      for (const std::string enc : {"raw", "colorjet"}) {
+        c.modality = modality;
+        c.fuse_at = parse_block(fuse);
+        c.depth_encoding = enc;
+        MYoloV4 m(c);
+        const auto out = m->forward(torch::rand({2, 3, 64, 96}), torch::rand({2, 1, 64, 96}));
+        EXPECT_EQ(out.maps[0].sizes(), (std::vector<std::int64_t>{2, 3, 8, 12, 8})) << modality << " " << fuse;
+        EXPECT_EQ(out.maps[1].sizes(), (std::vector<std::int64_t>{2, 3, 4, 6, 8})) << modality << " " << fuse;
+      }
+}
+
+TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
+  ScratchDir dir("det-init");
+  // An export as `pretrain export` writes it: the RgbdEncoder's state under its names.
+  torch::manual_seed(5);
+  RgbdEncoder encoder(EncoderConfig{0.125, Block::c3});
+  StateDict exported;
+  exported.tensors = named_state(*encoder);
+  exported.metadata = {{"format", "timclr-encoder"}};
+  write_state_dict(dir / "encoder.pt", exported);
+  DetectorConfig c;
+  c.width = 0.125;
+  c.anchors = {{4, 5}, {6, 8}, {9, 12}, {14, 18}, {20, 24}, {30, 40}};
+  MYoloV4 m(c);
+  std::ostringstream log;
+  for (const auto* branch : {"rgb", "depth", "fusion"}) init_detector_branch(*m, dir / "encoder.pt", branch, log);
+  const auto state = named_state(*m);
+  std::size_t compared = 0;
+  for (const auto& [name, t] : state) {
+    const bool mfef = name.rfind("rgb.", 0) == 0 || name.rfind("depth.", 0) == 0 || name.rfind("fusion.", 0) == 0 ||
+                      name.rfind("rgbd.", 0) == 0;
+    if (!mfef) continue;
+    ASSERT_TRUE(exported.tensors.count(name)) << name << " is not an encoder name";
+    EXPECT_TRUE(torch::equal(t, exported.tensors.at(name))) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 100u);
+  EXPECT_NE(log.str().find("init fusion from"), std::string::npos) << log.str();
+  EXPECT_NE(log.str().find("skipped"), std::string::npos) << "rgb.layer4 and the like are not used: " << log.str();
+  // Another width does not fit: a hard error naming the tensors.
+  DetectorConfig wide = c;
+  wide.width = 0.25;
+  MYoloV4 other(wide);
+  try {
+    init_detector_branch(*other, dir / "encoder.pt", "rgb", log);
+    FAIL() << "a width mismatch loaded";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("do not fit"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("rgb.conv1.weight"), std::string::npos) << e.what();
+  }
+}
+
+std::vector<nlohmann::json> metrics(const fs::path& run) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(run / "metrics.jsonl");
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+std::string tiny_finetune(const fs::path& out, const std::string& extra = "") {
+  const auto f = learn_detection_fixture();
+  return "finetune --quiet --data " + (f / "train").string() + " --out " + out.string() +
+         " --size 64 --width 0.125 --batch 4 --nominal-batch 8 --epochs 40 --warmup-epochs 1 --threads 1 "
+         "--data-threads 1 --checkpoint-every 3 --lr 0.01 " +
+         extra;
+}
+
+TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
+  ScratchDir dir("finetune");
+  const auto straight = dir / "straight", resumed = dir / "resumed";
+  auto res = run_timclr(tiny_finetune(straight, "--max-steps 8"));
+  ASSERT_EQ(res.status, 0) << res.output;
+  for (const auto* file : {"config.json", "checkpoint.pt", "metrics.jsonl", "loss.png"})
+    EXPECT_TRUE(fs::exists(straight / file)) << file;
+  const auto config = read_json(straight / "config.json");
+  EXPECT_EQ(config["learner"], "myolov4");
+  EXPECT_EQ(parse_anchors(config["anchors"].get<std::string>()).size(), 6u);
+  // Stopped at 5 (checkpoint at 3), resumed to 8: the same losses bit for bit.
+  ASSERT_EQ(run_timclr(tiny_finetune(resumed, "--max-steps 5")).status, 0);
+  res = run_timclr(tiny_finetune(resumed, "--max-steps 8 --resume"));
+  ASSERT_EQ(res.status, 0) << res.output;
+  const auto a = metrics(straight), b = metrics(resumed);
+  ASSERT_EQ(a.size(), 8u);
+  ASSERT_EQ(b.size(), 8u);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_EQ(a[i]["loss"].get<double>(), b[i]["loss"].get<double>()) << "step " << i + 1;
+  // Another setting on --resume is named.
+  res = run_timclr(tiny_finetune(resumed, "--max-steps 9 --resume --lr 0.02"));
+  EXPECT_NE(res.status, 0);
+  EXPECT_NE(res.output.find("another --lr"), std::string::npos) << res.output;
+
+  // eval on shards and on the dataset's test split; both name the 12 pycocotools lines.
+  const auto f = learn_detection_fixture();
+  res = run_timclr("eval --model " + straight.string() + " --data " + (f / "test").string() + " --out " +
+                   (dir / "m.json").string() + " --pr-plot " + (dir / "pr.png").string() + " --results " +
+                   (dir / "dt.json").string());
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_NE(res.output.find("Average Precision  (AP) @[ IoU=0.50:0.95 | area=   all | maxDets=100 ]"),
+            std::string::npos)
+      << res.output;
+  EXPECT_TRUE(fs::exists(dir / "pr.png"));
+  // The results file scores the same through `eval coco`.
+  res = run_timclr("eval --model " + straight.string() + " --data " + (f / "split.json").string() +
+                   " --split test --out " + (dir / "m2.json").string());
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_NEAR(read_json(dir / "m.json")["stats"]["AP"].get<double>(),
+              read_json(dir / "m2.json")["stats"]["AP"].get<double>(), 1e-3);
+
+  // detect on one source image, with depth.
+  const auto dataset = read_json(f / "split.json");
+  const fs::path root = f / "people";
+  const auto& image = dataset["images"][0];
+  res =
+      run_timclr("detect --model " + straight.string() + " --rgb " + (root / image["rgb"].get<std::string>()).string() +
+                 " --depth " + (root / image["depth"].get<std::string>()).string() + " --score 0.0001 --out " +
+                 (dir / "vis.png").string() + " --json " + (dir / "one.json").string());
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_TRUE(fs::exists(dir / "vis.png"));
+  EXPECT_TRUE(read_json(dir / "one.json").contains("detections"));
+  // The export is a plain dict Python reads.
+  res = run_timclr("finetune export " + straight.string() + " --out " + (dir / "det.pt").string());
+  ASSERT_EQ(res.status, 0) << res.output;
+  const auto exported = read_state_dict(dir / "det.pt");
+  EXPECT_TRUE(exported.tensors.count("head.p3.3.weight"));
+  EXPECT_EQ(exported.metadata["format"], "timclr-detector");
+}
+
+TEST(Finetune, BadInputIsAClearError) {
+  ScratchDir dir("finetune-bad");
+  const auto f = learn_detection_fixture();
+  // A model directory from another learner.
+  fs::create_directories(dir / "pre");
+  write_json_atomic(dir / "pre" / "config.json", nlohmann::json{{"learner", "timclr"}});
+  auto res = run_timclr("eval --model " + (dir / "pre").string() + " --data " + (f / "test").string());
+  EXPECT_NE(res.status, 0);
+  EXPECT_NE(res.output.find("not a MYOLOv4 detector"), std::string::npos) << res.output;
+  // Not shards, a bad size, bad anchors.
+  res = run_timclr(tiny_finetune(dir / "r1", "--max-steps 1 --data " + (f / "people").string()));
+  EXPECT_NE(res.status, 0);
+  EXPECT_NE(res.output.find("not a detection-shard folder"), std::string::npos) << res.output;
+  res = run_timclr(tiny_finetune(dir / "r2", "--max-steps 1 --size 70"));
+  EXPECT_NE(res.output.find("multiple of 16"), std::string::npos) << res.output;
+  res = run_timclr(tiny_finetune(dir / "r3", "--max-steps 1 --anchors 1,2,3"));
+  EXPECT_NE(res.output.find("expected 12 numbers"), std::string::npos) << res.output;
+  // A depth image of the wrong size.
+  const auto dataset = read_json(f / "split.json");
+  const fs::path root = f / "people";
+  ASSERT_EQ(run_timclr(tiny_finetune(dir / "ok", "--max-steps 1")).status, 0);
+  cv::imwrite((dir / "small.png").string(), cv::Mat(10, 12, CV_16UC1, cv::Scalar(1000)));
+  res = run_timclr("detect --model " + (dir / "ok").string() + " --rgb " +
+                   (root / dataset["images"][0]["rgb"].get<std::string>()).string() + " --depth " +
+                   (dir / "small.png").string());
+  EXPECT_NE(res.status, 0);
+  EXPECT_NE(res.output.find("small.png: depth is 12x10 but the RGB image is 320x180"), std::string::npos) << res.output;
+}
+
+}  // namespace
+}  // namespace timclr::learn

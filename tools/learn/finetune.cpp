@@ -1,0 +1,98 @@
+// timclr finetune: train MYOLOv4 on detection shards (finetune_job.hpp), and its helpers
+// `finetune anchors` (k-means anchors of a shard folder) and `finetune export` (the weights as a
+// plain state dict).
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+#include "libdata/core/files.hpp"
+#include "libdata/shards/detection_shard_reader.hpp"
+#include "liblearn/detect/anchors.hpp"
+#include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/finetune/finetune_job.hpp"
+#include "tools/learn/declared_options.hpp"
+
+namespace timclr::cli {
+
+int finetune(int argc, char** argv) {
+  const std::string usage =
+      "timclr finetune --data DET_SHARDS --out RUN_DIR [--init encoder.pt] [--val DET_SHARDS] [--epochs 26] "
+      "[--lr 0.01] [--batch 8] [--size 416] [--modality rgbd|rgb|depth] [--resume] [--config RUN_DIR/config.json]";
+  return guarded([&] {
+    po::options_description first("first pass");
+    first.add_options()("config", po::value<std::string>())("out", po::value<std::string>())("resume",
+                                                                                             po::bool_switch());
+    po::variables_map vm1;
+    po::store(po::command_line_parser(argc, argv).options(first).allow_unregistered().run(), vm1);
+    nlohmann::json settings = nlohmann::json::object();
+    if (vm1.count("config")) {
+      settings = read_json(vm1["config"].as<std::string>());
+    } else if (vm1["resume"].as<bool>() && vm1.count("out")) {
+      const auto saved = std::filesystem::path(vm1["out"].as<std::string>()) / "config.json";
+      if (std::filesystem::exists(saved)) settings = read_json(saved);
+    }
+    po::options_description options("options");
+    add_declared(options, learn::finetune_options());
+    options.add_options()("resume", po::bool_switch(), "continue the run in --out from its last checkpoint")(
+        "config", po::value<std::string>(), "settings of an earlier run (RUN_DIR/config.json); flags given override")(
+        "quiet", po::bool_switch(), "no progress line");
+    auto parsed = parse(argc, argv, usage, options);
+    if (parsed.exit) return parsed.status;
+    const auto given = given_values(parsed.vm, learn::finetune_options());  // named: items() would dangle
+    for (const auto& [k, v] : given.items()) settings[k] = v;
+    for (const auto* key : {"learner", "categories", "input", "cache", "timclr-version"}) settings.erase(key);
+    const learn::FinetuneRequest request{settings, parsed.vm["resume"].as<bool>(), parsed.vm["quiet"].as<bool>()};
+    const auto summary = learn::run_finetune(request);
+    std::cout << "finetune: " << summary.steps << " steps, last loss " << summary.last_loss << ", "
+              << summary.samples_per_second << " images/s, data wait " << 100.0 * summary.data_wait_fraction
+              << " % of step time\n";
+    return 0;
+  });
+}
+
+int finetune_anchors(int argc, char** argv) {
+  po::options_description options("options");
+  int size = 416;
+  std::uint64_t seed = 0;
+  options.add_options()("data", po::value<std::string>()->required(), "detection shards (the training split)")(
+      "size", po::value(&size)->default_value(416), "training side the anchors are for")(
+      "seed", po::value(&seed)->default_value(0), "k-means++ seed");
+  po::positional_options_description positional;
+  positional.add("data", 1);
+  auto parsed = parse(argc, argv, "timclr finetune anchors DET_SHARDS [--size 416]", options, positional);
+  if (parsed.exit) return parsed.status;
+  return guarded([&] {
+    const shards::DetectionShardReader reader(parsed.vm["data"].as<std::string>());
+    std::vector<std::array<float, 2>> sizes;
+    const double f = static_cast<double>(size) / reader.image_size();
+    for (std::size_t i = 0; i < reader.size(); ++i)
+      for (const auto& b : reader.read_labels(i).boxes)
+        if (b[2] > 0 && b[3] > 0) sizes.push_back({static_cast<float>(b[2] * f), static_cast<float>(b[3] * f)});
+    const auto fit = learn::fit_anchors(sizes, 6, seed);
+    std::cout << sizes.size() << " boxes, 6 anchors at " << size << " px (k-means, IoU distance, " << fit.iterations
+              << " iterations), mean best IoU " << std::fixed << std::setprecision(3) << fit.mean_best_iou << "\n";
+    std::cout << "--anchors " << learn::format_anchors(fit.anchors) << "\n";
+    return 0;
+  });
+}
+
+int finetune_export(int argc, char** argv) {
+  po::options_description options("options");
+  options.add_options()("run", po::value<std::string>()->required(), "finetune run directory")(
+      "out", po::value<std::string>()->required(), "state dict file to write (e.g. detector.pt)");
+  po::positional_options_description positional;
+  positional.add("run", 1);
+  auto parsed = parse(argc, argv, "timclr finetune export RUN_DIR --out detector.pt", options, positional);
+  if (parsed.exit) return parsed.status;
+  return guarded([&] {
+    const auto run = learn::load_detector_run(parsed.vm["run"].as<std::string>());
+    const auto dict = learn::detector_state_dict(run);
+    learn::write_state_dict(parsed.vm["out"].as<std::string>(), dict);
+    std::cout << "exported " << dict.tensors.size() << " tensors (EMA weights, "
+              << run.config["modality"].get<std::string>() << ", " << run.category_ids.size() << " classes) to "
+              << parsed.vm["out"].as<std::string>() << "\n";
+    return 0;
+  });
+}
+
+}  // namespace timclr::cli
