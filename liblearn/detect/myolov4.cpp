@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "libdata/core/error.hpp"
+#include "liblearn/learners/learner.hpp"
 
 namespace timclr::learn {
 
@@ -174,6 +175,18 @@ DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb, const torch::Tenso
     out.maps[s] = y.view({b, kAnchorsPerScale, 5 + config_.classes, h, w}).permute({0, 1, 3, 4, 2}).contiguous();
   }
   return out;
+}
+
+LearnerInfo myolov4_learner() {
+  return {"myolov4",
+          "MYOLOv4 RGB-D detector (stage 2): MFEF from a pretrain export + SPP + PAN + YOLO heads; trained by "
+          "timclr finetune",
+          {{"modality", "rgbd", "rgbd (MYOLOv4), rgb (YOLOv4 on RGB) or depth"},
+           {"depth-encoding", "raw", "raw (1 channel) or colorjet (depth as a ColorJet image: CJ-MYOLOv4)"},
+           {"fuse-at", "c3", "fusion point, as the encoder's: c3, c4 or c5"},
+           {"width", 1.0, "channel multiplier of trunks and neck (1 = ResNet-18; match the export's)"},
+           {"anchors", "", "6 anchors w,h,... in pixels at --size (empty = k-means on the training boxes)"}},
+          nullptr};  // null factory: not a contrastive learner, `timclr finetune` trains it
 }
 
 }  // namespace timclr::learn

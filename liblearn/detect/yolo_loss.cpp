@@ -109,7 +109,8 @@ torch::Tensor complete_iou(const torch::Tensor& a, const torch::Tensor& b) {
   torch::Tensor alpha;
   {
     torch::NoGradGuard no_grad;
-    alpha = v / (v - iou + (1 + eps));
+    // (1 - iou) first: 1 + eps rounds to 1 in float32, and a perfect box would divide by 0.
+    alpha = v / ((1 - iou) + v + eps);
   }
   return iou - (rho2 / c2 + v * alpha);
 }

@@ -114,6 +114,8 @@ nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
   nlohmann::json c =
       resolve_declared(pretrain_options(), settings, "timclr pretrain", {"learner-options", "cache", "timclr-version"});
   const auto& info = find_learner(c["learner"].get<std::string>());
+  if (!info.make)
+    throw DataError("learner '" + info.name + "' is a detector: timclr finetune trains it, not timclr pretrain");
   c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
   if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
   if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");

@@ -3,8 +3,12 @@
 // weight transfer from a pretrain export, and `timclr finetune` / `eval` / `detect` end to end.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
 #include <fstream>
 #include <map>
+#include <thread>
 
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
@@ -277,27 +281,50 @@ std::vector<nlohmann::json> metrics(const fs::path& run) {
   return out;
 }
 
-std::string tiny_finetune(const fs::path& out, const std::string& extra = "") {
+// A tiny finetune: width 1/8, 64 px, batch 4, nominal batch 8, one thread (bit-exact).
+// `overrides` replace or add flags; a flag mapped to "-" is a bare switch.
+std::string tiny_finetune(const fs::path& out, const std::map<std::string, std::string>& overrides = {}) {
   const auto f = learn_detection_fixture();
-  return "finetune --quiet --data " + (f / "train").string() + " --out " + out.string() +
-         " --size 64 --width 0.125 --batch 4 --nominal-batch 8 --epochs 40 --warmup-epochs 1 --threads 1 "
-         "--data-threads 1 --checkpoint-every 3 --lr 0.01 " +
-         extra;
+  std::map<std::string, std::string> flags = {{"--data", (f / "train").string()},
+                                              {"--out", out.string()},
+                                              {"--size", "64"},
+                                              {"--width", "0.125"},
+                                              {"--batch", "4"},
+                                              {"--nominal-batch", "8"},
+                                              {"--epochs", "40"},
+                                              {"--warmup-epochs", "1"},
+                                              {"--threads", "1"},
+                                              {"--data-threads", "1"},
+                                              {"--checkpoint-every", "3"}};
+  for (const auto& [k, v] : overrides) flags[k] = v;
+  std::string cmd = "finetune --quiet";
+  for (const auto& [k, v] : flags) cmd += " " + k + (v == "-" ? "" : " " + v);
+  return cmd;
 }
 
 TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   ScratchDir dir("finetune");
   const auto straight = dir / "straight", resumed = dir / "resumed";
-  auto res = run_timclr(tiny_finetune(straight, "--max-steps 8"));
+  const std::map<std::string, std::string> opts = {{"--max-steps", "8"}};
+  auto res = run_timclr(tiny_finetune(straight, opts));
   ASSERT_EQ(res.status, 0) << res.output;
   for (const auto* file : {"config.json", "checkpoint.pt", "metrics.jsonl", "loss.png"})
     EXPECT_TRUE(fs::exists(straight / file)) << file;
   const auto config = read_json(straight / "config.json");
   EXPECT_EQ(config["learner"], "myolov4");
   EXPECT_EQ(parse_anchors(config["anchors"].get<std::string>()).size(), 6u);
-  // Stopped at 5 (checkpoint at 3), resumed to 8: the same losses bit for bit.
-  ASSERT_EQ(run_timclr(tiny_finetune(resumed, "--max-steps 5")).status, 0);
-  res = run_timclr(tiny_finetune(resumed, "--max-steps 8 --resume"));
+  // The same run killed with SIGKILL after step 4 or later (checkpoints every 3), then resumed:
+  // the same losses bit for bit.
+  const auto started = run_command(std::string(TIMCLR_BINARY) + " " + tiny_finetune(resumed, opts) + " > " +
+                                   (dir / "log").string() + " 2>&1 & echo $!");
+  const int pid = std::stoi(started.output);
+  for (int i = 0; i < 1200 && metrics(resumed).size() < 4; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  ::kill(pid, SIGKILL);
+  run_command("while kill -0 " + std::to_string(pid) + " 2>/dev/null; do sleep 0.05; done");
+  auto resume = opts;
+  resume["--resume"] = "-";
+  res = run_timclr(tiny_finetune(resumed, resume));
   ASSERT_EQ(res.status, 0) << res.output;
   const auto a = metrics(straight), b = metrics(resumed);
   ASSERT_EQ(a.size(), 8u);
@@ -305,7 +332,8 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   for (std::size_t i = 0; i < a.size(); ++i)
     EXPECT_EQ(a[i]["loss"].get<double>(), b[i]["loss"].get<double>()) << "step " << i + 1;
   // Another setting on --resume is named.
-  res = run_timclr(tiny_finetune(resumed, "--max-steps 9 --resume --lr 0.02"));
+  resume["--lr"] = "0.02";
+  res = run_timclr(tiny_finetune(resumed, resume));
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("another --lr"), std::string::npos) << res.output;
 
@@ -355,17 +383,17 @@ TEST(Finetune, BadInputIsAClearError) {
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("not a MYOLOv4 detector"), std::string::npos) << res.output;
   // Not shards, a bad size, bad anchors.
-  res = run_timclr(tiny_finetune(dir / "r1", "--max-steps 1 --data " + (f / "people").string()));
+  res = run_timclr(tiny_finetune(dir / "r1", {{"--max-steps", "1"}, {"--data", (f / "people").string()}}));
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("not a detection-shard folder"), std::string::npos) << res.output;
-  res = run_timclr(tiny_finetune(dir / "r2", "--max-steps 1 --size 70"));
+  res = run_timclr(tiny_finetune(dir / "r2", {{"--max-steps", "1"}, {"--size", "70"}}));
   EXPECT_NE(res.output.find("multiple of 16"), std::string::npos) << res.output;
-  res = run_timclr(tiny_finetune(dir / "r3", "--max-steps 1 --anchors 1,2,3"));
+  res = run_timclr(tiny_finetune(dir / "r3", {{"--max-steps", "1"}, {"--anchors", "1,2,3"}}));
   EXPECT_NE(res.output.find("expected 12 numbers"), std::string::npos) << res.output;
   // A depth image of the wrong size.
   const auto dataset = read_json(f / "split.json");
   const fs::path root = f / "people";
-  ASSERT_EQ(run_timclr(tiny_finetune(dir / "ok", "--max-steps 1")).status, 0);
+  ASSERT_EQ(run_timclr(tiny_finetune(dir / "ok", {{"--max-steps", "1"}})).status, 0);
   cv::imwrite((dir / "small.png").string(), cv::Mat(10, 12, CV_16UC1, cv::Scalar(1000)));
   res = run_timclr("detect --model " + (dir / "ok").string() + " --rgb " +
                    (root / dataset["images"][0]["rgb"].get<std::string>()).string() + " --depth " +

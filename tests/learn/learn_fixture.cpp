@@ -46,7 +46,7 @@ fs::path learn_pair_cache() {
 
 fs::path learn_detection_fixture() {
   static const fs::path root = [] {
-    const fs::path root = fs::temp_directory_path() / "timclr-detect-fixture-v1";
+    const fs::path root = fs::temp_directory_path() / "timclr-detect-fixture-v2";
     fs::create_directories(root);
     const int fd = ::open((root / ".lock").c_str(), O_CREAT | O_RDWR, 0644);
     ::flock(fd, LOCK_EX);
@@ -58,8 +58,8 @@ fs::path learn_detection_fixture() {
             "labels relabel " + r + "/people.json --map ma-person --out " + r + "/person.json",
             "labels split " + r + "/person.json --ratios train=0.75,test=0.25 --group-by none --seed 0 --out " + r +
                 "/split.json",
-            "labels shards " + r + "/split.json --split train --size 64 --out " + r + "/train",
-            "labels shards " + r + "/split.json --split test --size 64 --out " + r + "/test"}) {
+            "labels shards " + r + "/split.json --split train --size 128 --out " + r + "/train",
+            "labels shards " + r + "/split.json --split test --size 128 --out " + r + "/test"}) {
         const auto res = run_timclr(args);
         if (res.status != 0) {
           ::close(fd);

@@ -11,7 +11,7 @@ std::filesystem::path learn_pair_cache();
 
 // Detection shards for the detector tests, built once per machine through the real CLI:
 // `synth people` (48 images, 320x180, non-square so the letterbox pads), import, relabel to one
-// person class, a 75/25 train/test split by image, and `labels shards` of each split at 64 px.
+// person class, a 75/25 train/test split by image, and `labels shards` of each split at 128 px.
 // Returns the folder holding split.json, train/ and test/. Read-only: copy first.
 std::filesystem::path learn_detection_fixture();
 

@@ -192,7 +192,8 @@ TEST(PretrainRunner, BadInputIsAClearError) {
 TEST(PretrainRunner, ListLearnersShowsEveryLearnerWithItsOptions) {
   const auto res = run_timclr("pretrain --list-learners");
   ASSERT_EQ(res.status, 0) << res.output;
-  for (const char* s : {"timclr:", "mocov3:", "simclr:", "barlowtwins:", "--lambda-rgb-d (default 1.0)",
+  for (const char* s : {"timclr:", "mocov3:", "simclr:", "barlowtwins:", "myolov4:", "[timclr finetune]",
+                        "--depth-encoding (default raw)", "--lambda-rgb-d (default 1.0)",
                         "--lambda-offdiag (default 0.0051)", "--tau (default 0.2)"})
     EXPECT_NE(res.output.find(s), std::string::npos) << s << "\n" << res.output;
 }

@@ -76,16 +76,21 @@ FAST_TRAINING = {"--max-steps": "2", "--size": "32", "--batch": "4", "--width": 
                  "--proj-dim": "16", "--holdout": "0.5", "--threads": "1", "--warmup-epochs": "0"}
 
 
-def fast_training(tokens):
+# A finetune line: 2 steps at 32 px on a tiny network (the pretrain lines' width, so --init fits).
+FAST_FINETUNE = {"--max-steps": "2", "--size": "32", "--batch": "2", "--nominal-batch": "2", "--width": "0.125",
+                 "--threads": "1", "--warmup-epochs": "0"}
+
+
+def fast_training(tokens, overrides=FAST_TRAINING):
     out, k = [], 0
     while k < len(tokens):
         out.append(tokens[k])
-        if tokens[k] in FAST_TRAINING and k + 1 < len(tokens):
-            out.append(FAST_TRAINING[tokens[k]])
+        if tokens[k] in overrides and k + 1 < len(tokens):
+            out.append(overrides[tokens[k]])
             k += 2
             continue
         k += 1
-    for flag, value in FAST_TRAINING.items():
+    for flag, value in overrides.items():
         if flag not in out:
             out += [flag, value]
     return out + (["--quiet"] if "--quiet" not in out else [])
@@ -123,6 +128,10 @@ class Runner:
             filled.append(t)
         if filled[1:2] == ["pretrain"] and filled[2:3] and filled[2].startswith("-"):
             filled = fast_training(filled)
+        if filled[1:2] == ["finetune"] and filled[2:3] and filled[2].startswith("-"):
+            filled = fast_training(filled, FAST_FINETUNE)
+        if filled[1:3] == ["bench", "detector"]:
+            filled += ["--size", "64", "--iterations", "2", "--warmup", "1", "--width", "0.125"]
         if "--out" in filled and "--resume" not in filled:
             out = os.path.join(self.work, filled[filled.index("--out") + 1])
             if os.path.isdir(out):
@@ -175,6 +184,11 @@ def prepare(work):
                "--delta-t", "50", "--pairs-per-video", "4", "--size", "256", "--worker", str(w), "--workers", "2")
     for fmt in ("ma", "iod", "voc", "yolo", "coco"):
         timclr("synth", fmt, "--out", f"fixture-{fmt}", "--images", "12")
+    # DET_SHARDS (a labels shards folder), IMG and DEPTH (one RGB-D image of it) for the detector lines.
+    timclr("labels", "import", "--format", "ma", "--root", "fixture-ma", "--out", "prepare-ma.json")
+    timclr("labels", "shards", "prepare-ma.json", "--size", "64", "--out", "DET_SHARDS")
+    shutil.copy(os.path.join(work, "fixture-ma", "Images_RGB", "seq1_000000.png"), os.path.join(work, "IMG"))
+    shutil.copy(os.path.join(work, "fixture-ma", "Images_Depth", "seq1_000000.png"), os.path.join(work, "DEPTH"))
     # `eval coco`'s gt.json / results.json: one image, one box, one detection on it.
     import json
     with open(os.path.join(work, "gt.json"), "w") as f:

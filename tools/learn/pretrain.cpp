@@ -13,7 +13,7 @@ namespace {
 
 void list_learners(std::ostream& out) {
   for (const auto& l : learn::learners()) {
-    out << l.name << ": " << l.summary << "\n";
+    out << l.name << ": " << l.summary << (l.make ? "" : " [timclr finetune]") << "\n";
     for (const auto& d : l.options)
       out << "    --" << d.name << " (default " << (d.value.is_string() ? d.value.get<std::string>() : d.value.dump())
           << ")  " << d.help << "\n";
