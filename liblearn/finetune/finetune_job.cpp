@@ -20,6 +20,7 @@
 #include "liblearn/detect/yolo_loss.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
 
 namespace timclr::learn {
@@ -38,12 +39,12 @@ nlohmann::json input_spec() {
 }
 
 // Wraps the augmented detection batches for the runner.
-class DetectTask : public TrainTask {
+class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
  public:
   DetectTask(DetectorState state, const shards::DetectionSource& source, batches::DetectionBatchConfig batches,
              YoloLossConfig loss, const nlohmann::json& c, torch::Device device)
-      : state_(std::move(state)),
-        iterator_(source, std::move(batches)),
+      : IteratorTask(source, std::move(batches)),
+        state_(std::move(state)),
         loss_(loss),
         device_(device),
         seed_(c["seed"].get<std::uint64_t>()),
@@ -60,28 +61,21 @@ class DetectTask : public TrainTask {
             for (auto& p : bn->parameters()) p.requires_grad_(false);
   }
   torch::nn::Module& model() override { return *state_; }
-  std::int64_t batches_per_epoch() const override { return static_cast<std::int64_t>(iterator_.batches_per_epoch()); }
-  void start_epoch(std::int64_t epoch, std::int64_t first) override {
-    iterator_.start_epoch(static_cast<std::uint64_t>(epoch), static_cast<std::size_t>(first));
-  }
-  bool fetch() override {
-    batch_ = iterator_.next();
-    return batch_.has_value();
-  }
   LossOutput loss(const StepContext& /*ctx*/) override {
     if (freeze_bn_)
       for (const auto& m : state_->model->mfef_modules())
         for (auto& sub : m->modules())
           if (sub->as<torch::nn::BatchNorm2d>()) sub->eval();
-    const auto b = static_cast<std::int64_t>(batch_->size());
-    const std::int64_t s = batch_->image_size;
-    auto rgb = torch::from_blob(batch_->rgb, {b, 3, s, s}).to(device_);
-    auto depth = torch::from_blob(batch_->depth, {b, 1, s, s}).to(device_);
-    const auto k = static_cast<std::int64_t>(batch_->box_count());
-    auto boxes = k > 0 ? torch::from_blob(batch_->boxes.data(), {k, 6}).clone() : torch::zeros({0, 6});
+    auto& batch = this->batch();
+    const auto b = static_cast<std::int64_t>(batch.size());
+    const std::int64_t s = batch.image_size;
+    auto rgb = torch::from_blob(batch.rgb, {b, 3, s, s}).to(device_);
+    auto depth = torch::from_blob(batch.depth, {b, 1, s, s}).to(device_);
+    const auto k = static_cast<std::int64_t>(batch.box_count());
+    auto boxes = k > 0 ? torch::from_blob(batch.boxes.data(), {k, 6}).clone() : torch::zeros({0, 6});
     if (multi_scale_ > 0) {
       // A side drawn per (seed, epoch, batch): a resumed run draws the same.
-      KeyedRandom rng(hash_keys(seed_, batch_->epoch, batch_->index, 0x6d73));
+      KeyedRandom rng(hash_keys(seed_, batch.epoch, batch.index, 0x6d73));
       const double f = rng.uniform(1 - multi_scale_, 1 + multi_scale_);
       const auto side = std::max<std::int64_t>(32, static_cast<std::int64_t>(std::llround(s * f / 16.0)) * 16);
       if (side != s) {
@@ -96,11 +90,6 @@ class DetectTask : public TrainTask {
     positives_ = static_cast<double>(l.positives);
     return {l.total, {{"box", l.box}, {"obj", l.obj}, {"cls", l.cls}}};
   }
-  std::int64_t batch_samples() const override { return static_cast<std::int64_t>(batch_->size()); }
-  void release() override {
-    iterator_.recycle(std::move(*batch_));
-    batch_.reset();
-  }
   void after_step(const StepContext& /*ctx*/) override { state_->update_ema(ema_decay_, ema_tau_); }
   std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const override {
     return {{"positives", positives_}};
@@ -108,8 +97,6 @@ class DetectTask : public TrainTask {
 
  private:
   DetectorState state_;
-  batches::DetectionBatchIterator iterator_;
-  std::optional<batches::DetectionBatch> batch_;
   YoloLossConfig loss_;
   torch::Device device_;
   std::uint64_t seed_;

@@ -16,6 +16,7 @@
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
 
 namespace timclr::learn {
@@ -68,33 +69,21 @@ double default_lr(const nlohmann::json& c) {
 
 // Wraps the augmented batches of a pair source for the runner (no copy: torch::from_blob over
 // the iterator's buffers, which live until release()).
-class PairTask : public TrainTask {
+class PairTask : public IteratorTask<shards::AugmentedBatchIterator> {
  public:
   PairTask(Learner& learner, const shards::PairSource& source, shards::BatchConfig config, torch::Device device)
-      : learner_(learner), iterator_(source, std::move(config)), device_(device) {}
+      : IteratorTask(source, std::move(config)), learner_(learner), device_(device) {}
   torch::nn::Module& model() override { return learner_; }
-  std::int64_t batches_per_epoch() const override { return static_cast<std::int64_t>(iterator_.batches_per_epoch()); }
-  void start_epoch(std::int64_t epoch, std::int64_t first) override {
-    iterator_.start_epoch(static_cast<std::uint64_t>(epoch), static_cast<std::size_t>(first));
-  }
-  bool fetch() override {
-    batch_ = iterator_.next();
-    return batch_.has_value();
-  }
   LossOutput loss(const StepContext& ctx) override {
-    const auto b = static_cast<std::int64_t>(batch_->size());
-    const std::int64_t s = batch_->image_size;
+    auto& batch = this->batch();
+    const auto b = static_cast<std::int64_t>(batch.size());
+    const std::int64_t s = batch.image_size;
     PairBatch pb;
     for (int v = 0; v < 2; ++v) {
-      pb.rgb[v] = torch::from_blob(batch_->views[v].rgb.data(), {b, 3, s, s}).to(device_);
-      pb.depth[v] = torch::from_blob(batch_->views[v].depth.data(), {b, 1, s, s}).to(device_);
+      pb.rgb[v] = torch::from_blob(batch.views[v].rgb.data(), {b, 3, s, s}).to(device_);
+      pb.depth[v] = torch::from_blob(batch.views[v].depth.data(), {b, 1, s, s}).to(device_);
     }
     return learner_.loss(pb, ctx);
-  }
-  std::int64_t batch_samples() const override { return static_cast<std::int64_t>(batch_->size()); }
-  void release() override {
-    iterator_.recycle(std::move(*batch_));
-    batch_.reset();
   }
   void after_step(const StepContext& ctx) override { learner_.after_step(ctx); }
   std::vector<std::pair<std::string, double>> scalars(const StepContext& ctx) const override {
@@ -103,8 +92,6 @@ class PairTask : public TrainTask {
 
  private:
   Learner& learner_;
-  shards::AugmentedBatchIterator iterator_;
-  std::optional<shards::AugmentedBatch> batch_;
   torch::Device device_;
 };
 

@@ -128,7 +128,7 @@ TEST(Cli, EveryUsageLineNamesEveryFlag) {
       if (name == "help") continue;
       // A positional argument (dataset, cache, video) is named by its placeholder instead.
       if (usage.find("--" + name) == std::string::npos && name != "dataset" && name != "datasets" && name != "cache" &&
-          name != "caches" && name != "video" && name != "run")
+          name != "caches" && name != "video" && name != "run" && name != "shards")
         ADD_FAILURE() << v << ": usage does not name --" << name << "\n" << usage;
     }
   }

@@ -272,14 +272,7 @@ TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
   }
 }
 
-std::vector<nlohmann::json> metrics(const fs::path& run) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(run / "metrics.jsonl");
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
+std::vector<nlohmann::json> metrics(const fs::path& run) { return test::read_metrics(run); }
 
 // A tiny finetune: width 1/8, 64 px, batch 4, nominal batch 8, one thread (bit-exact).
 // `overrides` replace or add flags; a flag mapped to "-" is a bare switch.
@@ -336,6 +329,15 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   res = run_timclr(tiny_finetune(resumed, resume));
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("another --lr"), std::string::npos) << res.output;
+
+  // The COCO -> target chain: a finetuned run's RGB branch starts a new detector; the rest is new.
+  auto chain = opts;
+  chain["--max-steps"] = "1";
+  chain["--init-rgb"] = straight.string();
+  res = run_timclr(tiny_finetune(dir / "chain", chain) + " 2>&1");
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_NE(res.output.find("init rgb from " + straight.string() + ": 60 loaded"), std::string::npos) << res.output;
+  EXPECT_EQ(res.output.find("init depth"), std::string::npos) << res.output;
 
   // eval on shards and on the dataset's test split; both name the 12 pycocotools lines.
   const auto f = learn_detection_fixture();

@@ -4,6 +4,9 @@
 // registration, pair build (Δt 20, 4 pairs per video, 64-pixel height). Read-only: copy first.
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace timclr::test {
 
@@ -14,6 +17,9 @@ std::filesystem::path learn_pair_cache();
 // person class, a 75/25 train/test split by image, and `labels shards` of each split at 128 px.
 // Returns the folder holding split.json, train/ and test/. Read-only: copy first.
 std::filesystem::path learn_detection_fixture();
+
+// The records of RUN_DIR/metrics.jsonl, in order.
+std::vector<nlohmann::json> read_metrics(const std::filesystem::path& run);
 
 // /usr/bin/python3 with torch and torchvision, or "" when they are missing.
 std::string torch_python();

@@ -48,14 +48,7 @@ std::map<std::string, torch::Tensor> checkpoint_model(const fs::path& file) {
   return out;
 }
 
-std::vector<nlohmann::json> metrics(const fs::path& run) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(run / "metrics.jsonl");
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
+std::vector<nlohmann::json> metrics(const fs::path& run) { return test::read_metrics(run); }
 
 TEST(PretrainRunner, RunsMoCoMomentumAlgebraAcrossCheckpoints) {
   ScratchDir dir("pretrain-moco");

@@ -54,15 +54,15 @@ int finetune_anchors(int argc, char** argv) {
   po::options_description options("options");
   int size = 416;
   std::uint64_t seed = 0;
-  options.add_options()("data", po::value<std::string>()->required(), "detection shards (the training split)")(
+  options.add_options()("shards", po::value<std::string>()->required(), "detection shards (the training split)")(
       "size", po::value(&size)->default_value(416), "training side the anchors are for")(
       "seed", po::value(&seed)->default_value(0), "k-means++ seed");
   po::positional_options_description positional;
-  positional.add("data", 1);
+  positional.add("shards", 1);
   auto parsed = parse(argc, argv, "timclr finetune anchors DET_SHARDS [--size 416]", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    const shards::DetectionShardReader reader(parsed.vm["data"].as<std::string>());
+    const shards::DetectionShardReader reader(parsed.vm["shards"].as<std::string>());
     std::vector<std::array<float, 2>> sizes;
     const double f = static_cast<double>(size) / reader.image_size();
     for (std::size_t i = 0; i < reader.size(); ++i)
