@@ -9,6 +9,7 @@
 #include "libdata/annotations/figure.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/image_header.hpp"
 
 namespace timclr::annotations {
 
@@ -45,8 +46,20 @@ cv::Scalar text_colour_on(const cv::Scalar& c) {
   return 0.114 * c[0] + 0.587 * c[1] + 0.299 * c[2] > 140 ? cv::Scalar::all(0) : cv::Scalar::all(255);
 }
 
+// An image that is missing, unreadable, or whose header claims more than timclr reads (checked
+// before OpenCV allocates by it) reads as empty.
+cv::Mat read_if_sane(const fs::path& path, int flags) {
+  if (path.empty()) return {};
+  try {
+    check_image_header(path, {path.string()});
+  } catch (const DataError&) {
+    return {};
+  }
+  return cv::imread(path.string(), flags);
+}
+
 cv::Mat load_or_placeholder(const fs::path& path, int flags, cv::Size size, const std::string& what) {
-  cv::Mat m = path.empty() ? cv::Mat() : cv::imread(path.string(), flags);
+  cv::Mat m = read_if_sane(path, flags);
   if (!m.empty()) return m;
   cv::Mat grey(size, CV_8UC3, cv::Scalar::all(90));
   cv::putText(grey, what + " missing", {10, 30}, cv::FONT_HERSHEY_SIMPLEX, 1.0, {255, 255, 255}, 2);
@@ -74,7 +87,7 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::st
     const Image& im = d.images[k * d.images.size() / n];
     const cv::Size size(im.width, im.height);
     cv::Mat rgb = load_or_placeholder(d.root / im.rgb, cv::IMREAD_COLOR, size, "RGB");
-    cv::Mat depth = im.depth.empty() ? cv::Mat() : cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
+    cv::Mat depth = im.depth.empty() ? cv::Mat() : read_if_sane(d.root / im.depth, cv::IMREAD_UNCHANGED);
     depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
     // Boxes and names are drawn at the tile's scale, so a label stays readable whatever the
     // image size: the name (and the factor value with --color-by) on a box of its colour.

@@ -11,6 +11,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/image_header.hpp"
 
 namespace timclr::annotations {
 
@@ -304,6 +305,10 @@ void validate(const Dataset& d, const std::string& file) {
     if (!images.emplace(i.id, &i).second) r.bad(p + ".id", "duplicate image id " + std::to_string(i.id));
     if (i.width <= 0) r.bad(p + ".width", "must be > 0");
     if (i.height <= 0) r.bad(p + ".height", "must be > 0");
+    if (i.width > 0 && i.height > 0 && !plausible_image_size(i.width, i.height))
+      r.bad(p + ".width", std::to_string(i.width) + "x" + std::to_string(i.height) + " is more than timclr reads (" +
+                              std::to_string(kMaxImageSide) + " per side, " + std::to_string(kMaxImagePixels) +
+                              " pixels)");
     if (!stays_inside_root(i.rgb)) r.bad(p + ".rgb", "'" + i.rgb + "' must be a relative path inside the root");
     if (!i.depth.empty() && !stays_inside_root(i.depth))
       r.bad(p + ".depth", "'" + i.depth + "' must be a relative path inside the root");

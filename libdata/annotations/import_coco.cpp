@@ -156,6 +156,8 @@ class CocoReader {
     im.width = int_member(j, "width", shown_, p);
     im.height = int_member(j, "height", shown_, p);
     if (im.width <= 0 || im.height <= 0) fail({shown_}, p + ": width and height must be > 0");
+    // Nothing downstream may allocate by a size no image can have (--no-check-images trusts it).
+    check_stated_size(im.width, im.height, {shown_ + ": " + p});
     const std::string stem = fs::path(name).stem().string();
     im.group = j.contains("sequence") ? text(j, "sequence", shown_, p) : group_of_stem(stem);
     if (auto it = j.find("tags"); it != j.end() && it->is_array())
@@ -219,8 +221,11 @@ ImportResult import_coco(const ImportOptions& o) {
   r.dataset.name = "coco";
   r.dataset.root = o.root;
   CocoReader reader(o, r);
-  import_detail::for_each_file({annotation_file(o)}, o, r.report,
-                               [&](const fs::path& path, const std::string&) { reader.read(read_json(path)); });
+  import_detail::for_each_file({annotation_file(o)}, o, r.report, [&](const fs::path& path, const std::string&) {
+    // COCO 2017's train annotations are 448 MB; parsed, a file costs
+    // several times its size in memory.
+    reader.read(read_json(path, std::uint64_t{512} << 20, "a COCO annotation file"));
+  });
   reader.assemble();
   import_detail::finish(r);
   return r;

@@ -9,6 +9,7 @@
 
 #include "libdata/annotations/factor_sidecar.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/image_header.hpp"
 #include "libdata/core/untrusted_input.hpp"
 
 namespace timclr::annotations::import_detail {
@@ -62,7 +63,7 @@ std::map<std::string, std::vector<std::string>> read_lists(
   for (const auto& list : lists) {
     const std::string tag = tag_for(list.stem().string());
     if (tag.empty()) continue;
-    std::istringstream in(read_file(list));
+    std::istringstream in(read_file(list, std::uint64_t{64} << 20, "an image list"));
     std::string line;
     while (std::getline(in, line)) {
       line.erase(line.find_last_not_of(" \t\r") + 1);
@@ -93,18 +94,13 @@ struct PixelFormat {
   int width = 0, height = 0, bit_depth = 0, channels = 0;
 };
 
-// The PNG IHDR chunk gives size and format without decoding; other formats are decoded.
+// The header gives size and format without decoding (and is checked against timclr's limits
+// before anything allocates by it). Other formats are decoded, within that size, to learn their
+// pixel format and that they are readable.
 PixelFormat pixel_format(const fs::path& path, const Where& where) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(where, "missing image " + path.string());
-  unsigned char h[26] = {};
-  in.read(reinterpret_cast<char*>(h), sizeof h);
-  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (in.gcount() == sizeof h && std::equal(sig, sig + 8, h)) {
-    auto be32 = [&](int at) { return (h[at] << 24) | (h[at + 1] << 16) | (h[at + 2] << 8) | h[at + 3]; };
-    static const int channels_of[7] = {1, 0, 3, 1, 2, 0, 4};
-    return {be32(16), be32(20), h[24], h[25] <= 6 ? channels_of[h[25]] : 0};
-  }
+  const ImageHeader h = check_image_header(path, where);
+  if (std::string(h.format) == "png" && h.channels > 0)
+    return {static_cast<int>(h.width), static_cast<int>(h.height), h.bit_depth, h.channels};
   const cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (m.empty()) fail(where, "unreadable image " + path.string());
   return {m.cols, m.rows, m.depth() == CV_16U ? 16 : 8, m.channels()};
@@ -117,6 +113,12 @@ Size check_rgb(const ImportOptions& o, const std::string& rgb, const Where& wher
   const PixelFormat f = pixel_format(o.root / rgb, where);
   if (f.width <= 0 || f.height <= 0) fail(where, "image " + rgb + " has no size");
   return {f.width, f.height};
+}
+
+void check_stated_size(int width, int height, const Where& where) {
+  if (width > 0 && height > 0 && !plausible_image_size(width, height))
+    fail(where, std::to_string(width) + "x" + std::to_string(height) + " is more than timclr reads (" +
+                    std::to_string(kMaxImageSide) + " per side, " + std::to_string(kMaxImagePixels) + " pixels)");
 }
 
 void check_depth(const ImportOptions& o, const std::string& depth, const Where& where) {

@@ -39,6 +39,10 @@ struct Size {
 Size check_rgb(const ImportOptions& o, const std::string& rgb, const Where& where);
 // Checks a depth image exists and is 16-bit single-channel.
 void check_depth(const ImportOptions& o, const std::string& depth, const Where& where);
+// DataError at `where` when an annotation file states a size no image can have (beyond
+// kMaxImageSide / kMaxImagePixels): with --no-check-images nothing else contradicts it, and
+// later steps would size buffers by it.
+void check_stated_size(int width, int height, const Where& where);
 
 // Validates a box (positive size: DataError), clips it to the image with a warning, or rejects
 // it under --strict. Returns the annotation ready to add.

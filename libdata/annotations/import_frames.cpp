@@ -54,6 +54,7 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
   const auto known = c.f.size_of_rgb_dir.find(c.rgb_dir);
   im.width = size.width ? size.width : known != c.f.size_of_rgb_dir.end() ? known->second.first : a.width;
   im.height = size.height ? size.height : known != c.f.size_of_rgb_dir.end() ? known->second.second : a.height;
+  import_detail::check_stated_size(im.width, im.height, {shown});
   const double from_w = c.f.full_hd_coordinates ? 1920 : a.width, from_h = c.f.full_hd_coordinates ? 1080 : a.height;
   const double sx = im.width / from_w, sy = im.height / from_h;
   if (c.f.full_hd_coordinates && (sx != 1 || sy != 1))

@@ -47,6 +47,7 @@ ImportResult import_voc(const ImportOptions& o) {
       check_depth(o, im.depth, {p.shown});
       im.width = size.width ? size.width : p.voc.width;
       im.height = size.height ? size.height : p.voc.height;
+      check_stated_size(im.width, im.height, {p.shown});
       im.group = group_of_stem(p.stem);
       if (auto l = lists.find(p.stem); l != lists.end()) im.tags = l->second;
       std::vector<Annotation> boxes;

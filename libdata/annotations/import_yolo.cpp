@@ -14,6 +14,10 @@ namespace timclr::annotations {
 
 namespace {
 
+// A label file holds one ~40-byte line per box: 16 MiB is 400,000 boxes on one image.
+constexpr std::uint64_t kMaxLabelBytes = std::uint64_t{16} << 20;
+constexpr std::uint64_t kMaxClassesBytes = std::uint64_t{1} << 20;
+
 std::vector<std::string> read_classes(const fs::path& labels, const ImportOptions& o) {
   for (const fs::path& p : {o.root / "classes.txt", labels.parent_path() / "classes.txt", labels / "classes.txt"}) {
     std::error_code ec;
@@ -23,7 +27,7 @@ std::vector<std::string> read_classes(const fs::path& labels, const ImportOption
     const std::string shown = import_detail::relative_to_root(o, p);
     std::vector<std::string> names;
     std::set<std::string> seen;
-    std::istringstream in(read_file(p));
+    std::istringstream in(read_file(p, kMaxClassesBytes, "a classes.txt"));
     std::string line;
     long blank = -1;  // first blank line not yet followed by a name
     for (long n = 1; std::getline(in, line); ++n) {
@@ -78,7 +82,7 @@ ImportResult import_yolo(const ImportOptions& o) {
       std::remove_if(files.begin(), files.end(), [](const fs::path& p) { return p.filename() == "classes.txt"; }),
       files.end());
   for_each_file(files, o, r.report, [&](const fs::path& file, const std::string& shown) {
-    const std::string text = read_file(file);
+    const std::string text = read_file(file, kMaxLabelBytes, "a YOLO label file");
     if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
       fail({shown}, "not UTF-8 (byte " + std::to_string(bad) + ")");
     const std::string stem = file.stem().string();

@@ -42,14 +42,11 @@ long line_of(const std::string& text, std::size_t offset) {
 
 // An MA or IOD annotation is a few KB nested four levels deep. FileStorage recurses once per
 // "[" or "{" and overflows the stack on deep nesting, so anything far beyond that shape is
-// refused here, before FileStorage sees it.
-constexpr std::size_t kMaxAnnotationBytes = 1 << 20;
+// refused here, before FileStorage sees it (and a larger file is refused unread).
+constexpr std::uint64_t kMaxAnnotationBytes = 1 << 20;
 constexpr int kMaxFlowNesting = 64;
 
-void check_size_and_nesting(const std::string& text, const std::string& shown) {
-  if (text.size() > kMaxAnnotationBytes)
-    fail({shown}, "file is " + std::to_string(text.size()) + " bytes, more than an annotation file can be (" +
-                      std::to_string(kMaxAnnotationBytes) + ")");
+void check_nesting(const std::string& text, const std::string& shown) {
   // Brackets inside quoted strings and comments count too: that over-counts only for names
   // holding dozens of brackets, and an unclosed quote cannot hide a deep nest.
   int depth = 0;
@@ -150,9 +147,9 @@ std::size_t first_invalid_utf8(const std::string& text) {
 }
 
 FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const std::string& shown) {
-  const std::string text = read_file(file);
+  const std::string text = read_file(file, kMaxAnnotationBytes, "an annotation file");
   if (text.empty()) fail({shown}, "empty annotation file");
-  check_size_and_nesting(text, shown);
+  check_nesting(text, shown);
   if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
     fail({shown, line_of(text, bad)}, "not UTF-8 (byte " + std::to_string(bad) + "); re-save the file as UTF-8");
   if (text.find('\0') != std::string::npos) fail({shown, line_of(text, text.find('\0'))}, "contains a NUL byte");

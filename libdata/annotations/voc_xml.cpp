@@ -156,7 +156,8 @@ std::string write_voc(const VocAnnotation& a) {
 }
 
 VocAnnotation read_voc(const std::filesystem::path& file, const std::string& shown) {
-  const XmlElement root = parse_xml(read_file(file), shown);
+  // A VOC file is ~250 bytes per object: 16 MiB is 60,000 objects on one image.
+  const XmlElement root = parse_xml(read_file(file, std::uint64_t{16} << 20, "a VOC annotation file"), shown);
   if (root.name != "annotation") fail({shown, root.line}, "root element is <" + root.name + ">, not <annotation>");
   VocAnnotation a;
   if (const auto* f = root.child("folder")) a.folder = f->text;

@@ -52,8 +52,28 @@ std::string read_file(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-nlohmann::json read_json(const fs::path& path) {
-  const std::string text = read_file(path);
+std::string read_file(const fs::path& path, std::uint64_t max_bytes, const std::string& what) {
+  const auto too_big = [&](const std::string& size) {
+    fail({path.string()}, "file is " + size + " bytes, more than " + what + " can be (" + std::to_string(max_bytes) +
+                              "); refused unread");
+  };
+  std::error_code ec;
+  const std::uintmax_t size = fs::is_regular_file(path, ec) ? fs::file_size(path, ec) : 0;
+  if (!ec && size > max_bytes) too_big(std::to_string(size));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail({path.string()}, "cannot open file");
+  std::string text;
+  char buffer[1 << 16];
+  while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
+    text.append(buffer, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > max_bytes) too_big("more than " + std::to_string(max_bytes));
+  }
+  return text;
+}
+
+namespace {
+
+nlohmann::json parse_json(const fs::path& path, const std::string& text) {
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
@@ -62,6 +82,14 @@ nlohmann::json read_json(const fs::path& path) {
     const long line = 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n'));
     fail({path.string(), line}, std::string("invalid JSON: ") + e.what());
   }
+}
+
+}  // namespace
+
+nlohmann::json read_json(const fs::path& path) { return parse_json(path, read_file(path)); }
+
+nlohmann::json read_json(const fs::path& path, std::uint64_t max_bytes, const std::string& what) {
+  return parse_json(path, read_file(path, max_bytes, what));
 }
 
 std::string file_digest(const fs::path& path) {

@@ -22,9 +22,17 @@ void write_json_atomic(const fs::path& target, const nlohmann::json& value);
 
 // Reads and parses a JSON file; a DataError names the file and the parser's position on failure.
 nlohmann::json read_json(const fs::path& path);
+// Same, read with read_file(path, max_bytes, what).
+nlohmann::json read_json(const fs::path& path, std::uint64_t max_bytes, const std::string& what);
 
 // Reads a whole file; DataError if it cannot be opened.
 std::string read_file(const fs::path& path);
+
+// Same, for a file timclr did not write: DataError naming the file when it holds more than
+// `max_bytes` (checked from its size before reading, and again while reading, so that a sparse
+// or growing file, or a device such as /dev/zero, never costs more than `max_bytes` of memory).
+// `what` names the kind of file in the message ("a .skeleton file").
+std::string read_file(const fs::path& path, std::uint64_t max_bytes, const std::string& what);
 
 // XXH3-128 digest of a file's bytes, as 32 lowercase hex digits ("xxh128:" is not prepended).
 std::string file_digest(const fs::path& path);

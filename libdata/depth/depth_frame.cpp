@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/image_header.hpp"
 
 namespace timclr::depth {
 
@@ -10,6 +11,7 @@ cv::Mat read_depth_frame(const std::filesystem::path& path, const std::string& s
                          cv::Size expected_size) {
   const Where where(path.string(), -1, frame, sample);
   if (!std::filesystem::exists(path)) fail(where, "depth frame is missing");
+  check_image_header(path, where);  // before the decoder allocates by the header
   cv::Mat depth = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (depth.empty()) fail(where, "cannot decode depth image (truncated or not an image)");
   if (depth.depth() != CV_16U || depth.channels() != 1) {

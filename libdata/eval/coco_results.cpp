@@ -46,7 +46,7 @@ std::string null_non_finite(const std::string& text) {
 }
 
 json parse(const std::filesystem::path& file) {
-  const std::string text = null_non_finite(read_file(file));
+  const std::string text = null_non_finite(read_file(file, std::uint64_t{1} << 30, "a COCO results file"));
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {

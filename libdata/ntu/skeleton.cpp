@@ -91,16 +91,18 @@ SkeletonSequence parse_skeleton(const std::string& text, const std::string& name
   LineReader reader(text, name);
   long frame_count = 0;
   reader.read("frame count", frame_count);
-  if (frame_count < 0 || frame_count > 100000)
+  if (frame_count < 0 || frame_count > kMaxSkeletonFrames)
     fail(Where(name, 1), "implausible frame count " + std::to_string(frame_count));
+  // Frames, bodies and joints are appended as their lines are read, so memory follows the file's
+  // content, not the counts it claims.
   SkeletonSequence seq;
-  seq.frames.resize(static_cast<std::size_t>(frame_count));
-  for (auto& frame : seq.frames) {
+  for (long f = 0; f < frame_count; ++f) {
+    SkeletonFrame& frame = seq.frames.emplace_back();
     long body_count = 0;
     reader.read("body count", body_count);
     if (body_count < 0 || body_count > 16) reader.fail_here("implausible body count " + std::to_string(body_count));
-    frame.bodies.resize(static_cast<std::size_t>(body_count));
-    for (auto& body : frame.bodies) {
+    for (long b = 0; b < body_count; ++b) {
+      Body& body = frame.bodies.emplace_back();
       reader.read("body line (10 values)", body.id, body.clipped_edges, body.hand_left_confidence, body.hand_left_state,
                   body.hand_right_confidence, body.hand_right_state, body.restricted, body.lean_x, body.lean_y,
                   body.tracking_state);
@@ -108,15 +110,14 @@ SkeletonSequence parse_skeleton(const std::string& text, const std::string& name
       reader.read("joint count", joint_count);
       if (joint_count < 0 || joint_count > 64)
         reader.fail_here("implausible joint count " + std::to_string(joint_count));
-      body.joints.resize(static_cast<std::size_t>(joint_count));
-      for (auto& joint : body.joints) read_joint(reader, joint);
+      for (long j = 0; j < joint_count; ++j) read_joint(reader, body.joints.emplace_back());
     }
   }
   return seq;
 }
 
 SkeletonSequence read_skeleton(const std::filesystem::path& path) {
-  return parse_skeleton(read_file(path), path.string());
+  return parse_skeleton(read_file(path, kMaxSkeletonBytes, "a .skeleton file"), path.string());
 }
 
 long read_skeleton_frame_count(const std::filesystem::path& path) {
@@ -124,6 +125,7 @@ long read_skeleton_frame_count(const std::filesystem::path& path) {
   long n = -1;
   if (!in) fail(Where(path.string()), "cannot open skeleton file");
   if (!(in >> n) || n < 0) fail(Where(path.string(), 1), "first line is not a frame count");
+  if (n > kMaxSkeletonFrames) fail(Where(path.string(), 1), "implausible frame count " + std::to_string(n));
   return n;
 }
 

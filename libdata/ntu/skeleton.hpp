@@ -13,6 +13,10 @@
 namespace timclr::ntu {
 
 inline constexpr int kJointCount = 25;
+// Beyond any real recording (NTU's longest: about 700 frames, a few MB): a file or a frame count
+// above these is refused before it is read or sized.
+inline constexpr std::uint64_t kMaxSkeletonBytes = std::uint64_t{64} << 20;
+inline constexpr long kMaxSkeletonFrames = 100000;
 
 struct Joint {
   float x = 0, y = 0, z = 0;  // camera space, metres
@@ -44,7 +48,8 @@ struct SkeletonSequence {
   std::vector<SkeletonFrame> frames;
 };
 
-// Parses a .skeleton file. DataError "file:line: ..." on any malformed or truncated content.
+// Parses a .skeleton file. DataError "file:line: ..." on any malformed or truncated content, and
+// naming the file when it is larger than kMaxSkeletonBytes (refused unread).
 SkeletonSequence read_skeleton(const std::filesystem::path& path);
 // Same, from text; `name` is used in error messages.
 SkeletonSequence parse_skeleton(const std::string& text, const std::string& name);

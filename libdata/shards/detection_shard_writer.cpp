@@ -11,6 +11,7 @@
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/image_header.hpp"
 #include "libdata/core/write_env.hpp"
 #include "libdata/shards/h5.hpp"
 
@@ -149,6 +150,7 @@ void remove_previous_output(const fs::path& out) {
 // RGB (in RGB order) and depth on the RGB grid, both letterboxed; DataError naming the file.
 std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int size) {
   const fs::path rgb_path = d.root / im.rgb;
+  check_image_header(rgb_path, {im.rgb});  // before the decoder allocates by the header
   cv::Mat rgb = cv::imread(rgb_path.string(), cv::IMREAD_COLOR);
   if (rgb.empty()) fail({im.rgb}, "missing or unreadable RGB image " + rgb_path.string());
   if (rgb.cols != im.width || rgb.rows != im.height)
@@ -157,6 +159,7 @@ std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int siz
   cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
   cv::Mat depth(rgb.size(), CV_16UC1, cv::Scalar(0));
   if (!im.depth.empty()) {
+    check_image_header(d.root / im.depth, {im.depth});
     depth = cv::imread((d.root / im.depth).string(), cv::IMREAD_UNCHANGED);
     if (depth.empty()) fail({im.depth}, "missing or unreadable depth image");
     if (depth.type() != CV_16UC1) fail({im.depth}, "depth image is not 16-bit single-channel");
@@ -213,7 +216,8 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
   close_shard();
   summary.shards = shards.size();
   if (summary.images == 0)
-    fail("shards: no image could be written (" + std::to_string(summary.skipped.size()) + " skipped)");
+    fail("shards: no image could be written (" + std::to_string(summary.skipped.size()) + " skipped" +
+         (summary.skipped.empty() ? std::string() : "; the first: " + summary.skipped[0].reason) + ")");
   nlohmann::json categories = nlohmann::json::array();
   for (const auto& c : d.categories) categories.push_back({{"id", c.id}, {"name", c.name}});
   nlohmann::json skipped = nlohmann::json::array();

@@ -1,7 +1,8 @@
 #!/bin/sh
 # Reliability (issue 12) end to end: write failures at many points end in a clear error and
 # status 1 (never a crash) and a rerun finishes byte-identical; a second writer fails at once
-# naming the holder; `shards inspect` says a shard is missing; a bad skeleton's reason is kept.
+# naming the holder; `shards inspect` says a shard is missing; a bad skeleton's reason is kept;
+# files whose headers or sizes claim more than any real one are refused at bounded memory.
 set -eu
 T=${TIMCLR:-timclr}
 tmp=$(mktemp -d /tmp/timclr-reliability-XXXXXX)
@@ -69,5 +70,67 @@ samples = [s for s in json.load(open(sys.argv[1]))["samples"] if "unreadable-ske
 assert len(samples) == 1, samples
 reason = samples[0].get("skeleton_error", "")
 assert sys.argv[2] + ":3:" in reason, reason
+PY
+# Item 4 for files' own headers and sizes: a small or sparse file that claims a huge size is
+# refused naming the file, at bounded peak RSS (measured with /usr/bin/time -v when present).
+forge_png() {  # path width height: valid signature and IHDR (CRC right), no pixel data
+  python3 - "$@" <<'PY'
+import struct, sys, zlib
+def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+ihdr = struct.pack(">IIBBBBB", int(sys.argv[2]), int(sys.argv[3]), 8, 2, 0, 0, 0)
+open(sys.argv[1], "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", b"") + chunk(b"IEND", b""))
+PY
+}
+peak_kb() {  # command...: runs it, prints "STATUS PEAK_KB" (peak 0 without /usr/bin/time)
+  if [ -x /usr/bin/time ]; then
+    set +e; /usr/bin/time -v -o "$tmp/time.txt" "$@" >"$tmp/out.txt" 2>&1; s=$?; set -e
+    echo "$s $(sed -n 's/.*Maximum resident set size (kbytes): //p' "$tmp/time.txt")"
+  else
+    set +e; "$@" >"$tmp/out.txt" 2>&1; s=$?; set -e; echo "$s 0"
+  fi
+}
+max_kb=${TIMCLR_HOSTILE_MAX_KB:-153600}  # 150 MB: far below what the claimed sizes would cost
+check_hostile() {  # name status_and_peak expected_text
+  set -- "$1" $2 "$3"
+  [ "$2" -le 1 ] || fail "$1: status $2 (crash?): $(cat "$tmp/out.txt")"
+  grep -q "$4" "$tmp/out.txt" || fail "$1: no message '$4': $(cat "$tmp/out.txt")"
+  [ "$3" -le "$max_kb" ] || fail "$1: peak RSS $3 kB (more than $max_kb)"
+  echo "hostile $1: refused, peak RSS $3 kB"
+}
+mkdir -p "$tmp/yolo/images" "$tmp/yolo/labels"
+echo person > "$tmp/yolo/classes.txt"
+echo "0 0.5 0.5 0.2 0.2" > "$tmp/yolo/labels/a.txt"
+forge_png "$tmp/yolo/images/a.png" 30000 30000
+check_hostile "PNG header 30000x30000 (labels import)" \
+  "$(peak_kb "$T" labels import --format yolo --root "$tmp/yolo" --out "$tmp/yolo.json")" "a.png claims 30000x30000"
+# The dataset says 64x48 (imported from a real image), the file then claims 30000x30000.
+python3 -c 'import struct,sys,zlib
+def chunk(t,d): return struct.pack(">I",len(d))+t+d+struct.pack(">I",zlib.crc32(t+d))
+raw=b"".join(b"\0"+b"\x07"*64*3 for _ in range(48))
+open(sys.argv[1],"wb").write(b"\x89PNG\r\n\x1a\n"+chunk(b"IHDR",struct.pack(">IIBBBBB",64,48,8,2,0,0,0))+chunk(b"IDAT",zlib.compress(raw))+chunk(b"IEND",b""))' \
+  "$tmp/yolo/images/a.png"
+"$T" labels import --format yolo --root "$tmp/yolo" --out "$tmp/yolo.json" --no-check-images >/dev/null 2>&1 \
+  || fail "import of a good YOLO image failed"
+forge_png "$tmp/yolo/images/a.png" 30000 30000
+check_hostile "PNG header 30000x30000 (labels shards)" \
+  "$(peak_kb "$T" labels shards "$tmp/yolo.json" --size 64 --out "$tmp/yolo-shards")" "a.png claims 30000x30000"
+truncate -s 600M "$tmp/yolo/labels/a.txt"
+check_hostile "600 MB sparse YOLO label" \
+  "$(peak_kb "$T" labels import --format yolo --root "$tmp/yolo" --out "$tmp/yolo.json" --no-check-images)" \
+  "more than a YOLO label file can be"
+mkdir -p "$tmp/coco"
+truncate -s 600M "$tmp/coco/annotations.json"
+check_hostile "600 MB sparse COCO JSON" \
+  "$(peak_kb "$T" labels import --format coco --root "$tmp/coco" --out "$tmp/coco.json" --no-check-images)" \
+  "more than a COCO annotation file can be"
+cp -r "$tmp/ntu" "$tmp/ntu-hostile"
+skeleton=$(find "$tmp/ntu-hostile" -name '*.skeleton' | head -n 1)
+truncate -s 600M "$skeleton"
+check_hostile "600 MB sparse .skeleton (ntu index)" \
+  "$(peak_kb "$T" ntu index --root "$tmp/ntu-hostile" --out "$tmp/catalog-hostile.json")" "unreadable-skeleton"
+python3 - "$tmp/catalog-hostile.json" <<'PY' || fail "the skeleton's reason is not recorded"
+import json, sys
+reasons = [s.get("skeleton_error", "") for s in json.load(open(sys.argv[1]))["samples"]]
+assert any("more than a .skeleton file can be" in r for r in reasons), reasons
 PY
 echo ok
