@@ -35,6 +35,49 @@ for blocks in 8 40 90 200; do
 done
 [ "$failed" -ge 2 ] || fail "only $failed of the size limits made the build fail: the limits are too generous"
 
+# Item 3 (HDF5's own writes): HDF5 writes a shard through its own file driver, not through the
+# WriteEnv seam, but only ever to `shard-K.h5.partial-PID`; the final name appears through the
+# seam's fsync + rename once H5Fclose succeeded, and the manifest (also through the seam) lists
+# only such shards. So an HDF5 write that fails mid-build must leave: the shards committed before
+# it byte-identical to a clean build's and listed with their digests, no partial file, nothing
+# else. The file size limit is set between two shards' sizes, so that the first shard commits and
+# a later, larger one fails inside HDF5.
+limit=$(python3 - "$tmp/clean" <<'PY'
+import json, math, os, sys
+d = sys.argv[1]
+sizes = [os.path.getsize(os.path.join(d, s["file"])) for s in json.load(open(os.path.join(d, "manifest.json")))["shards"]]
+for j in range(1, len(sizes)):
+    blocks = math.ceil(max(sizes[:j]) / 1024)
+    if sizes[j] > blocks * 1024:
+        print(blocks)
+        break
+PY
+)
+[ -n "$limit" ] || fail "the fixture's shards are all the same size: no file size limit lets one commit and fail a later one"
+set +e
+out=$(bash -c "trap '' XFSZ; ulimit -f $limit; exec \"\$0\" pairs build --root '$tmp/ntu' --catalog '$tmp/catalog.json' \
+  --size 64 --delta-t 20 --pairs-per-video 3 --shard-pairs 4 --threads 1 --out '$tmp/hdf5-fail'" "$T" 2>&1)
+status=$?
+set -e
+[ "$status" -eq 1 ] || fail "HDF5 write failure (limit $limit KiB): status $status, expected 1: $out"
+echo "$out" | grep -q "HDF5" || fail "HDF5 write failure: the error does not come from HDF5's write: $out"
+python3 - "$tmp/hdf5-fail" "$tmp/clean" <<'PY' || fail "HDF5 write failure left a damaged or unlisted file"
+import filecmp, json, os, sys
+got, clean = sys.argv[1], sys.argv[2]
+listed = {s["file"]: s for s in json.load(open(os.path.join(got, "manifest.json")))["shards"]}
+ref = {s["file"]: s for s in json.load(open(os.path.join(clean, "manifest.json")))["shards"]}
+assert listed, "no shard committed before the failure"
+for f, s in listed.items():
+    assert s["xxh128"] == ref[f]["xxh128"], f
+    assert filecmp.cmp(os.path.join(got, f), os.path.join(clean, f), shallow=False), f
+extra = sorted(set(os.listdir(got)) - set(listed) - {"manifest.json"})
+assert not extra, extra
+PY
+out=$(build --out "$tmp/hdf5-fail" 2>&1) || fail "HDF5 write failure: rerun failed: $out"
+[ "$(digests "$tmp/hdf5-fail")" = "$(digests "$tmp/clean")" ] || fail "HDF5 write failure: rerun differs from a clean build"
+"$T" shards verify "$tmp/hdf5-fail" >/dev/null || fail "HDF5 write failure: verify rejects the rerun"
+echo "HDF5 write failure at $limit KiB: committed shards intact, rerun identical"
+
 # Item 1: a second writer fails at once, naming the holder's PID and host. The first build is
 # made long (256 px, 64 pairs: seconds) so that the second one starts while it runs.
 big() { "$T" pairs build --root "$tmp/ntu" --catalog "$tmp/catalog.json" --size 256 --delta-t 20 \
