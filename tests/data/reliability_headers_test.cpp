@@ -246,3 +246,18 @@ TEST(Files, BoundedReadOfADeviceStopsAtTheLimit) {
   std::ofstream(dir / "small.txt") << "hello";
   EXPECT_EQ(read_file(dir / "small.txt", 5, "a test file"), "hello");
 }
+
+TEST(ImportVoc, StatedSizeNoImageCanHaveSkipsTheFile) {
+  test::ScratchDir dir("headers");
+  fs::create_directories(dir / "root/Annotations");
+  std::ofstream(dir / "root/Annotations/a.xml")
+      << "<annotation><filename>a.png</filename><size><width>200000</width><height>200000</height>"
+         "<depth>3</depth></size><object><name>person</name><bndbox><xmin>1</xmin><ymin>1</ymin>"
+         "<xmax>9</xmax><ymax>9</ymax></bndbox></object></annotation>\n";
+  annotations::ImportOptions o;
+  o.root = dir / "root";
+  o.check_images = false;  // the XML's size is all there is
+  const auto r = annotations::import_voc(o);
+  EXPECT_TRUE(r.dataset.images.empty());
+  EXPECT_TRUE(skipped_with(r.report, "a.xml", "200000x200000 is more than timclr reads")) << reasons(r.report);
+}
