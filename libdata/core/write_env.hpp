@@ -4,7 +4,12 @@
 // calls; tests substitute an implementation that fails the k-th call with ENOSPC or EIO to check
 // that every write point ends in a clear error and leaves nothing that looks complete.
 // HDF5's own writes inside a shard go through HDF5's file driver, not this seam; their failures
-// surface as DataErrors from libdata/shards/h5.hpp.
+// surface as DataErrors from libdata/shards/h5.hpp. That is enough: HDF5 only ever writes the
+// `.partial-PID` file, a shard gets its final name only through commit_file (whose fsync also
+// reports write-back errors HDF5 never saw), and the manifest lists only committed shards.
+// Routing HDF5 through the seam (core driver, then the image written here) would hold a whole
+// shard in memory (about 0.5 GB at the defaults) for no failure mode this does not cover.
+// tests/scripts/test_reliability.sh fails HDF5's writes with a file size limit mid-build.
 #include <sys/types.h>
 
 #include <filesystem>
