@@ -132,7 +132,7 @@ peak_kb() {  # command...: runs it, prints "STATUS PEAK_KB" (peak 0 without /usr
     set +e; "$@" >"$tmp/out.txt" 2>&1; s=$?; set -e; echo "$s 0"
   fi
 }
-max_kb=${TIMCLR_HOSTILE_MAX_KB:-153600}  # 150 MB: far below what the claimed sizes would cost
+max_kb=${TIMCLR_HOSTILE_MAX_KB:-307200}  # 300 MB (a sanitizer build needs ~170): half the 600 MB claimed
 check_hostile() {  # name status_and_peak expected_text
   set -- "$1" $2 "$3"
   [ "$2" -le 1 ] || fail "$1: status $2 (crash?): $(cat "$tmp/out.txt")"
