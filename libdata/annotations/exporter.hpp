@@ -1,6 +1,10 @@
 #pragma once
-// Exporters to what the rest of the field reads, in the layouts their trainers open unaided.
-// Every folder is written under a temporary name and renamed whole when complete.
+// Exporters to what the rest of the field reads, in the layouts their trainers open unaided: one
+// file per format, one table naming them all (exporters.cpp). Every folder is written under a
+// temporary name and renamed whole when complete.
+#include <string>
+#include <vector>
+
 #include "libdata/annotations/dataset.hpp"
 
 namespace timclr::annotations {
@@ -30,5 +34,23 @@ fs::path export_coco(const Dataset& dataset, const fs::path& dir, const ExportOp
 // replaced by /labels/ and its extension by .txt names its label file. DataError when two
 // images of one split share a file stem, or with Images::kNone (the layout needs images/).
 void export_yolo(const Dataset& dataset, const fs::path& dir, const ExportOptions& options = {});
+
+// Writes the export into `dir` and returns what it wrote and how its paths resolve, in a few
+// words ("images/ linked, labels/, data.yaml").
+using ExportFunction = std::string (*)(const Dataset& dataset, const fs::path& dir, const ExportOptions& options);
+
+struct Exporter {
+  const char* name;
+  const char* summary;       // one line: what the layout is and who reads it
+  const char* needs_images;  // why Images::kNone is refused (nullptr: the layout can do without images/)
+  ExportFunction run;
+};
+
+// coco, yolo.
+const std::vector<Exporter>& exporters();
+// nullptr when `name` is not one.
+const Exporter* find_exporter(const std::string& name);
+// The names joined by `separator`, in table order ("coco, yolo").
+std::string exporter_names(const std::string& separator = ", ");
 
 }  // namespace timclr::annotations

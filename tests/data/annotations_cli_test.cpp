@@ -41,6 +41,21 @@ TEST(AnnotationsCli, UnknownFormatIsAClearError) {
       << r.output;
 }
 
+TEST(AnnotationsCli, ExportFormatsComeFromTheExporterTable) {
+  ScratchDir dir("ann-cli");
+  auto r = run_timclr("labels export " + q(dir / "d.json") + " --format kitti --out " + q(dir / "x"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--format must be one of coco, yolo (not 'kitti')"), std::string::npos) << r.output;
+  r = run_timclr("labels export --help");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("--format coco|yolo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("yolo: Ultralytics YOLO layout"), std::string::npos) << r.output;
+  r = run_timclr("labels export " + q(dir / "d.json") + " --format yolo --no-images --out " + q(dir / "x"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--no-images is for coco; the YOLO layout pairs labels/ with images/"), std::string::npos)
+      << r.output;
+}
+
 TEST(AnnotationsCli, RelabelSplitExportAndDrawChain) {
   ScratchDir dir("ann-cli");
   ASSERT_EQ(run_timclr("synth ma --out " + q(dir / "ma") + " --images 14 --seed 4").status, 0);

@@ -170,3 +170,33 @@ TEST(AnnotationsExport, YoloRefusesToWriteWithoutImages) {
   o.images = an::ExportOptions::Images::kNone;
   EXPECT_THROW(an::export_yolo(imported_ma(dir, 2), dir / "yolo", o), timclr::DataError);
 }
+
+TEST(ExporterRegistry, FindsEveryRowByItsNameAndNothingElse) {
+  std::set<std::string> names;
+  for (const auto& e : an::exporters()) {
+    EXPECT_TRUE(names.insert(e.name).second) << "two rows named " << e.name;
+    EXPECT_EQ(an::find_exporter(e.name), &e);
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"coco", "yolo"}));
+  EXPECT_EQ(an::find_exporter("kitti"), nullptr);
+  EXPECT_EQ(an::exporter_names("|"), "coco|yolo");
+}
+
+TEST(ExporterRegistry, EachRowWritesItsLayoutAndRefusesNoImagesExactlyWhenItSaysSo) {
+  ScratchDir dir("ann-rt");
+  const an::Dataset d = imported_ma(dir, 3);
+  for (const auto& e : an::exporters()) {
+    const auto out = dir / "linked" / e.name;
+    const std::string wrote = e.run(d, out, {});
+    EXPECT_NE(wrote.find("images/ linked"), std::string::npos) << e.name << ": " << wrote;
+    EXPECT_TRUE(std::filesystem::is_directory(out / "images")) << e.name;
+    an::ExportOptions none;
+    none.images = an::ExportOptions::Images::kNone;
+    if (e.needs_images) {
+      EXPECT_THROW(e.run(d, dir / "none" / e.name, none), timclr::DataError) << e.name;
+    } else {
+      EXPECT_NO_THROW(e.run(d, dir / "none" / e.name, none)) << e.name;
+      EXPECT_FALSE(std::filesystem::exists(dir / "none" / e.name / "images")) << e.name;
+    }
+  }
+}
