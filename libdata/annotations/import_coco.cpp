@@ -117,12 +117,10 @@ class CocoReader {
       long image_id = -1;
       try {
         read_annotation(annotations[k], p, image_id);
-      } catch (const std::exception& e) {  // DataError, or a json::exception for a value of the wrong type
-        const std::string why = dynamic_cast<const DataError*>(&e) ? e.what() : shown_ + ": " + p + ": " + e.what();
-        if (!index_of_.count(image_id))
-          r_.report.skipped.push_back({shown_, why});
-        else if (!broken_.count(image_id))
-          broken_[image_id] = why;
+      } catch (const DataError& e) {
+        skip_annotation(image_id, e.what());
+      } catch (const json::exception& e) {  // a value of the wrong type
+        skip_annotation(image_id, shown_ + ": " + p + ": " + e.what());
       }
     }
   }
@@ -144,6 +142,14 @@ class CocoReader {
   }
 
  private:
+  // A bad box skips its image; a box of an unknown image is skipped alone.
+  void skip_annotation(long image_id, const std::string& why) {
+    if (!index_of_.count(image_id))
+      r_.report.skipped.push_back({shown_, why});
+    else if (!broken_.count(image_id))
+      broken_[image_id] = why;
+  }
+
   void read_image(const json& j, const std::string& p) {
     using namespace import_detail;
     const long id = integer(j, "id", shown_, p);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
@@ -164,9 +166,12 @@ void for_each_file(const std::vector<fs::path>& files, const ImportOptions& o, I
       body(f, shown);
     } catch (const DataError& e) {
       report.skipped.push_back({shown, e.what()});
-    } catch (const std::exception& e) {
-      // Anything else from a third-party parser still names the file: the import goes on.
+    } catch (const nlohmann::json::exception& e) {
+      // The JSON and OpenCV parsers' errors are about the file's content, so they count as
+      // DataErrors here and still name the file; any other exception is a bug and stops the import.
       report.skipped.push_back({shown, shown + ": " + e.what()});
+    } catch (const cv::Exception& e) {
+      report.skipped.push_back({shown, shown + ": " + e.msg});
     }
   }
 }

@@ -10,7 +10,12 @@ cv::Mat read_depth_frame(const std::filesystem::path& path, const std::string& s
                          cv::Size expected_size) {
   const Where where(path.string(), -1, frame, sample);
   if (!std::filesystem::exists(path)) fail(where, "depth frame is missing");
-  cv::Mat depth = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat depth;
+  try {
+    depth = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // the codec's error is about this file: a DataError, like the others
+    fail(where, "OpenCV cannot decode depth image: " + e.msg);
+  }
   if (depth.empty()) fail(where, "cannot decode depth image (truncated or not an image)");
   if (depth.depth() != CV_16U || depth.channels() != 1) {
     fail(where, "depth image must be 16-bit single-channel millimetres, got " + std::to_string(8 * depth.elemSize1()) +

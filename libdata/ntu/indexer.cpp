@@ -118,7 +118,8 @@ long index_depth(const fs::path& root, CatalogEntry& e) {
     if (name.rfind(prefix, 0) != 0 || f.path().extension() != ".png") continue;
     try {
       numbers.insert(std::stol(name.substr(prefix.size())));
-    } catch (const std::exception&) {
+    } catch (const std::invalid_argument&) {  // MDepth-abc.png: not a frame of the sample
+    } catch (const std::out_of_range&) {
     }
   }
   if (ec) {

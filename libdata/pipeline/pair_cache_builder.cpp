@@ -140,7 +140,9 @@ ResumePoint prepare_output(const PairCacheOptions& o, const pairs::PairPlan& sli
   return {kept, false};
 }
 
-// Decodes one sample's frames and assembles and compresses its pairs; any failure makes it a defect.
+// Decodes one sample's frames and assembles and compresses its pairs. A DataError (bad input, or a
+// libav / HDF5 / OpenCV error translated at that boundary) makes the sample a defect; any other
+// exception is a bug and stops the build.
 SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& run, const ntu::CatalogEntry& entry,
                          const PairCacheOptions& o, const FrameLoader& load) {
   SampleResult result{run, {}, {}};
@@ -179,9 +181,7 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
         encode_views(rec, o.views, augment::AugmentConfig::for_mode(pairs::to_string(o.plan.mode)), o.plan.seed,
                      slice.offset + i, o.deflate_level, result.pairs.back());
     }
-  } catch (const std::bad_alloc&) {
-    throw;
-  } catch (const std::exception& e) {
+  } catch (const DataError& e) {
     result.pairs.clear();
     result.error = e.what();
   }

@@ -134,6 +134,23 @@ TEST(PairCacheBuilder, DefectiveSampleIsRecordedAndSkipped) {
   EXPECT_EQ(verify_problem(dir / "c"), "");
 }
 
+TEST(PairCacheBuilder, ABugInTheLoaderStopsTheBuildInsteadOfBecomingADefect) {
+  test::ScratchDir dir("build");
+  const auto all = entries(5);
+  const std::string bad = all[2].id.str();
+  auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
+    if (e.id.str() == bad) throw std::logic_error("loader bug");  // not a DataError: a programming error
+    return synthetic_frames(e, f, s);
+  };
+  EXPECT_THROW(build_pair_cache(all, options(dir / "c"), loader), std::logic_error);
+  // Nothing recorded the bug as a defective sample, and the cache is not complete.
+  if (fs::exists(dir / "c/manifest.json")) {
+    const auto m = shards::Manifest::load(dir / "c");
+    EXPECT_FALSE(m.complete);
+    for (const auto& d : m.defects) EXPECT_NE(d.sample, bad) << d.reason;
+  }
+}
+
 TEST(PairCacheBuilder, ShortSampleIsAPlanDefect) {
   test::ScratchDir dir("build");
   auto all = entries(3);
