@@ -13,7 +13,6 @@
 #include <mutex>
 #include <optional>
 
-#include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
@@ -25,18 +24,15 @@ class BatchPrefetcher {
   using Make = std::function<Batch(std::uint64_t epoch, std::size_t index)>;
 
   // threads 0 = one per core TBB sees. make() may itself run tbb::parallel_for: it runs inside
-  // the arena, so its inner loops use the same workers.
+  // the arena, so its inner loops use the same workers. The arena bounds this iterator alone;
+  // process-wide TBB settings are left to the application. The caller never works in the arena
+  // (it consumes batches meanwhile), so the arena's `threads` slots are filled from TBB's worker
+  // pool, which has one thread fewer than the cores unless the application widens it.
   BatchPrefetcher(int threads, std::size_t prefetch, Make make)
       : threads_(threads > 0 ? threads : tbb::info::default_concurrency()),
         prefetch_(prefetch),
-        make_(std::move(make)) {
-    // The caller never works in the arena (it consumes batches meanwhile), so the arena needs
-    // `threads` TBB workers; TBB's default pool has one fewer than the cores.
-    const auto wanted = static_cast<std::size_t>(threads_) + 1;
-    if (tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) < wanted)
-      parallelism_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, wanted);
-    arena_.initialize(threads_, 0);
-  }
+        make_(std::move(make)),
+        arena_(threads_, 0) {}
   ~BatchPrefetcher() { drain(); }
   BatchPrefetcher(const BatchPrefetcher&) = delete;
   BatchPrefetcher& operator=(const BatchPrefetcher&) = delete;
@@ -117,7 +113,6 @@ class BatchPrefetcher {
   int threads_;
   std::size_t prefetch_;
   Make make_;
-  std::unique_ptr<tbb::global_control> parallelism_;
   tbb::task_arena arena_;
   std::mutex flight_mutex_;
   std::condition_variable flight_done_;

@@ -17,8 +17,8 @@ namespace {
 constexpr std::int64_t kDetectionShardFormatVersion = 1;
 
 void expect_type(const h5::Handle& dataset, H5T_class_t cls, std::size_t bytes, const char* expected) {
-  const h5::Handle type = h5::dataset_type(dataset);
-  if (H5Tget_class(type.id()) != cls || H5Tget_size(type.id()) != bytes)
+  const h5::ElementType type = h5::element_type(dataset);
+  if (type.type_class != cls || type.bytes != bytes)
     fail({dataset.what()}, std::string("expected ") + expected + " elements");
 }
 
@@ -65,11 +65,8 @@ bool one_image_chunks(const h5::Handle& dataset, bool* deflated) {
   const std::vector<H5Z_filter_t> f = h5::filters(dataset);
   if (!(f.empty() || (f.size() == 1 && f[0] == H5Z_FILTER_DEFLATE))) return false;
   *deflated = !f.empty();
-  const h5::Handle plist(H5Dget_create_plist(dataset.id()), H5Pclose, dataset.what());
-  if (!plist || H5Pget_layout(plist.id()) != H5D_CHUNKED) return false;
-  std::vector<hsize_t> shape = h5::dims(dataset), chunk(shape.size());
-  if (H5Pget_chunk(plist.id(), static_cast<int>(chunk.size()), chunk.data()) != static_cast<int>(shape.size()))
-    return false;
+  const std::vector<hsize_t> chunk = h5::chunk_dims(dataset);
+  std::vector<hsize_t> shape = h5::dims(dataset);
   shape[0] = 1;
   return chunk == shape;
 }
@@ -99,7 +96,7 @@ class DetectionShardFile {
     expect_dims(depth_, {n, size_, size_});
     // Raw chunks hold the file's byte order; the writer stores little-endian, as x86 and ARM use.
     direct_ = one_image_chunks(rgb_, &rgb_deflated_) && one_image_chunks(depth_, &depth_deflated_) &&
-              H5Tget_order(h5::dataset_type(depth_).id()) == H5T_order_t(H5Tget_order(H5T_NATIVE_UINT16));
+              h5::native_order(h5::element_type(depth_), H5T_NATIVE_UINT16);
     letterbox_ = read_table<double>(file_, "letterbox", H5T_FLOAT, H5T_NATIVE_DOUBLE, {n, 3}, "float64");
     source_ = read_table<std::int32_t>(file_, "source", H5T_INTEGER, H5T_NATIVE_INT32, {n, 3}, "int32");
     box_start_ = read_table<std::int64_t>(file_, "box_start", H5T_INTEGER, H5T_NATIVE_INT64, {n}, "int64");
@@ -133,7 +130,7 @@ class DetectionShardFile {
         // Only the chunk I/O holds the lock; inflating runs on the calling thread.
         std::vector<std::uint8_t> rgb_chunk, depth_chunk;
         {
-          std::lock_guard<std::mutex> lock(h5::library_mutex());
+          const auto lock = h5::lock_library();
           std::uint32_t rgb_mask = 0, depth_mask = 0;
           rgb_chunk = h5::read_chunk(rgb_, {row, 0, 0, 0}, &rgb_mask);
           depth_chunk = h5::read_chunk(depth_, {row, 0, 0}, &depth_mask);
@@ -142,7 +139,7 @@ class DetectionShardFile {
         decode_chunk(rgb_chunk, rgb_deflated_, 1, r.rgb.data, r.rgb.total() * 3);
         decode_chunk(depth_chunk, depth_deflated_, 1, depth.data, depth.total() * 2);  // no shuffle: bytes as stored
       } else {
-        std::lock_guard<std::mutex> lock(h5::library_mutex());  // HDF5 serialises every call anyway
+        const auto lock = h5::lock_library();  // HDF5 serialises every call anyway
         h5::read_rows(rgb_, H5T_NATIVE_UINT8, row, 1, r.rgb.data);
         h5::read_rows(depth_, H5T_NATIVE_UINT16, row, 1, depth.data);
       }
@@ -214,7 +211,7 @@ DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
     const auto boxes = static_cast<std::size_t>(int_member(entry, "boxes", where + ": " + file.get<std::string>()));
     const std::filesystem::path path = dir / file.get<std::string>();
     if (!std::filesystem::exists(path)) fail({path.string()}, "shard listed in the manifest is missing");
-    std::lock_guard<std::mutex> lock(h5::library_mutex());
+    const auto lock = h5::lock_library();
     files_.push_back(std::make_unique<DetectionShardFile>(path, images, boxes, size_, ids));
     offsets_.push_back(offsets_.back() + images);
   }
@@ -224,7 +221,7 @@ DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
 }
 
 DetectionShardReader::~DetectionShardReader() {
-  std::lock_guard<std::mutex> lock(h5::library_mutex());
+  const auto lock = h5::lock_library();
   files_.clear();
 }
 

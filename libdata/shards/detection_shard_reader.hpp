@@ -3,7 +3,7 @@
 // manifest.json plus det-NNNNN.h5, layout in libdata/shards/detection_shard_writer.hpp and
 // schemas/detection-shards.md). The manifest and every shard's small tables (letterbox, source,
 // boxes, categories) are read and checked when the reader opens; the image planes are read per
-// call. Thread-safe: HDF5 calls run under h5::library_mutex(), everything else on the caller.
+// call. Thread-safe: HDF5 calls run under h5::lock_library(), everything else on the caller.
 #include <array>
 #include <cstddef>
 #include <cstdint>

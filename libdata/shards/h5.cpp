@@ -18,9 +18,18 @@ namespace {
   return true;
 }();
 
-// HDF5 prints its error stack to stderr by default; we report through DataError instead. The
-// setting is per thread in thread-safe builds, so every entry point calls this.
-void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+std::recursive_mutex& library_mutex() {
+  static std::recursive_mutex mutex;
+  return mutex;
+}
+
+// Every entry point starts here: it holds the library lock, and silences HDF5's error stack
+// printing (we report through DataError instead; the setting is per thread in thread-safe builds).
+[[nodiscard]] std::unique_lock<std::recursive_mutex> locked() {
+  std::unique_lock<std::recursive_mutex> lock(library_mutex());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  return lock;
+}
 
 hid_t checked(hid_t id, const std::string& what, const std::string& action) {
   if (id < 0) fail({what}, "HDF5: cannot " + action);
@@ -40,7 +49,7 @@ Handle scalar_space(const std::string& what) {
 }
 
 Handle attribute(const Handle& object, const std::string& name, hid_t type) {
-  quiet();
+  const auto lock = locked();
   const std::string what = object.what() + " attribute " + name;
   if (H5Aexists(object.id(), name.c_str()) > 0) H5Adelete(object.id(), name.c_str());
   Handle space = scalar_space(what);
@@ -49,7 +58,7 @@ Handle attribute(const Handle& object, const std::string& name, hid_t type) {
 }
 
 Handle open_attribute(const Handle& object, const std::string& name) {
-  quiet();
+  const auto lock = locked();
   const std::string what = object.what() + " attribute " + name;
   return {checked(H5Aopen(object.id(), name.c_str(), H5P_DEFAULT), what, "open (missing attribute?)"), H5Aclose, what};
 }
@@ -75,7 +84,9 @@ std::pair<Handle, Handle> row_selection(const Handle& dataset, hsize_t first, hs
 Handle::Handle(hid_t id, herr_t (*close)(hid_t), std::string what) : id_(id), close_(close), what_(std::move(what)) {}
 
 Handle::~Handle() {
-  if (id_ >= 0 && close_) close_(id_);
+  if (id_ < 0 || !close_) return;
+  const auto lock = locked();
+  close_(id_);
 }
 
 Handle::Handle(Handle&& other) noexcept
@@ -83,7 +94,10 @@ Handle::Handle(Handle&& other) noexcept
 
 Handle& Handle::operator=(Handle&& other) noexcept {
   if (this != &other) {
-    if (id_ >= 0 && close_) close_(id_);
+    if (id_ >= 0 && close_) {
+      const auto lock = locked();
+      close_(id_);
+    }
     id_ = std::exchange(other.id_, -1);
     close_ = other.close_;
     what_ = std::move(other.what_);
@@ -93,18 +107,17 @@ Handle& Handle::operator=(Handle&& other) noexcept {
 
 void Handle::close() {
   if (id_ < 0) return;
-  quiet();
+  const auto lock = locked();
   const herr_t status = close_(std::exchange(id_, -1));
   if (status < 0) fail({what_}, "HDF5: close failed (disk full?)");
 }
 
-std::mutex& library_mutex() {
-  static std::mutex mutex;
-  return mutex;
+std::unique_lock<std::recursive_mutex> lock_library() {
+  return std::unique_lock<std::recursive_mutex>(library_mutex());
 }
 
 Handle create_file(const std::filesystem::path& path) {
-  quiet();
+  const auto lock = locked();
   const std::string what = path.string();
   Handle fcpl = property_list(H5P_FILE_CREATE, what);
   checked(H5Pset_obj_track_times(fcpl.id(), false), fcpl, "disable time tracking");
@@ -112,7 +125,7 @@ Handle create_file(const std::filesystem::path& path) {
 }
 
 Handle open_file(const std::filesystem::path& path, bool writable) {
-  quiet();
+  const auto lock = locked();
   const std::string what = path.string();
   const unsigned flags = writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY;
   return {checked(H5Fopen(what.c_str(), flags, H5P_DEFAULT), what, "open file (not HDF5, or truncated?)"), H5Fclose,
@@ -121,7 +134,7 @@ Handle open_file(const std::filesystem::path& path, bool writable) {
 
 Handle create_dataset(const Handle& file, const std::string& name, hid_t type, const std::vector<hsize_t>& dims,
                       const DatasetOptions& options) {
-  quiet();
+  const auto lock = locked();
   const std::string what = file.what() + ":/" + name;
   std::vector<hsize_t> max_dims = dims;
   if (options.extendable) max_dims[0] = H5S_UNLIMITED;
@@ -142,18 +155,18 @@ Handle create_dataset(const Handle& file, const std::string& name, hid_t type, c
 }
 
 Handle open_dataset(const Handle& file, const std::string& name) {
-  quiet();
+  const auto lock = locked();
   const std::string what = file.what() + ":/" + name;
   return {checked(H5Dopen2(file.id(), name.c_str(), H5P_DEFAULT), what, "open dataset (missing?)"), H5Dclose, what};
 }
 
 bool exists(const Handle& file, const std::string& name) {
-  quiet();
+  const auto lock = locked();
   return H5Lexists(file.id(), name.c_str(), H5P_DEFAULT) > 0;
 }
 
 std::vector<hsize_t> dims(const Handle& dataset) {
-  quiet();
+  const auto lock = locked();
   Handle space{checked(H5Dget_space(dataset.id()), dataset.what(), "get dataspace"), H5Sclose, dataset.what()};
   const int rank = H5Sget_simple_extent_ndims(space.id());
   if (rank < 0) fail({dataset.what()}, "HDF5: cannot read the rank");
@@ -163,45 +176,63 @@ std::vector<hsize_t> dims(const Handle& dataset) {
 }
 
 hsize_t storage_bytes(const Handle& dataset) {
-  quiet();
+  const auto lock = locked();
   return H5Dget_storage_size(dataset.id());
 }
 
-Handle dataset_type(const Handle& dataset) {
-  quiet();
-  return {checked(H5Dget_type(dataset.id()), dataset.what(), "get type"), H5Tclose, dataset.what()};
+ElementType element_type(const Handle& dataset) {
+  const auto lock = locked();
+  const Handle type{checked(H5Dget_type(dataset.id()), dataset.what(), "get type"), H5Tclose, dataset.what()};
+  return {H5Tget_class(type.id()), H5Tget_size(type.id()), H5Tget_order(type.id())};
+}
+
+bool native_order(const ElementType& type, hid_t native) {
+  const auto lock = locked();
+  return type.order == H5Tget_order(native);
+}
+
+std::vector<hsize_t> chunk_dims(const Handle& dataset) {
+  const auto lock = locked();
+  const Handle plist{checked(H5Dget_create_plist(dataset.id()), dataset.what(), "creation properties"), H5Pclose,
+                     dataset.what() + " creation properties"};
+  if (H5Pget_layout(plist.id()) != H5D_CHUNKED) return {};
+  const int rank = H5Pget_chunk(plist.id(), 0, nullptr);
+  if (rank <= 0) return {};
+  std::vector<hsize_t> chunk(static_cast<std::size_t>(rank));
+  if (H5Pget_chunk(plist.id(), rank, chunk.data()) != rank) return {};
+  return chunk;
 }
 
 void set_rows(const Handle& dataset, hsize_t rows) {
-  quiet();
+  const auto lock = locked();
   std::vector<hsize_t> shape = dims(dataset);
   shape[0] = rows;
   checked(H5Dset_extent(dataset.id(), shape.data()), dataset, "extend");
 }
 
 void write_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t count, const void* data) {
-  quiet();
+  const auto lock = locked();
   auto [file_space, memory_space] = row_selection(dataset, first, count);
   checked(H5Dwrite(dataset.id(), memory_type, memory_space.id(), file_space.id(), H5P_DEFAULT, data), dataset,
           "write rows (disk full?)");
 }
 
 void read_rows(const Handle& dataset, hid_t memory_type, hsize_t first, hsize_t count, void* data) {
-  quiet();
+  const auto lock = locked();
   auto [file_space, memory_space] = row_selection(dataset, first, count);
   checked(H5Dread(dataset.id(), memory_type, memory_space.id(), file_space.id(), H5P_DEFAULT, data), dataset,
           "read rows (corrupt chunk?)");
 }
 
 void write_chunk(const Handle& dataset, const std::vector<hsize_t>& offset, const void* data, std::size_t bytes) {
-  quiet();
+  const auto lock = locked();
   checked(H5Dwrite_chunk(dataset.id(), H5P_DEFAULT, 0, offset.data(), bytes, data), dataset,
           "write chunk (disk full?)");
 }
 
 std::vector<std::uint8_t> read_chunk(const Handle& dataset, const std::vector<hsize_t>& offset,
                                      std::uint32_t* filter_mask) {
-  quiet();
+  const auto lock = locked();
   hsize_t bytes = 0;
   checked(H5Dget_chunk_storage_size(dataset.id(), offset.data(), &bytes), dataset, "chunk size (corrupt file?)");
   std::vector<std::uint8_t> data(static_cast<std::size_t>(bytes));
@@ -211,7 +242,7 @@ std::vector<std::uint8_t> read_chunk(const Handle& dataset, const std::vector<hs
 }
 
 std::vector<H5Z_filter_t> filters(const Handle& dataset) {
-  quiet();
+  const auto lock = locked();
   Handle dcpl{checked(H5Dget_create_plist(dataset.id()), dataset.what(), "creation properties"), H5Pclose,
               dataset.what() + " creation properties"};
   std::vector<H5Z_filter_t> out;
@@ -225,7 +256,7 @@ std::vector<H5Z_filter_t> filters(const Handle& dataset) {
 }
 
 Handle fixed_string_type(std::size_t length) {
-  quiet();
+  const auto lock = locked();
   Handle type{checked(H5Tcopy(H5T_C_S1), "string type", "copy"), H5Tclose, "string type"};
   checked(H5Tset_size(type.id(), length), type, "set string size");
   checked(H5Tset_strpad(type.id(), H5T_STR_NULLPAD), type, "set string padding");
@@ -233,16 +264,19 @@ Handle fixed_string_type(std::size_t length) {
 }
 
 void set_attribute(const Handle& object, const std::string& name, std::int64_t value) {
+  const auto lock = locked();
   Handle a = attribute(object, name, H5T_STD_I64LE);
   checked(H5Awrite(a.id(), H5T_NATIVE_INT64, &value), a, "write");
 }
 
 void set_attribute(const Handle& object, const std::string& name, double value) {
+  const auto lock = locked();
   Handle a = attribute(object, name, H5T_IEEE_F64LE);
   checked(H5Awrite(a.id(), H5T_NATIVE_DOUBLE, &value), a, "write");
 }
 
 void set_attribute(const Handle& object, const std::string& name, const std::string& value) {
+  const auto lock = locked();
   Handle type = fixed_string_type(std::max<std::size_t>(1, value.size()));
   Handle a = attribute(object, name, type.id());
   std::string padded = value;
@@ -251,11 +285,12 @@ void set_attribute(const Handle& object, const std::string& name, const std::str
 }
 
 bool has_attribute(const Handle& object, const std::string& name) {
-  quiet();
+  const auto lock = locked();
   return H5Aexists(object.id(), name.c_str()) > 0;
 }
 
 std::int64_t int_attribute(const Handle& object, const std::string& name) {
+  const auto lock = locked();
   Handle a = open_attribute(object, name);
   std::int64_t value = 0;
   checked(H5Aread(a.id(), H5T_NATIVE_INT64, &value), a, "read as an integer");
@@ -263,6 +298,7 @@ std::int64_t int_attribute(const Handle& object, const std::string& name) {
 }
 
 std::string string_attribute(const Handle& object, const std::string& name) {
+  const auto lock = locked();
   Handle a = open_attribute(object, name);
   Handle type{checked(H5Aget_type(a.id()), a.what(), "get type"), H5Tclose, a.what()};
   if (H5Tget_class(type.id()) != H5T_STRING || H5Tis_variable_str(type.id()) > 0)

@@ -1,8 +1,9 @@
 #pragma once
 // A thin RAII layer over the HDF5 C API: owned handles, files, chunked datasets with row-wise
 // (first dimension) reads and writes, and scalar attributes. Every failure becomes a DataError
-// naming the file and object. HDF5 serialises all calls behind one global lock anyway, so
-// callers that share a file across threads must serialise access themselves.
+// naming the file and object. Every function here, and every Handle's close, takes the library
+// lock itself (lock_library), so no path into HDF5 (the writer's included) runs unlocked; libdata
+// calls HDF5 only through this file.
 #include <hdf5.h>
 
 #include <cstdint>
@@ -36,13 +37,13 @@ class Handle {
   std::string what_;
 };
 
+// The process-wide HDF5 lock. Debian's HDF5 is built thread-safe (it serialises every call
+// itself), but another build may not be, so the calls here serialise themselves with either. It
+// is recursive: a caller may also hold it around several calls that belong together.
+std::unique_lock<std::recursive_mutex> lock_library();
+
 // A new file (truncating an existing one). Object modification times are not recorded, so equal
 // content written in the same order gives byte-identical files.
-// One process-wide lock for callers that use HDF5 from several threads. Debian's HDF5 is built
-// thread-safe (it serialises every call itself), but another build may not be: readers take
-// this lock around their HDF5 calls so that sharing stays correct with either.
-std::mutex& library_mutex();
-
 Handle create_file(const std::filesystem::path& path);
 // An existing file, read-only unless `writable`.
 Handle open_file(const std::filesystem::path& path, bool writable = false);
@@ -62,8 +63,18 @@ bool exists(const Handle& file, const std::string& name);
 std::vector<hsize_t> dims(const Handle& dataset);
 // Bytes the dataset's data occupies in the file (0 for a chunked dataset never written).
 hsize_t storage_bytes(const Handle& dataset);
-// The stored element type of a dataset (its class and size, e.g. H5T_INTEGER of 1 byte).
-Handle dataset_type(const Handle& dataset);
+// The stored element type of a dataset: its class, size in bytes and byte order (e.g. H5T_INTEGER
+// of 1 byte).
+struct ElementType {
+  H5T_class_t type_class;
+  std::size_t bytes;
+  H5T_order_t order;
+};
+ElementType element_type(const Handle& dataset);
+// True when the dataset's numbers have the byte order of this machine's `native` type.
+bool native_order(const ElementType& type, hid_t native);
+// The chunk shape of a chunked dataset; empty for any other layout.
+std::vector<hsize_t> chunk_dims(const Handle& dataset);
 // Grows the first dimension to `rows` (dataset must be extendable).
 void set_rows(const Handle& dataset, hsize_t rows);
 // Rows [first, first + count) along the first dimension, `data` holding count whole rows of

@@ -8,8 +8,8 @@ namespace timclr::shards {
 namespace {
 
 void expect_type(const h5::Handle& dataset, H5T_class_t cls, std::size_t bytes, const char* expected) {
-  h5::Handle type = h5::dataset_type(dataset);
-  if (H5Tget_class(type.id()) != cls || H5Tget_size(type.id()) != bytes)
+  const h5::ElementType type = h5::element_type(dataset);
+  if (type.type_class != cls || type.bytes != bytes)
     fail({dataset.what()}, std::string("expected ") + expected + " elements");
 }
 

@@ -39,7 +39,7 @@ PairRecord ShardReader::read(std::size_t i) const {
   const auto [shard, row] = locate(i);
   PairShardFile::StoredPair stored;
   {
-    std::lock_guard<std::mutex> lock(h5::library_mutex());  // HDF5 serialises every call; keep only the I/O in here
+    const auto lock = h5::lock_library();  // HDF5 serialises every call; keep only the I/O in here
     stored = files_[shard]->read_stored(row);
   }
   return files_[shard]->decode(std::move(stored));
@@ -56,7 +56,7 @@ std::vector<PairRecord> ShardReader::read_batch(const std::vector<std::size_t>& 
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return indices[a] < indices[b]; });
   std::vector<PairShardFile::StoredPair> stored(indices.size());
   {
-    std::lock_guard<std::mutex> lock(h5::library_mutex());
+    const auto lock = h5::lock_library();
     for (std::size_t k : order) stored[k] = files_[locate(indices[k]).first]->read_stored(locate(indices[k]).second);
   }
   std::vector<PairRecord> out(indices.size());

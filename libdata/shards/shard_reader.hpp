@@ -1,7 +1,7 @@
 #pragma once
 // Random access to the pairs of a pair cache (a directory with manifest.json and its shards).
 // Pair i is found through the manifest's shard list; all shards stay open for the reader's life.
-// Thread-safe: only the chunk I/O runs under h5::library_mutex(); inflating and un-shuffling
+// Thread-safe: only the chunk I/O runs under h5::lock_library(); inflating and un-shuffling
 // run on the calling threads, so several readers scale with cores.
 #include <cstddef>
 #include <filesystem>

@@ -3,14 +3,20 @@
 // the buffers hold exactly what augmenting each pair alone gives.
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <numeric>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "libdata/augment/view_transform.hpp"
+#include "libdata/batches/batch_prefetcher.hpp"
 #include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/error.hpp"
 
@@ -288,3 +294,33 @@ TEST(AugmentedBatchIterator, ZeroBatchSizeIsAClearError) {
 
 }  // namespace
 }  // namespace timclr::shards
+
+namespace timclr::batches {
+namespace {
+
+TEST(BatchPrefetcher, UsesItsOwnArenaAndLeavesProcessWideParallelismAlone) {
+  const auto before = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+  const int threads = static_cast<int>(before) + 3;  // more than the process allows: no change asked of TBB
+  std::atomic<int> running{0}, widest{0};
+  BatchPrefetcher<std::size_t> prefetcher(threads, 6, [&](std::uint64_t, std::size_t index) {
+    const int now = ++running;
+    for (int seen = widest; now > seen && !widest.compare_exchange_weak(seen, now);) {
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    --running;
+    return index * 10;
+  });
+  EXPECT_EQ(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism), before);
+  prefetcher.restart(0, 12);
+  for (std::size_t k = 0; k < 12; ++k) {
+    const auto batch = prefetcher.next();
+    ASSERT_TRUE(batch.has_value());
+    EXPECT_EQ(*batch, k * 10);
+  }
+  EXPECT_FALSE(prefetcher.next().has_value());
+  EXPECT_LE(widest, threads);
+  EXPECT_EQ(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism), before);
+}
+
+}  // namespace
+}  // namespace timclr::batches

@@ -7,6 +7,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/shards/h5.hpp"
 #include "libdata/shards/manifest.hpp"
 #include "libdata/shards/shard_file.hpp"
 #include "libdata/shards/shard_reader.hpp"
@@ -252,4 +253,23 @@ TEST(PairShardFile, CorruptChunkIsAnErrorNamingFileAndRow) {
     EXPECT_NE(msg.find("a.h5"), std::string::npos) << msg;
     EXPECT_NE(msg.find("row 1"), std::string::npos) << msg;
   }
+}
+
+TEST(H5Wrapper, EveryCallTakesTheLibraryLockItself) {
+  test::ScratchDir dir("h5-lock");
+  std::atomic<bool> created{false};
+  std::thread writer;
+  {
+    const auto held = h5::lock_library();
+    writer = std::thread([&] {
+      h5::Handle file = h5::create_file(dir / "f.h5");  // the writer's path: no lock taken by the caller
+      h5::set_attribute(file, "n", std::int64_t{7});
+      created = true;
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    EXPECT_FALSE(created) << "create_file ran while another thread held the HDF5 lock";
+  }
+  writer.join();
+  EXPECT_TRUE(created);
+  EXPECT_EQ(h5::int_attribute(h5::open_file(dir / "f.h5"), "n"), 7);
 }
