@@ -37,7 +37,11 @@ int main(int argc, char** argv) {
     for (int level : {0, 1, 3, 6, 9}) {
       const auto t0 = Clock::now();
       {
-        shards::ShardWriter writer(scratch, {h, w, level}, {});
+        shards::BuildParameters geometry;
+        geometry.height = h;
+        geometry.width = w;
+        geometry.deflate_level = level;
+        shards::ShardWriter writer(scratch, geometry);
         for (const auto& p : pairs) writer.append(p);
         writer.finish();
       }

@@ -13,33 +13,40 @@
 namespace timclr::cli {
 namespace {
 
+// The build parameters are parsed straight into the options the builder takes; their defaults
+// are the struct's own (shards::BuildParameters), so the CLI and the library cannot disagree.
 struct Args {
   std::string root, out, catalog, registration, mode;
-  long delta_t = 50, pairs_per_video = 4, total_pairs = 0, shard_pairs = 1024, kill_after = 0;
-  std::uint64_t seed = 0;
-  int size = 256, threads = 0, worker = 0, workers = 1, views = 0, deflate = 1;
+  long kill_after = 0;
+  pipeline::PairCacheOptions build;
 };
 
 po::options_description describe(Args& a) {
+  const pipeline::PairCacheOptions defaults;
+  pipeline::PairCacheOptions& b = a.build;
   po::options_description o("options");
   o.add_options()("root", po::value(&a.root), "NTU RGB+D release root (required unless --catalog names it)")(
       "out", po::value(&a.out)->required(), "cache directory (created; resumed when it holds this build)")(
       "catalog", po::value(&a.catalog), "catalog.json from `timclr ntu index` (default: index --root now)")(
       "registration", po::value(&a.registration), "registration.json from `timclr ntu register` (default: built-in)")(
-      "delta-t", po::value(&a.delta_t)->default_value(50), "frames between t1 and t2")(
-      "pairs-per-video", po::value(&a.pairs_per_video)->default_value(4), "pairs drawn from each video")(
-      "total-pairs", po::value(&a.total_pairs)->default_value(0), "spread N pairs over the videos instead")(
-      "mode", po::value(&a.mode)->default_value("combined"), "combined | augment-only | natural-only")(
-      "seed", po::value(&a.seed)->default_value(0), "seed of the pair plan")(
-      "size", po::value(&a.size)->default_value(256), "working height (width keeps the aspect ratio, even)")(
-      "shard-pairs", po::value(&a.shard_pairs)->default_value(1024), "pairs per shard")(
-      "threads", po::value(&a.threads)->default_value(0), "videos decoded at once (0 = all cores)")(
-      "worker", po::value(&a.worker)->default_value(0), "this worker's index, 0-based (with --workers)")(
-      "workers", po::value(&a.workers)->default_value(1), "number of workers sharing the plan")(
-      "views", po::value(&a.views)->default_value(0),
+      "delta-t", po::value(&b.plan.delta_t)->default_value(defaults.plan.delta_t), "frames between t1 and t2")(
+      "pairs-per-video", po::value(&b.plan.pairs_per_video)->default_value(defaults.plan.pairs_per_video),
+      "pairs drawn from each video")("total-pairs",
+                                     po::value(&b.plan.total_pairs)->default_value(defaults.plan.total_pairs),
+                                     "spread N pairs over the videos instead")(
+      "mode", po::value(&a.mode)->default_value(pairs::to_string(defaults.plan.mode)),
+      "combined | augment-only | natural-only")("seed", po::value(&b.plan.seed)->default_value(defaults.plan.seed),
+                                                "seed of the pair plan")(
+      "size", po::value(&b.height)->default_value(defaults.height),
+      "working height (width keeps the aspect ratio, even)")(
+      "shard-pairs", po::value(&b.shard_pairs)->default_value(defaults.shard_pairs), "pairs per shard")(
+      "threads", po::value(&b.threads)->default_value(defaults.threads), "videos decoded at once (0 = all cores)")(
+      "worker", po::value(&b.worker)->default_value(defaults.worker), "this worker's index, 0-based (with --workers)")(
+      "workers", po::value(&b.workers)->default_value(defaults.workers), "number of workers sharing the plan")(
+      "views", po::value(&b.views)->default_value(defaults.views),
       "augmented 224x224 view pairs to store per pair (view_rgb, view_depth)")(
-      "deflate", po::value(&a.deflate)->default_value(1), "zlib level of the frame datasets (0-9)")(
-      "overwrite", "rebuild a cache that was built with other parameters")(
+      "deflate", po::value(&b.deflate_level)->default_value(defaults.deflate_level),
+      "zlib level of the frame datasets (0-9)")("overwrite", "rebuild a cache that was built with other parameters")(
       "kill-after-pairs", po::value(&a.kill_after)->default_value(0), "test hook: SIGKILL itself after N pairs");
   add_filter_options(o);
   return o;
@@ -55,7 +62,7 @@ ntu::Catalog load_catalog(const Args& a, const ntu::SampleFilter& filter) {
   ntu::IndexOptions o;
   o.root = a.root;
   o.filter = filter;
-  o.threads = a.threads;
+  o.threads = a.build.threads;
   return ntu::index_catalog(o);
 }
 
@@ -71,12 +78,15 @@ int pairs_build(int argc, char** argv) {
                       describe(a));
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    // Argument errors first: indexing a large root takes a while.
-    pairs::make_pair_plan({}, {a.delta_t, a.pairs_per_video, a.total_pairs, pairs::parse_pair_mode(a.mode), a.seed});
-    pairs::worker_slice({}, a.worker, a.workers);
-    if (a.size <= 0 || a.size % 2) fail("--size must be a positive even number (got " + std::to_string(a.size) + ")");
-    if (a.shard_pairs < 1) fail("--shard-pairs must be >= 1 (got " + std::to_string(a.shard_pairs) + ")");
-    if (parsed.vm["total-pairs"].as<long>() > 0 && !parsed.vm["pairs-per-video"].defaulted())
+    pipeline::PairCacheOptions& o = a.build;
+    const long size = o.height;
+    o.plan.mode = pairs::parse_pair_mode(a.mode);
+    // Argument errors first: indexing a large root takes a while. The width is not known yet.
+    if (size <= 0 || size % 2) fail("--size must be a positive even number (got " + std::to_string(size) + ")");
+    o.width = size;
+    shards::validate(o);
+    pairs::worker_slice({}, static_cast<int>(o.worker), static_cast<int>(o.workers));
+    if (o.plan.total_pairs > 0 && !parsed.vm["pairs-per-video"].defaulted())
       fail("give --pairs-per-video or --total-pairs, not both");
     const ntu::SampleFilter filter = filter_from(parsed.vm);
     const ntu::Catalog catalog = load_catalog(a, filter);
@@ -84,23 +94,15 @@ int pairs_build(int argc, char** argv) {
     for (const auto& e : catalog.samples)
       if (filter.accepts(e.id)) entries.push_back(e);
 
-    pipeline::PairCacheOptions o;
     const bool defaults = a.registration.empty();
     const auto table =
         defaults ? registration::RegistrationTable::defaults() : registration::RegistrationTable::load(a.registration);
     if (defaults) o.notes.push_back("registration: built-in defaults (no --registration given)");
     o.registration = table.digest();
     o.out = a.out;
-    o.plan = {a.delta_t, a.pairs_per_video, a.total_pairs, pairs::parse_pair_mode(a.mode), a.seed};
-    const cv::Size size = pipeline::cache_frame_size(catalog, entries, a.size);
-    o.width = size.width;
-    o.height = size.height;
-    o.shard_pairs = a.shard_pairs;
-    o.threads = a.threads;
-    o.worker = a.worker;
-    o.workers = a.workers;
-    o.deflate_level = a.deflate;
-    o.views = a.views;
+    const cv::Size frame = pipeline::cache_frame_size(catalog, entries, static_cast<int>(size));
+    o.width = frame.width;
+    o.height = frame.height;
     o.filter = filter.describe();
     o.overwrite = parsed.vm.count("overwrite") > 0;
     if (a.kill_after > 0)

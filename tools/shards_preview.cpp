@@ -32,11 +32,12 @@ int shards_preview(int argc, char** argv) {
     const shards::ShardReader reader(vm["cache"].as<std::string>());
     const auto& build = reader.manifest().parameters;
     shards::PreviewConfig config;
-    config.augment = augment::AugmentConfig::for_mode(vm.count("mode") ? vm["mode"].as<std::string>() : build.mode);
+    config.augment = vm.count("mode") ? augment::AugmentConfig::for_mode(vm["mode"].as<std::string>())
+                                      : augment::AugmentConfig::for_mode(build.plan.mode);
     config.augment.scale_min = vm["crop-min"].as<double>();
     config.augment.size = vm["size"].as<int>();
     config.pairs = vm["pairs"].as<std::size_t>();
-    config.seed = vm.count("seed") ? vm["seed"].as<std::uint64_t>() : build.seed;
+    config.seed = vm.count("seed") ? vm["seed"].as<std::uint64_t>() : build.plan.seed;
     config.epoch = vm["epoch"].as<std::uint64_t>();
     config.cell_height = vm["cell-height"].as<int>();
     config.depth_near_mm = vm["depth-near"].as<float>();

@@ -33,15 +33,13 @@ void draw_jitter(const AugmentConfig& config, CounterRng& rng, ViewParams& param
 
 }  // namespace
 
-AugmentConfig AugmentConfig::for_mode(const std::string& mode) {
+AugmentConfig AugmentConfig::for_mode(pairs::PairMode mode) {
   AugmentConfig config;
-  if (mode == "combined" || mode == "augment-only") return config;
-  if (mode == "natural-only") {
-    config.augment = false;
-    return config;
-  }
-  fail("unknown pair mode '" + mode + "': use combined, augment-only or natural-only");
+  config.augment = mode != pairs::PairMode::kNaturalOnly;
+  return config;
 }
+
+AugmentConfig AugmentConfig::for_mode(const std::string& mode) { return for_mode(pairs::parse_pair_mode(mode)); }
 
 cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double scale_min, double scale_max, double ratio_min,
                            double ratio_max) {

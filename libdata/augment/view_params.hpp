@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "libdata/augment/counter_rng.hpp"
+#include "libdata/pairs/plan_options.hpp"
 
 namespace timclr::augment {
 
@@ -30,8 +31,10 @@ struct AugmentConfig {
   std::array<double, 2> solarize_p = {0.0, 0.2};
   int solarize_threshold = 128;  // pixels >= threshold are inverted
 
-  // The config for a pair mode: "combined" and "augment-only" augment, "natural-only" does not
-  // (the two modes that augment differ only in the pair plan, t2 = t1). DataError on other names.
+  // The config for a pair mode: combined and augment-only augment, natural-only does not (the
+  // two modes that augment differ only in the pair plan, t2 = t1).
+  static AugmentConfig for_mode(pairs::PairMode mode);
+  // The same for a mode's name (pairs::parse_pair_mode: DataError on other names).
   static AugmentConfig for_mode(const std::string& mode);
 };
 

@@ -49,13 +49,6 @@ std::vector<long> draw_start_frames(SampleStream& stream, long range, long count
   return out;
 }
 
-void validate(const PlanOptions& o) {
-  if (o.delta_t < 0) fail("--delta-t must be >= 0 (got " + std::to_string(o.delta_t) + ")");
-  if (o.total_pairs < 0) fail("--total-pairs must be >= 0 (got " + std::to_string(o.total_pairs) + ")");
-  if (o.total_pairs == 0 && o.pairs_per_video < 1)
-    fail("--pairs-per-video must be >= 1 (got " + std::to_string(o.pairs_per_video) + ")");
-}
-
 // Pairs per eligible sample: K each, or total_pairs spread evenly with the remainder going to
 // the samples whose (seed, id) hash is smallest, so the choice does not depend on input order.
 std::vector<long> pair_counts(const std::vector<const ntu::CatalogEntry*>& eligible, const PlanOptions& o) {
@@ -72,24 +65,6 @@ std::vector<long> pair_counts(const std::vector<const ntu::CatalogEntry*>& eligi
 }
 
 }  // namespace
-
-std::string to_string(PairMode mode) {
-  switch (mode) {
-    case PairMode::kCombined:
-      return "combined";
-    case PairMode::kAugmentOnly:
-      return "augment-only";
-    case PairMode::kNaturalOnly:
-      return "natural-only";
-  }
-  return "combined";
-}
-
-PairMode parse_pair_mode(const std::string& text) {
-  for (PairMode m : {PairMode::kCombined, PairMode::kAugmentOnly, PairMode::kNaturalOnly})
-    if (to_string(m) == text) return m;
-  fail("unknown pair mode '" + text + "' (expected combined, augment-only or natural-only)");
-}
 
 std::string PairPlan::digest() const {
   XXH3_state_t* state = XXH3_createState();
@@ -155,7 +130,7 @@ std::vector<long> frames_needed(const PairPlan& plan, const SampleRun& run) {
 
 PairPlan worker_slice(const PairPlan& plan, int worker, int workers) {
   if (workers < 1 || worker < 0 || worker >= workers)
-    fail("--worker must be in [0, --workers) and --workers >= 1 (got worker " + std::to_string(worker) + " of " +
+    fail("worker must be in [0, workers) and workers >= 1 (got worker " + std::to_string(worker) + " of " +
          std::to_string(workers) + ")");
   PairPlan slice;
   if (worker == 0) slice.skipped = plan.skipped;

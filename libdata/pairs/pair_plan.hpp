@@ -10,25 +10,9 @@
 #include <vector>
 
 #include "libdata/ntu/catalog.hpp"
+#include "libdata/pairs/plan_options.hpp"
 
 namespace timclr::pairs {
-
-// combined: natural pair (t1, t1 + delta_t), augmented at read time (the paper's best);
-// augment-only: t2 = t1 (two augmentations of one frame); natural-only: the two frames, no
-// augmentation. The plan differs only in t2; combined and natural-only plans are identical.
-enum class PairMode { kCombined, kAugmentOnly, kNaturalOnly };
-
-std::string to_string(PairMode mode);
-// "combined", "augment-only", "natural-only"; DataError listing the valid names otherwise.
-PairMode parse_pair_mode(const std::string& text);
-
-struct PlanOptions {
-  long delta_t = 50;
-  long pairs_per_video = 4;  // used when total_pairs == 0
-  long total_pairs = 0;      // > 0: spread this many pairs over the eligible samples
-  PairMode mode = PairMode::kCombined;
-  std::uint64_t seed = 0;
-};
 
 struct PlannedPair {
   ntu::SampleId sample;
@@ -53,7 +37,7 @@ struct PairPlan {
   std::string digest() const;
 };
 
-// Validates `options` (DataError on delta_t < 0, pairs_per_video < 1, total_pairs < 0) and plans
+// Validates `options` (pairs::validate) and plans
 // the given entries (already filtered). A sample is skipped, and listed, when it is not usable or
 // has fewer than delta_t + 1 usable frames. Within a sample the t1 are distinct while the sample
 // has enough start frames, and sorted so that one sequential decode serves all its pairs.

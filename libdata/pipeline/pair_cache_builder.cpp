@@ -24,34 +24,15 @@ namespace fs = std::filesystem;
 using shards::Manifest;
 
 void validate(const PairCacheOptions& o) {
-  if (o.out.empty()) fail("--out is required");
-  if (o.height <= 0 || o.width <= 0 || o.height % 2 || o.width % 2)
-    fail("the working size must be positive and even (got " + std::to_string(o.width) + "x" + std::to_string(o.height) +
-         ")");
-  if (o.shard_pairs < 1 || static_cast<std::uint64_t>(o.shard_pairs) > shards::kMaxShardPairs)
-    fail("--shard-pairs must be in 1.." + std::to_string(shards::kMaxShardPairs) + " (got " +
-         std::to_string(o.shard_pairs) + ")");
-  if (o.threads < 0) fail("--threads must be >= 0 (got " + std::to_string(o.threads) + ")");
-  if (o.deflate_level < 0 || o.deflate_level > 9) fail("the deflate level must be in 0..9");
-  if (o.views < 0) fail("--views must be >= 0 (got " + std::to_string(o.views) + ")");
+  if (o.out.empty()) fail("the cache needs an output directory");
+  shards::validate(o);
+  if (o.threads < 0) fail("threads must be >= 0 (got " + std::to_string(o.threads) + ")");
 }
 
+// The parameters as the manifest records them: pairs_per_video is 0 when total_pairs decides.
 shards::BuildParameters parameters_of(const PairCacheOptions& o) {
-  shards::BuildParameters p;
-  p.delta_t = o.plan.delta_t;
-  p.pairs_per_video = o.plan.total_pairs > 0 ? 0 : o.plan.pairs_per_video;
-  p.total_pairs = o.plan.total_pairs;
-  p.mode = pairs::to_string(o.plan.mode);
-  p.seed = o.plan.seed;
-  p.height = o.height;
-  p.width = o.width;
-  p.shard_pairs = o.shard_pairs;
-  p.deflate_level = o.deflate_level;
-  p.views = o.views;
-  p.filter = o.filter;
-  p.registration = o.registration;
-  p.worker = o.worker;
-  p.workers = o.workers;
+  shards::BuildParameters p = o;
+  if (p.plan.total_pairs > 0) p.plan.pairs_per_video = 0;
   return p;
 }
 
@@ -178,8 +159,8 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
       // Compressing here, on the pipeline's parallel stage, keeps the single writer cheap.
       result.pairs.push_back(shards::encode_pair(rec, o.height, o.width, o.deflate_level));
       if (o.views > 0)
-        encode_views(rec, o.views, augment::AugmentConfig::for_mode(pairs::to_string(o.plan.mode)), o.plan.seed,
-                     slice.offset + i, o.deflate_level, result.pairs.back());
+        encode_views(rec, o.views, augment::AugmentConfig::for_mode(o.plan.mode), o.plan.seed, slice.offset + i,
+                     o.deflate_level, result.pairs.back());
     }
   } catch (const DataError& e) {
     result.pairs.clear();

@@ -14,6 +14,7 @@
 
 #include "libdata/ntu/catalog.hpp"
 #include "libdata/pairs/pair_plan.hpp"
+#include "libdata/shards/manifest.hpp"
 
 namespace timclr::pipeline {
 
@@ -23,23 +24,19 @@ struct LoadedFrame {
   cv::Mat depth;  // CV_16UC1 millimetres, registered onto the RGB grid, same size
 };
 
-// Decodes exactly `frames` (ascending, unique) of one sample at `size`. Throws (DataError naming
-// sample and frame) on a defective sample; the builder records that and goes on. This is also the
+// Decodes exactly `frames` (ascending, unique) of one sample at `size`. Throws DataError (naming
+// sample and frame) on a defective sample; the builder records that and goes on. Any other
+// exception is a bug: it stops the build. This is also the
 // seam through which tests inject samples and faults without videos.
 using FrameLoader = std::function<std::vector<LoadedFrame>(const ntu::CatalogEntry& entry,
                                                            const std::vector<long>& frames, cv::Size size)>;
 
-struct PairCacheOptions {
+// The build parameters (plan, frame size, shard_pairs, deflate level, views, filter,
+// registration, worker of workers: recorded in the manifest, see shards::BuildParameters) plus
+// what only this run needs.
+struct PairCacheOptions : shards::BuildParameters {
   std::filesystem::path out;
-  pairs::PlanOptions plan;
-  int height = 256, width = 0;  // shard frame size; both must be > 0
-  long shard_pairs = 1024;
   int threads = 0;  // 0 = all cores
-  int worker = 0, workers = 1;
-  int deflate_level = 1;
-  int views = 0;             // > 0: materialise this many augmented view pairs per pair (224 x 224)
-  std::string filter;        // how the entries were filtered, recorded in the manifest
-  std::string registration;  // digest of the registration table, or "defaults"
   std::vector<std::string> notes;
   bool overwrite = false;
   bool progress = true;
@@ -59,8 +56,9 @@ struct PairCacheReport {
 
 // Plans `entries` (already filtered) and writes or resumes the cache in options.out.
 // Refuses (DataError naming the differing parameter) to touch a cache built with other
-// parameters unless options.overwrite. A sample whose load throws is recorded in the manifest's
-// defect report and skipped.
+// parameters unless options.overwrite. A sample whose load throws DataError is recorded in the
+// manifest's defect report and skipped; any other exception stops the build (and propagates).
+// DataError naming the parameter (by its manifest name) when one is out of range.
 PairCacheReport build_pair_cache(const std::vector<ntu::CatalogEntry>& entries, const PairCacheOptions& options,
                                  const FrameLoader& load);
 

@@ -63,12 +63,9 @@ void ShardSink::close_shards_before(std::size_t cursor) {
 }
 
 void ShardSink::open_shard() {
-  shards::ShardAttributes a{options_.plan.delta_t, static_cast<std::int64_t>(options_.plan.seed),
-                            pairs::to_string(options_.plan.mode), options_.registration,
-                            static_cast<std::int64_t>(slice_.offset + current_ * options_.shard_pairs)};
   writer_ = std::make_unique<shards::ShardWriter>(
-      options_.out / shard_file_name(static_cast<std::int64_t>(current_), options_.worker, options_.workers),
-      shards::ShardLayout{options_.height, options_.width, options_.deflate_level, options_.views}, a);
+      options_.out / shard_file_name(static_cast<std::int64_t>(current_), options_.worker, options_.workers), options_,
+      static_cast<std::int64_t>(slice_.offset + current_ * options_.shard_pairs));
 }
 
 void ShardSink::close_shard() {

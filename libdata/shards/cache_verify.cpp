@@ -18,9 +18,9 @@ void check_attributes(const PairShardFile& f, const Manifest& m, const ShardEntr
   auto expect = [&](const char* name, bool same) {
     if (!same) problems.push_back(f.path() + ": attribute " + name + " differs from the manifest");
   };
-  expect("delta_t", h5::int_attribute(file, "delta_t") == p.delta_t);
-  expect("seed", h5::int_attribute(file, "seed") == static_cast<std::int64_t>(p.seed));
-  expect("mode", h5::string_attribute(file, "mode") == p.mode);
+  expect("delta_t", h5::int_attribute(file, "delta_t") == p.plan.delta_t);
+  expect("seed", h5::int_attribute(file, "seed") == static_cast<std::int64_t>(p.plan.seed));
+  expect("mode", h5::string_attribute(file, "mode") == pairs::to_string(p.plan.mode));
   expect("registration", h5::string_attribute(file, "registration") == p.registration);
   expect("first_plan_pair", h5::int_attribute(file, "first_plan_pair") == entry.first_plan_pair);
   expect("views", h5::int_attribute(file, "views") == p.views);
@@ -43,7 +43,7 @@ void check_pairs(const PairShardFile& f, const Manifest& m, const ShardEntry& en
                        std::to_string(entry.pairs));
     return;
   }
-  const long dt = m.parameters.mode == "augment-only" ? 0 : m.parameters.delta_t;
+  const long dt = m.parameters.plan.mode == pairs::PairMode::kAugmentOnly ? 0 : m.parameters.plan.delta_t;
   for (std::size_t i = 0; i < f.size(); ++i) {
     const PairMeta& meta = f.meta(i);
     if (meta.t2 - meta.t1 != dt || meta.t1 < 0) {

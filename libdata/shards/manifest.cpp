@@ -2,6 +2,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/shards/shard_file.hpp"
 
 namespace timclr::shards {
 namespace {
@@ -43,11 +44,11 @@ ShardEntry shard_from_json(const json& j, const std::string& source) {
 }  // namespace
 
 json BuildParameters::to_json() const {
-  return {{"delta_t", delta_t},
-          {"pairs_per_video", pairs_per_video},
-          {"total_pairs", total_pairs},
-          {"mode", mode},
-          {"seed", seed},
+  return {{"delta_t", plan.delta_t},
+          {"pairs_per_video", plan.pairs_per_video},
+          {"total_pairs", plan.total_pairs},
+          {"mode", pairs::to_string(plan.mode)},
+          {"seed", plan.seed},
           {"height", height},
           {"width", width},
           {"shard_pairs", shard_pairs},
@@ -62,11 +63,15 @@ json BuildParameters::to_json() const {
 BuildParameters BuildParameters::from_json(const json& j) {
   const std::string source = "manifest parameters";
   BuildParameters p;
-  p.delta_t = field<std::int64_t>(j, "delta_t", source);
-  p.pairs_per_video = field<std::int64_t>(j, "pairs_per_video", source);
-  p.total_pairs = field<std::int64_t>(j, "total_pairs", source);
-  p.mode = field<std::string>(j, "mode", source);
-  p.seed = field<std::uint64_t>(j, "seed", source);
+  p.plan.delta_t = field<std::int64_t>(j, "delta_t", source);
+  p.plan.pairs_per_video = field<std::int64_t>(j, "pairs_per_video", source);
+  p.plan.total_pairs = field<std::int64_t>(j, "total_pairs", source);
+  try {
+    p.plan.mode = pairs::parse_pair_mode(field<std::string>(j, "mode", source));
+  } catch (const DataError& e) {
+    fail({source}, e.what());
+  }
+  p.plan.seed = field<std::uint64_t>(j, "seed", source);
   p.height = field<std::int64_t>(j, "height", source);
   p.width = field<std::int64_t>(j, "width", source);
   p.shard_pairs = field<std::int64_t>(j, "shard_pairs", source);
@@ -77,6 +82,19 @@ BuildParameters BuildParameters::from_json(const json& j) {
   p.worker = field<std::int64_t>(j, "worker", source);
   p.workers = field<std::int64_t>(j, "workers", source);
   return p;
+}
+
+void validate(const BuildParameters& p) {
+  pairs::validate(p.plan);
+  if (p.height <= 0 || p.width <= 0 || p.height % 2 || p.width % 2)
+    fail("the frame size must be positive and even (got " + std::to_string(p.width) + "x" + std::to_string(p.height) +
+         ")");
+  if (p.shard_pairs < 1 || static_cast<std::uint64_t>(p.shard_pairs) > kMaxShardPairs)
+    fail("shard_pairs must be in 1.." + std::to_string(kMaxShardPairs) + " (got " + std::to_string(p.shard_pairs) +
+         ")");
+  if (p.deflate_level < 0 || p.deflate_level > 9)
+    fail("deflate_level must be in 0..9 (got " + std::to_string(p.deflate_level) + ")");
+  if (p.views < 0) fail("views must be >= 0 (got " + std::to_string(p.views) + ")");
 }
 
 std::string differing_parameter(const BuildParameters& a, const BuildParameters& b, bool ignore_worker) {

@@ -10,19 +10,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include "libdata/pairs/plan_options.hpp"
+
 namespace timclr::shards {
 
 inline constexpr std::int64_t kManifestFormatVersion = 1;
 inline constexpr const char* kManifestName = "manifest.json";
 
-// Everything that decides a cache's content. Two builds with equal parameters and an equal plan
-// digest write the same shards. Thread count is not a parameter: it never changes the content.
+// Everything that decides a cache's content, in one struct: the pair plan's options, the shard
+// layout and what the samples were filtered and registered with. The builder takes it (its
+// options extend it), the manifest records it and every shard carries its plan part as
+// attributes; the CLI's defaults are its defaults. Two builds with equal parameters and an equal
+// plan digest write the same shards. Thread count is not a parameter: it never changes the content.
 struct BuildParameters {
-  std::int64_t delta_t = 50;
-  std::int64_t pairs_per_video = 4;
-  std::int64_t total_pairs = 0;
-  std::string mode = "combined";
-  std::uint64_t seed = 0;
+  pairs::PlanOptions plan;               // delta_t, pairs_per_video, total_pairs, mode, seed
   std::int64_t height = 256, width = 0;  // frame size in the shards
   std::int64_t shard_pairs = 1024;
   std::int64_t deflate_level = 1;
@@ -31,9 +32,15 @@ struct BuildParameters {
   std::string registration;  // digest of the registration table, or "defaults"
   std::int64_t worker = 0, workers = 1;
 
+  // JSON keys: the names above, the plan's at top level ("delta_t", "mode": its name, ...).
   nlohmann::json to_json() const;
   static BuildParameters from_json(const nlohmann::json& j);
 };
+
+// DataError naming the first value out of range, by its name above: the plan's (pairs::validate),
+// a frame size that is not positive and even, shard_pairs outside 1..kMaxShardPairs, a deflate
+// level outside 0..9, negative views.
+void validate(const BuildParameters& parameters);
 
 // The name of the first parameter that differs ("delta_t", "seed", ...), or "" when all match.
 // `ignore_worker` skips worker/workers (merge compares workers of one build).

@@ -11,7 +11,9 @@ namespace timclr::shards {
 
 struct ShardWriter::State {
   std::filesystem::path target, partial;
-  ShardLayout layout;
+  struct {
+    int height, width, deflate_level, views;
+  } layout;
   h5::Handle file, rgb, depth, view_rgb, view_depth;
   std::vector<std::string> samples;
   std::vector<std::int32_t> t1, t2, setup, camera, performer, replication, action;
@@ -50,12 +52,14 @@ void write_samples(const h5::Handle& file, const std::vector<std::string>& sampl
 
 }  // namespace
 
-ShardWriter::ShardWriter(std::filesystem::path target, const ShardLayout& layout, const ShardAttributes& a)
+ShardWriter::ShardWriter(std::filesystem::path target, const BuildParameters& build, std::int64_t first_plan_pair)
     : state_(std::make_unique<State>()) {
-  if (layout.height <= 0 || layout.width <= 0) fail({target.string()}, "shard frame size must be positive");
+  if (build.height <= 0 || build.width <= 0) fail({target.string()}, "shard frame size must be positive");
   state_->target = std::move(target);
   state_->partial = partial_path(state_->target);
-  state_->layout = layout;
+  state_->layout = {static_cast<int>(build.height), static_cast<int>(build.width),
+                    static_cast<int>(build.deflate_level), static_cast<int>(build.views)};
+  const auto& layout = state_->layout;
   state_->file = h5::create_file(state_->partial);
   const auto h = static_cast<hsize_t>(layout.height), w = static_cast<hsize_t>(layout.width);
   // One pair per chunk: a random read decompresses exactly the pair it asks for.
@@ -64,7 +68,7 @@ ShardWriter::ShardWriter(std::filesystem::path target, const ShardLayout& layout
   state_->depth = h5::create_dataset(state_->file, "depth", H5T_STD_U16LE, {0, 2, h, w},
                                      {{1, 2, h, w}, true, true, layout.deflate_level});
   if (layout.views > 0) {
-    const auto v = static_cast<hsize_t>(layout.views), sz = static_cast<hsize_t>(layout.view_size);
+    const auto v = static_cast<hsize_t>(layout.views), sz = static_cast<hsize_t>(kViewSize);
     state_->view_rgb = h5::create_dataset(state_->file, "view_rgb", H5T_STD_U8LE, {0, v, 2, sz, sz, 3},
                                           {{1, v, 2, sz, sz, 3}, true, true, layout.deflate_level});
     state_->view_depth = h5::create_dataset(state_->file, "view_depth", H5T_STD_U16LE, {0, v, 2, sz, sz},
@@ -72,15 +76,15 @@ ShardWriter::ShardWriter(std::filesystem::path target, const ShardLayout& layout
   }
   const h5::Handle& f = state_->file;
   h5::set_attribute(f, "views", std::int64_t{layout.views});
-  h5::set_attribute(f, "view_size", std::int64_t{layout.view_size});
+  h5::set_attribute(f, "view_size", std::int64_t{kViewSize});
   h5::set_attribute(f, "format_version", kPairShardFormatVersion);
-  h5::set_attribute(f, "delta_t", a.delta_t);
+  h5::set_attribute(f, "delta_t", std::int64_t{build.plan.delta_t});
   h5::set_attribute(f, "height", std::int64_t{layout.height});
   h5::set_attribute(f, "width", std::int64_t{layout.width});
-  h5::set_attribute(f, "seed", a.seed);
-  h5::set_attribute(f, "mode", a.mode);
-  h5::set_attribute(f, "registration", a.registration);
-  h5::set_attribute(f, "first_plan_pair", a.first_plan_pair);
+  h5::set_attribute(f, "seed", static_cast<std::int64_t>(build.plan.seed));
+  h5::set_attribute(f, "mode", pairs::to_string(build.plan.mode));
+  h5::set_attribute(f, "registration", build.registration);
+  h5::set_attribute(f, "first_plan_pair", first_plan_pair);
 }
 
 ShardWriter::~ShardWriter() {

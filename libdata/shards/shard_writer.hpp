@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "libdata/shards/manifest.hpp"
 #include "libdata/shards/pair_chunks.hpp"
 #include "libdata/shards/pair_record.hpp"
 
@@ -19,25 +20,17 @@ inline constexpr int kDefaultDeflateLevel = 1;
 // Length of the fixed-length "sample" strings: an NTU id has 20 characters.
 inline constexpr std::size_t kSampleIdLength = 20;
 
-struct ShardAttributes {
-  std::int64_t delta_t = 50;
-  std::int64_t seed = 0;
-  std::string mode = "combined";
-  std::string registration;          // digest of the registration table used
-  std::int64_t first_plan_pair = 0;  // plan index of the first pair this shard may hold
-};
-
-struct ShardLayout {
-  int height = 0, width = 0;  // every frame of the shard has this size
-  int deflate_level = kDefaultDeflateLevel;
-  int views = 0;        // > 0: datasets view_rgb [N, views, 2, S, S, 3] and view_depth [N, views, 2, S, S]
-  int view_size = 224;  // S
-};
+// Side S of materialised views (the augmentation's default output size).
+inline constexpr int kViewSize = 224;
 
 class ShardWriter {
  public:
-  // Creates partial_path(target) (DataError if it cannot). target's directory must exist.
-  ShardWriter(std::filesystem::path target, const ShardLayout& layout, const ShardAttributes& attributes);
+  // Creates partial_path(target) (DataError if it cannot). target's directory must exist. The
+  // shard takes from `build` its frame size (height x width), deflate level and views (> 0:
+  // datasets view_rgb [N, views, 2, S, S, 3] and view_depth [N, views, 2, S, S]), and records
+  // delta_t, seed, mode and registration as attributes, with `first_plan_pair`, the plan index of
+  // the first pair it may hold.
+  ShardWriter(std::filesystem::path target, const BuildParameters& build, std::int64_t first_plan_pair = 0);
   ~ShardWriter();  // without finish(): closes and removes the partial file
   ShardWriter(const ShardWriter&) = delete;
   ShardWriter& operator=(const ShardWriter&) = delete;

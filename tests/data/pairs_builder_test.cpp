@@ -223,7 +223,7 @@ TEST(PairCacheBuilder, OtherParametersAreRefusedUnlessOverwrite) {
   }
   other.overwrite = true;
   build_pair_cache(entries(3), other, synthetic_frames);
-  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.delta_t, 10);
+  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.plan.delta_t, 10);
 }
 
 TEST(PairCacheBuilder, ChangedCatalogIsRefused) {

@@ -128,7 +128,7 @@ TEST(PairCacheBuilder, ASecondWriterOfTheSameCacheFailsWhileTheFirstRuns) {
   EXPECT_NE(second.find("in use by another writer"), std::string::npos) << second;
   EXPECT_NE(second.find("PID " + std::to_string(::getpid())), std::string::npos) << second;
   EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
-  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.seed, 0u);
+  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.plan.seed, 0u);
 }
 
 // --- item 4: a header's sizes are checked before they size a buffer ---
@@ -386,7 +386,7 @@ TEST(PairCacheBuilder, FailedOverwriteKeepsTheOldCacheAndARerunSwapsTheNewOneIn)
   EXPECT_THROW(pipeline::build_pair_cache(entries(6), crashing, frames), std::runtime_error);
   const auto kept = shards::verify_cache(dir / "c");
   EXPECT_TRUE(kept.ok()) << kept.problems.front();
-  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.seed, 0u);
+  EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.plan.seed, 0u);
   pipeline::build_pair_cache(entries(6), o, frames);
   EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
   EXPECT_EQ(shard_digests(dir / "c"), shard_digests(dir / "seed5"));
@@ -435,6 +435,6 @@ TEST(PairCacheBuilder, ShardsLargerThanReadersAcceptAreRefusedUpFront) {
   auto o = options(dir / "c");
   o.shard_pairs = static_cast<long>(shards::kMaxShardPairs) + 1;
   const std::string error = error_of([&] { pipeline::build_pair_cache(entries(2), o, frames); });
-  EXPECT_NE(error.find("--shard-pairs must be in 1..1048576"), std::string::npos) << error;
+  EXPECT_NE(error.find("shard_pairs must be in 1..1048576"), std::string::npos) << error;
   EXPECT_FALSE(fs::exists(dir / "c"));
 }

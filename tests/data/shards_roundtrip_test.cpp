@@ -36,8 +36,17 @@ PairRecord make_pair(int n) {
   return p;
 }
 
+// The build parameters of a kH x kW shard (deflate 1, registration "defaults").
+BuildParameters geometry(int height = kH) {
+  BuildParameters p;
+  p.height = height;
+  p.width = kW;
+  p.registration = "defaults";
+  return p;
+}
+
 void write_shard(const fs::path& path, int pairs, int first = 0) {
-  ShardWriter w(path, {kH, kW, 1}, {50, 0, "combined", "defaults", first});
+  ShardWriter w(path, geometry(), first);
   for (int i = 0; i < pairs; ++i) w.append(make_pair(first + i));
   w.finish();
 }
@@ -93,7 +102,7 @@ TEST(ShardWriter, EqualContentGivesByteIdenticalFiles) {
 TEST(ShardWriter, UnfinishedShardLeavesNoFile) {
   test::ScratchDir dir("shards");
   {
-    ShardWriter w(dir / "a.h5", {kH, kW, 1}, {});
+    ShardWriter w(dir / "a.h5", geometry());
     w.append(make_pair(0));
   }
   EXPECT_TRUE(fs::is_empty(dir.path()));
@@ -101,7 +110,7 @@ TEST(ShardWriter, UnfinishedShardLeavesNoFile) {
 
 TEST(ShardWriter, WrongFrameSizeNamesTheSample) {
   test::ScratchDir dir("shards");
-  ShardWriter w(dir / "a.h5", {kH + 2, kW, 1}, {});
+  ShardWriter w(dir / "a.h5", geometry(kH + 2));
   try {
     w.append(make_pair(0));
     FAIL() << "no error";
@@ -189,8 +198,11 @@ TEST(Manifest, MalformedManifestNamesTheKey) {
 TEST(Manifest, DifferingParameterIsNamed) {
   BuildParameters a, b;
   EXPECT_EQ(differing_parameter(a, b), "");
-  b.delta_t = 30;
+  b.plan.delta_t = 30;
   EXPECT_EQ(differing_parameter(a, b), "delta_t");
+  b = a;
+  b.plan.mode = pairs::PairMode::kNaturalOnly;
+  EXPECT_EQ(differing_parameter(a, b), "mode");
   b = a;
   b.worker = 2;
   EXPECT_EQ(differing_parameter(a, b), "worker");
@@ -272,4 +284,36 @@ TEST(H5Wrapper, EveryCallTakesTheLibraryLockItself) {
   writer.join();
   EXPECT_TRUE(created);
   EXPECT_EQ(h5::int_attribute(h5::open_file(dir / "f.h5"), "n"), 7);
+}
+
+TEST(Manifest, BuildParametersKeepThePairModeAndRefuseAnUnknownOne) {
+  BuildParameters p;
+  p.plan.mode = pairs::PairMode::kAugmentOnly;
+  p.plan.delta_t = 12;
+  auto j = p.to_json();
+  EXPECT_EQ(j["mode"], "augment-only");
+  const BuildParameters back = BuildParameters::from_json(j);
+  EXPECT_EQ(back.plan.mode, pairs::PairMode::kAugmentOnly);
+  EXPECT_EQ(back.plan.delta_t, 12);
+  j["mode"] = "both";
+  try {
+    BuildParameters::from_json(j);
+    ADD_FAILURE() << "an unknown mode was accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("manifest parameters"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'both'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Manifest, ValidateNamesTheParameterNotAFlag) {
+  BuildParameters p;
+  p.width = 320;
+  EXPECT_NO_THROW(validate(p));
+  p.deflate_level = 12;
+  try {
+    validate(p);
+    ADD_FAILURE() << "deflate_level 12 was accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("deflate_level must be in 0..9"), std::string::npos) << e.what();
+  }
 }
