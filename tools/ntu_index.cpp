@@ -3,6 +3,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
 #include "libdata/ntu/indexer.hpp"
 #include "tools/cli.hpp"
 #include "tools/ntu_filter_options.hpp"
@@ -55,6 +56,8 @@ int ntu_index(int argc, char** argv) {
       }
     }
     ntu::IndexStats stats;
+    Progress terminal;
+    o.progress = &terminal;
     const ntu::Catalog catalog = ntu::index_catalog(o, &stats);
     write_json_atomic(out, catalog.to_json());
     std::cout << ntu::defect_summary(catalog) << "indexed " << stats.indexed << ", reused " << stats.reused

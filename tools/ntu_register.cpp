@@ -5,6 +5,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
 #include "libdata/ntu/indexer.hpp"
 #include "libdata/registration/depth_to_color.hpp"
 #include "tools/cli.hpp"
@@ -27,6 +28,8 @@ int ntu_register(int argc, char** argv) {
       parse(argc, argv, "timclr ntu register (--root DIR | --catalog catalog.json) [--out registration.json]", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
+    Progress terminal;
+    fit.progress = &terminal;
     ntu::Catalog catalog;
     if (!catalog_path.empty()) {
       catalog = ntu::Catalog::from_json(read_json(catalog_path));
@@ -35,6 +38,7 @@ int ntu_register(int argc, char** argv) {
       o.root = root;
       o.filter = filter_from(parsed.vm);
       o.threads = fit.threads;
+      o.progress = &terminal;
       catalog = ntu::index_catalog(o);
     } else {
       fail("give --root or --catalog");

@@ -4,6 +4,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
 #include "libdata/ntu/indexer.hpp"
 #include "libdata/pipeline/ntu_frame_loader.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
@@ -52,7 +53,7 @@ po::options_description describe(Args& a) {
   return o;
 }
 
-ntu::Catalog load_catalog(const Args& a, const ntu::SampleFilter& filter) {
+ntu::Catalog load_catalog(const Args& a, const ntu::SampleFilter& filter, ProgressSink& progress) {
   if (!a.catalog.empty()) {
     ntu::Catalog c = ntu::Catalog::from_json(read_json(a.catalog));
     if (!a.root.empty()) c.root = std::filesystem::absolute(a.root).string();
@@ -63,6 +64,7 @@ ntu::Catalog load_catalog(const Args& a, const ntu::SampleFilter& filter) {
   o.root = a.root;
   o.filter = filter;
   o.threads = a.build.threads;
+  o.progress = &progress;
   return ntu::index_catalog(o);
 }
 
@@ -89,7 +91,8 @@ int pairs_build(int argc, char** argv) {
     if (o.plan.total_pairs > 0 && !parsed.vm["pairs-per-video"].defaulted())
       fail("give --pairs-per-video or --total-pairs, not both");
     const ntu::SampleFilter filter = filter_from(parsed.vm);
-    const ntu::Catalog catalog = load_catalog(a, filter);
+    Progress terminal;
+    const ntu::Catalog catalog = load_catalog(a, filter, terminal);
     std::vector<ntu::CatalogEntry> entries;
     for (const auto& e : catalog.samples)
       if (filter.accepts(e.id)) entries.push_back(e);
@@ -104,6 +107,7 @@ int pairs_build(int argc, char** argv) {
     o.width = frame.width;
     o.height = frame.height;
     o.filter = filter.describe();
+    o.progress = &terminal;
     o.overwrite = parsed.vm.count("overwrite") > 0;
     if (a.kill_after > 0)
       o.after_pair = [limit = a.kill_after](std::int64_t n) {

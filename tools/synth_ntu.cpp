@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/progress.hpp"
 
 #include "libdata/synth/ntu_synth.hpp"
 #include "tools/cli.hpp"
@@ -51,6 +52,8 @@ int synth_ntu(int argc, char** argv) {
                 << o.samples << " (one clean sample + one per defect)\n";
       o.samples = needed;
     }
+    Progress terminal;
+    o.progress = &terminal;
     const auto result = synth::generate_ntu(o);
     std::cout << "wrote " << result.samples.size() << " samples (" << o.frames << " frames, " << o.width << "x"
               << o.height << ") to " << out << "\n";

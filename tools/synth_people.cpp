@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/progress.hpp"
 #include "libdata/synth/people_synth.hpp"
 #include "tools/cli.hpp"
 
@@ -61,6 +62,8 @@ int synth_people(int argc, char** argv) {
     o.over_exposure_gain = synth::parse_range(over_gain, "--over-exposure-gain");
     o.cast_strength = synth::parse_range(cast, "--cast-strength");
     o.pose_weights = synth::parse_pose_weights(poses, o.pose_weights);
+    Progress terminal;
+    o.progress = &terminal;
     const auto truth = synth::generate_people(o);
     std::cout << "wrote " << truth.images.size() << " images, " << truth.annotations.size() << " boxes (" << o.format
               << ", " << o.width << "x" << o.height << ") to " << out << "\n";

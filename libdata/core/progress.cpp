@@ -6,16 +6,22 @@
 
 namespace timclr {
 
-Progress::Progress(std::string label, std::size_t total, std::string unit)
-    : label_(std::move(label)),
-      unit_(std::move(unit)),
-      total_(total),
-      start_(std::chrono::steady_clock::now()),
-      last_draw_(start_),
-      interactive_(isatty(fileno(stderr)) != 0) {}
+Progress::Progress() : interactive_(isatty(fileno(stderr)) != 0) {}
+
+Progress::Progress(std::string label, std::size_t total, std::string unit) : Progress() { begin(label, total, unit); }
 
 Progress::~Progress() {
   if (!finished_ && interactive_) std::fputs("\n", stderr);
+}
+
+void Progress::begin(const std::string& label, std::size_t total, const std::string& unit) {
+  if (!finished_ && interactive_) std::fputs("\n", stderr);
+  label_ = label;
+  unit_ = unit;
+  total_ = total;
+  done_ = 0;
+  start_ = last_draw_ = std::chrono::steady_clock::now();
+  finished_ = false;
 }
 
 void Progress::advance(std::size_t n) {

@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/progress.hpp"
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/depth/depth_frame.hpp"
 #include "libdata/ntu/skeleton.hpp"
 #include "libdata/video/video_reader.hpp"
@@ -214,7 +214,7 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
   IndexStats local;
   local.samples = catalog.samples.size();
   std::atomic<std::size_t> reused{0};
-  Progress progress("ntu index", catalog.samples.size(), "samples");
+  ProgressReport progress(o.progress, "ntu index", catalog.samples.size(), "samples");
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, catalog.samples.size(), [&](std::size_t i) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/catalog.hpp"
 #include "libdata/ntu/filter.hpp"
 
@@ -23,6 +24,7 @@ struct IndexOptions {
   std::filesystem::path missing_skeletons;  // official list file(s), optional
   const Catalog* previous = nullptr;        // reuse unchanged entries
   int threads = 0;                          // 0 = all cores
+  ProgressSink* progress = nullptr;         // null: silent
 };
 
 struct IndexStats {

@@ -229,8 +229,7 @@ PairCacheReport build_locked(const std::vector<ntu::CatalogEntry>& entries, cons
   manifest.defects = defects;
   manifest.save(o.out);
 
-  Progress progress("pairs build", slice.pairs.size() - resume, "pairs");
-  if (!o.progress) progress.set_interactive(false);
+  ProgressReport progress(o.progress, "pairs build", slice.pairs.size() - resume, "pairs");
   ShardSink sink(o, slice, manifest, point.kept_shards, progress);
   std::size_t first = 0;
   while (first < runs.size() && runs[first].end <= resume) ++first;

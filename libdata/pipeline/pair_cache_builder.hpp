@@ -12,6 +12,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/catalog.hpp"
 #include "libdata/pairs/pair_plan.hpp"
 #include "libdata/shards/manifest.hpp"
@@ -39,7 +40,7 @@ struct PairCacheOptions : shards::BuildParameters {
   int threads = 0;  // 0 = all cores
   std::vector<std::string> notes;
   bool overwrite = false;
-  bool progress = true;
+  ProgressSink* progress = nullptr;  // null: silent (the CLI hands the terminal line)
   // Test hook: called in the writer stage after each pair is appended, with the pairs written
   // by this run so far (the CLI's --kill-after-pairs raises SIGKILL from here).
   std::function<void(std::int64_t)> after_pair;

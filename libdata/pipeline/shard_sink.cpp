@@ -17,7 +17,7 @@ std::string shard_file_name(std::int64_t shard, int worker, int workers) {
 }
 
 ShardSink::ShardSink(const PairCacheOptions& options, const pairs::PairPlan& slice, shards::Manifest& manifest,
-                     std::size_t kept_shards, Progress& progress)
+                     std::size_t kept_shards, ProgressReport& progress)
     : options_(options),
       slice_(slice),
       manifest_(manifest),

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "libdata/core/progress.hpp"
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/pairs/pair_plan.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
 #include "libdata/shards/manifest.hpp"
@@ -33,7 +33,7 @@ class ShardSink {
   // those shards (slice-local index < kept_shards * S) are dropped when they arrive again, and
   // writing starts at shard `kept_shards`.
   ShardSink(const PairCacheOptions& options, const pairs::PairPlan& slice, shards::Manifest& manifest,
-            std::size_t kept_shards, Progress& progress);
+            std::size_t kept_shards, ProgressReport& progress);
   ~ShardSink();
   void take(const SampleResult& result);
   // Closes every remaining shard (empty ones too) up to the end of the slice.
@@ -50,7 +50,7 @@ class ShardSink {
   const pairs::PairPlan& slice_;
   shards::Manifest& manifest_;
   std::size_t resume_, current_;
-  Progress& progress_;
+  ProgressReport& progress_;
   std::unique_ptr<shards::ShardWriter> writer_;
   std::set<std::string> defective_;
   std::int64_t written_shards_ = 0, pairs_written_ = 0;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/catalog.hpp"
 
 namespace timclr::registration {
@@ -60,6 +61,7 @@ struct FitOptions {
   double ransac_threshold = 3.0;           // colour pixels
   std::size_t max_joints_per_key = 20000;  // deterministic subsample above this
   int threads = 0;
+  ProgressSink* progress = nullptr;  // null: silent
 };
 
 // Reads the skeletons of every catalog sample (tracked joints only; empty/NaN frames and

@@ -6,7 +6,7 @@
 #include <mutex>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/progress.hpp"
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"
 #include "libdata/ntu/skeleton.hpp"
 #include "libdata/registration/depth_to_color.hpp"
@@ -58,7 +58,7 @@ void subsample(JointPairs& p, std::size_t limit, const std::string& key) {
 RegistrationTable fit_registration(const ntu::Catalog& catalog, const FitOptions& options) {
   std::map<std::string, JointPairs> by_key;
   std::mutex mutex;
-  Progress progress("registration: reading skeletons", catalog.samples.size(), "samples");
+  ProgressReport progress(options.progress, "registration: reading skeletons", catalog.samples.size(), "samples");
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, catalog.samples.size(), [&](std::size_t i) {

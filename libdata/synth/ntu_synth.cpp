@@ -12,7 +12,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
-#include "libdata/core/progress.hpp"
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"
 #include "libdata/ntu/skeleton.hpp"
 #include "libdata/synth/ntu_scene.hpp"
@@ -239,7 +239,7 @@ NtuSynthResult generate_ntu(const NtuSynthOptions& o) {
     result.depth_to_color[id.setup_camera()] = synth_depth_to_color(id.setup, id.camera, o.seed);
   }
   for (std::size_t d = 0; d < o.defects.size(); ++d) result.samples[d + 1].defects.push_back(o.defects[d]);
-  Progress progress("synth ntu", result.samples.size(), "samples");
+  ProgressReport progress(o.progress, "synth ntu", result.samples.size(), "samples");
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, result.samples.size(), [&](std::size_t i) {

@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/sample_id.hpp"
 
 namespace timclr::synth {
@@ -38,7 +39,8 @@ struct NtuSynthOptions {
   std::uint64_t seed = 0;
   std::vector<std::string> defects;  // codes from `planted`; each goes to its own sample
   std::string codec = "mpeg4";
-  int threads = 0;  // 0 = TBB default
+  int threads = 0;                   // 0 = TBB default
+  ProgressSink* progress = nullptr;  // null: silent
 };
 
 struct SynthSample {

@@ -12,7 +12,7 @@
 #include "libdata/annotations/figure.hpp"
 #include "libdata/annotations/synth_common.hpp"
 #include "libdata/core/error.hpp"
-#include "libdata/core/progress.hpp"
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"
 #include "libdata/synth/ntu_synth.hpp"
 #include "libdata/synth/people_formats.hpp"
@@ -251,7 +251,7 @@ an::Dataset generate_people(const PeopleSynthOptions& o) {
   const auto& layout = people_detail::people_layout(o.format);
   const std::vector<Room> rooms = make_rooms(o);
   std::vector<ImageResult> results(static_cast<std::size_t>(o.images));
-  Progress progress("synth people", results.size(), "images");
+  ProgressReport progress(o.progress, "synth people", results.size(), "images");
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(0, o.images, [&](int i) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "libdata/annotations/dataset.hpp"
+#include "libdata/core/progress_sink.hpp"
 
 namespace timclr::synth {
 
@@ -29,7 +30,8 @@ struct PeopleSynthOptions {
   std::uint64_t seed = 0;
   std::string format = "ma";  // ma iod voc yolo coco
   int width = 960, height = 540;
-  int threads = 0;  // 0 = TBB default
+  int threads = 0;                   // 0 = TBB default
+  ProgressSink* progress = nullptr;  // null: silent
   bool write_masks = true;
   Range people{1, 4};  // people per image (uniform integer)
   // Rates are probabilities: per person for furniture occlusion, truncation and aids, per image

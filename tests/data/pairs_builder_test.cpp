@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <fstream>
 
@@ -10,6 +11,7 @@
 #include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress_sink.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
 #include "libdata/pipeline/pair_cache_merge.hpp"
 #include "libdata/shards/h5.hpp"
@@ -57,7 +59,6 @@ PairCacheOptions options(const fs::path& out) {
   o.shard_pairs = 4;
   o.threads = 2;
   o.registration = "defaults";
-  o.progress = false;
   return o;
 }
 
@@ -149,6 +150,33 @@ TEST(PairCacheBuilder, ABugInTheLoaderStopsTheBuildInsteadOfBecomingADefect) {
     EXPECT_FALSE(m.complete);
     for (const auto& d : m.defects) EXPECT_NE(d.sample, bad) << d.reason;
   }
+}
+
+// Records what a job reports, to check the builder reports through its sink alone.
+class RecordingSink : public ProgressSink {
+ public:
+  void begin(const std::string& label, std::size_t total, const std::string& unit) override {
+    events.push_back("begin " + label + " " + std::to_string(total) + " " + unit);
+  }
+  void advance(std::size_t n) override { done += n; }
+  void finish() override { events.push_back("finish"); }
+  std::vector<std::string> events;
+  std::atomic<std::size_t> done{0};
+};
+
+TEST(PairCacheBuilder, ReportsProgressThroughItsSinkAndPrintsNothingItself) {
+  test::ScratchDir dir("build");
+  RecordingSink sink;
+  auto o = options(dir / "c");
+  o.progress = &sink;
+  testing::internal::CaptureStderr();
+  build_pair_cache(entries(4), o, synthetic_frames);
+  o.out = dir / "silent";
+  o.progress = nullptr;
+  build_pair_cache(entries(4), o, synthetic_frames);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(sink.events, (std::vector<std::string>{"begin pairs build 12 pairs", "finish"}));
+  EXPECT_EQ(sink.done, 12u);
 }
 
 TEST(PairCacheBuilder, ShortSampleIsAPlanDefect) {

@@ -74,7 +74,6 @@ pipeline::PairCacheOptions options(const fs::path& out) {
   o.shard_pairs = 4;
   o.threads = 2;
   o.registration = "defaults";
-  o.progress = false;
   return o;
 }
 
