@@ -2,7 +2,9 @@
 // The prefetch machinery of a batch iterator, independent of what a batch holds: batch k of an
 // epoch is made by make(epoch, k) on a TBB task_arena of `threads` workers, at most `prefetch`
 // batches ahead of the one the caller takes; restarting an epoch cancels the batches not begun
-// and waits for those running. Errors raised by make() are rethrown by next().
+// and waits for those running. Errors raised by make() are rethrown by next(). Batches the caller
+// hands back (recycle) are kept, at most prefetch + 1, and passed to make() for reuse, so later
+// batches fill buffers that are already allocated and touched.
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -12,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <vector>
 
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
@@ -21,7 +24,8 @@ namespace timclr::batches {
 template <class Batch>
 class BatchPrefetcher {
  public:
-  using Make = std::function<Batch(std::uint64_t epoch, std::size_t index)>;
+  // `reuse` is a recycled batch whose buffers make() may fill again, or a default Batch.
+  using Make = std::function<Batch(std::uint64_t epoch, std::size_t index, Batch reuse)>;
 
   // threads 0 = one per core TBB sees. make() may itself run tbb::parallel_for: it runs inside
   // the arena, so its inner loops use the same workers. The arena bounds this iterator alone;
@@ -47,6 +51,13 @@ class BatchPrefetcher {
     batches_ = batches;
     next_submit_ = next_take_ = std::min(first, batches);
     submit_until(next_take_ + prefetch_);
+  }
+
+  // Keeps a consumed batch for make() to reuse. Thread-safe; beyond prefetch + 1 spares (as many
+  // as can be in flight) the batch is freed.
+  void recycle(Batch batch) {
+    std::lock_guard<std::mutex> lock(spare_mutex_);
+    if (spare_.size() < prefetch_ + 1) spare_.push_back(std::move(batch));
   }
 
   std::optional<Batch> next() {
@@ -86,7 +97,7 @@ class BatchPrefetcher {
         }
         if (!skip) {
           try {
-            slot->batch = make_(epoch, index);
+            slot->batch = make_(epoch, index, take_spare());
           } catch (...) {
             slot->error = std::current_exception();
           }
@@ -102,6 +113,14 @@ class BatchPrefetcher {
     }
   }
 
+  Batch take_spare() {
+    std::lock_guard<std::mutex> lock(spare_mutex_);
+    if (spare_.empty()) return Batch();
+    Batch batch = std::move(spare_.back());
+    spare_.pop_back();
+    return batch;
+  }
+
   void drain() {
     std::unique_lock<std::mutex> lock(flight_mutex_);
     cancelled_ = true;
@@ -113,6 +132,8 @@ class BatchPrefetcher {
   int threads_;
   std::size_t prefetch_;
   Make make_;
+  std::mutex spare_mutex_;
+  std::vector<Batch> spare_;
   tbb::task_arena arena_;
   std::mutex flight_mutex_;
   std::condition_variable flight_done_;

@@ -42,32 +42,25 @@ struct DetectionBatchIterator::State {
       : source(source_),
         config(std::move(config_)),
         prefetcher(config.threads, config.prefetch,
-                   [this](std::uint64_t epoch, std::size_t index) { return make_batch(epoch, index); }) {}
+                   [this](std::uint64_t epoch, std::size_t index, DetectionBatch reuse) {
+                     return make_batch(epoch, index, std::move(reuse));
+                   }) {}
 
-  DetectionBatch make_batch(std::uint64_t batch_epoch, std::size_t index);
+  DetectionBatch make_batch(std::uint64_t batch_epoch, std::size_t index, DetectionBatch batch);
 
   const shards::DetectionSource& source;
   DetectionBatchConfig config;
   std::shared_ptr<const std::vector<std::size_t>> slice;  // replaced only between drained epochs
   std::size_t batches = 0;
-  std::mutex spare_mutex;
-  std::vector<DetectionBatch> spare;
   BatchPrefetcher<DetectionBatch> prefetcher;  // last: its destructor waits for the workers
 };
 
-DetectionBatch DetectionBatchIterator::State::make_batch(std::uint64_t batch_epoch, std::size_t index) {
+DetectionBatch DetectionBatchIterator::State::make_batch(std::uint64_t batch_epoch, std::size_t index,
+                                                         DetectionBatch batch) {
   const std::vector<std::size_t>& order = *slice;
   const std::size_t begin = index * config.batch_size;
   const std::size_t count = std::min(config.batch_size, order.size() - begin);
   const auto side = static_cast<std::size_t>(config.augment.size), plane = side * side;
-  DetectionBatch batch;
-  {
-    std::lock_guard<std::mutex> lock(spare_mutex);
-    if (!spare.empty()) {
-      batch = std::move(spare.back());
-      spare.pop_back();
-    }
-  }
   batch.epoch = batch_epoch;
   batch.index = index;
   batch.image_size = config.augment.size;
@@ -129,10 +122,8 @@ void DetectionBatchIterator::start_epoch(std::uint64_t epoch) {
 std::optional<DetectionBatch> DetectionBatchIterator::next() { return state_->prefetcher.next(); }
 
 void DetectionBatchIterator::recycle(DetectionBatch batch) {
-  State& s = *state_;
   if (batch.rgb != batch.rgb_storage.data()) return;  // the caller's memory: nothing to reuse
-  std::lock_guard<std::mutex> lock(s.spare_mutex);
-  if (s.spare.size() < s.config.prefetch + 1) s.spare.push_back(std::move(batch));
+  state_->prefetcher.recycle(std::move(batch));
 }
 
 std::size_t DetectionBatchIterator::batches_per_epoch() const { return state_->batches; }

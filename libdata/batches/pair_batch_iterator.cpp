@@ -61,15 +61,15 @@ struct AugmentedBatchIterator::State {
       : source(source_),
         config(std::move(config_)),
         prefetcher(config.threads, config.prefetch,
-                   [this](std::uint64_t epoch, std::size_t index) { return make_batch(*slice, epoch, index); }) {}
+                   [this](std::uint64_t epoch, std::size_t index, AugmentedBatch reuse) {
+                     return make_batch(*slice, epoch, index, std::move(reuse));
+                   }) {}
 
-  AugmentedBatch make_batch(const std::vector<std::size_t>& slice, std::uint64_t batch_epoch, std::size_t index);
+  AugmentedBatch make_batch(const std::vector<std::size_t>& slice, std::uint64_t batch_epoch, std::size_t index,
+                            AugmentedBatch batch);
 
   const PairSource& source;
   BatchConfig config;
-
-  std::mutex spare_mutex;
-  std::vector<AugmentedBatch> spare;  // recycled batches whose buffers are reused
 
   std::shared_ptr<const std::vector<std::size_t>> slice;  // replaced only while nothing is in flight
   std::size_t batches = 0;
@@ -77,18 +77,11 @@ struct AugmentedBatchIterator::State {
 };
 
 AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::size_t>& order,
-                                                         std::uint64_t batch_epoch, std::size_t index) {
+                                                         std::uint64_t batch_epoch, std::size_t index,
+                                                         AugmentedBatch batch) {
   const std::size_t begin = index * config.batch_size;
   const std::size_t count = std::min(config.batch_size, order.size() - begin);
   const auto side = static_cast<std::size_t>(config.augment.size);
-  AugmentedBatch batch;
-  {
-    std::lock_guard<std::mutex> lock(spare_mutex);
-    if (!spare.empty()) {
-      batch = std::move(spare.back());
-      spare.pop_back();
-    }
-  }
   batch.epoch = batch_epoch;
   batch.index = index;
   batch.image_size = config.augment.size;
@@ -137,11 +130,7 @@ void AugmentedBatchIterator::start_epoch(std::uint64_t epoch, std::size_t first_
 
 std::optional<AugmentedBatch> AugmentedBatchIterator::next() { return state_->prefetcher.next(); }
 
-void AugmentedBatchIterator::recycle(AugmentedBatch batch) {
-  State& s = *state_;
-  std::lock_guard<std::mutex> lock(s.spare_mutex);
-  if (s.spare.size() < s.config.prefetch + 1) s.spare.push_back(std::move(batch));
-}
+void AugmentedBatchIterator::recycle(AugmentedBatch batch) { state_->prefetcher.recycle(std::move(batch)); }
 
 std::size_t AugmentedBatchIterator::batches_per_epoch() const { return state_->batches; }
 

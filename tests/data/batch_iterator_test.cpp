@@ -302,7 +302,7 @@ TEST(BatchPrefetcher, UsesItsOwnArenaAndLeavesProcessWideParallelismAlone) {
   const auto before = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
   const int threads = static_cast<int>(before) + 3;  // more than the process allows: no change asked of TBB
   std::atomic<int> running{0}, widest{0};
-  BatchPrefetcher<std::size_t> prefetcher(threads, 6, [&](std::uint64_t, std::size_t index) {
+  BatchPrefetcher<std::size_t> prefetcher(threads, 6, [&](std::uint64_t, std::size_t index, std::size_t) {
     const int now = ++running;
     for (int seen = widest; now > seen && !widest.compare_exchange_weak(seen, now);) {
     }
@@ -320,6 +320,28 @@ TEST(BatchPrefetcher, UsesItsOwnArenaAndLeavesProcessWideParallelismAlone) {
   EXPECT_FALSE(prefetcher.next().has_value());
   EXPECT_LE(widest, threads);
   EXPECT_EQ(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism), before);
+}
+
+TEST(BatchPrefetcher, HandsRecycledBatchesToMakeAndKeepsAtMostPrefetchPlusOne) {
+  const std::size_t prefetch = 2;
+  std::atomic<int> reused{0};
+  BatchPrefetcher<std::vector<int>> prefetcher(1, prefetch,
+                                               [&](std::uint64_t, std::size_t index, std::vector<int> reuse) {
+                                                 if (!reuse.empty()) ++reused;
+                                                 reuse.push_back(static_cast<int>(index));
+                                                 return reuse;
+                                               });
+  for (int k = 0; k < 6; ++k) prefetcher.recycle({100 + k});  // only prefetch + 1 are kept
+  prefetcher.restart(0, 8);
+  const auto first = prefetcher.next();
+  ASSERT_TRUE(first.has_value());
+  ASSERT_EQ(first->size(), 2u);  // a kept spare (100, 101 or 102; 103..105 were dropped), refilled
+  EXPECT_GE((*first)[0], 100);
+  EXPECT_LE((*first)[0], 102);
+  EXPECT_EQ((*first)[1], 0);
+  while (prefetcher.next()) {
+  }
+  EXPECT_EQ(reused, static_cast<int>(prefetch + 1));
 }
 
 }  // namespace
