@@ -48,7 +48,7 @@ fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions&
     export_detail::publish_folder(temp, images_dir);
     images_root = "images";
   }
-  const fs::path out = dir / "annotations.json";
+  fs::path out = dir / "annotations.json";  // not const: returned by move
   write_json_atomic(
       out, {{"info",
              {{"description", d.name},

@@ -82,7 +82,7 @@ std::map<std::string, std::vector<std::string>> read_lists(
 
 std::string image_path(const ImportOptions& o, const fs::path& dir, const std::string& name, const Where& where) {
   if (!stays_inside_root(name)) fail(where, "image path '" + name + "' is absolute or leaves the dataset root");
-  const std::string rel = relative_to_root(o, dir / name);
+  std::string rel = relative_to_root(o, dir / name);  // not const: returned by move
   if (!stays_inside_root(rel)) fail(where, "image path '" + rel + "' leaves the dataset root " + o.root.string());
   if (!resolves_inside(o.root, o.root / rel))
     fail(where, "image path '" + rel + "' is a symbolic link that leads out of the dataset root " + o.root.string());

@@ -59,7 +59,7 @@ void augment_pair_into(const PairRecord& record, std::size_t pair, std::uint64_t
 struct AugmentedBatchIterator::State {
   State(const PairSource& source_, BatchConfig config_)
       : source(source_),
-        config(std::move(config_)),
+        config(config_),
         prefetcher(config.threads, config.prefetch,
                    [this](std::uint64_t epoch, std::size_t index, AugmentedBatch reuse) {
                      return make_batch(*slice, epoch, index, std::move(reuse));
@@ -112,7 +112,7 @@ AugmentedBatchIterator::AugmentedBatchIterator(const PairSource& source, BatchCo
   if (config.prefetch == 0) fail("prefetch must be at least 1 batch");
   if (config.augment.size < 1) fail("view size must be at least 1 pixel");
   rank_slice({}, config.rank, config.world_size, config.drop_last);  // validates rank and world size
-  state_ = std::make_unique<State>(source, std::move(config));
+  state_ = std::make_unique<State>(source, config);
   start_epoch(0);
 }
 

@@ -8,7 +8,9 @@ namespace timclr {
 
 Progress::Progress() : interactive_(isatty(fileno(stderr)) != 0) {}
 
-Progress::Progress(std::string label, std::size_t total, std::string unit) : Progress() { begin(label, total, unit); }
+Progress::Progress(const std::string& label, std::size_t total, const std::string& unit) : Progress() {
+  begin(label, total, unit);
+}
 
 Progress::~Progress() {
   if (!finished_ && interactive_) std::fputs("\n", stderr);

@@ -17,7 +17,7 @@ class Progress : public ProgressSink {
   // A sink whose jobs are announced by begin().
   Progress();
   // Begun at once: `total` may be 0 when unknown (no ETA then). `unit` names what is counted.
-  Progress(std::string label, std::size_t total, std::string unit);
+  Progress(const std::string& label, std::size_t total, const std::string& unit);
   ~Progress() override;
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;

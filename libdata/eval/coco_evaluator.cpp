@@ -295,6 +295,7 @@ CocoMetrics CocoEvaluator::evaluate(const std::vector<CocoDetection>& detections
     }
     for (int a = 0; a < A; ++a) {
       std::vector<const ImageResult*> per_image;
+      per_image.reserve(results.size());
       for (const auto& r : results) per_image.push_back(&r[a]);
       for (int m = 0; m < M; ++m) {
         if (!accumulate(per_image, kMaxDets[m], curves)) continue;

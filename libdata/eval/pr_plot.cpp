@@ -1,6 +1,7 @@
 // Precision-recall plot drawn with OpenCV primitives.
 #include "libdata/eval/pr_plot.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -36,8 +37,8 @@ std::vector<double> mean_curve(const CocoMetrics& m, int t) {
 struct Frame {
   cv::Rect area;
   cv::Point at(double recall, double precision) const {
-    return {area.x + static_cast<int>(recall * area.width + 0.5),
-            area.y + area.height - static_cast<int>(precision * area.height + 0.5)};
+    return {area.x + static_cast<int>(std::lround(recall * area.width)),
+            area.y + area.height - static_cast<int>(std::lround(precision * area.height))};
   }
 };
 
