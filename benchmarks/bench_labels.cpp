@@ -13,7 +13,7 @@
 #include "libdata/annotations/exporter.hpp"
 #include "libdata/annotations/importer.hpp"
 #include "libdata/annotations/operations.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace an = timclr::annotations;
 namespace fs = std::filesystem;

@@ -2,7 +2,7 @@
 // detection-fixture verbs (synth iod / voc / yolo / coco) share.
 #include <iostream>
 
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

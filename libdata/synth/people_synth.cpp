@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "libdata/annotations/figure.hpp"
-#include "libdata/annotations/synth_common.hpp"
+#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"

@@ -6,7 +6,7 @@
 #include <iterator>
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/random.hpp"

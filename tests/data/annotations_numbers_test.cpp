@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "libdata/annotations/voc_xml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"

@@ -9,7 +9,7 @@
 #include "libdata/annotations/exporter.hpp"
 #include "libdata/annotations/importer.hpp"
 #include "libdata/annotations/operations.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "support/annotation_fixture.hpp"

@@ -6,7 +6,7 @@
 #include <set>
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"

@@ -8,7 +8,7 @@
 
 #include "libdata/annotations/figure.hpp"
 #include "libdata/annotations/opencv_yaml.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/files.hpp"
 #include "support/test_support.hpp"
 

@@ -1,7 +1,7 @@
 #include "support/annotation_fixture.hpp"
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::test {
 

@@ -1,8 +1,8 @@
 // Fixture: USAR-like body-part boxes as YOLO txt (class cx cy w h, normalised) + classes.txt.
 #include <cstdio>
 
-#include "libdata/annotations/synth.hpp"
-#include "libdata/annotations/synth_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
+#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/files.hpp"
 
 namespace timclr::annotations {

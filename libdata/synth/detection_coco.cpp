@@ -2,8 +2,8 @@
 // pairing each image with its 16-bit depth PNG.
 #include <nlohmann/json.hpp>
 
-#include "libdata/annotations/synth.hpp"
-#include "libdata/annotations/synth_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
+#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/files.hpp"
 
 namespace timclr::annotations {

@@ -4,8 +4,8 @@
 #include <map>
 
 #include "libdata/annotations/opencv_yaml.hpp"
-#include "libdata/annotations/synth.hpp"
-#include "libdata/annotations/synth_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
+#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/files.hpp"
 
 namespace timclr::annotations {

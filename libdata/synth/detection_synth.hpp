@@ -1,6 +1,8 @@
 #pragma once
-// Fixture generators: each writes a small dataset tree in the exact on-disk form of its source
-// (schemas/source-formats.md, quirks included) and returns the ground truth as the importer should produce it.
+// Detection-dataset fixture generators (MA, IOD, VOC, YOLO, COCO), beside the NTU one
+// (ntu_synth.hpp): each writes a small dataset tree in the exact on-disk form of its source
+// (schemas/source-formats.md, quirks included) and returns the ground truth as the importer should
+// produce it. They stay in namespace annotations: what they return is an annotations::Dataset.
 #include <cstdint>
 #include <filesystem>
 #include <string>

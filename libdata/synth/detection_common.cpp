@@ -1,10 +1,10 @@
-#include "libdata/annotations/synth_common.hpp"
+#include "libdata/synth/detection_common.hpp"
 
 #include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "libdata/annotations/synth.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 
