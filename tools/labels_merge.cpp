@@ -20,6 +20,7 @@ int labels_merge(int argc, char** argv) {
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     std::vector<an::Dataset> ds;
+    ds.reserve(inputs.size());
     for (const auto& i : inputs) ds.push_back(an::read_dataset(i));
     const an::Dataset m = an::merge(ds, name);
     an::write_dataset(out, m);

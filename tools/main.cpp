@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   for (const auto& c : commands()) {
     if (group == c.group && verb == c.verb) return run_command(c, argc, argv, 3, argv);
   }
-  if (verb.rfind("-", 0) == 0) {  // options straight after the group: its default verb
+  if (verb.rfind('-', 0) == 0) {  // options straight after the group: its default verb
     for (const auto& c : commands())
       if (group == c.group && !c.verb[0]) return run_command(c, argc, argv, 2, argv);
   }

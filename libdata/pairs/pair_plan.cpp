@@ -84,6 +84,7 @@ std::string PairPlan::digest() const {
 PairPlan make_pair_plan(const std::vector<ntu::CatalogEntry>& entries, const PlanOptions& options) {
   validate(options);
   std::vector<const ntu::CatalogEntry*> sorted;
+  sorted.reserve(entries.size());
   for (const auto& e : entries) sorted.push_back(&e);
   std::sort(sorted.begin(), sorted.end(), [](auto* a, auto* b) { return a->id < b->id; });
 

@@ -104,7 +104,8 @@ DepthToColorMap fit_depth_to_color(const std::vector<cv::Point2f>& depth, const 
     residuals[i] = std::hypot(p.x - color[i].x, p.y - color[i].y);
   }
   auto quantile = [&](double q) {
-    const std::size_t k = std::min(residuals.size() - 1, static_cast<std::size_t>(q * (residuals.size() - 1) + 0.5));
+    const std::size_t k = std::min(
+        residuals.size() - 1, static_cast<std::size_t>(std::lround(q * static_cast<double>(residuals.size() - 1))));
     std::nth_element(residuals.begin(), residuals.begin() + static_cast<long>(k), residuals.end());
     return residuals[k];
   };

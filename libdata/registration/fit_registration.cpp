@@ -86,8 +86,9 @@ RegistrationTable fit_registration(const ntu::Catalog& catalog, const FitOptions
     // Samples were appended in completion order: sort to make the fit independent of threads.
     std::vector<std::size_t> idx(pairs.depth.size());
     for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
-      const auto &da = pairs.depth[a], &db = pairs.depth[b], &ca = pairs.color[a], &cb = pairs.color[b];
+    const JointPairs& group = pairs;  // C++17 lambdas cannot capture a structured binding
+    std::sort(idx.begin(), idx.end(), [&group](std::size_t a, std::size_t b) {
+      const auto &da = group.depth[a], &db = group.depth[b], &ca = group.color[a], &cb = group.color[b];
       return std::tie(da.x, da.y, ca.x, ca.y) < std::tie(db.x, db.y, cb.x, cb.y);
     });
     JointPairs sorted;

@@ -119,7 +119,7 @@ cv::Mat render_contact_sheet(const PairSource& source, const PreviewConfig& conf
   std::vector<std::size_t> picks(rows);
   for (std::size_t r = 0; r < rows; ++r) picks[r] = r * source.size() / rows;
 
-  PairRecord first = source.read(picks[0]);
+  const PairRecord first = source.read(picks[0]);
   Layout layout;
   layout.height = config.cell_height;
   layout.view_width = config.cell_height;
@@ -129,7 +129,7 @@ cv::Mat render_contact_sheet(const PairSource& source, const PreviewConfig& conf
   cv::Mat sheet(legend_y + kLabelHeight, layout.row_width(), CV_8UC3, kBackground);
   render_titles(sheet, layout);
   for (std::size_t r = 0; r < rows; ++r) {
-    const PairRecord record = r == 0 ? std::move(first) : source.read(picks[r]);
+    const PairRecord record = r == 0 ? first : source.read(picks[r]);  // cv::Mat copies share pixels
     render_row(sheet, record, picks[r], config, layout, kLabelHeight + static_cast<int>(r) * row_height);
   }
   render_legend(sheet, config, legend_y);

@@ -169,6 +169,7 @@ void write_sample(const NtuSynthOptions& o, SynthSample& s) {
   for (int f = 0; f < last; ++f) {
     const double t = f / 30.0;
     std::vector<Pose> poses;
+    poses.reserve(motions.size());
     for (const auto& m : motions) poses.push_back(pose_at(m, t));
     scene.render(poses, motions, t, rgb, depth);
     if (f < s.rgb_frames) encoder.write(rgb);

@@ -54,7 +54,7 @@ struct VideoEncoder::State {
   }
 };
 
-VideoEncoder::VideoEncoder(const std::string& path, int width, int height, EncoderOptions options)
+VideoEncoder::VideoEncoder(const std::string& path, int width, int height, const EncoderOptions& options)
     : state_(std::make_unique<State>()) {
   State& s = *state_;
   s.path = path;

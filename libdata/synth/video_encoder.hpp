@@ -19,7 +19,7 @@ struct EncoderOptions {
 class VideoEncoder {
  public:
   // DataError naming the file when the container or codec cannot be opened.
-  VideoEncoder(const std::string& path, int width, int height, EncoderOptions options = {});
+  VideoEncoder(const std::string& path, int width, int height, const EncoderOptions& options = {});
   ~VideoEncoder();
   VideoEncoder(const VideoEncoder&) = delete;
   VideoEncoder& operator=(const VideoEncoder&) = delete;
