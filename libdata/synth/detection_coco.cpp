@@ -2,9 +2,9 @@
 // pairing each image with its 16-bit depth PNG.
 #include <nlohmann/json.hpp>
 
-#include "libdata/synth/detection_synth.hpp"
-#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::annotations {
 

@@ -4,9 +4,9 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::annotations {
 

@@ -4,9 +4,9 @@
 #include <map>
 
 #include "libdata/annotations/opencv_yaml.hpp"
-#include "libdata/synth/detection_synth.hpp"
-#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::annotations {
 

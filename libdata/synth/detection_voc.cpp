@@ -1,8 +1,8 @@
 // Fixture: USAR-like body-part boxes in Pascal VOC XML (1-based inclusive corners).
-#include "libdata/synth/detection_synth.hpp"
-#include "libdata/synth/detection_common.hpp"
 #include "libdata/annotations/voc_xml.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::annotations {
 

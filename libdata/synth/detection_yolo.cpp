@@ -1,9 +1,9 @@
 // Fixture: USAR-like body-part boxes as YOLO txt (class cx cy w h, normalised) + classes.txt.
 #include <cstdio>
 
-#include "libdata/synth/detection_synth.hpp"
-#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_common.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::annotations {
 

@@ -5,10 +5,10 @@
 
 #include "libdata/annotations/factor_sidecar.hpp"
 #include "libdata/annotations/opencv_yaml.hpp"
-#include "libdata/synth/detection_common.hpp"
 #include "libdata/annotations/voc_xml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_common.hpp"
 
 namespace timclr::synth::people_detail {
 

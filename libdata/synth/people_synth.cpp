@@ -10,10 +10,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "libdata/annotations/figure.hpp"
-#include "libdata/synth/detection_common.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"
+#include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/ntu_synth.hpp"
 #include "libdata/synth/people_formats.hpp"
 #include "libdata/synth/people_world.hpp"

@@ -7,9 +7,9 @@
 
 #include "libdata/annotations/importer.hpp"
 #include "libdata/annotations/operations.hpp"
-#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;

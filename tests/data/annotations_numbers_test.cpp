@@ -6,10 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/synth/detection_synth.hpp"
 #include "libdata/annotations/voc_xml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;

@@ -9,9 +9,9 @@
 #include "libdata/annotations/exporter.hpp"
 #include "libdata/annotations/importer.hpp"
 #include "libdata/annotations/operations.hpp"
-#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "support/annotation_fixture.hpp"
 #include "support/test_support.hpp"
 

@@ -6,10 +6,10 @@
 #include <set>
 
 #include "libdata/annotations/importer.hpp"
-#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "support/annotation_fixture.hpp"
 #include "support/test_support.hpp"
 

@@ -8,8 +8,8 @@
 
 #include "libdata/annotations/figure.hpp"
 #include "libdata/annotations/opencv_yaml.hpp"
-#include "libdata/synth/detection_synth.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_synth.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
