@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
@@ -81,7 +83,7 @@ std::map<std::string, std::vector<std::string>> read_lists(
 
 std::string image_path(const ImportOptions& o, const fs::path& dir, const std::string& name, const Where& where) {
   if (!stays_inside_root(name)) fail(where, "image path '" + name + "' is absolute or leaves the dataset root");
-  const std::string rel = relative_to_root(o, dir / name);
+  std::string rel = relative_to_root(o, dir / name);  // not const: returned by move
   if (!stays_inside_root(rel)) fail(where, "image path '" + rel + "' leaves the dataset root " + o.root.string());
   if (!resolves_inside(o.root, o.root / rel))
     fail(where, "image path '" + rel + "' is a symbolic link that leads out of the dataset root " + o.root.string());
@@ -166,9 +168,12 @@ void for_each_file(const std::vector<fs::path>& files, const ImportOptions& o, I
       body(f, shown);
     } catch (const DataError& e) {
       report.skipped.push_back({shown, e.what()});
-    } catch (const std::exception& e) {
-      // Anything else from a third-party parser still names the file: the import goes on.
+    } catch (const nlohmann::json::exception& e) {
+      // The JSON and OpenCV parsers' errors are about the file's content, so they count as
+      // DataErrors here and still name the file; any other exception is a bug and stops the import.
       report.skipped.push_back({shown, shown + ": " + e.what()});
+    } catch (const cv::Exception& e) {
+      report.skipped.push_back({shown, shown + ": " + e.msg});
     }
   }
 }

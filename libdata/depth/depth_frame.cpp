@@ -12,7 +12,12 @@ cv::Mat read_depth_frame(const std::filesystem::path& path, const std::string& s
   const Where where(path.string(), -1, frame, sample);
   if (!std::filesystem::exists(path)) fail(where, "depth frame is missing");
   check_image_header(path, where);  // before the decoder allocates by the header
-  cv::Mat depth = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat depth;
+  try {
+    depth = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // the codec's error is about this file: a DataError, like the others
+    fail(where, "OpenCV cannot decode depth image: " + e.msg);
+  }
   if (depth.empty()) fail(where, "cannot decode depth image (truncated or not an image)");
   if (depth.depth() != CV_16U || depth.channels() != 1) {
     fail(where, "depth image must be 16-bit single-channel millimetres, got " + std::to_string(8 * depth.elemSize1()) +

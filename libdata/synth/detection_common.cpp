@@ -1,12 +1,12 @@
-#include "libdata/annotations/synth_common.hpp"
+#include "libdata/synth/detection_common.hpp"
 
 #include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "libdata/annotations/synth.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::annotations {
 
