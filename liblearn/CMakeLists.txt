@@ -2,7 +2,7 @@
 # timclr_learn_model: the model code alone (backbones, learners, losses, optimisers), which
 # needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
 # (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
-set(TIMCLR_LEARN_MODEL_DIRS backbones detect learners)
+set(TIMCLR_LEARN_MODEL_DIRS backbones detect dist learners)
 set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp)
 foreach(dir ${TIMCLR_LEARN_MODEL_DIRS})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
@@ -18,6 +18,25 @@ if(TARGET timclr_warnings)
 endif()
 # libtorch's headers dominate compile time (~40 s per file); parse them once per target.
 target_precompile_headers(timclr_learn_model PRIVATE <torch/torch.h>)
+# Distributed training (dist/group.cpp) over c10d: Gloo when its headers and library are there
+# (Debian: libgloo-dev), NCCL when the linked libtorch was built with CUDA.
+find_path(TIMCLR_GLOO_INCLUDE gloo/algorithm.h)
+find_library(TIMCLR_GLOO_LIBRARY gloo)
+set(TIMCLR_GROUP_SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/dist/group.cpp)
+if(TIMCLR_GLOO_INCLUDE AND TIMCLR_GLOO_LIBRARY)
+  set_property(SOURCE ${TIMCLR_GROUP_SOURCE} APPEND PROPERTY COMPILE_DEFINITIONS TIMCLR_HAVE_GLOO)
+  target_include_directories(timclr_learn_model SYSTEM PRIVATE ${TIMCLR_GLOO_INCLUDE})
+  target_link_libraries(timclr_learn_model PUBLIC ${TIMCLR_GLOO_LIBRARY})
+  message(STATUS "timclr: distributed training over Gloo (${TIMCLR_GLOO_LIBRARY})")
+else()
+  message(STATUS "timclr: no Gloo headers/library: distributed training over Gloo disabled")
+endif()
+if(TORCH_CUDA_LIBRARIES OR CAFFE2_USE_CUDA)
+  set_property(SOURCE ${TIMCLR_GROUP_SOURCE} APPEND PROPERTY COMPILE_DEFINITIONS TIMCLR_HAVE_NCCL)
+  message(STATUS "timclr: distributed training over NCCL (libtorch with CUDA)")
+endif()
+# group.cpp includes c10d's headers, which the precompiled <torch/torch.h> does not cover.
+set_source_files_properties(${TIMCLR_GROUP_SOURCE} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 if(TIMCLR_MODEL_ONLY)
   return()
 endif()

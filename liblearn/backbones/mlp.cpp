@@ -1,6 +1,7 @@
 #include "liblearn/backbones/mlp.hpp"
 
 #include "libdata/core/error.hpp"
+#include "liblearn/backbones/batch_norm.hpp"
 
 namespace timclr::learn {
 
@@ -15,10 +16,10 @@ MlpImpl::MlpImpl(const MlpConfig& config) {
     const std::int64_t out = last ? config.out : config.hidden;
     net->push_back(nn::Linear(nn::LinearOptions(in, out).bias(false)));
     if (!last) {
-      net->push_back(nn::BatchNorm1d(out));
+      net->push_back(BatchNorm(out));
       net->push_back(nn::ReLU());
     } else if (config.last_bn) {
-      net->push_back(nn::BatchNorm1d(nn::BatchNorm1dOptions(out).affine(false)));
+      net->push_back(BatchNorm(BatchNormOptions(out).with_affine(false)));
     }
     in = out;
   }

@@ -33,11 +33,11 @@ nn::Conv2d conv(std::int64_t in, std::int64_t out, std::int64_t k, std::int64_t 
 
 BasicBlockImpl::BasicBlockImpl(std::int64_t in, std::int64_t out, std::int64_t stride) {
   conv1 = register_module("conv1", conv(in, out, 3, stride, 1));
-  bn1 = register_module("bn1", nn::BatchNorm2d(out));
+  bn1 = register_module("bn1", BatchNorm(out));
   conv2 = register_module("conv2", conv(out, out, 3, 1, 1));
-  bn2 = register_module("bn2", nn::BatchNorm2d(out));
+  bn2 = register_module("bn2", BatchNorm(out));
   if (stride != 1 || in != out)
-    downsample = register_module("downsample", nn::Sequential(conv(in, out, 1, stride, 0), nn::BatchNorm2d(out)));
+    downsample = register_module("downsample", nn::Sequential(conv(in, out, 1, stride, 0), BatchNorm(out)));
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
@@ -54,7 +54,7 @@ ResNetTrunkImpl::ResNetTrunkImpl(Block first, Block last, std::int64_t in_channe
   if (first == Block::c1) {
     const auto c1 = block_channels(Block::c1, width);
     conv1 = register_module("conv1", conv(in_channels, c1, 7, 2, 3));
-    bn1 = register_module("bn1", nn::BatchNorm2d(c1));
+    bn1 = register_module("bn1", BatchNorm(c1));
     channels = c1;
   }
   for (int b = std::max(2, static_cast<int>(first)); b <= static_cast<int>(last); ++b) {
@@ -89,8 +89,8 @@ void init_resnet_weights(torch::nn::Module& module) {
   for (auto& m : module.modules(/*include_self=*/false)) {
     if (auto* c = m->as<nn::Conv2d>()) {
       nn::init::kaiming_normal_(c->weight, 0.0, torch::kFanOut, torch::kReLU);
-    } else if (auto* bn = m->as<nn::BatchNorm2d>()) {
-      if (bn->options.affine()) {
+    } else if (auto* bn = m->as<BatchNorm>()) {
+      if (bn->options.affine) {
         nn::init::ones_(bn->weight);
         nn::init::zeros_(bn->bias);
       }

@@ -11,6 +11,8 @@
 
 #include <torch/torch.h>
 
+#include "liblearn/backbones/batch_norm.hpp"
+
 namespace timclr::learn {
 
 enum class Block : int { c1 = 1, c2 = 2, c3 = 3, c4 = 4, c5 = 5 };
@@ -28,7 +30,7 @@ class BasicBlockImpl : public torch::nn::Module {
 
  private:
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr};
-  torch::nn::BatchNorm2d bn1{nullptr}, bn2{nullptr};
+  BatchNorm bn1{nullptr}, bn2{nullptr};
   torch::nn::Sequential downsample{nullptr};  // conv 1x1/stride + BN when the shape changes
 };
 TORCH_MODULE(BasicBlock);
@@ -48,7 +50,7 @@ class ResNetTrunkImpl : public torch::nn::Module {
  private:
   Block first_, last_;
   torch::nn::Conv2d conv1{nullptr};
-  torch::nn::BatchNorm2d bn1{nullptr};
+  BatchNorm bn1{nullptr};
   torch::nn::Sequential layers[4] = {nullptr, nullptr, nullptr, nullptr};  // layer1..4, null outside [first, last]
 };
 TORCH_MODULE(ResNetTrunk);

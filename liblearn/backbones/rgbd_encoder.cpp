@@ -10,7 +10,7 @@ RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {
   const auto c = block_channels(config.fuse_at, config.width);
   auto fusion = std::make_shared<nn::Module>();
   fusion_conv = fusion->register_module("conv", nn::Conv2d(nn::Conv2dOptions(2 * c, c, 1).bias(false)));
-  fusion_bn = fusion->register_module("bn", nn::BatchNorm2d(c));
+  fusion_bn = fusion->register_module("bn", BatchNorm(c));
   register_module("fusion", fusion);
   if (config.fuse_at != Block::c5) {
     const auto next = static_cast<Block>(static_cast<int>(config.fuse_at) + 1);

@@ -47,7 +47,7 @@ class RgbdEncoderImpl : public torch::nn::Module {
   EncoderConfig config_;
   ResNetTrunk rgb_trunk{nullptr}, depth_trunk{nullptr}, fused_trunk{nullptr};
   torch::nn::Conv2d fusion_conv{nullptr};
-  torch::nn::BatchNorm2d fusion_bn{nullptr};
+  BatchNorm fusion_bn{nullptr};
 };
 TORCH_MODULE(RgbdEncoder);
 

@@ -14,7 +14,7 @@ namespace {
 // Appends conv (no bias) + BN + LeakyReLU(0.1), YOLOv4's neck unit, to `s`.
 nn::Sequential& add_cbl(nn::Sequential& s, std::int64_t in, std::int64_t out, std::int64_t k, std::int64_t stride = 1) {
   s->push_back(nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(k / 2).bias(false)));
-  s->push_back(nn::BatchNorm2d(out));
+  s->push_back(BatchNorm(out));
   s->push_back(nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.1)));
   return s;
 }
@@ -34,7 +34,7 @@ nn::Sequential cbl2(std::int64_t in, std::int64_t mid, std::int64_t k1, std::int
 nn::Sequential join(std::int64_t c) {
   nn::Sequential s;
   s->push_back("conv", nn::Conv2d(nn::Conv2dOptions(2 * c, c, 1).bias(false)));
-  s->push_back("bn", nn::BatchNorm2d(c));
+  s->push_back("bn", BatchNorm(c));
   s->push_back("relu", nn::ReLU());
   return s;
 }

@@ -27,7 +27,7 @@ const std::vector<OptionDecl>& finetune_options() {
           {"init-fusion", "", "fusion conv and fused C4: an export or a finetune RUN_DIR"},
           {"epochs", 26, "passes over the training images"},
           {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
-          {"batch", 8, "images per forward pass"},
+          {"batch", 8, "images per forward pass, over all ranks (each of N data-parallel ranks takes batch / N)"},
           {"nominal-batch", 64, "images per optimiser step, reached by gradient accumulation"},
           {"size", 416, "training side in pixels (a multiple of 16)"},
           {"lr", 0.01, "SGD learning rate (for the nominal batch)"},

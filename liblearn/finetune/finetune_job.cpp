@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 #include <optional>
+#include <sstream>
 
 #include <torch/torch.h>
 
@@ -57,7 +58,7 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
     if (freeze_bn_)
       for (const auto& m : state_->model->mfef_modules())
         for (auto& sub : m->modules())
-          if (auto* bn = sub->as<torch::nn::BatchNorm2d>())
+          if (auto* bn = sub->as<BatchNorm>())
             for (auto& p : bn->parameters()) p.requires_grad_(false);
   }
   torch::nn::Module& model() override { return *state_; }
@@ -65,7 +66,7 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
     if (freeze_bn_)
       for (const auto& m : state_->model->mfef_modules())
         for (auto& sub : m->modules())
-          if (sub->as<torch::nn::BatchNorm2d>()) sub->eval();
+          if (sub->as<BatchNorm>()) sub->eval();
     auto& batch = this->batch();
     const auto b = static_cast<std::int64_t>(batch.size());
     const std::int64_t s = batch.image_size;
@@ -108,15 +109,7 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
 void check_shards(const fs::path& dir, bool verify) {
   if (!annotations::is_detection_shard_folder(dir))
     throw DataError(dir.string() + ": not a detection-shard folder (a `timclr labels shards` output)");
-  if (!verify) return;
-  const auto report = annotations::verify_detection_shards(dir);
-  if (!report.ok()) {
-    std::string lines;
-    for (std::size_t i = 0; i < std::min<std::size_t>(5, report.problems.size()); ++i)
-      lines += "\n  " + report.problems[i];
-    throw DataError(dir.string() + ": the shards fail verification (" + std::to_string(report.problems.size()) +
-                    " problems; run timclr shards verify):" + lines);
-  }
+  if (verify) throw_if_unverified(dir, annotations::verify_detection_shards(dir).problems, "shards fail");
 }
 
 }  // namespace
@@ -170,9 +163,14 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings) {
 RunSummary run_finetune(const FinetuneRequest& request) {
   const nlohmann::json c = resolve_finetune_config(request.settings);
   const fs::path run_dir = c["out"].get<std::string>();
-  const DirectoryLock lock(run_dir, "finetune");
-  const auto saved = check_run_directory(run_dir, request.resume);
-  if (request.resume) check_resume_settings(run_dir, saved, c, finetune_resume_free());
+  // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
+  const bool lead = request.launch.rank == 0;
+  std::optional<DirectoryLock> lock;
+  if (lead) {
+    lock.emplace(run_dir, "finetune");
+    const auto saved = check_run_directory(run_dir, request.resume);
+    if (request.resume) check_resume_settings(run_dir, saved, c, finetune_resume_free());
+  }
   const fs::path data = c["data"].get<std::string>();
   check_shards(data, c["verify"].get<bool>());
   const fs::path val = c["val"].get<std::string>();
@@ -182,15 +180,19 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   if (reader.size() < static_cast<std::size_t>(batch))
     throw DataError(data.string() + ": " + std::to_string(reader.size()) + " images, fewer than one --batch");
 
-  fs::create_directories(run_dir);
-  if (!request.resume) write_json_atomic(run_dir / "config.json", c);
+  if (lead) {
+    fs::create_directories(run_dir);
+    if (!request.resume) write_json_atomic(run_dir / "config.json", c);
+  }
   const auto threads = c["threads"].get<int>();
   if (threads > 0) torch::set_num_threads(threads);
   const auto device = parse_device(c["device"].get<std::string>());
+  const auto place = place_job(request.launch, device, batch);
 
   torch::manual_seed(c["seed"].get<std::uint64_t>());
   DetectorState state(detector_config(c));
   if (!request.resume) {
+    std::ostringstream quiet_log;  // ranks other than 0 load the same files without repeating the report
     const std::string all = c["init"].get<std::string>();
     for (const auto* branch : {"rgb", "depth", "fusion"}) {
       std::string file = c[std::string("init-") + branch].get<std::string>();
@@ -200,14 +202,17 @@ RunSummary run_finetune(const FinetuneRequest& request) {
                               (std::string(branch) == "depth" && c["modality"] != "rgb") ||
                               (std::string(branch) == "fusion" && c["modality"] == "rgbd");
       if (!has_branch) continue;
-      init_detector_branch(*state->model, file, branch, std::cerr);
+      init_detector_branch(*state->model, file, branch, lead ? std::cerr : quiet_log);
     }
     state->reset_ema();
   }
   state->to(device);
 
   batches::DetectionBatchConfig bc;
-  bc.batch_size = static_cast<std::size_t>(batch);
+  bc.batch_size = static_cast<std::size_t>(place.rank_batch);
+  bc.rank = place.rank;
+  bc.world_size = place.world_size;
+  bc.drop_last = place.world_size > 1;  // every rank the same number of batches
   bc.seed = c["seed"].get<std::uint64_t>();
   bc.threads = c["data-threads"].get<int>();
   bc.augment.size = c["size"].get<int>();
@@ -250,9 +255,10 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   rc.quiet = request.quiet;
   rc.unit = "images";
   rc.device = device;
+  rc.group = place.group.get();
   const auto summary = Runner(task, rc).run();
 
-  if (!val.empty()) {
+  if (!val.empty() && lead) {
     auto run = load_detector_run(run_dir);
     run.model->to(device);
     const shards::DetectionShardReader val_reader(val);

@@ -14,6 +14,7 @@
 //   checkpoint and is what evaluation, detection and export use.
 #include <nlohmann/json.hpp>
 
+#include "liblearn/dist/launch_env.hpp"
 #include "liblearn/train/runner.hpp"
 
 namespace timclr::learn {
@@ -22,6 +23,7 @@ struct FinetuneRequest {
   nlohmann::json settings;  // finetune_options() names
   bool resume = false;
   bool quiet = false;
+  dist::LaunchEnv launch;  // this process's place in a data-parallel run (one process by default)
 };
 
 // The full config: defaults, the anchors (k-means on the training boxes when not given), the

@@ -1,5 +1,9 @@
 #include "liblearn/learners/losses.hpp"
 
+#include <limits>
+
+#include "liblearn/dist/collectives.hpp"
+
 namespace timclr::learn {
 
 namespace F = torch::nn::functional;
@@ -13,17 +17,27 @@ torch::Tensor contrastive_loss(const torch::Tensor& q, const torch::Tensor& k, d
 }
 
 torch::Tensor nt_xent_loss(const torch::Tensor& z1, const torch::Tensor& z2, double tau) {
+  // Rows of this rank against the columns of every rank: [z1; z2] of the global batch.
   const auto n = z1.size(0);
-  const auto z = F::normalize(torch::cat({z1, z2}, 0), F::NormalizeFuncOptions().dim(1));
-  auto logits = torch::mm(z, z.t()) / tau;
-  const auto eye = torch::eye(2 * n, torch::TensorOptions().dtype(torch::kBool).device(z.device()));
-  logits = logits.masked_fill(eye, -std::numeric_limits<float>::infinity());
-  const auto idx = torch::arange(2 * n, torch::TensorOptions().dtype(torch::kLong).device(z.device()));
-  const auto labels = torch::remainder(idx + n, 2 * n);
+  const auto a = F::normalize(z1, F::NormalizeFuncOptions().dim(1));
+  const auto b = F::normalize(z2, F::NormalizeFuncOptions().dim(1));
+  const auto all = torch::cat({dist::gather_with_grad(a), dist::gather_with_grad(b)}, 0);
+  const auto big_n = all.size(0) / 2;
+  const auto off = dist::gathered_offset(n);
+  auto logits = torch::mm(torch::cat({a, b}, 0), all.t()) / tau;
+  const auto opts = torch::TensorOptions().dtype(torch::kLong).device(z1.device());
+  const auto i = torch::arange(n, opts) + off;
+  const auto self = torch::cat({i, i + big_n});
+  const auto labels = torch::cat({i + big_n, i});
+  logits = logits.scatter(1, self.unsqueeze(1), -std::numeric_limits<float>::infinity());
   return F::cross_entropy(logits, labels);
 }
 
-torch::Tensor barlow_twins_loss(const torch::Tensor& z1, const torch::Tensor& z2, double lambda_offdiag) {
+torch::Tensor barlow_twins_loss(const torch::Tensor& local1, const torch::Tensor& local2, double lambda_offdiag) {
+  // Every rank computes the loss of the whole global batch (the gradient all-reduce then averages
+  // W identical losses, each carrying its share back through the gather).
+  const auto z1 = dist::gather_with_grad(local1);
+  const auto z2 = dist::gather_with_grad(local2);
   const auto n = static_cast<double>(z1.size(0));
   const auto standardise = [](const torch::Tensor& z) {
     const auto mean = z.mean(0, true);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "libdata/core/error.hpp"
+#include "liblearn/dist/collectives.hpp"
 #include "liblearn/learners/losses.hpp"
 
 namespace timclr::learn {
@@ -88,8 +89,11 @@ LossOutput MomentumLearner::loss(const PairBatch& batch, const StepContext& /*ct
   out.loss = torch::zeros({}, batch.rgb[0].options());
   for (const auto& t : terms_) {
     // e.g. L_RGB,D = L_CL(q1^RGB, k2^D) + L_CL(q2^RGB, k1^D)
-    const auto term =
-        contrastive_loss(q[0][t.query], k[1][t.key], tau_) + contrastive_loss(q[1][t.query], k[0][t.key], tau_);
+    // The keys of every rank are the negatives (MoCo v3's concat_all_gather); labels skip to
+    // this rank's rows of the gathered keys.
+    const auto off = dist::gathered_offset(q[0][t.query].size(0));
+    const auto term = contrastive_loss(q[0][t.query], dist::gather_keys(k[1][t.key]), tau_, off) +
+                      contrastive_loss(q[1][t.query], dist::gather_keys(k[0][t.key]), tau_, off);
     out.terms.emplace_back("loss_" + t.name, term.detach());
     if (t.weight != 0) out.loss = out.loss + t.weight * term;
   }

@@ -3,6 +3,7 @@
 #include <iostream>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include <torch/torch.h>
 
@@ -30,7 +31,7 @@ const std::vector<OptionDecl>& pretrain_options() {
       {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
       {"epochs", 100, "passes over the training pairs"},
       {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
-      {"batch", 32, "pairs per step"},
+      {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)"},
       {"size", 224, "side of the square views (at most the cache's frame height)"},
       {"pairs", "combined",
        "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
@@ -153,23 +154,17 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const fs::path run_dir = c["out"].get<std::string>();
   const fs::path config_file = run_dir / "config.json";
   // One writer per run directory: a second `pretrain --out RUN` fails at once naming the holder.
-  const DirectoryLock lock(run_dir, "pretrain");
-  const auto saved = check_run_directory(run_dir, request.resume);
-  if (request.resume) {
-    check_resume_settings(run_dir, saved, c, resume_free_settings());
+  // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
+  const bool lead = request.launch.rank == 0;
+  std::optional<DirectoryLock> lock;
+  if (lead) lock.emplace(run_dir, "pretrain");
+  if (lead) {
+    const auto saved = check_run_directory(run_dir, request.resume);
+    if (request.resume) check_resume_settings(run_dir, saved, c, resume_free_settings());
   }
 
   const fs::path cache = c["shards"].get<std::string>();
-  if (c["verify"].get<bool>()) {
-    const auto report = shards::verify_cache(cache);
-    if (!report.ok()) {
-      std::string lines;
-      for (std::size_t i = 0; i < std::min<std::size_t>(5, report.problems.size()); ++i)
-        lines += "\n  " + report.problems[i];
-      throw DataError(cache.string() + ": the cache fails verification (" + std::to_string(report.problems.size()) +
-                      " problems; run timclr shards verify):" + lines);
-    }
-  }
+  if (c["verify"].get<bool>()) throw_if_unverified(cache, shards::verify_cache(cache).problems, "cache fails");
   shards::ShardReader reader(cache);
   if (reader.size() == 0) throw DataError(cache.string() + ": the cache holds no pairs");
   const auto first = reader.read(0);
@@ -196,22 +191,29 @@ RunSummary run_pretrain(const PretrainRequest& request) {
     throw DataError("only " + std::to_string(train.size()) + " training pairs (after holding out " +
                     std::to_string(held.size()) + " videos): fewer than one --batch");
 
-  fs::create_directories(run_dir);
-  if (!request.resume) write_json_atomic(config_file, c);
-  write_json_atomic(run_dir / "holdout.json", {{"fraction", c["holdout"]},
-                                               {"held_out_samples", held},
-                                               {"trained_samples", trained},
-                                               {"training_pairs", train.size()}});
+  if (lead) {
+    fs::create_directories(run_dir);
+    if (!request.resume) write_json_atomic(config_file, c);
+    write_json_atomic(run_dir / "holdout.json", {{"fraction", c["holdout"]},
+                                                 {"held_out_samples", held},
+                                                 {"trained_samples", trained},
+                                                 {"training_pairs", train.size()}});
+  }
 
   const auto threads = c["threads"].get<int>();
   if (threads > 0) torch::set_num_threads(threads);
   const auto device = parse_device(c["device"].get<std::string>());
+  const auto place = place_job(request.launch, device, c["batch"].get<std::int64_t>());
+  if (place.rank_batch < 2)
+    throw DataError("--batch " + c["batch"].dump() + " over " + std::to_string(place.world_size) +
+                    " ranks leaves fewer than 2 pairs per rank");
   auto learner = make_learner(c);
   if (!request.resume) {
+    std::ostringstream quiet_log;  // ranks other than 0 load the same files without repeating the report
     for (const auto& [flag, prefix] : {std::pair{"init-rgb", "rgb."}, std::pair{"init-depth", "depth."}}) {
       const auto file = c[flag].get<std::string>();
       if (file.empty()) continue;
-      init_trunk_from_file(*learner->encoder(), file, prefix, std::cerr);
+      init_trunk_from_file(*learner->encoder(), file, prefix, lead ? std::cerr : quiet_log);
       learner->on_weights_loaded();
     }
   }
@@ -222,7 +224,9 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const shards::PairSource& source = mode == "augment-only" ? static_cast<const shards::PairSource&>(same_frame)
                                                             : static_cast<const shards::PairSource&>(train_pairs);
   shards::BatchConfig batches;
-  batches.batch_size = c["batch"].get<std::size_t>();
+  batches.batch_size = static_cast<std::size_t>(place.rank_batch);
+  batches.rank = place.rank;
+  batches.world_size = place.world_size;
   batches.seed = c["seed"].get<std::uint64_t>();
   batches.threads = c["data-threads"].get<int>();
   batches.augment = augment::AugmentConfig::for_mode(mode);
@@ -243,6 +247,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   rc.resume = request.resume;
   rc.quiet = request.quiet;
   rc.device = device;
+  rc.group = place.group.get();
   return Runner(task, rc).run();
 }
 

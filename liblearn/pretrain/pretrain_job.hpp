@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "liblearn/dist/launch_env.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/learners/learner.hpp"
 #include "liblearn/train/runner.hpp"
@@ -30,6 +31,7 @@ struct PretrainRequest {
   nlohmann::json settings;  // runner options (pretrain_options names) + "learner-options" object
   bool resume = false;
   bool quiet = false;
+  dist::LaunchEnv launch;  // this process's place in a data-parallel run (one process by default)
 };
 
 // The full config (defaults filled in, learner options resolved, cache hash added). DataError

@@ -78,4 +78,24 @@ nlohmann::json check_run_directory(const fs::path& run_dir, bool resume) {
   return nullptr;
 }
 
+void throw_if_unverified(const fs::path& dir, const std::vector<std::string>& problems, const std::string& what) {
+  if (problems.empty()) return;
+  std::string lines;
+  for (std::size_t i = 0; i < std::min<std::size_t>(5, problems.size()); ++i) lines += "\n  " + problems[i];
+  throw DataError(dir.string() + ": the " + what + " verification (" + std::to_string(problems.size()) +
+                  " problems; run timclr shards verify):" + lines);
+}
+
+JobPlacement place_job(const dist::LaunchEnv& launch, const torch::Device& device, std::int64_t batch) {
+  JobPlacement p;
+  p.rank = launch.rank;
+  p.world_size = launch.world_size;
+  if (batch % launch.world_size != 0)
+    throw DataError("--batch " + std::to_string(batch) + " is the global batch and must divide by the world size " +
+                    std::to_string(launch.world_size) + " (" + launch.source + ")");
+  p.rank_batch = batch / launch.world_size;
+  if (launch.distributed()) p.group = dist::join(launch, device);
+  return p;
+}
+
 }  // namespace timclr::learn

@@ -10,6 +10,7 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
+#include "liblearn/dist/group.hpp"
 #include "liblearn/learners/learner.hpp"
 
 namespace timclr::learn {
@@ -34,5 +35,20 @@ void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann:
 // Refuses a run directory that already holds a run (a checkpoint) unless resuming, and one
 // without config.json when resuming. Returns the saved config when resuming.
 nlohmann::json check_run_directory(const std::filesystem::path& run_dir, bool resume);
+
+// DataError "<dir>: the <what> fail(s) verification (N problems; run timclr shards verify)"
+// listing the first five, when `problems` is not empty.
+void throw_if_unverified(const std::filesystem::path& dir, const std::vector<std::string>& problems,
+                         const std::string& what);
+
+// A job's place in a data-parallel run: the group (nullptr alone) and the rows of the global
+// --batch this rank takes. DataError when --batch does not divide by the world size.
+struct JobPlacement {
+  std::shared_ptr<dist::Group> group;
+  int rank = 0, world_size = 1;
+  std::int64_t rank_batch = 0;
+  bool lead() const { return rank == 0; }  // the rank that writes the run directory
+};
+JobPlacement place_job(const dist::LaunchEnv& launch, const torch::Device& device, std::int64_t batch);
 
 }  // namespace timclr::learn

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/progress.hpp"
+#include "liblearn/dist/gradient_sync.hpp"
 #include "liblearn/train/checkpoint.hpp"
 #include "liblearn/train/metrics_log.hpp"
 
@@ -46,11 +48,21 @@ Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std:
 }
 
 RunSummary Runner::run() {
+  auto* group = config_.group != nullptr && config_.group->world_size() > 1 ? config_.group : nullptr;
+  const dist::ScopedGroup current(group);
+  const bool lead = group == nullptr || group->rank() == 0;  // the rank that writes
+  const int world = group != nullptr ? group->world_size() : 1;
   auto& model = task_.model();
   model.to(config_.device);
   model.train();
   auto params = trainable(model);
   Optimizer optimizer(params, config_.optimizer);
+  std::optional<dist::GradientSync> sync;
+  if (group != nullptr) {
+    std::vector<torch::Tensor> tensors;
+    for (const auto& [_, p] : params) tensors.push_back(p);
+    sync.emplace(*group, tensors, config_.bucket_bytes);
+  }
 
   const std::int64_t bpe = task_.batches_per_epoch();
   if (bpe < config_.accumulate)
@@ -64,6 +76,7 @@ RunSummary Runner::run() {
 
   std::int64_t step = 0;
   const auto save = [&](std::int64_t at) {
+    if (!lead) return;
     const nlohmann::json meta = {{"step", at}, {"total_steps", total}, {"steps_per_epoch", steps_per_epoch}};
     save_checkpoint(ckpt, model, optimizer.state(), meta);
     if (config_.keep_checkpoints) {
@@ -83,14 +96,33 @@ RunSummary Runner::run() {
   } else {
     save(0);  // θ at step 0: the retry point before the first periodic checkpoint
   }
-  MetricsLog metrics(config_.run_dir / "metrics.jsonl", step);
+  if (group != nullptr) {
+    // Every rank continues from rank 0's position and weights.
+    auto at = torch::full({1}, static_cast<double>(step), torch::TensorOptions().dtype(torch::kDouble));
+    if (config_.device.is_cuda()) at = at.to(config_.device);
+    group->broadcast(at, "broadcast of the start step");
+    if (static_cast<std::int64_t>(at.item<double>()) != step)
+      throw DataError("distributed: rank " + std::to_string(group->rank()) + " would start at step " +
+                      std::to_string(step) + " but rank 0 at step " +
+                      std::to_string(static_cast<std::int64_t>(at.item<double>())) + ": " + ckpt.string() +
+                      " must be the same file on every rank (a filesystem all ranks see)");
+    dist::broadcast_module(*group, model);
+    group->barrier("start of training");
+  }
+  std::optional<MetricsLog> metrics;
+  if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
 
-  Progress progress("train", static_cast<std::size_t>(total), "steps");
-  if (config_.quiet) progress.set_interactive(false);
-  progress.advance(static_cast<std::size_t>(step));
+  std::optional<Progress> progress;
+  if (lead) {
+    progress.emplace("train", static_cast<std::size_t>(total), "steps");
+    if (config_.quiet) progress->set_interactive(false);
+    progress->advance(static_cast<std::size_t>(step));
+  }
 
   RunSummary summary;
-  double wait_total = 0, busy_total = 0;
+  double wait_total = 0, busy_total = 0, comm_total = 0;
+  const std::uint64_t bytes_at_start = group != nullptr ? group->allreduce_bytes() : 0;
+  std::int64_t steps_run = 0;
   std::int64_t samples_total = 0;
   bool retried = false;
   const auto start = Clock::now();
@@ -112,8 +144,9 @@ RunSummary Runner::run() {
         auto out = task_.loss(ctx);
         const double value = out.loss.item<double>();
         finite = finite && std::isfinite(value);
+        if (sync && a + 1 == config_.accumulate) sync->arm();
         (out.loss / static_cast<double>(config_.accumulate)).backward();
-        samples += task_.batch_samples();
+        samples += task_.batch_samples() * world;
         task_.release();
         loss_value += value / static_cast<double>(config_.accumulate);
         for (std::size_t k = 0; k < out.terms.size(); ++k) {
@@ -124,16 +157,31 @@ RunSummary Runner::run() {
             terms[k].second += v;
         }
       }
+      double comm = 0;
+      if (group != nullptr) {
+        comm = sync->finish();
+        // The logged losses are the means over ranks (what one process on the global batch gets).
+        std::vector<double> values{loss_value, finite ? 0.0 : 1.0};
+        for (const auto& t : terms) values.push_back(t.second);
+        auto all = torch::tensor(values, torch::TensorOptions().dtype(torch::kDouble)).to(config_.device);
+        group->allreduce_sum(all, "all-reduce of the step's losses");
+        all = all.cpu();
+        loss_value = all[0].item<double>() / world;
+        finite = all[1].item<double>() == 0 && std::isfinite(loss_value);
+        for (std::size_t k = 0; k < terms.size(); ++k)
+          terms[k].second = all[static_cast<std::int64_t>(k) + 2].item<double>() / world;
+      }
       if (!finite) {
         std::ostringstream what;
         what << "non-finite loss at step " << step + 1 << ": loss " << loss_value;
         for (const auto& [n, v] : terms) what << ", " << n << " " << v;
         if (retried) throw DataError(what.str() + " (again after a retry from the last checkpoint)");
-        std::cerr << "timclr: " << what.str() << "; retrying once from the last checkpoint\n";
+        if (lead) std::cerr << "timclr: " << what.str() << "; retrying once from the last checkpoint\n";
         retried = true;
         optimizer.zero_grad();
+        if (group != nullptr) group->barrier("retry from the last checkpoint");
         step = restore();
-        metrics = MetricsLog(config_.run_dir / "metrics.jsonl", step);
+        if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
         break;  // restart the epoch loop at the restored position
       }
       const double gnorm = grad_norm(params);
@@ -145,6 +193,8 @@ RunSummary Runner::run() {
       const double busy = seconds_since(t0);
       wait_total += wait;
       busy_total += busy;
+      comm_total += comm;
+      ++steps_run;
       samples_total += samples;
       nlohmann::json rec = {{"step", step},
                             {"epoch", epoch},
@@ -155,17 +205,30 @@ RunSummary Runner::run() {
                             {"data_wait", busy > 0 ? wait / busy : 0.0}};
       for (const auto& [n, v] : terms) rec[n] = v;
       for (const auto& [n, v] : task_.scalars(ctx)) rec[n] = v;
-      metrics.append(rec);
+      if (group != nullptr) rec["comm_wait"] = busy > 0 ? comm / busy : 0.0;
       summary.last_loss = loss_value;
-      progress.advance();
+      if (lead) {
+        metrics->append(rec);
+        progress->advance();
+      }
       if (step % config_.checkpoint_every == 0 || step == total) {
+        if (group != nullptr) dist::check_replicas(*group, model, "after step " + std::to_string(step));
         save(step);
-        plot_curve(config_.run_dir / "loss.png", metrics.records(), "loss", "training loss (" + config_.unit + ")");
+        if (lead)
+          plot_curve(config_.run_dir / "loss.png", metrics->records(), "loss", "training loss (" + config_.unit + ")");
       }
     }
   }
-  progress.finish();
+  if (progress) progress->finish();
+  if (group != nullptr) group->barrier("end of training");  // no rank leaves while another still reduces
   summary.steps = step;
+  summary.world_size = world;
+  if (steps_run > 0) {
+    summary.comm_wait_per_step = comm_total / static_cast<double>(steps_run);
+    if (group != nullptr)
+      summary.comm_bytes_per_step =
+          static_cast<double>(group->allreduce_bytes() - bytes_at_start) / static_cast<double>(steps_run);
+  }
   summary.seconds = seconds_since(start);
   summary.samples_per_second = busy_total > 0 ? static_cast<double>(samples_total) / busy_total : 0;
   summary.data_wait_fraction = busy_total > 0 ? wait_total / busy_total : 0;

@@ -7,6 +7,15 @@
 // Exactness: a step's batch is a pure function of (seed, epoch, batch index) in the tasks, and
 // the checkpoint holds every tensor that changes during training plus the optimiser state, so
 // a resumed run (same threads) reproduces the uninterrupted run's losses bit for bit.
+//
+// Data parallel (config.group set, world size > 1): every rank runs this loop on its slice of
+// each global batch; the group is current for the run (SyncBatchNorm and gathered negatives see
+// the global batch), rank 0's weights are broadcast at the start, gradients are averaged in
+// buckets overlapping the backward pass (dist/gradient_sync.hpp), and the losses logged are the
+// averages over ranks. Only rank 0 writes checkpoints, metrics and the plot, and prints progress;
+// a resumed run reads the checkpoint on every rank (the run directory must be on a filesystem
+// all ranks see, as torchrun and Slurm jobs have), and the ranks check they resumed at the same
+// step.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -17,6 +26,7 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
+#include "liblearn/dist/group.hpp"
 #include "liblearn/learners/learner.hpp"
 #include "liblearn/train/optimizer.hpp"
 
@@ -55,6 +65,8 @@ struct RunnerConfig {
   bool quiet = false;
   std::string unit = "pairs";  // what batch_samples() counts, for the rate
   torch::Device device = torch::kCPU;
+  dist::Group* group = nullptr;          // data-parallel group (nullptr = one process)
+  std::size_t bucket_bytes = 25u << 20;  // gradient all-reduce bucket size
 };
 
 struct RunSummary {
@@ -63,6 +75,9 @@ struct RunSummary {
   double seconds = 0;
   double samples_per_second = 0;
   double data_wait_fraction = 0;
+  int world_size = 1;
+  double comm_wait_per_step = 0;   // seconds a step waited for gradient all-reduces (mean)
+  double comm_bytes_per_step = 0;  // bytes this rank all-reduced per step (mean)
 };
 
 // The checkpoint file of a run directory.

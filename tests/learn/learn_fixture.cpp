@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "libdata/core/files.hpp"
 #include "support/test_support.hpp"
 
 namespace timclr::test {
@@ -71,6 +72,28 @@ fs::path learn_detection_fixture() {
     return root;
   }();
   return root;
+}
+
+std::string tiny_pretrain(const fs::path& out, const std::map<std::string, std::string>& overrides) {
+  std::map<std::string, std::string> flags = {{"--learner", "timclr"}, {"--shards", learn_pair_cache().string()},
+                                              {"--out", out.string()}, {"--size", "32"},
+                                              {"--batch", "8"},        {"--width", "0.125"},
+                                              {"--mlp-hidden", "64"},  {"--proj-dim", "32"},
+                                              {"--epochs", "4"},       {"--warmup-epochs", "1"},
+                                              {"--threads", "1"},      {"--data-threads", "1"}};
+  for (const auto& [k, v] : overrides) flags[k] = v;
+  std::string cmd = "pretrain --quiet";
+  for (const auto& [k, v] : flags)
+    if (!v.empty()) cmd += " " + k + (v == "-" ? "" : " " + v);
+  return cmd;
+}
+
+std::map<std::string, torch::Tensor> checkpoint_model(const fs::path& file) {
+  const std::string bytes = read_file(file);
+  const auto root = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& e : root.at("model").toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
+  return out;
 }
 
 std::vector<nlohmann::json> read_metrics(const fs::path& run) {

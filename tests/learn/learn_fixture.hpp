@@ -3,9 +3,11 @@
 // through the real CLI: synthetic NTU (clean, 12 videos of 80 frames at 320x180), catalog,
 // registration, pair build (Δt 20, 4 pairs per video, 64-pixel height). Read-only: copy first.
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
+#include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
 namespace timclr::test {
@@ -17,6 +19,14 @@ std::filesystem::path learn_pair_cache();
 // person class, a 75/25 train/test split by image, and `labels shards` of each split at 128 px.
 // Returns the folder holding split.json, train/ and test/. Read-only: copy first.
 std::filesystem::path learn_detection_fixture();
+
+// `pretrain` arguments of a tiny TimCLR on learn_pair_cache(): width 1/8, 32-pixel views,
+// batch 8, 4 epochs, one thread (bit-exact). `overrides` replace or add flags ("--size" ->
+// "96"); a flag mapped to "" is dropped, one mapped to "-" is a bare switch.
+std::string tiny_pretrain(const std::filesystem::path& out, const std::map<std::string, std::string>& overrides = {});
+
+// The "model" tensors of a checkpoint.pt, by name.
+std::map<std::string, torch::Tensor> checkpoint_model(const std::filesystem::path& file);
 
 // The records of RUN_DIR/metrics.jsonl, in order.
 std::vector<nlohmann::json> read_metrics(const std::filesystem::path& run);

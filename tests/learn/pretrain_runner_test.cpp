@@ -24,28 +24,10 @@ using test::run_command;
 using test::run_timclr;
 using test::ScratchDir;
 
-// A tiny TimCLR: width 1/8, 32-pixel views, batch 8, one thread (bit-exact). `overrides` replace
-// or add flags ("--size" -> "96"); a flag mapped to "" is dropped.
-std::string tiny(const fs::path& out, const std::map<std::string, std::string>& overrides = {}) {
-  std::map<std::string, std::string> flags = {{"--learner", "timclr"}, {"--shards", learn_pair_cache().string()},
-                                              {"--out", out.string()}, {"--size", "32"},
-                                              {"--batch", "8"},        {"--width", "0.125"},
-                                              {"--mlp-hidden", "64"},  {"--proj-dim", "32"},
-                                              {"--epochs", "4"},       {"--warmup-epochs", "1"},
-                                              {"--threads", "1"},      {"--data-threads", "1"}};
-  for (const auto& [k, v] : overrides) flags[k] = v;
-  std::string cmd = "pretrain --quiet";
-  for (const auto& [k, v] : flags)
-    if (!v.empty()) cmd += " " + k + (v == "-" ? "" : " " + v);
-  return cmd;
-}
+using test::checkpoint_model;
 
-std::map<std::string, torch::Tensor> checkpoint_model(const fs::path& file) {
-  const std::string bytes = read_file(file);
-  const auto root = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
-  std::map<std::string, torch::Tensor> out;
-  for (const auto& e : root.at("model").toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
-  return out;
+std::string tiny(const fs::path& out, const std::map<std::string, std::string>& overrides = {}) {
+  return test::tiny_pretrain(out, overrides);
 }
 
 std::vector<nlohmann::json> metrics(const fs::path& run) { return test::read_metrics(run); }

@@ -11,6 +11,7 @@
 #include "liblearn/finetune/detector_run.hpp"
 #include "liblearn/finetune/finetune_job.hpp"
 #include "tools/learn/declared_options.hpp"
+#include "tools/learn/launch_flags.hpp"
 
 namespace timclr::cli {
 
@@ -36,16 +37,15 @@ int finetune(int argc, char** argv) {
     options.add_options()("resume", po::bool_switch(), "continue the run in --out from its last checkpoint")(
         "config", po::value<std::string>(), "settings of an earlier run (RUN_DIR/config.json); flags given override")(
         "quiet", po::bool_switch(), "no progress line");
+    options.add(launch_flags());
     auto parsed = parse(argc, argv, usage, options);
     if (parsed.exit) return parsed.status;
     const auto given = given_values(parsed.vm, learn::finetune_options());  // named: items() would dangle
     for (const auto& [k, v] : given.items()) settings[k] = v;
     for (const auto* key : {"learner", "categories", "input", "cache", "timclr-version"}) settings.erase(key);
-    const learn::FinetuneRequest request{settings, parsed.vm["resume"].as<bool>(), parsed.vm["quiet"].as<bool>()};
-    const auto summary = learn::run_finetune(request);
-    std::cout << "finetune: " << summary.steps << " steps, last loss " << summary.last_loss << ", "
-              << summary.samples_per_second << " images/s, data wait " << 100.0 * summary.data_wait_fraction
-              << " % of step time\n";
+    const learn::FinetuneRequest request{settings, parsed.vm["resume"].as<bool>(), parsed.vm["quiet"].as<bool>(),
+                                         read_launch(parsed.vm)};
+    print_run_summary("finetune", learn::run_finetune(request), "images", request.launch.rank);
     return 0;
   });
 }

@@ -6,6 +6,7 @@
 #include "libdata/core/files.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
 #include "tools/learn/declared_options.hpp"
+#include "tools/learn/launch_flags.hpp"
 
 namespace timclr::cli {
 
@@ -54,7 +55,7 @@ int pretrain(int argc, char** argv) {
     po::options_description learner_options("options of learner '" + info.name + "'");
     add_declared(learner_options, info.options);
     po::options_description all;
-    all.add(runner).add(learner_options);
+    all.add(runner).add(learner_options).add(launch_flags());
     auto parsed = parse(argc, argv, usage, all);
     if (parsed.exit) return parsed.status;
     if (parsed.vm["list-learners"].as<bool>()) {
@@ -72,11 +73,9 @@ int pretrain(int argc, char** argv) {
     settings["learner-options"] = lopts;
     for (const auto* key : {"cache", "timclr-version"}) settings.erase(key);
 
-    learn::PretrainRequest request{settings, parsed.vm["resume"].as<bool>(), parsed.vm["quiet"].as<bool>()};
-    const auto summary = learn::run_pretrain(request);
-    std::cout << "pretrain: " << summary.steps << " steps, last loss " << summary.last_loss << ", "
-              << summary.samples_per_second << " pairs/s, data wait " << 100.0 * summary.data_wait_fraction
-              << " % of step time\n";
+    learn::PretrainRequest request{settings, parsed.vm["resume"].as<bool>(), parsed.vm["quiet"].as<bool>(),
+                                   read_launch(parsed.vm)};
+    print_run_summary("pretrain", learn::run_pretrain(request), "pairs", request.launch.rank);
     return 0;
   });
 }

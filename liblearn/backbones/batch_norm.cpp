@@ -1,0 +1,36 @@
+#include "liblearn/backbones/batch_norm.hpp"
+
+#include "liblearn/dist/collectives.hpp"
+
+namespace timclr::learn {
+
+BatchNormImpl::BatchNormImpl(BatchNormOptions o) : options(o) {
+  if (options.affine) {
+    weight = register_parameter("weight", torch::ones({options.features}));
+    bias = register_parameter("bias", torch::zeros({options.features}));
+  }
+  running_mean = register_buffer("running_mean", torch::zeros({options.features}));
+  running_var = register_buffer("running_var", torch::ones({options.features}));
+  num_batches_tracked = register_buffer("num_batches_tracked", torch::zeros({}, torch::kLong));
+}
+
+void BatchNormImpl::reset_running_stats() {
+  torch::NoGradGuard no_grad;
+  running_mean.zero_();
+  running_var.fill_(1);
+  num_batches_tracked.zero_();
+}
+
+torch::Tensor BatchNormImpl::forward(const torch::Tensor& x) {
+  TORCH_CHECK(x.dim() == 2 || x.dim() == 4, "BatchNorm expects [N, C] or [N, C, H, W], got ", x.sizes());
+  TORCH_CHECK(x.size(1) == options.features, "BatchNorm(", options.features, ") got ", x.size(1), " channels");
+  if (!is_training())
+    return torch::batch_norm(x, weight, bias, running_mean, running_var, false, options.momentum, options.eps, false);
+  {
+    torch::NoGradGuard no_grad;
+    num_batches_tracked.add_(1);
+  }
+  return dist::sync_batch_norm(x, weight, bias, running_mean, running_var, options.momentum, options.eps);
+}
+
+}  // namespace timclr::learn
