@@ -196,6 +196,14 @@ void C10dPending<PG>::wait() {
   }
 }
 
+[[noreturn]] void rendezvous_failed(const LaunchEnv& env, const std::string& error) {
+  throw DataError("distributed: rank " + std::to_string(env.rank) + " of " + std::to_string(env.world_size) +
+                  " could not meet the other ranks at " + env.master_addr + ":" + std::to_string(env.master_port) +
+                  " (" + env.source + ") within --dist-timeout " +
+                  std::to_string(std::chrono::duration_cast<std::chrono::seconds>(env.timeout).count()) +
+                  " s (are all ranks started, with the same master?): " + first_line(error));
+}
+
 c10::intrusive_ptr<c10d::TCPStore> rendezvous(const LaunchEnv& env) {
   c10d::TCPStoreOptions o;
   o.port = static_cast<std::uint16_t>(env.master_port);
@@ -206,11 +214,7 @@ c10::intrusive_ptr<c10d::TCPStore> rendezvous(const LaunchEnv& env) {
   try {
     return c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);
   } catch (const std::exception& e) {
-    throw DataError("distributed: rank " + std::to_string(env.rank) + " of " + std::to_string(env.world_size) +
-                    " could not meet the other ranks at " + env.master_addr + ":" + std::to_string(env.master_port) +
-                    " (" + env.source + ") within " +
-                    std::to_string(std::chrono::duration_cast<std::chrono::seconds>(env.timeout).count()) +
-                    " s: " + first_line(e.what()));
+    rendezvous_failed(env, e.what());
   }
 }
 
@@ -248,8 +252,7 @@ std::shared_ptr<Group> join(const LaunchEnv& env, const torch::Device& device) {
     auto pg = c10::make_intrusive<c10d::ProcessGroupGloo>(store, env.rank, env.world_size, o);
     return std::make_shared<C10dGroup<c10d::ProcessGroupGloo>>(env, store, pg, "gloo");
   } catch (const std::exception& e) {
-    throw DataError("distributed: rank " + std::to_string(env.rank) +
-                    " could not connect the Gloo group: " + first_line(e.what()));
+    rendezvous_failed(env, e.what());
   }
 #else
   throw DataError("distributed: this timclr was built without Gloo (libgloo-dev was missing at configure time)");

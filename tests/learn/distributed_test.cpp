@@ -287,6 +287,38 @@ TEST(Distributed, AKilledRankMakesTheOtherFailNamingItWithinTheTimeout) {
   std::cout << "rank 0 exited " << seconds << " s after rank 1 was killed: " << log.substr(log.rfind("timclr")) << "\n";
 }
 
+TEST(Distributed, ALoneRankFailsTheRendezvousNamingTheMaster) {
+  ScratchDir dir("dist-alone");
+  const int port = free_port();
+  const auto started = std::chrono::steady_clock::now();
+  const auto res =
+      run_command("RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
+                  TIMCLR_BINARY + " " + test::tiny_pretrain(dir / "run", {{"--dist-timeout", "2"}}) + " 2>&1");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_EQ(res.status, 1) << res.output;
+  EXPECT_NE(res.output.find("could not meet the other ranks at 127.0.0.1:" + std::to_string(port)), std::string::npos)
+      << res.output;
+  EXPECT_LT(seconds, 30.0);
+}
+
+// Detection finetuning on 2 ranks: one run directory, written by rank 0, with every step.
+TEST(Distributed, FinetunesOnTwoRanks) {
+  ScratchDir dir("dist-finetune");
+  const auto data = test::learn_detection_fixture() / "train";
+  const auto res =
+      run_command(launch(2, "finetune --quiet --data " + data.string() + " --out " + (dir / "run").string() +
+                                " --size 64 --batch 4 --nominal-batch 4 --width 0.125 --max-steps 2 "
+                                "--threads 1") +
+                  " 2>&1");
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_NE(res.output.find("2 ranks"), std::string::npos) << res.output;
+  EXPECT_EQ(res.output.find("[rank 1] finetune:"), std::string::npos) << "rank 1 printed a summary: " << res.output;
+  const auto m = test::read_metrics(dir / "run");
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_TRUE(m[1].contains("comm_wait"));
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoint.pt"));
+}
+
 TEST(Distributed, ResumesAfterEveryRankWasKilled) {
   ScratchDir dir("dist-resume");
   const std::map<std::string, std::string> o = {{"--max-steps", "12"}, {"--checkpoint-every", "2"}};
