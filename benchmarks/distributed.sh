@@ -3,7 +3,9 @@
 # over loopback), 1 libtorch thread each, the same global batch and steps, run back to back.
 # Prints steps/s, the all-reduce wait per step (what the backward pass did not hide) and the
 # bytes each rank all-reduces per step, then the gradient bytes of the full-width (ResNet-18)
-# TimCLR step, which is what a real cluster moves per step and per rank.
+# TimCLR step, which is what a real cluster moves per step and per rank. SyncBatchNorm makes two
+# blocking all-reduces per BN layer and forward pass (about 360 per TimCLR step), so the Gloo
+# latency of this machine weighs on it; the --sync-bn false line shows that part.
 #   benchmarks/distributed.sh [SIZE=64] [BATCH=32] [WIDTH=0.25] [STEPS=20]
 set -euo pipefail
 size=${1:-64} batch=${2:-32} width=${3:-0.25} steps=${4:-20}
@@ -32,6 +34,9 @@ echo "TimCLR, width $width, ${size}px views, global batch $batch, $steps steps, 
 echo "  1 process:   $(steps_per_s "$work/one")"
 "$src/scripts/launch-local" 2 -- "$timclr" "${common[@]}" --out "$work/two" | sed 's/^/  2 processes: /'
 echo "  2 processes: $(steps_per_s "$work/two")"
+"$src/scripts/launch-local" 2 -- "$timclr" "${common[@]}" --sync-bn false --out "$work/two-local-bn" |
+  sed 's/^/  2 processes, --sync-bn false: /'
+echo "  2 processes, --sync-bn false: $(steps_per_s "$work/two-local-bn")"
 echo "full-width TimCLR (ResNet-18 trunks, MLP heads 4096/256), all-reduce volume per step:"
 "$src/scripts/launch-local" 2 -- "$timclr" pretrain --quiet --shards "$work/cache" --size 32 --width 1 --batch 4 \
   --max-steps 2 --epochs 1000 --threads 1 --optimizer adamw --checkpoint-every 100000 --verify false \

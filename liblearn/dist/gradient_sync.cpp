@@ -130,11 +130,12 @@ double GradientSync::finish() {
   return waited;
 }
 
-void broadcast_module(Group& group, torch::nn::Module& module) {
+namespace {
+
+void broadcast_tensors(Group& group, const std::vector<torch::Tensor>& all) {
   torch::NoGradGuard no_grad;
   std::map<std::pair<int, std::string>, std::vector<torch::Tensor>> by_type;
-  for (auto& p : module.parameters(true)) by_type[{static_cast<int>(p.scalar_type()), p.device().str()}].push_back(p);
-  for (auto& b : module.buffers(true)) by_type[{static_cast<int>(b.scalar_type()), b.device().str()}].push_back(b);
+  for (const auto& t : all) by_type[{static_cast<int>(t.scalar_type()), t.device().str()}].push_back(t);
   for (auto& [type, tensors] : by_type) {
     std::vector<torch::Tensor> flat_parts;
     for (const auto& t : tensors) flat_parts.push_back(t.reshape({-1}));
@@ -147,6 +148,16 @@ void broadcast_module(Group& group, torch::nn::Module& module) {
     }
   }
 }
+
+}  // namespace
+
+void broadcast_module(Group& group, torch::nn::Module& module) {
+  auto all = module.parameters(true);
+  for (const auto& b : module.buffers(true)) all.push_back(b);
+  broadcast_tensors(group, all);
+}
+
+void broadcast_buffers(Group& group, torch::nn::Module& module) { broadcast_tensors(group, module.buffers(true)); }
 
 void check_replicas(Group& group, torch::nn::Module& module, const std::string& when) {
   torch::NoGradGuard no_grad;

@@ -63,6 +63,12 @@ class GradientSync {
 // Rank 0's values of every parameter and buffer of `module`, on every rank (one broadcast per
 // dtype, over a flat copy).
 void broadcast_module(Group& group, torch::nn::Module& module);
+// The same for the buffers alone (BatchNorm's running statistics when each rank normalises its
+// own batch: DDP's broadcast_buffers, so that the replicas stay identical).
+void broadcast_buffers(Group& group, torch::nn::Module& module);
+// The same for the buffers alone (BatchNorm's running statistics when each rank normalises its
+// own batch: DDP's broadcast_buffers, so that the replicas stay identical).
+void broadcast_buffers(Group& group, torch::nn::Module& module);
 
 // Checks that every rank holds bit-identical parameters and buffers (an exact integer checksum
 // of their bytes, all-gathered). PeerFailure-free divergence is a bug, reported as DataError

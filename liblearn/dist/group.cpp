@@ -27,6 +27,7 @@ namespace timclr::learn::dist {
 namespace {
 
 std::atomic<Group*> g_current{nullptr};
+std::atomic<bool> g_sync_bn{true};
 
 constexpr auto kBeat = std::chrono::milliseconds(500);
 std::string beat_key(int rank) { return "timclr/heartbeat/" + std::to_string(rank); }
@@ -260,8 +261,13 @@ std::shared_ptr<Group> join(const LaunchEnv& env, const torch::Device& device) {
 }
 
 Group* current_group() { return g_current.load(); }
+Group* batch_norm_group() { return g_sync_bn.load() ? g_current.load() : nullptr; }
 
-ScopedGroup::ScopedGroup(Group* group) : previous_(g_current.exchange(group)) {}
-ScopedGroup::~ScopedGroup() { g_current.store(previous_); }
+ScopedGroup::ScopedGroup(Group* group, bool sync_batch_norm)
+    : previous_(g_current.exchange(group)), previous_sync_(g_sync_bn.exchange(sync_batch_norm)) {}
+ScopedGroup::~ScopedGroup() {
+  g_current.store(previous_);
+  g_sync_bn.store(previous_sync_);
+}
 
 }  // namespace timclr::learn::dist

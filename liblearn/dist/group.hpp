@@ -65,16 +65,21 @@ std::shared_ptr<Group> join(const LaunchEnv& env, const torch::Device& device);
 // The current group of this process, or nullptr (single process, or world size 1).
 Group* current_group();
 
-// Makes `group` current for its lifetime (nested scopes restore the previous one).
+// The group BatchNorm synchronises over: the current one, unless its scope turned that off.
+Group* batch_norm_group();
+
+// Makes `group` current for its lifetime (nested scopes restore the previous one);
+// `sync_batch_norm` false keeps BatchNorm per rank (the gathers still run).
 class ScopedGroup {
  public:
-  explicit ScopedGroup(Group* group);
+  explicit ScopedGroup(Group* group, bool sync_batch_norm = true);
   ~ScopedGroup();
   ScopedGroup(const ScopedGroup&) = delete;
   ScopedGroup& operator=(const ScopedGroup&) = delete;
 
  private:
   Group* previous_;
+  bool previous_sync_;
 };
 
 }  // namespace timclr::learn::dist

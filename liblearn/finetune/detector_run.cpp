@@ -7,6 +7,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/job_config.hpp"
 #include "liblearn/train/runner.hpp"
 
 namespace timclr::learn {
@@ -50,20 +51,18 @@ const std::vector<OptionDecl>& finetune_options() {
           {"box-weight", 0.07, "weight of 1 - CIoU (YOLOv4's iou_normalizer)"},
           {"obj-weight", 1.0, "weight of the objectness BCE"},
           {"cls-weight", 0.5, "weight of the class BCE"},
-          {"seed", 0, "seeds the weights, the shuffle and every augmentation"},
-          {"threads", 0, "libtorch threads (0 = all cores)"},
-          {"data-threads", 1, "augmentation threads, working ahead of the model"},
-          {"checkpoint-every", 50, "optimiser steps between checkpoints"},
-          {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
-          {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)"},
-          {"verify", true, "verify the shards' digests before training"},
       });
-  return options;
+  static const std::vector<OptionDecl> with_runner = merge_options(
+      merge_options(options, runner_options()), {{"checkpoint-every", 50, "optimiser steps between checkpoints"}});
+  return with_runner;
 }
 
 const std::set<std::string>& finetune_resume_free() {
-  static const std::set<std::string> free = {"threads", "data-threads", "checkpoint-every", "keep-checkpoints",
-                                             "verify",  "out",          "timclr-version",   "val"};
+  static const std::set<std::string> free = [] {
+    auto s = runner_resume_free();
+    s.insert("val");
+    return s;
+  }();
   return free;
 }
 

@@ -256,6 +256,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   rc.unit = "images";
   rc.device = device;
   rc.group = place.group.get();
+  rc.sync_batch_norm = c["sync-bn"].get<bool>();
   const auto summary = Runner(task, rc).run();
 
   if (!val.empty() && lead) {

@@ -25,39 +25,33 @@ namespace timclr::learn {
 namespace fs = std::filesystem;
 
 const std::vector<OptionDecl>& pretrain_options() {
-  static const std::vector<OptionDecl> options = {
-      {"learner", "timclr", "learner to train (timclr pretrain --list-learners)"},
-      {"shards", "", "pair-shard cache to train on (a `timclr pairs build` output)"},
-      {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
-      {"epochs", 100, "passes over the training pairs"},
-      {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
-      {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)"},
-      {"size", 224, "side of the square views (at most the cache's frame height)"},
-      {"pairs", "combined",
-       "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
-       "natural-only (no augmentation)"},
-      {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)"},
-      {"optimizer", "lars", "lars (MoCo v3), adamw or sgd"},
-      {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw"},
-      {"wd", 1e-6, "weight decay (never on biases and BN parameters)"},
-      {"warmup-epochs", 10.0, "linear warm-up before the cosine decay"},
-      {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)"},
-      {"seed", 0, "seeds the weights, the shuffle and every augmentation"},
-      {"threads", 0, "libtorch threads (0 = all cores)"},
-      {"data-threads", 1, "augmentation threads, working ahead of the model"},
-      {"checkpoint-every", 100, "optimiser steps between checkpoints"},
-      {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
-      {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
-      {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
-      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)"},
-      {"verify", true, "verify the cache's checksums before training"},
-  };
+  static const std::vector<OptionDecl> options = merge_options(
+      {
+          {"learner", "timclr", "learner to train (timclr pretrain --list-learners)"},
+          {"shards", "", "pair-shard cache to train on (a `timclr pairs build` output)"},
+          {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
+          {"epochs", 100, "passes over the training pairs"},
+          {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
+          {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)"},
+          {"size", 224, "side of the square views (at most the cache's frame height)"},
+          {"pairs", "combined",
+           "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
+           "natural-only (no augmentation)"},
+          {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)"},
+          {"optimizer", "lars", "lars (MoCo v3), adamw or sgd"},
+          {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw"},
+          {"wd", 1e-6, "weight decay (never on biases and BN parameters)"},
+          {"warmup-epochs", 10.0, "linear warm-up before the cosine decay"},
+          {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)"},
+          {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
+          {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
+      },
+      runner_options());
   return options;
 }
 
 const std::set<std::string>& resume_free_settings() {
-  static const std::set<std::string> free = {"threads", "data-threads", "checkpoint-every", "keep-checkpoints",
-                                             "verify",  "out",          "timclr-version"};
+  static const std::set<std::string> free = runner_resume_free();
   return free;
 }
 
@@ -248,6 +242,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   rc.quiet = request.quiet;
   rc.device = device;
   rc.group = place.group.get();
+  rc.sync_batch_norm = c["sync-bn"].get<bool>();
   return Runner(task, rc).run();
 }
 

@@ -10,6 +10,25 @@ namespace timclr::learn {
 
 namespace fs = std::filesystem;
 
+const std::vector<OptionDecl>& runner_options() {
+  static const std::vector<OptionDecl> options = {
+      {"seed", 0, "seeds the weights, the shuffle and every augmentation"},
+      {"threads", 0, "libtorch threads (0 = all cores)"},
+      {"data-threads", 1, "augmentation threads, working ahead of the model"},
+      {"checkpoint-every", 100, "optimiser steps between checkpoints"},
+      {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
+      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)"},
+      {"verify", true, "verify the training data's checksums before training"},
+      {"sync-bn", true,
+       "data-parallel: BatchNorm over the global batch (false: each rank's own batch, no all-reduce per BN layer)"},
+  };
+  return options;
+}
+
+std::set<std::string> runner_resume_free() {
+  return {"threads", "data-threads", "checkpoint-every", "keep-checkpoints", "verify", "out", "timclr-version"};
+}
+
 torch::Device parse_device(const std::string& name) {
   if (name == "cpu") return torch::kCPU;
   if (name == "cuda") {

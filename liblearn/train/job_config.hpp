@@ -15,6 +15,14 @@
 
 namespace timclr::learn {
 
+// The runner's settings both jobs declare (seed, threads, data-threads, checkpoint-every,
+// keep-checkpoints, device, verify, sync-bn); a job merges them after its own rows and may
+// override a default (merge_options).
+const std::vector<OptionDecl>& runner_options();
+// The settings that cannot change a run's numbers, free to differ on --resume (plus "out" and
+// "timclr-version"); a job adds its own.
+std::set<std::string> runner_resume_free();
+
 // "cpu" or "cuda"; DataError for another name or when CUDA is not there.
 torch::Device parse_device(const std::string& name);
 

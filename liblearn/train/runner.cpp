@@ -49,7 +49,7 @@ Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std:
 
 RunSummary Runner::run() {
   auto* group = config_.group != nullptr && config_.group->world_size() > 1 ? config_.group : nullptr;
-  const dist::ScopedGroup current(group);
+  const dist::ScopedGroup current(group, config_.sync_batch_norm);
   const bool lead = group == nullptr || group->rank() == 0;  // the rank that writes
   const int world = group != nullptr ? group->world_size() : 1;
   auto& model = task_.model();
@@ -189,6 +189,7 @@ RunSummary Runner::run() {
       optimizer.step(lr);
       optimizer.zero_grad();
       task_.after_step(ctx);
+      if (group != nullptr && !config_.sync_batch_norm) dist::broadcast_buffers(*group, model);
       ++step;
       const double busy = seconds_since(t0);
       wait_total += wait;

@@ -66,6 +66,7 @@ struct RunnerConfig {
   std::string unit = "pairs";  // what batch_samples() counts, for the rate
   torch::Device device = torch::kCPU;
   dist::Group* group = nullptr;          // data-parallel group (nullptr = one process)
+  bool sync_batch_norm = true;           // with a group: BatchNorm over the global batch
   std::size_t bucket_bytes = 25u << 20;  // gradient all-reduce bucket size
 };
 
