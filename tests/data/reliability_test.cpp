@@ -282,29 +282,7 @@ TEST(DetectionShards, ASecondWriterOfTheSameFolderFails) {
 
 namespace {
 
-// Fails call number `fail_at` (1-based, counting writes, fsyncs and renames together) with
-// ENOSPC or EIO; 0 never fails (counts only).
-class FailingEnv : public WriteEnv {
- public:
-  explicit FailingEnv(long fail_at) : fail_at_(fail_at), previous_(set_write_env(this)) {}
-  ~FailingEnv() override { set_write_env(previous_); }
-  ssize_t write(int fd, const void* data, std::size_t bytes) override {
-    return hit() ? -1 : WriteEnv::write(fd, data, bytes);
-  }
-  int fsync(int fd) override { return hit() ? -1 : WriteEnv::fsync(fd); }
-  int rename(const fs::path& from, const fs::path& to) override { return hit() ? -1 : WriteEnv::rename(from, to); }
-  long calls() const { return calls_; }
-
- private:
-  bool hit() {
-    if (++calls_ != fail_at_) return false;
-    errno = fail_at_ % 2 ? ENOSPC : EIO;
-    return true;
-  }
-  long fail_at_;
-  std::atomic<long> calls_{0};
-  WriteEnv* previous_;
-};
+using test::FailingEnv;
 
 std::vector<std::string> shard_digests(const fs::path& dir) {
   std::vector<std::string> out;

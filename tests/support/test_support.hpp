@@ -1,7 +1,13 @@
 #pragma once
-// Helpers for the test suites: scratch directories and running the timclr binary.
+// Helpers for the test suites: scratch directories, running the timclr binary, and a write
+// environment that fails on purpose.
+#include <cerrno>
+
+#include <atomic>
 #include <filesystem>
 #include <string>
+
+#include "libdata/core/write_env.hpp"
 
 namespace timclr::test {
 
@@ -33,5 +39,32 @@ CommandResult run_timclr(const std::string& arguments);
 // Path of a video shipped by Debian's opencv-doc (vtest.avi, Megamind.avi, Megamind_bugy.avi), or
 // empty when the package is not installed.
 std::string opencv_doc_video(const std::string& name);
+
+// Replaces the write environment for its lifetime and fails its `fail_at`-th call (write, fsync
+// or rename, counted together from 1) with ENOSPC (odd k) or EIO (even k); 0 never fails, which
+// counts the calls a job makes.
+class FailingEnv : public WriteEnv {
+ public:
+  explicit FailingEnv(long fail_at) : fail_at_(fail_at), previous_(set_write_env(this)) {}
+  ~FailingEnv() override { set_write_env(previous_); }
+  ssize_t write(int fd, const void* data, std::size_t bytes) override {
+    return hit() ? -1 : WriteEnv::write(fd, data, bytes);
+  }
+  int fsync(int fd) override { return hit() ? -1 : WriteEnv::fsync(fd); }
+  int rename(const std::filesystem::path& from, const std::filesystem::path& to) override {
+    return hit() ? -1 : WriteEnv::rename(from, to);
+  }
+  long calls() const { return calls_; }
+
+ private:
+  bool hit() {
+    if (++calls_ != fail_at_) return false;
+    errno = fail_at_ % 2 ? ENOSPC : EIO;
+    return true;
+  }
+  long fail_at_;
+  std::atomic<long> calls_{0};
+  WriteEnv* previous_;
+};
 
 }  // namespace timclr::test

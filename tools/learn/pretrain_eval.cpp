@@ -58,19 +58,28 @@ int pretrain_eval(int argc, char** argv) {
     const auto random_scores = learn::pair_retrieval(random->encoder(), pairs, size, device);
     std::set<std::string> videos;
     for (auto i : picked) videos.insert(reader.meta(i).sample);
-    std::printf("pair retrieval on %zu held-out pairs from %zu videos (chance top-1 %.3f, top-5 %.3f)\n", picked.size(),
-                videos.size(), 1.0 / picked.size(), std::min(1.0, 5.0 / picked.size()));
-    std::printf("%-8s %10s %10s %12s %12s\n", "repr", "top-1", "top-5", "random top-1", "random top-5");
-    nlohmann::json out = {{"pairs", picked.size()}, {"videos", videos.size()}, {"scores", nlohmann::json::array()}};
+    std::printf(
+        "pair retrieval on %zu held-out pairs from %zu videos (chance top-1 %.3f, top-5 %.3f, video top-1 %.3f)\n",
+        picked.size(), videos.size(), 1.0 / picked.size(), std::min(1.0, 5.0 / picked.size()),
+        trained_scores.front().video_chance);
+    std::printf("%-8s %10s %10s %10s %12s %12s %12s\n", "repr", "top-1", "top-5", "video@1", "random top-1",
+                "random top-5", "random vid@1");
+    nlohmann::json out = {{"pairs", picked.size()},
+                          {"videos", videos.size()},
+                          {"video_chance", trained_scores.front().video_chance},
+                          {"scores", nlohmann::json::array()}};
     for (std::size_t r = 0; r < trained_scores.size(); ++r) {
       const auto& t = trained_scores[r];
       const auto& z = random_scores[r];
-      std::printf("%-8s %10.3f %10.3f %12.3f %12.3f\n", t.representation.c_str(), t.top1, t.top5, z.top1, z.top5);
+      std::printf("%-8s %10.3f %10.3f %10.3f %12.3f %12.3f %12.3f\n", t.representation.c_str(), t.top1, t.top5,
+                  t.video_top1, z.top1, z.top5, z.video_top1);
       out["scores"].push_back({{"representation", t.representation},
                                {"top1", t.top1},
                                {"top5", t.top5},
+                               {"video_top1", t.video_top1},
                                {"random_top1", z.top1},
-                               {"random_top5", z.top5}});
+                               {"random_top5", z.top5},
+                               {"random_video_top1", z.video_top1}});
     }
     if (parsed.vm.count("out")) write_json_atomic(parsed.vm["out"].as<std::string>(), out);
     return 0;
