@@ -10,9 +10,9 @@
 #include <string>
 
 #include "libdata/annotations/dataset.hpp"
-#include "libdata/annotations/exporter.hpp"
-#include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
+#include "libdata/annotations/formats/importer.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
 namespace an = timclr::annotations;

@@ -1,8 +1,8 @@
 // timclr labels export: unified dataset → one of the exporters' layouts, optionally one split / test set.
 #include <iostream>
 
-#include "libdata/annotations/exporter.hpp"
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

@@ -1,7 +1,7 @@
 // timclr labels import: a source dataset tree → the unified dataset.json.
 #include <iostream>
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

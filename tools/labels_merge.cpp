@@ -1,7 +1,7 @@
 // timclr labels merge: several unified datasets → one.
 #include <iostream>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

@@ -2,7 +2,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "tools/cli.hpp"
 

@@ -1,7 +1,7 @@
 // timclr labels split: tag every image split:<name>, group-aware and deterministic.
 #include <iostream>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

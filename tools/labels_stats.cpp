@@ -1,7 +1,7 @@
 // timclr labels stats: images, boxes per class, box sizes, per split and test set.
 #include <iostream>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "libdata/annotations/dataset.hpp"
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 
 namespace timclr::annotations {
 

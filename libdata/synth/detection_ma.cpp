@@ -2,7 +2,7 @@
 #include <cstdio>
 #include <map>
 
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"

@@ -1,5 +1,5 @@
 // Fixture: USAR-like body-part boxes in Pascal VOC XML (1-based inclusive corners).
-#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/annotations/formats/voc_xml.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"

@@ -3,9 +3,9 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "libdata/annotations/factor_sidecar.hpp"
-#include "libdata/annotations/opencv_yaml.hpp"
-#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/annotations/formats/factor_sidecar.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
+#include "libdata/annotations/formats/voc_xml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_common.hpp"

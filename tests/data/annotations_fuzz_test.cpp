@@ -5,7 +5,7 @@
 #include <functional>
 #include <iterator>
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/random.hpp"

@@ -5,8 +5,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
-#include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/formats/importer.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_synth.hpp"

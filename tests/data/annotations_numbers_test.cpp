@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/annotations/formats/importer.hpp"
+#include "libdata/annotations/formats/voc_xml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_synth.hpp"

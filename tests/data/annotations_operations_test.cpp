@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "support/test_support.hpp"

@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "libdata/annotations/exporter.hpp"
-#include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
+#include "libdata/annotations/formats/importer.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_synth.hpp"

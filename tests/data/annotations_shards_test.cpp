@@ -5,7 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"

@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "libdata/annotations/figure.hpp"
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_synth.hpp"
 #include "support/test_support.hpp"

@@ -10,7 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "libdata/annotations/dataset.hpp"
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"

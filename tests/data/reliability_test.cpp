@@ -8,8 +8,8 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 
-#include "libdata/annotations/import_common.hpp"
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"

@@ -8,8 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "libdata/annotations/importer.hpp"
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/formats/importer.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/synth/people_synth.hpp"
 #include "support/test_support.hpp"
 

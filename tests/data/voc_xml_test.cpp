@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/annotations/formats/voc_xml.hpp"
 #include "libdata/core/error.hpp"
 
 namespace an = timclr::annotations;

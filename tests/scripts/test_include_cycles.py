@@ -1,24 +1,34 @@
 #!/usr/bin/python3
 """libdata's folders form a layered graph: if any file of folder A includes
 "libdata/B/...", A depends on B, and no chain of such dependencies may lead back to its
-start. The script first proves on a small synthetic graph that it finds a cycle (so a broken
-detector cannot pass silently), then builds the real graph and prints every cycle it finds."""
+start. A sub-folder is a node of its own (annotations/formats is not annotations): it may
+depend on its parent, never the parent on it, and FORBIDDEN lists edges between siblings that
+must not exist. The script first proves on small synthetic graphs that it finds a cycle, a
+parent including its sub-folder and a forbidden edge (so a broken detector cannot pass
+silently), then builds the real graph and prints every violation it finds."""
 import os
 import re
 import sys
 
 SOURCE = os.environ.get("TIMCLR_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
-INCLUDE = re.compile(r'^\s*#\s*include\s+"libdata/([^/"]+)/')
+INCLUDE = re.compile(r'^\s*#\s*include\s+"libdata/((?:[^/"]+/)+)[^/"]+"')
+
+# (from, to): sibling edges that are not allowed, with the reason printed on failure.
+FORBIDDEN = {
+    ("annotations/operations", "annotations/formats"):
+        "dataset operations work on the unified record only, never on a file format",
+}
 
 
 def folder_graph(libdata_dir):
-    """{folder: {folder it includes: first 'file:line' that does so}}, self-edges left out."""
+    """{folder: {folder it includes: first 'file:line' that does so}}, self-edges left out.
+    Folders are paths below libdata ('core', 'annotations/formats')."""
     graph = {}
     for root, _, files in os.walk(libdata_dir):
         rel = os.path.relpath(root, libdata_dir)
         if rel == ".":
             continue
-        folder = rel.split(os.sep)[0]
+        folder = rel.replace(os.sep, "/")
         graph.setdefault(folder, {})
         for name in sorted(files):
             if not name.endswith((".hpp", ".cpp", ".h", ".hpp.in")):
@@ -27,10 +37,25 @@ def folder_graph(libdata_dir):
             with open(path, encoding="utf-8") as f:
                 for n, line in enumerate(f, 1):
                     m = INCLUDE.match(line)
-                    if m and m.group(1) != folder:
+                    target = m.group(1).rstrip("/") if m else None
+                    if target and target != folder:
                         where = "%s:%d" % (os.path.relpath(path, libdata_dir), n)
-                        graph[folder].setdefault(m.group(1), where)
+                        graph[folder].setdefault(target, where)
     return graph
+
+
+def layering_violations(graph, forbidden):
+    """One line per edge from a folder into one of its own sub-folders, and per edge listed in
+    `forbidden`; sorted."""
+    lines = []
+    for a in sorted(graph):
+        for b in sorted(graph[a]):
+            if b.startswith(a + "/"):
+                lines.append("%s includes its sub-folder %s (%s): a sub-folder builds on its parent, "
+                             "never the other way round" % (a, b, graph[a][b]))
+            elif (a, b) in forbidden:
+                lines.append("%s includes %s (%s): %s" % (a, b, graph[a][b], forbidden[(a, b)]))
+    return lines
 
 
 def find_cycles(graph):
@@ -107,6 +132,18 @@ def self_check():
     if find_cycles({"a": {"b": ""}, "b": {"c": ""}, "c": {}}):
         print("FAIL: the detector reported a cycle in the acyclic chain a -> b -> c")
         return False
+    layered = {"a": {}, "a/x": {"a": "a/x/p.hpp:1"}, "a/y": {"a": "a/y/q.hpp:1"}}
+    if layering_violations(layered, {("a/y", "a/x"): "no"}):
+        print("FAIL: the layering check rejected sub-folders that only include their parent")
+        return False
+    upward = dict(layered, a={"a/x": "a/r.hpp:2"})
+    if len(layering_violations(upward, {})) != 1:
+        print("FAIL: the layering check missed folder a including its sub-folder a/x")
+        return False
+    sideways = dict(layered, **{"a/y": {"a": "", "a/x": "a/y/q.hpp:3"}})
+    if len(layering_violations(sideways, {("a/y", "a/x"): "no"})) != 1:
+        print("FAIL: the layering check missed the forbidden edge a/y -> a/x")
+        return False
     return True
 
 
@@ -122,9 +159,17 @@ def main():
     for cycle in cycles:
         steps = ["%s -> %s (%s)" % (a, b, graph[a][b]) for a, b in zip(cycle, cycle[1:])]
         print("FAIL: folder include cycle %s\n  %s" % (" -> ".join(cycle), "\n  ".join(steps)))
-    if cycles:
+    for a, b in sorted(FORBIDDEN):
+        if a not in graph or b not in graph:
+            print("FAIL: FORBIDDEN names %s -> %s, but %s is not a libdata folder"
+                  % (a, b, a if a not in graph else b))
+            return 1
+    violations = layering_violations(graph, FORBIDDEN)
+    for line in violations:
+        print("FAIL: " + line)
+    if cycles or violations:
         return 1
-    print("ok: %d libdata folders, %d folder-level edges, no cycle"
+    print("ok: %d libdata folders, %d folder-level edges, no cycle, sub-folders layered"
           % (len(graph), sum(len(e) for e in graph.values())))
     return 0
 

@@ -1,6 +1,6 @@
 #include "support/annotation_fixture.hpp"
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
 namespace timclr::test {

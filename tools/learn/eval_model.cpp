@@ -8,7 +8,7 @@
 #include <set>
 
 #include "libdata/annotations/dataset.hpp"
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/eval/coco_results.hpp"

@@ -4,7 +4,7 @@
 #include <map>
 #include <tuple>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 
 namespace timclr::annotations {
 

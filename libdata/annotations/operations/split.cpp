@@ -7,7 +7,7 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/random.hpp"
 

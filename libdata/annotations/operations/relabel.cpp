@@ -1,7 +1,7 @@
 // Relabelling: many-to-one, rename and drop through a class map; the paper's presets.
 #include <nlohmann/json.hpp>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 

@@ -5,7 +5,7 @@
 #include <sstream>
 #include <unordered_set>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::annotations {

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "libdata/annotations/import_common.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
 #include "libdata/core/files.hpp"
 
 namespace timclr::annotations {

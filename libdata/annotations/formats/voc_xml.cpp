@@ -1,4 +1,4 @@
-#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/annotations/formats/voc_xml.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <pugixml.hpp>
 
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 

@@ -1,7 +1,7 @@
 // Importer: InOutDoor People (IOD). Same YAML as MA, but coordinates are full-HD pixels whatever
 // images pair with them, so boxes are rescaled to the paired image (schemas/source-formats.md "InOutDoor").
-#include "libdata/annotations/import_common.hpp"
-#include "libdata/annotations/import_frames.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
+#include "libdata/annotations/formats/import_frames.hpp"
 
 namespace timclr::annotations {
 

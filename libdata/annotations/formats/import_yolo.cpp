@@ -5,8 +5,8 @@
 #include <set>
 #include <sstream>
 
-#include "libdata/annotations/import_common.hpp"
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/untrusted_input.hpp"
 

@@ -1,4 +1,4 @@
-#include "libdata/annotations/factor_sidecar.hpp"
+#include "libdata/annotations/formats/factor_sidecar.hpp"
 
 #include <algorithm>
 #include <nlohmann/json.hpp>

@@ -1,7 +1,7 @@
 #pragma once
 // What both exporters share: putting a source file into an export folder (link or copy), and
 // publishing a folder built under a temporary name.
-#include "libdata/annotations/exporter.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
 
 namespace timclr::annotations::export_detail {
 

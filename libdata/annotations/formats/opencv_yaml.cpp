@@ -1,4 +1,4 @@
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 
 #include <algorithm>
 #include <cerrno>

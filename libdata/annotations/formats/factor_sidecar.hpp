@@ -8,7 +8,7 @@
 // {"format": "timclr-factors", "version": 1,
 //  "images": [{"rgb": "Images_RGB/x.png", "factors": {...},
 //              "boxes": [{"bbox": [x, y, w, h], "factors": {...}}]}]}
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 
 namespace timclr::annotations {
 

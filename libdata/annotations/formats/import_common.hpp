@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::annotations::import_detail {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 
 namespace timclr::annotations::import_detail {
 

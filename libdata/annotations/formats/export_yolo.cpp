@@ -5,8 +5,8 @@
 #include <set>
 #include <unordered_map>
 
-#include "libdata/annotations/export_images.hpp"
-#include "libdata/annotations/exporter.hpp"
+#include "libdata/annotations/formats/export_images.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 

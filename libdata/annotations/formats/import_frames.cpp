@@ -1,10 +1,10 @@
-#include "libdata/annotations/import_frames.hpp"
+#include "libdata/annotations/formats/import_frames.hpp"
 
 #include <set>
 #include <sstream>
 
-#include "libdata/annotations/import_common.hpp"
-#include "libdata/annotations/opencv_yaml.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
+#include "libdata/annotations/formats/opencv_yaml.hpp"
 
 namespace timclr::annotations::import_detail {
 

@@ -1,6 +1,6 @@
 // Importer: Mobility Aids (MA), OpenCV YAML per frame (schemas/source-formats.md "Mobility Aids").
-#include "libdata/annotations/import_common.hpp"
-#include "libdata/annotations/import_frames.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
+#include "libdata/annotations/formats/import_frames.hpp"
 
 namespace timclr::annotations {
 

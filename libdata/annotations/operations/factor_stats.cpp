@@ -3,7 +3,7 @@
 #include <map>
 #include <sstream>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 
 namespace timclr::annotations {
 

@@ -3,8 +3,8 @@
 #include <map>
 #include <set>
 
-#include "libdata/annotations/import_common.hpp"
-#include "libdata/annotations/voc_xml.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
+#include "libdata/annotations/formats/voc_xml.hpp"
 
 namespace timclr::annotations {
 

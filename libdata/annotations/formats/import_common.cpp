@@ -1,4 +1,4 @@
-#include "libdata/annotations/import_common.hpp"
+#include "libdata/annotations/formats/import_common.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <set>
 #include <sstream>
 
-#include "libdata/annotations/factor_sidecar.hpp"
+#include "libdata/annotations/formats/factor_sidecar.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
 #include "libdata/core/untrusted_input.hpp"

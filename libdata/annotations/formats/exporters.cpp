@@ -1,7 +1,7 @@
 // The one table of exporters. Adding one = a file export_<format>.cpp + its row here.
 #include <filesystem>
 
-#include "libdata/annotations/exporter.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
 
 namespace timclr::annotations {
 

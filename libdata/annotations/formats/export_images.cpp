@@ -1,4 +1,4 @@
-#include "libdata/annotations/export_images.hpp"
+#include "libdata/annotations/formats/export_images.hpp"
 
 #include "libdata/core/error.hpp"
 

@@ -1,7 +1,7 @@
 // Merging datasets into one record over a common root.
 #include <set>
 
-#include "libdata/annotations/operations.hpp"
+#include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::annotations {

@@ -2,7 +2,7 @@
 #include <map>
 #include <set>
 
-#include "libdata/annotations/importer.hpp"
+#include "libdata/annotations/formats/importer.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::annotations {

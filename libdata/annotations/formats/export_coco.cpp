@@ -1,8 +1,8 @@
 // Exporter: COCO JSON, following pycocotools' rules (ids from 1, area = w*h).
 #include <nlohmann/json.hpp>
 
-#include "libdata/annotations/export_images.hpp"
-#include "libdata/annotations/exporter.hpp"
+#include "libdata/annotations/formats/export_images.hpp"
+#include "libdata/annotations/formats/exporter.hpp"
 #include "libdata/core/files.hpp"
 
 namespace timclr::annotations {
