@@ -58,15 +58,14 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
     if (freeze_bn_)
       for (const auto& m : state_->model->mfef_modules())
         for (auto& sub : m->modules())
-          if (auto* bn = sub->as<BatchNorm>())
+          if (auto* bn = sub->as<BatchNorm>()) {
             for (auto& p : bn->parameters()) p.requires_grad_(false);
+            frozen_bn_.push_back(sub);
+          }
   }
   torch::nn::Module& model() override { return *state_; }
   LossOutput loss(const StepContext& /*ctx*/) override {
-    if (freeze_bn_)
-      for (const auto& m : state_->model->mfef_modules())
-        for (auto& sub : m->modules())
-          if (sub->as<BatchNorm>()) sub->eval();
+    for (auto& bn : frozen_bn_) bn->eval();  // the runner's model.train() turned them back on
     auto& batch = this->batch();
     const auto b = static_cast<std::int64_t>(batch.size());
     const std::int64_t s = batch.image_size;
@@ -103,6 +102,7 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
   std::uint64_t seed_;
   double multi_scale_, ema_decay_, ema_tau_;
   bool freeze_bn_, use_rgb_, use_depth_;
+  std::vector<std::shared_ptr<torch::nn::Module>> frozen_bn_;  // the MFEF's BN layers with --freeze-bn
   double positives_ = 0;
 };
 

@@ -19,13 +19,16 @@ int pretrain_eval(int argc, char** argv) {
   options.add_options()("run", po::value<std::string>()->required(), "pretraining run directory")(
       "shards", po::value<std::string>(), "pair cache to take held-out pairs from (default: the run's)")(
       "max-pairs", po::value<std::size_t>()->default_value(512), "candidates N (the first N held-out pairs)")(
+      "trained-videos", po::bool_switch(),
+      "score pairs of the videos the run trained on instead (a memorisation check: compare with held-out)")(
       "size", po::value<int>(), "view side (default: the run's --size)")("out", po::value<std::string>(),
                                                                          "write the scores as JSON");
   po::positional_options_description positional;
   positional.add("run", 1);
-  auto parsed =
-      parse(argc, argv, "timclr pretrain eval RUN_DIR [--shards CACHE] [--max-pairs N] [--size S] [--out metrics.json]",
-            options, positional);
+  auto parsed = parse(argc, argv,
+                      "timclr pretrain eval RUN_DIR [--shards CACHE] [--max-pairs N] [--size S] [--trained-videos] "
+                      "[--out metrics.json]",
+                      options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     const std::filesystem::path run_dir = parsed.vm["run"].as<std::string>();
@@ -38,12 +41,14 @@ int pretrain_eval(int argc, char** argv) {
     const bool same_cache = file_digest(std::filesystem::path(cache) / shards::kManifestName) ==
                             c["cache"]["manifest_digest"].get<std::string>();
     const auto holdout = read_json(run_dir / "holdout.json");
+    const bool trained_videos = parsed.vm["trained-videos"].as<bool>();
     const auto trained = holdout["trained_samples"].get<std::set<std::string>>();
     const auto held = holdout["held_out_samples"].get<std::set<std::string>>();
     std::vector<std::size_t> picked;
     for (std::size_t i = 0; i < reader.size(); ++i) {
       const auto& s = reader.meta(i).sample;
-      if (same_cache ? held.count(s) > 0 : trained.count(s) == 0) picked.push_back(i);
+      const bool unseen = same_cache ? held.count(s) > 0 : trained.count(s) == 0;
+      if (unseen != trained_videos) picked.push_back(i);
     }
     const auto max_pairs = parsed.vm["max-pairs"].as<std::size_t>();
     if (picked.size() > max_pairs) picked.resize(max_pairs);
@@ -58,13 +63,13 @@ int pretrain_eval(int argc, char** argv) {
     const auto random_scores = learn::pair_retrieval(random->encoder(), pairs, size, device);
     std::set<std::string> videos;
     for (auto i : picked) videos.insert(reader.meta(i).sample);
-    std::printf(
-        "pair retrieval on %zu held-out pairs from %zu videos (chance top-1 %.3f, top-5 %.3f, video top-1 %.3f)\n",
-        picked.size(), videos.size(), 1.0 / picked.size(), std::min(1.0, 5.0 / picked.size()),
-        trained_scores.front().video_chance);
+    std::printf("pair retrieval on %zu %s pairs from %zu videos (chance top-1 %.3f, top-5 %.3f, video top-1 %.3f)\n",
+                picked.size(), trained_videos ? "trained-on" : "held-out", videos.size(), 1.0 / picked.size(),
+                std::min(1.0, 5.0 / picked.size()), trained_scores.front().video_chance);
     std::printf("%-8s %10s %10s %10s %12s %12s %12s\n", "repr", "top-1", "top-5", "video@1", "random top-1",
                 "random top-5", "random vid@1");
     nlohmann::json out = {{"pairs", picked.size()},
+                          {"scored", trained_videos ? "trained-on videos" : "held-out videos"},
                           {"videos", videos.size()},
                           {"video_chance", trained_scores.front().video_chance},
                           {"scores", nlohmann::json::array()}};
