@@ -4,7 +4,7 @@
 # Prints steps/s, the all-reduce wait per step (what the backward pass did not hide) and the
 # bytes each rank all-reduces per step, then the gradient bytes of the full-width (ResNet-18)
 # TimCLR step, which is what a real cluster moves per step and per rank. SyncBatchNorm makes two
-# blocking all-reduces per BN layer and forward pass (about 360 per TimCLR step), so the Gloo
+# blocking all-reduces per BN layer and forward pass (about 370 per TimCLR step), so the Gloo
 # latency of this machine weighs on it; the --sync-bn false line shows that part.
 #   benchmarks/distributed.sh [SIZE=64] [BATCH=32] [WIDTH=0.25] [STEPS=20]
 set -euo pipefail
