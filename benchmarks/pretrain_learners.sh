@@ -1,17 +1,22 @@
 #!/usr/bin/env bash
 # Does each learner learn? Trains every learner for the same budget on one cache and prints
 # first/last loss and `pretrain eval` retrieval (trained vs random encoder) side by side.
-#   benchmarks/pretrain_learners.sh CACHE [STEPS=300] [OUT=out/bench-learners]
-# A cache with enough held-out videos: e.g. timclr synth ntu --samples 40 --frames 90 --size 320x180,
-# then pairs build --delta-t 50 --pairs-per-video 6 --size 96.
+#   benchmarks/pretrain_learners.sh CACHE [STEPS=1000] [OUT=out/bench-learners]
+# A cache with many held-out videos and few pairs each (pair top-1 is then unambiguous), e.g.
+#   timclr synth ntu --samples 400 --frames 80 --size 320x180 --out ntu400
+#   timclr pairs build --root ntu400 --delta-t 50 --pairs-per-video 2 --size 96 --out cache400
+# Every learner trains on the natural pairs alone (frame t1 against frame t2, no augmentation):
+# the temporal signal TimCLR is built on, and one that a 64 px, width-1/4 network learns from in a
+# few minutes on two cores. With the augmentations of --pairs combined the same budget is too
+# short at this size (the loss falls, retrieval barely moves).
 set -euo pipefail
 timclr=${TIMCLR:-build/tools/timclr}
 cache=$1
-steps=${2:-300}
+steps=${2:-1000}
 out=${3:-out/bench-learners}
 common="--shards $cache --size 64 --batch 16 --width 0.25 --epochs 1000 --max-steps $steps
         --warmup-epochs 2 --holdout 0.25 --threads 2 --data-threads 1 --quiet --checkpoint-every $steps
-        --optimizer adamw --lr 0.001 --wd 0.01 --crop-min 0.3"
+        --optimizer adamw --lr 0.002 --wd 0.01 --pairs natural-only"
 heads="--mlp-hidden 256 --proj-dim 64"
 for spec in "timclr $heads" "mocov3 --modality rgb $heads" "simclr --modality rgb $heads" \
   "barlowtwins --modality rgb --mlp-hidden 512 --proj-dim 512"; do

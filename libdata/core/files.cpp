@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -92,29 +93,47 @@ nlohmann::json read_json(const fs::path& path, std::uint64_t max_bytes, const st
   return parse_json(path, read_file(path, max_bytes, what));
 }
 
-std::string file_digest(const fs::path& path) {
-  std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(), &XXH3_freeState);
-  XXH3_128bits_reset(state.get());
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) fail({path.string()}, "cannot open file for checksum");
-  std::vector<char> buffer(1 << 20);
-  std::size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), f)) > 0) XXH3_128bits_update(state.get(), buffer.data(), n);
-  std::fclose(f);
-  const XXH128_hash_t h = XXH3_128bits_digest(state.get());
+namespace {
+
+std::string hex128(const XXH128_hash_t& h) {
   char hex[33];
   std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
                 static_cast<unsigned long long>(h.low64));
   return hex;
 }
 
-std::string bytes_digest(const std::string& bytes) {
-  const XXH128_hash_t h = XXH3_128bits(bytes.data(), bytes.size());
-  char hex[33];
-  std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
-                static_cast<unsigned long long>(h.low64));
-  return hex;
+}  // namespace
+
+ByteDigest::ByteDigest() : state_(XXH3_createState()) {
+  if (!state_) throw std::bad_alloc();
+  XXH3_128bits_reset(static_cast<XXH3_state_t*>(state_));
 }
+
+ByteDigest::~ByteDigest() { XXH3_freeState(static_cast<XXH3_state_t*>(state_)); }
+
+void ByteDigest::update(const void* data, std::size_t bytes) {
+  XXH3_128bits_update(static_cast<XXH3_state_t*>(state_), data, bytes);
+}
+
+std::string ByteDigest::hex() const { return hex128(XXH3_128bits_digest(static_cast<XXH3_state_t*>(state_))); }
+
+std::pair<std::uint64_t, std::uint64_t> ByteDigest::words() const {
+  const XXH128_hash_t h = XXH3_128bits_digest(static_cast<XXH3_state_t*>(state_));
+  return {h.high64, h.low64};
+}
+
+std::string file_digest(const fs::path& path) {
+  ByteDigest digest;
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) fail({path.string()}, "cannot open file for checksum");
+  std::vector<char> buffer(1 << 20);
+  std::size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), f)) > 0) digest.update(buffer.data(), n);
+  std::fclose(f);
+  return digest.hex();
+}
+
+std::string bytes_digest(const std::string& bytes) { return hex128(XXH3_128bits(bytes.data(), bytes.size())); }
 
 bool stays_inside_root(const std::string& relative) {
   if (relative.empty()) return false;

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -39,6 +40,23 @@ std::string file_digest(const fs::path& path);
 
 // XXH3-128 digest of bytes in memory, same format as file_digest.
 std::string bytes_digest(const std::string& bytes);
+
+// The same digest over bytes that arrive in pieces (the digest of their concatenation), without
+// holding them together: file_digest reads through one, and liblearn hashes model weights
+// tensor by tensor with one.
+class ByteDigest {
+ public:
+  ByteDigest();
+  ~ByteDigest();
+  ByteDigest(const ByteDigest&) = delete;
+  ByteDigest& operator=(const ByteDigest&) = delete;
+  void update(const void* data, std::size_t bytes);
+  std::string hex() const;                                // 32 lowercase hex digits, as file_digest
+  std::pair<std::uint64_t, std::uint64_t> words() const;  // {high, low} 64-bit halves
+
+ private:
+  void* state_;  // XXH3_state_t, kept out of this header
+};
 
 // True when `relative` stays inside its root: not absolute, no ".." that escapes, not empty.
 bool stays_inside_root(const std::string& relative);

@@ -132,8 +132,8 @@ cv::Point2d SceneRenderer::depth_to_color(const cv::Point2d& d) const {
   return {map_(0, 0) * d.x + map_(0, 1) * d.y + map_(0, 2), map_(1, 0) * d.x + map_(1, 1) * d.y + map_(1, 2)};
 }
 
-void SceneRenderer::render(const std::vector<Pose>& figures, const std::vector<FigureMotion>& motions, double t,
-                           cv::Mat& rgb, cv::Mat& depth) const {
+void SceneRenderer::render(const std::vector<Pose>& figures, const std::vector<FigureMotion>& motions,
+                           const Lighting& light, cv::Mat& rgb, cv::Mat& depth) const {
   background_.copyTo(rgb);
   depth.create(424, 512, CV_16UC1);
   depth.setTo(0);
@@ -159,11 +159,10 @@ void SceneRenderer::render(const std::vector<Pose>& figures, const std::vector<F
     };
     for (const Capsule& c : figure_capsules(pose, m)) draw(c.a, c.b, c.radius, c.colour);
   }
-  // Lighting that changes over time: a global level plus a slow light sweep across the room.
-  const double level = 0.8 + 0.2 * std::sin(2 * M_PI * t / 3.0);
   cv::Mat gain(1, size_.width, CV_32F);
   for (int x = 0; x < size_.width; ++x)
-    gain.at<float>(x) = static_cast<float>(level * (1.0 + 0.15 * std::sin(2 * M_PI * x / size_.width + t)));
+    gain.at<float>(x) =
+        static_cast<float>(light.level * (1.0 + light.sweep * std::sin(2 * M_PI * x / size_.width + light.phase)));
   cv::Mat gain3;
   cv::merge(std::vector<cv::Mat>{gain, gain, gain}, gain3);
   for (int y = 0; y < rgb.rows; ++y) {

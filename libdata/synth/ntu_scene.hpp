@@ -81,16 +81,25 @@ Pose pose_at(const FigureMotion& motion, double t);
 // The bones drawn between joints (Kinect v2 joint indices).
 const std::vector<std::pair<int, int>>& kinect_bones();
 
+// The room's light in one frame: a global level and a soft sweep across the image (a window, a
+// lamp). `synth ntu` draws both per frame, so that the light changes between the frames of a pair
+// without telling how far apart in time they are (a learner cannot match pairs by the light).
+struct Lighting {
+  double level = 1.0;  // global gain
+  double sweep = 0.0;  // amplitude of the horizontal sweep (fraction of the level)
+  double phase = 0.0;  // radians
+};
+
 class SceneRenderer {
  public:
   // `depth_to_color` maps depth pixels to FULL-HD colour pixels; `color_size` is the size of the
   // colour frames produced (a scaled-down full-HD frame when smaller than 1920x1080).
   SceneRenderer(const cv::Matx23d& depth_to_color, cv::Size color_size, std::uint64_t background_seed);
 
-  // Renders the figures (painter's order, far to near: nearer figures occlude farther ones) at
-  // time `t` (lighting varies with t). `rgb` is CV_8UC3 RGB, `depth` CV_16UC1 masked (0 off-figure).
-  void render(const std::vector<Pose>& figures, const std::vector<FigureMotion>& motions, double t, cv::Mat& rgb,
-              cv::Mat& depth) const;
+  // Renders the figures (painter's order, far to near: nearer figures occlude farther ones) under
+  // `light`. `rgb` is CV_8UC3 RGB, `depth` CV_16UC1 masked (0 off-figure).
+  void render(const std::vector<Pose>& figures, const std::vector<FigureMotion>& motions, const Lighting& light,
+              cv::Mat& rgb, cv::Mat& depth) const;
 
   // Full-HD colour coordinates of a depth pixel under the known map.
   cv::Point2d depth_to_color(const cv::Point2d& depth_px) const;

@@ -76,9 +76,12 @@ std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t se
     m.trousers = colour();
     return m;
   };
-  std::vector<FigureMotion> motions = {figure(-0.9, 2.7, 0.6)};
-  if (two_person_action(id.action)) motions.push_back(figure(0.9, 3.6, -0.6));  // they cross: occlusion
-  return motions;
+  if (two_person_action(id.action))  // they cross: occlusion
+    return {figure(-0.9, 2.7, 0.6), figure(0.9, 3.6, -0.6)};
+  // One performer acts mostly in place, as in NTU's single-person actions: a slow drift to either
+  // side, so that where the figure stands says little about how far apart two frames are.
+  const double x0 = r.uniform(-0.6, 0.6), vx = (r.below(2) ? 1 : -1) * r.uniform(0.05, 0.2);
+  return {figure(x0, 2.7, vx)};
 }
 
 // Colour coordinates carry the Kinect's mapping noise: Gaussian jitter (sigma 0.5 px) and 2 %
@@ -171,7 +174,12 @@ void write_sample(const NtuSynthOptions& o, SynthSample& s) {
     std::vector<Pose> poses;
     poses.reserve(motions.size());
     for (const auto& m : motions) poses.push_back(pose_at(m, t));
-    scene.render(poses, motions, t, rgb, depth);
+    KeyedRandom lr(hash_keys(o.seed, hash_string(id), static_cast<std::uint64_t>(f), 0x11647));
+    Lighting light;  // drawn per frame: it differs between a pair's frames but carries no time
+    light.level = lr.uniform(0.75, 1.0);
+    light.sweep = lr.uniform(0.0, 0.15);
+    light.phase = lr.uniform(0.0, 2 * M_PI);
+    scene.render(poses, motions, light, rgb, depth);
     if (f < s.rgb_frames) encoder.write(rgb);
     if (f < s.depth_frames && !(has(planted::kMissingDepthFrame) && f == o.frames / 2)) {
       char name[32];

@@ -1,6 +1,7 @@
 #include "liblearn/backbones/batch_norm.hpp"
 
 #include "liblearn/dist/collectives.hpp"
+#include "liblearn/dist/group.hpp"
 
 namespace timclr::learn {
 
@@ -25,12 +26,21 @@ torch::Tensor BatchNormImpl::forward(const torch::Tensor& x) {
   TORCH_CHECK(x.dim() == 2 || x.dim() == 4, "BatchNorm expects [N, C] or [N, C, H, W], got ", x.sizes());
   TORCH_CHECK(x.size(1) == options.features, "BatchNorm(", options.features, ") got ", x.size(1), " channels");
   if (!is_training())
-    return torch::batch_norm(x, weight, bias, running_mean, running_var, false, options.momentum, options.eps, false);
+    return torch::batch_norm(x, weight, bias, running_mean, running_var, false, options.momentum, options.eps,
+                             at::globalContext().userEnabledCuDNN());
   {
     torch::NoGradGuard no_grad;
     num_batches_tracked.add_(1);
   }
-  return dist::sync_batch_norm(x, weight, bias, running_mean, running_var, options.momentum, options.eps);
+  if (options.affine || dist::batch_norm_group() == nullptr)
+    return dist::sync_batch_norm(x, weight, bias, running_mean, running_var, options.momentum, options.eps);
+  if (!identity_weight_.defined() || identity_weight_.device() != x.device() ||
+      identity_weight_.scalar_type() != x.scalar_type()) {
+    identity_weight_ = torch::ones({options.features}, x.options().requires_grad(false));
+    identity_bias_ = torch::zeros({options.features}, x.options().requires_grad(false));
+  }
+  return dist::sync_batch_norm(x, identity_weight_, identity_bias_, running_mean, running_var, options.momentum,
+                               options.eps);
 }
 
 }  // namespace timclr::learn

@@ -31,6 +31,12 @@ class BatchNormImpl : public torch::nn::Module {
 
   BatchNormOptions options;
   torch::Tensor weight, bias, running_mean, running_var, num_batches_tracked;
+
+ private:
+  // Affine off under SyncBatchNorm: the autograd function takes defined tensors only, so it gets
+  // an identity scale and shift, made once per device and dtype (not registered: the state dict
+  // holds no weight or bias, as torch's BatchNorm(affine=False)).
+  torch::Tensor identity_weight_, identity_bias_;
 };
 TORCH_MODULE(BatchNorm);
 

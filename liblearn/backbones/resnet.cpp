@@ -41,9 +41,12 @@ BasicBlockImpl::BasicBlockImpl(std::int64_t in, std::int64_t out, std::int64_t s
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
-  auto y = torch::relu(bn1(conv1(x)));
+  // In place where torchvision is (ReLU(inplace=True), out += identity): the BN outputs are fresh
+  // tensors that their backward does not need, and at 224 px each saved copy is ~100 MB.
+  auto y = bn1(conv1(x)).relu_();
   y = bn2(conv2(y));
-  return torch::relu(y + (downsample ? downsample->forward(x) : x));
+  y += downsample ? downsample->forward(x) : x;
+  return y.relu_();
 }
 
 ResNetTrunkImpl::ResNetTrunkImpl(Block first, Block last, std::int64_t in_channels, double width)
@@ -70,7 +73,7 @@ ResNetTrunkImpl::ResNetTrunkImpl(Block first, Block last, std::int64_t in_channe
 std::vector<torch::Tensor> ResNetTrunkImpl::forward_blocks(torch::Tensor x) {
   std::vector<torch::Tensor> out;
   if (conv1) {
-    x = torch::max_pool2d(torch::relu(bn1(conv1(x))), 3, 2, 1);
+    x = torch::max_pool2d(bn1(conv1(x)).relu_(), 3, 2, 1);
     out.push_back(x);
   }
   for (auto& layer : layers) {

@@ -35,7 +35,7 @@ Representations RgbdEncoderImpl::forward(const torch::Tensor& rgb, const torch::
     if (needs.depth) out.depth = pool(maps.back());
   }
   if (needs.rgbd) {
-    auto x = torch::relu(fusion_bn(fusion_conv(torch::cat({rgb_at_fuse, depth_at_fuse}, 1))));  // concat + 1x1
+    auto x = fusion_bn(fusion_conv(torch::cat({rgb_at_fuse, depth_at_fuse}, 1))).relu_();  // concat + 1x1
     if (fused_trunk) x = fused_trunk->forward(x);
     out.rgbd = pool(x);
   }

@@ -116,7 +116,8 @@ std::int64_t gathered_offset(std::int64_t rows) {
 torch::Tensor sync_batch_norm(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                               torch::Tensor& running_mean, torch::Tensor& running_var, double momentum, double eps) {
   if (batch_norm_group() == nullptr)
-    return torch::batch_norm(x, weight, bias, running_mean, running_var, true, momentum, eps, false);
+    return torch::batch_norm(x, weight, bias, running_mean, running_var, true, momentum, eps,
+                             at::globalContext().userEnabledCuDNN());
   if (!weight.defined()) {  // affine off: an autograd function takes defined tensors only
     const auto ones = torch::ones({x.size(1)}, x.options().requires_grad(false));
     return SyncBatchNorm::apply(x, ones, torch::zeros_like(ones), running_mean, running_var, momentum, eps);

@@ -4,6 +4,7 @@
 #include <map>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
 
 namespace timclr::learn::dist {
 
@@ -161,17 +162,16 @@ void broadcast_buffers(Group& group, torch::nn::Module& module) { broadcast_tens
 
 void check_replicas(Group& group, torch::nn::Module& module, const std::string& when) {
   torch::NoGradGuard no_grad;
-  // Σ word × (1 + position mod 251) over the tensors' 32-bit words, in int64: exact integer
-  // arithmetic, so any flipped bit changes it whatever the thread count of the reduction.
-  std::int64_t sum = 0;
+  // XXH3 over every tensor's bytes in a fixed order: any flipped bit changes it. A tensor is
+  // copied only when it is not already contiguous on the CPU (one tensor at a time).
+  ByteDigest digest;
   const auto add = [&](const torch::Tensor& t) {
-    const auto c = t.detach().contiguous().reshape({-1});
-    const auto words = c.view(c.element_size() % 4 == 0 ? torch::kInt : torch::kByte);
-    const auto weight = torch::arange(words.numel(), words.options().dtype(torch::kLong)).remainder(251).add_(1);
-    sum += words.to(torch::kLong).mul_(weight).sum().item<std::int64_t>();
+    const auto c = t.detach().to(torch::kCPU).contiguous();
+    digest.update(c.data_ptr(), c.numel() * c.element_size());
   };
   for (const auto& p : module.parameters(true)) add(p);
   for (const auto& b : module.buffers(true)) add(b);
+  const std::int64_t sum = static_cast<std::int64_t>(digest.words().second);
   auto mine = torch::full({1}, sum, torch::kLong);
   if (module.parameters(true).size() > 0 && module.parameters(true)[0].is_cuda()) mine = mine.cuda();
   const auto all = group.all_gather(mine, "all-gather of the weight checksums").cpu();

@@ -70,9 +70,9 @@ void broadcast_buffers(Group& group, torch::nn::Module& module);
 // own batch: DDP's broadcast_buffers, so that the replicas stay identical).
 void broadcast_buffers(Group& group, torch::nn::Module& module);
 
-// Checks that every rank holds bit-identical parameters and buffers (an exact integer checksum
-// of their bytes, all-gathered). PeerFailure-free divergence is a bug, reported as DataError
-// naming the ranks and `when`.
+// Checks that every rank holds bit-identical parameters and buffers: a digest of their bytes
+// (XXH3, streamed tensor by tensor), all-gathered. Divergence without a PeerFailure is a bug,
+// reported as DataError naming the ranks and `when`.
 void check_replicas(Group& group, torch::nn::Module& module, const std::string& when);
 
 }  // namespace timclr::learn::dist
