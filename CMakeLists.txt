@@ -54,8 +54,10 @@ target_compile_options(timclr_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # an installed one included, must link the sanitizer runtimes too.
 add_library(timclr_sanitize INTERFACE)
 if(TIMCLR_SANITIZE)
+  # GCC 12 warns -Wmaybe-uninitialized inside libstdc++'s <regex> only when instrumented (a known
+  # false positive of the sanitizers' code); the Release build keeps the warning.
   target_compile_options(timclr_sanitize INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                                                   -fno-sanitize-recover=undefined)
+                                                   -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
   target_link_options(timclr_sanitize INTERFACE -fsanitize=address,undefined)
 endif()
 target_link_libraries(timclr_warnings INTERFACE timclr_sanitize)
