@@ -72,7 +72,7 @@ void apply_view_into(const ViewParams& params, const AugmentConfig& config, cons
   if (params.solarize) solarize(view.rgb, config.solarize_threshold);
 }
 
-void normalize_rgb(const cv::Mat& rgb, float* out) {
+void normalize_rgb(const cv::Mat& rgb, float* out, const float* mean, const float* std) {
   CV_Assert(rgb.type() == CV_8UC3);
   // Split to 8-bit planes, then one SIMD convertTo per plane straight into the output: about
   // twice as fast as a per-pixel table loop writing three planes at once.
@@ -81,8 +81,8 @@ void normalize_rgb(const cv::Mat& rgb, float* out) {
   const std::size_t plane = rgb.total();
   for (int c = 0; c < 3; ++c) {
     cv::Mat target(rgb.rows, rgb.cols, CV_32F, out + c * plane);
-    const double alpha = 1.0 / (255.0 * kImagenetStd[c]);
-    planes[c].convertTo(target, CV_32F, alpha, -static_cast<double>(kImagenetMean[c]) / kImagenetStd[c]);
+    const double alpha = 1.0 / (255.0 * std[c]);
+    planes[c].convertTo(target, CV_32F, alpha, -static_cast<double>(mean[c]) / std[c]);
   }
 }
 

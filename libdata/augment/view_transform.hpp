@@ -33,8 +33,9 @@ inline constexpr float kDepthScaleMm = 10000.0f;
 inline constexpr float kImagenetMean[3] = {0.485f, 0.456f, 0.406f};
 inline constexpr float kImagenetStd[3] = {0.229f, 0.224f, 0.225f};
 
-// Writes `rgb` (CV_8UC3, RGB) as CHW float32 ((v / 255 - mean) / std) into out[3 * H * W].
-void normalize_rgb(const cv::Mat& rgb, float* out);
+// Writes `rgb` (CV_8UC3, RGB) as CHW float32 ((v / 255 - mean) / std) into out[3 * H * W];
+// ImageNet's mean and std unless given (the detector's batches give their own).
+void normalize_rgb(const cv::Mat& rgb, float* out, const float* mean = kImagenetMean, const float* std = kImagenetStd);
 // Writes `depth` (CV_16UC1, mm) as 1HW float32 (min(mm / kDepthScaleMm, 1)) into out[H * W].
 void normalize_depth(const cv::Mat& depth, float* out);
 

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "libdata/augment/counter_rng.hpp"
+#include "libdata/augment/view_transform.hpp"
 #include "libdata/core/error.hpp"
 
 namespace timclr::batches {
@@ -168,15 +169,7 @@ void augment_detection_into(const shards::DetectionSource& source, std::size_t i
 }
 
 void normalize_detection_rgb(const cv::Mat& rgb, const DetectionAugmentConfig& config, float* out) {
-  CV_Assert(rgb.type() == CV_8UC3);
-  thread_local cv::Mat planes[3];
-  cv::split(rgb, planes);
-  const std::size_t plane = rgb.total();
-  for (int c = 0; c < 3; ++c) {
-    cv::Mat target(rgb.rows, rgb.cols, CV_32F, out + c * plane);
-    const double alpha = 1.0 / (255.0 * config.rgb_std[c]);
-    planes[c].convertTo(target, CV_32F, alpha, -static_cast<double>(config.rgb_mean[c]) / config.rgb_std[c]);
-  }
+  augment::normalize_rgb(rgb, out, config.rgb_mean.data(), config.rgb_std.data());
 }
 
 }  // namespace timclr::batches

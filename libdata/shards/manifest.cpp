@@ -27,16 +27,64 @@ const json& array_field(const json& j, const char* key, const std::string& sourc
   return j.at(key);
 }
 
+// Each stored field with its manifest key, in one list that writing and reading both walk, so a
+// field cannot be written and not read back. `f(key, member)`.
+template <typename Entry, typename F>
+void shard_fields(Entry& s, F&& f) {
+  f("file", s.file);
+  f("pairs", s.pairs);
+  f("first_plan_pair", s.first_plan_pair);
+  f("plan_pairs", s.plan_pairs);
+  f("xxh128", s.digest);
+  f("first_sample", s.first_sample);
+  f("last_sample", s.last_sample);
+}
+
+// The build parameters but the pair mode, which is stored by its name.
+template <typename Parameters, typename F>
+void parameter_fields(Parameters& p, F&& f) {
+  f("delta_t", p.plan.delta_t);
+  f("pairs_per_video", p.plan.pairs_per_video);
+  f("total_pairs", p.plan.total_pairs);
+  f("seed", p.plan.seed);
+  f("height", p.height);
+  f("width", p.width);
+  f("shard_pairs", p.shard_pairs);
+  f("deflate_level", p.deflate_level);
+  f("views", p.views);
+  f("filter", p.filter);
+  f("registration", p.registration);
+  f("worker", p.worker);
+  f("workers", p.workers);
+}
+
+// A visitor that stores each field in `j`, and one that reads each from `j` (field's errors).
+struct Writer {
+  json& j;
+  template <typename T>
+  void operator()(const char* key, const T& value) const {
+    j[key] = value;
+  }
+};
+struct Reader {
+  const json& j;
+  const std::string& source;
+  template <typename T>
+  void operator()(const char* key, T& value) const {
+    value = field<T>(j, key, source);
+  }
+};
+
+json shard_to_json(const ShardEntry& s) {
+  json j = json::object();
+  shard_fields(s, Writer{j});
+  return j;
+}
+
 ShardEntry shard_from_json(const json& j, const std::string& source) {
   ShardEntry s;
-  s.file = field<std::string>(j, "file", source);
+  shard_fields(s, Reader{j, source});
   if (!stays_inside_root(s.file)) fail({source}, "manifest: shard file '" + s.file + "' leaves the cache directory");
-  s.pairs = field<std::int64_t>(j, "pairs", source);
-  s.first_plan_pair = field<std::int64_t>(j, "first_plan_pair", source);
-  s.plan_pairs = field<std::int64_t>(j, "plan_pairs", source);
-  s.digest = field<std::string>(j, "xxh128", source);
-  s.first_sample = field<std::string>(j, "first_sample", source);
-  s.last_sample = field<std::string>(j, "last_sample", source);
   if (s.pairs < 0 || s.pairs > s.plan_pairs) fail({source}, "manifest: shard '" + s.file + "' has a bad pair count");
   return s;
 }
@@ -44,43 +92,20 @@ ShardEntry shard_from_json(const json& j, const std::string& source) {
 }  // namespace
 
 json BuildParameters::to_json() const {
-  return {{"delta_t", plan.delta_t},
-          {"pairs_per_video", plan.pairs_per_video},
-          {"total_pairs", plan.total_pairs},
-          {"mode", pairs::to_string(plan.mode)},
-          {"seed", plan.seed},
-          {"height", height},
-          {"width", width},
-          {"shard_pairs", shard_pairs},
-          {"deflate_level", deflate_level},
-          {"views", views},
-          {"filter", filter},
-          {"registration", registration},
-          {"worker", worker},
-          {"workers", workers}};
+  json j = {{"mode", pairs::to_string(plan.mode)}};
+  parameter_fields(*this, Writer{j});
+  return j;
 }
 
 BuildParameters BuildParameters::from_json(const json& j) {
   const std::string source = "manifest parameters";
   BuildParameters p;
-  p.plan.delta_t = field<std::int64_t>(j, "delta_t", source);
-  p.plan.pairs_per_video = field<std::int64_t>(j, "pairs_per_video", source);
-  p.plan.total_pairs = field<std::int64_t>(j, "total_pairs", source);
+  parameter_fields(p, Reader{j, source});
   try {
     p.plan.mode = pairs::parse_pair_mode(field<std::string>(j, "mode", source));
   } catch (const DataError& e) {
     fail({source}, e.what());
   }
-  p.plan.seed = field<std::uint64_t>(j, "seed", source);
-  p.height = field<std::int64_t>(j, "height", source);
-  p.width = field<std::int64_t>(j, "width", source);
-  p.shard_pairs = field<std::int64_t>(j, "shard_pairs", source);
-  p.deflate_level = field<std::int64_t>(j, "deflate_level", source);
-  p.views = field<std::int64_t>(j, "views", source);
-  p.filter = field<std::string>(j, "filter", source);
-  p.registration = field<std::string>(j, "registration", source);
-  p.worker = field<std::int64_t>(j, "worker", source);
-  p.workers = field<std::int64_t>(j, "workers", source);
   return p;
 }
 
@@ -114,14 +139,7 @@ std::int64_t Manifest::pairs() const {
 
 json Manifest::to_json() const {
   json shard_list = json::array(), defect_list = json::array();
-  for (const auto& s : shards)
-    shard_list.push_back({{"file", s.file},
-                          {"pairs", s.pairs},
-                          {"first_plan_pair", s.first_plan_pair},
-                          {"plan_pairs", s.plan_pairs},
-                          {"xxh128", s.digest},
-                          {"first_sample", s.first_sample},
-                          {"last_sample", s.last_sample}});
+  for (const auto& s : shards) shard_list.push_back(shard_to_json(s));
   for (const auto& d : defects)
     defect_list.push_back(
         {{"sample", d.sample}, {"stage", d.stage}, {"reason", d.reason}, {"pairs_lost", d.pairs_lost}});

@@ -11,39 +11,21 @@ namespace timclr::annotations {
 Dataset synth_coco(const SynthOptions& o) {
   using namespace synth_detail;
   using nlohmann::json;
-  Dataset truth;
-  truth.name = "coco";
-  truth.root = o.out;
+  Dataset truth = usar_truth("coco", o.out);
   json images = json::array(), annotations = json::array(), categories = json::array();
-  for (const auto& c : usar_classes()) {
-    const int id = truth.ensure_category(c);
-    categories.push_back({{"id", id}, {"name", c}, {"supercategory", "body-part"}});
-  }
+  for (const auto& c : truth.categories)
+    categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", "body-part"}});
   SplitMix64 rng(o.seed);
   const auto plan = plan_usar(o.images);
   for (const auto& frame : plan) {
     const std::size_t first = truth.annotations.size();
     const int id = add_usar_frame(truth, frame, "images/" + frame.stem + ".png", "depth/" + frame.stem + ".png", rng,
                                   o.write_images, "annotations.json");
-    images.push_back({{"id", id},
-                      {"file_name", frame.stem + ".png"},
-                      {"depth_file", frame.stem + ".png"},
-                      {"width", kUsarWidth},
-                      {"height", kUsarHeight}});
-    for (std::size_t k = first; k < truth.annotations.size(); ++k) {
-      const auto& a = truth.annotations[k];
-      annotations.push_back({{"id", a.id},
-                             {"image_id", a.image_id},
-                             {"category_id", a.category_id},
-                             {"bbox", {a.x, a.y, a.w, a.h}},
-                             {"area", a.w * a.h},
-                             {"iscrowd", 0}});
-    }
+    images.push_back(coco_image(id, frame.stem + ".png", kUsarWidth, kUsarHeight));
+    for (std::size_t k = first; k < truth.annotations.size(); ++k)
+      annotations.push_back(coco_annotation(truth.annotations[k]));
   }
-  write_json_atomic(o.out / "annotations.json", {{"info", {{"description", "timclr synthetic USAR-like body parts"}}},
-                                                 {"images", images},
-                                                 {"annotations", annotations},
-                                                 {"categories", categories}});
+  write_coco(o.out / "annotations.json", "timclr synthetic USAR-like body parts", images, annotations, categories);
   write_image_sets(o.out / "ImageSets", usar_lists(plan));
   return truth;
 }

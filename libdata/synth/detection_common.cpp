@@ -49,6 +49,14 @@ const std::vector<std::string>& usar_classes() {
   return names;
 }
 
+Dataset usar_truth(const std::string& format, const fs::path& root) {
+  Dataset truth;
+  truth.name = format;
+  truth.root = root;
+  for (const auto& c : usar_classes()) truth.ensure_category(c);
+  return truth;
+}
+
 std::vector<UsarFrame> plan_usar(int images) {
   // Six recording sessions: three for training, then TS1 (fully visible), TS2 (occlusion and
   // deformation), TS3 (low light), as in the USAR paper's test sets.
@@ -97,6 +105,27 @@ int add_usar_frame(Dataset& truth, const UsarFrame& frame, const std::string& rg
     }
   if (scene_out) *scene_out = std::move(scene);
   return truth.add_image(std::move(image), std::move(boxes));  // ids are sequential in fixtures
+}
+
+nlohmann::json coco_image(int id, const std::string& file_name, int width, int height) {
+  return {{"id", id}, {"file_name", file_name}, {"depth_file", file_name}, {"width", width}, {"height", height}};
+}
+
+nlohmann::json coco_annotation(const Annotation& a) {
+  return {{"id", a.id},
+          {"image_id", a.image_id},
+          {"category_id", a.category_id},
+          {"bbox", {a.x, a.y, a.w, a.h}},
+          {"area", a.w * a.h},
+          {"iscrowd", 0}};
+}
+
+void write_coco(const fs::path& file, const std::string& description, const nlohmann::json& images,
+                const nlohmann::json& annotations, const nlohmann::json& categories) {
+  write_json_atomic(file, {{"info", {{"description", description}}},
+                           {"images", images},
+                           {"annotations", annotations},
+                           {"categories", categories}});
 }
 
 }  // namespace synth_detail

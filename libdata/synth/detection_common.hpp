@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "libdata/annotations/dataset.hpp"
@@ -22,6 +23,14 @@ void write_png(const fs::path& path, const cv::Mat& image);
 // One list file per entry: ImageSets/<name>.txt with one frame stem per line.
 void write_image_sets(const fs::path& dir, const std::map<std::string, std::vector<std::string>>& lists);
 
+// The COCO fixture files (USAR-like and people): an image record with timclr's `depth_file`
+// (the depth PNG of the same name), a box record (area w h, iscrowd 0), and the whole file,
+// written atomically.
+nlohmann::json coco_image(int id, const std::string& file_name, int width, int height);
+nlohmann::json coco_annotation(const Annotation& a);
+void write_coco(const fs::path& file, const std::string& description, const nlohmann::json& images,
+                const nlohmann::json& annotations, const nlohmann::json& categories);
+
 // The USAR-like plan shared by the VOC / YOLO / COCO generators: frame stems, groups, test sets.
 struct UsarFrame {
   std::string stem, group, testset;  // testset empty for training frames
@@ -30,6 +39,9 @@ struct UsarFrame {
 std::vector<UsarFrame> plan_usar(int images);
 constexpr int kUsarWidth = 640, kUsarHeight = 480;
 const std::vector<std::string>& usar_classes();  // arm foot hand head leg torso (ids 1..6)
+// The truth record a USAR-like generator starts from: named `format`, rooted at `root`, with
+// the usar_classes() as categories 1..6.
+Dataset usar_truth(const std::string& format, const fs::path& root);
 
 // Renders a USAR frame and adds its image and body-part boxes to `truth`; writes RGB and depth
 // when `write`. Returns the new image's id.

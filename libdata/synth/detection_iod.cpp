@@ -31,7 +31,6 @@ Dataset synth_iod(const SynthOptions& o) {
     const Scene scene = o.write_images ? render_scene({width, height}, count, rng)
                                        : Scene{{}, {}, layout_figures({width, height}, count, rng)};
     Image image;
-    image.id = i + 1;
     image.rgb = rgb_dir + png;
     image.depth = "Depth/" + png;
     image.depth_jet = jet_dir + png;
@@ -45,21 +44,20 @@ Dataset synth_iod(const SynthOptions& o) {
     }
     FrameAnnotation file{png, 1920, 1080, {}};
     const std::string yml = "Annotations/" + std::string(stem) + ".yml";
+    std::vector<Annotation> boxes;
     for (const auto& f : scene.figures) {
       Annotation a;
-      a.id = static_cast<int>(truth.annotations.size()) + 1;
-      a.image_id = image.id;
       a.category_id = 1;
       a.x = f.box.x, a.y = f.box.y, a.w = f.box.width, a.h = f.box.height;
       a.depth_m = f.depth_mm / 1000.0;
       a.source_file = yml;
       file.objects.push_back(
           {"person", a.x * scale, a.y * scale, (a.x + a.w) * scale, (a.y + a.h) * scale, a.depth_m, -1});
-      truth.annotations.push_back(a);
+      boxes.push_back(a);
     }
     write_text(o.out / yml, write_opencv_annotation(file));
     lists["seq" + std::to_string(seq)].push_back(stem);
-    truth.images.push_back(std::move(image));
+    truth.add_image(std::move(image), std::move(boxes));
   }
   write_image_sets(o.out / "ImageSets", lists);
   return truth;

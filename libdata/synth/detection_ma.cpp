@@ -41,6 +41,7 @@ Dataset synth_ma(const SynthOptions& o) {
   SplitMix64 rng(o.seed);
   std::map<std::string, std::vector<std::string>> lists;
   std::size_t written_name = 0;
+  int box_number = 0;  // the ids add_image gives: 1, 2, ... over the whole fixture
   for (int i = 0; i < o.images; ++i) {
     const int seq = 1 + i * kSequences / std::max(1, o.images);
     char stem[64];
@@ -50,7 +51,6 @@ Dataset synth_ma(const SynthOptions& o) {
     const Scene scene = o.write_images ? render_scene({kWidth, kHeight}, count, rng)
                                        : Scene{{}, {}, layout_figures({kWidth, kHeight}, count, rng)};
     Image image;
-    image.id = i + 1;
     image.rgb = "Images_RGB/" + png;
     image.depth = "Images_Depth/" + png;
     image.depth_jet = "Images_DepthJet/" + png;
@@ -65,22 +65,21 @@ Dataset synth_ma(const SynthOptions& o) {
     }
     FrameAnnotation file{png, kWidth, kHeight, {}};
     const std::string yml = "Annotations_RGB/" + std::string(stem) + ".yml";
+    std::vector<Annotation> boxes;
     for (const auto& f : scene.figures) {
       const std::string name = kWritten[written_name++ % 6];
       Annotation a;
-      a.id = static_cast<int>(truth.annotations.size()) + 1;
-      a.image_id = image.id;
       a.category_id = truth.ensure_category(name == "pedestrian" ? "person" : name);
       a.x = f.box.x, a.y = f.box.y, a.w = f.box.width, a.h = f.box.height;
-      if (a.id % 3 != 0) a.depth_m = f.depth_mm / 1000.0;  // every third box: depth -1 (unknown)
+      if (++box_number % 3 != 0) a.depth_m = f.depth_mm / 1000.0;  // every third box: depth -1 (unknown)
       a.source_file = yml;
       FrameObject obj{name, a.x, a.y, a.x + a.w, a.y + a.h, a.depth_m, -1};
       file.objects.push_back(obj);
-      truth.annotations.push_back(a);
+      boxes.push_back(a);
     }
     write_text(o.out / yml, write_opencv_annotation(file));
     for (const auto& l : lists_of(seq)) lists[l].push_back(stem);
-    truth.images.push_back(std::move(image));
+    truth.add_image(std::move(image), std::move(boxes));
   }
   for (const char* l : {"TrainSet_RGB", "TrainSet_DepthJet", "TestSet1", "TestSet2_seq1", "TestSet2_seq2",
                         "TestSet2_seq3", "TestSet2_seq4"})

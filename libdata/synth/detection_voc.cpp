@@ -8,10 +8,7 @@ namespace timclr::annotations {
 
 Dataset synth_voc(const SynthOptions& o) {
   using namespace synth_detail;
-  Dataset truth;
-  truth.name = "voc";
-  truth.root = o.out;
-  for (const auto& c : usar_classes()) truth.ensure_category(c);
+  Dataset truth = usar_truth("voc", o.out);
   SplitMix64 rng(o.seed);
   const auto plan = plan_usar(o.images);
   for (const auto& frame : plan) {

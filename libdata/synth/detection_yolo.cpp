@@ -9,14 +9,9 @@ namespace timclr::annotations {
 
 Dataset synth_yolo(const SynthOptions& o) {
   using namespace synth_detail;
-  Dataset truth;
-  truth.name = "yolo";
-  truth.root = o.out;
+  Dataset truth = usar_truth("yolo", o.out);
   std::string classes;
-  for (const auto& c : usar_classes()) {
-    truth.ensure_category(c);
-    classes += c + "\n";
-  }
+  for (const auto& c : usar_classes()) classes += c + "\n";
   write_file_atomic(o.out / "classes.txt", classes);
   SplitMix64 rng(o.seed);
   const auto plan = plan_usar(o.images);

@@ -90,22 +90,9 @@ void write_coco_file(const an::Dataset& d) {
   for (const auto& c : d.categories)
     categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
   for (const auto& im : d.images)
-    images.push_back({{"id", im.id},
-                      {"file_name", stem_of(im) + ".png"},
-                      {"depth_file", stem_of(im) + ".png"},
-                      {"width", im.width},
-                      {"height", im.height}});
-  for (const auto& a : d.annotations)
-    annotations.push_back({{"id", a.id},
-                           {"image_id", a.image_id},
-                           {"category_id", a.category_id},
-                           {"bbox", {a.x, a.y, a.w, a.h}},
-                           {"area", a.w * a.h},
-                           {"iscrowd", 0}});
-  write_json_atomic(d.root / "annotations.json", {{"info", {{"description", "timclr synthetic people"}}},
-                                                  {"images", images},
-                                                  {"annotations", annotations},
-                                                  {"categories", categories}});
+    images.push_back(an::synth_detail::coco_image(im.id, stem_of(im) + ".png", im.width, im.height));
+  for (const auto& a : d.annotations) annotations.push_back(an::synth_detail::coco_annotation(a));
+  an::synth_detail::write_coco(d.root / "annotations.json", "timclr synthetic people", images, annotations, categories);
 }
 
 }  // namespace

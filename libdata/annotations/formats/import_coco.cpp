@@ -223,9 +223,7 @@ class CocoReader {
 }  // namespace
 
 ImportResult import_coco(const ImportOptions& o) {
-  ImportResult r;
-  r.dataset.name = "coco";
-  r.dataset.root = o.root;
+  ImportResult r = import_detail::empty_result("coco", o);
   CocoReader reader(o, r);
   import_detail::for_each_file({annotation_file(o)}, o, r.report, [&](const fs::path& path, const std::string&) {
     // COCO 2017's train annotations are 448 MB; parsed, a file costs

@@ -16,6 +16,13 @@
 
 namespace timclr::annotations::import_detail {
 
+ImportResult empty_result(const std::string& format, const ImportOptions& o) {
+  ImportResult r;
+  r.dataset.name = format;
+  r.dataset.root = o.root;
+  return r;
+}
+
 fs::path folder(const ImportOptions& o, const std::string& override_dir, const std::string& fallback) {
   if (override_dir.empty()) return o.root / fallback;
   const fs::path p(override_dir);

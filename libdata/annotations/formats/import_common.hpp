@@ -10,6 +10,8 @@
 
 namespace timclr::annotations::import_detail {
 
+// An empty result of the importer `format` for `o.root` (the dataset's name and root set).
+ImportResult empty_result(const std::string& format, const ImportOptions& o);
 // `override_dir` if given (absolute, or relative to the root), else `fallback` under the root.
 fs::path folder(const ImportOptions& o, const std::string& override_dir, const std::string& fallback);
 // `path` relative to the root (for messages and the record), generic form.

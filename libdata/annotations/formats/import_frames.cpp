@@ -96,9 +96,7 @@ void import_one(Context& c, ImportResult& r, const fs::path& file, const std::st
 }  // namespace
 
 ImportResult import_frames(const ImportOptions& o, const FrameFormat& f) {
-  ImportResult r;
-  r.dataset.name = f.name;
-  r.dataset.root = o.root;
+  ImportResult r = empty_result(f.name, o);
   for (const auto& cls : f.classes) r.dataset.ensure_category(cls);
   Context c{o, f, pick_rgb_dir(o, f), {}, {}, {}, {}, {}, {}, {}};
   c.rgb_folder = folder(o, c.rgb_dir, "");

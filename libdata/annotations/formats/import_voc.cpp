@@ -19,9 +19,7 @@ struct ParsedFile {
 
 ImportResult import_voc(const ImportOptions& o) {
   using namespace import_detail;
-  ImportResult r;
-  r.dataset.name = "voc";
-  r.dataset.root = o.root;
+  ImportResult r = empty_result("voc", o);
   const fs::path rgb_dir = folder(o, o.rgb_dir, "JPEGImages");
   const fs::path depth_dir = folder(o, o.depth_dir, "Depth");
   const auto lists = read_lists(o.root / "ImageSets", testset_tag);

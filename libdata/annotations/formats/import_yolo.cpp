@@ -67,9 +67,7 @@ std::string find_image(const fs::path& dir, const std::string& stem, const Where
 
 ImportResult import_yolo(const ImportOptions& o) {
   using namespace import_detail;
-  ImportResult r;
-  r.dataset.name = "yolo";
-  r.dataset.root = o.root;
+  ImportResult r = empty_result("yolo", o);
   const fs::path labels = folder(o, o.annotations_dir, "labels");
   const fs::path rgb_dir = folder(o, o.rgb_dir, "images"), depth_dir = folder(o, o.depth_dir, "depth");
   const auto classes = read_classes(labels, o);
