@@ -118,10 +118,8 @@ torch::Tensor sync_batch_norm(const torch::Tensor& x, const torch::Tensor& weigh
   if (batch_norm_group() == nullptr)
     return torch::batch_norm(x, weight, bias, running_mean, running_var, true, momentum, eps,
                              at::globalContext().userEnabledCuDNN());
-  if (!weight.defined()) {  // affine off: an autograd function takes defined tensors only
-    const auto ones = torch::ones({x.size(1)}, x.options().requires_grad(false));
-    return SyncBatchNorm::apply(x, ones, torch::zeros_like(ones), running_mean, running_var, momentum, eps);
-  }
+  // An autograd function takes defined tensors only: BatchNorm passes its identity affine.
+  TORCH_CHECK(weight.defined() && bias.defined(), "sync_batch_norm over a group needs a weight and a bias");
   return SyncBatchNorm::apply(x, weight, bias, running_mean, running_var, momentum, eps);
 }
 

@@ -23,9 +23,10 @@ torch::Tensor gather_with_grad(const torch::Tensor& x);
 // The position of this rank's first row in a gathered tensor of rows-per-rank `rows`.
 std::int64_t gathered_offset(std::int64_t rows);
 
-// x [N, C, ...]; weight and bias [C] or undefined (affine off). Updates running_mean and
-// running_var (unbiased variance over the global batch) like torch's BatchNorm. Falls back to
-// torch::batch_norm when there is no current group.
+// x [N, C, ...]; weight and bias [C]. Updates running_mean and running_var (unbiased variance
+// over the global batch) like torch's BatchNorm. Falls back to torch::batch_norm when there is no
+// current group, where weight and bias may be undefined (affine off); over a group they must be
+// defined (BatchNorm passes ones and zeros of its own when its affine is off).
 torch::Tensor sync_batch_norm(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                               torch::Tensor& running_mean, torch::Tensor& running_var, double momentum, double eps);
 

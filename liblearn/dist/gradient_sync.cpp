@@ -169,11 +169,13 @@ void check_replicas(Group& group, torch::nn::Module& module, const std::string& 
     const auto c = t.detach().to(torch::kCPU).contiguous();
     digest.update(c.data_ptr(), c.numel() * c.element_size());
   };
-  for (const auto& p : module.parameters(true)) add(p);
+  const auto parameters = module.parameters(true);
+  for (const auto& p : parameters) add(p);
   for (const auto& b : module.buffers(true)) add(b);
   const std::int64_t sum = static_cast<std::int64_t>(digest.words().second);
-  auto mine = torch::full({1}, sum, torch::kLong);
-  if (module.parameters(true).size() > 0 && module.parameters(true)[0].is_cuda()) mine = mine.cuda();
+  // The checksum travels on the weights' device (a NCCL group all-gathers CUDA tensors only).
+  const auto device = parameters.empty() ? torch::Device(torch::kCPU) : parameters.front().device();
+  const auto mine = torch::full({1}, sum, torch::TensorOptions().dtype(torch::kLong).device(device));
   const auto all = group.all_gather(mine, "all-gather of the weight checksums").cpu();
   std::string differ;
   for (int r = 1; r < group.world_size(); ++r)

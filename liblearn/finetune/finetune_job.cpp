@@ -238,25 +238,12 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   lc.loss_scale = static_cast<double>(batch * accumulate);
 
   DetectTask task(state, reader, bc, lc, c, device);
-  RunnerConfig rc;
-  rc.run_dir = run_dir;
-  rc.epochs = c["epochs"].get<std::int64_t>();
-  rc.max_steps = c["max-steps"].get<std::int64_t>();
-  rc.lr = c["lr"].get<double>();
-  rc.warmup_epochs = c["warmup-epochs"].get<double>();
+  RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
   rc.optimizer.kind = "sgd";
   rc.optimizer.momentum = c["momentum"].get<double>();
   rc.optimizer.nesterov = true;
-  rc.optimizer.weight_decay = c["wd"].get<double>();
   rc.accumulate = accumulate;
-  rc.checkpoint_every = c["checkpoint-every"].get<std::int64_t>();
-  rc.keep_checkpoints = c["keep-checkpoints"].get<bool>();
-  rc.resume = request.resume;
-  rc.quiet = request.quiet;
   rc.unit = "images";
-  rc.device = device;
-  rc.group = place.group.get();
-  rc.sync_batch_norm = c["sync-bn"].get<bool>();
   const auto summary = Runner(task, rc).run();
 
   if (!val.empty() && lead) {

@@ -228,21 +228,8 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   batches.augment.scale_min = c["crop-min"].get<double>();
 
   PairTask task(*learner, source, batches, device);
-  RunnerConfig rc;
-  rc.run_dir = run_dir;
-  rc.epochs = c["epochs"].get<std::int64_t>();
-  rc.max_steps = c["max-steps"].get<std::int64_t>();
-  rc.lr = c["lr"].get<double>();
-  rc.warmup_epochs = c["warmup-epochs"].get<double>();
+  RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
   rc.optimizer.kind = c["optimizer"].get<std::string>();
-  rc.optimizer.weight_decay = c["wd"].get<double>();
-  rc.checkpoint_every = c["checkpoint-every"].get<std::int64_t>();
-  rc.keep_checkpoints = c["keep-checkpoints"].get<bool>();
-  rc.resume = request.resume;
-  rc.quiet = request.quiet;
-  rc.device = device;
-  rc.group = place.group.get();
-  rc.sync_batch_norm = c["sync-bn"].get<bool>();
   return Runner(task, rc).run();
 }
 

@@ -117,4 +117,23 @@ JobPlacement place_job(const dist::LaunchEnv& launch, const torch::Device& devic
   return p;
 }
 
+RunnerConfig runner_config(const nlohmann::json& c, const std::filesystem::path& run_dir, bool resume, bool quiet,
+                           const JobPlacement& place, const torch::Device& device) {
+  RunnerConfig rc;
+  rc.run_dir = run_dir;
+  rc.epochs = c.at("epochs").get<std::int64_t>();
+  rc.max_steps = c.at("max-steps").get<std::int64_t>();
+  rc.lr = c.at("lr").get<double>();
+  rc.warmup_epochs = c.at("warmup-epochs").get<double>();
+  rc.optimizer.weight_decay = c.at("wd").get<double>();
+  rc.checkpoint_every = c.at("checkpoint-every").get<std::int64_t>();
+  rc.keep_checkpoints = c.at("keep-checkpoints").get<bool>();
+  rc.resume = resume;
+  rc.quiet = quiet;
+  rc.device = device;
+  rc.group = place.group.get();
+  rc.sync_batch_norm = c.at("sync-bn").get<bool>();
+  return rc;
+}
+
 }  // namespace timclr::learn

@@ -12,6 +12,7 @@
 
 #include "liblearn/dist/group.hpp"
 #include "liblearn/learners/learner.hpp"
+#include "liblearn/train/runner.hpp"
 
 namespace timclr::learn {
 
@@ -58,5 +59,12 @@ struct JobPlacement {
   bool lead() const { return rank == 0; }  // the rank that writes the run directory
 };
 JobPlacement place_job(const dist::LaunchEnv& launch, const torch::Device& device, std::int64_t batch);
+
+// The runner's settings from a resolved job config: the runner_options() rows and the epochs,
+// max-steps, lr, warmup-epochs and wd rows every job declares, with the run directory, the
+// --resume / quiet flags, the device and the job's place. The optimiser's kind and the rest are
+// the job's to set.
+RunnerConfig runner_config(const nlohmann::json& config, const std::filesystem::path& run_dir, bool resume, bool quiet,
+                           const JobPlacement& place, const torch::Device& device);
 
 }  // namespace timclr::learn

@@ -38,6 +38,97 @@ double grad_norm(const std::vector<std::pair<std::string, torch::Tensor>>& param
   return std::sqrt(sq);
 }
 
+// One optimiser step's losses: the means over its accumulated batches (and over ranks once
+// average_over_ranks ran).
+struct StepLosses {
+  double loss = 0;
+  std::vector<std::pair<std::string, double>> terms;
+  bool finite = true;
+  double wait = 0;           // seconds spent waiting for batches
+  std::int64_t samples = 0;  // over all ranks
+};
+
+// Forward and backward over `accumulate` batches: the gradients of their mean loss. Arms the
+// gradient all-reduce before the last backward, so that it overlaps that backward.
+StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, std::int64_t accumulate, int world,
+                                dist::GradientSync* sync) {
+  StepLosses s;
+  const auto n = static_cast<double>(accumulate);
+  for (std::int64_t a = 0; a < accumulate; ++a) {
+    const auto w0 = Clock::now();
+    if (!task.fetch()) throw DataError("the batch source ended before the epoch's last step");
+    s.wait += seconds_since(w0);
+    auto out = task.loss(ctx);
+    const double value = out.loss.item<double>();
+    s.finite = s.finite && std::isfinite(value);
+    if (sync != nullptr && a + 1 == accumulate) sync->arm();
+    (out.loss / n).backward();
+    s.samples += task.batch_samples() * world;
+    task.release();
+    s.loss += value / n;
+    for (std::size_t k = 0; k < out.terms.size(); ++k) {
+      const double v = out.terms[k].second.item<double>() / n;
+      if (a == 0)
+        s.terms.emplace_back(out.terms[k].first, v);
+      else
+        s.terms[k].second += v;
+    }
+  }
+  return s;
+}
+
+// The logged losses become the means over ranks (what one process on the global batch gets),
+// and the step is finite only where every rank's is.
+void average_over_ranks(dist::Group& group, const torch::Device& device, StepLosses& s) {
+  std::vector<double> values{s.loss, s.finite ? 0.0 : 1.0};
+  for (const auto& t : s.terms) values.push_back(t.second);
+  auto all = torch::tensor(values, torch::TensorOptions().dtype(torch::kDouble)).to(device);
+  group.allreduce_sum(all, "all-reduce of the step's losses");
+  all = all.cpu();
+  const int world = group.world_size();
+  s.loss = all[0].item<double>() / world;
+  s.finite = all[1].item<double>() == 0 && std::isfinite(s.loss);
+  for (std::size_t k = 0; k < s.terms.size(); ++k)
+    s.terms[k].second = all[static_cast<std::int64_t>(k) + 2].item<double>() / world;
+}
+
+// "non-finite loss at step N: loss x, term y, ..."
+std::string non_finite_message(std::int64_t step, const StepLosses& s) {
+  std::ostringstream what;
+  what << "non-finite loss at step " << step + 1 << ": loss " << s.loss;
+  for (const auto& [n, v] : s.terms) what << ", " << n << " " << v;
+  return what.str();
+}
+
+// Every rank continues from rank 0's step and weights. DataError when this rank's checkpoint
+// put it elsewhere: the run directory must be one that all ranks see.
+void join_rank_zero(dist::Group& group, torch::nn::Module& model, std::int64_t step, const fs::path& checkpoint,
+                    const torch::Device& device) {
+  auto at = torch::full({1}, static_cast<double>(step), torch::TensorOptions().dtype(torch::kDouble));
+  if (device.is_cuda()) at = at.to(device);
+  group.broadcast(at, "broadcast of the start step");
+  const auto zero_step = static_cast<std::int64_t>(at.item<double>());
+  if (zero_step != step)
+    throw DataError("distributed: rank " + std::to_string(group.rank()) + " would start at step " +
+                    std::to_string(step) + " but rank 0 at step " + std::to_string(zero_step) + ": " +
+                    checkpoint.string() + " must be the same file on every rank (a filesystem all ranks see)");
+  dist::broadcast_module(group, model);
+  group.barrier("start of training");
+}
+
+// The run's checkpoint (save_checkpoint: atomic), and with keep_checkpoints a copy as
+// checkpoints/step-NNNNNNN.pt.
+void write_checkpoint(const RunnerConfig& config, const torch::nn::Module& model, const Optimizer& optimizer,
+                      const nlohmann::json& meta) {
+  const fs::path file = checkpoint_path(config.run_dir);
+  save_checkpoint(file, model, optimizer.state(), meta);
+  if (!config.keep_checkpoints) return;
+  std::ostringstream name;
+  name << "step-" << std::setw(7) << std::setfill('0') << meta.at("step").get<std::int64_t>() << ".pt";
+  fs::create_directories(config.run_dir / "checkpoints");
+  fs::copy_file(file, config.run_dir / "checkpoints" / name.str(), fs::copy_options::overwrite_existing);
+}
+
 }  // namespace
 
 Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std::move(config)) {
@@ -76,15 +167,9 @@ RunSummary Runner::run() {
 
   std::int64_t step = 0;
   const auto save = [&](std::int64_t at) {
-    if (!lead) return;
-    const nlohmann::json meta = {{"step", at}, {"total_steps", total}, {"steps_per_epoch", steps_per_epoch}};
-    save_checkpoint(ckpt, model, optimizer.state(), meta);
-    if (config_.keep_checkpoints) {
-      std::ostringstream name;
-      name << "step-" << std::setw(7) << std::setfill('0') << at << ".pt";
-      fs::create_directories(config_.run_dir / "checkpoints");
-      fs::copy_file(ckpt, config_.run_dir / "checkpoints" / name.str(), fs::copy_options::overwrite_existing);
-    }
+    if (lead)
+      write_checkpoint(config_, model, optimizer,
+                       {{"step", at}, {"total_steps", total}, {"steps_per_epoch", steps_per_epoch}});
   };
   const auto restore = [&]() {
     const auto loaded = load_checkpoint(ckpt, model);
@@ -96,19 +181,7 @@ RunSummary Runner::run() {
   } else {
     save(0);  // θ at step 0: the retry point before the first periodic checkpoint
   }
-  if (group != nullptr) {
-    // Every rank continues from rank 0's position and weights.
-    auto at = torch::full({1}, static_cast<double>(step), torch::TensorOptions().dtype(torch::kDouble));
-    if (config_.device.is_cuda()) at = at.to(config_.device);
-    group->broadcast(at, "broadcast of the start step");
-    if (static_cast<std::int64_t>(at.item<double>()) != step)
-      throw DataError("distributed: rank " + std::to_string(group->rank()) + " would start at step " +
-                      std::to_string(step) + " but rank 0 at step " +
-                      std::to_string(static_cast<std::int64_t>(at.item<double>())) + ": " + ckpt.string() +
-                      " must be the same file on every rank (a filesystem all ranks see)");
-    dist::broadcast_module(*group, model);
-    group->barrier("start of training");
-  }
+  if (group != nullptr) join_rank_zero(*group, model, step, ckpt, config_.device);
   std::optional<MetricsLog> metrics;
   if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
 
@@ -132,51 +205,16 @@ RunSummary Runner::run() {
     for (; step < total && step / steps_per_epoch == epoch;) {
       const auto t0 = Clock::now();
       StepContext ctx{step, total};
-      double wait = 0;
-      std::int64_t samples = 0;
-      std::vector<std::pair<std::string, double>> terms;
-      double loss_value = 0;
-      bool finite = true;
-      for (std::int64_t a = 0; a < config_.accumulate; ++a) {
-        const auto w0 = Clock::now();
-        if (!task_.fetch()) throw DataError("the batch source ended before the epoch's last step");
-        wait += seconds_since(w0);
-        auto out = task_.loss(ctx);
-        const double value = out.loss.item<double>();
-        finite = finite && std::isfinite(value);
-        if (sync && a + 1 == config_.accumulate) sync->arm();
-        (out.loss / static_cast<double>(config_.accumulate)).backward();
-        samples += task_.batch_samples() * world;
-        task_.release();
-        loss_value += value / static_cast<double>(config_.accumulate);
-        for (std::size_t k = 0; k < out.terms.size(); ++k) {
-          const double v = out.terms[k].second.item<double>() / static_cast<double>(config_.accumulate);
-          if (a == 0)
-            terms.emplace_back(out.terms[k].first, v);
-          else
-            terms[k].second += v;
-        }
-      }
+      StepLosses losses = accumulate_gradients(task_, ctx, config_.accumulate, world, sync ? &*sync : nullptr);
       double comm = 0;
       if (group != nullptr) {
         comm = sync->finish();
-        // The logged losses are the means over ranks (what one process on the global batch gets).
-        std::vector<double> values{loss_value, finite ? 0.0 : 1.0};
-        for (const auto& t : terms) values.push_back(t.second);
-        auto all = torch::tensor(values, torch::TensorOptions().dtype(torch::kDouble)).to(config_.device);
-        group->allreduce_sum(all, "all-reduce of the step's losses");
-        all = all.cpu();
-        loss_value = all[0].item<double>() / world;
-        finite = all[1].item<double>() == 0 && std::isfinite(loss_value);
-        for (std::size_t k = 0; k < terms.size(); ++k)
-          terms[k].second = all[static_cast<std::int64_t>(k) + 2].item<double>() / world;
+        average_over_ranks(*group, config_.device, losses);
       }
-      if (!finite) {
-        std::ostringstream what;
-        what << "non-finite loss at step " << step + 1 << ": loss " << loss_value;
-        for (const auto& [n, v] : terms) what << ", " << n << " " << v;
-        if (retried) throw DataError(what.str() + " (again after a retry from the last checkpoint)");
-        if (lead) std::cerr << "timclr: " << what.str() << "; retrying once from the last checkpoint\n";
+      if (!losses.finite) {
+        const std::string what = non_finite_message(step, losses);
+        if (retried) throw DataError(what + " (again after a retry from the last checkpoint)");
+        if (lead) std::cerr << "timclr: " << what << "; retrying once from the last checkpoint\n";
         retried = true;
         optimizer.zero_grad();
         if (group != nullptr) group->barrier("retry from the last checkpoint");
@@ -192,22 +230,22 @@ RunSummary Runner::run() {
       if (group != nullptr && !config_.sync_batch_norm) dist::broadcast_buffers(*group, model);
       ++step;
       const double busy = seconds_since(t0);
-      wait_total += wait;
+      wait_total += losses.wait;
       busy_total += busy;
       comm_total += comm;
       ++steps_run;
-      samples_total += samples;
+      samples_total += losses.samples;
       nlohmann::json rec = {{"step", step},
                             {"epoch", epoch},
-                            {"loss", loss_value},
+                            {"loss", losses.loss},
                             {"lr", lr},
                             {"grad_norm", gnorm},
-                            {config_.unit + "_per_s", static_cast<double>(samples) / busy},
-                            {"data_wait", busy > 0 ? wait / busy : 0.0}};
-      for (const auto& [n, v] : terms) rec[n] = v;
+                            {config_.unit + "_per_s", static_cast<double>(losses.samples) / busy},
+                            {"data_wait", busy > 0 ? losses.wait / busy : 0.0}};
+      for (const auto& [n, v] : losses.terms) rec[n] = v;
       for (const auto& [n, v] : task_.scalars(ctx)) rec[n] = v;
       if (group != nullptr) rec["comm_wait"] = busy > 0 ? comm / busy : 0.0;
-      summary.last_loss = loss_value;
+      summary.last_loss = losses.loss;
       if (lead) {
         metrics->append(rec);
         progress->advance();
