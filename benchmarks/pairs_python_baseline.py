@@ -19,18 +19,8 @@ import cv2
 import h5py
 import numpy as np
 
-
-def planned_pairs(cache):
-    """(sample, t1, t2) of every pair of the cache, in order, via h5py."""
-    with open(os.path.join(cache, "manifest.json")) as f:
-        manifest = json.load(f)
-    pairs = []
-    for shard in manifest["shards"]:
-        with h5py.File(os.path.join(cache, shard["file"]), "r") as h5:
-            for s, a, b in zip(h5["sample"][:], h5["t1"][:], h5["t2"][:]):
-                pairs.append((s.decode(), int(a), int(b)))
-        height, width = manifest["parameters"]["height"], manifest["parameters"]["width"]
-    return pairs, height, width
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+import pair_cache  # noqa: E402
 
 
 def read_frames(video, wanted, size):
@@ -54,7 +44,9 @@ def main():
         catalog = json.load(f)
     root = catalog["root"]
     entries = {e["id"]: e for e in catalog["samples"]}
-    pairs, height, width = planned_pairs(cache)
+    parameters = pair_cache.manifest(cache)["parameters"]
+    height, width = parameters["height"], parameters["width"]
+    pairs = list(pair_cache.pairs(cache))
     by_sample = OrderedDict()
     for p in pairs:
         by_sample.setdefault(p[0], []).append(p)

@@ -1,6 +1,7 @@
 include(GoogleTest)
 file(GLOB TIMCLR_DATA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.cpp)
-add_executable(timclr_data_tests ${TIMCLR_DATA_TEST_SOURCES} support/test_support.cpp support/ntu_fixture.cpp support/annotation_fixture.cpp)
+add_executable(timclr_data_tests ${TIMCLR_DATA_TEST_SOURCES} support/test_support.cpp support/ntu_fixture.cpp support/annotation_fixture.cpp
+                                  support/pair_cache_fixture.cpp)
 target_include_directories(timclr_data_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(timclr_data_tests PRIVATE timclr_data GTest::gtest_main timclr_warnings)
 target_compile_definitions(timclr_data_tests PRIVATE TIMCLR_BINARY="$<TARGET_FILE:timclr>"

@@ -6,6 +6,7 @@
 #include "libdata/core/files.hpp"
 #include "support/test_support.hpp"
 
+using timclr::test::exits_saying;
 using timclr::test::run_timclr;
 using timclr::test::ScratchDir;
 
@@ -18,10 +19,9 @@ std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 TEST(AnnotationsCli, ImportPrintsTheSummaryAndWritesTheDataset) {
   ScratchDir dir("ann-cli");
   ASSERT_EQ(run_timclr("synth iod --out " + q(dir / "iod") + " --images 6").status, 0);
-  const auto r = run_timclr("labels import --format iod --root " + q(dir / "iod") + " --out " + q(dir / "d.json"));
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("imported 6 images"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("rescaled to 960x540"), std::string::npos) << r.output;
+  EXPECT_TRUE(
+      exits_saying(run_timclr("labels import --format iod --root " + q(dir / "iod") + " --out " + q(dir / "d.json")), 0,
+                   {"imported 6 images", "rescaled to 960x540"}));
   EXPECT_EQ(timclr::read_json(dir / "d.json")["images"].size(), 6u);
 }
 
@@ -35,25 +35,20 @@ TEST(AnnotationsCli, ImportOfAnEmptyTreeFailsAndWritesNothing) {
 
 TEST(AnnotationsCli, UnknownFormatIsAClearError) {
   ScratchDir dir("ann-cli");
-  const auto r = run_timclr("labels import --format kitti --root " + q(dir.path()) + " --out " + q(dir / "d.json"));
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("unknown dataset format 'kitti' (known: ma, iod, voc, yolo, coco)"), std::string::npos)
-      << r.output;
+  EXPECT_TRUE(
+      exits_saying(run_timclr("labels import --format kitti --root " + q(dir.path()) + " --out " + q(dir / "d.json")),
+                   1, {"unknown dataset format 'kitti' (known: ma, iod, voc, yolo, coco)"}));
 }
 
 TEST(AnnotationsCli, ExportFormatsComeFromTheExporterTable) {
   ScratchDir dir("ann-cli");
-  auto r = run_timclr("labels export " + q(dir / "d.json") + " --format kitti --out " + q(dir / "x"));
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("--format must be one of coco, yolo (not 'kitti')"), std::string::npos) << r.output;
-  r = run_timclr("labels export --help");
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("--format coco|yolo"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("yolo: Ultralytics YOLO layout"), std::string::npos) << r.output;
-  r = run_timclr("labels export " + q(dir / "d.json") + " --format yolo --no-images --out " + q(dir / "x"));
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("--no-images is for coco; the YOLO layout pairs labels/ with images/"), std::string::npos)
-      << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("labels export " + q(dir / "d.json") + " --format kitti --out " + q(dir / "x")),
+                           2, {"--format must be one of coco, yolo (not 'kitti')"}));
+  EXPECT_TRUE(
+      exits_saying(run_timclr("labels export --help"), 0, {"--format coco|yolo", "yolo: Ultralytics YOLO layout"}));
+  EXPECT_TRUE(exits_saying(
+      run_timclr("labels export " + q(dir / "d.json") + " --format yolo --no-images --out " + q(dir / "x")), 2,
+      {"--no-images is for coco; the YOLO layout pairs labels/ with images/"}));
 }
 
 TEST(AnnotationsCli, RelabelSplitExportAndDrawChain) {
@@ -62,13 +57,10 @@ TEST(AnnotationsCli, RelabelSplitExportAndDrawChain) {
   ASSERT_EQ(run_timclr("labels import --format ma --root " + q(dir / "ma") + " --out " + q(dir / "a.json")).status, 0);
   auto r = run_timclr("labels relabel " + q(dir / "a.json") + " --preset ma-person --out " + q(dir / "b.json"));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run_timclr("labels split " + q(dir / "b.json") + " --ratios train=0.65,test=0.35 --seed 1 --out " +
-                 q(dir / "c.json"));
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("train: "), std::string::npos) << r.output;
-  r = run_timclr("labels stats " + q(dir / "c.json"));
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("TS2: 8 images"), std::string::npos) << r.output;
+  ASSERT_TRUE(exits_saying(run_timclr("labels split " + q(dir / "b.json") +
+                                      " --ratios train=0.65,test=0.35 --seed 1 --out " + q(dir / "c.json")),
+                           0, {"train: "}));
+  EXPECT_TRUE(exits_saying(run_timclr("labels stats " + q(dir / "c.json")), 0, {"TS2: 8 images"}));
   r = run_timclr("labels export " + q(dir / "c.json") + " --format coco --testset TS1 --out " + q(dir / "coco"));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(timclr::read_json(dir / "coco/annotations.json")["images"].size(), 2u);
@@ -100,17 +92,17 @@ TEST(AnnotationsCli, RelabelMapTakesAPresetNameUnlessAFileHasThatName) {
   ScratchDir dir("ann-cli");
   ASSERT_EQ(run_timclr("synth ma --out " + q(dir / "ma") + " --images 6").status, 0);
   ASSERT_EQ(run_timclr("labels import --format ma --root " + q(dir / "ma") + " --out " + q(dir / "a.json")).status, 0);
-  auto r = run_timclr("labels relabel " + q(dir / "a.json") + " --map ma-person --out " + q(dir / "b.json"));
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("using the built-in preset"), std::string::npos) << r.output;
+  ASSERT_TRUE(
+      exits_saying(run_timclr("labels relabel " + q(dir / "a.json") + " --map ma-person --out " + q(dir / "b.json")), 0,
+                   {"using the built-in preset"}));
   EXPECT_EQ(timclr::read_json(dir / "b.json")["categories"].size(), 1u);
   // A file named like the preset wins: this one maps every class to "someone".
   timclr::write_file_atomic(dir / "ma-person",
                             R"({"map": {"person": "someone", "pedestrian": "someone", "crutches": "someone",
                                         "walking_frame": "someone", "wheelchair": "someone",
                                         "push_wheelchair": "someone"}})");
-  r = timclr::test::run_command("cd " + q(dir.path()) + " && " + TIMCLR_BINARY +
-                                " labels relabel a.json --map ma-person --out c.json");
+  const auto r = timclr::test::run_command("cd " + q(dir.path()) + " && " + TIMCLR_BINARY +
+                                           " labels relabel a.json --map ma-person --out c.json");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(timclr::read_json(dir / "c.json")["categories"][0]["name"], "someone");
 }
@@ -124,7 +116,7 @@ TEST(AnnotationsCli, StatsNameAClassOnceAndDrawSaysWhenItHasFewerImages) {
   auto r = run_timclr("labels stats " + q(dir / "b.json"));
   EXPECT_NE(r.output.find("\n  person: "), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("person (person)"), std::string::npos) << r.output;
-  r = run_timclr("labels draw " + q(dir / "b.json") + " --images 16 --out " + q(dir / "sheet.png"));
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("all 5 images of the dataset (--images asked for 16)"), std::string::npos) << r.output;
+  ASSERT_TRUE(
+      exits_saying(run_timclr("labels draw " + q(dir / "b.json") + " --images 16 --out " + q(dir / "sheet.png")), 0,
+                   {"all 5 images of the dataset (--images asked for 16)"}));
 }

@@ -164,20 +164,26 @@ TEST(AnnotationsNumbers, CocoIscrowdMustBeZeroOrOne) {
   }
 }
 
-TEST(AnnotationsNumbers, MaSizeBeyondIntNamesFileAndLine) {
-  auto f = make("ma");
-  const long line = replace_value(f->dir / "Annotations_RGB/seq1_000000.yml", "width: ", "\n", "4294967297");
-  const auto r = an::import_ma(f->options()).report;
-  EXPECT_TRUE(any_reason_contains(
-      r, "Annotations_RGB/seq1_000000.yml:" + std::to_string(line) + ": integer 4294967297 is out of the 32-bit range"))
+namespace {
+
+// Writes `value` after `key` in the fixture's `file` and expects the import to skip that file
+// with "<file>:<line>: integer <value> is out of the 32-bit range".
+void expect_out_of_range(const std::string& format, an::ImportResult (*import)(const an::ImportOptions&),
+                         const std::string& file, const std::string& key, const std::string& value) {
+  auto f = make(format);
+  const long line = replace_value(f->dir / file, key, "\n", value);
+  const auto r = import(f->options()).report;
+  EXPECT_TRUE(
+      any_reason_contains(r, file + ":" + std::to_string(line) + ": integer " + value + " is out of the 32-bit range"))
       << r.summary();
 }
 
+}  // namespace
+
+TEST(AnnotationsNumbers, MaSizeBeyondIntNamesFileAndLine) {
+  expect_out_of_range("ma", an::import_ma, "Annotations_RGB/seq1_000000.yml", "width: ", "4294967297");
+}
+
 TEST(AnnotationsNumbers, IodBoxCoordinateBeyondIntNamesFileAndLine) {
-  auto f = make("iod");
-  const long line = replace_value(f->dir / "Annotations/frame_000000.yml", "xmin: ", "\n", "-4294967000");
-  const auto r = an::import_iod(f->options()).report;
-  EXPECT_TRUE(any_reason_contains(
-      r, "Annotations/frame_000000.yml:" + std::to_string(line) + ": integer -4294967000 is out of the 32-bit range"))
-      << r.summary();
+  expect_out_of_range("iod", an::import_iod, "Annotations/frame_000000.yml", "xmin: ", "-4294967000");
 }

@@ -19,19 +19,33 @@ namespace an = timclr::annotations;
 using timclr::test::imported_ma;
 using timclr::test::ScratchDir;
 
+namespace {
+
+// Imports what an exporter wrote, from `annotations` with the images under `rgb_dir` /
+// `depth_dir` of the source root, and checks that nothing was skipped and every box came back
+// within a pixel.
+an::ImportResult reimport(const an::Dataset& d, an::ImportResult (*import)(const an::ImportOptions&),
+                          const std::filesystem::path& annotations, const std::string& rgb_dir,
+                          const std::string& depth_dir) {
+  an::ImportOptions o;
+  o.root = d.root;
+  o.annotations_dir = annotations.string();
+  o.rgb_dir = rgb_dir;
+  o.depth_dir = depth_dir;
+  auto r = import(o);
+  EXPECT_TRUE(r.report.skipped.empty()) << r.report.summary();
+  const auto diffs = an::box_differences(d, r.dataset, 1.0);
+  EXPECT_TRUE(diffs.empty()) << diffs.front();
+  return r;
+}
+
+}  // namespace
+
 TEST(AnnotationsRoundTrip, CocoKeepsBoxesGroupsAndTags) {
   ScratchDir dir("ann-rt");
   const an::Dataset d = imported_ma(dir, 10);
   an::export_coco(d, dir / "coco");
-  an::ImportOptions o;
-  o.root = d.root;
-  o.annotations_dir = (dir / "coco/annotations.json").string();
-  o.rgb_dir = ".";
-  o.depth_dir = ".";
-  const auto r = an::import_coco(o);
-  EXPECT_TRUE(r.report.skipped.empty()) << r.report.summary();
-  const auto diffs = an::box_differences(d, r.dataset, 1.0);
-  EXPECT_TRUE(diffs.empty()) << diffs.front();
+  const auto r = reimport(d, an::import_coco, dir / "coco/annotations.json", ".", ".");
   ASSERT_EQ(r.dataset.images.size(), d.images.size());
   for (std::size_t k = 0; k < d.images.size(); ++k) {
     EXPECT_EQ(r.dataset.images[k].group, d.images[k].group);
@@ -44,15 +58,7 @@ TEST(AnnotationsRoundTrip, YoloKeepsBoxesToAPixel) {
   ScratchDir dir("ann-rt");
   const an::Dataset d = imported_ma(dir, 10);
   an::export_yolo(d, dir / "yolo");
-  an::ImportOptions o;
-  o.root = d.root;
-  o.annotations_dir = (dir / "yolo/labels").string();
-  o.rgb_dir = "Images_RGB";
-  o.depth_dir = "Images_Depth";
-  const auto r = an::import_yolo(o);
-  EXPECT_TRUE(r.report.skipped.empty()) << r.report.summary();
-  const auto diffs = an::box_differences(d, r.dataset, 1.0);
-  EXPECT_TRUE(diffs.empty()) << diffs.front();
+  const auto r = reimport(d, an::import_yolo, dir / "yolo/labels", "Images_RGB", "Images_Depth");
   EXPECT_EQ(r.dataset.images.size(), d.images.size());  // images without boxes survive as empty files
 }
 

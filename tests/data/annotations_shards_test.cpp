@@ -28,10 +28,7 @@ TEST(AnnotationsShards, LetterboxCentresAndKeepsAspect) {
 TEST(AnnotationsShards, LayoutBoxesAndManifest) {
   ScratchDir dir("ann-shards");
   const an::Dataset d = imported_ma(dir, 5);
-  an::DetectionShardOptions o;
-  o.size = 128;
-  o.images_per_shard = 3;
-  const auto s = an::write_detection_shards(d, dir / "out", o);
+  const auto s = timclr::test::write_shards(d, dir / "out", 128, 3);
   EXPECT_EQ(s.shards, 2u);
   EXPECT_EQ(s.images, 5u);
   EXPECT_EQ(s.boxes, d.annotations.size());

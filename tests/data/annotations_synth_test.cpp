@@ -17,6 +17,14 @@ using timclr::test::ScratchDir;
 
 namespace {
 
+an::SynthOptions options(const ScratchDir& dir, int images, bool write_images = true) {
+  an::SynthOptions o;
+  o.out = dir.path();
+  o.images = images;
+  o.write_images = write_images;
+  return o;
+}
+
 std::string opencv_writes(const an::FrameAnnotation& a) {
   cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs << "annotation"
@@ -87,9 +95,7 @@ TEST(AnnotationsSynth, BodyPartsCoverTheFigureBox) {
 
 TEST(AnnotationsSynth, MaTreeHasTheReleaseLayout) {
   ScratchDir dir("ann-synth");
-  an::SynthOptions o;
-  o.out = dir.path();
-  o.images = 7;
+  const auto o = options(dir, 7);
   const an::Dataset truth = an::synth_ma(o);
   for (const char* p : {"Images_RGB/seq1_000000.png", "Images_Depth/seq1_000000.png", "Images_DepthJet/seq1_000000.png",
                         "Annotations_RGB/seq1_000000.yml", "ImageSets/TestSet1.txt", "ImageSets/TestSet2_seq4.txt",
@@ -103,10 +109,7 @@ TEST(AnnotationsSynth, MaTreeHasTheReleaseLayout) {
 
 TEST(AnnotationsSynth, MaHasOldPedestrianNamesUnknownDepthsAndEmptyFrames) {
   ScratchDir dir("ann-synth");
-  an::SynthOptions o;
-  o.out = dir.path();
-  o.images = 10;
-  o.write_images = false;
+  const auto o = options(dir, 10, false);
   an::synth_ma(o);
   std::string all;
   for (const auto& e : std::filesystem::directory_iterator(dir / "Annotations_RGB")) all += timclr::read_file(e.path());
@@ -118,9 +121,7 @@ TEST(AnnotationsSynth, MaHasOldPedestrianNamesUnknownDepthsAndEmptyFrames) {
 
 TEST(AnnotationsSynth, IodQhdFilesCarryFullHdCoordinates) {
   ScratchDir dir("ann-synth");
-  an::SynthOptions o;
-  o.out = dir.path();
-  o.images = 2;
+  const auto o = options(dir, 2);
   const an::Dataset truth = an::synth_iod(o);
   ASSERT_FALSE(truth.annotations.empty());
   const auto& box = truth.annotations[0];

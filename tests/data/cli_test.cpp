@@ -11,26 +11,14 @@
 
 #include "support/test_support.hpp"
 
+using timclr::test::exits_saying;
 using timclr::test::run_timclr;
 
-TEST(Cli, VersionPrintsProjectVersion) {
-  const auto r = run_timclr("--version");
-  EXPECT_EQ(r.status, 0);
-  EXPECT_NE(r.output.find("timclr 0."), std::string::npos) << r.output;
-}
+TEST(Cli, VersionPrintsProjectVersion) { EXPECT_TRUE(exits_saying(run_timclr("--version"), 0, {"timclr 0."})); }
 
-TEST(Cli, HelpListsGroups) {
-  const auto r = run_timclr("--help");
-  EXPECT_EQ(r.status, 0);
-  EXPECT_NE(r.output.find("synth"), std::string::npos);
-  EXPECT_NE(r.output.find("ntu"), std::string::npos);
-}
+TEST(Cli, HelpListsGroups) { EXPECT_TRUE(exits_saying(run_timclr("--help"), 0, {"synth", "ntu"})); }
 
-TEST(Cli, GroupHelpListsVerbs) {
-  const auto r = run_timclr("synth --help");
-  EXPECT_EQ(r.status, 0);
-  EXPECT_NE(r.output.find("ntu"), std::string::npos) << r.output;
-}
+TEST(Cli, GroupHelpListsVerbs) { EXPECT_TRUE(exits_saying(run_timclr("synth --help"), 0, {"ntu"})); }
 
 TEST(Cli, UnknownCommandIsAnErrorWithStatus2) {
   EXPECT_EQ(run_timclr("nosuchgroup").status, 2);
@@ -38,25 +26,16 @@ TEST(Cli, UnknownCommandIsAnErrorWithStatus2) {
 }
 
 TEST(Cli, UnknownCommandSuggestsTheNearestAndListsTheGroups) {
-  const auto r = run_timclr("labl import");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("unknown command 'labl import' (did you mean 'labels import'?)"), std::string::npos)
-      << r.output;
-  EXPECT_NE(r.output.find("groups:"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("  labels"), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("labl import"), 2,
+                           {"unknown command 'labl import' (did you mean 'labels import'?)", "groups:", "  labels"}));
 }
 
 TEST(Cli, UnknownVerbOfAKnownGroupSuggestsTheVerb) {
-  const auto r = run_timclr("labels imprt");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("(did you mean 'labels import'?)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("verbs:"), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("labels imprt"), 2, {"(did you mean 'labels import'?)", "verbs:"}));
 }
 
 TEST(Cli, UnknownGroupSuggestsTheGroup) {
-  const auto r = run_timclr("shard");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("unknown group 'shard' (did you mean 'shards'?)"), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("shard"), 2, {"unknown group 'shard' (did you mean 'shards'?)"}));
 }
 
 TEST(Cli, NothingNearGetsNoSuggestion) {
@@ -66,9 +45,8 @@ TEST(Cli, NothingNearGetsNoSuggestion) {
 }
 
 TEST(Cli, UnknownFlagSuggestsTheNearestFlag) {
-  const auto r = run_timclr("labels import --fromat ma --root x --out y.json");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("(did you mean '--format'?)"), std::string::npos) << r.output;
+  EXPECT_TRUE(
+      exits_saying(run_timclr("labels import --fromat ma --root x --out y.json"), 2, {"(did you mean '--format'?)"}));
 }
 
 namespace {

@@ -17,6 +17,7 @@
 #include "libdata/shards/detection_shard_reader.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
+#include "support/annotation_fixture.hpp"
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
@@ -78,10 +79,7 @@ an::Dataset planted_dataset(const ScratchDir& dir, int images, int width, int he
 
 std::filesystem::path planted_shards(const ScratchDir& dir, int images, int size, bool depth = true, int width = 200,
                                      int height = 150, int per_shard = 4) {
-  an::DetectionShardOptions o;
-  o.size = size;
-  o.images_per_shard = per_shard;
-  an::write_detection_shards(planted_dataset(dir, images, width, height, depth), dir / "shards", o);
+  timclr::test::write_shards(planted_dataset(dir, images, width, height, depth), dir / "shards", size, per_shard);
   return dir / "shards";
 }
 
@@ -179,10 +177,7 @@ void expect_boxes_on_pattern(const std::vector<b::DetectionBatch>& batches, std:
 TEST(DetectionShardReader, RecordsMatchTheDataset) {
   ScratchDir dir("det-batches");
   const an::Dataset d = planted_dataset(dir, 5, 200, 150, true);
-  an::DetectionShardOptions o;
-  o.size = 128;
-  o.images_per_shard = 2;
-  an::write_detection_shards(d, dir / "shards", o);
+  timclr::test::write_shards(d, dir / "shards", 128, 2);
   const sh::DetectionShardReader reader(dir / "shards");
   ASSERT_EQ(reader.size(), 5u);
   EXPECT_EQ(reader.image_size(), 128);

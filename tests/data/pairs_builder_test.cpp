@@ -16,6 +16,7 @@
 #include "libdata/pipeline/pair_cache_merge.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/shards/shard_reader.hpp"
+#include "support/pair_cache_fixture.hpp"
 #include "support/test_support.hpp"
 
 using namespace timclr;
@@ -23,50 +24,6 @@ using namespace timclr::pipeline;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<ntu::CatalogEntry> entries(int n) {
-  std::vector<ntu::CatalogEntry> out;
-  for (int i = 0; i < n; ++i) {
-    ntu::CatalogEntry e;
-    e.id = {1 + i % 2, 1 + i % 3, 1 + i, 1, 1 + i % 60};
-    e.usable_frames = 60 + 7 * i;
-    out.push_back(e);
-  }
-  return out;
-}
-
-// Frames whose pixels encode (sample, frame), so that a misplaced frame is detected.
-std::vector<LoadedFrame> synthetic_frames(const ntu::CatalogEntry& e, const std::vector<long>& frames, cv::Size size) {
-  std::vector<LoadedFrame> out;
-  for (long t : frames) {
-    LoadedFrame f{t, cv::Mat(size, CV_8UC3), cv::Mat(size, CV_16UC1)};
-    f.rgb.forEach<cv::Vec3b>([&](cv::Vec3b& px, const int* p) {
-      px = cv::Vec3b(static_cast<uchar>(t), static_cast<uchar>(e.id.performer), static_cast<uchar>(p[0] + p[1]));
-    });
-    f.depth = cv::Scalar(1000 + 10 * t + e.id.performer);
-    out.push_back(std::move(f));
-  }
-  return out;
-}
-
-PairCacheOptions options(const fs::path& out) {
-  PairCacheOptions o;
-  o.out = out;
-  o.plan.delta_t = 20;
-  o.plan.pairs_per_video = 3;
-  o.height = 16;
-  o.width = 24;
-  o.shard_pairs = 4;
-  o.threads = 2;
-  o.registration = "defaults";
-  return o;
-}
-
-std::vector<std::string> digests(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& s : shards::Manifest::load(dir).shards) out.push_back(s.digest);
-  return out;
-}
 
 // Empty when the cache verifies, else the first problem (so a failure says why).
 std::string verify_problem(const fs::path& dir) {
@@ -87,11 +44,30 @@ bool same_pairs(const fs::path& a, const fs::path& b) {
   return true;
 }
 
+// A kill's victim and its reference: the same 5-video cache built into dir/c and dir/clean.
+void build_clean_and_victim(const test::ScratchDir& dir) {
+  build_pair_cache(test::catalog_entries(5), test::small_cache_options(dir / "clean"), test::encoded_frames);
+  build_pair_cache(test::catalog_entries(5), test::small_cache_options(dir / "c"), test::encoded_frames);
+}
+
+// Reruns the victim's build, which keeps `kept` and writes `written` shards, and checks that
+// dir/c then equals dir/clean: shard digests, manifest bytes, verification.
+void expect_rerun_restores(const test::ScratchDir& dir, int kept, int written) {
+  const auto report =
+      build_pair_cache(test::catalog_entries(5), test::small_cache_options(dir / "c"), test::encoded_frames);
+  EXPECT_EQ(report.kept_shards, kept);
+  EXPECT_EQ(report.written_shards, written);
+  EXPECT_EQ(test::cache_digests(dir / "c"), test::cache_digests(dir / "clean"));
+  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
+  EXPECT_EQ(verify_problem(dir / "c"), "");
+}
+
 }  // namespace
 
 TEST(PairCacheBuilder, WritesEveryPlannedPairWithItsFrames) {
   test::ScratchDir dir("build");
-  const auto report = build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  const auto report =
+      build_pair_cache(test::catalog_entries(5), test::small_cache_options(dir / "c"), test::encoded_frames);
   EXPECT_EQ(report.planned, 15);
   EXPECT_EQ(report.pairs, 15);
   EXPECT_EQ(report.written_shards, 4);  // 4 + 4 + 4 + 3
@@ -108,23 +84,23 @@ TEST(PairCacheBuilder, WritesEveryPlannedPairWithItsFrames) {
 
 TEST(PairCacheBuilder, ThreadCountDoesNotChangeTheShards) {
   test::ScratchDir dir("build");
-  auto one = options(dir / "one"), four = options(dir / "four");
+  auto one = test::small_cache_options(dir / "one"), four = test::small_cache_options(dir / "four");
   one.threads = 1;
   four.threads = 4;
-  build_pair_cache(entries(6), one, synthetic_frames);
-  build_pair_cache(entries(6), four, synthetic_frames);
-  EXPECT_EQ(digests(dir / "one"), digests(dir / "four"));
+  build_pair_cache(test::catalog_entries(6), one, test::encoded_frames);
+  build_pair_cache(test::catalog_entries(6), four, test::encoded_frames);
+  EXPECT_EQ(test::cache_digests(dir / "one"), test::cache_digests(dir / "four"));
 }
 
 TEST(PairCacheBuilder, DefectiveSampleIsRecordedAndSkipped) {
   test::ScratchDir dir("build");
-  const auto all = entries(5);
+  const auto all = test::catalog_entries(5);
   const std::string bad = all[2].id.str();
   auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     if (e.id.str() == bad) fail(Where::in_sample(bad, f[0]), "cannot decode");
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  const auto report = build_pair_cache(all, options(dir / "c"), loader);
+  const auto report = build_pair_cache(all, test::small_cache_options(dir / "c"), loader);
   EXPECT_EQ(report.pairs, 12);
   const auto m = shards::Manifest::load(dir / "c");
   ASSERT_EQ(m.defects.size(), 1u);
@@ -137,13 +113,13 @@ TEST(PairCacheBuilder, DefectiveSampleIsRecordedAndSkipped) {
 
 TEST(PairCacheBuilder, ABugInTheLoaderStopsTheBuildInsteadOfBecomingADefect) {
   test::ScratchDir dir("build");
-  const auto all = entries(5);
+  const auto all = test::catalog_entries(5);
   const std::string bad = all[2].id.str();
   auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     if (e.id.str() == bad) throw std::logic_error("loader bug");  // not a DataError: a programming error
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  EXPECT_THROW(build_pair_cache(all, options(dir / "c"), loader), std::logic_error);
+  EXPECT_THROW(build_pair_cache(all, test::small_cache_options(dir / "c"), loader), std::logic_error);
   // Nothing recorded the bug as a defective sample, and the cache is not complete.
   if (fs::exists(dir / "c/manifest.json")) {
     const auto m = shards::Manifest::load(dir / "c");
@@ -167,13 +143,13 @@ class RecordingSink : public ProgressSink {
 TEST(PairCacheBuilder, ReportsProgressThroughItsSinkAndPrintsNothingItself) {
   test::ScratchDir dir("build");
   RecordingSink sink;
-  auto o = options(dir / "c");
+  auto o = test::small_cache_options(dir / "c");
   o.progress = &sink;
   testing::internal::CaptureStderr();
-  build_pair_cache(entries(4), o, synthetic_frames);
+  build_pair_cache(test::catalog_entries(4), o, test::encoded_frames);
   o.out = dir / "silent";
   o.progress = nullptr;
-  build_pair_cache(entries(4), o, synthetic_frames);
+  build_pair_cache(test::catalog_entries(4), o, test::encoded_frames);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(sink.events, (std::vector<std::string>{"begin pairs build 12 pairs", "finish"}));
   EXPECT_EQ(sink.done, 12u);
@@ -181,9 +157,9 @@ TEST(PairCacheBuilder, ReportsProgressThroughItsSinkAndPrintsNothingItself) {
 
 TEST(PairCacheBuilder, ShortSampleIsAPlanDefect) {
   test::ScratchDir dir("build");
-  auto all = entries(3);
+  auto all = test::catalog_entries(3);
   all[1].usable_frames = 10;
-  build_pair_cache(all, options(dir / "c"), synthetic_frames);
+  build_pair_cache(all, test::small_cache_options(dir / "c"), test::encoded_frames);
   const auto m = shards::Manifest::load(dir / "c");
   ASSERT_EQ(m.defects.size(), 1u);
   EXPECT_EQ(m.defects[0].stage, "plan");
@@ -192,37 +168,37 @@ TEST(PairCacheBuilder, ShortSampleIsAPlanDefect) {
 
 TEST(PairCacheBuilder, ResumeAfterACrashGivesTheSameShards) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(6), options(dir / "clean"), synthetic_frames);
+  build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "clean"), test::encoded_frames);
   // Interrupt a build mid-shard: the hook throws like a crash would stop the writer.
-  auto crashing = options(dir / "c");
+  auto crashing = test::small_cache_options(dir / "c");
   crashing.after_pair = [](std::int64_t n) {
     if (n == 10) throw std::runtime_error("simulated crash");
   };
-  EXPECT_THROW(build_pair_cache(entries(6), crashing, synthetic_frames), std::runtime_error);
+  EXPECT_THROW(build_pair_cache(test::catalog_entries(6), crashing, test::encoded_frames), std::runtime_error);
   EXPECT_EQ(shards::Manifest::load(dir / "c").shards.size(), 2u);
   std::ofstream(dir / "c" / "shard-00002.h5.partial-999") << "left by a killed process";
   int loads = 0;
   auto counting = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     ++loads;
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  const auto report = build_pair_cache(entries(6), options(dir / "c"), counting);
+  const auto report = build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "c"), counting);
   EXPECT_EQ(report.kept_shards, 2);
   EXPECT_LT(loads, 6);  // samples wholly inside the kept shards are not decoded again
-  EXPECT_EQ(digests(dir / "c"), digests(dir / "clean"));
+  EXPECT_EQ(test::cache_digests(dir / "c"), test::cache_digests(dir / "clean"));
   EXPECT_FALSE(fs::exists(dir / "c" / "shard-00002.h5.partial-999"));
   EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
 }
 
 TEST(PairCacheBuilder, RerunOfACompleteCacheDecodesNothing) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);
+  build_pair_cache(test::catalog_entries(4), test::small_cache_options(dir / "c"), test::encoded_frames);
   int loads = 0;
   auto counting = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     ++loads;
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  const auto report = build_pair_cache(entries(4), options(dir / "c"), counting);
+  const auto report = build_pair_cache(test::catalog_entries(4), test::small_cache_options(dir / "c"), counting);
   EXPECT_EQ(loads, 0);
   EXPECT_EQ(report.written_shards, 0);
   EXPECT_EQ(report.pairs, 12);
@@ -230,61 +206,64 @@ TEST(PairCacheBuilder, RerunOfACompleteCacheDecodesNothing) {
 
 TEST(PairCacheBuilder, CorruptKeptShardIsRedone) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);
-  const auto before = digests(dir / "c");
+  build_pair_cache(test::catalog_entries(4), test::small_cache_options(dir / "c"), test::encoded_frames);
+  const auto before = test::cache_digests(dir / "c");
   std::ofstream(dir / "c" / "shard-00001.h5", std::ios::binary | std::ios::trunc) << "damaged";
-  const auto report = build_pair_cache(entries(4), options(dir / "c"), synthetic_frames);
+  const auto report =
+      build_pair_cache(test::catalog_entries(4), test::small_cache_options(dir / "c"), test::encoded_frames);
   EXPECT_EQ(report.kept_shards, 1);
-  EXPECT_EQ(digests(dir / "c"), before);
+  EXPECT_EQ(test::cache_digests(dir / "c"), before);
 }
 
 TEST(PairCacheBuilder, OtherParametersAreRefusedUnlessOverwrite) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(3), options(dir / "c"), synthetic_frames);
-  auto other = options(dir / "c");
+  build_pair_cache(test::catalog_entries(3), test::small_cache_options(dir / "c"), test::encoded_frames);
+  auto other = test::small_cache_options(dir / "c");
   other.plan.delta_t = 10;
   try {
-    build_pair_cache(entries(3), other, synthetic_frames);
+    build_pair_cache(test::catalog_entries(3), other, test::encoded_frames);
     FAIL() << "no refusal";
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("delta_t"), std::string::npos) << e.what();
   }
   other.overwrite = true;
-  build_pair_cache(entries(3), other, synthetic_frames);
+  build_pair_cache(test::catalog_entries(3), other, test::encoded_frames);
   EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.plan.delta_t, 10);
 }
 
 TEST(PairCacheBuilder, ChangedCatalogIsRefused) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(3), options(dir / "c"), synthetic_frames);
-  EXPECT_THROW(build_pair_cache(entries(4), options(dir / "c"), synthetic_frames), DataError);
+  build_pair_cache(test::catalog_entries(3), test::small_cache_options(dir / "c"), test::encoded_frames);
+  EXPECT_THROW(build_pair_cache(test::catalog_entries(4), test::small_cache_options(dir / "c"), test::encoded_frames),
+               DataError);
 }
 
 TEST(PairCacheBuilder, ForeignDirectoryIsRefused) {
   test::ScratchDir dir("build");
   std::ofstream(dir / "notes.txt") << "mine";
-  EXPECT_THROW(build_pair_cache(entries(2), options(dir.path()), synthetic_frames), DataError);
+  EXPECT_THROW(build_pair_cache(test::catalog_entries(2), test::small_cache_options(dir.path()), test::encoded_frames),
+               DataError);
 }
 
 TEST(PairCacheBuilder, BadSizeIsAClearError) {
   test::ScratchDir dir("build");
-  auto o = options(dir / "c");
+  auto o = test::small_cache_options(dir / "c");
   o.width = 23;
-  EXPECT_THROW(build_pair_cache(entries(2), o, synthetic_frames), DataError);
+  EXPECT_THROW(build_pair_cache(test::catalog_entries(2), o, test::encoded_frames), DataError);
 }
 
 TEST(PairCacheMerge, ThreeWorkersEqualOneWorkerPairForPair) {
   test::ScratchDir dir("build");
-  auto all = entries(7);
+  auto all = test::catalog_entries(7);
   const std::string bad = all[4].id.str();
   auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     if (e.id.str() == bad) fail(Where::in_sample(bad), "broken");
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  build_pair_cache(all, options(dir / "one"), loader);
+  build_pair_cache(all, test::small_cache_options(dir / "one"), loader);
   std::vector<fs::path> parts;
   for (int w = 0; w < 3; ++w) {
-    auto o = options(dir / ("w" + std::to_string(w)));
+    auto o = test::small_cache_options(dir / ("w" + std::to_string(w)));
     o.worker = w;
     o.workers = 3;
     build_pair_cache(all, o, loader);
@@ -301,10 +280,10 @@ TEST(PairCacheMerge, MissingWorkerIsRefused) {
   test::ScratchDir dir("build");
   std::vector<fs::path> parts;
   for (int w = 0; w < 3; w += 2) {
-    auto o = options(dir / ("w" + std::to_string(w)));
+    auto o = test::small_cache_options(dir / ("w" + std::to_string(w)));
     o.worker = w;
     o.workers = 3;
-    build_pair_cache(entries(6), o, synthetic_frames);
+    build_pair_cache(test::catalog_entries(6), o, test::encoded_frames);
     parts.push_back(o.out);
   }
   EXPECT_THROW(merge_pair_caches(parts, dir / "merged"), DataError);
@@ -312,12 +291,12 @@ TEST(PairCacheMerge, MissingWorkerIsRefused) {
 
 TEST(PairCacheMerge, DifferentParametersAreRefused) {
   test::ScratchDir dir("build");
-  auto a = options(dir / "a"), b = options(dir / "b");
+  auto a = test::small_cache_options(dir / "a"), b = test::small_cache_options(dir / "b");
   a.workers = b.workers = 2;
   b.worker = 1;
   b.plan.seed = 5;
-  build_pair_cache(entries(4), a, synthetic_frames);
-  build_pair_cache(entries(4), b, synthetic_frames);
+  build_pair_cache(test::catalog_entries(4), a, test::encoded_frames);
+  build_pair_cache(test::catalog_entries(4), b, test::encoded_frames);
   try {
     merge_pair_caches({a.out, b.out}, dir / "merged");
     FAIL() << "no refusal";
@@ -328,12 +307,12 @@ TEST(PairCacheMerge, DifferentParametersAreRefused) {
 
 TEST(PairCacheBuilder, MaterialisedViewsAreTheAugmentOfTheStoredPair) {
   test::ScratchDir dir("build");
-  auto o = options(dir / "c");
+  auto o = test::small_cache_options(dir / "c");
   o.height = 64;
   o.width = 96;
   o.views = 2;
   o.shard_pairs = 100;
-  build_pair_cache(entries(2), o, synthetic_frames);
+  build_pair_cache(test::catalog_entries(2), o, test::encoded_frames);
   EXPECT_EQ(verify_problem(dir / "c"), "");
   shards::ShardReader reader(dir / "c");
   const auto pair = reader.read(1);
@@ -352,65 +331,54 @@ TEST(PairCacheBuilder, MaterialisedViewsAreTheAugmentOfTheStoredPair) {
 
 TEST(PairCacheBuilder, RerunOfACompleteCacheWithAShortLastShardChangesNothing) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);  // 15 pairs: 4 + 4 + 4 + 3
+  build_pair_cache(test::catalog_entries(5), test::small_cache_options(dir / "c"),
+                   test::encoded_frames);  // 15 pairs: 4 + 4 + 4 + 3
   const std::string manifest = read_file(dir / "c" / "manifest.json");
-  const auto before = digests(dir / "c");
+  const auto before = test::cache_digests(dir / "c");
   ASSERT_EQ(before.size(), 4u);
   int loads = 0;
   auto counting = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     ++loads;
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  const auto report = build_pair_cache(entries(5), options(dir / "c"), counting);
+  const auto report = build_pair_cache(test::catalog_entries(5), test::small_cache_options(dir / "c"), counting);
   EXPECT_EQ(loads, 0);
   EXPECT_EQ(report.written_shards, 0);
   EXPECT_EQ(report.pairs, 15);
   EXPECT_EQ(read_file(dir / "c" / "manifest.json"), manifest);
-  EXPECT_EQ(digests(dir / "c"), before);
+  EXPECT_EQ(test::cache_digests(dir / "c"), before);
   EXPECT_EQ(verify_problem(dir / "c"), "");
 }
 
 TEST(PairCacheBuilder, KillAfterTheLastShardBeforeTheCompleteSaveIsFinishedByARerun) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(5), options(dir / "clean"), synthetic_frames);
-  build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  build_clean_and_victim(dir);
   // What a kill -9 between the last shard's manifest save and the final one leaves behind.
   auto m = shards::Manifest::load(dir / "c");
   m.complete = false;
   m.save(dir / "c");
-  const auto report = build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
-  EXPECT_EQ(report.kept_shards, 4);
-  EXPECT_EQ(report.written_shards, 0);
-  EXPECT_EQ(digests(dir / "c"), digests(dir / "clean"));
-  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
-  EXPECT_EQ(verify_problem(dir / "c"), "");
+  expect_rerun_restores(dir, 4, 0);
 }
 
 TEST(PairCacheBuilder, KillBetweenTheLastShardsRenameAndItsManifestEntryRedoesThatShard) {
   test::ScratchDir dir("build");
-  build_pair_cache(entries(5), options(dir / "clean"), synthetic_frames);
-  build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
+  build_clean_and_victim(dir);
   auto m = shards::Manifest::load(dir / "c");  // shard-00003.h5 renamed, not yet in the manifest
   m.complete = false;
   m.shards.pop_back();
   m.save(dir / "c");
-  const auto report = build_pair_cache(entries(5), options(dir / "c"), synthetic_frames);
-  EXPECT_EQ(report.kept_shards, 3);
-  EXPECT_EQ(report.written_shards, 1);
-  EXPECT_EQ(digests(dir / "c"), digests(dir / "clean"));
-  EXPECT_EQ(read_file(dir / "c" / "manifest.json"), read_file(dir / "clean" / "manifest.json"));
-  EXPECT_EQ(verify_problem(dir / "c"), "");
+  expect_rerun_restores(dir, 3, 1);
 }
 
 TEST(PairCacheBuilder, MaterialisedViewsMatchTheBatchIteratorAfterADefectiveSample) {
   test::ScratchDir dir("build");
-  const auto all = entries(3);
+  const auto all = test::catalog_entries(3);
   const std::string bad = all[0].id.str();  // plan pairs 0..2 fail: cache pair 0 is plan pair 3
   auto loader = [&](const ntu::CatalogEntry& e, const std::vector<long>& f, cv::Size s) {
     if (e.id.str() == bad) fail(Where::in_sample(bad, f[0]), "cannot decode");
-    return synthetic_frames(e, f, s);
+    return test::encoded_frames(e, f, s);
   };
-  auto o = options(dir / "c");
+  auto o = test::small_cache_options(dir / "c");
   o.height = 64;
   o.width = 96;
   o.views = 1;

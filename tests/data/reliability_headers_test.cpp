@@ -23,13 +23,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string error_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const DataError& e) {
-    return e.what();
-  }
-  return {};
+// Imports `root` without opening the images (nothing would contradict what the files claim).
+annotations::ImportResult import_unchecked(annotations::ImportResult (*import)(const annotations::ImportOptions&),
+                                           const fs::path& root) {
+  annotations::ImportOptions o;
+  o.root = root;
+  o.check_images = false;
+  return import(o);
 }
 
 std::uint32_t crc32(const std::string& bytes) {
@@ -106,22 +106,22 @@ TEST(ImageHeader, PngClaimingMorePixelsThanTimclrReadsIsRefusedNamingTheFile) {
   test::ScratchDir dir("headers");
   write_forged_png(dir / "huge.png", 20000, 20000, 8, 2);
   EXPECT_LT(fs::file_size(dir / "huge.png"), 100u);
-  const std::string error = error_of([&] { check_image_header(dir / "huge.png", {"huge.png"}); });
+  const std::string error = test::data_error_of([&] { check_image_header(dir / "huge.png", {"huge.png"}); });
   EXPECT_NE(error.find("huge.png"), std::string::npos) << error;
   EXPECT_NE(error.find("claims 20000x20000"), std::string::npos) << error;
   // Each side within the limit, the product beyond it.
   write_forged_png(dir / "wide.png", 16000, 8000, 8, 2);
-  EXPECT_NE(error_of([&] { check_image_header(dir / "wide.png", {"wide.png"}); }).find("claims 16000x8000"),
+  EXPECT_NE(test::data_error_of([&] { check_image_header(dir / "wide.png", {"wide.png"}); }).find("claims 16000x8000"),
             std::string::npos);
   write_forged_png(dir / "zero.png", 0, 10, 8, 2);
-  EXPECT_NE(error_of([&] { check_image_header(dir / "zero.png", {"zero.png"}); }).find("claims 0x10"),
+  EXPECT_NE(test::data_error_of([&] { check_image_header(dir / "zero.png", {"zero.png"}); }).find("claims 0x10"),
             std::string::npos);
 }
 
 TEST(ImageHeader, JpegWithoutAFrameHeaderIsRefused) {
   test::ScratchDir dir("headers");
   std::ofstream(dir / "cut.jpg", std::ios::binary) << std::string("\xFF\xD8\xFF\xE0\x00\x10JFIF", 10);
-  const std::string error = error_of([&] { check_image_header(dir / "cut.jpg", {"cut.jpg"}); });
+  const std::string error = test::data_error_of([&] { check_image_header(dir / "cut.jpg", {"cut.jpg"}); });
   EXPECT_NE(error.find("cut.jpg"), std::string::npos) << error;
   EXPECT_NE(error.find("no readable frame header"), std::string::npos) << error;
 }
@@ -130,7 +130,8 @@ TEST(DepthFrame, ForgedPngHeaderIsRefusedBeforeTheDecoderAllocatesByIt) {
   test::ScratchDir dir("headers");
   // 12000 x 12000 x 16 bit is 288 MB: within OpenCV's own limit (2^30 pixels), beyond timclr's.
   write_forged_png(dir / "depth.png", 12000, 12000, 16, 0);
-  const std::string error = error_of([&] { depth::read_depth_frame(dir / "depth.png", "S001C001P001R001A001", 3); });
+  const std::string error =
+      test::data_error_of([&] { depth::read_depth_frame(dir / "depth.png", "S001C001P001R001A001", 3); });
   EXPECT_NE(error.find("depth.png"), std::string::npos) << error;
   EXPECT_NE(error.find("claims 12000x12000"), std::string::npos) << error;
 }
@@ -142,10 +143,8 @@ TEST(ImportYolo, ImageWhoseHeaderClaimsAHugeSizeIsSkippedNamingIt) {
   std::ofstream(dir / "root/classes.txt") << "person\n";
   std::ofstream(dir / "root/labels/a.txt") << "0 0.5 0.5 0.1 0.1\n";
   write_forged_png(dir / "root/images/a.png", 30000, 30000, 8, 2);
-  annotations::ImportOptions o;
-  o.root = dir / "root";
-  o.check_images = false;  // the YOLO importer opens the image for its size all the same
-  const auto r = annotations::import_yolo(o);
+  const auto r = import_unchecked(annotations::import_yolo,
+                                  dir / "root");  // the YOLO importer opens the image for its size all the same
   EXPECT_TRUE(r.dataset.images.empty());
   EXPECT_TRUE(skipped_with(r.report, "a.png", "claims 30000x30000")) << reasons(r.report);
 }
@@ -157,10 +156,7 @@ TEST(ImportYolo, LabelFileLargerThanAnyLabelFileIsSkippedUnread) {
   std::ofstream(dir / "root/classes.txt") << "person\n";
   write_sparse(dir / "root/labels/a.txt", std::uintmax_t{1} << 30);
   cv::imwrite((dir / "root/images/a.png").string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(7)));
-  annotations::ImportOptions o;
-  o.root = dir / "root";
-  o.check_images = false;
-  const auto r = annotations::import_yolo(o);
+  const auto r = import_unchecked(annotations::import_yolo, dir / "root");
   EXPECT_TRUE(r.dataset.images.empty());
   EXPECT_TRUE(skipped_with(r.report, "a.txt", "more than a YOLO label file can be")) << reasons(r.report);
 }
@@ -169,10 +165,7 @@ TEST(ImportCoco, AnnotationFileLargerThanTheLimitIsRefusedUnread) {
   test::ScratchDir dir("headers");
   fs::create_directories(dir / "root");
   write_sparse(dir / "root/annotations.json", std::uintmax_t{3} << 30);
-  annotations::ImportOptions o;
-  o.root = dir / "root";
-  o.check_images = false;
-  const auto r = annotations::import_coco(o);
+  const auto r = import_unchecked(annotations::import_coco, dir / "root");
   EXPECT_TRUE(skipped_with(r.report, "annotations.json", "more than a COCO annotation file can be"))
       << reasons(r.report);
 }
@@ -184,10 +177,8 @@ TEST(ImportCoco, ImageSizeNoImageCanHaveSkipsTheImage) {
     "images": [{"id": 1, "file_name": "a.png", "width": 1048576, "height": 1048576},
                {"id": 2, "file_name": "b.png", "width": 64, "height": 48}],
     "annotations": [{"id": 1, "image_id": 2, "category_id": 1, "bbox": [1, 2, 3, 4]}]})";
-  annotations::ImportOptions o;
-  o.root = dir / "root";
-  o.check_images = false;  // nothing would open the image to contradict the JSON
-  const auto r = annotations::import_coco(o);
+  const auto r =
+      import_unchecked(annotations::import_coco, dir / "root");  // nothing would open the image to contradict the JSON
   ASSERT_EQ(r.dataset.images.size(), 1u) << reasons(r.report);
   EXPECT_EQ(r.dataset.images[0].width, 64);
   EXPECT_TRUE(skipped_with(r.report, "images[0]", "1048576x1048576 is more than timclr reads")) << reasons(r.report);
@@ -199,10 +190,7 @@ TEST(ImportCoco, BoxArrayOfTheWrongLengthSkipsItsImage) {
   std::ofstream(dir / "root/annotations.json") << R"({"categories": [{"id": 1, "name": "person"}],
     "images": [{"id": 1, "file_name": "a.png", "width": 64, "height": 48}],
     "annotations": [{"id": 1, "image_id": 1, "category_id": 1, "bbox": [1, 2, 3, 4, 5, 6, 7, 8, 9]}]})";
-  annotations::ImportOptions o;
-  o.root = dir / "root";
-  o.check_images = false;
-  const auto r = annotations::import_coco(o);
+  const auto r = import_unchecked(annotations::import_coco, dir / "root");
   EXPECT_TRUE(r.dataset.images.empty());
   EXPECT_TRUE(skipped_with(r.report, "annotations[0].bbox", "must be 4 numbers")) << reasons(r.report);
 }
@@ -212,14 +200,14 @@ TEST(Dataset, ImageSizeNoImageCanHaveIsInvalid) {
   annotations::Image im;
   im.id = 1, im.rgb = "a.png", im.width = 100000, im.height = 100000;
   d.images.push_back(im);
-  const std::string error = error_of([&] { annotations::validate(d, "dataset.json"); });
+  const std::string error = test::data_error_of([&] { annotations::validate(d, "dataset.json"); });
   EXPECT_NE(error.find("images[0].width: 100000x100000 is more than timclr reads"), std::string::npos) << error;
 }
 
 TEST(Skeleton, FileLargerThanAnyRecordingIsRefusedUnread) {
   test::ScratchDir dir("headers");
   write_sparse(dir / "S001C001P001R001A001.skeleton", std::uintmax_t{2} << 30);
-  const std::string error = error_of([&] { ntu::read_skeleton(dir / "S001C001P001R001A001.skeleton"); });
+  const std::string error = test::data_error_of([&] { ntu::read_skeleton(dir / "S001C001P001R001A001.skeleton"); });
   EXPECT_NE(error.find("S001C001P001R001A001.skeleton"), std::string::npos) << error;
   EXPECT_NE(error.find("more than a .skeleton file can be"), std::string::npos) << error;
 }
@@ -227,19 +215,19 @@ TEST(Skeleton, FileLargerThanAnyRecordingIsRefusedUnread) {
 TEST(Skeleton, FrameCountBeyondAnyRecordingIsRefusedOnLineOne) {
   test::ScratchDir dir("headers");
   std::ofstream(dir / "a.skeleton") << "999999999999\n0\n";
-  const std::string error = error_of([&] { ntu::read_skeleton_frame_count(dir / "a.skeleton"); });
+  const std::string error = test::data_error_of([&] { ntu::read_skeleton_frame_count(dir / "a.skeleton"); });
   EXPECT_NE(error.find("a.skeleton:1"), std::string::npos) << error;
   EXPECT_NE(error.find("implausible frame count"), std::string::npos) << error;
 }
 
 TEST(Skeleton, ClaimedCountsBeyondTheContentEndAtTheFilesEnd) {
   // 100000 frames claimed, one present: the error is the missing line, not an allocation.
-  const std::string error = error_of([&] { ntu::parse_skeleton("100000\n0\n", "short.skeleton"); });
+  const std::string error = test::data_error_of([&] { ntu::parse_skeleton("100000\n0\n", "short.skeleton"); });
   EXPECT_NE(error.find("short.skeleton:2: unexpected end of file, expected body count"), std::string::npos) << error;
 }
 
 TEST(Files, BoundedReadOfADeviceStopsAtTheLimit) {
-  const std::string error = error_of([&] { read_file("/dev/zero", 1 << 16, "a test file"); });
+  const std::string error = test::data_error_of([&] { read_file("/dev/zero", 1 << 16, "a test file"); });
   EXPECT_NE(error.find("/dev/zero"), std::string::npos) << error;
   EXPECT_NE(error.find("more than a test file can be (65536)"), std::string::npos) << error;
   test::ScratchDir dir("headers");
@@ -254,10 +242,7 @@ TEST(ImportVoc, StatedSizeNoImageCanHaveSkipsTheFile) {
       << "<annotation><filename>a.png</filename><size><width>200000</width><height>200000</height>"
          "<depth>3</depth></size><object><name>person</name><bndbox><xmin>1</xmin><ymin>1</ymin>"
          "<xmax>9</xmax><ymax>9</ymax></bndbox></object></annotation>\n";
-  annotations::ImportOptions o;
-  o.root = dir / "root";
-  o.check_images = false;  // the XML's size is all there is
-  const auto r = annotations::import_voc(o);
+  const auto r = import_unchecked(annotations::import_voc, dir / "root");  // the XML's size is all there is
   EXPECT_TRUE(r.dataset.images.empty());
   EXPECT_TRUE(skipped_with(r.report, "a.xml", "200000x200000 is more than timclr reads")) << reasons(r.report);
 }

@@ -22,6 +22,7 @@
 #include "libdata/shards/shard_reader.hpp"
 #include "libdata/shards/shard_writer.hpp"
 #include "support/annotation_fixture.hpp"
+#include "support/pair_cache_fixture.hpp"
 #include "support/test_support.hpp"
 
 using namespace timclr;
@@ -34,47 +35,6 @@ std::string host() {
   char name[256] = {};
   ::gethostname(name, sizeof name - 1);
   return name;
-}
-
-std::string error_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const DataError& e) {
-    return e.what();
-  }
-  return {};
-}
-
-std::vector<ntu::CatalogEntry> entries(int n) {
-  std::vector<ntu::CatalogEntry> out;
-  for (int i = 0; i < n; ++i) {
-    ntu::CatalogEntry e;
-    e.id = {1 + i % 2, 1 + i % 3, 1 + i, 1, 1 + i % 60};
-    e.usable_frames = 60 + 7 * i;
-    out.push_back(e);
-  }
-  return out;
-}
-
-std::vector<pipeline::LoadedFrame> frames(const ntu::CatalogEntry& e, const std::vector<long>& wanted, cv::Size size) {
-  std::vector<pipeline::LoadedFrame> out;
-  for (long t : wanted)
-    out.push_back({t, cv::Mat(size, CV_8UC3, cv::Scalar(static_cast<double>(t), e.id.performer, 7)),
-                   cv::Mat(size, CV_16UC1, cv::Scalar(1000 + static_cast<double>(t)))});
-  return out;
-}
-
-pipeline::PairCacheOptions options(const fs::path& out) {
-  pipeline::PairCacheOptions o;
-  o.out = out;
-  o.plan.delta_t = 20;
-  o.plan.pairs_per_video = 3;
-  o.height = 16;
-  o.width = 24;
-  o.shard_pairs = 4;
-  o.threads = 2;
-  o.registration = "defaults";
-  return o;
 }
 
 // A shard whose header claims `n` pairs of 16 x 24 frames that were never written: chunked
@@ -99,7 +59,7 @@ void forge_shard(const fs::path& path, hsize_t n) {
 TEST(DirectoryLock, SecondLockFailsAtOnceNamingTheHoldersPidAndHost) {
   test::ScratchDir dir("lock");
   const DirectoryLock held(dir / "out", "pairs build");
-  const std::string error = error_of([&] { DirectoryLock second(dir / "out", "pairs build"); });
+  const std::string error = test::data_error_of([&] { DirectoryLock second(dir / "out", "pairs build"); });
   EXPECT_NE(error.find("PID " + std::to_string(::getpid())), std::string::npos) << error;
   EXPECT_NE(error.find("host " + host()), std::string::npos) << error;
   EXPECT_NE(error.find((dir / "out").string()), std::string::npos) << error;
@@ -109,21 +69,22 @@ TEST(DirectoryLock, ReleasedLockCanBeTakenAgainAndLeavesNoFile) {
   test::ScratchDir dir("lock");
   { const DirectoryLock first(dir / "out", "test"); }
   EXPECT_FALSE(fs::exists(dir / "out" / DirectoryLock::kFileName));
-  EXPECT_EQ(error_of([&] { DirectoryLock again(dir / "out", "test"); }), "");
+  EXPECT_EQ(test::data_error_of([&] { DirectoryLock again(dir / "out", "test"); }), "");
 }
 
 TEST(PairCacheBuilder, ASecondWriterOfTheSameCacheFailsWhileTheFirstRuns) {
   test::ScratchDir dir("lock-build");
   std::string second;
-  auto o = options(dir / "c");
+  auto o = test::small_cache_options(dir / "c");
   o.after_pair = [&](std::int64_t n) {
     if (n != 2) return;
-    auto other = options(dir / "c");
+    auto other = test::small_cache_options(dir / "c");
     other.plan.seed = 5;
     other.overwrite = true;
-    second = error_of([&] { pipeline::build_pair_cache(entries(6), other, frames); });
+    second =
+        test::data_error_of([&] { pipeline::build_pair_cache(test::catalog_entries(6), other, test::encoded_frames); });
   };
-  pipeline::build_pair_cache(entries(6), o, frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), o, test::encoded_frames);
   EXPECT_NE(second.find("in use by another writer"), std::string::npos) << second;
   EXPECT_NE(second.find("PID " + std::to_string(::getpid())), std::string::npos) << second;
   EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
@@ -135,7 +96,7 @@ TEST(PairCacheBuilder, ASecondWriterOfTheSameCacheFailsWhileTheFirstRuns) {
 TEST(PairShardFile, HeaderClaimingAnAbsurdPairCountIsRefusedNamingTheFile) {
   test::ScratchDir dir("forged");
   forge_shard(dir / "f.h5", hsize_t{1} << 40);
-  const std::string error = error_of([&] { shards::PairShardFile f(dir / "f.h5"); });
+  const std::string error = test::data_error_of([&] { shards::PairShardFile f(dir / "f.h5"); });
   EXPECT_NE(error.find((dir / "f.h5").string()), std::string::npos) << error;
   EXPECT_NE(error.find("1099511627776 pairs"), std::string::npos) << error;
 }
@@ -143,13 +104,13 @@ TEST(PairShardFile, HeaderClaimingAnAbsurdPairCountIsRefusedNamingTheFile) {
 TEST(PairShardFile, NeverWrittenShardIsRefusedBeforeItsMetadataIsRead) {
   test::ScratchDir dir("forged");
   forge_shard(dir / "f.h5", 4096);
-  const std::string error = error_of([&] { shards::PairShardFile f(dir / "f.h5"); });
+  const std::string error = test::data_error_of([&] { shards::PairShardFile f(dir / "f.h5"); });
   EXPECT_NE(error.find("never written"), std::string::npos) << error;
 }
 
 TEST(VerifyCache, ForgedShardWithAFixedUpDigestIsReportedWithTheManifestsCount) {
   test::ScratchDir dir("forged");
-  pipeline::build_pair_cache(entries(6), options(dir / "c"), frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "c"), test::encoded_frames);
   forge_shard(dir / "c" / "shard-00000.h5", hsize_t{1} << 40);
   auto m = shards::Manifest::load(dir / "c");
   m.shards[0].digest = file_digest(dir / "c" / "shard-00000.h5");
@@ -165,12 +126,13 @@ TEST(VerifyCache, ForgedShardWithAFixedUpDigestIsReportedWithTheManifestsCount) 
 
 TEST(PairCacheBuilder, ResumeRebuildsAShardWhosePairCountTheManifestMisstates) {
   test::ScratchDir dir("resume-count");
-  pipeline::build_pair_cache(entries(6), options(dir / "clean"), frames);
-  pipeline::build_pair_cache(entries(6), options(dir / "c"), frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "clean"), test::encoded_frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "c"), test::encoded_frames);
   auto m = shards::Manifest::load(dir / "c");
   m.shards[1].pairs = 3;
   m.save(dir / "c");
-  const auto report = pipeline::build_pair_cache(entries(6), options(dir / "c"), frames);
+  const auto report =
+      pipeline::build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "c"), test::encoded_frames);
   EXPECT_EQ(report.kept_shards, 1);
   EXPECT_EQ(report.pairs, 18);
   const auto problems = shards::verify_cache(dir / "c").problems;
@@ -186,7 +148,8 @@ TEST(OpenCvYaml, DeeplyNestedFileIsRefusedNamingFileAndLine) {
   test::ScratchDir dir("yaml");
   std::ofstream(dir / "deep.yml") << "%YAML:1.0\n---\na: " << std::string(100000, '[') << std::string(100000, ']')
                                   << "\n";
-  const std::string error = error_of([&] { annotations::read_opencv_annotation(dir / "deep.yml", "deep.yml"); });
+  const std::string error =
+      test::data_error_of([&] { annotations::read_opencv_annotation(dir / "deep.yml", "deep.yml"); });
   EXPECT_NE(error.find("deep.yml:3"), std::string::npos) << error;
   EXPECT_NE(error.find("nested"), std::string::npos) << error;
 }
@@ -194,7 +157,8 @@ TEST(OpenCvYaml, DeeplyNestedFileIsRefusedNamingFileAndLine) {
 TEST(OpenCvYaml, OversizedFileIsRefused) {
   test::ScratchDir dir("yaml");
   std::ofstream(dir / "big.yml") << "%YAML:1.0\n---\n# " << std::string(2 << 20, 'x') << "\n";
-  const std::string error = error_of([&] { annotations::read_opencv_annotation(dir / "big.yml", "big.yml"); });
+  const std::string error =
+      test::data_error_of([&] { annotations::read_opencv_annotation(dir / "big.yml", "big.yml"); });
   EXPECT_NE(error.find("more than an annotation file can be"), std::string::npos) << error;
 }
 
@@ -221,7 +185,7 @@ TEST(Import, ImagePathThroughALinkOutOfTheRootIsRefused) {
   annotations::ImportOptions o;
   o.root = dir / "root";
   const std::string error =
-      error_of([&] { annotations::import_detail::image_path(o, dir / "root/img", "a.png", {"a.txt"}); });
+      test::data_error_of([&] { annotations::import_detail::image_path(o, dir / "root/img", "a.png", {"a.txt"}); });
   EXPECT_NE(error.find("symbolic link"), std::string::npos) << error;
 }
 
@@ -253,15 +217,12 @@ TEST(Errors, ExcerptIsShortAndPrintable) {
 TEST(DetectionShards, RerunWritingFewerShardsLeavesNoStaleOrPartialFiles) {
   test::ScratchDir dir("det-rerun");
   const annotations::Dataset d = test::imported_ma(dir, 4);
-  annotations::DetectionShardOptions o;
-  o.size = 64;
-  o.images_per_shard = 1;
-  annotations::write_detection_shards(d, dir / "out", o);
+  test::write_shards(d, dir / "out", 64, 1);
   ASSERT_TRUE(fs::exists(dir / "out/det-00003.h5"));
   std::ofstream(dir / "out/det-00004.h5.partial-999") << "left by a killed run";
   annotations::Dataset fewer = d;
   fewer.images.resize(2);
-  annotations::write_detection_shards(fewer, dir / "out", o);
+  test::write_shards(fewer, dir / "out", 64, 1);
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(dir / "out")) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
@@ -274,7 +235,7 @@ TEST(DetectionShards, ASecondWriterOfTheSameFolderFails) {
   const DirectoryLock held(dir / "out", "labels shards");
   annotations::DetectionShardOptions o;
   o.size = 64;
-  const std::string error = error_of([&] { annotations::write_detection_shards(d, dir / "out", o); });
+  const std::string error = test::data_error_of([&] { annotations::write_detection_shards(d, dir / "out", o); });
   EXPECT_NE(error.find("PID " + std::to_string(::getpid())), std::string::npos) << error;
 }
 
@@ -284,12 +245,6 @@ namespace {
 
 using test::FailingEnv;
 
-std::vector<std::string> shard_digests(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& s : shards::Manifest::load(dir).shards) out.push_back(s.digest);
-  return out;
-}
-
 }  // namespace
 
 TEST(FaultInjection, EveryFailingWritePointOfAPairBuildEndsInAnErrorAndARerunMatches) {
@@ -297,7 +252,8 @@ TEST(FaultInjection, EveryFailingWritePointOfAPairBuildEndsInAnErrorAndARerunMat
   long points = 0;
   {
     FailingEnv counting(0);
-    pipeline::build_pair_cache(entries(3), options(dir / "clean"), frames);
+    pipeline::build_pair_cache(test::catalog_entries(3), test::small_cache_options(dir / "clean"),
+                               test::encoded_frames);
     points = counting.calls();
   }
   ASSERT_GE(points, 6);  // each shard's fsync + rename, manifest writes
@@ -305,7 +261,10 @@ TEST(FaultInjection, EveryFailingWritePointOfAPairBuildEndsInAnErrorAndARerunMat
     const fs::path out = dir / ("k" + std::to_string(k));
     {
       FailingEnv failing(k);
-      EXPECT_THROW(pipeline::build_pair_cache(entries(3), options(out), frames), DataError) << "k = " << k;
+      EXPECT_THROW(
+          pipeline::build_pair_cache(test::catalog_entries(3), test::small_cache_options(out), test::encoded_frames),
+          DataError)
+          << "k = " << k;
     }
     // What the interrupted build lists as complete verifies; a rerun finishes identical.
     if (fs::exists(out / shards::kManifestName)) {
@@ -313,8 +272,8 @@ TEST(FaultInjection, EveryFailingWritePointOfAPairBuildEndsInAnErrorAndARerunMat
       for (const auto& entry : m.shards)
         EXPECT_TRUE(shards::verify_shard(out, m, entry).empty()) << "k = " << k << ": " << entry.file;
     }
-    pipeline::build_pair_cache(entries(3), options(out), frames);
-    EXPECT_EQ(shard_digests(out), shard_digests(dir / "clean")) << "k = " << k;
+    pipeline::build_pair_cache(test::catalog_entries(3), test::small_cache_options(out), test::encoded_frames);
+    EXPECT_EQ(test::cache_digests(out), test::cache_digests(dir / "clean")) << "k = " << k;
     EXPECT_TRUE(shards::verify_cache(out).ok()) << "k = " << k;
   }
 }
@@ -349,10 +308,10 @@ TEST(FaultInjection, EveryFailingWritePointOfADetectionShardBuildEndsInAnErrorAn
 
 TEST(PairCacheBuilder, FailedOverwriteKeepsTheOldCacheAndARerunSwapsTheNewOneIn) {
   test::ScratchDir dir("overwrite");
-  auto reseeded = options(dir / "seed5");
+  auto reseeded = test::small_cache_options(dir / "seed5");
   reseeded.plan.seed = 5;
-  pipeline::build_pair_cache(entries(6), reseeded, frames);
-  pipeline::build_pair_cache(entries(6), options(dir / "c"), frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), reseeded, test::encoded_frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "c"), test::encoded_frames);
   auto o = reseeded;
   o.out = dir / "c";
   o.overwrite = true;
@@ -360,41 +319,39 @@ TEST(PairCacheBuilder, FailedOverwriteKeepsTheOldCacheAndARerunSwapsTheNewOneIn)
   crashing.after_pair = [](std::int64_t n) {
     if (n == 9) throw std::runtime_error("simulated crash");
   };
-  EXPECT_THROW(pipeline::build_pair_cache(entries(6), crashing, frames), std::runtime_error);
+  EXPECT_THROW(pipeline::build_pair_cache(test::catalog_entries(6), crashing, test::encoded_frames),
+               std::runtime_error);
   const auto kept = shards::verify_cache(dir / "c");
   EXPECT_TRUE(kept.ok()) << kept.problems.front();
   EXPECT_EQ(shards::Manifest::load(dir / "c").parameters.plan.seed, 0u);
-  pipeline::build_pair_cache(entries(6), o, frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), o, test::encoded_frames);
   EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
-  EXPECT_EQ(shard_digests(dir / "c"), shard_digests(dir / "seed5"));
+  EXPECT_EQ(test::cache_digests(dir / "c"), test::cache_digests(dir / "seed5"));
   EXPECT_FALSE(fs::exists(dir / "c" / ".overwrite"));
 }
 
 TEST(PairCacheBuilder, SwapInterruptedAfterTheOldManifestWentIsFinishedByTheNextBuild) {
   test::ScratchDir dir("overwrite");
-  auto reseeded = options(dir / "seed5");
+  auto reseeded = test::small_cache_options(dir / "seed5");
   reseeded.plan.seed = 5;
-  pipeline::build_pair_cache(entries(6), reseeded, frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), reseeded, test::encoded_frames);
   // What a kill between the swap's first step (old manifest removed) and its last leaves.
-  pipeline::build_pair_cache(entries(6), options(dir / "c"), frames);
+  pipeline::build_pair_cache(test::catalog_entries(6), test::small_cache_options(dir / "c"), test::encoded_frames);
   fs::copy(dir / "seed5", dir / "c" / ".overwrite");
   fs::remove(dir / "c" / shards::kManifestName);
   fs::rename(dir / "c" / ".overwrite" / "shard-00000.h5", dir / "c" / "shard-00000.h5");
   auto o = reseeded;
   o.out = dir / "c";
-  const auto report = pipeline::build_pair_cache(entries(6), o, frames);
+  const auto report = pipeline::build_pair_cache(test::catalog_entries(6), o, test::encoded_frames);
   EXPECT_EQ(report.written_shards, 0);  // the swap was finished, nothing rebuilt
   EXPECT_TRUE(shards::verify_cache(dir / "c").ok());
-  EXPECT_EQ(shard_digests(dir / "c"), shard_digests(dir / "seed5"));
+  EXPECT_EQ(test::cache_digests(dir / "c"), test::cache_digests(dir / "seed5"));
 }
 
 TEST(DetectionShards, VerifyChecksDigestsAndCounts) {
   test::ScratchDir dir("det-verify");
   const annotations::Dataset d = test::imported_ma(dir, 3);
-  annotations::DetectionShardOptions o;
-  o.size = 64;
-  o.images_per_shard = 2;
-  annotations::write_detection_shards(d, dir / "out", o);
+  test::write_shards(d, dir / "out", 64, 2);
   ASSERT_TRUE(annotations::is_detection_shard_folder(dir / "out"));
   const auto good = annotations::verify_detection_shards(dir / "out");
   EXPECT_TRUE(good.ok()) << good.problems.front();
@@ -409,9 +366,10 @@ TEST(DetectionShards, VerifyChecksDigestsAndCounts) {
 
 TEST(PairCacheBuilder, ShardsLargerThanReadersAcceptAreRefusedUpFront) {
   test::ScratchDir dir("big-shards");
-  auto o = options(dir / "c");
+  auto o = test::small_cache_options(dir / "c");
   o.shard_pairs = static_cast<long>(shards::kMaxShardPairs) + 1;
-  const std::string error = error_of([&] { pipeline::build_pair_cache(entries(2), o, frames); });
+  const std::string error =
+      test::data_error_of([&] { pipeline::build_pair_cache(test::catalog_entries(2), o, test::encoded_frames); });
   EXPECT_NE(error.find("shard_pairs must be in 1..1048576"), std::string::npos) << error;
   EXPECT_FALSE(fs::exists(dir / "c"));
 }

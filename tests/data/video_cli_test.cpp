@@ -9,6 +9,7 @@
 
 #include "support/test_support.hpp"
 
+using timclr::test::exits_saying;
 using timclr::test::run_command;
 using timclr::test::run_timclr;
 using timclr::test::ScratchDir;
@@ -31,14 +32,9 @@ class VideoCli : public ::testing::Test {
 }  // namespace
 
 TEST_F(VideoCli, ProbePrintsFrameCountKeyframesAndIndexCheck) {
-  const auto r = run_timclr("video probe " + video_);
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("codec mpeg4\n"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("size 160x120\n"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("packets 40\n"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("frames 40\n"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("keyframes 0,10,20,30\n"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("index_verified yes\n"), std::string::npos) << r.output;
+  ASSERT_TRUE(exits_saying(run_timclr("video probe " + video_), 0,
+                           {"codec mpeg4\n", "size 160x120\n", "packets 40\n", "frames 40\n", "keyframes 0,10,20,30\n",
+                            "index_verified yes\n"}));
 }
 
 TEST_F(VideoCli, FrameWritesPngWithFfmpegsColours) {
@@ -67,22 +63,17 @@ TEST_F(VideoCli, FrameScalesToTheRequestedSize) {
 }
 
 TEST_F(VideoCli, FramePastTheEndFailsNamingTheFrame) {
-  const auto r = run_timclr("video frame " + video_ + " --index 40 --out " + (dir_ / "x.png").string());
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("frame 40"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find(video_), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("video frame " + video_ + " --index 40 --out " + (dir_ / "x.png").string()), 1,
+                           {"frame 40", video_}));
 }
 
 TEST_F(VideoCli, BadSizeIsAnError) {
-  const auto r = run_timclr("video frame " + video_ + " --index 0 --size 64 --out " + (dir_ / "x.png").string());
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("--size"), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(
+      run_timclr("video frame " + video_ + " --index 0 --size 64 --out " + (dir_ / "x.png").string()), 1, {"--size"}));
 }
 
 TEST_F(VideoCli, ProbeOfGarbageFailsNamingTheFile) {
   const std::string garbage = (dir_ / "garbage.mp4").string();
   std::ofstream(garbage) << "not a video";
-  const auto r = run_timclr("video probe " + garbage);
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find(garbage), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("video probe " + garbage), 1, {garbage}));
 }

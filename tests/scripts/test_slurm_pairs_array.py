@@ -4,30 +4,19 @@ run as plain scripts with the Slurm variables set by hand, gives the pairs of a 
 (same samples, frame indices and pixels in the same order; read with h5py).
 
 Runs under /usr/bin/python3 because h5py comes from Debian's python3-h5py."""
-import json
 import os
 import subprocess
 import sys
 import tempfile
 
-import h5py
 import numpy as np
 
 TIMCLR = os.environ.get("TIMCLR", "timclr")
 SOURCE = os.environ.get("TIMCLR_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+import pair_cache  # noqa: E402
+
 PAIRS_ARGS = "--size 64 --delta-t 20 --pairs-per-video 2 --shard-pairs 3"
-
-
-def pairs_of(cache):
-    """Every pair of a cache in manifest order: (sample, t1, t2, rgb, depth)."""
-    with open(os.path.join(cache, "manifest.json")) as f:
-        manifest = json.load(f)
-    out = []
-    for shard in manifest["shards"]:
-        with h5py.File(os.path.join(cache, shard["file"]), "r") as h5:
-            for i in range(h5["rgb"].shape[0]):
-                out.append((h5["sample"][i].decode(), int(h5["t1"][i]), int(h5["t2"][i]), h5["rgb"][i], h5["depth"][i]))
-    return out
 
 
 def main():
@@ -46,10 +35,11 @@ def main():
         subprocess.run(["bash", os.path.join(SOURCE, "scripts/slurm/pairs-merge.sbatch")], env=dict(base, WORKERS="3"),
                        check=True, stdout=subprocess.DEVNULL)
         failures = []
-        workers = [len(pairs_of(os.path.join(out, f"worker-{i}"))) for i in range(3)]
+        workers = [len(list(pair_cache.pairs(os.path.join(out, f"worker-{i}")))) for i in range(3)]
         if min(workers) == 0:
             failures.append(f"a worker built no pairs ({workers}): the test does not split the plan")
-        a, b = pairs_of(single), pairs_of(os.path.join(out, "cache"))
+        a = list(pair_cache.pairs(single, frames=True))
+        b = list(pair_cache.pairs(os.path.join(out, "cache"), frames=True))
         if len(a) != len(b):
             failures.append(f"{len(b)} merged pairs, {len(a)} in the one-machine build")
         for i, (x, y) in enumerate(zip(a, b)):

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <random>
 
+#include "libdata/core/error.hpp"
+
 namespace timclr::test {
 
 ScratchDir::ScratchDir(const std::string& tag) {
@@ -19,6 +21,25 @@ ScratchDir::ScratchDir(const std::string& tag) {
 ScratchDir::~ScratchDir() {
   std::error_code ec;
   std::filesystem::remove_all(path_, ec);
+}
+
+std::string data_error_of(const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+::testing::AssertionResult exits_saying(const CommandResult& r, int status, const std::vector<std::string>& texts) {
+  if (r.status != status)
+    return ::testing::AssertionFailure() << "exit status " << r.status << ", not " << status << "; output:\n"
+                                         << r.output;
+  for (const auto& t : texts)
+    if (r.output.find(t) == std::string::npos)
+      return ::testing::AssertionFailure() << "no '" << t << "' in the output:\n" << r.output;
+  return ::testing::AssertionSuccess();
 }
 
 CommandResult run_command(const std::string& command_line) {

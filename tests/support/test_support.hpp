@@ -5,7 +5,11 @@
 
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
 
 #include "libdata/core/write_env.hpp"
 
@@ -30,8 +34,16 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
+// The message of the DataError `body` throws, or empty when it throws none (another exception
+// escapes: a test that expects a DataError must not pass on a programming bug).
+std::string data_error_of(const std::function<void()>& body);
+
 // Runs a shell command line, capturing its output.
 CommandResult run_command(const std::string& command_line);
+
+// Success when `r` exited with `status` and its output holds each of `texts`; a failure shows
+// what was missing and the whole output.
+::testing::AssertionResult exits_saying(const CommandResult& r, int status, const std::vector<std::string>& texts);
 
 // Runs the built `timclr` binary with `arguments` (already shell-quoted where needed).
 CommandResult run_timclr(const std::string& arguments);
