@@ -11,12 +11,7 @@ namespace timclr::pipeline {
 FrameLoader ntu_frame_loader(const ntu::Catalog& catalog, const registration::RegistrationTable& table) {
   return [&catalog, &table](const ntu::CatalogEntry& entry, const std::vector<long>& frames, cv::Size size) {
     // One decoder thread per video: the pipeline already decodes one video per core.
-    std::vector<rgbd::RgbdFrame> loaded =
-        rgbd::load_rgbd_frames(catalog, entry, frames, size, table.for_sample(entry.id), 1);
-    std::vector<LoadedFrame> out;
-    out.reserve(loaded.size());
-    for (auto& f : loaded) out.push_back({f.index, std::move(f.rgb), std::move(f.depth)});
-    return out;
+    return rgbd::load_rgbd_frames(catalog, entry, frames, size, table.for_sample(entry.id), 1);
   };
 }
 

@@ -129,12 +129,12 @@ SampleResult load_sample(const pairs::PairPlan& slice, const pairs::SampleRun& r
   SampleResult result{run, {}, {}};
   try {
     const std::vector<long> wanted = pairs::frames_needed(slice, run);
-    std::map<long, LoadedFrame> frames;
+    std::map<long, rgbd::RgbdFrame> frames;
     for (auto& f : load(entry, wanted, cv::Size(o.width, o.height))) frames[f.index] = std::move(f);
     for (long t : wanted) {
       const auto it = frames.find(t);
       if (it == frames.end()) fail(Where::in_sample(entry.id.str(), t), "the loader did not deliver this frame");
-      const LoadedFrame& f = it->second;
+      const rgbd::RgbdFrame& f = it->second;
       if (f.rgb.type() != CV_8UC3 || f.depth.type() != CV_16UC1 || f.rgb.size() != cv::Size(o.width, o.height) ||
           f.depth.size() != f.rgb.size())
         fail(Where::in_sample(entry.id.str(), t), "frame has the wrong size or type for the cache");

@@ -15,22 +15,17 @@
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/catalog.hpp"
 #include "libdata/pairs/pair_plan.hpp"
+#include "libdata/rgbd/rgbd_frames.hpp"
 #include "libdata/shards/manifest.hpp"
 
 namespace timclr::pipeline {
-
-struct LoadedFrame {
-  long index = 0;
-  cv::Mat rgb;    // CV_8UC3 RGB at the working size
-  cv::Mat depth;  // CV_16UC1 millimetres, registered onto the RGB grid, same size
-};
 
 // Decodes exactly `frames` (ascending, unique) of one sample at `size`. Throws DataError (naming
 // sample and frame) on a defective sample; the builder records that and goes on. Any other
 // exception is a bug: it stops the build. This is also the
 // seam through which tests inject samples and faults without videos.
-using FrameLoader = std::function<std::vector<LoadedFrame>(const ntu::CatalogEntry& entry,
-                                                           const std::vector<long>& frames, cv::Size size)>;
+using FrameLoader = std::function<std::vector<rgbd::RgbdFrame>(const ntu::CatalogEntry& entry,
+                                                               const std::vector<long>& frames, cv::Size size)>;
 
 // The build parameters (plan, frame size, shard_pairs, deflate level, views, filter,
 // registration, worker of workers: recorded in the manifest, see shards::BuildParameters) plus

@@ -13,11 +13,11 @@ std::vector<ntu::CatalogEntry> catalog_entries(int n) {
   return out;
 }
 
-std::vector<pipeline::LoadedFrame> encoded_frames(const ntu::CatalogEntry& e, const std::vector<long>& frames,
-                                                  cv::Size size) {
-  std::vector<pipeline::LoadedFrame> out;
+std::vector<rgbd::RgbdFrame> encoded_frames(const ntu::CatalogEntry& e, const std::vector<long>& frames,
+                                            cv::Size size) {
+  std::vector<rgbd::RgbdFrame> out;
   for (long t : frames) {
-    pipeline::LoadedFrame f{t, cv::Mat(size, CV_8UC3), cv::Mat(size, CV_16UC1)};
+    rgbd::RgbdFrame f{t, cv::Mat(size, CV_8UC3), cv::Mat(size, CV_16UC1)};
     f.rgb.forEach<cv::Vec3b>([&](cv::Vec3b& px, const int* p) {
       px = cv::Vec3b(static_cast<uchar>(t), static_cast<uchar>(e.id.performer), static_cast<uchar>(p[0] + p[1]));
     });

@@ -16,8 +16,7 @@ std::vector<ntu::CatalogEntry> catalog_entries(int n);
 
 // A FrameLoader: RGB (t, performer, row + col) and depth 1000 + 10 t + performer, so that a
 // misplaced frame is detected.
-std::vector<pipeline::LoadedFrame> encoded_frames(const ntu::CatalogEntry& e, const std::vector<long>& frames,
-                                                  cv::Size size);
+std::vector<rgbd::RgbdFrame> encoded_frames(const ntu::CatalogEntry& e, const std::vector<long>& frames, cv::Size size);
 
 // Δt 20, 3 pairs per video, 16 x 24 frames, 4 pairs a shard, 2 threads, default registration.
 pipeline::PairCacheOptions small_cache_options(const std::filesystem::path& out);
