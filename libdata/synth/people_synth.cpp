@@ -184,7 +184,6 @@ ImageResult make_image(const PeopleSynthOptions& o, const people_detail::PeopleL
   char stem[64];
   std::snprintf(stem, sizeof stem, "people_s%03d_%06d", index / 50, index);
   an::Image& im = r.image;
-  im.id = index + 1;
   im.rgb = layout.rgb_dir + stem + ".png";
   im.depth = layout.depth_dir + stem + ".png";
   if (!layout.jet_dir.empty()) im.depth_jet = layout.jet_dir + stem + ".png";
