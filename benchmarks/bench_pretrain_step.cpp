@@ -19,7 +19,7 @@ using namespace timclr::learn;
 int main(int argc, char** argv) {
   int size = 224, batch = 32, steps = 10, warmup = 2, threads = 0;
   double width = 1.0;
-  std::string device_name = "cpu", learner_name = "timclr";
+  std::string device_name = "cpu", learner_name = "timclr", unimodal_at = "fusion";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--size")
@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
       device_name = v;
     else if (a == "--learner")
       learner_name = v;
+    else if (a == "--unimodal-at")
+      unimodal_at = v;
     else {
       std::fprintf(stderr, "bench_pretrain_step: unknown option %s\n", a.c_str());
       return 2;
@@ -47,7 +49,9 @@ int main(int argc, char** argv) {
   const torch::Device device = device_name == "cuda" ? torch::kCUDA : torch::kCPU;
   torch::manual_seed(0);
   const auto& info = find_learner(learner_name);
-  auto learner = info.make(resolve_options(info, {{"width", width}}));
+  nlohmann::json options = {{"width", width}};
+  if (learner_name == "timclr") options["unimodal-at"] = unimodal_at;
+  auto learner = info.make(resolve_options(info, options));
   learner->to(device);
   learner->train();
   std::vector<std::pair<std::string, torch::Tensor>> params;

@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """The same TimCLR step as bench_pretrain_step, in PyTorch from Python (torchvision's ResNet-18
 blocks, MoCo v3 MLPs, momentum encoder, L_MCL, backward, LARS as MoCo v3 writes it).
-  pretrain_step.py [--size 224] [--batch 32] [--steps 10] [--warmup 2] [--device cpu] [--threads N]"""
+  pretrain_step.py [--size 224] [--batch 32] [--steps 10] [--warmup 2] [--device cpu] [--threads N]
+                   [--unimodal-at fusion|c5]
+--unimodal-at fusion (the paper, timclr's default): q^RGB, q^D pool the C3 maps of C1-C3 backbones;
+c5: the backbones run on to their own C5 (timclr's --unimodal-at c5 ablation)."""
 import argparse
 import copy
 import time
@@ -18,6 +21,7 @@ p.add_argument("--steps", type=int, default=10)
 p.add_argument("--warmup", type=int, default=2)
 p.add_argument("--device", default="cpu")
 p.add_argument("--threads", type=int, default=0)
+p.add_argument("--unimodal-at", default="fusion", choices=["fusion", "c5"])
 a = p.parse_args()
 if a.threads:
     torch.set_num_threads(a.threads)
@@ -48,20 +52,24 @@ class Encoder(nn.Module):
     def __init__(self):
         super().__init__()
         self.rgb, self.depth = trunk(3), trunk(1)
+        if a.unimodal_at != "c5":  # C1-C3 backbones: the blocks after C3 do not exist
+            for t in (self.rgb, self.depth):
+                t.layer3, t.layer4, t.fc = nn.Identity(), nn.Identity(), nn.Identity()
         self.fconv = nn.Conv2d(256, 128, 1, bias=False)
         self.fbn = nn.BatchNorm2d(128)
         r = torchvision.models.resnet18()
         self.l3, self.l4 = r.layer3, r.layer4
 
     @staticmethod
-    def blocks(t, x):
+    def blocks(t, x, full):
         c1 = t.maxpool(t.relu(t.bn1(t.conv1(x))))
         c3 = t.layer2(t.layer1(c1))
-        return c3, t.layer4(t.layer3(c3))
+        return c3, t.layer4(t.layer3(c3)) if full else c3
 
     def forward(self, rgb, depth):
-        r3, r5 = self.blocks(self.rgb, rgb)
-        d3, d5 = self.blocks(self.depth, depth)
+        full = a.unimodal_at == "c5"
+        r3, r5 = self.blocks(self.rgb, rgb, full)
+        d3, d5 = self.blocks(self.depth, depth, full)
         f = F.relu(self.fbn(self.fconv(torch.cat([r3, d3], 1))))
         f = self.l4(self.l3(f))
         return {"rgbd": f.mean((2, 3)), "rgb": r5.mean((2, 3)), "depth": d5.mean((2, 3))}
@@ -71,7 +79,9 @@ class TimCLR(nn.Module):
     def __init__(self):
         super().__init__()
         self.enc = Encoder()
-        self.proj = nn.ModuleDict({k: mlp(2, 512, 4096, 256, True) for k in ("rgbd", "rgb", "depth")})
+        uni = 512 if a.unimodal_at == "c5" else 128
+        dims = {"rgbd": 512, "rgb": uni, "depth": uni}
+        self.proj = nn.ModuleDict({k: mlp(2, dims[k], 4096, 256, True) for k in ("rgbd", "rgb", "depth")})
         self.pred = nn.ModuleDict({k: mlp(2, 256, 4096, 256, False) for k in ("rgbd", "rgb", "depth")})
         self.kenc = copy.deepcopy(self.enc)
         self.kproj = copy.deepcopy(self.proj)

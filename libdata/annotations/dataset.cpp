@@ -148,6 +148,7 @@ json to_json(const Dataset& d) {
               {"category_id", a.category_id},
               {"bbox", {a.x, a.y, a.w, a.h}},
               {"iscrowd", a.iscrowd}};
+    if (a.area) j["area"] = *a.area;
     if (a.depth_m) j["depth_m"] = *a.depth_m;
     if (!a.factors.empty()) j["factors"] = factors_json(a.factors);
     if (!a.source_file.empty()) {
@@ -243,6 +244,7 @@ Annotation read_annotation(const Reader& r, const json& j, const std::string& p)
   a.h = r.number(box[3], p + ".bbox[3]");
   if (j.contains("iscrowd")) a.iscrowd = r.int32(j, p, "iscrowd");
   if (j.contains("depth_m") && !j["depth_m"].is_null()) a.depth_m = r.number(j["depth_m"], p + ".depth_m");
+  if (j.contains("area") && !j["area"].is_null()) a.area = r.number(j["area"], p + ".area");
   if (j.contains("factors")) a.factors = factors_from_json(j["factors"], r.file(), p + ".factors");
   if (j.contains("source")) {
     const json& s = j["source"];
@@ -334,6 +336,7 @@ void validate(const Dataset& d, const std::string& file) {
             "box lies outside its " + std::to_string(im.width) + "x" + std::to_string(im.height) + " image");
     if (a.iscrowd != 0 && a.iscrowd != 1) r.bad(p + ".iscrowd", "must be 0 or 1");
     if (a.depth_m && !(*a.depth_m > 0)) r.bad(p + ".depth_m", "must be > 0 (leave it out when unknown)");
+    if (a.area && !(*a.area >= 0 && std::isfinite(*a.area))) r.bad(p + ".area", "must be a finite number >= 0");
   }
 }
 

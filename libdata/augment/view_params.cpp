@@ -86,7 +86,11 @@ ViewParams draw_view_params(const AugmentConfig& config, const StreamKey& key, c
   draw_jitter(config, rng, params);
   params.gray = rng.bernoulli(config.gray_p);
   params.blur = rng.bernoulli(config.blur_p[view]);
-  if (params.blur) params.blur_sigma = rng.uniform(config.blur_sigma_min, config.blur_sigma_max);
+  if (params.blur) {
+    params.blur_sigma = rng.uniform(config.blur_sigma_min, config.blur_sigma_max);
+    if (config.blur_reference_size > 0)
+      params.blur_sigma *= static_cast<double>(config.size) / static_cast<double>(config.blur_reference_size);
+  }
   params.solarize = rng.bernoulli(config.solarize_p[view]);
   params.flip = rng.bernoulli(config.flip_p);
   return params;

@@ -28,6 +28,9 @@ struct AugmentConfig {
   double gray_p = 0.2;  // RandomGrayscale
   std::array<double, 2> blur_p = {1.0, 0.1};
   double blur_sigma_min = 0.1, blur_sigma_max = 2.0;
+  // The sigma range is MoCo v3's for 224-px views: a drawn sigma is scaled by size / this side,
+  // so a view of any size is blurred as much relative to its size (0: no scaling).
+  int blur_reference_size = 224;
   std::array<double, 2> solarize_p = {0.0, 0.2};
   int solarize_threshold = 128;  // pixels >= threshold are inverted
 
@@ -51,7 +54,7 @@ struct ViewParams {
   double hue = 0.0;                                           // hue shift in turns, [-0.5, 0.5]
   bool gray = false;
   bool blur = false;
-  double blur_sigma = 0.0;  // 0 when blur is false
+  double blur_sigma = 0.0;  // in output pixels (scaled to the view's size); 0 when blur is false
   bool solarize = false;
 };
 

@@ -59,6 +59,7 @@ int class_index(const shards::DetectionSource& source, const shards::DetectionRe
 void add_boxes(const shards::DetectionSource& source, const shards::DetectionRecord& r, const AxisAffine& a,
                const cv::Rect& region, const DetectionAugmentConfig& config, AugmentedDetection& out) {
   for (std::size_t b = 0; b < r.boxes.size(); ++b) {
+    if (b < r.crowd.size() && r.crowd[b] != 0) continue;  // crowd regions are not targets (YOLOv5 drops them)
     if (const auto box = transform_box(r.boxes[b], a, region, config)) {
       out.boxes.push_back(*box);
       out.classes.push_back(class_index(source, r, r.categories[b]));
@@ -125,29 +126,47 @@ void augment_detection_into(const shards::DetectionSource& source, std::size_t i
   out.depth.setTo(0);
   mask.create(side, side, CV_8UC1);
   mask.setTo(0);
-  Canvas canvas{out.rgb, out.depth, mask};
+  Canvas canvas_planes{out.rgb, out.depth, mask};
   out.boxes.clear();
   out.classes.clear();
   const shards::DetectionRecord first = source.read(image);
   out.image_id = first.image_id;
   const cv::Rect whole(0, 0, side, side);
   if (c.mosaic > 0 && rng.bernoulli(c.mosaic)) {
-    // Four tiles around a centre (xc, yc); each tile's letterbox content touches the centre with
-    // its inner corner and is clipped to its quadrant. Tile 0 (top left) is the image itself.
-    const double xc = std::round(rng.uniform(0.25, 0.75) * side), yc = std::round(rng.uniform(0.25, 0.75) * side);
-    const int ixc = static_cast<int>(xc), iyc = static_cast<int>(yc);
-    const cv::Rect quadrant[4] = {
-        {0, 0, ixc, iyc}, {ixc, 0, side - ixc, iyc}, {0, iyc, ixc, side - iyc}, {ixc, iyc, side - ixc, side - iyc}};
+    // YOLOv5's load_mosaic at true scale: four images at full size (the shard side maps to S,
+    // as a single image's does) on a 2S x 2S canvas around a centre (xc, yc) drawn in
+    // [S/2, 3S/2], each tile's letterbox content touching the centre with its inner corner and
+    // clipped to its quadrant and to the canvas; then one zoom z and shift about the canvas
+    // centre crop it back to S (its random_perspective with border -S/2). Objects keep their
+    // size x z, as in a single image. Tile 0 (top left) is the image itself.
+    const double canvas = 2.0 * side;
+    const double xc = std::round(rng.uniform(0.5, 1.5) * side), yc = std::round(rng.uniform(0.5, 1.5) * side);
+    const double z = rng.uniform(1 - c.scale, 1 + c.scale);
+    const double ox = side / 2.0 + rng.uniform(-c.translate, c.translate) * side - z * side;
+    const double oy = side / 2.0 + rng.uniform(-c.translate, c.translate) * side - z * side;
+    // Canvas -> output: X = z X_canvas + o. Region edges are whole output pixels.
+    const auto edge = [side](double v) { return static_cast<int>(std::clamp(std::round(v), 0.0, static_cast<double>(side))); };
+    const auto px = [&](double x) { return edge(z * x + ox); };
+    const auto py = [&](double y) { return edge(z * y + oy); };
+    const int x0 = px(0), x1 = px(xc), x2 = px(canvas), y0 = py(0), y1 = py(yc), y2 = py(canvas);
+    const cv::Rect quadrant[4] = {{x0, y0, x1 - x0, y1 - y0},
+                                  {x1, y0, x2 - x1, y1 - y0},
+                                  {x0, y1, x1 - x0, y2 - y1},
+                                  {x1, y1, x2 - x1, y2 - y1}};
+    const double full = side / in;  // shard pixels -> full-size canvas pixels
     for (int k = 0; k < 4; ++k) {
       const shards::DetectionRecord other = k == 0 ? shards::DetectionRecord{} : source.read(rng.below(source.size()));
       const shards::DetectionRecord& r = k == 0 ? first : other;
-      AxisAffine a = draw_scale_flip(rng, c, in, side / 2.0);
+      const bool flip = rng.bernoulli(c.flip);
+      const double sx = flip ? -full : full;
       const cv::Rect content = content_rect(r);
-      const double lo = std::min(a.sx * content.x, a.sx * (content.x + content.width));
-      const double hi = std::max(a.sx * content.x, a.sx * (content.x + content.width));
-      a.tx = (k % 2 == 0) ? xc - hi : xc - lo;
-      a.ty = (k < 2) ? yc - a.sy * (content.y + content.height) : yc - a.sy * content.y;
-      place(r, a, quadrant[k], canvas);
+      const double lo = std::min(sx * content.x, sx * (content.x + content.width));
+      const double hi = std::max(sx * content.x, sx * (content.x + content.width));
+      // On the canvas: X_canvas = sx X + tx, the content's inner corner at the centre.
+      const double tx = (k % 2 == 0) ? xc - hi : xc - lo;
+      const double ty = (k < 2) ? yc - full * (content.y + content.height) : yc - full * content.y;
+      const AxisAffine a{z * sx, z * tx + ox, z * full, z * ty + oy};
+      place(r, a, quadrant[k], canvas_planes);
       add_boxes(source, r, a, quadrant[k], c, out);
     }
   } else {
@@ -156,16 +175,16 @@ void augment_detection_into(const shards::DetectionSource& source, std::size_t i
     const double shift_y = rng.uniform(-c.translate, c.translate) * side;
     a.tx = side / 2.0 + shift_x - a.sx * in / 2;
     a.ty = side / 2.0 + shift_y - a.sy * in / 2;
-    place(first, a, whole, canvas);
+    place(first, a, whole, canvas_planes);
     add_boxes(source, first, a, whole, c, out);
   }
-  hsv_jitter(rng, c, canvas);
+  hsv_jitter(rng, c, canvas_planes);
   // Letterbox-aware: whatever bilinear resampling and the gains did, padding stays padding.
   thread_local cv::Mat padding;
-  cv::bitwise_not(canvas.mask, padding);
-  canvas.rgb.setTo(cv::Scalar::all(kPadRgb), padding);
-  canvas.depth.setTo(0, padding);
-  out.has_depth = canvas.has_depth;
+  cv::bitwise_not(canvas_planes.mask, padding);
+  canvas_planes.rgb.setTo(cv::Scalar::all(kPadRgb), padding);
+  canvas_planes.depth.setTo(0, padding);
+  out.has_depth = canvas_planes.has_depth;
 }
 
 void normalize_detection_rgb(const cv::Mat& rgb, const DetectionAugmentConfig& config, float* out) {

@@ -2,15 +2,18 @@
 // Detection augmentation of one image (or a 4-image mosaic) from a DetectionSource into an
 // S x S canvas, with its boxes. Steps, all drawn from the counter stream (seed, epoch, image, 0)
 // so the result depends on nothing else (not thread count, not order):
-//   geometric: horizontal flip, zoom, shift (one axis-aligned affine per placed image; mosaic
-//     places the image and three others drawn uniformly from the whole source, each clipped to
-//     its quadrant around a random centre, inner content corners at the centre). RGB is resampled
+//   geometric: horizontal flip, zoom, shift (one axis-aligned affine per placed image). A mosaic
+//     is YOLOv5's at true scale: the image and three others drawn uniformly from the whole
+//     source, each at full size (as a single image) on a 2S x 2S canvas around a random centre
+//     in [S/2, 3S/2], inner content corners at the centre, each clipped to its quadrant and to
+//     the canvas; one zoom and shift about the canvas centre then crop it back to S, so objects
+//     keep the size they have in a single image (x the zoom). RGB is resampled
 //     bilinearly, depth and the content mask nearest-neighbour, so depth values are always values
 //     of the input (or 0) and never interpolated across an edge. Pixels outside the placed images'
 //     letterbox content are padding: 114 grey in RGB, 0 in depth, whatever the steps did.
 //   photometric (RGB only, content pixels only): YOLO-style HSV gains, hue rotation modulo 180.
 //   boxes: mapped by the same affine, clipped to the placement's region, then dropped by the
-//     tiny-box rule below.
+//     tiny-box rule below. COCO crowd regions (DetectionRecord::crowd) are never targets.
 // Coordinates are continuous pixel coordinates (the left edge of pixel 0 is x = 0), so a box
 // and the pixels it covers move together exactly.
 #include <array>
@@ -29,7 +32,7 @@ struct DetectionAugmentConfig {
   int size = 416;          // S, the output side
   double flip = 0.5;       // probability of a horizontal flip (per placed image)
   double scale = 0.5;      // zoom factor uniform in [1 - scale, 1 + scale] (YOLOv5's 0.5)
-  double translate = 0.1;  // shift uniform in +-translate * S on each axis (single images)
+  double translate = 0.1;  // shift uniform in +-translate * S on each axis
   double hsv_h = 0.015;    // hue gain uniform in 1 +- hsv_h (YOLOv5's defaults)
   double hsv_s = 0.7;      // saturation gain uniform in 1 +- hsv_s
   double hsv_v = 0.4;      // value gain uniform in 1 +- hsv_v

@@ -25,8 +25,8 @@ CocoGroundTruthSet read_coco_ground_truth(const std::filesystem::path& file);
 // as in loadRes, ids are the entries' positions and the area is w*h.
 std::vector<CocoDetection> read_coco_results(const std::filesystem::path& file);
 
-// The ground truth of a unified dataset's images (all when `image_ids` is empty): area = w*h,
-// as the COCO exporter writes it.
+// The ground truth of a unified dataset's images (all when `image_ids` is empty): the source's
+// COCO area when it had one, else w*h, as the COCO exporter writes it; crowds as recorded.
 CocoGroundTruthSet coco_ground_truth(const annotations::Dataset& dataset, const std::vector<int>& image_ids = {});
 
 // {"stats": {"AP": ..., ...}, "pycocotools_stats": [12 numbers in summary order], "images",

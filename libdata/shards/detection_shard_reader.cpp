@@ -14,7 +14,7 @@
 namespace timclr::shards {
 namespace {
 
-constexpr std::int64_t kDetectionShardFormatVersion = 1;
+bool readable_version(std::int64_t v) { return v == 1 || v == annotations::kDetectionShardWriteVersion; }
 
 void expect_type(const h5::Handle& dataset, H5T_class_t cls, std::size_t bytes, const char* expected) {
   const h5::ElementType type = h5::element_type(dataset);
@@ -81,9 +81,9 @@ class DetectionShardFile {
       : path_(path.string()), images_(images), size_(static_cast<hsize_t>(size)) {
     file_ = h5::open_file(path);
     const auto version = h5::int_attribute(file_, "format_version");
-    if (version != kDetectionShardFormatVersion)
-      fail({path_}, "format_version " + std::to_string(version) + " is not supported (this timclr reads " +
-                        std::to_string(kDetectionShardFormatVersion) + ")");
+    if (!readable_version(version))
+      fail({path_}, "format_version " + std::to_string(version) + " is not supported (this timclr reads 1 and " +
+                        std::to_string(annotations::kDetectionShardWriteVersion) + ")");
     if (h5::int_attribute(file_, "size") != size)
       fail({path_}, "size attribute " + std::to_string(h5::int_attribute(file_, "size")) +
                         " differs from the manifest's " + std::to_string(size));
@@ -103,6 +103,13 @@ class DetectionShardFile {
     box_count_ = read_table<std::int32_t>(file_, "box_count", H5T_INTEGER, H5T_NATIVE_INT32, {n}, "int32");
     boxes_ = read_table<float>(file_, "boxes", H5T_FLOAT, H5T_NATIVE_FLOAT, {m, 4}, "float32");
     box_category_ = read_table<std::int32_t>(file_, "box_category", H5T_INTEGER, H5T_NATIVE_INT32, {m}, "int32");
+    if (version >= 2) {
+      box_crowd_ = read_table<std::uint8_t>(file_, "box_crowd", H5T_INTEGER, H5T_NATIVE_UINT8, {m}, "uint8");
+      box_area_ = read_table<double>(file_, "box_area", H5T_FLOAT, H5T_NATIVE_DOUBLE, {m}, "float64");
+      for (std::size_t b = 0; b < boxes; ++b)
+        if (box_crowd_[b] > 1 || !(box_area_[b] >= 0) || !std::isfinite(box_area_[b]))
+          fail({path_}, "box " + std::to_string(b) + ": box_crowd must be 0 or 1 and box_area a finite number >= 0");
+    }
     for (std::size_t row = 0; row < images; ++row) {
       const std::int64_t start = box_start_[row], count = box_count_[row];
       if (start < 0 || count < 0 || start + count > static_cast<std::int64_t>(boxes))
@@ -164,6 +171,11 @@ class DetectionShardFile {
     for (std::size_t b = start; b < start + static_cast<std::size_t>(box_count_[row]); ++b) {
       r.boxes.push_back({boxes_[4 * b], boxes_[4 * b + 1], boxes_[4 * b + 2], boxes_[4 * b + 3]});
       r.categories.push_back(box_category_[b]);
+      r.crowd.push_back(box_crowd_.empty() ? 0 : box_crowd_[b]);
+      // Version 1 shards: the shard box back in source pixels, w * h.
+      r.area.push_back(box_area_.empty() ? static_cast<double>(boxes_[4 * b + 2]) * boxes_[4 * b + 3] /
+                                               (r.letterbox.scale * r.letterbox.scale)
+                                         : box_area_[b]);
     }
     r.where = path_ + ": " + where(row);
   }
@@ -182,6 +194,8 @@ class DetectionShardFile {
   std::vector<std::int32_t> source_, box_count_, box_category_;
   std::vector<std::int64_t> box_start_;
   std::vector<float> boxes_;
+  std::vector<std::uint8_t> box_crowd_;  // empty in version 1 shards
+  std::vector<double> box_area_;
 };
 
 DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
@@ -192,7 +206,7 @@ DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
   const nlohmann::json m = read_json(manifest_path);
   if (!m.is_object() || m.value("kind", std::string()) != "detection-shards")
     fail({where}, "not a detection-shard manifest (\"kind\" is not \"detection-shards\")");
-  if (int_member(m, "format_version", where) != kDetectionShardFormatVersion)
+  if (!readable_version(int_member(m, "format_version", where)))
     fail({where}, "format_version " + member(m, "format_version", where).dump() + " is not supported");
   const std::int64_t side = int_member(m, "size", where);
   if (side < 1 || side > 65536) fail({where}, "\"size\" " + std::to_string(side) + " is out of range");

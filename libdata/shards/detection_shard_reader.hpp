@@ -27,6 +27,8 @@ struct DetectionRecord {
   int source_width = 0, source_height = 0;
   std::vector<std::array<float, 4>> boxes;  // x, y, w, h (top-left corner and size), shard pixels
   std::vector<int> categories;              // dataset.json category id of each box
+  std::vector<std::uint8_t> crowd;          // 1: a COCO crowd region (never a training target)
+  std::vector<double> area;                 // COCO area of each box, source pixels
   std::string where;                        // "<shard file>: image <row> (id <id>)", for errors
 };
 
@@ -48,7 +50,7 @@ class DetectionShardFile;
 class DetectionShardReader : public DetectionSource {
  public:
   // Opens `dir`. DataError naming the file when manifest.json is missing, not a detection-shard
-  // manifest (kind "detection-shards", format_version 1), or lists a shard that is missing, whose
+  // manifest (kind "detection-shards", format_version 1 or 2), or lists a shard that is missing, whose
   // format_version / size attributes, dataset shapes or element types disagree with it, whose
   // image or box count differs from the manifest's, whose box rows run outside the box tables or
   // name a category the manifest lacks. Every check runs before an image plane is allocated.

@@ -45,6 +45,8 @@ struct ShardBuffers {
   std::vector<std::int32_t> source, box_count, box_category;
   std::vector<std::int64_t> box_start;
   std::vector<float> boxes;
+  std::vector<std::uint8_t> box_crowd;
+  std::vector<double> box_area;
 };
 
 template <typename T>
@@ -69,7 +71,7 @@ class ShardWriter {
     rgb_ = h5::create_dataset(file_, "rgb", H5T_STD_U8LE, {0, size_, size_, 3}, image_options);
     image_options.chunk = {1, size_, size_};
     depth_ = h5::create_dataset(file_, "depth", H5T_STD_U16LE, {0, size_, size_}, image_options);
-    h5::set_attribute(file_, "format_version", std::int64_t{1});
+    h5::set_attribute(file_, "format_version", kDetectionShardWriteVersion);
     h5::set_attribute(file_, "size", static_cast<std::int64_t>(o.size));
     h5::set_attribute(file_, "dataset", d.name);
     h5::set_attribute(file_, "split", o.split);
@@ -98,6 +100,8 @@ class ShardWriter {
                       {static_cast<float>(a->x * l.scale + l.pad_x), static_cast<float>(a->y * l.scale + l.pad_y),
                        static_cast<float>(a->w * l.scale), static_cast<float>(a->h * l.scale)});
       b_.box_category.push_back(a->category_id);
+      b_.box_crowd.push_back(a->iscrowd != 0 ? 1 : 0);
+      b_.box_area.push_back(a->area.value_or(a->w * a->h));
     }
   }
   std::size_t images() const { return static_cast<std::size_t>(rows_); }
@@ -111,6 +115,8 @@ class ShardWriter {
     write_table(file_, "box_count", H5T_STD_I32LE, H5T_NATIVE_INT32, b_.box_count, 1);
     write_table(file_, "boxes", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, b_.boxes, 4);
     write_table(file_, "box_category", H5T_STD_I32LE, H5T_NATIVE_INT32, b_.box_category, 1);
+    write_table(file_, "box_crowd", H5T_STD_U8LE, H5T_NATIVE_UINT8, b_.box_crowd, 1);
+    write_table(file_, "box_area", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, b_.box_area, 1);
     rgb_.close();
     depth_.close();
     file_.close();
@@ -222,7 +228,7 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
   for (const auto& c : d.categories) categories.push_back({{"id", c.id}, {"name", c.name}});
   nlohmann::json skipped = nlohmann::json::array();
   for (const auto& s : summary.skipped) skipped.push_back({{"image", s.file}, {"reason", s.reason}});
-  write_json_atomic(out / "manifest.json", {{"format_version", 1},
+  write_json_atomic(out / "manifest.json", {{"format_version", kDetectionShardWriteVersion},
                                             {"kind", "detection-shards"},
                                             {"dataset", d.name},
                                             {"split", o.split},

@@ -9,7 +9,12 @@
 //   /box_start  int64  [N], /box_count int32 [N]   each image's rows in the box tables
 //   /boxes      float32 [M, 4]       x, y, w, h in shard pixels
 //   /box_category int32 [M]          category id (dataset.json's)
-//   attributes: format_version, size, dataset, split
+//   /box_crowd  uint8  [M]           COCO's iscrowd (1: a crowd region, ignored by training and
+//                                    scored by pycocotools' crowd rules)        (format_version 2)
+//   /box_area   float64 [M]          COCO's area in source pixels (w * h when the source had
+//                                    none): it decides the COCO area ranges    (format_version 2)
+//   attributes: format_version (2; readers also take 1, without the two crowd tables), size,
+//               dataset, split
 // Shards are written under a temporary name and renamed when complete; <out>/manifest.json lists
 // them with image and box counts and XXH3-128 digests, and is written last.
 #include <opencv2/core.hpp>
@@ -20,6 +25,10 @@
 #include "libdata/annotations/formats/importer.hpp"
 
 namespace timclr::annotations {
+
+// The version this timclr writes (file attribute and manifest). Version 1 (no box_crowd, no
+// box_area: no crowds, area w * h) is still read.
+inline constexpr std::int64_t kDetectionShardWriteVersion = 2;
 
 struct Letterbox {
   double scale = 1;

@@ -49,6 +49,11 @@ torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
   return y.relu_();
 }
 
+void BasicBlockImpl::zero_init_residual() {
+  torch::NoGradGuard no_grad;
+  torch::nn::init::zeros_(bn2->weight);
+}
+
 ResNetTrunkImpl::ResNetTrunkImpl(Block first, Block last, std::int64_t in_channels, double width)
     : first_(first), last_(last) {
   if (static_cast<int>(first) > static_cast<int>(last)) throw DataError("trunk: first block after last block");
@@ -70,13 +75,14 @@ ResNetTrunkImpl::ResNetTrunkImpl(Block first, Block last, std::int64_t in_channe
   init_resnet_weights(*this);
 }
 
-std::vector<torch::Tensor> ResNetTrunkImpl::forward_blocks(torch::Tensor x) {
+std::vector<torch::Tensor> ResNetTrunkImpl::forward_blocks(torch::Tensor x, Block stop) {
   std::vector<torch::Tensor> out;
   if (conv1) {
     x = torch::max_pool2d(bn1(conv1(x)).relu_(), 3, 2, 1);
     out.push_back(x);
   }
-  for (auto& layer : layers) {
+  for (int b = 2; b <= static_cast<int>(stop); ++b) {
+    auto& layer = layers[b - 2];
     if (!layer) continue;
     x = layer->forward(x);
     out.push_back(x);
@@ -86,7 +92,7 @@ std::vector<torch::Tensor> ResNetTrunkImpl::forward_blocks(torch::Tensor x) {
 
 torch::Tensor ResNetTrunkImpl::forward(torch::Tensor x) { return forward_blocks(std::move(x)).back(); }
 
-void init_resnet_weights(torch::nn::Module& module) {
+void init_resnet_weights(torch::nn::Module& module, bool zero_init_residual) {
   torch::NoGradGuard no_grad;
   // Children only: a module under construction is not yet owned by a shared_ptr.
   for (auto& m : module.modules(/*include_self=*/false)) {
@@ -99,6 +105,9 @@ void init_resnet_weights(torch::nn::Module& module) {
       }
     }
   }
+  if (!zero_init_residual) return;
+  for (auto& m : module.modules(/*include_self=*/false))
+    if (auto* block = m->as<BasicBlock>()) block->zero_init_residual();
 }
 
 }  // namespace timclr::learn

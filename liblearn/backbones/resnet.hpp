@@ -27,6 +27,9 @@ class BasicBlockImpl : public torch::nn::Module {
  public:
   BasicBlockImpl(std::int64_t in, std::int64_t out, std::int64_t stride);
   torch::Tensor forward(const torch::Tensor& x);
+  // torchvision's zero_init_residual (moco-v3 builds its ResNets with it): the block's last BN
+  // weight starts at 0, so each residual branch starts as the identity.
+  void zero_init_residual();
 
  private:
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr};
@@ -42,8 +45,9 @@ class ResNetTrunkImpl : public torch::nn::Module {
   ResNetTrunkImpl(Block first, Block last, std::int64_t in_channels, double width);
   // Runs every block; returns the last block's map.
   torch::Tensor forward(torch::Tensor x);
-  // Runs the blocks and returns each block's output, C(first)..C(last) in order.
-  std::vector<torch::Tensor> forward_blocks(torch::Tensor x);
+  // Runs the blocks up to `stop` (default: all) and returns each block's output,
+  // C(first)..C(min(last, stop)) in order; blocks after `stop` are not run.
+  std::vector<torch::Tensor> forward_blocks(torch::Tensor x, Block stop = Block::c5);
   Block first() const { return first_; }
   Block last() const { return last_; }
 
@@ -55,7 +59,8 @@ class ResNetTrunkImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ResNetTrunk);
 
-// torchvision's initialisation: kaiming_normal_(fan_out, relu) for convs, BN weight 1 bias 0.
-void init_resnet_weights(torch::nn::Module& module);
+// torchvision's initialisation: kaiming_normal_(fan_out, relu) for convs, BN weight 1 bias 0;
+// with `zero_init_residual`, then every BasicBlock's bn2.weight 0 (torchvision's option).
+void init_resnet_weights(torch::nn::Module& module, bool zero_init_residual = false);
 
 }  // namespace timclr::learn

@@ -1,12 +1,17 @@
 #include "liblearn/backbones/rgbd_encoder.hpp"
 
+#include "libdata/core/error.hpp"
+
 namespace timclr::learn {
 
 namespace nn = torch::nn;
 
 RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {
-  rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, Block::c5, 3, config.width));
-  depth_trunk = register_module("depth", ResNetTrunk(Block::c1, Block::c5, 1, config.width));
+  if (static_cast<int>(config.unimodal_at) < static_cast<int>(config.fuse_at))
+    throw DataError("the unimodal backbones must reach the fusion point (unimodal-at " +
+                    block_name(config.unimodal_at) + " is before fuse-at " + block_name(config.fuse_at) + ")");
+  rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, config.unimodal_at, 3, config.width));
+  depth_trunk = register_module("depth", ResNetTrunk(Block::c1, config.unimodal_at, 1, config.width));
   const auto c = block_channels(config.fuse_at, config.width);
   auto fusion = std::make_shared<nn::Module>();
   fusion_conv = fusion->register_module("conv", nn::Conv2d(nn::Conv2dOptions(2 * c, c, 1).bias(false)));
@@ -16,7 +21,11 @@ RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {
     const auto next = static_cast<Block>(static_cast<int>(config.fuse_at) + 1);
     fused_trunk = register_module("rgbd", ResNetTrunk(next, Block::c5, c, config.width));
   }
-  init_resnet_weights(*this);
+  init_resnet_weights(*this, config.zero_init_residual);
+}
+
+std::int64_t RgbdEncoderImpl::representation_dim(const std::string& name) const {
+  return block_channels(name == "rgbd" ? Block::c5 : config_.unimodal_at, config_.width);
 }
 
 Representations RgbdEncoderImpl::forward(const torch::Tensor& rgb, const torch::Tensor& depth, Needs needs) {
@@ -24,13 +33,15 @@ Representations RgbdEncoderImpl::forward(const torch::Tensor& rgb, const torch::
   const auto pool = [](const torch::Tensor& x) { return x.mean({2, 3}); };
   const int fuse = static_cast<int>(config_.fuse_at);
   torch::Tensor rgb_at_fuse, depth_at_fuse;
+  // A backbone runs to its last block when its own representation is needed, else only to the
+  // fusion point.
   if (needs.rgb || needs.rgbd) {
-    const auto maps = rgb_trunk->forward_blocks(rgb);
+    const auto maps = rgb_trunk->forward_blocks(rgb, needs.rgb ? config_.unimodal_at : config_.fuse_at);
     rgb_at_fuse = maps[fuse - 1];
     if (needs.rgb) out.rgb = pool(maps.back());
   }
   if (needs.depth || needs.rgbd) {
-    const auto maps = depth_trunk->forward_blocks(depth);
+    const auto maps = depth_trunk->forward_blocks(depth, needs.depth ? config_.unimodal_at : config_.fuse_at);
     depth_at_fuse = maps[fuse - 1];
     if (needs.depth) out.depth = pool(maps.back());
   }

@@ -1,16 +1,22 @@
 #pragma once
-// The RGB-D encoder of TimCLR (docs/method.md, stage 1): an RGB ResNet-18 and a depth ResNet-18, whose
-// maps at the fusion point are concatenated and reduced by a 1x1 conv + BN + ReLU back to that
-// block's width, then the remaining blocks of a fused trunk and global average pooling.
+// The RGB-D encoder of TimCLR (docs/method.md, stage 1; the paper's Sec. III-A-3): RGB and depth
+// backbones of ResNet-18 blocks C1..C(fuse_at), whose maps are concatenated and reduced by a 1x1
+// conv + BN + ReLU back to that block's width, then the remaining blocks of a fused trunk and
+// global average pooling. The unimodal representations q^RGB and q^D are the backbones' own
+// pooled outputs at the fusion point (C3 at c3), so the crossmodal losses train exactly the
+// C1..C3 weights MYOLOv4 inherits.
 //
 // Tensor names (all torchvision's under a prefix, so Python reads them):
-//   rgb.*     a full torchvision resnet18 trunk (conv1, bn1, layer1..layer4), 3-channel input
+//   rgb.*     torchvision resnet18 blocks C1..C(unimodal_at): conv1, bn1, layer1, layer2 at c3
 //   depth.*   the same with a 1-channel conv1
 //   fusion.conv.weight, fusion.bn.*   the 1x1 reduction (in: 2 x C(fuse_at), out: C(fuse_at))
 //   rgbd.layerK.*   the fused trunk: blocks after the fusion point (layer3, layer4 at c3)
-// forward() returns three pooled representations: the fused one and each unimodal one (the
-// unimodal trunks run to C5 on their own; the fused trunk starts from their maps at fuse_at).
+//
+// unimodal_at = c5 keeps whole ResNet-18 backbones (conv1 .. layer4) that pool at C5: the
+// unimodal baselines of the paper's Table III, and TimCLR's `--unimodal-at c5` ablation (the
+// layout before the paper-faithful one; a deviation, named in the README).
 #include <cstdint>
+#include <string>
 
 #include <torch/torch.h>
 
@@ -21,13 +27,18 @@ namespace timclr::learn {
 struct EncoderConfig {
   double width = 1.0;         // channel multiplier (1 = ResNet-18)
   Block fuse_at = Block::c3;  // c3 (the paper's best), c4 or c5
+  // Last block of the RGB and depth backbones, where q^RGB and q^D pool: fuse_at (the paper)
+  // or c5 (whole ResNet-18s). DataError when before fuse_at.
+  Block unimodal_at = Block::c3;
+  // moco-v3 builds its ResNets with torchvision's zero_init_residual=True.
+  bool zero_init_residual = true;
 };
 
 struct Representations {
-  torch::Tensor rgbd, rgb, depth;  // [B, C5 channels] each; a tensor is undefined when not computed
+  torch::Tensor rgbd, rgb, depth;  // [B, representation_dim(name)] each; undefined when not computed
 };
 
-// Which representations a caller needs; unneeded trunks are not run.
+// Which representations a caller needs; unneeded trunks (and blocks) are not run.
 struct Needs {
   bool rgbd = true, rgb = true, depth = true;
 };
@@ -37,9 +48,10 @@ class RgbdEncoderImpl : public torch::nn::Module {
   explicit RgbdEncoderImpl(EncoderConfig config);
   // rgb [B,3,S,S] (ImageNet-normalised), depth [B,1,S,S] (scaled to [0,1]).
   Representations forward(const torch::Tensor& rgb, const torch::Tensor& depth, Needs needs = {});
-  std::int64_t feature_dim() const { return block_channels(Block::c5, config_.width); }
+  // Width of a representation: C5's channels for "rgbd", C(unimodal_at)'s for "rgb" and "depth".
+  std::int64_t representation_dim(const std::string& name) const;
   const EncoderConfig& config() const { return config_; }
-  // The unimodal trunks (C1–C5), e.g. to read their block outputs.
+  // The unimodal backbones (C1..C(unimodal_at)), e.g. to read their block outputs.
   ResNetTrunk rgb_trunk_module() const { return rgb_trunk; }
   ResNetTrunk depth_trunk_module() const { return depth_trunk; }
 

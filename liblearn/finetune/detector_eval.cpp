@@ -101,7 +101,8 @@ eval::CocoGroundTruthSet shard_ground_truth(const shards::DetectionShardReader& 
       g.category_id = r.categories[b];
       g.box = {(box[0] - r.letterbox.pad_x) / r.letterbox.scale, (box[1] - r.letterbox.pad_y) / r.letterbox.scale,
                box[2] / r.letterbox.scale, box[3] / r.letterbox.scale};
-      g.area = g.box.w * g.box.h;
+      g.area = r.area[b];  // COCO's area field, as recorded (w * h when the source had none)
+      g.crowd = r.crowd[b] != 0;
       gt.annotations.push_back(g);
     }
   }

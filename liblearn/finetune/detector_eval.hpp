@@ -38,7 +38,8 @@ std::vector<eval::CocoDetection> predict_shards(const DetectorRun& run, const sh
                                                 const NmsConfig& nms, int batch = 8,
                                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
 
-// The ground truth a detection-shard folder holds, in source pixels (area = w * h, no crowd):
+// The ground truth a detection-shard folder holds, in source pixels, with each box's COCO area
+// and crowd flag as the shards record them (pycocotools' rules then ignore crowds):
 // what `eval --model` scores against when given shards rather than a dataset.json.
 eval::CocoGroundTruthSet shard_ground_truth(const shards::DetectionShardReader& reader);
 

@@ -9,6 +9,7 @@
 // learners/registry.cpp.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,12 +21,33 @@
 
 namespace timclr::learn {
 
+// The values a declared option allows, checked once where options are resolved
+// (check_option_value): a numeric interval, each end closed, open or absent, or the names an
+// enumerated string takes. Empty: any value of the option's type (paths, free text).
+struct OptionRange {
+  std::optional<double> min, max;
+  bool min_open = false, max_open = false;
+  std::vector<std::string> choices;
+  bool empty() const { return !min && !max && choices.empty(); }
+  // "[0, 1)", "> 0", ">= 1", "one of c3, c4, c5"
+  std::string describe() const;
+};
+OptionRange at_least(double lo);                                            // [lo, inf)
+OptionRange above(double lo);                                               // (lo, inf)
+OptionRange between(double lo, double hi, bool lo_open = false, bool hi_open = false);
+OptionRange one_of(std::vector<std::string> names);
+
 // One declared option. `value` is the default and fixes the type (number, integer, string, bool).
 struct OptionDecl {
   std::string name;  // flag without dashes: "lambda-rgbd"
   nlohmann::json value;
   std::string help;
+  OptionRange range = {};
 };
+
+// `v` as the type of the declaration's default, inside its range; DataError naming `owner`,
+// the flag, the value and the allowed range otherwise.
+nlohmann::json typed_option(const OptionDecl& decl, const nlohmann::json& v, const std::string& owner);
 
 // Two views of B pairs, on the training device: rgb [B,3,S,S], depth [B,1,S,S] per view.
 struct PairBatch {
@@ -79,8 +101,12 @@ nlohmann::json resolve_options(const LearnerInfo& info, const nlohmann::json& op
 
 // ---- shared declarations and helpers for the contrastive learners ----
 
-// Encoder and head options: width, fuse-at, mlp-hidden, proj-dim, proj-layers, pred-layers.
+// Encoder and head options: width, fuse-at, zero-init-residual, mlp-hidden, proj-dim,
+// proj-layers, pred-layers.
 std::vector<OptionDecl> encoder_options();
+// The encoder of resolved learner options. The unimodal backbones end at "unimodal-at" where the
+// learner declares it (TimCLR: "fusion" = fuse-at, the paper; "c5"); otherwise a learner with
+// a unimodal "modality" (the baselines) gets whole ResNet-18s (C5), and an rgbd one fuse-at.
 EncoderConfig encoder_config(const nlohmann::json& options);
 // "rgb" | "depth" | "rgbd"; DataError otherwise.
 Needs needs_for(const std::string& modality);

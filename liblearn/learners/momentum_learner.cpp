@@ -10,8 +10,9 @@ namespace timclr::learn {
 
 std::vector<OptionDecl> momentum_options() {
   return {
-      {"tau", 0.2, "temperature τ of L_CL (MoCo v3 uses 1.0 at batch 4096; small batches need less)"},
-      {"momentum", 0.99, "momentum m of the key encoder"},
+      {"tau", 0.2, "temperature τ of L_CL (MoCo v3 uses 1.0 at batch 4096; small batches need less)",
+       between(0, 100, true)},
+      {"momentum", 0.99, "momentum m of the key encoder", between(0, 1)},
       {"momentum-cosine", false, "raise m towards 1 on a half-cosine over the run"},
   };
 }
@@ -38,10 +39,12 @@ MomentumLearner::MomentumLearner(const nlohmann::json& o, std::vector<ContrastTe
   const auto enc = encoder_config(o);
   encoder_ = register_module("encoder", RgbdEncoder(enc));
   key_encoder_ = register_module("key_encoder", RgbdEncoder(enc));
-  MlpConfig proj{o.at("proj-layers").get<int>(), encoder_->feature_dim(), o.at("mlp-hidden").get<std::int64_t>(),
+  // Each representation's projector takes its own width (C5 fused, the fusion point's block unimodal).
+  MlpConfig proj{o.at("proj-layers").get<int>(), 0, o.at("mlp-hidden").get<std::int64_t>(),
                  o.at("proj-dim").get<std::int64_t>(), true};
   MlpConfig pred{o.at("pred-layers").get<int>(), proj.out, proj.hidden, proj.out, false};
   for (const auto& r : reps_) {
+    proj.in = encoder_->representation_dim(r);
     query_heads_[r].projector = register_module("projector_" + r, Mlp(proj));
     query_heads_[r].predictor = register_module("predictor_" + r, Mlp(pred));
     key_heads_[r].projector = register_module("key_projector_" + r, Mlp(proj));

@@ -6,7 +6,7 @@ SiameseLearner::SiameseLearner(const nlohmann::json& o, MlpConfig projector, std
     : modality_(o.at("modality").get<std::string>()), term_(std::move(term)), loss_(std::move(loss)) {
   needs_ = needs_for(modality_);
   encoder_ = register_module("encoder", RgbdEncoder(encoder_config(o)));
-  projector.in = encoder_->feature_dim();
+  projector.in = encoder_->representation_dim(modality_);
   projector_ = register_module("projector_" + modality_, Mlp(projector));
 }
 

@@ -20,9 +20,13 @@ std::shared_ptr<Learner> make(const nlohmann::json& o) {
 LearnerInfo timclr_learner() {
   return {"timclr", "TimCLR: RGB-D MoCo v3 with the crossmodal loss L_MCL (the paper's method)",
           merge_options(merge_options(encoder_options(), momentum_options()),
-                        {{"lambda-rgbd", 1.0, "λ_RGBD, weight of L_RGBD (fused q vs fused k)"},
-                         {"lambda-rgb-d", 1.0, "λ_RGB,D, weight of L_RGB,D (RGB q vs depth k)"},
-                         {"lambda-d-rgb", 1.0, "λ_D,RGB, weight of L_D,RGB (depth q vs RGB k)"}}),
+                        {{"lambda-rgbd", 1.0, "λ_RGBD, weight of L_RGBD (fused q vs fused k)", at_least(0)},
+                         {"lambda-rgb-d", 1.0, "λ_RGB,D, weight of L_RGB,D (RGB q vs depth k)", at_least(0)},
+                         {"lambda-d-rgb", 1.0, "λ_D,RGB, weight of L_D,RGB (depth q vs RGB k)", at_least(0)},
+                         {"unimodal-at", "fusion",
+                          "where q^RGB and q^D pool: fusion (the backbones are C1..fuse-at, the paper) or c5 "
+                          "(whole ResNet-18 backbones: an ablation, not the paper's layout)",
+                          one_of({"fusion", "c5"})}}),
           make};
 }
 

@@ -20,6 +20,7 @@ ExportSummary export_encoder(const std::filesystem::path& run_dir, const std::fi
       {"learner", run.config["learner"]},
       {"width", encoder->config().width},
       {"fuse_at", block_name(encoder->config().fuse_at)},
+      {"unimodal_at", block_name(encoder->config().unimodal_at)},
       {"representations", run.learner->representations()},
       {"input",
        {{"rgb", "RGB order, (v / 255 - mean) / std"},

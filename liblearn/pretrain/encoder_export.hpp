@@ -1,12 +1,14 @@
 #pragma once
 // `timclr pretrain export`: the query encoder of a run as a plain state dict that Python's
 // torch.load reads as a dict and stage two (MYOLOv4) initialises from.
-//   rgb.*      θ_q^RGB: a torchvision resnet18 trunk (conv1 ... layer4), 3-channel conv1
+//   rgb.*      θ_q^RGB: torchvision resnet18 blocks C1..C(unimodal_at) (conv1 ... layer2 at the
+//              paper's c3; ... layer4 for the unimodal baselines), 3-channel conv1
 //   depth.*    θ_q^D: the same with a 1-channel conv1
 //   fusion.conv.weight, fusion.bn.*  and  rgbd.layerK.*   θ_q^RGBD (fusion conv and fused blocks)
 //   __metadata__  {format "timclr-encoder", format_version 1, learner, width, fuse_at,
-//                  representations, input normalisation, cache manifest digest, step}
-// Every C1–C5 tensor is exported; MYOLOv4 uses C1–C4 and the fusion conv.
+//                  unimodal_at, representations, input normalisation, cache manifest digest}
+// Every tensor of the encoder is exported; MYOLOv4 loads every rgb.* and depth.* tensor at the
+// paper's layout (c3), the fusion conv and rgbd.layer3 (C4), and skips rgbd.layer4.
 #include <filesystem>
 
 #include <nlohmann/json.hpp>

@@ -24,25 +24,39 @@ namespace timclr::learn {
 
 namespace fs = std::filesystem;
 
+namespace {
+// The learners `timclr pretrain` trains: every row of the table with a factory.
+std::vector<std::string> pretrain_learner_names() {
+  std::vector<std::string> names;
+  for (const auto& l : learners())
+    if (l.make) names.push_back(l.name);
+  return names;
+}
+}  // namespace
+
 const std::vector<OptionDecl>& pretrain_options() {
   static const std::vector<OptionDecl> options = merge_options(
       {
-          {"learner", "timclr", "learner to train (timclr pretrain --list-learners)"},
+          {"learner", "timclr", "learner to train (timclr pretrain --list-learners)", one_of(pretrain_learner_names())},
           {"shards", "", "pair-shard cache to train on (a `timclr pairs build` output)"},
           {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
-          {"epochs", 100, "passes over the training pairs"},
-          {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)"},
-          {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)"},
-          {"size", 224, "side of the square views (at most the cache's frame height)"},
+          {"epochs", 100, "passes over the training pairs", at_least(1)},
+          {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)", at_least(0)},
+          {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)", at_least(2)},
+          {"size", 224, "side of the square views (at most the cache's frame height)", between(32, 4096)},
           {"pairs", "combined",
            "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
-           "natural-only (no augmentation)"},
-          {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)"},
-          {"optimizer", "lars", "lars (MoCo v3), adamw or sgd"},
-          {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw"},
-          {"wd", 1e-6, "weight decay (never on biases and BN parameters)"},
-          {"warmup-epochs", 10.0, "linear warm-up before the cosine decay"},
-          {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)"},
+           "natural-only (no augmentation)",
+           one_of({"combined", "augment-only", "natural-only"})},
+          {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)",
+           between(0, 1, true)},
+          {"optimizer", "lars", "lars (MoCo v3), adamw or sgd", one_of({"lars", "adamw", "sgd"})},
+          {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw",
+           at_least(0)},
+          {"wd", 1e-6, "weight decay (never on biases and BN parameters)", at_least(0)},
+          {"warmup-epochs", 10.0, "linear warm-up before the cosine decay (capped within a shorter run)", at_least(0)},
+          {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)",
+           between(0, 1, false, true)},
           {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
           {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
       },

@@ -12,12 +12,12 @@ namespace fs = std::filesystem;
 
 const std::vector<OptionDecl>& runner_options() {
   static const std::vector<OptionDecl> options = {
-      {"seed", 0, "seeds the weights, the shuffle and every augmentation"},
-      {"threads", 0, "libtorch threads (0 = all cores)"},
-      {"data-threads", 1, "augmentation threads, working ahead of the model"},
-      {"checkpoint-every", 100, "optimiser steps between checkpoints"},
+      {"seed", 0, "seeds the weights, the shuffle and every augmentation", between(0, 9007199254740992.0)},
+      {"threads", 0, "libtorch threads (0 = all cores)", between(0, 1024)},
+      {"data-threads", 1, "augmentation threads, working ahead of the model", between(1, 256)},
+      {"checkpoint-every", 100, "optimiser steps between checkpoints", at_least(1)},
       {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
-      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)"},
+      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)", one_of({"cpu", "cuda"})},
       {"verify", true, "verify the training data's checksums before training"},
       {"sync-bn", true,
        "data-parallel: BatchNorm over the global batch (false: each rank's own batch, no all-reduce per BN layer)"},
@@ -37,14 +37,6 @@ torch::Device parse_device(const std::string& name) {
     return torch::kCUDA;
   }
   throw DataError("unknown --device '" + name + "' (expected cpu or cuda)");
-}
-
-nlohmann::json typed_option(const OptionDecl& d, const nlohmann::json& v, const std::string& owner) {
-  const auto& def = d.value;
-  const bool ok = (def.is_number() && v.is_number() && (!def.is_number_integer() || v.is_number_integer())) ||
-                  (def.is_string() && v.is_string()) || (def.is_boolean() && v.is_boolean());
-  if (!ok) throw DataError(owner + ": --" + d.name + " wants a value like " + def.dump() + ", got " + v.dump());
-  return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
 }
 
 nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,

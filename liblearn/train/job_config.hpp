@@ -27,9 +27,6 @@ std::set<std::string> runner_resume_free();
 // "cpu" or "cuda"; DataError for another name or when CUDA is not there.
 torch::Device parse_device(const std::string& name);
 
-// `v` as the type of the declaration's default; DataError naming `owner` and the flag otherwise.
-nlohmann::json typed_option(const OptionDecl& decl, const nlohmann::json& v, const std::string& owner);
-
 // The declarations' defaults overridden by `settings` (keys in `ignored` are skipped). DataError
 // "<command> has no option --x" for an undeclared key.
 nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,

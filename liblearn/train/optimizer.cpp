@@ -1,6 +1,8 @@
 #include "liblearn/train/optimizer.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "libdata/core/error.hpp"
 
@@ -86,6 +88,31 @@ void Optimizer::load_state(const std::map<std::string, torch::Tensor>& state) {
   }
   const auto it = state.find("step");
   steps_ = it == state.end() ? 0 : it->second.item<std::int64_t>();
+}
+
+namespace {
+std::string shown(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+}  // namespace
+
+std::int64_t warmup_steps(double warmup_epochs, std::int64_t steps_per_epoch, std::int64_t epochs, std::int64_t total,
+                          std::string& notice) {
+  notice.clear();
+  const auto planned = static_cast<std::int64_t>(std::llround(warmup_epochs * static_cast<double>(steps_per_epoch)));
+  if (planned < total || planned == 0) return planned;
+  const auto capped = static_cast<std::int64_t>(
+      std::llround(static_cast<double>(total) * warmup_epochs / static_cast<double>(std::max<std::int64_t>(1, epochs))));
+  if (capped >= total)
+    throw DataError("--warmup-epochs " + shown(warmup_epochs) + " is not shorter than the run (--epochs " +
+                    std::to_string(epochs) + "): the learning rate would never reach its base value; give a " +
+                    "smaller --warmup-epochs or more --epochs");
+  notice = "warm-up of " + std::to_string(planned) + " steps (--warmup-epochs " + shown(warmup_epochs) +
+           ") does not fit in this run's " + std::to_string(total) + " steps: capped at " + std::to_string(capped) +
+           " steps, the schedule's warm-up fraction (warmup-epochs / epochs) of the run";
+  return capped;
 }
 
 double warmup_cosine_lr(double base, std::int64_t step, std::int64_t warmup, std::int64_t total) {

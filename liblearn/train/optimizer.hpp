@@ -48,4 +48,11 @@ class Optimizer {
 // Linear warm-up from 0 over `warmup` steps, then a half-cosine from `base` to 0 at `total`.
 double warmup_cosine_lr(double base, std::int64_t step, std::int64_t warmup, std::int64_t total);
 
+// The warm-up of a run of `total` steps: warmup_epochs x steps_per_epoch when that is shorter
+// than the run; otherwise (a --max-steps cut) the schedule's own warm-up fraction of the run,
+// warmup_epochs / epochs x total, and `notice` says so. DataError when even that fills the run
+// (--warmup-epochs >= --epochs), naming the flags to fix.
+std::int64_t warmup_steps(double warmup_epochs, std::int64_t steps_per_epoch, std::int64_t epochs, std::int64_t total,
+                          std::string& notice);
+
 }  // namespace timclr::learn

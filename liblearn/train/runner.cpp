@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <iostream>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -162,7 +163,9 @@ RunSummary Runner::run() {
   const std::int64_t steps_per_epoch = bpe / config_.accumulate;
   std::int64_t total = steps_per_epoch * config_.epochs;
   if (config_.max_steps > 0) total = std::min(total, config_.max_steps);
-  const auto warmup = static_cast<std::int64_t>(std::llround(config_.warmup_epochs * steps_per_epoch));
+  std::string warmup_notice;
+  const auto warmup = warmup_steps(config_.warmup_epochs, steps_per_epoch, config_.epochs, total, warmup_notice);
+  if (lead && !warmup_notice.empty()) std::cerr << "timclr: " << warmup_notice << "\n";
   const fs::path ckpt = checkpoint_path(config_.run_dir);
 
   std::int64_t step = 0;

@@ -2,6 +2,7 @@
 // and the rates of the random steps match their probabilities within binomial tolerances.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
@@ -127,6 +128,22 @@ TEST(AugmentParams, BlurSigmaStaysWithinRange) {
     EXPECT_GE(params.blur_sigma, 0.1);
     EXPECT_LE(params.blur_sigma, 2.0);
   }
+}
+
+TEST(AugmentParams, BlurSigmaScalesWithTheViewSize) {
+  // MoCo v3's U(0.1, 2.0) is for 224-px views: a 64-px view draws the same blur relative to its
+  // size, sigma in [0.1, 2.0] x 64 / 224, from the same stream.
+  AugmentConfig small;
+  small.size = 64;
+  const auto at224 = draw_many(AugmentConfig{}, 0), at64 = draw_many(small, 0);
+  ASSERT_EQ(at224.size(), at64.size());
+  double top = 0;
+  for (std::size_t i = 0; i < at64.size(); ++i) {
+    EXPECT_NEAR(at64[i].blur_sigma, at224[i].blur_sigma * 64.0 / 224.0, 1e-12);
+    top = std::max(top, at64[i].blur_sigma);
+  }
+  EXPECT_LE(top, 2.0 * 64.0 / 224.0 + 1e-12);
+  EXPECT_GT(top, 0.5);  // the draws fill the scaled range
 }
 
 TEST(AugmentParams, SolarizeNeverOnViewOneAndOneInFiveOnViewTwo) {

@@ -339,6 +339,55 @@ TEST(DetectionBatches, BoxesStayOnTheirPixelsThroughEveryGeometricStep) {
   }
 }
 
+TEST(DetectionBatches, MosaicKeepsObjectsAtTheirSingleImageScale) {
+  // YOLOv5's mosaic places four full-size images and crops back to S: box areas follow those of
+  // single images (the same zoom range), up to what clipping at the tile edges trims. Tiles
+  // scaled to S/2 made them 4x smaller (mean log area lower by log 4 = 1.39).
+  ScratchDir dir("det-batches");
+  const sh::DetectionShardReader reader(planted_shards(dir, 12, 128));
+  const auto mean_log_area = [&](double mosaic) {
+    b::DetectionBatchConfig c;  // default zoom, shift, flip and HSV
+    c.batch_size = 4;
+    c.threads = 1;
+    c.seed = 3;
+    c.augment.size = 128;
+    c.augment.mosaic = mosaic;
+    b::DetectionBatchIterator it(reader, c);
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::uint64_t epoch = 0; epoch < 8; ++epoch) {
+      it.start_epoch(epoch);
+      for (const auto& batch : whole_epoch(it))
+        for (std::size_t k = 0; k < batch.box_count(); ++k) {
+          sum += std::log(static_cast<double>(batch.boxes[6 * k + 4]) * batch.boxes[6 * k + 5]);
+          ++n;
+        }
+    }
+    EXPECT_GT(n, 100u);
+    return sum / static_cast<double>(n);
+  };
+  const double single = mean_log_area(0), mosaic = mean_log_area(1);
+  EXPECT_NEAR(mosaic, single, 0.3) << "mean log box area: single images " << single << ", mosaics " << mosaic;
+}
+
+TEST(DetectionBatches, CrowdRegionsAreNeverTrainingTargets) {
+  ScratchDir dir("det-batches");
+  auto d = planted_dataset(dir, 6, 200, 150, true);
+  int crowds = 0;
+  for (std::size_t k = 0; k < d.annotations.size(); k += kBoxesPerImage) d.annotations[k + 1].iscrowd = 1, ++crowds;
+  timclr::test::write_shards(d, dir / "shards", 128, 4);
+  const sh::DetectionShardReader reader(dir / "shards");
+  std::size_t stored = 0;
+  for (std::size_t i = 0; i < reader.size(); ++i)
+    for (auto c : reader.read_labels(i).crowd) stored += c;
+  EXPECT_EQ(stored, static_cast<std::size_t>(crowds));
+  b::DetectionBatchIterator it(reader, quiet_config(128));  // no geometric step: no box is clipped away
+  it.start_epoch(0);
+  std::size_t boxes = 0;
+  for (const auto& batch : whole_epoch(it)) boxes += batch.box_count();
+  EXPECT_EQ(boxes, 6u * (kBoxesPerImage - 1));
+}
+
 TEST(DetectionBatches, DepthValuesAreInputValuesOrZero) {
   ScratchDir dir("det-batches");
   const sh::DetectionShardReader reader(planted_shards(dir, 8, 96));

@@ -245,7 +245,15 @@ TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
   c.anchors = {{4, 5}, {6, 8}, {9, 12}, {14, 18}, {20, 24}, {30, 40}};
   MYoloV4 m(c);
   std::ostringstream log;
-  for (const auto* branch : {"rgb", "depth", "fusion"}) init_detector_branch(*m, dir / "encoder.pt", branch, log);
+  std::vector<std::string> skipped;
+  for (const auto* branch : {"rgb", "depth", "fusion"}) {
+    const auto report = init_detector_branch(*m, dir / "encoder.pt", branch, log);
+    skipped.insert(skipped.end(), report.skipped.begin(), report.skipped.end());
+  }
+  // The paper's layout: the encoder's backbones are the detector's C1-C3, so every exported
+  // rgb.* and depth.* tensor is loaded; only the fused C5 (rgbd.layer4) goes unused.
+  for (const auto& name : skipped) EXPECT_EQ(name.rfind("rgbd.layer4.", 0), 0u) << name << " was skipped";
+  EXPECT_FALSE(skipped.empty());
   const auto state = named_state(*m);
   std::size_t compared = 0;
   for (const auto& [name, t] : state) {
@@ -258,7 +266,9 @@ TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
   }
   EXPECT_GT(compared, 100u);
   EXPECT_NE(log.str().find("init fusion from"), std::string::npos) << log.str();
-  EXPECT_NE(log.str().find("skipped"), std::string::npos) << "rgb.layer4 and the like are not used: " << log.str();
+  for (const auto& [name, t] : exported.tensors)
+    if (name.rfind("rgb.", 0) == 0 || name.rfind("depth.", 0) == 0)
+      EXPECT_TRUE(state.count(name)) << name << " of the export has no place in the detector";
   // Another width does not fit: a hard error naming the tensors.
   DetectorConfig wide = c;
   wide.width = 0.25;

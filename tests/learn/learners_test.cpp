@@ -123,7 +123,7 @@ TEST(Learners, FusionPointChangesTheFusedTrunk) {
     EXPECT_EQ(names.count("rgbd.layer3.0.conv1.weight"), at == "c3" ? 1u : 0u) << at;
     EXPECT_EQ(names.count("rgbd.layer4.0.conv1.weight"), at == "c5" ? 0u : 1u) << at;
     const auto reps = learner->encoder()->forward(torch::randn({2, 3, 32, 32}), torch::rand({2, 1, 32, 32}));
-    EXPECT_EQ(reps.rgbd.size(1), learner->encoder()->feature_dim());
+    EXPECT_EQ(reps.rgbd.size(1), learner->encoder()->representation_dim("rgbd"));
   }
 }
 

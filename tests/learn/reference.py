@@ -8,7 +8,13 @@
                               its loss values); recomputes every loss here and exits 1 on a miss
   reference.py lars FILE      FILE holds the C++ LARS trajectory; replays it in Python
   reference.py export FILE    FILE is a `timclr pretrain export`: loads it with torch.load and
-                              into torchvision's resnet18 (strict=False, no unexpected key)
+                              into torchvision's resnet18 (strict=False, no unexpected key; the
+                              only missing keys are fc and the blocks after unimodal_at)
+  reference.py encoder FILE   FILE holds a C++ TimCLR query side (encoder + MoCo v3 heads, eval
+                              mode, random BN statistics), its inputs and its q^RGBD, q^RGB, q^D:
+                              rebuilds the paper's layout from torchvision's blocks (C1-C3 per
+                              modality, concat + 1x1 conv, C4-C5) and moco-v3's _build_mlp, and
+                              compares the three to 1e-5
   reference.py detection FILE FILE holds boxes, the C++ CIoU and NMS results: recomputes the
                               CIoU loss with torchvision.ops.complete_box_iou_loss and NMS with
                               torchvision.ops.batched_nms (distinct scores: its order on ties is
@@ -141,6 +147,69 @@ def lars(path):
     sys.exit(0 if ok else 1)
 
 
+def mocov3_mlp(layers, dim_in, hidden, dim_out, last_bn):
+    """moco-v3's _build_mlp, as moco/builder.py writes it."""
+    mlp = []
+    for l in range(layers):
+        d1 = dim_in if l == 0 else hidden
+        d2 = dim_out if l == layers - 1 else hidden
+        mlp.append(torch.nn.Linear(d1, d2, bias=False))
+        if l < layers - 1:
+            mlp.append(torch.nn.BatchNorm1d(d2))
+            mlp.append(torch.nn.ReLU(inplace=True))
+        elif last_bn:
+            mlp.append(torch.nn.BatchNorm1d(d2, affine=False))
+    return torch.nn.Sequential(*mlp)
+
+
+def sub_state(d, prefix):
+    return {k[len(prefix):]: v for k, v in d.items() if k.startswith(prefix)}
+
+
+def encoder(path):
+    d = torch.load(path)
+    layers, hidden, out = (int(d[k]) for k in ("proj_layers", "mlp_hidden", "proj_dim"))
+    rgb, depth = torchvision.models.resnet18(), torchvision.models.resnet18()
+    depth.conv1 = torch.nn.Conv2d(1, 64, 7, 2, 3, bias=False)
+    fused = torchvision.models.resnet18()  # its layer3 and layer4 take the 128-channel fused C3
+    fusion = torch.nn.Sequential(torch.nn.Conv2d(256, 128, 1, bias=False), torch.nn.BatchNorm2d(128),
+                                 torch.nn.ReLU(inplace=True))
+    for net, prefix in ((rgb, "encoder.rgb."), (depth, "encoder.depth.")):
+        res = net.load_state_dict(sub_state(d, prefix), strict=False)
+        assert not res.unexpected_keys, res.unexpected_keys
+        assert all(k.startswith(("fc.", "layer3.", "layer4.")) for k in res.missing_keys), res.missing_keys
+    res = fused.load_state_dict(sub_state(d, "encoder.rgbd."), strict=False)
+    assert not res.unexpected_keys and all(k.startswith(("fc.", "conv1", "bn1", "layer1", "layer2"))
+                                           for k in res.missing_keys), res
+    fusion.load_state_dict({"0.weight": d["encoder.fusion.conv.weight"],
+                            **{"1." + k: v for k, v in sub_state(d, "encoder.fusion.bn.").items()}})
+    heads = {}
+    for r, dim in (("rgbd", 512), ("rgb", 128), ("depth", 128)):
+        proj = mocov3_mlp(layers, dim, hidden, out, True)
+        pred = mocov3_mlp(layers, out, hidden, out, False)
+        proj.load_state_dict(sub_state(d, f"projector_{r}.net."))
+        pred.load_state_dict(sub_state(d, f"predictor_{r}.net."))
+        heads[r] = torch.nn.Sequential(proj, pred)
+    for m in (rgb, depth, fused, fusion, *heads.values()):
+        m.eval()
+
+    def c3(net, x):  # the unimodal backbone: ResNet-18 C1-C3
+        return net.layer2(net.layer1(net.maxpool(net.relu(net.bn1(net.conv1(x))))))
+
+    with torch.no_grad():
+        r3, d3 = c3(rgb, d["in_rgb"]), c3(depth, d["in_depth"])
+        f = fused.layer4(fused.layer3(fusion(torch.cat([r3, d3], 1))))
+        want = {"rgbd": heads["rgbd"](f.mean((2, 3))), "rgb": heads["rgb"](r3.mean((2, 3))),
+                "depth": heads["depth"](d3.mean((2, 3)))}
+    ok = True
+    for r, w in want.items():
+        got = d["q_" + r]
+        err = ((got - w).abs().max() / max(1.0, w.abs().max().item())).item()
+        print(f"q^{r}: {tuple(got.shape)} max |C++ - PyTorch| / scale {err:.3g}")
+        ok = ok and got.shape == w.shape and err <= 1e-5
+    sys.exit(0 if ok else 1)
+
+
 def export(path):
     d = torch.load(path)
     assert isinstance(d, dict), type(d)
@@ -153,7 +222,10 @@ def export(path):
             net.conv1 = torch.nn.Conv2d(1, 64, 7, 2, 3, bias=False)
         res = net.load_state_dict(sd, strict=False)
         print(trunk, "missing:", res.missing_keys, "unexpected:", res.unexpected_keys)
-        if res.unexpected_keys or set(res.missing_keys) != {"fc.weight", "fc.bias"}:
+        last = int(meta["unimodal_at"][1])  # c3: conv1 .. layer2; c5: conv1 .. layer4
+        after = tuple(f"layer{k}." for k in range(last, 5))
+        if res.unexpected_keys or not {"fc.weight", "fc.bias"} <= set(res.missing_keys) or \
+                not all(k.startswith(("fc.",) + after) for k in res.missing_keys):
             sys.exit(1)
     for key in ("fusion.conv.weight", "rgbd.layer3.0.conv1.weight"):
         if key not in d:
@@ -163,4 +235,5 @@ def export(path):
 
 
 if __name__ == "__main__":
-    {"detection": detection, "backbone": backbone, "losses": losses, "lars": lars, "export": export}[sys.argv[1]](sys.argv[2])
+    {"detection": detection, "backbone": backbone, "losses": losses, "lars": lars, "export": export,
+     "encoder": encoder}[sys.argv[1]](sys.argv[2])

@@ -6,7 +6,9 @@
 
 #include "learn/learn_fixture.hpp"
 #include "libdata/core/error.hpp"
+#include "liblearn/backbones/mlp.hpp"
 #include "liblearn/backbones/rgbd_encoder.hpp"
+#include "liblearn/learners/learner.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/learners/losses.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
@@ -33,7 +35,8 @@ TEST(Reference, TrunkLoadedFromTorchvisionFileGivesTorchvisionBlocks) {
   ScratchDir dir("learn-backbone");
   const auto gen = run_command(python("backbone " + dir.path().string()));
   ASSERT_EQ(gen.status, 0) << gen.output;
-  RgbdEncoder encoder(EncoderConfig{1.0, Block::c3});
+  // Whole ResNet-18 backbones (unimodal-at c5, the baselines' layout): C1..C5 all compared.
+  RgbdEncoder encoder(EncoderConfig{1.0, Block::c3, Block::c5});
   std::ostringstream log;
   const auto report = init_trunk_from_file(*encoder, dir / "resnet18.pth", "rgb.", log);  // an OrderedDict file
   EXPECT_EQ(report.loaded.size(), 120u) << log.str();  // resnet18's 122 entries but fc.weight and fc.bias
@@ -64,6 +67,45 @@ TEST(Reference, DepthTrunkTakesRgbConv1AveragedOverChannels) {
   const auto file = read_state_dict(dir / "resnet18.pth").tensors.at("conv1.weight");
   const auto mine = named_state(*encoder).at("depth.conv1.weight");
   EXPECT_TRUE(torch::equal(mine, file.mean(1, true)));
+}
+
+TEST(Reference, TimclrQuerySideAtThePapersLayoutMatchesTorchvisionAndMocoV3Heads) {
+  // Width 1 (torchvision's own modules), fusion at C3: q^RGB and q^D from the pooled C3 maps.
+  ASSERT_FALSE(torch_python().empty());
+  ScratchDir dir("learn-encoder-ref");
+  torch::manual_seed(5);
+  const nlohmann::json o = {{"mlp-hidden", 64}, {"proj-dim", 32}};
+  auto learner = find_learner("timclr").make(resolve_options(find_learner("timclr"), o));
+  {
+    // Non-trivial BN statistics and affine parameters, so that each is used the same way.
+    torch::NoGradGuard no_grad;
+    for (auto& [name, t] : learner->named_buffers(true).pairs())
+      if (name.find("running_mean") != std::string::npos) t.uniform_(-0.2, 0.2);
+      else if (name.find("running_var") != std::string::npos) t.uniform_(0.5, 1.5);
+    for (auto& [name, t] : learner->named_parameters(true).pairs())
+      if (name.find("bn") != std::string::npos && name.find("weight") != std::string::npos) t.uniform_(0.5, 1.5);
+  }
+  learner->eval();
+  StateDict d;
+  d.tensors = named_state(*learner);
+  for (auto it = d.tensors.begin(); it != d.tensors.end();)
+    it = it->first.rfind("key_", 0) == 0 ? d.tensors.erase(it) : std::next(it);
+  const auto rgb = torch::randn({4, 3, 64, 64}), depth = torch::rand({4, 1, 64, 64});
+  d.tensors["in_rgb"] = rgb;
+  d.tensors["in_depth"] = depth;
+  torch::NoGradGuard no_grad;
+  const auto reps = learner->encoder()->forward(rgb, depth);
+  auto children = learner->named_children();
+  const auto head = [&](const std::string& name) { return children[name]->as<MlpImpl>(); };
+  for (const std::string r : {"rgbd", "rgb", "depth"})
+    d.tensors["q_" + r] = head("predictor_" + r)->forward(head("projector_" + r)->forward(representation(reps, r)));
+  d.tensors["proj_layers"] = torch::tensor(2);
+  d.tensors["mlp_hidden"] = torch::tensor(64);
+  d.tensors["proj_dim"] = torch::tensor(32);
+  EXPECT_EQ(reps.rgb.size(1), 128);  // C3's width: the unimodal representation is the pooled C3
+  write_state_dict(dir / "encoder.pt", d);
+  const auto res = run_command(python("encoder " + (dir / "encoder.pt").string()));
+  EXPECT_EQ(res.status, 0) << res.output;
 }
 
 TEST(Reference, LossesAgreeWithPyTorch) {

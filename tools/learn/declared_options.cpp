@@ -12,7 +12,8 @@ void add_declared(po::options_description& options, const std::vector<learn::Opt
   for (const auto& d : decls) {
     auto* value = po::value<std::string>()->default_value(as_written(d.value));
     if (d.value.is_boolean()) value->implicit_value("true");
-    options.add_options()(d.name.c_str(), value, d.help.c_str());
+    const std::string help = d.range.empty() ? d.help : d.help + " [" + d.range.describe() + "]";
+    options.add_options()(d.name.c_str(), value, help.c_str());
   }
 }
 

@@ -29,7 +29,7 @@ fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions&
               {"image_id", image_id.at(a.image_id)},
               {"category_id", category_id.at(a.category_id)},
               {"bbox", {a.x, a.y, a.w, a.h}},
-              {"area", a.w * a.h},
+              {"area", a.area.value_or(a.w * a.h)},
               {"iscrowd", a.iscrowd}};
     if (a.depth_m) j["depth_m"] = *a.depth_m;
     annotations.push_back(std::move(j));

@@ -1,6 +1,7 @@
 // Importer: COCO JSON. A damaged image entry or annotation skips that image (its boxes would be
 // incomplete); damage to the file's structure skips the file. timclr's extensions per image:
 // `depth_file`, `sequence`, `tags` (written by the COCO exporter so that a round trip keeps them).
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -193,6 +194,10 @@ class CocoReader {
       fail({shown_}, p + ".bbox: must be 4 numbers [x, y, w, h]");
     b.x = box[0].get<double>(), b.y = box[1].get<double>(), b.w = box[2].get<double>(), b.h = box[3].get<double>();
     b.iscrowd = crowd_flag(j, shown_, p);
+    // COCO's area (pycocotools' area ranges read it, not w*h) is kept when it is a number.
+    if (auto ar = j.find("area"); ar != j.end() && ar->is_number() && std::isfinite(ar->get<double>()) &&
+                                  ar->get<double>() >= 0)
+      b.area = ar->get<double>();
     if (auto d = j.find("depth_m"); d != j.end() && d->is_number() && d->get<double>() > 0)
       b.depth_m = d->get<double>();
     b.source_file = shown_;
