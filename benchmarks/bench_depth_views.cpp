@@ -48,8 +48,8 @@ int main(int argc, char** argv) {
     pairs.push_back(reader.read(i));
     for (int v = 0; v < 2; ++v) blank_frames += cv::countNonZero(pairs.back().depth[v]) == 0;
   }
-  std::printf("%s: %zu pairs, %zu of %zu frames without any depth reading\n", cache.c_str(), pairs.size(),
-              blank_frames, 2 * pairs.size());
+  std::printf("%s: %zu pairs, %zu of %zu frames without any depth reading\n", cache.c_str(), pairs.size(), blank_frames,
+              2 * pairs.size());
   std::stringstream list(crop_mins);
   for (std::string item; std::getline(list, item, ',');) {
     auto config = augment::AugmentConfig::for_mode("combined");

@@ -17,8 +17,9 @@ int shards_preview(int argc, char** argv) {
       "seed", po::value<std::uint64_t>(), "augmentation seed (default: the cache's build seed)")(
       "epoch", po::value<std::uint64_t>()->default_value(0), "epoch whose augmentation to show")(
       "mode", po::value<std::string>(), "combined | augment-only | natural-only (default: the cache's mode)")(
-      "crop-min", po::value<double>()->default_value(0.08, "0.08"), "RandomResizedCrop minimum area fraction")(
-      "size", po::value<int>()->default_value(224), "view side in pixels")(
+      "crop-min", po::value<double>()->default_value(0.2, "0.2"),
+      "RandomResizedCrop minimum area fraction (pretrain's default)")("size", po::value<int>()->default_value(224),
+                                                                      "view side in pixels")(
       "cell-height", po::value<int>()->default_value(160), "height of every image on the sheet")(
       "depth-near", po::value<float>()->default_value(500), "depth colour range start (mm)")(
       "depth-far", po::value<float>()->default_value(4500), "depth colour range end (mm)");

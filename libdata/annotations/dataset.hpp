@@ -61,8 +61,8 @@ struct Annotation {
   std::optional<double> depth_m;      // centroid depth in metres, when known
   int iscrowd = 0;
   std::optional<double> area;  // COCO's `area` (source pixels) when the source gave one; else w * h
-  Factors factors;          // what makes the box hard (synthetic sets): pose, visible fraction, ...
-  std::string source_file;  // the annotation file it came from (relative to root), for errors
+  Factors factors;             // what makes the box hard (synthetic sets): pose, visible fraction, ...
+  std::string source_file;     // the annotation file it came from (relative to root), for errors
   long source_line = -1;
 };
 

@@ -145,14 +145,14 @@ void augment_detection_into(const shards::DetectionSource& source, std::size_t i
     const double ox = side / 2.0 + rng.uniform(-c.translate, c.translate) * side - z * side;
     const double oy = side / 2.0 + rng.uniform(-c.translate, c.translate) * side - z * side;
     // Canvas -> output: X = z X_canvas + o. Region edges are whole output pixels.
-    const auto edge = [side](double v) { return static_cast<int>(std::clamp(std::round(v), 0.0, static_cast<double>(side))); };
+    const auto edge = [side](double v) {
+      return static_cast<int>(std::clamp(std::round(v), 0.0, static_cast<double>(side)));
+    };
     const auto px = [&](double x) { return edge(z * x + ox); };
     const auto py = [&](double y) { return edge(z * y + oy); };
     const int x0 = px(0), x1 = px(xc), x2 = px(canvas), y0 = py(0), y1 = py(yc), y2 = py(canvas);
-    const cv::Rect quadrant[4] = {{x0, y0, x1 - x0, y1 - y0},
-                                  {x1, y0, x2 - x1, y1 - y0},
-                                  {x0, y1, x1 - x0, y2 - y1},
-                                  {x1, y1, x2 - x1, y2 - y1}};
+    const cv::Rect quadrant[4] = {
+        {x0, y0, x1 - x0, y1 - y0}, {x1, y0, x2 - x1, y1 - y0}, {x0, y1, x1 - x0, y2 - y1}, {x1, y1, x2 - x1, y2 - y1}};
     const double full = side / in;  // shard pixels -> full-size canvas pixels
     for (int k = 0; k < 4; ++k) {
       const shards::DetectionRecord other = k == 0 ? shards::DetectionRecord{} : source.read(rng.below(source.size()));

@@ -178,8 +178,8 @@ CocoGroundTruthSet coco_ground_truth(const annotations::Dataset& dataset, const 
   for (const auto& c : dataset.categories) gt.categories.push_back({c.id, c.name});
   for (const auto& a : dataset.annotations) {
     if (!wanted.empty() && !wanted.count(a.image_id)) continue;
-    gt.annotations.push_back({a.id, a.image_id, a.category_id, {a.x, a.y, a.w, a.h}, a.area.value_or(a.w * a.h),
-                              a.iscrowd != 0});
+    gt.annotations.push_back(
+        {a.id, a.image_id, a.category_id, {a.x, a.y, a.w, a.h}, a.area.value_or(a.w * a.h), a.iscrowd != 0});
   }
   return gt;
 }

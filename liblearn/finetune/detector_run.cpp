@@ -54,8 +54,9 @@ const std::vector<OptionDecl>& finetune_options() {
           {"obj-weight", 1.0, "weight of the objectness BCE", at_least(0)},
           {"cls-weight", 0.5, "weight of the class BCE", at_least(0)},
       });
-  static const std::vector<OptionDecl> with_runner = merge_options(
-      merge_options(options, runner_options()), {{"checkpoint-every", 50, "optimiser steps between checkpoints", at_least(1)}});
+  static const std::vector<OptionDecl> with_runner =
+      merge_options(merge_options(options, runner_options()),
+                    {{"checkpoint-every", 50, "optimiser steps between checkpoints", at_least(1)}});
   return with_runner;
 }
 

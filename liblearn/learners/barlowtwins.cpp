@@ -22,11 +22,13 @@ std::shared_ptr<Learner> make(const nlohmann::json& o) {
 
 LearnerInfo barlowtwins_learner() {
   return {"barlowtwins", "Barlow Twins baseline on one modality (cross-correlation loss)",
-          merge_options(encoder_options(), {{"modality", "rgb", "representation trained: rgb, depth or rgbd", one_of({"rgb", "depth", "rgbd"})},
-                                            {"lambda-offdiag", 0.0051, "λ, weight of the off-diagonal terms", at_least(0)},
-                                            {"proj-layers", 3, "Linear layers in the projector", between(1, 8)},
-                                            {"mlp-hidden", 8192, "projector hidden width", at_least(1)},
-                                            {"proj-dim", 8192, "projector output width", at_least(1)}}),
+          merge_options(
+              encoder_options(),
+              {{"modality", "rgb", "representation trained: rgb, depth or rgbd", one_of({"rgb", "depth", "rgbd"})},
+               {"lambda-offdiag", 0.0051, "λ, weight of the off-diagonal terms", at_least(0)},
+               {"proj-layers", 3, "Linear layers in the projector", between(1, 8)},
+               {"mlp-hidden", 8192, "projector hidden width", at_least(1)},
+               {"proj-dim", 8192, "projector output width", at_least(1)}}),
           make};
 }
 

@@ -112,7 +112,8 @@ std::vector<OptionDecl> encoder_options() {
   return {
       {"width", 1.0, "ResNet-18 channel multiplier (1 = torchvision's network; 0.125 for quick CPU runs)",
        between(0, 8, true)},
-      {"fuse-at", "c3", "fusion point of the RGB and depth backbones: c3 (paper), c4 or c5", one_of({"c3", "c4", "c5"})},
+      {"fuse-at", "c3", "fusion point of the RGB and depth backbones: c3 (paper), c4 or c5",
+       one_of({"c3", "c4", "c5"})},
       {"zero-init-residual", true, "each residual block's last BN weight starts at 0 (moco-v3's ResNets; false: 1)"},
       {"mlp-hidden", 4096, "hidden width of the projector and predictor MLPs", at_least(1)},
       {"proj-dim", 256, "output width of the projector (and predictor)", at_least(1)},

@@ -32,8 +32,8 @@ struct OptionRange {
   // "[0, 1)", "> 0", ">= 1", "one of c3, c4, c5"
   std::string describe() const;
 };
-OptionRange at_least(double lo);                                            // [lo, inf)
-OptionRange above(double lo);                                               // (lo, inf)
+OptionRange at_least(double lo);  // [lo, inf)
+OptionRange above(double lo);     // (lo, inf)
 OptionRange between(double lo, double hi, bool lo_open = false, bool hi_open = false);
 OptionRange one_of(std::vector<std::string> names);
 

@@ -16,8 +16,9 @@ std::shared_ptr<Learner> make(const nlohmann::json& o) {
 
 LearnerInfo mocov3_learner() {
   return {"mocov3", "MoCo v3 baseline on one modality (momentum encoder, predictor, L_CL)",
-          merge_options(merge_options(encoder_options(), momentum_options()),
-                        {{"modality", "rgb", "representation trained: rgb, depth or rgbd", one_of({"rgb", "depth", "rgbd"})}}),
+          merge_options(
+              merge_options(encoder_options(), momentum_options()),
+              {{"modality", "rgb", "representation trained: rgb, depth or rgbd", one_of({"rgb", "depth", "rgbd"})}}),
           make};
 }
 

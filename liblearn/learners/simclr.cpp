@@ -20,7 +20,8 @@ std::shared_ptr<Learner> make(const nlohmann::json& o) {
 
 LearnerInfo simclr_learner() {
   return {"simclr", "SimCLR baseline on one modality (NT-Xent, both views in the negatives)",
-          merge_options(encoder_options(), {{"modality", "rgb", "representation trained: rgb, depth or rgbd", one_of({"rgb", "depth", "rgbd"})},
+          merge_options(encoder_options(), {{"modality", "rgb", "representation trained: rgb, depth or rgbd",
+                                             one_of({"rgb", "depth", "rgbd"})},
                                             {"tau", 0.2, "NT-Xent temperature", between(0, 100, true)},
                                             {"mlp-hidden", 2048, "projector hidden width", at_least(1)},
                                             {"proj-dim", 128, "projector output width", at_least(1)}}),

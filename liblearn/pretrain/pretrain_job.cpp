@@ -48,7 +48,9 @@ const std::vector<OptionDecl>& pretrain_options() {
            "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
            "natural-only (no augmentation)",
            one_of({"combined", "augment-only", "natural-only"})},
-          {"crop-min", 0.08, "smallest RandomResizedCrop area fraction (MoCo v3; 0.2 in its ResNet runs)",
+          {"crop-min", 0.2,
+           "smallest RandomResizedCrop area fraction (moco-v3's ResNet runs; 0.08 is its ViT default, which "
+           "leaves 9-10 % of depth views without a person pixel)",
            between(0, 1, true)},
           {"optimizer", "lars", "lars (MoCo v3), adamw or sgd", one_of({"lars", "adamw", "sgd"})},
           {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw",

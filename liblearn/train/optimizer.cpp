@@ -103,8 +103,8 @@ std::int64_t warmup_steps(double warmup_epochs, std::int64_t steps_per_epoch, st
   notice.clear();
   const auto planned = static_cast<std::int64_t>(std::llround(warmup_epochs * static_cast<double>(steps_per_epoch)));
   if (planned < total || planned == 0) return planned;
-  const auto capped = static_cast<std::int64_t>(
-      std::llround(static_cast<double>(total) * warmup_epochs / static_cast<double>(std::max<std::int64_t>(1, epochs))));
+  const auto capped = static_cast<std::int64_t>(std::llround(static_cast<double>(total) * warmup_epochs /
+                                                             static_cast<double>(std::max<std::int64_t>(1, epochs))));
   if (capped >= total)
     throw DataError("--warmup-epochs " + shown(warmup_epochs) + " is not shorter than the run (--epochs " +
                     std::to_string(epochs) + "): the learning rate would never reach its base value; give a " +

@@ -3,10 +3,12 @@
 // on (seed, epoch, image), and bad shards are errors naming the file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -325,13 +327,21 @@ TEST(DetectionBatches, BoxesStayOnTheirPixelsThroughEveryGeometricStep) {
     c.augment.mosaic = step.mosaic;
     b::DetectionBatchIterator it(reader, c);
     std::size_t seen = 0;
+    std::size_t most_in_one_image = 0;
     for (std::uint64_t epoch = 0; epoch < 2; ++epoch) {
       it.start_epoch(epoch);
-      expect_boxes_on_pattern(whole_epoch(it), &seen);
+      const auto batches = whole_epoch(it);
+      expect_boxes_on_pattern(batches, &seen);
+      for (const auto& batch : batches) {
+        std::map<int, std::size_t> per_slot;
+        for (std::size_t k = 0; k < batch.box_count(); ++k) ++per_slot[static_cast<int>(batch.boxes[6 * k])];
+        for (const auto& [slot, n] : per_slot) most_in_one_image = std::max(most_in_one_image, n);
+      }
     }
     EXPECT_GE(seen, 8u * kBoxesPerImage / 2) << "too few boxes were checked";
-    if (step.mosaic == 1) {  // four tiles of three boxes each, some clipped away at the quadrants
-      EXPECT_GT(seen, 2u * 8 * kBoxesPerImage * 3 / 2) << "the mosaic did not bring in the other tiles' boxes";
+    if (step.mosaic == 1) {  // more boxes in one image than any source image has: other tiles'
+      EXPECT_GT(most_in_one_image, static_cast<std::size_t>(kBoxesPerImage))
+          << "the mosaic did not bring in the other tiles' boxes";
     }
     if (std::string(step.name) == "none" || std::string(step.name) == "flip") {
       EXPECT_EQ(seen, 2u * 8 * kBoxesPerImage) << "a box was lost without any clipping";
@@ -345,29 +355,47 @@ TEST(DetectionBatches, MosaicKeepsObjectsAtTheirSingleImageScale) {
   // scaled to S/2 made them 4x smaller (mean log area lower by log 4 = 1.39).
   ScratchDir dir("det-batches");
   const sh::DetectionShardReader reader(planted_shards(dir, 12, 128));
-  const auto mean_log_area = [&](double mosaic) {
-    b::DetectionBatchConfig c;  // default zoom, shift, flip and HSV
+  // Log areas of every batch box over 8 epochs, at the default zoom, shift and flip.
+  const auto log_areas = [&](double mosaic, double scale) {
+    b::DetectionBatchConfig c;
     c.batch_size = 4;
     c.threads = 1;
     c.seed = 3;
     c.augment.size = 128;
+    c.augment.scale = scale;
     c.augment.mosaic = mosaic;
     b::DetectionBatchIterator it(reader, c);
-    double sum = 0;
-    std::size_t n = 0;
+    std::vector<double> out;
     for (std::uint64_t epoch = 0; epoch < 8; ++epoch) {
       it.start_epoch(epoch);
       for (const auto& batch : whole_epoch(it))
-        for (std::size_t k = 0; k < batch.box_count(); ++k) {
-          sum += std::log(static_cast<double>(batch.boxes[6 * k + 4]) * batch.boxes[6 * k + 5]);
-          ++n;
-        }
+        for (std::size_t k = 0; k < batch.box_count(); ++k)
+          out.push_back(std::log(static_cast<double>(batch.boxes[6 * k + 4]) * batch.boxes[6 * k + 5]));
     }
-    EXPECT_GT(n, 100u);
-    return sum / static_cast<double>(n);
+    EXPECT_GT(out.size(), 100u);
+    std::sort(out.begin(), out.end());
+    return out;
   };
-  const double single = mean_log_area(0), mosaic = mean_log_area(1);
-  EXPECT_NEAR(mosaic, single, 0.3) << "mean log box area: single images " << single << ", mosaics " << mosaic;
+  const auto quantile = [](const std::vector<double>& v, double q) {
+    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+  };
+  const auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
+  const auto single = log_areas(0, 0.5), mosaic = log_areas(1, 0.5);
+  // These boxes are large (a fifth of the width, a third of the height), so the tile edges clip
+  // about half of the mosaic's, as YOLOv5's mosaic does, and clip the most at the largest zooms:
+  // measured, the mosaic's mean log area is 0.45 below the single images' and its 90th
+  // percentile 0.24 below. Tolerances: 0.5 for the mean (area x 1.65), 0.3 for the 90th
+  // percentile (x 1.35). Half-size tiles sat a further log 4 = 1.39 lower on both.
+  EXPECT_NEAR(quantile(mosaic, 0.9), quantile(single, 0.9), 0.3) << "90th percentile of log box area";
+  EXPECT_NEAR(mean(mosaic), mean(single), 0.5) << "mean log box area";
+  // At zoom 1 an unclipped mosaic box has exactly its single-image area.
+  const auto single1 = log_areas(0, 0), mosaic1 = log_areas(1, 0);
+  std::size_t exact = 0;
+  for (const double a : mosaic1)
+    exact += std::any_of(single1.begin(), single1.end(), [a](double s) { return std::abs(a - s) < 1e-4; });
+  EXPECT_GT(exact, mosaic1.size() / 3) << exact << " of " << mosaic1.size() << " mosaic boxes at full size";
 }
 
 TEST(DetectionBatches, CrowdRegionsAreNeverTrainingTargets) {

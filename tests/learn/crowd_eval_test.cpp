@@ -5,8 +5,8 @@
 
 #include <fstream>
 #include <map>
-#include <random>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
 
 #include "libdata/annotations/formats/importer.hpp"
 #include "libdata/eval/coco_evaluator.hpp"
@@ -49,22 +49,32 @@ CrowdSet write_crowd_set(const std::filesystem::path& root) {
     for (int k = 0; k < 2; ++k) {
       const auto& b = boxes[k];
       const double area = (i + k) % 4 == 0 ? 0.4 * b[2] * b[3] : b[2] * b[3];  // 0.4: small instead of medium
-      anns.push_back({{"id", ann_id++}, {"image_id", id}, {"category_id", 1}, {"bbox", {b[0], b[1], b[2], b[3]}},
-                      {"area", area}, {"iscrowd", 0}});
+      anns.push_back({{"id", ann_id++},
+                      {"image_id", id},
+                      {"category_id", 1},
+                      {"bbox", {b[0], b[1], b[2], b[3]}},
+                      {"area", area},
+                      {"iscrowd", 0}});
       if ((i + k) % 5 != 4)  // most people found, some missed
         set.detections.push_back({id, 1, {b[0] + jitter(rng), b[1] + jitter(rng), b[2], b[3]}, score(rng)});
     }
     if (i % 3 == 0) {
-      anns.push_back({{"id", ann_id++}, {"image_id", id}, {"category_id", 1}, {"bbox", {0, 44, 64, 20}},
-                      {"area", 900.0}, {"iscrowd", 1}});
+      anns.push_back({{"id", ann_id++},
+                      {"image_id", id},
+                      {"category_id", 1},
+                      {"bbox", {0, 44, 64, 20}},
+                      {"area", 900.0},
+                      {"iscrowd", 1}});
       for (int k = 0; k < 4; ++k)  // detections of single people inside the crowd
         set.detections.push_back({id, 1, {2.0 + 15 * k, 46, 12, 16}, score(rng)});
     }
     set.detections.push_back({id, 1, {50, 50, 10, 10}, score(rng) * 0.5});  // a false positive
   }
   set.json = root / "annotations.json";
-  std::ofstream(set.json) << nlohmann::json{
-      {"images", images}, {"annotations", anns}, {"categories", {{{"id", 1}, {"name", "person"}}}}}.dump();
+  std::ofstream(set.json) << nlohmann::json{{"images", images},
+                                            {"annotations", anns},
+                                            {"categories", {{{"id", 1}, {"name", "person"}}}}}
+                                 .dump();
   return set;
 }
 

@@ -266,9 +266,11 @@ TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
   }
   EXPECT_GT(compared, 100u);
   EXPECT_NE(log.str().find("init fusion from"), std::string::npos) << log.str();
-  for (const auto& [name, t] : exported.tensors)
-    if (name.rfind("rgb.", 0) == 0 || name.rfind("depth.", 0) == 0)
+  for (const auto& [name, t] : exported.tensors) {
+    if (name.rfind("rgb.", 0) == 0 || name.rfind("depth.", 0) == 0) {
       EXPECT_TRUE(state.count(name)) << name << " of the export has no place in the detector";
+    }
+  }
   // Another width does not fit: a hard error naming the tensors.
   DetectorConfig wide = c;
   wide.width = 0.25;

@@ -137,8 +137,8 @@ std::optional<nlohmann::json> outside(const OptionDecl& d) {
 }
 
 // Options whose values are paths or free text: no range to check.
-const std::set<std::string> kFreeText = {"shards", "out", "init-rgb", "init-depth", "data",   "val",
-                                         "init",   "init-fusion", "anchors"};
+const std::set<std::string> kFreeText = {"shards", "out",  "init-rgb",    "init-depth", "data",
+                                         "val",    "init", "init-fusion", "anchors"};
 
 void expect_every_option_refused(const std::vector<OptionDecl>& decls, const std::string& table,
                                  const std::function<void(const nlohmann::json&)>& resolve) {
@@ -171,8 +171,7 @@ TEST(Recipe, EveryDeclaredOptionRefusesAValueOutsideItsRange) {
   expect_every_option_refused(finetune_options(), "finetune",
                               [](const nlohmann::json& s) { resolve_finetune_config(s); });
   for (const auto& info : learners())
-    expect_every_option_refused(info.options, info.name,
-                                [&](const nlohmann::json& s) { resolve_options(info, s); });
+    expect_every_option_refused(info.options, info.name, [&](const nlohmann::json& s) { resolve_options(info, s); });
   // The two the issue names: an empty-module fusion point and a crop that takes sqrt(< 0).
   EXPECT_THROW(resolve_options(find_learner("timclr"), {{"fuse-at", "c2"}}), DataError);
   EXPECT_THROW(resolve_pretrain_config({{"crop-min", 0.0}}), DataError);

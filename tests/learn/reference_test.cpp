@@ -8,8 +8,8 @@
 #include "libdata/core/error.hpp"
 #include "liblearn/backbones/mlp.hpp"
 #include "liblearn/backbones/rgbd_encoder.hpp"
-#include "liblearn/learners/learner.hpp"
 #include "liblearn/io/state_dict.hpp"
+#include "liblearn/learners/learner.hpp"
 #include "liblearn/learners/losses.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
 #include "liblearn/train/optimizer.hpp"
@@ -80,8 +80,10 @@ TEST(Reference, TimclrQuerySideAtThePapersLayoutMatchesTorchvisionAndMocoV3Heads
     // Non-trivial BN statistics and affine parameters, so that each is used the same way.
     torch::NoGradGuard no_grad;
     for (auto& [name, t] : learner->named_buffers(true).pairs())
-      if (name.find("running_mean") != std::string::npos) t.uniform_(-0.2, 0.2);
-      else if (name.find("running_var") != std::string::npos) t.uniform_(0.5, 1.5);
+      if (name.find("running_mean") != std::string::npos)
+        t.uniform_(-0.2, 0.2);
+      else if (name.find("running_var") != std::string::npos)
+        t.uniform_(0.5, 1.5);
     for (auto& [name, t] : learner->named_parameters(true).pairs())
       if (name.find("bn") != std::string::npos && name.find("weight") != std::string::npos) t.uniform_(0.5, 1.5);
   }

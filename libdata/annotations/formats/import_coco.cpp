@@ -195,8 +195,8 @@ class CocoReader {
     b.x = box[0].get<double>(), b.y = box[1].get<double>(), b.w = box[2].get<double>(), b.h = box[3].get<double>();
     b.iscrowd = crowd_flag(j, shown_, p);
     // COCO's area (pycocotools' area ranges read it, not w*h) is kept when it is a number.
-    if (auto ar = j.find("area"); ar != j.end() && ar->is_number() && std::isfinite(ar->get<double>()) &&
-                                  ar->get<double>() >= 0)
+    if (auto ar = j.find("area");
+        ar != j.end() && ar->is_number() && std::isfinite(ar->get<double>()) && ar->get<double>() >= 0)
       b.area = ar->get<double>();
     if (auto d = j.find("depth_m"); d != j.end() && d->is_number() && d->get<double>() > 0)
       b.depth_m = d->get<double>();
