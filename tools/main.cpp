@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -77,6 +78,9 @@ int run_command(const timclr::cli::Command& c, int argc, char** argv, int consum
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) must be a write error (status 1, partial files removed), as
+  // for a full disk, not death by SIGXFSZ with a partial file left behind.
+  std::signal(SIGXFSZ, SIG_IGN);
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
     print_overview(std::cout);
     return argc < 2 ? 2 : 0;

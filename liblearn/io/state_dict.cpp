@@ -42,17 +42,35 @@ struct Value {
   Global global;
   torch::Tensor tensor;
 
-  static ValuePtr make(Kind k) {
+  static ValuePtr create(Kind k) {
     auto v = std::make_shared<Value>();
     v->kind = k;
     return v;
   }
 };
 
+// Bounds that keep a hostile file from taking memory or stack out of proportion to its size.
+constexpr std::size_t kMaxPickleBytes = std::size_t{4} << 20;  // data.pkl of a state dict: KBs to a few 100 KB
+constexpr int kMaxMetadataDepth = 64;                          // nested lists / dicts in metadata
+
 class Unpickler {
  public:
   Unpickler(std::string bytes, caffe2::serialize::PyTorchStreamReader& zip, std::string file)
-      : data_(std::move(bytes)), zip_(zip), file_(std::move(file)) {}
+      : data_(std::move(bytes)), zip_(zip), file_(std::move(file)) {
+    if (data_.size() > kMaxPickleBytes)
+      fail("data.pkl is " + std::to_string(data_.size()) + " bytes, more than a state dict's pickle needs (" +
+           std::to_string(kMaxPickleBytes) + ")");
+  }
+  // Every value made is owned here too; clearing their links first frees them without recursion,
+  // however deep or cyclic (a list appended to itself) the pickle made them.
+  ~Unpickler() {
+    for (auto& v : made_) {
+      v->items.clear();
+      v->entries.clear();
+    }
+  }
+  Unpickler(const Unpickler&) = delete;
+  Unpickler& operator=(const Unpickler&) = delete;
 
   ValuePtr run() {
     while (true) {
@@ -70,10 +88,10 @@ class Unpickler {
         case '.':
           return pop();  // STOP
         case '(':
-          push(Value::make(Value::Kind::mark));
+          push(make(Value::Kind::mark));
           break;
         case 'N':
-          push(Value::make(Value::Kind::none));
+          push(make(Value::Kind::none));
           break;
         case 0x88:
           push(boolean(true));
@@ -109,7 +127,7 @@ class Unpickler {
           push(string(static_cast<std::size_t>(le_uint(4))));
           break;
         case 'c': {
-          auto g = Value::make(Value::Kind::global);
+          auto g = make(Value::Kind::global);
           g->global.module = line();
           g->global.name = line();
           push(g);
@@ -117,19 +135,19 @@ class Unpickler {
         }
         case 0x93: {  // STACK_GLOBAL
           auto name = pop(), module = pop();
-          auto g = Value::make(Value::Kind::global);
+          auto g = make(Value::Kind::global);
           g->global = {module->s, name->s};
           push(g);
           break;
         }
         case '}':
-          push(Value::make(Value::Kind::dict));
+          push(make(Value::Kind::dict));
           break;
         case ']':
-          push(Value::make(Value::Kind::list));
+          push(make(Value::Kind::list));
           break;
         case ')':
-          push(Value::make(Value::Kind::tuple));
+          push(make(Value::Kind::tuple));
           break;
         case 't':
           push(collect(Value::Kind::tuple));
@@ -206,6 +224,12 @@ class Unpickler {
 
  private:
   [[noreturn]] void fail(const std::string& what) const { throw DataError(file_ + ": " + what); }
+  ValuePtr make(Value::Kind k) {
+    // At most one value per pickle byte: memory stays proportional to data.pkl's size.
+    if (made_.size() > data_.size()) fail("the pickle makes more values than it has bytes");
+    made_.push_back(Value::create(k));
+    return made_.back();
+  }
   char byte() {
     if (pos_ >= data_.size()) fail("the pickle ends early");
     return data_[pos_++];
@@ -228,13 +252,13 @@ class Unpickler {
     pos_ = end + 1;
     return out;
   }
-  static ValuePtr boolean(bool b) {
-    auto v = Value::make(Value::Kind::boolean);
+  ValuePtr boolean(bool b) {
+    auto v = make(Value::Kind::boolean);
     v->b = b;
     return v;
   }
-  static ValuePtr integer(std::int64_t i) {
-    auto v = Value::make(Value::Kind::integer);
+  ValuePtr integer(std::int64_t i) {
+    auto v = make(Value::Kind::integer);
     v->i = i;
     return v;
   }
@@ -249,12 +273,12 @@ class Unpickler {
   ValuePtr binfloat() {
     std::uint64_t bits = 0;
     for (int k = 0; k < 8; ++k) bits = (bits << 8) | static_cast<unsigned char>(byte());  // big-endian
-    auto v = Value::make(Value::Kind::real);
+    auto v = make(Value::Kind::real);
     std::memcpy(&v->f, &bits, sizeof bits);
     return v;
   }
   ValuePtr string(std::size_t n) {
-    auto v = Value::make(Value::Kind::string);
+    auto v = make(Value::Kind::string);
     v->s = bytes(n);
     return v;
   }
@@ -279,17 +303,20 @@ class Unpickler {
     return {items.rbegin(), items.rend()};
   }
   ValuePtr collect(Value::Kind kind) {
-    auto v = Value::make(kind);
+    auto v = make(kind);
     v->items = since_mark();
     return v;
   }
   ValuePtr tuple_of(std::size_t n) {
-    auto v = Value::make(Value::Kind::tuple);
+    auto v = make(Value::Kind::tuple);
     v->items.resize(n);
     for (std::size_t k = n; k-- > 0;) v->items[k] = pop();
     return v;
   }
   void memo_put(std::size_t index) {
+    // pickle numbers memo entries from 0 as it puts them: an index beyond the pickle's own size
+    // is not one torch.save writes, and would allocate by the file's word.
+    if (index > data_.size()) fail("pickle memo index " + std::to_string(index) + " is out of range");
     if (memo_.size() <= index) memo_.resize(index + 1);
     memo_[index] = top();
   }
@@ -313,7 +340,7 @@ class Unpickler {
       if (k >= args.items.size()) fail(g.module + "." + g.name + ": too few arguments");
       return *args.items[k];
     };
-    if (g.module == "collections" && g.name == "OrderedDict") return Value::make(Value::Kind::dict);
+    if (g.module == "collections" && g.name == "OrderedDict") return make(Value::Kind::dict);
     if (g.module == "torch._utils" && g.name == "_rebuild_tensor_v2") {
       const auto& storage = arg(0);
       if (storage.kind != Value::Kind::storage) fail("_rebuild_tensor_v2 without a storage");
@@ -322,19 +349,48 @@ class Unpickler {
         for (const auto& v : t.items) out.push_back(v->i);
         return out;
       };
-      auto t = storage.tensor.as_strided(ints(arg(2)), ints(arg(3)), arg(1).i).clone();
-      auto v = Value::make(Value::Kind::tensor);
+      const auto sizes = ints(arg(2)), strides = ints(arg(3));
+      check_geometry(storage.tensor.numel(), arg(1).i, sizes, strides);
+      auto t = storage.tensor.as_strided(sizes, strides, arg(1).i).clone();
+      auto v = make(Value::Kind::tensor);
       v->tensor = t;
       return v;
     }
     if (g.module == "torch._utils" && g.name == "_rebuild_parameter") {
-      auto v = Value::make(Value::Kind::tensor);
+      auto v = make(Value::Kind::tensor);
       v->tensor = arg(0).tensor;
       return v;
     }
     if (g.module == "torch.jit._pickle" && g.name == "restore_type_tag") return args.items.at(0);
     if (g.module == "torch.jit._pickle" && g.name.rfind("build_", 0) == 0) return args.items.at(0);
     fail("the pickle calls " + g.module + "." + g.name + ", which a state dict does not use");
+  }
+
+  // A tensor must lie inside its storage: sizes, strides and offset non-negative, the last element
+  // offset + sum (size - 1) * stride computed without overflow and below the storage's numel, and
+  // no more elements than the storage holds (a state dict's tensors do not repeat memory; a
+  // stride-0 view over 2^28 elements would allocate GBs from a few bytes).
+  void check_geometry(std::int64_t numel, std::int64_t offset, const std::vector<std::int64_t>& sizes,
+                      const std::vector<std::int64_t>& strides) const {
+    if (sizes.size() != strides.size())
+      fail("a tensor has " + std::to_string(sizes.size()) + " sizes and " + std::to_string(strides.size()) +
+           " strides");
+    if (offset < 0) fail("a tensor has a negative storage offset");
+    std::int64_t last = offset, count = 1;
+    bool empty = false;
+    for (std::size_t d = 0; d < sizes.size(); ++d) {
+      if (sizes[d] < 0 || strides[d] < 0) fail("a tensor has a negative size or stride");
+      if (sizes[d] == 0) empty = true;
+      std::int64_t span = 0;
+      if (sizes[d] > 0 &&
+          (__builtin_mul_overflow(sizes[d] - 1, strides[d], &span) || __builtin_add_overflow(last, span, &last) ||
+           __builtin_mul_overflow(count, sizes[d], &count)))
+        fail("a tensor's sizes and strides overflow 64 bits");
+    }
+    if (empty) return;
+    if (last >= numel || count > numel)
+      fail("a tensor of " + std::to_string(count) + " elements reaches element " + std::to_string(last) +
+           " of a storage of " + std::to_string(numel));
   }
 
   ValuePtr persistent(const Value& pid) {
@@ -356,11 +412,14 @@ class Unpickler {
       if (!zip_.hasRecord(record)) fail("the archive has no record " + record);
       auto [ptr, size] = zip_.getRecord(record);
       const auto element = torch::elementSize(dtype->second);
+      if (size % element != 0)
+        fail("record " + record + " holds " + std::to_string(size) + " bytes, not a whole number of " + type +
+             " elements (" + std::to_string(element) + " bytes each)");
       auto flat = torch::empty({static_cast<std::int64_t>(size / element)}, torch::TensorOptions(dtype->second));
-      std::memcpy(flat.data_ptr(), ptr.get(), size);
+      if (size > 0) std::memcpy(flat.data_ptr(), ptr.get(), size);
       cached = storages_.emplace(key, flat).first;
     }
-    auto v = Value::make(Value::Kind::storage);
+    auto v = make(Value::Kind::storage);
     v->tensor = cached->second;
     return v;
   }
@@ -369,11 +428,14 @@ class Unpickler {
   std::size_t pos_ = 0;
   caffe2::serialize::PyTorchStreamReader& zip_;
   std::string file_;
-  std::vector<ValuePtr> stack_, memo_;
+  std::vector<ValuePtr> stack_, memo_, made_;
   std::map<std::string, torch::Tensor> storages_;
 };
 
-nlohmann::json to_json(const Value& v) {
+nlohmann::json to_json(const Value& v, const std::string& file, int depth = 0) {
+  if (depth > kMaxMetadataDepth)
+    throw DataError(file + ": metadata nested deeper than " + std::to_string(kMaxMetadataDepth) +
+                    " levels (a list or dict that contains itself?)");
   switch (v.kind) {
     case Value::Kind::boolean:
       return v.b;
@@ -386,13 +448,13 @@ nlohmann::json to_json(const Value& v) {
     case Value::Kind::tuple:
     case Value::Kind::list: {
       auto out = nlohmann::json::array();
-      for (const auto& item : v.items) out.push_back(to_json(*item));
+      for (const auto& item : v.items) out.push_back(to_json(*item, file, depth + 1));
       return out;
     }
     case Value::Kind::dict: {
       auto out = nlohmann::json::object();
       for (const auto& [k, val] : v.entries)
-        if (k->kind == Value::Kind::string) out[k->s] = to_json(*val);
+        if (k->kind == Value::Kind::string) out[k->s] = to_json(*val, file, depth + 1);
       return out;
     }
     default:
@@ -428,6 +490,12 @@ std::string shape(const torch::Tensor& t) {
 
 StateDict read_state_dict(const std::filesystem::path& file) {
   const std::string name = file.string();
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (ec || !std::filesystem::exists(status)) throw DataError(name + ": cannot open file (no such file)");
+  // A FIFO would block forever and a device (/dev/zero) never end: only regular files are read.
+  if (!std::filesystem::is_regular_file(status))
+    throw DataError(name + ": not a regular file (a FIFO, device or directory); give a torch.save file");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw DataError(name + ": cannot open file");
   char magic[2] = {0, 0};
@@ -453,7 +521,7 @@ StateDict read_state_dict(const std::filesystem::path& file) {
       if (v->kind == Value::Kind::tensor) {
         out.tensors[k->s] = v->tensor.contiguous();
       } else {
-        out.metadata[k->s] = to_json(*v);
+        out.metadata[k->s] = to_json(*v, name);
       }
     }
     if (out.metadata.contains("__metadata__")) out.metadata = out.metadata["__metadata__"];

@@ -36,6 +36,17 @@ for blocks in 8 40 90 200; do
 done
 [ "$failed" -ge 2 ] || fail "only $failed of the size limits made the build fail: the limits are too generous"
 
+# timclr ignores SIGXFSZ itself: without the caller's `trap '' XFSZ` a file size limit is still a
+# write error with status 1 (not death by signal, 153), and no partial file is left.
+set +e
+out=$(bash -c "ulimit -f 8; exec \"\$0\" pairs build --root '$tmp/ntu' --catalog '$tmp/catalog.json' \
+  --size 64 --delta-t 20 --pairs-per-video 3 --shard-pairs 4 --threads 2 --out '$tmp/no-trap'" "$T" 2>&1)
+status=$?
+set -e
+[ "$status" -eq 1 ] || fail "file size limit without a trap: status $status (killed by SIGXFSZ?): $out"
+echo "$out" | grep -q "timclr: error:" || fail "file size limit without a trap: no clear error: $out"
+! ls "$tmp/no-trap" | grep -q partial || fail "file size limit without a trap left a partial file"
+
 # Item 3 (HDF5's own writes): HDF5 writes a shard through its own file driver, not through the
 # WriteEnv seam, but only ever to `shard-K.h5.partial-PID`; the final name appears through the
 # seam's fsync + rename once H5Fclose succeeded, and the manifest (also through the seam) lists

@@ -1,0 +1,88 @@
+// The state-dict reader on hostile files (tests/learn/hostile_pickles.py writes them): every one is
+// a DataError naming the file and the cause, never a crash, a hang, memory out of proportion to
+// the file, or heap bytes copied into a tensor.
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+
+#include <map>
+#include <sstream>
+
+#include "learn/learn_fixture.hpp"
+#include "libdata/core/error.hpp"
+#include "liblearn/io/state_dict.hpp"
+#include "support/test_support.hpp"
+
+namespace timclr::learn {
+namespace {
+
+using test::run_command;
+using test::ScratchDir;
+using test::torch_python;
+
+std::string reference_dir() {
+  const std::string script = test::reference_script();
+  return script.substr(0, script.rfind('/'));
+}
+
+std::string refusal(const std::filesystem::path& file) {
+  try {
+    read_state_dict(file);
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+long peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024;
+}
+
+TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
+  ASSERT_FALSE(torch_python().empty());
+  ScratchDir dir("learn-hostile");
+  const auto gen = run_command("/usr/bin/python3 " + reference_dir() + "/hostile_pickles.py " + dir.path().string());
+  ASSERT_EQ(gen.status, 0) << gen.output;
+  const auto ok = read_state_dict(dir / "ok.pt");
+  ASSERT_EQ(ok.tensors.count("w"), 1u);
+  EXPECT_TRUE(torch::equal(ok.tensors.at("w"), torch::arange(4, torch::kFloat32)));
+  const std::map<std::string, std::string> cause = {
+      {"self_list", "nested deeper"},
+      {"deep_lists", "nested deeper"},
+      {"short_record", "not a whole number"},
+      {"partial_record", "not a whole number"},
+      {"offset_wrap", "reaches element"},
+      {"offset_past", "reaches element"},
+      {"stride_zero", "elements reaches"},
+      {"size_overflow", "overflow"},
+      {"negative_stride", "negative size or stride"},
+      {"memo_index", "memo index"},
+  };
+  const long before = peak_rss_mb();
+  for (const auto& [name, why] : cause) {
+    SCOPED_TRACE(name);
+    const auto file = dir / (name + ".pt");
+    const auto message = refusal(file);
+    ASSERT_FALSE(message.empty()) << "accepted";
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find(why), std::string::npos) << message;
+  }
+  // The memo, stride-0 and deep cases once took GBs; none may now.
+  EXPECT_LT(peak_rss_mb() - before, 200) << "peak RSS grew by " << peak_rss_mb() - before << " MB";
+}
+
+TEST(HostileFiles, OnlyRegularFilesAreOpened) {
+  ScratchDir dir("learn-hostile-fifo");
+  const auto fifo = dir / "fifo.pt";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::filesystem::path& p : {fifo, std::filesystem::path("/dev/zero"), dir.path()}) {
+    const auto message = refusal(p);  // would block (FIFO) or read forever (/dev/zero)
+    EXPECT_NE(message.find("not a regular file"), std::string::npos) << p << ": " << message;
+  }
+  EXPECT_NE(refusal(dir / "absent.pt").find("no such file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace timclr::learn
