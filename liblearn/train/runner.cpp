@@ -179,7 +179,11 @@ RunSummary Runner::run() {
     optimizer.load_state(loaded.optimizer_state);
     return loaded.meta.at("step").get<std::int64_t>();
   };
-  if (config_.resume && fs::exists(ckpt)) {
+  if (config_.resume && !fs::exists(ckpt))
+    throw DataError("--resume: " + config_.run_dir.string() +
+                    " has no checkpoint.pt (the run stopped before its first checkpoint): run the same command "
+                    "without --resume to start it");
+  if (config_.resume) {
     step = restore();
   } else {
     save(0);  // θ at step 0: the retry point before the first periodic checkpoint

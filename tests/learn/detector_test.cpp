@@ -414,6 +414,20 @@ TEST(Finetune, BadInputIsAClearError) {
                    (dir / "small.png").string());
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("small.png: depth is 12x10 but the RGB image is 320x180"), std::string::npos) << res.output;
+  // detect's NMS settings are ranged, NaN included.
+  const std::string image = (root / dataset["images"][0]["rgb"].get<std::string>()).string();
+  for (const std::string bad : {"--iou 2", "--iou nan", "--score nan", "--score -0.5", "--max-det -1"}) {
+    res = run_timclr("detect --model " + (dir / "ok").string() + " --rgb " + image + " " + bad);
+    EXPECT_EQ(res.status, 1) << bad << ": " << res.output;
+    EXPECT_NE(res.output.find(bad.substr(0, bad.find(' '))), std::string::npos) << bad << ": " << res.output;
+    EXPECT_NE(res.output.find("expected"), std::string::npos) << bad << ": " << res.output;
+  }
+  // --resume of a run directory without a checkpoint says so, instead of starting over at step 0.
+  fs::create_directories(dir / "no-ckpt");
+  std::filesystem::copy_file(dir / "ok" / "config.json", dir / "no-ckpt" / "config.json");
+  res = run_timclr("finetune --out " + (dir / "no-ckpt").string() + " --resume");
+  EXPECT_EQ(res.status, 1) << res.output;
+  EXPECT_NE(res.output.find("has no checkpoint.pt"), std::string::npos) << res.output;
 }
 
 }  // namespace

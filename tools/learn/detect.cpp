@@ -123,6 +123,10 @@ int detect(int argc, char** argv) {
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     if (rgb.empty() == list.empty()) fail("give --rgb IMG|DIR or --list FILE");
+    // Written as what lies inside each range: NaN fails every comparison, so it is refused too.
+    if (!(score >= 0 && score <= 1)) fail("--score " + std::to_string(score) + ": expected a number in [0, 1]");
+    if (!(iou > 0 && iou <= 1)) fail("--iou " + std::to_string(iou) + ": expected a number in (0, 1]");
+    if (max_det < 1) fail("--max-det " + std::to_string(max_det) + ": expected at least 1");
     const auto run = learn::load_detector_run(model);
     learn::NmsConfig nms = learn::NmsConfig::detection();
     nms.score_threshold = score;
