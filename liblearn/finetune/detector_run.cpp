@@ -6,6 +6,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/shards/detection_shard_reader.hpp"
 #include "liblearn/train/checkpoint.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "liblearn/train/runner.hpp"
@@ -13,6 +14,20 @@
 namespace timclr::learn {
 
 namespace fs = std::filesystem;
+
+std::vector<std::array<float, 2>> anchor_box_sizes(const shards::DetectionShardReader& reader, int size) {
+  std::vector<std::array<float, 2>> sizes;
+  const double f = static_cast<double>(size) / reader.image_size();
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const auto labels = reader.read_labels(i);
+    for (std::size_t k = 0; k < labels.boxes.size(); ++k) {
+      const auto& b = labels.boxes[k];
+      if (labels.crowd[k] == 0 && b[2] > 0 && b[3] > 0)
+        sizes.push_back({static_cast<float>(b[2] * f), static_cast<float>(b[3] * f)});
+    }
+  }
+  return sizes;
+}
 
 const std::vector<OptionDecl>& finetune_options() {
   // The model's options are declared once, in the learner table's myolov4 row.

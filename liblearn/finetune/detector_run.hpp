@@ -19,6 +19,10 @@
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/learners/learner.hpp"
 
+namespace timclr::shards {
+class DetectionShardReader;
+}  // namespace timclr::shards
+
 namespace timclr::learn {
 
 // The settings of `timclr finetune`, with their defaults (the paper's schedule: SGD, lr 0.01,
@@ -30,6 +34,9 @@ const std::set<std::string>& finetune_resume_free();
 // "w,h,w,h,..." (12 numbers) -> 6 anchors; DataError naming the text otherwise.
 std::vector<std::array<float, 2>> parse_anchors(const std::string& text);
 std::string format_anchors(const std::vector<std::array<float, 2>>& anchors);
+// What the k-means anchors fit: every training box's (w, h), scaled from the shards' side to
+// `size`; crowd regions (never targets) and empty boxes left out.
+std::vector<std::array<float, 2>> anchor_box_sizes(const shards::DetectionShardReader& reader, int size);
 
 // The model a resolved config describes.
 DetectorConfig detector_config(const nlohmann::json& config);

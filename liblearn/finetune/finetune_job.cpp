@@ -140,16 +140,7 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings) {
   c["categories"] = cats;
   if (c["anchors"].get<std::string>().empty()) {
     // k-means on the training boxes, scaled from the shards' side to the training side.
-    std::vector<std::array<float, 2>> sizes;
-    const double f = static_cast<double>(size) / reader.image_size();
-    for (std::size_t i = 0; i < reader.size(); ++i) {
-      const auto labels = reader.read_labels(i);
-      for (std::size_t k = 0; k < labels.boxes.size(); ++k) {
-        const auto& b = labels.boxes[k];
-        if (labels.crowd[k] == 0 && b[2] > 0 && b[3] > 0)
-          sizes.push_back({static_cast<float>(b[2] * f), static_cast<float>(b[3] * f)});
-      }
-    }
+    const auto sizes = anchor_box_sizes(reader, static_cast<int>(size));
     if (sizes.size() < 6)
       throw DataError(data.string() + ": " + std::to_string(sizes.size()) +
                       " boxes, too few for k-means anchors: give --anchors");

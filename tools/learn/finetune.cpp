@@ -63,16 +63,7 @@ int finetune_anchors(int argc, char** argv) {
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     const shards::DetectionShardReader reader(parsed.vm["shards"].as<std::string>());
-    std::vector<std::array<float, 2>> sizes;
-    const double f = static_cast<double>(size) / reader.image_size();
-    for (std::size_t i = 0; i < reader.size(); ++i) {
-      const auto labels = reader.read_labels(i);
-      for (std::size_t k = 0; k < labels.boxes.size(); ++k) {
-        const auto& b = labels.boxes[k];
-        if (labels.crowd[k] == 0 && b[2] > 0 && b[3] > 0)  // crowds are not training targets
-          sizes.push_back({static_cast<float>(b[2] * f), static_cast<float>(b[3] * f)});
-      }
-    }
+    const auto sizes = learn::anchor_box_sizes(reader, size);
     const auto fit = learn::fit_anchors(sizes, 6, seed);
     std::cout << sizes.size() << " boxes, 6 anchors at " << size << " px (k-means, IoU distance, " << fit.iterations
               << " iterations), mean best IoU " << std::fixed << std::setprecision(3) << fit.mean_best_iou << "\n";
