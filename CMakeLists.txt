@@ -22,6 +22,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # and the step benchmark, no data layer.
 if(TIMCLR_MODEL_ONLY)
   find_package(Torch REQUIRED)
+  include(cmake/TorchCompat.cmake)
   find_package(nlohmann_json 3.9 REQUIRED)
   add_subdirectory(liblearn)
   add_executable(bench_pretrain_step benchmarks/bench_pretrain_step.cpp)
@@ -45,6 +46,7 @@ pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
 pkg_check_modules(PUGIXML REQUIRED IMPORTED_TARGET GLOBAL pugixml)
 if(TIMCLR_BUILD_LEARN)
   find_package(Torch REQUIRED)
+  include(cmake/TorchCompat.cmake)
 endif()
 
 # Warnings and sanitizers apply to our own targets only (third-party headers are SYSTEM).

@@ -18,22 +18,37 @@ if(TARGET timclr_warnings)
 endif()
 # libtorch's headers dominate compile time (~40 s per file); parse them once per target.
 target_precompile_headers(timclr_learn_model PRIVATE <torch/torch.h>)
-# Distributed training (dist/group.cpp) over c10d: Gloo when its headers and library are there
-# (Debian: libgloo-dev), NCCL when the linked libtorch was built with CUDA.
-find_path(TIMCLR_GLOO_INCLUDE gloo/algorithm.h)
-find_library(TIMCLR_GLOO_LIBRARY gloo)
+# Distributed training (dist/group.cpp) over c10d: Gloo when its headers are there, NCCL when
+# cmake/TorchCompat.cmake found an nccl.h of libtorch's own NCCL version. Gloo's headers come
+# from the libtorch install when it ships them (a zip: Gloo's code is inside libtorch_cpu, so no
+# second Gloo is linked); else from the system (Debian: libgloo-dev, whose libgloo Debian's
+# libtorch itself links) only when libtorch is the system's, since another build's Gloo may
+# differ from the system headers.
 set(TIMCLR_GROUP_SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/dist/group.cpp)
-if(TIMCLR_GLOO_INCLUDE AND TIMCLR_GLOO_LIBRARY)
+find_path(TIMCLR_TORCH_GLOO_INCLUDE gloo/algorithm.h PATHS ${TORCH_INSTALL_PREFIX}/include NO_DEFAULT_PATH)
+if(TIMCLR_TORCH_GLOO_INCLUDE)
   set_property(SOURCE ${TIMCLR_GROUP_SOURCE} APPEND PROPERTY COMPILE_DEFINITIONS TIMCLR_HAVE_GLOO)
-  target_include_directories(timclr_learn_model SYSTEM PRIVATE ${TIMCLR_GLOO_INCLUDE})
-  target_link_libraries(timclr_learn_model PUBLIC ${TIMCLR_GLOO_LIBRARY})
-  message(STATUS "timclr: distributed training over Gloo (${TIMCLR_GLOO_LIBRARY})")
+  target_include_directories(timclr_learn_model SYSTEM PRIVATE ${TIMCLR_TORCH_GLOO_INCLUDE})
+  message(STATUS "timclr: distributed training over Gloo (libtorch's own, headers in ${TIMCLR_TORCH_GLOO_INCLUDE})")
 else()
-  message(STATUS "timclr: no Gloo headers/library: distributed training over Gloo disabled")
+  find_path(TIMCLR_GLOO_INCLUDE gloo/algorithm.h)
+  find_library(TIMCLR_GLOO_LIBRARY gloo)
+  get_filename_component(_torch_prefix "${TORCH_INSTALL_PREFIX}" REALPATH)
+  if(TIMCLR_GLOO_INCLUDE AND TIMCLR_GLOO_LIBRARY AND _torch_prefix MATCHES "^/usr(/|$)")
+    set_property(SOURCE ${TIMCLR_GROUP_SOURCE} APPEND PROPERTY COMPILE_DEFINITIONS TIMCLR_HAVE_GLOO)
+    target_include_directories(timclr_learn_model SYSTEM PRIVATE ${TIMCLR_GLOO_INCLUDE})
+    target_link_libraries(timclr_learn_model PUBLIC ${TIMCLR_GLOO_LIBRARY})
+    message(STATUS "timclr: distributed training over Gloo (${TIMCLR_GLOO_LIBRARY})")
+  elseif(TIMCLR_GLOO_INCLUDE)
+    message(STATUS "timclr: Gloo off: libtorch (${TORCH_INSTALL_PREFIX}) ships no Gloo headers, and the "
+                   "system's may not match the Gloo inside it")
+  else()
+    message(STATUS "timclr: no Gloo headers/library: distributed training over Gloo disabled")
+  endif()
 endif()
-if(TORCH_CUDA_LIBRARIES OR CAFFE2_USE_CUDA)
+if(TIMCLR_NCCL)
   set_property(SOURCE ${TIMCLR_GROUP_SOURCE} APPEND PROPERTY COMPILE_DEFINITIONS TIMCLR_HAVE_NCCL)
-  message(STATUS "timclr: distributed training over NCCL (libtorch with CUDA)")
+  target_include_directories(timclr_learn_model SYSTEM PRIVATE ${TIMCLR_NCCL_INCLUDE})
 endif()
 # group.cpp includes c10d's headers, which the precompiled <torch/torch.h> does not cover.
 set_source_files_properties(${TIMCLR_GROUP_SOURCE} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -47,16 +47,23 @@ struct SyncBatchNorm : torch::autograd::Function<SyncBatchNorm> {
                                double momentum, double eps) {
     const auto c = x.size(1);
     const auto dims = reduce_dims(x);
+    auto& group = group_or_throw();
+    // Each rank's per-channel mean and M2 (sum of squared deviations) in x's own precision, then
+    // Chan's pairwise combination over the gathered ranks: no E[x²] − E[x]² cancellation, so
+    // float32 statistics hold to ~1e-6 even far from zero. Every rank holds the same number of
+    // rows (the batch iterators' drop_last), so the global count is known on the host and no
+    // value is read back from the device.
     const double local = static_cast<double>(x.numel() / c);
-    auto stats = torch::cat({torch::sum(x, dims, false, torch::kDouble), torch::sum(x * x, dims, false, torch::kDouble),
-                             torch::full({1}, local, x.options().dtype(torch::kDouble))});
-    group_or_throw().allreduce_sum(stats, "all-reduce of BatchNorm statistics");
-    const double n = stats[2 * c].item<double>();
-    const auto mean = stats.narrow(0, 0, c) / n;
-    const auto var = (stats.narrow(0, c, c) / n - mean * mean).clamp_min(0);
+    const double n = local * group.world_size();
+    const auto var_mean = torch::var_mean(x, dims, /*unbiased=*/false, /*keepdim=*/false);
+    const auto stats = torch::cat({std::get<1>(var_mean), std::get<0>(var_mean) * local}).unsqueeze(0);
+    const auto all = group.all_gather(stats.contiguous(), "all-gather of BatchNorm statistics");  // [W, 2C]
+    const auto means = all.narrow(1, 0, c);
+    const auto mean = means.mean(0);
+    const auto var = ((all.narrow(1, c, c).sum(0) + (means - mean).pow(2).sum(0) * local) / n).clamp_min(0);
     const auto shape = channel_shape(x);
-    const auto invstd = (var + eps).rsqrt().to(x.scalar_type());
-    const auto xhat = (x - mean.to(x.scalar_type()).view(shape)) * invstd.view(shape);
+    const auto invstd = (var + eps).rsqrt();
+    const auto xhat = (x - mean.view(shape)) * invstd.view(shape);
     {
       torch::NoGradGuard no_grad;
       running_mean.mul_(1 - momentum).add_(mean.to(running_mean.scalar_type()), momentum);

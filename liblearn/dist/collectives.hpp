@@ -7,8 +7,9 @@
 //   gather_with_grad:   the same, carrying gradients back: the backward pass sums the gathered
 //                       tensor's gradient over ranks and returns this rank's slice (SimCLR's
 //                       NT-Xent and Barlow Twins over the global batch);
-//   sync_batch_norm:    BatchNorm in training mode over the global batch. Forward: one all-reduce
-//                       of the per-channel sums, sums of squares (in float64) and counts; backward:
+//   sync_batch_norm:    BatchNorm in training mode over the global batch. Forward: one all-gather
+//                       of each rank's per-channel mean and M2 in x's dtype, combined by Chan's
+//                       formula (no host read; checked against float64 to 1e-5); backward:
 //                       one all-reduce of Σ dy and Σ dy·x̂. The affine parameters' gradients stay
 //                       local sums (the gradient all-reduce averages them like every other).
 // Every rank must hold the same number of rows (the batch iterators' drop_last guarantees it).

@@ -1,10 +1,13 @@
 #include "liblearn/dist/group.hpp"
 
+#include <stdlib.h>
+
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 
 #include "libdata/core/error.hpp"
 
@@ -20,7 +23,16 @@
 #endif
 #include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
 #endif
+#include <torch/version.h>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+// libtorch 2.4 changed two defaults this file pins: the store's libuv server, and a warning at
+// exit from every NCCL group that was not shut down.
+#if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 4)
+#define TIMCLR_TORCH_2_4 1
+#else
+#define TIMCLR_TORCH_2_4 0
+#endif
 
 namespace timclr::learn::dist {
 
@@ -44,6 +56,9 @@ c10::intrusive_ptr<c10d::TCPStore> store_client(const LaunchEnv& env, std::chron
   o.isServer = false;
   o.waitWorkers = false;
   o.timeout = timeout;
+#if TIMCLR_TORCH_2_4
+  o.useLibUV = false;  // the classic server, as in 1.13: the one the heartbeat and timeouts were tested on
+#endif
   return c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);
 }
 
@@ -137,6 +152,16 @@ class C10dGroup : public Group {
  public:
   C10dGroup(LaunchEnv env, c10::intrusive_ptr<c10d::TCPStore> store, c10::intrusive_ptr<PG> pg, std::string name)
       : env_(std::move(env)), store_(std::move(store)), pg_(std::move(pg)), name_(std::move(name)), beat_(env_) {}
+  ~C10dGroup() override {
+#if TIMCLR_TORCH_2_4 && defined(TIMCLR_HAVE_NCCL)
+    if constexpr (std::is_same_v<PG, c10d::ProcessGroupNCCL>) {
+      try {
+        pg_->shutdown();
+      } catch (const std::exception&) {  // a failed group: the failure was already reported
+      }
+    }
+#endif
+  }
   int rank() const override { return env_.rank; }
   int world_size() const override { return env_.world_size; }
   std::string backend() const override { return name_; }
@@ -212,6 +237,9 @@ c10::intrusive_ptr<c10d::TCPStore> rendezvous(const LaunchEnv& env) {
   o.numWorkers = static_cast<std::size_t>(env.world_size);
   o.waitWorkers = true;
   o.timeout = env.timeout;
+#if TIMCLR_TORCH_2_4
+  o.useLibUV = false;
+#endif
   try {
     return c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);
   } catch (const std::exception& e) {
@@ -225,6 +253,13 @@ std::shared_ptr<Group> join(const LaunchEnv& env, const torch::Device& device) {
   const bool nccl = env.backend == "nccl" || (env.backend == "auto" && device.is_cuda());
   if (nccl) {
 #ifdef TIMCLR_HAVE_NCCL
+    // Blocking wait, set before the group reads it: Work::wait then blocks the host until the
+    // collective is done, failed or timed out, so a dead or hung rank reaches C10dPending::wait
+    // and our diagnosis (by default NCCL only makes the stream wait and leaves failures to its
+    // watchdog, which aborts the process), and host clocks time the all-reduce wait truly. The
+    // variable was renamed in 2.2; a value the user set is kept.
+    setenv("TORCH_NCCL_BLOCKING_WAIT", "1", 0);
+    setenv("NCCL_BLOCKING_WAIT", "1", 0);
     auto store = rendezvous(env);
     auto o = c10d::ProcessGroupNCCL::Options::create();
     o->timeout = env.timeout;

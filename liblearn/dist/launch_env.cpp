@@ -89,11 +89,14 @@ LaunchEnv read_launch_env(const LaunchFlags& flags, const Getenv& env) {
   if (flags.rank || flags.world_size || !flags.master.empty()) out.source = "flags";
   if (flags.rank) out.rank = *flags.rank;
   if (flags.world_size) out.world_size = *flags.world_size;
+  if (flags.local_rank) out.local_rank = *flags.local_rank;
   if (!flags.master.empty()) split_master(flags.master, out);
   if (out.world_size < 1) throw DataError(out.source + ": world size " + std::to_string(out.world_size) + " < 1");
   if (out.rank < 0 || out.rank >= out.world_size)
     throw DataError(out.source + ": rank " + std::to_string(out.rank) + " is outside world size " +
                     std::to_string(out.world_size));
+  if (out.local_rank < 0)
+    throw DataError(out.source + ": local rank " + std::to_string(out.local_rank) + " is negative");
   if (out.master_port < 1 || out.master_port > 65535)
     throw DataError(out.source + ": master port " + std::to_string(out.master_port) + " is not a TCP port");
   if (!(flags.timeout_s > 0)) throw DataError("--dist-timeout must be positive");
@@ -102,6 +105,20 @@ LaunchEnv read_launch_env(const LaunchFlags& flags, const Getenv& env) {
     throw DataError("--dist-backend " + flags.backend + ": expected auto, gloo or nccl");
   out.backend = flags.backend;
   return out;
+}
+
+RankDevice rank_device(const std::string& device, int local_rank, int cuda_devices) {
+  if (device == "cpu") return {};
+  if (device != "cuda") throw DataError("unknown --device '" + device + "' (expected cpu or cuda)");
+  if (cuda_devices < 1)
+    throw DataError("--device cuda: the linked libtorch has no CUDA or no GPU is visible (timclr learn info)");
+  if (cuda_devices == 1) return {true, 0};
+  if (local_rank >= cuda_devices)
+    throw DataError("--device cuda: local rank " + std::to_string(local_rank) + " has no GPU of its own (" +
+                    std::to_string(cuda_devices) +
+                    " visible): start at most that many ranks per node, or give each rank one GPU "
+                    "(CUDA_VISIBLE_DEVICES, Slurm's --gpus-per-task=1)");
+  return {true, local_rank};
 }
 
 }  // namespace timclr::learn::dist

@@ -142,10 +142,10 @@ void DetectorStateImpl::reset_ema() {
   updates.zero_();
 }
 
-void DetectorStateImpl::update_ema(double decay, double tau) {
+void DetectorStateImpl::update_ema(double decay, double tau, std::int64_t count) {
   torch::NoGradGuard no_grad;
-  updates += 1;
-  const double d = decay * (1 - std::exp(-static_cast<double>(updates.item<std::int64_t>()) / tau));
+  updates.fill_(count);  // from the host: no device read per step
+  const double d = decay * (1 - std::exp(-static_cast<double>(count) / tau));
   const auto from = named_state(*model), to = named_state(*ema);
   for (const auto& [name, t] : to) {
     const auto& m = from.at(name);

@@ -46,8 +46,9 @@ class DetectorStateImpl : public torch::nn::Module {
  public:
   explicit DetectorStateImpl(const DetectorConfig& config);
   // ema ← d ema + (1 − d) model over floating parameters and buffers (integer buffers copied),
-  // d = decay (1 − exp(−updates / tau)) (YOLOv5's ramp: early steps follow the model closely).
-  void update_ema(double decay, double tau);
+  // d = decay (1 − exp(−count / tau)) (YOLOv5's ramp: early steps follow the model closely);
+  // `count` is this update's number (1 for the first), which ema_updates then holds.
+  void update_ema(double decay, double tau, std::int64_t count);
   // ema ← model exactly (after the initial weights are loaded).
   void reset_ema();
   MYoloV4 model{nullptr}, ema{nullptr};

@@ -21,6 +21,7 @@
 #include "liblearn/detect/yolo_loss.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
 
@@ -69,8 +70,8 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
     auto& batch = this->batch();
     const auto b = static_cast<std::int64_t>(batch.size());
     const std::int64_t s = batch.image_size;
-    auto rgb = torch::from_blob(batch.rgb, {b, 3, s, s}).to(device_);
-    auto depth = torch::from_blob(batch.depth, {b, 1, s, s}).to(device_);
+    auto rgb = stage_to_device(torch::from_blob(batch.rgb, {b, 3, s, s}), device_);
+    auto depth = stage_to_device(torch::from_blob(batch.depth, {b, 1, s, s}), device_);
     const auto k = static_cast<std::int64_t>(batch.box_count());
     auto boxes = k > 0 ? torch::from_blob(batch.boxes.data(), {k, 6}).clone() : torch::zeros({0, 6});
     if (multi_scale_ > 0) {
@@ -90,7 +91,9 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
     positives_ = static_cast<double>(l.positives);
     return {l.total, {{"box", l.box}, {"obj", l.obj}, {"cls", l.cls}}};
   }
-  void after_step(const StepContext& /*ctx*/) override { state_->update_ema(ema_decay_, ema_tau_); }
+  // The EMA has taken one update per optimiser step since step 0 (reset there, restored with
+  // the checkpoint), so the step just taken gives its count.
+  void after_step(const StepContext& ctx) override { state_->update_ema(ema_decay_, ema_tau_, ctx.step + 1); }
   std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const override {
     return {{"positives", positives_}};
   }
@@ -182,7 +185,8 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   }
   const auto threads = c["threads"].get<int>();
   if (threads > 0) torch::set_num_threads(threads);
-  const auto device = parse_device(c["device"].get<std::string>());
+  const auto device =
+      select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
   const auto place = place_job(request.launch, device, batch);
 
   torch::manual_seed(c["seed"].get<std::uint64_t>());

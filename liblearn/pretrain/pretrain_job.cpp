@@ -17,6 +17,7 @@
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
 
@@ -91,8 +92,8 @@ class PairTask : public IteratorTask<shards::AugmentedBatchIterator> {
     const std::int64_t s = batch.image_size;
     PairBatch pb;
     for (int v = 0; v < 2; ++v) {
-      pb.rgb[v] = torch::from_blob(batch.views[v].rgb.data(), {b, 3, s, s}).to(device_);
-      pb.depth[v] = torch::from_blob(batch.views[v].depth.data(), {b, 1, s, s}).to(device_);
+      pb.rgb[v] = stage_to_device(torch::from_blob(batch.views[v].rgb.data(), {b, 3, s, s}), device_);
+      pb.depth[v] = stage_to_device(torch::from_blob(batch.views[v].depth.data(), {b, 1, s, s}), device_);
     }
     return learner_.loss(pb, ctx);
   }
@@ -212,7 +213,8 @@ RunSummary run_pretrain(const PretrainRequest& request) {
 
   const auto threads = c["threads"].get<int>();
   if (threads > 0) torch::set_num_threads(threads);
-  const auto device = parse_device(c["device"].get<std::string>());
+  const auto device =
+      select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
   const auto place = place_job(request.launch, device, c["batch"].get<std::int64_t>());
   if (place.rank_batch < 2)
     throw DataError("--batch " + c["batch"].dump() + " over " + std::to_string(place.world_size) +

@@ -1,6 +1,9 @@
 #include "liblearn/train/job_config.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+
+#include <c10/core/impl/DeviceGuardImplInterface.h>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
@@ -19,6 +22,8 @@ const std::vector<OptionDecl>& runner_options() {
       {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
       {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)", one_of({"cpu", "cuda"})},
       {"verify", true, "verify the training data's checksums before training"},
+      {"deterministic", false,
+       "deterministic cuDNN and algorithms (CUDA: resume bit for bit like on CPU, somewhat slower)"},
       {"sync-bn", true,
        "data-parallel: BatchNorm over the global batch (false: each rank's own batch, no all-reduce per BN layer)"},
   };
@@ -26,17 +31,27 @@ const std::vector<OptionDecl>& runner_options() {
 }
 
 std::set<std::string> runner_resume_free() {
-  return {"threads", "data-threads", "checkpoint-every", "keep-checkpoints", "verify", "out", "timclr-version"};
+  return {"threads",          "data-threads", "deterministic", "checkpoint-every",
+          "keep-checkpoints", "verify",       "out",           "timclr-version"};
 }
 
-torch::Device parse_device(const std::string& name) {
-  if (name == "cpu") return torch::kCPU;
-  if (name == "cuda") {
-    if (!torch::cuda::is_available())
-      throw DataError("--device cuda: the linked libtorch has no CUDA or no GPU is visible (timclr learn info)");
-    return torch::kCUDA;
+torch::Device select_device(const std::string& name, int local_rank, bool deterministic) {
+  const auto visible =
+      name == "cuda" && torch::cuda::is_available() ? static_cast<int>(torch::cuda::device_count()) : 0;
+  const auto picked = dist::rank_device(name, local_rank, visible);
+  if (deterministic) {
+    // cuBLAS reads its workspace setting once, at its first handle: before any CUDA work.
+    setenv("CUBLAS_WORKSPACE_CONFIG", ":4096:8", /*overwrite=*/0);
+    at::globalContext().setDeterministicCuDNN(true);
+    at::globalContext().setBenchmarkCuDNN(false);
+    at::globalContext().setDeterministicAlgorithms(true, /*warn_only=*/false);
   }
-  throw DataError("unknown --device '" + name + "' (expected cpu or cuda)");
+  if (!picked.cuda) return torch::kCPU;
+  const torch::Device device(torch::kCUDA, static_cast<c10::DeviceIndex>(picked.index));
+  // The current device for the whole process (not a scoped guard): NCCL's communicators, the
+  // caching allocator and every kernel launched without an explicit device use it.
+  c10::impl::getDeviceGuardImpl(c10::DeviceType::CUDA)->setDevice(device);
+  return device;
 }
 
 nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,

@@ -24,8 +24,12 @@ const std::vector<OptionDecl>& runner_options();
 // "timclr-version"); a job adds its own.
 std::set<std::string> runner_resume_free();
 
-// "cpu" or "cuda"; DataError for another name or when CUDA is not there.
-torch::Device parse_device(const std::string& name);
+// The device this rank trains on (dist::rank_device over the visible CUDA devices: cuda means
+// cuda:LOCAL_RANK), made the process's current CUDA device before any tensor or group exists.
+// With `deterministic`: cuDNN deterministic and not benchmarking, torch's deterministic
+// algorithms (an op without one fails, naming itself), and CUBLAS_WORKSPACE_CONFIG=:4096:8
+// unless already set. DataError for another name, or cuda where no GPU is there for this rank.
+torch::Device select_device(const std::string& name, int local_rank = 0, bool deterministic = false);
 
 // The declarations' defaults overridden by `settings` (keys in `ignored` are skipped). DataError
 // "<command> has no option --x" for an undeclared key.

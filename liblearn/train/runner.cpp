@@ -12,6 +12,7 @@
 #include "libdata/core/progress.hpp"
 #include "liblearn/dist/gradient_sync.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/host_read.hpp"
 #include "liblearn/train/metrics_log.hpp"
 
 namespace timclr::learn {
@@ -32,25 +33,30 @@ std::vector<std::pair<std::string, torch::Tensor>> trainable(torch::nn::Module& 
   return out;
 }
 
-double grad_norm(const std::vector<std::pair<std::string, torch::Tensor>>& params) {
-  double sq = 0;
+// The global gradient norm as a float64 scalar on the device (no host read).
+torch::Tensor grad_norm(const std::vector<std::pair<std::string, torch::Tensor>>& params) {
+  std::vector<torch::Tensor> squares;
   for (const auto& [_, p] : params)
-    if (p.grad().defined()) sq += p.grad().pow(2).sum().item<double>();
-  return std::sqrt(sq);
+    if (p.grad().defined()) squares.push_back(p.grad().pow(2).sum().to(torch::kDouble));
+  if (squares.empty()) return torch::zeros({}, torch::TensorOptions().dtype(torch::kDouble));
+  return torch::stack(squares).sum().sqrt();
 }
 
 // One optimiser step's losses: the means over its accumulated batches (and over ranks once
-// average_over_ranks ran).
+// read_step ran). `on_device` holds [loss, terms...] in float64 until the step reads it.
 struct StepLosses {
+  torch::Tensor on_device;
   double loss = 0;
   std::vector<std::pair<std::string, double>> terms;
   bool finite = true;
+  double grad_norm = 0;
   double wait = 0;           // seconds spent waiting for batches
   std::int64_t samples = 0;  // over all ranks
 };
 
 // Forward and backward over `accumulate` batches: the gradients of their mean loss. Arms the
-// gradient all-reduce before the last backward, so that it overlaps that backward.
+// gradient all-reduce before the last backward, so that it overlaps that backward. Reads
+// nothing back from the device.
 StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, std::int64_t accumulate, int world,
                                 dist::GradientSync* sync) {
   StepLosses s;
@@ -60,37 +66,38 @@ StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, std::in
     if (!task.fetch()) throw DataError("the batch source ended before the epoch's last step");
     s.wait += seconds_since(w0);
     auto out = task.loss(ctx);
-    const double value = out.loss.item<double>();
-    s.finite = s.finite && std::isfinite(value);
+    std::vector<torch::Tensor> parts{out.loss.detach().to(torch::kDouble)};
+    for (const auto& [name, value] : out.terms) {
+      parts.push_back(value.detach().to(torch::kDouble));
+      if (a == 0) s.terms.emplace_back(name, 0.0);
+    }
+    const auto mean = torch::stack(parts) / n;
+    s.on_device = a == 0 ? mean : s.on_device + mean;
     if (sync != nullptr && a + 1 == accumulate) sync->arm();
     (out.loss / n).backward();
     s.samples += task.batch_samples() * world;
     task.release();
-    s.loss += value / n;
-    for (std::size_t k = 0; k < out.terms.size(); ++k) {
-      const double v = out.terms[k].second.item<double>() / n;
-      if (a == 0)
-        s.terms.emplace_back(out.terms[k].first, v);
-      else
-        s.terms[k].second += v;
-    }
   }
   return s;
 }
 
-// The logged losses become the means over ranks (what one process on the global batch gets),
-// and the step is finite only where every rank's is.
-void average_over_ranks(dist::Group& group, const torch::Device& device, StepLosses& s) {
-  std::vector<double> values{s.loss, s.finite ? 0.0 : 1.0};
-  for (const auto& t : s.terms) values.push_back(t.second);
-  auto all = torch::tensor(values, torch::TensorOptions().dtype(torch::kDouble)).to(device);
-  group.allreduce_sum(all, "all-reduce of the step's losses");
-  all = all.cpu();
-  const int world = group.world_size();
-  s.loss = all[0].item<double>() / world;
-  s.finite = all[1].item<double>() == 0 && std::isfinite(s.loss);
-  for (std::size_t k = 0; k < s.terms.size(); ++k)
-    s.terms[k].second = all[static_cast<std::int64_t>(k) + 2].item<double>() / world;
+// The step's one host read: its losses (the means over ranks in a data-parallel run: what one
+// process on the global batch gets), whether every rank's loss is finite, and the gradient
+// norm of the (already all-reduced) gradients.
+void read_step(dist::Group* group, const torch::Tensor& gnorm, StepLosses& s) {
+  auto values = s.on_device;
+  auto non_finite = (~torch::isfinite(values.narrow(0, 0, 1))).to(torch::kDouble);
+  if (group != nullptr) {
+    auto all = torch::cat({values, non_finite}).contiguous();
+    group->allreduce_sum(all, "all-reduce of the step's losses");
+    values = all.narrow(0, 0, values.size(0)) / group->world_size();
+    non_finite = all.narrow(0, values.size(0), 1);
+  }
+  const auto host = read_to_host(torch::cat({values, non_finite, gnorm.to(values.device()).view({1})}));
+  s.loss = host[0];
+  for (std::size_t k = 0; k < s.terms.size(); ++k) s.terms[k].second = host[k + 1];
+  s.finite = host[s.terms.size() + 1] == 0 && std::isfinite(s.loss);
+  s.grad_norm = host[s.terms.size() + 2];
 }
 
 // "non-finite loss at step N: loss x, term y, ..."
@@ -108,7 +115,7 @@ void join_rank_zero(dist::Group& group, torch::nn::Module& model, std::int64_t s
   auto at = torch::full({1}, static_cast<double>(step), torch::TensorOptions().dtype(torch::kDouble));
   if (device.is_cuda()) at = at.to(device);
   group.broadcast(at, "broadcast of the start step");
-  const auto zero_step = static_cast<std::int64_t>(at.item<double>());
+  const auto zero_step = static_cast<std::int64_t>(read_to_host(at)[0]);
   if (zero_step != step)
     throw DataError("distributed: rank " + std::to_string(group.rank()) + " would start at step " +
                     std::to_string(step) + " but rank 0 at step " + std::to_string(zero_step) + ": " +
@@ -213,11 +220,8 @@ RunSummary Runner::run() {
       const auto t0 = Clock::now();
       StepContext ctx{step, total};
       StepLosses losses = accumulate_gradients(task_, ctx, config_.accumulate, world, sync ? &*sync : nullptr);
-      double comm = 0;
-      if (group != nullptr) {
-        comm = sync->finish();
-        average_over_ranks(*group, config_.device, losses);
-      }
+      const double comm = group != nullptr ? sync->finish() : 0.0;
+      read_step(group, grad_norm(params), losses);
       if (!losses.finite) {
         const std::string what = non_finite_message(step, losses);
         if (retried) throw DataError(what + " (again after a retry from the last checkpoint)");
@@ -229,7 +233,6 @@ RunSummary Runner::run() {
         if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
         break;  // restart the epoch loop at the restored position
       }
-      const double gnorm = grad_norm(params);
       const double lr = warmup_cosine_lr(config_.lr, step, warmup, total);
       optimizer.step(lr);
       optimizer.zero_grad();
@@ -246,7 +249,7 @@ RunSummary Runner::run() {
                             {"epoch", epoch},
                             {"loss", losses.loss},
                             {"lr", lr},
-                            {"grad_norm", gnorm},
+                            {"grad_norm", losses.grad_norm},
                             {config_.unit + "_per_s", static_cast<double>(losses.samples) / busy},
                             {"data_wait", busy > 0 ? losses.wait / busy : 0.0}};
       for (const auto& [n, v] : losses.terms) rec[n] = v;

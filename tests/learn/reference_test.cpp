@@ -2,6 +2,7 @@
 // trunk against torchvision's, the losses, LARS, and the state-dict files in both directions.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <sstream>
 
 #include "learn/learn_fixture.hpp"
@@ -23,6 +24,17 @@ using test::run_command;
 using test::ScratchDir;
 using test::torch_python;
 
+// The device of the comparisons that may run on a GPU: TIMCLR_TEST_DEVICE (cpu by default).
+std::string test_device() {
+  const char* d = std::getenv("TIMCLR_TEST_DEVICE");
+  const std::string name = d == nullptr ? "cpu" : d;
+  if (name == "cuda") {
+    at::globalContext().setAllowTF32CuDNN(false);
+    at::globalContext().setAllowTF32CuBLAS(false);
+  }
+  return name;
+}
+
 std::string python(const std::string& args) { return torch_python() + " " + reference_script() + " " + args; }
 
 TEST(Reference, PythonWithTorchIsInstalled) {
@@ -43,7 +55,10 @@ TEST(Reference, TrunkLoadedFromTorchvisionFileGivesTorchvisionBlocks) {
   EXPECT_EQ(report.skipped.size(), 2u);
   EXPECT_TRUE(report.mismatched.empty());
   encoder->eval();
-  const auto x = read_state_dict(dir / "input.pt").tensors.at("x");
+  // TIMCLR_TEST_DEVICE=cuda (scripts/gpu-check) runs the same comparison on a GPU, TF32 off.
+  const torch::Device device(test_device());
+  encoder->to(device);
+  const auto x = read_state_dict(dir / "input.pt").tensors.at("x").to(device);
   const auto want = read_state_dict(dir / "blocks.pt").tensors;
   torch::NoGradGuard no_grad;
   const auto got = encoder->rgb_trunk_module()->forward_blocks(x);
@@ -51,7 +66,7 @@ TEST(Reference, TrunkLoadedFromTorchvisionFileGivesTorchvisionBlocks) {
   for (int b = 0; b < 5; ++b) {
     const auto& ref = want.at("c" + std::to_string(b + 1));
     ASSERT_EQ(got[b].sizes(), ref.sizes()) << "C" << b + 1;
-    const double err = (got[b] - ref).abs().max().item<double>();
+    const double err = (got[b].cpu() - ref).abs().max().item<double>();
     EXPECT_LE(err, 1e-5) << "C" << b + 1 << " max |C++ - torchvision| " << err;
   }
 }

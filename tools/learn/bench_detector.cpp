@@ -45,7 +45,7 @@ int bench_detector(int argc, char** argv) {
     if (size < 32 || size % 16) fail("--size must be a multiple of 16, at least 32");
     if (iterations < 1) fail("--iterations must be at least 1");
     if (threads > 0) torch::set_num_threads(threads);
-    const auto device = learn::parse_device(device_name);
+    const auto device = learn::select_device(device_name);
     learn::DetectorConfig config;
     config.modality = modality;
     config.width = width;
