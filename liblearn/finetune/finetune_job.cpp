@@ -19,6 +19,7 @@
 #include "libdata/shards/detection_shard_reader.hpp"
 #include "liblearn/detect/anchors.hpp"
 #include "liblearn/detect/yolo_loss.hpp"
+#include "liblearn/dist/same_settings.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "liblearn/finetune/detector_run.hpp"
 #include "liblearn/train/host_read.hpp"
@@ -188,6 +189,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   const auto device =
       select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
   const auto place = place_job(request.launch, device, batch);
+  if (place.group) dist::check_same_settings(*place.group, c, rank_free_settings(), device);
 
   torch::manual_seed(c["seed"].get<std::uint64_t>());
   DetectorState state(detector_config(c));

@@ -14,6 +14,7 @@
 #include "libdata/core/files.hpp"
 #include "libdata/core/version.hpp"
 #include "libdata/shards/shard_reader.hpp"
+#include "liblearn/dist/same_settings.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/train/checkpoint.hpp"
@@ -216,6 +217,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const auto device =
       select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
   const auto place = place_job(request.launch, device, c["batch"].get<std::int64_t>());
+  if (place.group) dist::check_same_settings(*place.group, c, rank_free_settings(), device);
   if (place.rank_batch < 2)
     throw DataError("--batch " + c["batch"].dump() + " over " + std::to_string(place.world_size) +
                     " ranks leaves fewer than 2 pairs per rank");

@@ -35,6 +35,8 @@ std::set<std::string> runner_resume_free() {
           "keep-checkpoints", "verify",       "out",           "timclr-version"};
 }
 
+std::set<std::string> rank_free_settings() { return {"threads", "data-threads", "verify", "out", "keep-checkpoints"}; }
+
 torch::Device select_device(const std::string& name, int local_rank, bool deterministic) {
   const auto visible =
       name == "cuda" && torch::cuda::is_available() ? static_cast<int>(torch::cuda::device_count()) : 0;

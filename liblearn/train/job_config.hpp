@@ -23,6 +23,9 @@ const std::vector<OptionDecl>& runner_options();
 // The settings that cannot change a run's numbers, free to differ on --resume (plus "out" and
 // "timclr-version"); a job adds its own.
 std::set<std::string> runner_resume_free();
+// The settings the ranks of one data-parallel job may hold differently (thread counts, what
+// rank 0 alone reads or writes); every other must be equal (dist::check_same_settings).
+std::set<std::string> rank_free_settings();
 
 // The device this rank trains on (dist::rank_device over the visible CUDA devices: cuda means
 // cuda:LOCAL_RANK), made the process's current CUDA device before any tensor or group exists.

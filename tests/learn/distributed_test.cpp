@@ -301,6 +301,35 @@ TEST(Distributed, ALoneRankFailsTheRendezvousNamingTheMaster) {
   EXPECT_LT(seconds, 30.0);
 }
 
+// Ranks started with different settings: both stop at once, naming the setting and both values,
+// before any collective could see tensors of different shapes (which Gloo answers with abort).
+TEST(Distributed, RanksWithDifferentSettingsBothFailNamingTheSetting) {
+  ScratchDir dir("dist-mismatch");
+  const int port = free_port();
+  const auto started = std::chrono::steady_clock::now();
+  const int p0 = start_rank(0, port, test::tiny_pretrain(dir / "run", {{"--width", "0.125"}}), dir / "rank0.log");
+  const int p1 = start_rank(1, port, test::tiny_pretrain(dir / "run", {{"--width", "0.25"}}), dir / "rank1.log");
+  int status[2] = {-1, -1};
+  for (int r = 0; r < 2; ++r) {
+    const auto pid = std::to_string(r == 0 ? p0 : p1);
+    const auto res =
+        run_command("for i in $(seq 400); do kill -0 " + pid + " 2>/dev/null || exit 0; sleep 0.05; done; exit 1");
+    if (res.status != 0) ::kill(r == 0 ? p0 : p1, SIGKILL);
+    status[r] = res.status;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  for (int r = 0; r < 2; ++r) {
+    ASSERT_EQ(status[r], 0) << "rank " << r << " still runs after 20 s";
+    const auto log = read_file(dir / ("rank" + std::to_string(r) + ".log"));
+    EXPECT_NE(log.find("the ranks were started with different settings: --width is 0.125 on rank 0 but 0.25 on rank 1"),
+              std::string::npos)
+        << log;
+    EXPECT_EQ(log.find("terminate"), std::string::npos) << log;
+  }
+  EXPECT_LT(seconds, 5.0);
+  std::cout << "both ranks stopped " << seconds << " s after the start\n";
+}
+
 // Detection finetuning on 2 ranks: one run directory, written by rank 0, with every step.
 TEST(Distributed, FinetunesOnTwoRanks) {
   ScratchDir dir("dist-finetune");
