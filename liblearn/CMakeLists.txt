@@ -69,8 +69,9 @@ list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES})
 add_library(timclr_learn ${TIMCLR_LEARN_SOURCES})
 add_library(timclr::learn ALIAS timclr_learn)
 set_target_properties(timclr_learn PROPERTIES EXPORT_NAME learn)
+# libdeflate: the CRC-32 of every torch.save record read (io/state_dict.cpp).
 target_link_libraries(timclr_learn PUBLIC timclr_learn_model timclr_data ${TORCH_LIBRARIES}
-                      PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
+                      PRIVATE $<BUILD_INTERFACE:timclr_warnings> PkgConfig::LIBDEFLATE)
 target_compile_options(timclr_learn PRIVATE ${TORCH_CXX_FLAGS})
 target_precompile_headers(timclr_learn PRIVATE <torch/torch.h>)
 install(TARGETS timclr_learn_model timclr_learn EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

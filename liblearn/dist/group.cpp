@@ -230,21 +230,57 @@ void C10dPending<PG>::wait() {
                   " s (are all ranks started, with the same master?): " + first_line(error));
 }
 
+[[noreturn]] void port_in_use(const LaunchEnv& env) {
+  throw DataError("distributed: rank 0 cannot listen on " + env.master_addr + ":" + std::to_string(env.master_port) +
+                  " (" + env.source +
+                  "): the port is in use (another job, or a rank of a run that did not stop?): pick another "
+                  "MASTER_PORT or --master HOST:PORT");
+}
+
+// The store, then a count of the ranks that checked in, waited for under our own deadline, so
+// that a lone rank fails at --dist-timeout (the store's own wait for workers took about twice
+// that), a rank pointed at a job that already has all its ranks fails at once, and a port in
+// use is named as such.
 c10::intrusive_ptr<c10d::TCPStore> rendezvous(const LaunchEnv& env) {
+  const auto deadline = std::chrono::steady_clock::now() + env.timeout;
   c10d::TCPStoreOptions o;
   o.port = static_cast<std::uint16_t>(env.master_port);
   o.isServer = env.rank == 0;
   o.numWorkers = static_cast<std::size_t>(env.world_size);
-  o.waitWorkers = true;
+  o.waitWorkers = false;
   o.timeout = env.timeout;
 #if TIMCLR_TORCH_2_4
   o.useLibUV = false;
 #endif
+  c10::intrusive_ptr<c10d::TCPStore> store;
   try {
-    return c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);
+    store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    if (env.rank == 0 && (what.find("in use") != std::string::npos || what.find("EADDRINUSE") != std::string::npos))
+      port_in_use(env);
+    rendezvous_failed(env, what);
+  }
+  const std::string key = "timclr/rendezvous/arrived";
+  try {
+    const auto me = store->add(key, 1);
+    if (me > env.world_size)
+      throw DataError("distributed: rank " + std::to_string(env.rank) + " of " + std::to_string(env.world_size) +
+                      " joined " + env.master_addr + ":" + std::to_string(env.master_port) +
+                      ", where all ranks have already met (a job is running there): pick another MASTER_PORT");
+    while (store->add(key, 0) < env.world_size) {
+      if (std::chrono::steady_clock::now() >= deadline) {
+        const auto arrived = store->add(key, 0);
+        rendezvous_failed(env, std::to_string(arrived) + " of " + std::to_string(env.world_size) + " ranks arrived");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  } catch (const DataError&) {
+    throw;
   } catch (const std::exception& e) {
     rendezvous_failed(env, e.what());
   }
+  return store;
 }
 
 }  // namespace

@@ -99,7 +99,9 @@ LaunchEnv read_launch_env(const LaunchFlags& flags, const Getenv& env) {
     throw DataError(out.source + ": local rank " + std::to_string(out.local_rank) + " is negative");
   if (out.master_port < 1 || out.master_port > 65535)
     throw DataError(out.source + ": master port " + std::to_string(out.master_port) + " is not a TCP port");
-  if (!(flags.timeout_s > 0)) throw DataError("--dist-timeout must be positive");
+  if (!(flags.timeout_s > 0) || !(flags.timeout_s <= 7 * 86400.0))
+    throw DataError("--dist-timeout " + std::to_string(flags.timeout_s) +
+                    ": expected seconds above 0 and at most a week (604800)");
   out.timeout = std::chrono::milliseconds(static_cast<long long>(flags.timeout_s * 1000));
   if (flags.backend != "auto" && flags.backend != "gloo" && flags.backend != "nccl")
     throw DataError("--dist-backend " + flags.backend + ": expected auto, gloo or nccl");

@@ -223,6 +223,7 @@ LoadReport init_detector_branch(MYoloV4Impl& model, const fs::path& source, cons
     dict.tensors = named_state(*run.model);
   } else {
     dict = read_state_dict(source);
+    for (const auto& note : dict.notes) log << source.string() << ": " << note << "\n";
   }
   const auto module_state = named_state(model);
   LoadReport total;

@@ -241,6 +241,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
 
   DetectTask task(state, reader, bc, lc, c, device);
   RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
+  rc.settings_free = finetune_resume_free();
   rc.optimizer.kind = "sgd";
   rc.optimizer.momentum = c["momentum"].get<double>();
   rc.optimizer.nesterov = true;

@@ -1,8 +1,11 @@
 #include "liblearn/io/state_dict.hpp"
 
 #include <caffe2/serialize/inline_container.h>
+#include <libdeflate.h>
 #include <torch/serialize.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -53,10 +56,105 @@ struct Value {
 constexpr std::size_t kMaxPickleBytes = std::size_t{4} << 20;  // data.pkl of a state dict: KBs to a few 100 KB
 constexpr int kMaxMetadataDepth = 64;                          // nested lists / dicts in metadata
 
+// ---- the zip's central directory ----------------------------------------------------------
+// torch.save stores every record uncompressed (method 0), so a record is never larger than the
+// file: a deflated record (a zip bomb's way to turn 1 MB into GBs) is refused before any read.
+// libtorch's miniz is built without CRC checks; each record read is checked against the CRC-32
+// the directory gives for it.
+
+struct ZipEntry {
+  std::uint32_t crc = 0;
+  std::uint16_t method = 0;
+};
+using ZipIndex = std::map<std::string, ZipEntry>;  // by the name after the archive's folder ("data/0")
+
+std::uint64_t le(const unsigned char* p, int n) {
+  std::uint64_t v = 0;
+  for (int k = n - 1; k >= 0; --k) v = (v << 8) | p[k];
+  return v;
+}
+
+ZipIndex read_zip_index(const std::string& name, std::ifstream& in, std::uint64_t file_size) {
+  const auto bad = [&](const std::string& what) -> DataError { return DataError(name + ": " + what); };
+  // The end-of-central-directory record: in the last 64 KiB + 22 bytes.
+  const std::uint64_t tail = std::min<std::uint64_t>(file_size, 65557);
+  std::string buf(tail, '\0');
+  in.seekg(static_cast<std::streamoff>(file_size - tail));
+  in.read(buf.data(), static_cast<std::streamsize>(tail));
+  if (!in) throw bad("cannot read the zip directory");
+  const auto* b = reinterpret_cast<const unsigned char*>(buf.data());
+  std::int64_t eocd = -1;
+  for (std::int64_t k = static_cast<std::int64_t>(tail) - 22; k >= 0; --k)
+    if (le(b + k, 4) == 0x06054b50) {
+      eocd = k;
+      break;
+    }
+  if (eocd < 0) throw bad("not a complete zip archive (no end of central directory: truncated?)");
+  std::uint64_t entries = le(b + eocd + 10, 2), dir_size = le(b + eocd + 12, 4), dir_offset = le(b + eocd + 16, 4);
+  if (dir_offset == 0xffffffffu || entries == 0xffffu) {
+    // Zip64: the locator sits just before the record and points at the zip64 end record.
+    if (eocd < 20 || le(b + eocd - 20, 4) != 0x07064b50) throw bad("a zip64 archive without its locator");
+    const std::uint64_t z64 = le(b + eocd - 20 + 8, 8);
+    unsigned char rec[56];
+    in.seekg(static_cast<std::streamoff>(z64));
+    in.read(reinterpret_cast<char*>(rec), 56);
+    if (!in || le(rec, 4) != 0x06064b50) throw bad("a damaged zip64 end record");
+    entries = le(rec + 32, 8);
+    dir_size = le(rec + 40, 8);
+    dir_offset = le(rec + 48, 8);
+  }
+  if (dir_offset > file_size || dir_size > file_size - dir_offset) throw bad("the zip directory lies outside the file");
+  std::string dir(dir_size, '\0');
+  in.seekg(static_cast<std::streamoff>(dir_offset));
+  in.read(dir.data(), static_cast<std::streamsize>(dir_size));
+  if (!in) throw bad("cannot read the zip directory");
+  const auto* d = reinterpret_cast<const unsigned char*>(dir.data());
+  ZipIndex index;
+  std::uint64_t at = 0;
+  for (std::uint64_t e = 0; e < entries; ++e) {
+    if (at + 46 > dir_size || le(d + at, 4) != 0x02014b50) throw bad("a damaged zip directory");
+    const auto method = static_cast<std::uint16_t>(le(d + at + 10, 2));
+    const auto crc = static_cast<std::uint32_t>(le(d + at + 16, 4));
+    const auto name_len = le(d + at + 28, 2), extra = le(d + at + 30, 2), comment = le(d + at + 32, 2);
+    if (at + 46 + name_len > dir_size) throw bad("a damaged zip directory");
+    std::string entry(dir.data() + at + 46, name_len);
+    if (method != 0)
+      throw bad("record " + entry + " is compressed (method " + std::to_string(method) +
+                "); torch.save stores records uncompressed, so this is not a file torch.save wrote (a zip bomb?)");
+    const auto slash = entry.find('/');
+    index[slash == std::string::npos ? entry : entry.substr(slash + 1)] = {crc, method};
+    at += 46 + name_len + extra + comment;
+  }
+  return index;
+}
+
+// The message of a libtorch exception without its C++ backtrace, on one line.
+std::string torch_message(const std::exception& e) {
+  std::string what;
+  if (const auto* c10 = dynamic_cast<const c10::Error*>(&e))
+    what = c10->what_without_backtrace();
+  else
+    what = e.what();
+  const auto trace = what.find("Exception raised from");
+  if (trace != std::string::npos) what = what.substr(0, trace);
+  const auto line = what.find('\n');
+  if (line != std::string::npos) what = what.substr(0, line);
+  return what.substr(0, 200);
+}
+
+void check_crc(const ZipIndex& index, const std::string& file, const std::string& record, const void* data,
+               std::size_t size) {
+  const auto it = index.find(record);
+  if (it == index.end()) throw DataError(file + ": record " + record + " is not in the zip directory");
+  const auto crc = static_cast<std::uint32_t>(libdeflate_crc32(0, data, size));
+  if (crc != it->second.crc)
+    throw DataError(file + ": record " + record + " fails its CRC-32 check (the file is damaged: copy it again)");
+}
+
 class Unpickler {
  public:
-  Unpickler(std::string bytes, caffe2::serialize::PyTorchStreamReader& zip, std::string file)
-      : data_(std::move(bytes)), zip_(zip), file_(std::move(file)) {
+  Unpickler(std::string bytes, caffe2::serialize::PyTorchStreamReader& zip, const ZipIndex& index, std::string file)
+      : data_(std::move(bytes)), zip_(zip), index_(index), file_(std::move(file)) {
     if (data_.size() > kMaxPickleBytes)
       fail("data.pkl is " + std::to_string(data_.size()) + " bytes, more than a state dict's pickle needs (" +
            std::to_string(kMaxPickleBytes) + ")");
@@ -203,6 +301,14 @@ class Unpickler {
           auto args = pop(), callable = pop();
           push(reduce(*callable, *args));
           break;
+        }
+        case 0x81: {  // NEWOBJ: an instance of a Python class, as a whole pickled nn.Module holds
+          pop();
+          const auto cls = pop();
+          const std::string what = cls->kind == Value::Kind::global ? cls->global.module + "." + cls->global.name
+                                                                    : std::string("a Python class");
+          fail("holds a pickled Python object (" + what +
+               "), not a state dict: save its weights in Python with torch.save(model.state_dict(), PATH)");
         }
         case 'b':
           pop();
@@ -411,6 +517,7 @@ class Unpickler {
       const std::string record = "data/" + key;
       if (!zip_.hasRecord(record)) fail("the archive has no record " + record);
       auto [ptr, size] = zip_.getRecord(record);
+      check_crc(index_, file_, record, ptr.get(), size);
       const auto element = torch::elementSize(dtype->second);
       if (size % element != 0)
         fail("record " + record + " holds " + std::to_string(size) + " bytes, not a whole number of " + type +
@@ -427,6 +534,7 @@ class Unpickler {
   std::string data_;
   std::size_t pos_ = 0;
   caffe2::serialize::PyTorchStreamReader& zip_;
+  const ZipIndex& index_;
   std::string file_;
   std::vector<ValuePtr> stack_, memo_, made_;
   std::map<std::string, torch::Tensor> storages_;
@@ -488,7 +596,13 @@ std::string shape(const torch::Tensor& t) {
 
 }  // namespace
 
-StateDict read_state_dict(const std::filesystem::path& file) {
+namespace {
+
+// Opens `file` as a torch.save archive, checks its zip directory, runs the pickle and hands the
+// root value to `walk` (the values live as long as the interpreter, so `walk` copies out what it
+// keeps). DataError naming the file for everything that is not a readable torch.save file.
+template <class Walk>
+void read_archive(const std::filesystem::path& file, Walk&& walk) {
   const std::string name = file.string();
   std::error_code ec;
   const auto status = std::filesystem::status(file, ec);
@@ -496,41 +610,105 @@ StateDict read_state_dict(const std::filesystem::path& file) {
   // A FIFO would block forever and a device (/dev/zero) never end: only regular files are read.
   if (!std::filesystem::is_regular_file(status))
     throw DataError(name + ": not a regular file (a FIFO, device or directory); give a torch.save file");
+  const auto file_size = std::filesystem::file_size(file, ec);
+  if (ec) throw DataError(name + ": cannot read its size");
+  if (file_size == 0) throw DataError(name + ": the file is empty (an interrupted download or copy?)");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw DataError(name + ": cannot open file");
-  char magic[2] = {0, 0};
-  in.read(magic, 2);
+  unsigned char magic[2] = {0, 0};
+  in.read(reinterpret_cast<char*>(magic), 2);
   if (!in || magic[0] != 'P' || magic[1] != 'K') {
-    throw DataError(name +
-                    ": not a zip-format PyTorch file (a legacy torch.save file from before PyTorch 1.6?). Convert it "
-                    "in Python: python3 -c \"import torch,sys; torch.save(dict(torch.load(sys.argv[1], "
-                    "map_location='cpu')), sys.argv[2], _use_new_zipfile_serialization=True)\" OLD.pth NEW.pt");
+    if (magic[0] == 0x80)  // a pickle: torch.save's format before PyTorch 1.6
+      throw DataError(name +
+                      ": a legacy torch.save file (from before PyTorch 1.6). Convert it in Python: python3 -c "
+                      "\"import torch,sys; torch.save(dict(torch.load(sys.argv[1], map_location='cpu')), sys.argv[2], "
+                      "_use_new_zipfile_serialization=True)\" OLD.pth NEW.pt");
+    const bool text = std::isprint(magic[0]) || std::isspace(magic[0]);
+    throw DataError(name + (text ? ": a text file, not a torch.save file (an HTML error page saved as the download?)"
+                                 : ": not a torch.save file (it is no zip archive)"));
   }
+  const auto index = read_zip_index(name, in, file_size);
   in.close();
   try {
     caffe2::serialize::PyTorchStreamReader zip(name);
     if (!zip.hasRecord("data.pkl")) throw DataError(name + ": the archive has no data.pkl");
     auto [ptr, size] = zip.getRecord("data.pkl");
-    Unpickler unpickler(std::string(static_cast<const char*>(ptr.get()), size), zip, name);
+    check_crc(index, name, "data.pkl", ptr.get(), size);
+    Unpickler unpickler(std::string(static_cast<const char*>(ptr.get()), size), zip, index, name);
     const auto root = unpickler.run();
     if (root->kind != Value::Kind::dict)
       throw DataError(name + ": the file holds no dict (a whole pickled model?). Save model.state_dict() instead");
-    StateDict out;
-    for (const auto& [k, v] : root->entries) {
-      if (k->kind != Value::Kind::string) continue;
-      if (v->kind == Value::Kind::tensor) {
-        out.tensors[k->s] = v->tensor.contiguous();
-      } else {
-        out.metadata[k->s] = to_json(*v, name);
-      }
-    }
-    if (out.metadata.contains("__metadata__")) out.metadata = out.metadata["__metadata__"];
-    return out;
+    walk(*root);
   } catch (const DataError&) {
     throw;
   } catch (const std::exception& e) {
-    throw DataError(name + ": cannot read the archive: " + std::string(e.what()).substr(0, 200));
+    throw DataError(name + ": cannot read the archive: " + torch_message(e));
   }
+}
+
+// The tensors and metadata of one dict value.
+StateDict collect_dict(const Value& dict, const std::string& name) {
+  StateDict out;
+  for (const auto& [k, v] : dict.entries) {
+    if (k->kind != Value::Kind::string) continue;
+    if (v->kind == Value::Kind::tensor) {
+      out.tensors[k->s] = v->tensor.contiguous();
+    } else {
+      out.metadata[k->s] = to_json(*v, name);
+    }
+  }
+  if (out.metadata.contains("__metadata__")) out.metadata = out.metadata["__metadata__"];
+  return out;
+}
+
+bool holds_tensors(const Value& v) {
+  if (v.kind != Value::Kind::dict) return false;
+  for (const auto& [k, val] : v.entries)
+    if (val->kind == Value::Kind::tensor) return true;
+  return false;
+}
+
+}  // namespace
+
+StateDict read_state_dict(const std::filesystem::path& file) {
+  StateDict out;
+  read_archive(file, [&](const Value& root) {
+    out = collect_dict(root, file.string());
+    if (!out.tensors.empty()) return;
+    // Wrappers that training scripts write: {'state_dict': {...}, 'epoch': ...} and the like.
+    for (const auto* key : {"state_dict", "model_state_dict", "model", "net", "weights"}) {
+      for (const auto& [k, v] : root.entries) {
+        if (k->kind != Value::Kind::string || k->s != key || !holds_tensors(*v)) continue;
+        auto inner = collect_dict(*v, file.string());
+        out.tensors = std::move(inner.tensors);
+        out.notes.push_back(std::string("took the tensors of its '") + key + "' entry (a training checkpoint)");
+        return;
+      }
+    }
+  });
+  // DataParallel / DistributedDataParallel save every name under "module.".
+  if (!out.tensors.empty() && std::all_of(out.tensors.begin(), out.tensors.end(),
+                                          [](const auto& e) { return e.first.rfind("module.", 0) == 0; })) {
+    std::map<std::string, torch::Tensor> stripped;
+    for (auto& [k, t] : out.tensors) stripped[k.substr(7)] = t;
+    out.tensors = std::move(stripped);
+    out.notes.push_back("stripped the 'module.' prefix of every name (saved from DataParallel / DDP)");
+  }
+  return out;
+}
+
+TensorTree read_tensor_tree(const std::filesystem::path& file) {
+  TensorTree out;
+  read_archive(file, [&](const Value& root) {
+    for (const auto& [k, v] : root.entries) {
+      if (k->kind != Value::Kind::string) continue;
+      if (v->kind == Value::Kind::dict && (holds_tensors(*v) || v->entries.empty()))
+        out.dicts[k->s] = collect_dict(*v, file.string()).tensors;
+      else
+        out.metadata[k->s] = to_json(*v, file.string());
+    }
+  });
+  return out;
 }
 
 void write_state_dict(const std::filesystem::path& file, const StateDict& dict) {

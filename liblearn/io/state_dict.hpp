@@ -3,9 +3,10 @@
 //
 // Reading: any zip-format file written by torch.save(state_dict) (an OrderedDict, as
 // torchvision's checkpoints are; libtorch 1.13's pickle_load turns those into None) or by
-// torch::pickle_save (a plain dict). The pickle is read by a small interpreter of the opcodes
-// torch.save emits (protocol 2, plus the protocol-4 framing opcodes), tensors from the zip's
-// data/ records. Pre-1.6 "legacy" files are refused with the one-line conversion to run in Python.
+// torch::pickle_save (a plain dict), timclr's checkpoints included: one bounded reader for every
+// file timclr reads (libtorch's own pickle_load checks no bounds). The pickle is read by a small interpreter of the
+// opcodes torch.save emits (protocol 2, plus the protocol-4 framing opcodes), tensors from the zip's data/ records.
+// Pre-1.6 "legacy" files are refused with the one-line conversion to run in Python.
 //
 // Writing: a plain dict str -> tensor (plus str -> dict metadata entries) through
 // torch::pickle_save, written atomically.
@@ -22,11 +23,24 @@ namespace timclr::learn {
 struct StateDict {
   std::map<std::string, torch::Tensor> tensors;        // CPU tensors, contiguous
   nlohmann::json metadata = nlohmann::json::object();  // non-tensor entries (nested dicts, numbers, strings)
+  std::vector<std::string> notes;                      // what reading adapted, for the load report
 };
 
-// DataError naming the file: unreadable, not a zip, a legacy file (with the conversion command),
-// or a pickle construct a state dict does not use.
+// DataError naming the file: unreadable, empty, text, not a zip, a legacy file (with the
+// conversion command), a compressed record (torch.save writes none: a zip bomb), a record that
+// fails its CRC-32, a whole pickled Python object (with the state_dict() hint), or a pickle
+// construct a state dict does not use. Wrappers are unwrapped and said in `notes`: a file whose
+// root holds no tensor but a 'state_dict' / 'model_state_dict' / 'model' / 'net' / 'weights'
+// dict of them, and names that all start with DataParallel's "module.".
 StateDict read_state_dict(const std::filesystem::path& file);
+
+// The same reader, for a file whose root dict holds dicts of tensors beside other entries (a
+// timclr checkpoint: "model", "optim", "meta"): each tensor dict by its key, the rest as JSON.
+struct TensorTree {
+  std::map<std::string, std::map<std::string, torch::Tensor>> dicts;
+  nlohmann::json metadata = nlohmann::json::object();
+};
+TensorTree read_tensor_tree(const std::filesystem::path& file);
 
 // Writes `tensors` (moved to CPU) and, when not empty, `metadata` under the key "__metadata__"
 // (nested str -> str / int / float / bool / dict), atomically.

@@ -142,6 +142,7 @@ std::shared_ptr<Learner> make_learner(const nlohmann::json& config) {
 LoadReport init_trunk_from_file(RgbdEncoderImpl& encoder, const fs::path& file, const std::string& prefix,
                                 std::ostream& log) {
   const auto dict = read_state_dict(file);
+  for (const auto& note : dict.notes) log << file.string() << ": " << note << "\n";
   // A torchvision file names its tensors "conv1.weight"; a timclr export names them "rgb.conv1.weight".
   bool exported = false;
   for (const auto& [name, _] : dict.tensors) exported = exported || name.rfind(prefix, 0) == 0;
@@ -249,6 +250,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
 
   PairTask task(*learner, source, batches, device);
   RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
+  rc.settings_free = resume_free_settings();
   rc.optimizer.kind = c["optimizer"].get<std::string>();
   return Runner(task, rc).run();
 }

@@ -9,50 +9,79 @@
 namespace timclr::learn {
 
 namespace {
+
 c10::impl::GenericDict tensor_dict(const std::map<std::string, torch::Tensor>& tensors) {
   c10::impl::GenericDict d(c10::StringType::get(), c10::TensorType::get());
   for (const auto& [name, t] : tensors) d.insert(name, t.detach().to(torch::kCPU).contiguous());
   return d;
 }
+
+// XXH3-128 over every tensor's name, dtype, shape and bytes, in name order (CPU tensors).
+std::string tensors_digest(const std::map<std::string, torch::Tensor>& tensors) {
+  ByteDigest digest;
+  for (const auto& [name, tensor] : tensors) {
+    const auto t = tensor.detach().to(torch::kCPU).contiguous();
+    digest.update(name.data(), name.size() + 1);
+    const auto dtype = static_cast<std::int64_t>(t.scalar_type());
+    digest.update(&dtype, sizeof dtype);
+    for (const auto s : t.sizes()) digest.update(&s, sizeof s);
+    digest.update(t.data_ptr(), t.numel() * t.element_size());
+  }
+  return digest.hex();
+}
+
 }  // namespace
 
 void save_checkpoint(const std::filesystem::path& file, const torch::nn::Module& model,
                      const std::map<std::string, torch::Tensor>& optimizer_state, const nlohmann::json& meta) {
+  const auto state = named_state(model);
+  nlohmann::json m = meta;
+  m["model_digest"] = tensors_digest(state);
+  m["optim_digest"] = tensors_digest(optimizer_state);
   c10::impl::GenericDict root(c10::StringType::get(), c10::AnyType::get());
-  root.insert("model", tensor_dict(named_state(model)));
+  root.insert("model", tensor_dict(state));
   root.insert("optim", tensor_dict(optimizer_state));
-  root.insert("meta", meta.dump());
+  root.insert("meta", m.dump());
   const std::vector<char> bytes = torch::pickle_save(root);
   write_file_atomic(file, std::string(bytes.begin(), bytes.end()));
 }
 
 LoadedCheckpoint load_checkpoint(const std::filesystem::path& file, torch::nn::Module& model) {
   const std::string name = file.string();
-  const std::string bytes = read_file(file);
-  c10::IValue root;
-  try {
-    root = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end()));
-  } catch (const std::exception& e) {
-    throw DataError(name + ": not a readable checkpoint: " + std::string(e.what()).substr(0, 160));
-  }
-  if (!root.isGenericDict()) throw DataError(name + ": not a timclr checkpoint");
-  const auto dict = root.toGenericDict();
-  if (!dict.contains("model") || !dict.contains("optim") || !dict.contains("meta"))
+  // The bounded reader (io/state_dict): regular files only, records CRC-checked, every tensor
+  // inside its storage, memory bounded by the file's size.
+  const auto tree = read_tensor_tree(file);
+  if (!tree.dicts.count("model") || !tree.dicts.count("optim") || !tree.metadata.contains("meta") ||
+      !tree.metadata["meta"].is_string())
     throw DataError(name + ": not a timclr checkpoint (no model / optim / meta entries)");
-  const auto tensors = dict.at("model").toGenericDict();
   LoadedCheckpoint out;
+  try {
+    out.meta = nlohmann::json::parse(tree.metadata["meta"].get<std::string>());
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(name + ": the checkpoint's meta entry is not JSON (" + std::string(e.what()) + ")");
+  }
+  if (!out.meta.is_object()) throw DataError(name + ": the checkpoint's meta entry is not a JSON object");
+  const auto& tensors = tree.dicts.at("model");
+  out.optimizer_state = tree.dicts.at("optim");
+  // Checkpoints since the digest was added carry one; older ones load without the check.
+  for (const auto& [key, what] : {std::pair{"model_digest", "model"}, std::pair{"optim_digest", "optim"}}) {
+    if (!out.meta.contains(key)) continue;
+    const auto& held = std::string(what) == "model" ? tensors : out.optimizer_state;
+    if (!out.meta[key].is_string() || out.meta[key].get<std::string>() != tensors_digest(held))
+      throw DataError(name + ": its " + what +
+                      " tensors do not match the digest they were saved with (a damaged or edited file: resume "
+                      "from a copy under checkpoints/ or start the run again)");
+  }
   torch::NoGradGuard no_grad;
   for (auto& [tensor_name, t] : named_state(model)) {
-    if (!tensors.contains(tensor_name))
+    const auto it = tensors.find(tensor_name);
+    if (it == tensors.end())
       throw DataError(name + ": checkpoint has no tensor " + tensor_name + " (made by another learner or width?)");
-    const auto src = tensors.at(tensor_name).toTensor();
-    if (src.sizes() != t.sizes())
-      throw DataError(name + ": checkpoint tensor " + tensor_name + " has another shape than the model's");
+    const auto& src = it->second;
+    if (src.sizes() != t.sizes() || src.scalar_type() != t.scalar_type())
+      throw DataError(name + ": checkpoint tensor " + tensor_name + " has another shape or type than the model's");
     t.copy_(src);
   }
-  for (const auto& entry : dict.at("optim").toGenericDict())
-    out.optimizer_state[entry.key().toStringRef()] = entry.value().toTensor();
-  out.meta = nlohmann::json::parse(dict.at("meta").toStringRef());
   return out;
 }
 

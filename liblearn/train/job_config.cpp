@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <thread>
 
 #include <c10/core/impl/DeviceGuardImplInterface.h>
 
@@ -65,6 +66,17 @@ nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nloh
     const auto it = std::find_if(decls.begin(), decls.end(), [&](const OptionDecl& d) { return d.name == k; });
     if (it == decls.end()) throw DataError(command + " has no option --" + k);
     c[k] = typed_option(*it, v, command);
+  }
+  // Thread counts beyond the machine only slow a run down (1000 libtorch threads on 2 cores did
+  // not finish a 3-second step in 90 s): at most 4 per core.
+  const auto cores = std::max(1u, std::thread::hardware_concurrency());
+  for (const auto* key : {"threads", "data-threads"}) {
+    if (!c.contains(key)) continue;
+    const auto n = c[key].get<std::int64_t>();
+    if (n > 4 * static_cast<std::int64_t>(cores))
+      throw DataError(command + ": --" + key + " " + std::to_string(n) + " is more than 4 per core of this machine (" +
+                      std::to_string(cores) + " cores, so at most " + std::to_string(4 * cores) + ")" +
+                      (std::string(key) == "threads" ? "; 0 takes them all" : ""));
   }
   return c;
 }
@@ -142,6 +154,8 @@ RunnerConfig runner_config(const nlohmann::json& c, const std::filesystem::path&
   rc.device = device;
   rc.group = place.group.get();
   rc.sync_batch_norm = c.at("sync-bn").get<bool>();
+  rc.settings = c;
+  rc.settings_free = runner_resume_free();
   return rc;
 }
 

@@ -35,7 +35,8 @@ std::set<std::string> rank_free_settings();
 torch::Device select_device(const std::string& name, int local_rank = 0, bool deterministic = false);
 
 // The declarations' defaults overridden by `settings` (keys in `ignored` are skipped). DataError
-// "<command> has no option --x" for an undeclared key.
+// "<command> has no option --x" for an undeclared key, and for --threads / --data-threads above
+// 4 per core of this machine.
 nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,
                                 const std::string& command, const std::set<std::string>& ignored);
 

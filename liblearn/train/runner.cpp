@@ -13,6 +13,7 @@
 #include "liblearn/dist/gradient_sync.hpp"
 #include "liblearn/train/checkpoint.hpp"
 #include "liblearn/train/host_read.hpp"
+#include "liblearn/train/job_config.hpp"
 #include "liblearn/train/metrics_log.hpp"
 
 namespace timclr::learn {
@@ -177,14 +178,34 @@ RunSummary Runner::run() {
 
   std::int64_t step = 0;
   const auto save = [&](std::int64_t at) {
-    if (lead)
-      write_checkpoint(config_, model, optimizer,
-                       {{"step", at}, {"total_steps", total}, {"steps_per_epoch", steps_per_epoch}});
+    if (!lead) return;
+    nlohmann::json meta = {{"step", at}, {"total_steps", total}, {"steps_per_epoch", steps_per_epoch}};
+    if (!config_.settings.is_null()) meta["settings"] = config_.settings;
+    write_checkpoint(config_, model, optimizer, meta);
   };
   const auto restore = [&]() {
     const auto loaded = load_checkpoint(ckpt, model);
+    const auto& meta = loaded.meta;
+    if (!meta.contains("step") || !meta["step"].is_number_integer())
+      throw DataError(ckpt.string() + ": the checkpoint records no step");
+    const auto at = meta["step"].get<std::int64_t>();
+    if (at < 0 || at > total)
+      throw DataError(ckpt.string() + ": its step " + std::to_string(at) + " is outside this run's 0.." +
+                      std::to_string(total) + " steps (a damaged file, or another run's checkpoint?)");
+    if (meta.contains("steps_per_epoch") && meta["steps_per_epoch"] != steps_per_epoch)
+      throw DataError(ckpt.string() + ": made with " + meta["steps_per_epoch"].dump() +
+                      " steps per epoch, this run has " + std::to_string(steps_per_epoch) +
+                      " (another --batch, --nominal-batch or cache?)");
+    if (meta.contains("settings") && !config_.settings.is_null()) {
+      try {
+        check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free);
+      } catch (const DataError& e) {
+        throw DataError(ckpt.string() + ": the run's settings now differ from those its checkpoint was saved with (" +
+                        e.what() + "); was config.json edited? Restore it, or start a new run");
+      }
+    }
     optimizer.load_state(loaded.optimizer_state);
-    return loaded.meta.at("step").get<std::int64_t>();
+    return at;
   };
   if (config_.resume && !fs::exists(ckpt))
     throw DataError("--resume: " + config_.run_dir.string() +

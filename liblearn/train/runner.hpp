@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -68,6 +69,11 @@ struct RunnerConfig {
   dist::Group* group = nullptr;          // data-parallel group (nullptr = one process)
   bool sync_batch_norm = true;           // with a group: BatchNorm over the global batch
   std::size_t bucket_bytes = 25u << 20;  // gradient all-reduce bucket size
+  // The job's resolved settings, copied into every checkpoint; on --resume they must equal the
+  // checkpoint's copy except `settings_free` (a hand-edited config.json is refused, naming the
+  // first difference). Null: no check.
+  nlohmann::json settings;
+  std::set<std::string> settings_free;
 };
 
 struct RunSummary {

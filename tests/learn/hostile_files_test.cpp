@@ -59,6 +59,12 @@ TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
       {"size_overflow", "overflow"},
       {"negative_stride", "negative size or stride"},
       {"memo_index", "memo index"},
+      {"deflated", "is compressed"},
+      {"bit_flip", "fails its CRC-32 check"},
+      {"empty", "the file is empty"},
+      {"text", "a text file, not a torch.save file"},
+      {"truncated", "not a complete zip archive"},
+      {"pickled_module", "holds a pickled Python object (torch.nn.modules.linear.Linear)"},
   };
   const long before = peak_rss_mb();
   for (const auto& [name, why] : cause) {
@@ -71,6 +77,20 @@ TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
   }
   // The memo, stride-0 and deep cases once took GBs; none may now.
   EXPECT_LT(peak_rss_mb() - before, 200) << "peak RSS grew by " << peak_rss_mb() - before << " MB";
+}
+
+TEST(HostileFiles, WrappersAreUnwrappedAndSaid) {
+  ScratchDir dir("learn-hostile-wrappers");
+  ASSERT_EQ(run_command("/usr/bin/python3 " + reference_dir() + "/hostile_pickles.py " + dir.path().string()).status,
+            0);
+  const auto wrapped = read_state_dict(dir / "wrapped.pt");
+  ASSERT_EQ(wrapped.tensors.count("w"), 1u);
+  ASSERT_EQ(wrapped.notes.size(), 1u);
+  EXPECT_NE(wrapped.notes[0].find("'state_dict' entry"), std::string::npos) << wrapped.notes[0];
+  const auto ddp = read_state_dict(dir / "ddp.pt");
+  ASSERT_EQ(ddp.tensors.count("w"), 1u);
+  ASSERT_EQ(ddp.notes.size(), 1u);
+  EXPECT_NE(ddp.notes[0].find("'module.' prefix"), std::string::npos) << ddp.notes[0];
 }
 
 TEST(HostileFiles, OnlyRegularFilesAreOpened) {

@@ -3,6 +3,9 @@
   hostile_pickles.py DIR   writes DIR/<case>.pt for every case below, and DIR/ok.pt (a valid file
                            made the same way, so the cases differ from a readable file only where
                            they say)
+  hostile_pickles.py flip FILE SUFFIX          flips a bit of the record ending in SUFFIX
+  hostile_pickles.py replace FILE SUFFIX A B   replaces A by B in that record
+  (both rewrite the zip with fresh CRC-32s: the damage is one a CRC cannot see)
 Each is a zip as torch.save writes it (ARCHIVE/data.pkl, ARCHIVE/data/<key>, ARCHIVE/version),
 made byte by byte with zipfile, so nothing here depends on torch being able to write them."""
 import struct
@@ -42,6 +45,29 @@ def write(path, pkl, records):
         z.writestr("archive/version", b"3\n")
 
 
+def file_cases(out, ok_pkl, ok_records):
+    """Cases at the file level rather than in the pickle."""
+    # a zip bomb's shape: the same records, deflated (torch.save stores every record)
+    with zipfile.ZipFile(f"{out}/deflated.pt", "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("archive/data.pkl", ok_pkl)
+        for key, data in ok_records.items():
+            z.writestr(f"archive/data/{key}", b"\0" * (1 << 20) if key == "0" else data)
+        z.writestr("archive/version", b"3\n")
+    # one bit flipped in the tensor data, the zip's CRC-32 left as it was
+    raw = bytearray(open(f"{out}/ok.pt", "rb").read())
+    at = raw.find(ok_records["0"])
+    raw[at + 5] ^= 0x10
+    open(f"{out}/bit_flip.pt", "wb").write(raw)
+    # an empty file, and a text file saved under a .pt name
+    open(f"{out}/empty.pt", "wb").close()
+    open(f"{out}/text.pt", "w").write("<html><body>404 Not Found</body></html>\n")
+    # the end of a valid file cut off
+    open(f"{out}/truncated.pt", "wb").write(bytes(raw[: len(raw) // 2]))
+    # a whole pickled module: NEWOBJ of a Python class, as torch.save(model) writes
+    write(f"{out}/pickled_module.pt", b"\x80\x02ctorch.nn.modules.linear\nLinear\n)\x81}b.", {})
+    return ["deflated", "bit_flip", "empty", "text", "truncated", "pickled_module"]
+
+
 def main(out):
     floats = lambda n: struct.pack(f"<{n}f", *range(n))
     cases = {
@@ -72,8 +98,36 @@ def main(out):
     }
     for name, (pkl, records) in cases.items():
         write(f"{out}/{name}.pt", pkl, records)
-    print(" ".join(cases))
+    names = list(cases) + file_cases(out, *cases["ok"])
+    # wrappers users have: {'state_dict': ...} from a training script, "module." names from DDP
+    write(f"{out}/wrapped.pt", b"\x80\x02}" + text("state_dict") + b"}" + items([("w", tensor("0", 4, 0, [4], [1]))]) +
+          b"s" + text("epoch") + b"K\x07s.", {"0": floats(4)})
+    write(f"{out}/ddp.pt", b"\x80\x02}" + items([("module.w", tensor("0", 4, 0, [4], [1]))]) + b".", {"0": floats(4)})
+    print(" ".join(names))
+
+
+def rewrite(path, suffix, change):
+    """Rewrites the zip at `path` with change(bytes) applied to the record ending in `suffix`;
+    zipfile computes every CRC-32 afresh, so the file is a consistent zip with other content."""
+    with zipfile.ZipFile(path) as z:
+        entries = [(i, z.read(i.filename)) for i in z.infolist()]
+    hit = [i.filename for i, _ in entries if i.filename.endswith(suffix)]
+    assert len(hit) == 1, (suffix, hit)
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_STORED) as z:
+        for info, data in entries:
+            z.writestr(info.filename, change(data) if info.filename == hit[0] else data)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    # hostile_pickles.py DIR | flip FILE RECORD_SUFFIX | replace FILE RECORD_SUFFIX OLD NEW
+    if sys.argv[1] == "flip":
+        rewrite(sys.argv[2], sys.argv[3], lambda b: bytes([b[0] ^ 0x40]) + b[1:])
+    elif sys.argv[1] == "replace":
+        old, new = sys.argv[4].encode(), sys.argv[5].encode()
+
+        def swap(b):
+            assert old in b, old
+            return b.replace(old, new, 1)
+        rewrite(sys.argv[2], sys.argv[3], swap)
+    else:
+        main(sys.argv[1])
