@@ -422,6 +422,27 @@ TEST(Finetune, BadInputIsAClearError) {
     EXPECT_NE(res.output.find(bad.substr(0, bad.find(' '))), std::string::npos) << bad << ": " << res.output;
     EXPECT_NE(res.output.find("expected"), std::string::npos) << bad << ": " << res.output;
   }
+  // An image whose header claims 20000 x 20000 pixels is refused before it is decoded (1.2 GB).
+  {
+    std::string png("\x89PNG\r\n\x1a\n", 8);
+    const auto be32 = [](std::uint32_t v) {
+      return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+                         static_cast<char>(v)};
+    };
+    png += be32(13) + "IHDR" + be32(20000) + be32(20000) + std::string("\x08\x02\x00\x00\x00", 5) + be32(0);
+    write_file_atomic(dir / "huge.png", png);
+    res = run_timclr("detect --model " + (dir / "ok").string() + " --rgb " + (dir / "huge.png").string());
+    EXPECT_EQ(res.status, 1) << res.output;
+    EXPECT_NE(res.output.find("huge.png"), std::string::npos) << res.output;
+    EXPECT_NE(res.output.find("20000"), std::string::npos) << res.output;
+  }
+  // --resume of a run directory whose config.json was deleted names that, not a missing flag.
+  fs::create_directories(dir / "no-config");
+  std::filesystem::copy_file(dir / "ok" / "checkpoint.pt", dir / "no-config" / "checkpoint.pt");
+  res = run_timclr("finetune --out " + (dir / "no-config").string() + " --resume");
+  EXPECT_EQ(res.status, 1) << res.output;
+  EXPECT_NE(res.output.find("no config.json"), std::string::npos) << res.output;
+  EXPECT_EQ(res.output.find("is required"), std::string::npos) << res.output;
   // --resume of a run directory without a checkpoint says so, instead of starting over at step 0.
   fs::create_directories(dir / "no-ckpt");
   std::filesystem::copy_file(dir / "ok" / "config.json", dir / "no-ckpt" / "config.json");

@@ -53,6 +53,24 @@ TEST(HostileRuns, ABitFlipInTheCheckpointIsCaughtByItsCrc) {
   EXPECT_FALSE(fs::exists(dir / "e.pt"));
 }
 
+TEST(HostileRuns, AHostileCheckpointIsReadByTheBoundedReader) {
+  // checkpoint.pt went through libtorch's pickle_load, which checks no bounds: an offset near 2^62
+  // exported the heap before the storage. It is now the reader of every other torch.save file.
+  ScratchDir dir("hostile-run-reader");
+  const auto run = finished_run(dir);
+  ASSERT_EQ(run_command(hostile_script() + " " + dir.path().string()).status, 0);
+  fs::copy_file(dir / "offset_wrap.pt", run / "checkpoint.pt", fs::copy_options::overwrite_existing);
+  auto res = run_timclr(resume(run));
+  EXPECT_EQ(res.status, 1) << res.output;
+  EXPECT_NE(res.output.find("reaches element"), std::string::npos) << res.output;
+  // A checkpoint linked to /dev/zero was read until bad_alloc.
+  fs::remove(run / "checkpoint.pt");
+  fs::create_symlink("/dev/zero", run / "checkpoint.pt");
+  res = run_timclr(resume(run));
+  EXPECT_EQ(res.status, 1) << res.output;
+  EXPECT_NE(res.output.find("not a regular file"), std::string::npos) << res.output;
+}
+
 TEST(HostileRuns, EditedTensorsWithAFreshCrcFailTheDigest) {
   ScratchDir dir("hostile-run-digest");
   const auto run = finished_run(dir);

@@ -13,6 +13,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/image_header.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "tools/cli.hpp"
@@ -31,6 +32,9 @@ struct Loaded {
 
 Loaded load(const Item& item, bool needs_depth) {
   Loaded l;
+  // The importers' header checks before any decode: a 12000 x 12000 PNG would take 1 GB.
+  check_image_header(item.rgb, Where(item.rgb.string()));
+  if (!item.depth.empty()) check_image_header(item.depth, Where(item.depth.string()));
   const cv::Mat bgr = cv::imread(item.rgb.string(), cv::IMREAD_COLOR);
   if (bgr.empty()) fail({item.rgb.string()}, "cannot read the image (missing, or not an image OpenCV decodes)");
   cv::cvtColor(bgr, l.rgb, cv::COLOR_BGR2RGB);

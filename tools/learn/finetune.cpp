@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
 #include "liblearn/detect/anchors.hpp"
@@ -30,7 +31,11 @@ int finetune(int argc, char** argv) {
       settings = read_json(vm1["config"].as<std::string>());
     } else if (vm1["resume"].as<bool>() && vm1.count("out")) {
       const auto saved = std::filesystem::path(vm1["out"].as<std::string>()) / "config.json";
-      if (std::filesystem::exists(saved)) settings = read_json(saved);
+      if (!std::filesystem::exists(saved))
+        throw DataError(vm1["out"].as<std::string>() +
+                        ": nothing to resume (no config.json, which a run directory holds from its start): check "
+                        "--out, or start the run without --resume");
+      settings = read_json(saved);
     }
     po::options_description options("options");
     add_declared(options, learn::finetune_options());

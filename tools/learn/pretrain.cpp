@@ -40,7 +40,11 @@ int pretrain(int argc, char** argv) {
       base = read_json(vm1["config"].as<std::string>());
     } else if (vm1["resume"].as<bool>() && vm1.count("out")) {  // `--out RUN --resume`: the run's own settings
       const auto saved = std::filesystem::path(vm1["out"].as<std::string>()) / "config.json";
-      if (std::filesystem::exists(saved)) base = read_json(saved);
+      if (!std::filesystem::exists(saved))
+        throw DataError(vm1["out"].as<std::string>() +
+                        ": nothing to resume (no config.json, which a run directory holds from its start): check "
+                        "--out, or start the run without --resume");
+      base = read_json(saved);
     }
     std::string learner = base.value("learner", std::string("timclr"));
     if (vm1.count("learner")) learner = vm1["learner"].as<std::string>();
