@@ -9,6 +9,7 @@ option(TIMCLR_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TIMCLR_BUILD_BENCHMARKS "Build the benchmark programs" ON)
 option(TIMCLR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TIMCLR_BUILD_LEARN "Build liblearn (needs libtorch)" ON)
+option(TIMCLR_SANITIZE_LEARN_IO "With TIMCLR_BUILD_LEARN=OFF: still build liblearn/io's reader and its hostile-file tests (timclr_io_asan_tests), for the sanitizer suite" OFF)
 
 option(TIMCLR_MODEL_ONLY "Build only liblearn's model code and bench_pretrain_step (needs libtorch alone)" OFF)
 
@@ -44,7 +45,7 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET GLOBAL libavformat libavcodec 
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
 pkg_check_modules(PUGIXML REQUIRED IMPORTED_TARGET GLOBAL pugixml)
-if(TIMCLR_BUILD_LEARN)
+if(TIMCLR_BUILD_LEARN OR TIMCLR_SANITIZE_LEARN_IO)
   find_package(Torch REQUIRED)
   include(cmake/TorchCompat.cmake)
 endif()

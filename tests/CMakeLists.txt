@@ -23,6 +23,22 @@ if(TIMCLR_BUILD_LEARN)
   endif()
 endif()
 
+# The state-dict reader (liblearn/io) and its hostile-file tests alone, with the few libdata core
+# files it needs: small enough to build instrumented in CI's data-layer sanitizer suite, where
+# the rest of liblearn stays out (TIMCLR_SANITIZE=data scripts/test sets this).
+if(TIMCLR_SANITIZE_LEARN_IO AND NOT TIMCLR_BUILD_LEARN)
+  add_executable(timclr_io_asan_tests ${PROJECT_SOURCE_DIR}/liblearn/io/state_dict.cpp
+                 ${PROJECT_SOURCE_DIR}/libdata/core/error.cpp ${PROJECT_SOURCE_DIR}/libdata/core/files.cpp
+                 ${PROJECT_SOURCE_DIR}/libdata/core/write_env.cpp learn/hostile_files_test.cpp learn/learn_fixture.cpp
+                 support/test_support.cpp)
+  target_include_directories(timclr_io_asan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+  target_link_libraries(timclr_io_asan_tests PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json PkgConfig::XXHASH
+                        PkgConfig::LIBDEFLATE GTest::gtest_main Threads::Threads timclr_warnings)
+  target_compile_definitions(timclr_io_asan_tests PRIVATE TIMCLR_BINARY="$<TARGET_FILE:timclr>"
+                                                           TIMCLR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(timclr_io_asan_tests TEST_PREFIX "io_asan." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
+
 # Script tests (Python reference checks, CLI end-to-end): each tests/scripts/test_*.sh or *.py is one ctest.
 file(GLOB TIMCLR_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_*)
 foreach(script ${TIMCLR_SCRIPT_TESTS})

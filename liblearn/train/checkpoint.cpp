@@ -61,6 +61,14 @@ LoadedCheckpoint load_checkpoint(const std::filesystem::path& file, torch::nn::M
     throw DataError(name + ": the checkpoint's meta entry is not JSON (" + std::string(e.what()) + ")");
   }
   if (!out.meta.is_object()) throw DataError(name + ": the checkpoint's meta entry is not a JSON object");
+  if (out.meta.contains("step") && out.meta.contains("total_steps")) {
+    const auto& step = out.meta["step"];
+    const auto& total = out.meta["total_steps"];
+    if (!step.is_number_integer() || !total.is_number_integer() || step.get<std::int64_t>() < 0 ||
+        step.get<std::int64_t>() > total.get<std::int64_t>())
+      throw DataError(name + ": its step " + step.dump() + " is outside its own 0.." + total.dump() +
+                      " steps (a damaged or edited file)");
+  }
   const auto& tensors = tree.dicts.at("model");
   out.optimizer_state = tree.dicts.at("optim");
   // Checkpoints since the digest was added carry one; older ones load without the check.

@@ -90,7 +90,7 @@ TEST(HostileRuns, ACheckpointStepOutsideTheRunIsRefused) {
             0);
   const auto res = run_timclr(resume(run));
   EXPECT_EQ(res.status, 1) << res.output;
-  EXPECT_NE(res.output.find("its step 9 is outside this run's 0..8 steps"), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("its step 9 is outside its own 0..8 steps"), std::string::npos) << res.output;
 }
 
 TEST(HostileRuns, AnEditedConfigIsRefusedOnResumeNamingTheSetting) {
