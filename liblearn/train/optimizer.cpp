@@ -87,7 +87,10 @@ void Optimizer::load_state(const std::map<std::string, torch::Tensor>& state) {
     }
   }
   const auto it = state.find("step");
+  if (it != state.end() && (it->second.numel() != 1 || it->second.is_floating_point()))
+    throw DataError("optimizer state step is not one integer");
   steps_ = it == state.end() ? 0 : it->second.item<std::int64_t>();
+  if (steps_ < 0) throw DataError("optimizer state step " + std::to_string(steps_) + " is negative");
 }
 
 namespace {

@@ -204,7 +204,11 @@ RunSummary Runner::run() {
                         e.what() + "); was config.json edited? Restore it, or start a new run");
       }
     }
-    optimizer.load_state(loaded.optimizer_state);
+    try {
+      optimizer.load_state(loaded.optimizer_state);
+    } catch (const DataError& e) {
+      throw DataError(ckpt.string() + ": " + e.what());
+    }
     return at;
   };
   if (config_.resume && !fs::exists(ckpt))

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include "learn/learn_fixture.hpp"
 #include "libdata/core/files.hpp"
@@ -163,6 +164,31 @@ TEST(HostileRuns, ALoneRankFailsAtItsTimeoutAndABusyPortAtOnce) {
   EXPECT_EQ(busy.status, 1) << busy.output;
   EXPECT_NE(busy.output.find("the port is in use"), std::string::npos) << busy.output;
   EXPECT_LT(busy_s, 10.0) << busy.output;
+}
+
+TEST(HostileRuns, AStrayRankPointedAtARunningJobFailsAtOnce) {
+  ScratchDir dir("hostile-run-stray");
+  const int port = free_port();
+  const auto args = test::tiny_pretrain(dir / "run", {{"--epochs", "400"}, {"--dist-timeout", "20"}});
+  std::vector<int> pids;
+  for (int r = 0; r < 2; ++r)
+    pids.push_back(std::stoi(run_command("RANK=" + std::to_string(r) +
+                                         " WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) +
+                                         " " + TIMCLR_BINARY + " " + args + " > /dev/null 2>&1 & echo $!")
+                                 .output));
+  for (int i = 0;
+       i < 2400 && !(fs::exists(dir / "run" / "metrics.jsonl") && !read_file(dir / "run" / "metrics.jsonl").empty());
+       ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto stray =
+      run_command("RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
+                  TIMCLR_BINARY + " " + test::tiny_pretrain(dir / "stray", {{"--dist-timeout", "20"}}) + " 2>&1");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const int pid : pids) ::kill(pid, SIGKILL);
+  EXPECT_EQ(stray.status, 1) << stray.output;
+  EXPECT_NE(stray.output.find("where all ranks have already met"), std::string::npos) << stray.output;
+  EXPECT_LT(seconds, 10.0) << stray.output;
 }
 
 }  // namespace
