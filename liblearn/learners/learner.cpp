@@ -80,9 +80,13 @@ nlohmann::json typed_option(const OptionDecl& d, const nlohmann::json& v, const 
   } else if (v.is_string() && !r.choices.empty()) {
     inside = std::find(r.choices.begin(), r.choices.end(), v.get<std::string>()) != r.choices.end();
   }
-  if (!inside)
-    throw DataError(owner + ": --" + d.name + " " + (v.is_string() ? v.get<std::string>() : v.dump()) +
-                    " is out of range: expected " + r.describe());
+  if (!inside) {
+    // JSON has no NaN or infinity (dump() writes null): say what was given.
+    std::string shown = v.is_string() ? v.get<std::string>() : v.dump();
+    if (v.is_number_float() && !std::isfinite(v.get<double>()))
+      shown = std::isnan(v.get<double>()) ? "nan" : (v.get<double>() > 0 ? "inf" : "-inf");
+    throw DataError(owner + ": --" + d.name + " " + shown + " is out of range: expected " + r.describe());
+  }
   return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
 }
 
