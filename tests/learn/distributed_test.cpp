@@ -1,12 +1,13 @@
-// Data-parallel training over c10d: the launch environment, SyncBatchNorm and the gradient
-// buckets in one process (a world of one), and real 2-process runs on loopback through
-// scripts/launch-local: equal to one process on the global batch, a killed rank named by the
+// Data-parallel training over c10d: the launch environment and each rank's device, SyncBatchNorm
+// (float32 statistics against float64) and the gradient buckets in one process (a world of one), and real 2-process
+// runs on loopback through scripts/launch-local: equal to one process on the global batch, a killed rank named by the
 // survivor within the timeout, and resume after every rank was killed.
 #include <gtest/gtest.h>
 
 #include <signal.h>
 
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include <torch/torch.h>
@@ -143,6 +144,100 @@ TEST(SyncBatchNorm, EqualsTorchBatchNormForwardBackwardAndRunningStats) {
   EXPECT_LT((ours->running_var - ref_rv).abs().max().item<double>(), 1e-5);
   EXPECT_EQ(ours->num_batches_tracked.item<std::int64_t>(), 1);
   EXPECT_GT(group->allreduce_bytes(), 0u);  // the synchronised path ran, not the fallback
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RankDevice, CudaMeansTheLocalRanksGpu) {
+  EXPECT_FALSE(dist::rank_device("cpu", 3, 8).cuda);
+  for (int local = 0; local < 4; ++local) {
+    const auto d = dist::rank_device("cuda", local, 4);
+    EXPECT_TRUE(d.cuda);
+    EXPECT_EQ(d.index, local);
+  }
+  // One visible device (CUDA_VISIBLE_DEVICES per task, Slurm's --gpus-per-task=1) is every rank's.
+  EXPECT_EQ(dist::rank_device("cuda", 3, 1).index, 0);
+  const auto over = error_of([] { dist::rank_device("cuda", 4, 4); });
+  EXPECT_NE(over.find("local rank 4 has no GPU of its own (4 visible)"), std::string::npos) << over;
+  const auto none = error_of([] { dist::rank_device("cuda", 0, 0); });
+  EXPECT_NE(none.find("no GPU is visible"), std::string::npos) << none;
+  EXPECT_NE(error_of([] { dist::rank_device("tpu", 0, 1); }).find("unknown --device 'tpu'"), std::string::npos);
+}
+
+TEST(RankDevice, LocalRankComesFromTorchrunSlurmOrTheFlag) {
+  dist::LaunchFlags none;
+  EXPECT_EQ(dist::read_launch_env(none, env_of({{"RANK", "5"}, {"WORLD_SIZE", "8"}, {"LOCAL_RANK", "1"}})).local_rank,
+            1);
+  EXPECT_EQ(dist::read_launch_env(none, env_of({{"SLURM_PROCID", "6"},
+                                                {"SLURM_NTASKS", "8"},
+                                                {"SLURM_LOCALID", "2"},
+                                                {"SLURM_JOB_NODELIST", "gpu[01-02]"}}))
+                .local_rank,
+            2);
+  dist::LaunchFlags flag;
+  flag.local_rank = 3;
+  EXPECT_EQ(dist::read_launch_env(flag, env_of({{"RANK", "5"}, {"WORLD_SIZE", "8"}, {"LOCAL_RANK", "1"}})).local_rank,
+            3);
+  flag.local_rank = -1;
+  EXPECT_NE(error_of([&] { dist::read_launch_env(flag, env_of({})); }).find("local rank -1 is negative"),
+            std::string::npos);
+  // The mapping the job uses: torchrun's 4 processes on a 4-GPU node take GPUs 0..3.
+  for (int local = 0; local < 4; ++local) {
+    const auto e = dist::read_launch_env(
+        none,
+        env_of({{"RANK", std::to_string(4 + local)}, {"WORLD_SIZE", "8"}, {"LOCAL_RANK", std::to_string(local)}}));
+    EXPECT_EQ(dist::rank_device("cuda", e.local_rank, 4).index, local);
+  }
+}
+
+TEST(SyncBatchNorm, Float32StatisticsHoldAgainstFloat64FarFromZero) {
+  // Activations with a mean of 100 and unit spread: E[x²] − E[x]² in float32 loses ~1e-3 of the
+  // variance here; Chan's combination of per-rank (mean, M2) keeps it to float32 rounding.
+  auto group = world_of_one();
+  torch::manual_seed(3);
+  const auto x = torch::randn({16, 4, 12, 12}) + 100;
+  const auto dy = torch::randn({16, 4, 12, 12});
+  BatchNorm ours(4);
+  {
+    torch::NoGradGuard no_grad;
+    ours->weight.uniform_(0.5, 1.5);
+    ours->bias.uniform_(-1, 1);
+  }
+  // float64 reference on the same float32 inputs.
+  const auto xd = x.to(torch::kDouble).requires_grad_(true);
+  auto wd = ours->weight.detach().to(torch::kDouble).requires_grad_(true);
+  auto bd = ours->bias.detach().to(torch::kDouble).requires_grad_(true);
+  auto rmd = torch::zeros({4}, torch::kDouble), rvd = torch::ones({4}, torch::kDouble);
+  const auto yd = torch::batch_norm(xd, wd, bd, rmd, rvd, true, 0.1, 1e-5, false);
+  (yd * dy.to(torch::kDouble)).sum().backward();
+
+  const auto xf = x.clone().requires_grad_(true);
+  torch::Tensor y;
+  {
+    const dist::ScopedGroup scope(group.get());
+    ours->train();
+    y = ours->forward(xf);
+    (y * dy).sum().backward();
+  }
+  EXPECT_EQ(y.scalar_type(), torch::kFloat);
+  EXPECT_LT((y.to(torch::kDouble) - yd).abs().max().item<double>(), 1e-5);
+  EXPECT_LT((xf.grad().to(torch::kDouble) - xd.grad()).abs().max().item<double>(), 1e-5);
+  EXPECT_LT(((ours->running_mean.to(torch::kDouble) - rmd).abs() / rmd.abs()).max().item<double>(), 1e-5);
+  EXPECT_LT(((ours->running_var.to(torch::kDouble) - rvd).abs() / rvd).max().item<double>(), 1e-5);
+  EXPECT_GT(group->allreduce_bytes(), 0u);  // the synchronised path ran, not the fallback
+
+  // The test can fail: the textbook float32 formula misses the float64 variance by far more.
+  const std::vector<std::int64_t> dims{0, 2, 3};
+  const auto naive = (x * x).mean(dims) - x.mean(dims).pow(2);
+  const auto exact = xd.detach().var(dims, false);
+  EXPECT_GT((naive.to(torch::kDouble) - exact).abs().max().item<double>(), 1e-4);
 }
 
 TEST(GradientSync, BucketsCarryAccumulatedGradientsAndSkipUnreachedParameters) {

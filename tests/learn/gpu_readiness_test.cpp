@@ -1,22 +1,17 @@
-// What a GPU node needs, checked on this CPU machine: one device per rank (a pure function of
-// the launcher's variables and the visible device count), SyncBatchNorm statistics in float32
-// that hold against float64 far from zero, a bounded number of device-to-host reads per training
-// step (counted, and no other read in the hot-loop sources), and --deterministic.
+// What a GPU node needs from the training loop, checked on this CPU machine: a bounded number of
+// device-to-host reads per step (counted, and no other read in the hot-loop sources) and
+// --deterministic. The device of each rank and SyncBatchNorm's float32 statistics are tested
+// in distributed_test.cpp.
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <regex>
-#include <sstream>
 
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
 #include "learn/learn_fixture.hpp"
-#include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
-#include "liblearn/backbones/batch_norm.hpp"
-#include "liblearn/dist/group.hpp"
-#include "liblearn/dist/launch_env.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "support/test_support.hpp"
@@ -25,120 +20,7 @@ namespace timclr::learn {
 namespace {
 
 namespace fs = std::filesystem;
-using test::run_command;
 using test::ScratchDir;
-
-dist::Getenv env_of(std::map<std::string, std::string> vars) {
-  return [vars](const std::string& name) -> std::optional<std::string> {
-    const auto it = vars.find(name);
-    if (it == vars.end()) return std::nullopt;
-    return it->second;
-  };
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const DataError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-TEST(RankDevice, CudaMeansTheLocalRanksGpu) {
-  EXPECT_FALSE(dist::rank_device("cpu", 3, 8).cuda);
-  for (int local = 0; local < 4; ++local) {
-    const auto d = dist::rank_device("cuda", local, 4);
-    EXPECT_TRUE(d.cuda);
-    EXPECT_EQ(d.index, local);
-  }
-  // One visible device (CUDA_VISIBLE_DEVICES per task, Slurm's --gpus-per-task=1) is every rank's.
-  EXPECT_EQ(dist::rank_device("cuda", 3, 1).index, 0);
-  const auto over = error_of([] { dist::rank_device("cuda", 4, 4); });
-  EXPECT_NE(over.find("local rank 4 has no GPU of its own (4 visible)"), std::string::npos) << over;
-  const auto none = error_of([] { dist::rank_device("cuda", 0, 0); });
-  EXPECT_NE(none.find("no GPU is visible"), std::string::npos) << none;
-  EXPECT_NE(error_of([] { dist::rank_device("tpu", 0, 1); }).find("unknown --device 'tpu'"), std::string::npos);
-}
-
-TEST(RankDevice, LocalRankComesFromTorchrunSlurmOrTheFlag) {
-  dist::LaunchFlags none;
-  EXPECT_EQ(dist::read_launch_env(none, env_of({{"RANK", "5"}, {"WORLD_SIZE", "8"}, {"LOCAL_RANK", "1"}})).local_rank,
-            1);
-  EXPECT_EQ(dist::read_launch_env(none, env_of({{"SLURM_PROCID", "6"},
-                                                {"SLURM_NTASKS", "8"},
-                                                {"SLURM_LOCALID", "2"},
-                                                {"SLURM_JOB_NODELIST", "gpu[01-02]"}}))
-                .local_rank,
-            2);
-  dist::LaunchFlags flag;
-  flag.local_rank = 3;
-  EXPECT_EQ(dist::read_launch_env(flag, env_of({{"RANK", "5"}, {"WORLD_SIZE", "8"}, {"LOCAL_RANK", "1"}})).local_rank,
-            3);
-  flag.local_rank = -1;
-  EXPECT_NE(error_of([&] { dist::read_launch_env(flag, env_of({})); }).find("local rank -1 is negative"),
-            std::string::npos);
-  // The mapping the job uses: torchrun's 4 processes on a 4-GPU node take GPUs 0..3.
-  for (int local = 0; local < 4; ++local) {
-    const auto e = dist::read_launch_env(
-        none,
-        env_of({{"RANK", std::to_string(4 + local)}, {"WORLD_SIZE", "8"}, {"LOCAL_RANK", std::to_string(local)}}));
-    EXPECT_EQ(dist::rank_device("cuda", e.local_rank, 4).index, local);
-  }
-}
-
-std::shared_ptr<dist::Group> world_of_one() {
-  const auto port = run_command(
-      "/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind((\"127.0.0.1\", 0)); "
-      "print(s.getsockname()[1])'");
-  dist::LaunchEnv e;
-  e.master_port = std::stoi(port.output);
-  e.timeout = std::chrono::seconds(20);
-  return dist::join(e, torch::kCPU);
-}
-
-TEST(SyncBatchNorm, Float32StatisticsHoldAgainstFloat64FarFromZero) {
-  // Activations with a mean of 100 and unit spread: E[x²] − E[x]² in float32 loses ~1e-3 of the
-  // variance here; Chan's combination of per-rank (mean, M2) keeps it to float32 rounding.
-  auto group = world_of_one();
-  torch::manual_seed(3);
-  const auto x = torch::randn({16, 4, 12, 12}) + 100;
-  const auto dy = torch::randn({16, 4, 12, 12});
-  BatchNorm ours(4);
-  {
-    torch::NoGradGuard no_grad;
-    ours->weight.uniform_(0.5, 1.5);
-    ours->bias.uniform_(-1, 1);
-  }
-  // float64 reference on the same float32 inputs.
-  const auto xd = x.to(torch::kDouble).requires_grad_(true);
-  auto wd = ours->weight.detach().to(torch::kDouble).requires_grad_(true);
-  auto bd = ours->bias.detach().to(torch::kDouble).requires_grad_(true);
-  auto rmd = torch::zeros({4}, torch::kDouble), rvd = torch::ones({4}, torch::kDouble);
-  const auto yd = torch::batch_norm(xd, wd, bd, rmd, rvd, true, 0.1, 1e-5, false);
-  (yd * dy.to(torch::kDouble)).sum().backward();
-
-  const auto xf = x.clone().requires_grad_(true);
-  torch::Tensor y;
-  {
-    const dist::ScopedGroup scope(group.get());
-    ours->train();
-    y = ours->forward(xf);
-    (y * dy).sum().backward();
-  }
-  EXPECT_EQ(y.scalar_type(), torch::kFloat);
-  EXPECT_LT((y.to(torch::kDouble) - yd).abs().max().item<double>(), 1e-5);
-  EXPECT_LT((xf.grad().to(torch::kDouble) - xd.grad()).abs().max().item<double>(), 1e-5);
-  EXPECT_LT(((ours->running_mean.to(torch::kDouble) - rmd).abs() / rmd.abs()).max().item<double>(), 1e-5);
-  EXPECT_LT(((ours->running_var.to(torch::kDouble) - rvd).abs() / rvd).max().item<double>(), 1e-5);
-  EXPECT_GT(group->allreduce_bytes(), 0u);  // the synchronised path ran, not the fallback
-
-  // The test can fail: the textbook float32 formula misses the float64 variance by far more.
-  const std::vector<std::int64_t> dims{0, 2, 3};
-  const auto naive = (x * x).mean(dims) - x.mean(dims).pow(2);
-  const auto exact = xd.detach().var(dims, false);
-  EXPECT_GT((naive.to(torch::kDouble) - exact).abs().max().item<double>(), 1e-4);
-}
 
 TEST(HostReads, APretrainStepReadsTheDeviceAtMostTwice) {
   // Counted at read_to_host, the one place the loop reads back: the step's losses, terms, finite
