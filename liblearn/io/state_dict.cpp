@@ -54,6 +54,10 @@ struct Value {
 
 // Bounds that keep a hostile file from taking memory or stack out of proportion to its size.
 constexpr std::size_t kMaxPickleBytes = std::size_t{4} << 20;  // data.pkl of a state dict: KBs to a few 100 KB
+// A state dict's pickle makes about 15 values per tensor (a width-1 TimCLR checkpoint with its
+// optimiser state: ~2 100 tensors, ~30 000 values). Each value costs ~250 bytes, so this caps the
+// interpreter near 130 MB however the pickle is made (a 4 MB run of NONE opcodes took 1.1 GB).
+constexpr std::size_t kMaxValues = std::size_t{1} << 19;
 constexpr int kMaxMetadataDepth = 64;                          // nested lists / dicts in metadata
 
 // ---- the zip's central directory ----------------------------------------------------------
@@ -333,6 +337,9 @@ class Unpickler {
   ValuePtr make(Value::Kind k) {
     // At most one value per pickle byte: memory stays proportional to data.pkl's size.
     if (made_.size() > data_.size()) fail("the pickle makes more values than it has bytes");
+    if (made_.size() >= kMaxValues)
+      fail("the pickle makes more than " + std::to_string(kMaxValues) +
+           " values, far more than a state dict's (about 15 per tensor): a pickle bomb?");
     made_.push_back(Value::create(k));
     return made_.back();
   }

@@ -59,6 +59,7 @@ TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
       {"size_overflow", "overflow"},
       {"negative_stride", "negative size or stride"},
       {"memo_index", "memo index"},
+      {"pickle_bomb", "a pickle bomb?"},
       {"deflated", "is compressed"},
       {"bit_flip", "fails its CRC-32 check"},
       {"empty", "the file is empty"},

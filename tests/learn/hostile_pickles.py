@@ -93,6 +93,8 @@ def main(out):
                           {"0": floats(4)}),
         # negative stride
         "negative_stride": (b"\x80\x02}" + items([("w", tensor("0", 4, 3, [4], [-1]))]) + b".", {"0": floats(4)}),
+        # a pickle bomb: 4 MB of NONE opcodes, one value each (took 1.1 GB)
+        "pickle_bomb": (b"\x80\x02}" + b"N" * ((4 << 20) - 64) + b".", {}),
         # a memo index of 2^27 (LONG_BINPUT): 2 GB of memo from a 40-byte pickle
         "memo_index": (b"\x80\x02}r" + struct.pack("<I", 2 ** 27) + b".", {}),
     }
