@@ -58,7 +58,7 @@ constexpr std::size_t kMaxPickleBytes = std::size_t{4} << 20;  // data.pkl of a 
 // optimiser state: ~2 100 tensors, ~30 000 values). Each value costs ~250 bytes, so this caps the
 // interpreter near 130 MB however the pickle is made (a 4 MB run of NONE opcodes took 1.1 GB).
 constexpr std::size_t kMaxValues = std::size_t{1} << 19;
-constexpr int kMaxMetadataDepth = 64;                          // nested lists / dicts in metadata
+constexpr int kMaxMetadataDepth = 64;  // nested lists / dicts in metadata
 
 // ---- the zip's central directory ----------------------------------------------------------
 // torch.save stores every record uncompressed (method 0), so a record is never larger than the
