@@ -76,8 +76,15 @@ TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
     EXPECT_NE(message.find(file.string()), std::string::npos) << message;
     EXPECT_NE(message.find(why), std::string::npos) << message;
   }
-  // The memo, stride-0 and deep cases once took GBs; none may now.
-  EXPECT_LT(peak_rss_mb() - before, 200) << "peak RSS grew by " << peak_rss_mb() - before << " MB";
+  // The memo, stride-0, deep and bomb cases once took GBs; none may now. Under AddressSanitizer
+  // freed memory waits in its 256 MB quarantine and every block has redzones, so the same
+  // cases take more there (236 MB measured in CI's sanitizer suite).
+#ifdef __SANITIZE_ADDRESS__
+  constexpr long kBoundMb = 600;
+#else
+  constexpr long kBoundMb = 200;
+#endif
+  EXPECT_LT(peak_rss_mb() - before, kBoundMb) << "peak RSS grew by " << peak_rss_mb() - before << " MB";
 }
 
 TEST(HostileFiles, WrappersAreUnwrappedAndSaid) {
