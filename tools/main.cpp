@@ -10,6 +10,9 @@
 #include <string>
 
 #include "libdata/core/version.hpp"
+#if TIMCLR_LEARN_EXECUTABLE
+#include "liblearn/core/runtime.hpp"
+#endif
 #include "tools/command.hpp"
 #include "tools/suggest.hpp"
 
@@ -81,6 +84,10 @@ int main(int argc, char** argv) {
   // A file size limit (ulimit -f) must be a write error (status 1, partial files removed), as
   // for a full disk, not death by SIGXFSZ with a partial file left behind.
   std::signal(SIGXFSZ, SIG_IGN);
+#if TIMCLR_LEARN_EXECUTABLE
+  // Tensor work reuses freed memory instead of page-faulting in fresh mmaps (runtime.hpp).
+  timclr::learn::keep_freed_memory();
+#endif
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
     print_overview(std::cout);
     return argc < 2 ? 2 : 0;

@@ -1,5 +1,6 @@
 #pragma once
-// What the libtorch runtime offers on this machine: version, threads, devices.
+// What the libtorch runtime offers on this machine: version, threads, devices; and the process's
+// allocator policy for tensor work.
 #include <string>
 
 namespace timclr::learn {
@@ -9,8 +10,20 @@ struct RuntimeInfo {
   int intra_op_threads = 0;
   bool cuda_available = false;
   int cuda_devices = 0;
+  std::string allocator;  // what keep_freed_memory() did, for `learn info`
 };
 
 RuntimeInfo runtime_info();
+
+// Keeps freed host memory in the process for reuse (glibc: M_MMAP_MAX 0, M_TRIM_THRESHOLD 1 GiB).
+// By default glibc serves each large tensor (≥ 128 KiB, adaptively up to 32 MiB) from a fresh
+// mmap and unmaps it on free, so every forward pass touches, and page-faults in, hundreds of MB
+// of new pages: on a 2-core VM that was over half of a MYOLOv4 batch-1 inference (425k faults
+// in 18 passes; benchmarks/detector_vs_python.sh). Peak RSS is the same; freed memory is not
+// returned to the system until exit. Does nothing, and says so, when the user chose: the
+// environment sets TIMCLR_MALLOC=system, MALLOC_MMAP_MAX_, MALLOC_TRIM_THRESHOLD_,
+// MALLOC_MMAP_THRESHOLD_ or a glibc.malloc tunable, or the C library is not glibc. Call it once,
+// at the start of main, before threads exist. Returns what it did, in words.
+std::string keep_freed_memory();
 
 }  // namespace timclr::learn
