@@ -86,10 +86,10 @@ void normalize_rgb(const cv::Mat& rgb, float* out, const float* mean, const floa
   }
 }
 
-void normalize_depth(const cv::Mat& depth, float* out) {
+void normalize_depth(const cv::Mat& depth, float* out, float scale_mm) {
   CV_Assert(depth.type() == CV_16UC1);
   cv::Mat target(depth.rows, depth.cols, CV_32F, out);
-  depth.convertTo(target, CV_32F, 1.0 / kDepthScaleMm);
+  depth.convertTo(target, CV_32F, 1.0 / scale_mm);
   cv::min(target, 1.0, target);
 }
 

@@ -37,6 +37,6 @@ inline constexpr float kImagenetStd[3] = {0.229f, 0.224f, 0.225f};
 // ImageNet's mean and std unless given (the detector's batches give their own).
 void normalize_rgb(const cv::Mat& rgb, float* out, const float* mean = kImagenetMean, const float* std = kImagenetStd);
 // Writes `depth` (CV_16UC1, mm) as 1HW float32 (min(mm / kDepthScaleMm, 1)) into out[H * W].
-void normalize_depth(const cv::Mat& depth, float* out);
+void normalize_depth(const cv::Mat& depth, float* out, float scale_mm = kDepthScaleMm);
 
 }  // namespace timclr::augment

@@ -30,6 +30,9 @@ class BatchNormImpl : public torch::nn::Module {
   void reset_running_stats();
 
   BatchNormOptions options;
+  // Set by fold_batch_norms: the layer's affine map lives in the conv before it, and forward is
+  // the identity (eval mode only; a folded model is for inference, never trained or exported).
+  bool folded = false;
   torch::Tensor weight, bias, running_mean, running_var, num_batches_tracked;
 
  private:
@@ -39,5 +42,14 @@ class BatchNormImpl : public torch::nn::Module {
   torch::Tensor identity_weight_, identity_bias_;
 };
 TORCH_MODULE(BatchNorm);
+
+// Folds every BatchNorm into the Conv2d registered just before it in the same parent module (the
+// layout of every model here: conv1/bn1, "0" conv / "1" BN of a Sequential, conv/bn of a join):
+// w' = w γ / sqrt(σ² + ε), b' = (b − μ) γ / sqrt(σ² + ε) + β, with the running statistics, in
+// float64 then cast back. The BN then passes its input through. For eval mode only: call it on a
+// model loaded for inference, once it is on its device (libtorch cannot re-register a conv's
+// bias, so a bias-free conv gets its new bias as a plain member that a later to() leaves behind). Returns how many were
+// folded; a BatchNorm whose preceding sibling is not a Conv2d of as many output channels is left as it is.
+int fold_batch_norms(torch::nn::Module& model);
 
 }  // namespace timclr::learn

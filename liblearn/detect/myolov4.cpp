@@ -134,7 +134,16 @@ std::vector<std::shared_ptr<nn::Module>> MYoloV4Impl::mfef_modules() const {
   return out;
 }
 
-DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb, const torch::Tensor& depth) {
+void MYoloV4Impl::set_memory_format(at::MemoryFormat format) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : parameters())
+    if (p.dim() == 4) p.set_data(p.contiguous(format));
+  memory_format_ = format;
+}
+
+DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb_in, const torch::Tensor& depth_in) {
+  const auto layout = [&](const torch::Tensor& x) { return x.defined() ? x.contiguous(memory_format_) : x; };
+  const auto rgb = layout(rgb_in), depth = layout(depth_in);
   torch::Tensor m3, m4;
   const auto cat = [](const torch::Tensor& a, const torch::Tensor& b) { return torch::cat({a, b}, 1); };
   if (rgb_trunk && depth_trunk) {

@@ -61,6 +61,12 @@ class MYoloV4Impl : public torch::nn::Module {
   // S a multiple of 16. A modality's unused input may be undefined.
   DetectorOutput forward(const torch::Tensor& rgb, const torch::Tensor& depth);
   const DetectorConfig& config() const { return config_; }
+  // Memory layout of the weights, and of the inputs forward() is given (it converts them):
+  // ChannelsLast (NHWC) lets oneDNN's CPU convolutions skip their layout reorders, 1.6x faster
+  // at 416 px (benchmarks/detector_vs_python.sh); inference loads use it on CPU. Outputs are
+  // the same maps (contiguous) either way, to float rounding.
+  void set_memory_format(at::MemoryFormat format);
+  at::MemoryFormat memory_format() const { return memory_format_; }
   // The feature extractor's modules (trunks, fusion, joins), e.g. to freeze their BN.
   std::vector<std::shared_ptr<torch::nn::Module>> mfef_modules() const;
 
@@ -68,6 +74,7 @@ class MYoloV4Impl : public torch::nn::Module {
   torch::Tensor encode_depth(const torch::Tensor& depth) const;
 
   DetectorConfig config_;
+  at::MemoryFormat memory_format_ = at::MemoryFormat::Contiguous;
   ResNetTrunk rgb_trunk{nullptr}, depth_trunk{nullptr}, fused_trunk{nullptr};
   torch::nn::Sequential fusion{nullptr}, join3{nullptr}, join4{nullptr};
   torch::nn::Sequential spp_pre{nullptr}, spp_post{nullptr}, td_reduce{nullptr}, lateral3{nullptr}, td_block{nullptr},

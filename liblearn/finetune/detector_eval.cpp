@@ -8,7 +8,7 @@
 
 namespace timclr::learn {
 
-DetectorInput make_input(const std::vector<cv::Mat>& rgb, const std::vector<cv::Mat>& depth) {
+DetectorInput make_input(const std::vector<cv::Mat>& rgb, const std::vector<cv::Mat>& depth, const InputSpec& spec) {
   if (rgb.empty()) throw DataError("make_input: no image");
   const auto b = static_cast<std::int64_t>(rgb.size());
   const auto h = rgb[0].rows, w = rgb[0].cols;
@@ -19,11 +19,11 @@ DetectorInput make_input(const std::vector<cv::Mat>& rgb, const std::vector<cv::
     if (rgb[i].rows != h || rgb[i].cols != w || rgb[i].type() != CV_8UC3)
       throw DataError("make_input: images of a batch must all be " + std::to_string(w) + "x" + std::to_string(h) +
                       " 8-bit RGB");
-    augment::normalize_rgb(rgb[i], in.rgb[i].data_ptr<float>());
+    augment::normalize_rgb(rgb[i], in.rgb[i].data_ptr<float>(), spec.rgb_mean.data(), spec.rgb_std.data());
     if (i < static_cast<std::int64_t>(depth.size()) && !depth[i].empty()) {
       if (depth[i].rows != h || depth[i].cols != w || depth[i].type() != CV_16UC1)
         throw DataError("make_input: depth must be 16-bit, " + std::to_string(w) + "x" + std::to_string(h));
-      augment::normalize_depth(depth[i], in.depth[i].data_ptr<float>());
+      augment::normalize_depth(depth[i], in.depth[i].data_ptr<float>(), spec.depth_scale_mm);
     }
   }
   return in;
@@ -74,7 +74,7 @@ std::vector<eval::CocoDetection> predict_shards(const DetectorRun& run, const sh
       rgb.push_back(records.back().rgb);
       depth.push_back(records.back().depth);
     }
-    const auto dets = detect_batch(*run.model.ptr(), make_input(rgb, depth), nms);
+    const auto dets = detect_batch(*run.model.ptr(), make_input(rgb, depth, run.input), nms);
     for (std::size_t i = 0; i < n; ++i) {
       const auto& r = records[i];
       auto c = to_source(dets[i], r.letterbox, r.source_width, r.source_height, r.image_id, run.category_ids);

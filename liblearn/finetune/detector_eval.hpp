@@ -16,11 +16,13 @@
 namespace timclr::learn {
 
 // Input tensors of letterboxed images, as training made them (finetune_job.hpp's input spec):
-// rgb [B,3,S,S] from CV_8UC3 RGB, depth [B,1,S,S] from CV_16UC1 mm (empty Mat = no depth, 0).
+// rgb [B,3,S,S] from CV_8UC3 RGB, depth [B,1,S,S] from CV_16UC1 mm (empty Mat = no depth, 0),
+// normalised by the run's spec (its mean, std and depth scale).
 struct DetectorInput {
   torch::Tensor rgb, depth;
 };
-DetectorInput make_input(const std::vector<cv::Mat>& rgb, const std::vector<cv::Mat>& depth);
+DetectorInput make_input(const std::vector<cv::Mat>& rgb, const std::vector<cv::Mat>& depth,
+                         const InputSpec& spec = InputSpec());
 
 // Detections of letterboxed images, in letterboxed pixels.
 std::vector<std::vector<Detection>> detect_batch(MYoloV4Impl& model, const DetectorInput& input, const NmsConfig& nms);

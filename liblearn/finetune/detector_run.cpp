@@ -7,6 +7,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
+#include "liblearn/detect/nms.hpp"
 #include "liblearn/train/checkpoint.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "liblearn/train/runner.hpp"
@@ -156,7 +157,7 @@ void DetectorStateImpl::update_ema(double decay, double tau, std::int64_t count)
   }
 }
 
-DetectorRun load_detector_run(const fs::path& run_dir) {
+DetectorRun load_detector_run(const fs::path& run_dir, bool fold_bn, torch::Device device) {
   const fs::path config_file = run_dir / "config.json";
   if (!fs::exists(config_file)) throw DataError(run_dir.string() + ": not a finetune run (no config.json)");
   DetectorRun run;
@@ -171,37 +172,119 @@ DetectorRun load_detector_run(const fs::path& run_dir) {
   load_checkpoint(checkpoint_path(run_dir), *state);
   run.model = state->ema;
   run.model->eval();
+  run.model->to(device);
+  if (fold_bn) {
+    fold_batch_norms(*run.model);
+    if (device.is_cpu()) run.model->set_memory_format(at::MemoryFormat::ChannelsLast);
+  }
   for (const auto& c : run.config.at("categories")) {
     run.category_ids.push_back(c.at("id").get<int>());
     run.category_names.push_back(c.at("name").get<std::string>());
   }
   run.size = run.config.at("size").get<int>();
+  try {
+    run.input = InputSpec::from_json(run.config.value("input", nlohmann::json()));
+  } catch (const DataError& e) {
+    throw DataError((run_dir / "config.json").string() + ": " + e.what());
+  }
   return run;
 }
 
-StateDict detector_state_dict(const DetectorRun& run) {
+nlohmann::json InputSpec::to_json() const {
+  return {{"rgb",
+           {{"channels", "R, G, B"},
+            {"value", "(v / 255 - mean) / std per channel, v the 8-bit value"},
+            {"mean", rgb_mean},
+            {"std", rgb_std},
+            {"interpolation", "bilinear (cv::INTER_LINEAR)"},
+            {"pad", 114}}},
+          {"depth",
+           {{"value", "min(millimetres / depth_scale_mm, 1); 0 = no reading"},
+            {"depth_scale_mm", depth_scale_mm},
+            {"interpolation", "nearest (cv::INTER_NEAREST)"},
+            {"pad", 0}}},
+          {"letterbox",
+           {{"scale", "min(size / width, size / height)"},
+            {"resized", "round(width * scale) x round(height * scale)"},
+            {"pad", "pad_x = floor((size - resized width) / 2), pad_y likewise; the image at (pad_x, pad_y)"},
+            {"to_source", "x_source = (x - pad_x) / scale, y likewise, clipped to the image"}}},
+          {"layout", "NCHW float32: rgb [B, 3, size, size], depth [B, 1, size, size]"},
+          // format_version 1's keys, still read by older readers.
+          {"rgb_mean", rgb_mean},
+          {"rgb_std", rgb_std},
+          {"depth_scale_mm", depth_scale_mm}};
+}
+
+InputSpec InputSpec::from_json(const nlohmann::json& input) {
+  InputSpec spec;
+  if (!input.is_object()) return spec;
+  const auto triple = [&](const char* key, std::array<float, 3>& out, bool positive) {
+    if (!input.contains(key)) return;
+    const auto& v = input.at(key);
+    if (!v.is_array() || v.size() != 3) throw DataError(std::string("input.") + key + ": expected 3 numbers");
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (!v[i].is_number()) throw DataError(std::string("input.") + key + ": expected 3 numbers");
+      const double x = v[i].get<double>();
+      if (!std::isfinite(x) || (positive && !(x > 0)))
+        throw DataError(std::string("input.") + key + ": " + v.dump() + (positive ? " must be positive" : ""));
+      out[i] = static_cast<float>(x);
+    }
+  };
+  triple("rgb_mean", spec.rgb_mean, false);
+  triple("rgb_std", spec.rgb_std, true);
+  if (input.contains("depth_scale_mm")) {
+    const auto& v = input.at("depth_scale_mm");
+    if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()))
+      throw DataError("input.depth_scale_mm: " + v.dump() + " must be a positive number");
+    spec.depth_scale_mm = v.get<float>();
+  }
+  return spec;
+}
+
+StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& category_ids,
+                          const std::vector<std::string>& category_names, const InputSpec& input) {
   StateDict dict;
-  dict.tensors = named_state(*run.model);
-  nlohmann::json cats = nlohmann::json::array();
-  for (std::size_t i = 0; i < run.category_ids.size(); ++i)
-    cats.push_back({{"id", run.category_ids[i]}, {"name", run.category_names[i]}});
-  const auto& c = run.config;
-  dict.metadata = {{"format", "timclr-detector"},
-                   {"format_version", 1},
-                   {"learner", "myolov4"},
-                   {"modality", c["modality"]},
-                   {"depth_encoding", c["depth-encoding"]},
-                   {"fuse_at", c["fuse-at"]},
-                   {"width", c["width"]},
-                   {"size", c["size"]},
-                   {"anchors", c["anchors"]},
-                   {"strides", "8,16"},
-                   {"categories", {{"ids", run.category_ids}, {"names", run.category_names}}},
-                   {"input", c["input"]},
-                   {"output",
-                    "per stride: [B, 3, H, W, 5 + classes] logits; centre (2 sigmoid - 0.5 + cell) x stride, size "
-                    "(2 sigmoid)^2 x anchor, objectness and classes sigmoid"}};
+  dict.tensors = named_state(model);
+  const auto& c = model.config();
+  nlohmann::json anchors = nlohmann::json::array();
+  for (const auto& a : c.anchors) anchors.push_back({a[0], a[1]});
+  const auto preset = [](const NmsConfig& n) {
+    return nlohmann::json{{"score_threshold", n.score_threshold},
+                          {"iou_threshold", n.iou_threshold},
+                          {"max_detections", n.max_detections},
+                          {"pre_nms", n.pre_nms}};
+  };
+  dict.metadata = {
+      {"format", "timclr-detector"},
+      {"format_version", 2},
+      {"learner", "myolov4"},
+      {"modality", c.modality},
+      {"depth_encoding", c.depth_encoding},
+      {"fuse_at", block_name(c.fuse_at)},
+      {"width", c.width},
+      {"size", size},
+      {"anchors", anchors},
+      {"anchors_per_scale", kAnchorsPerScale},
+      {"strides", kDetectionStrides},
+      {"categories", {{"ids", category_ids}, {"names", category_names}}},
+      {"input", input.to_json()},
+      {"output",
+       {{"maps",
+         "per stride s (8, then 16): [B, 3, size / s, size / s, 5 + classes] logits (tx, ty, tw, th, "
+         "objectness, classes); the ONNX graph gives each as the head's [B, 3 * (5 + classes), H, W]"},
+        {"decode",
+         "centre = (2 sigmoid(t_xy) - 0.5 + cell) * stride, size = (2 sigmoid(t_wh))^2 * anchor, objectness and "
+         "class probabilities sigmoid; anchors[3 s + a] belong to stride index s"},
+        {"score", "objectness * class probability; every (box, class) above the score threshold is a candidate"},
+        {"nms",
+         "per class, torchvision's rule (suppress IoU > iou_threshold), the pre_nms best candidates by "
+         "score first, then the max_detections best kept"}}},
+      {"nms", {{"evaluation", preset(NmsConfig::evaluation())}, {"detection", preset(NmsConfig::detection())}}}};
   return dict;
+}
+
+StateDict detector_state_dict(const DetectorRun& run) {
+  return detector_export(*run.model.ptr(), run.size, run.category_ids, run.category_names, run.input);
 }
 
 namespace {

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "libdata/augment/view_transform.hpp"
 #include "liblearn/detect/myolov4.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/learners/learner.hpp"
@@ -56,20 +57,44 @@ class DetectorStateImpl : public torch::nn::Module {
 };
 TORCH_MODULE(DetectorState);
 
+// How an image becomes the network's input: config.json's and the export's "input" entry.
+struct InputSpec {
+  std::array<float, 3> rgb_mean{augment::kImagenetMean[0], augment::kImagenetMean[1], augment::kImagenetMean[2]};
+  std::array<float, 3> rgb_std{augment::kImagenetStd[0], augment::kImagenetStd[1], augment::kImagenetStd[2]};
+  float depth_scale_mm = augment::kDepthScaleMm;  // depth input = min(mm / depth_scale_mm, 1)
+  // Every rule a second runtime needs (schemas/detector-export.md: letterbox, interpolation and
+  // padding per modality, normalisation), with the numbers above.
+  nlohmann::json to_json() const;
+  // From a run's "input" (only the numbers are read; a run without one has the defaults).
+  // DataError naming the key on a wrong shape, a non-finite value or a non-positive std or scale.
+  static InputSpec from_json(const nlohmann::json& input);
+};
+
 struct DetectorRun {
   nlohmann::json config;
+  InputSpec input;
   MYoloV4 model{nullptr};  // the EMA weights, in eval mode
   std::vector<int> category_ids;
   std::vector<std::string> category_names;
   int size = 0;  // training side
 };
 
-// Loads a finetune run. DataError naming the directory when it is not a run (no config.json),
-// was made by another learner (e.g. a pretraining run), or has no checkpoint.
-DetectorRun load_detector_run(const std::filesystem::path& run_dir);
+// Loads a finetune run onto `device`. DataError naming the directory when it is not a run (no
+// config.json), was made by another learner (e.g. a pretraining run), or has no checkpoint. With
+// `fold_bn` the model is made for inference: its BatchNorms folded into their convs on the device
+// (fold_batch_norms; the model must then stay on that device) and, on CPU, channels-last weights
+// (MYoloV4Impl::set_memory_format); the same maps to float rounding. Eval, detect and --val load
+// it so; export and --init do not.
+DetectorRun load_detector_run(const std::filesystem::path& run_dir, bool fold_bn = false,
+                              torch::Device device = torch::kCPU);
 
-// The detector's weights as a plain state dict with metadata (documented names, see myolov4.hpp).
+// The detector's weights as a plain state dict with metadata (schemas/detector-export.md, format
+// version 2: numeric anchors and strides, the NMS presets and score rule, the input spec).
 StateDict detector_state_dict(const DetectorRun& run);
+// The same for any model (e.g. bench detector's random one): `size` the side it was trained at,
+// categories in class-index order.
+StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& category_ids,
+                          const std::vector<std::string>& category_names, const InputSpec& input);
 
 // Initialises a branch of `model` ("rgb", "depth" or "fusion" = fusion / rgbd / join tensors)
 // from `source`: a `timclr pretrain export` file, a torchvision ResNet-18 state dict (rgb and

@@ -33,14 +33,6 @@ namespace F = torch::nn::functional;
 
 namespace {
 
-nlohmann::json input_spec() {
-  return {{"rgb", "RGB order, (v / 255 - mean) / std, letterboxed with 114 grey"},
-          {"rgb_mean", {augment::kImagenetMean[0], augment::kImagenetMean[1], augment::kImagenetMean[2]}},
-          {"rgb_std", {augment::kImagenetStd[0], augment::kImagenetStd[1], augment::kImagenetStd[2]}},
-          {"depth", "min(millimetres / depth_scale_mm, 1), 0 = no reading or padding"},
-          {"depth_scale_mm", static_cast<double>(augment::kDepthScaleMm)}};
-}
-
 // Wraps the augmented detection batches for the runner.
 class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
  public:
@@ -154,7 +146,7 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings) {
   }
   detector_config(c);  // validates modality, encoding, fuse-at, anchors
   c["learner"] = "myolov4";
-  c["input"] = input_spec();
+  c["input"] = InputSpec().to_json();
   c["cache"] = {{"manifest_digest", file_digest(data / "manifest.json")}};
   c["timclr-version"] = kVersion;
   return c;
@@ -226,8 +218,8 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   bc.augment.hsv_v = c["hsv-v"].get<double>();
   bc.augment.mosaic = c["mosaic"].get<double>();
   for (int i = 0; i < 3; ++i) {
-    bc.augment.rgb_mean[i] = augment::kImagenetMean[i];
-    bc.augment.rgb_std[i] = augment::kImagenetStd[i];
+    bc.augment.rgb_mean[i] = InputSpec().rgb_mean[i];
+    bc.augment.rgb_std[i] = InputSpec().rgb_std[i];
   }
   const auto accumulate =
       std::max<std::int64_t>(1, std::llround(c["nominal-batch"].get<double>() / static_cast<double>(batch)));
@@ -250,8 +242,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   const auto summary = Runner(task, rc).run();
 
   if (!val.empty() && lead) {
-    auto run = load_detector_run(run_dir);
-    run.model->to(device);
+    const auto run = load_detector_run(run_dir, /*fold_bn=*/true, device);
     const shards::DetectionShardReader val_reader(val);
     const eval::CocoEvaluator evaluator(shard_ground_truth(val_reader));
     const auto metrics = evaluator.evaluate(predict_shards(run, val_reader, NmsConfig::evaluation()));

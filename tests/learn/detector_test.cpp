@@ -231,6 +231,53 @@ TEST(MYoloV4, OutputShapesForEveryModalityAndFusionPoint) {
       }
 }
 
+// Every BatchNorm of every layout folds into its conv, and the folded model's maps, NCHW and
+// channels-last, equal the unfolded one's to 1e-4 of their scale, with BN statistics far from
+// the identity.
+TEST(MYoloV4, FoldedBatchNormsGiveTheSameMapsForEveryLayout) {
+  DetectorConfig c;
+  c.width = 0.125;
+  c.classes = 2;
+  c.anchors = {{4, 5}, {6, 8}, {9, 12}, {14, 18}, {20, 24}, {30, 40}};
+  torch::manual_seed(3);
+  for (const std::string modality : {"rgbd", "rgb", "depth"})
+    for (const std::string fuse : {"c3", "c4", "c5"}) {
+      c.modality = modality;
+      c.fuse_at = parse_block(fuse);
+      c.depth_encoding = modality == "depth" ? "colorjet" : "raw";
+      MYoloV4 m(c);
+      int bns = 0;
+      {
+        torch::NoGradGuard no_grad;
+        for (auto& module : m->modules(false))
+          if (auto* bn = module->as<BatchNorm>()) {
+            bn->running_mean.uniform_(-0.5, 0.5);
+            bn->running_var.uniform_(0.2, 3);
+            bn->weight.uniform_(0.5, 1.5);
+            bn->bias.uniform_(-0.3, 0.3);
+            ++bns;
+          }
+      }
+      m->eval();
+      torch::NoGradGuard no_grad;
+      const auto rgb = torch::rand({2, 3, 64, 64}), depth = torch::rand({2, 1, 64, 64});
+      const auto want = m->forward(rgb, depth);
+      EXPECT_EQ(fold_batch_norms(*m), bns) << modality << " " << fuse;
+      EXPECT_EQ(fold_batch_norms(*m), 0) << "folding twice folds nothing";
+      const auto folded = m->forward(rgb, depth);
+      m->set_memory_format(at::MemoryFormat::ChannelsLast);
+      const auto channels_last = m->forward(rgb, depth);
+      for (const auto* got : {&folded, &channels_last})
+        for (int s = 0; s < kDetectionScales; ++s) {
+          const double scale = std::max(1.0, want.maps[s].abs().max().item<double>());
+          EXPECT_LE((got->maps[s] - want.maps[s]).abs().max().item<double>() / scale, 1e-4) << modality << " " << fuse;
+          EXPECT_TRUE(got->maps[s].is_contiguous());
+        }
+      m->train();
+      EXPECT_THROW(m->forward(rgb, depth), c10::Error) << "a folded model refuses to train";
+    }
+}
+
 TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
   ScratchDir dir("det-init");
   // An export as `pretrain export` writes it: the RgbdEncoder's state under its names.

@@ -6,11 +6,14 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "libdata/core/error.hpp"
 #include "liblearn/detect/nms.hpp"
 #include "liblearn/detect/yolo_loss.hpp"
+#include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/train/host_read.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "tools/cli.hpp"
 
@@ -29,7 +32,8 @@ double peak_rss_mib() {
 int bench_detector(int argc, char** argv) {
   int size = 416, iterations = 20, warmup = 3, threads = 0;
   double width = 1.0;
-  std::string modality = "rgbd", batches = "1,8", device_name = "cpu";
+  bool fold_bn = true, channels_last = true, train_step = false;
+  std::string modality = "rgbd", batches = "1,8", device_name = "cpu", save;
   po::options_description options("options");
   options.add_options()("size", po::value(&size)->default_value(416), "input side (multiple of 16)")(
       "modality", po::value(&modality)->default_value("rgbd"), "rgbd, rgb or depth")(
@@ -38,7 +42,15 @@ int bench_detector(int argc, char** argv) {
       "iterations", po::value(&iterations)->default_value(20), "timed passes per batch size")(
       "warmup", po::value(&warmup)->default_value(3), "untimed passes first")(
       "threads", po::value(&threads)->default_value(0), "libtorch threads (0 = all cores)")(
-      "device", po::value(&device_name)->default_value("cpu"), "cpu or cuda");
+      "device", po::value(&device_name)->default_value("cpu"), "cpu or cuda")(
+      "fold-bn", po::value(&fold_bn)->default_value(true), "fold BatchNorms into convs, as eval and detect do")(
+      "channels-last", po::value(&channels_last)->default_value(true),
+      "channels-last weights and inputs, as eval and detect use on CPU")(
+      "train-step", po::bool_switch(&train_step),
+      "time a training step instead: train mode, forward + a stand-in loss (mean squared maps) + backward, NCHW, "
+      "BN unfolded (the network's cost without the YOLO loss, as benchmarks/detector_python.py --train-step)")(
+      "save-weights", po::value(&save),
+      "also write the random weights as a detector export (unfolded), e.g. for benchmarks/detector_python.py");
   auto parsed = parse(argc, argv, "timclr bench detector [--size 416] [--modality rgbd] [--batch 1,8]", options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
@@ -52,24 +64,45 @@ int bench_detector(int argc, char** argv) {
     config.anchors = {{12, 16}, {19, 36}, {40, 28}, {36, 75}, {76, 55}, {72, 146}};
     config.prior_size = size;
     learn::MYoloV4 model(config);
-    model->to(device);
     model->eval();
-    torch::NoGradGuard no_grad;
+    if (!save.empty())
+      learn::write_state_dict(save, learn::detector_export(*model, size, {1}, {"person"}, learn::InputSpec()));
+    model->to(device);
+    if (train_step) {
+      fold_bn = channels_last = false;
+      model->train();
+    }
+    if (fold_bn) learn::fold_batch_norms(*model);
+    model->set_memory_format(channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous);
+    std::optional<torch::NoGradGuard> no_grad;
+    if (!train_step) no_grad.emplace();
     std::cout << "MYOLOv4 " << modality << " width " << width << " at " << size << " px on " << device_name << ", "
-              << torch::get_num_threads() << " threads, " << iterations << " timed passes (forward + decode + NMS)\n";
+              << torch::get_num_threads() << " threads, BN " << (fold_bn ? "folded" : "unfolded")
+              << (channels_last ? ", channels-last" : ", NCHW") << ", " << iterations << " timed passes ("
+              << (train_step ? "forward + stand-in loss + backward" : "forward + decode + NMS") << ")\n";
     std::stringstream list(batches);
     std::string item;
     while (std::getline(list, item, ',')) {
       const int b = std::stoi(item);
       if (b < 1) fail("--batch: sizes must be positive");
+      // NCHW as callers give them: forward's conversion to the model's layout is timed too.
       const auto rgb = torch::rand({b, 3, size, size}).to(device);
       const auto depth = torch::rand({b, 1, size, size}).to(device);
       std::vector<double> ms;
       for (int i = 0; i < warmup + iterations; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
-        const auto out = model->forward(rgb, depth);
-        const auto rows = learn::decode(out, config.anchors).to(torch::kCPU);
-        for (int k = 0; k < b; ++k) learn::select_detections(rows[k], learn::NmsConfig::detection());
+        if (train_step) {
+          model->zero_grad(/*set_to_none=*/true);
+          const auto out = model->forward(rgb, depth);
+          auto loss = (out.maps[0] * out.maps[0]).mean();
+          for (int s = 1; s < learn::kDetectionScales; ++s) loss = loss + (out.maps[s] * out.maps[s]).mean();
+          loss.backward();
+          if (device.is_cuda()) learn::read_to_host(loss);  // the step is done when its loss is
+        } else {
+          const auto out = model->forward(rgb, depth);
+          const auto rows = learn::decode(out, config.anchors).to(torch::kCPU);
+          for (int k = 0; k < b; ++k) learn::select_detections(rows[k], learn::NmsConfig::detection());
+        }
         const auto t1 = std::chrono::steady_clock::now();
         if (i >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       }

@@ -59,7 +59,7 @@ std::vector<eval::CocoDetection> run_one(const learn::DetectorRun& run, const Lo
   const cv::Mat rgb = annotations::letterbox_image(l.rgb, run.size, cv::INTER_LINEAR, cv::Scalar::all(114));
   const cv::Mat depth =
       l.depth.empty() ? cv::Mat() : annotations::letterbox_image(l.depth, run.size, cv::INTER_NEAREST, cv::Scalar(0));
-  const auto dets = learn::detect_batch(*run.model.ptr(), learn::make_input({rgb}, {depth}), nms);
+  const auto dets = learn::detect_batch(*run.model.ptr(), learn::make_input({rgb}, {depth}, run.input), nms);
   return learn::to_source(dets[0], lb, l.rgb.cols, l.rgb.rows, image_id, run.category_ids);
 }
 
@@ -131,7 +131,7 @@ int detect(int argc, char** argv) {
     if (!(score >= 0 && score <= 1)) fail("--score " + std::to_string(score) + ": expected a number in [0, 1]");
     if (!(iou > 0 && iou <= 1)) fail("--iou " + std::to_string(iou) + ": expected a number in (0, 1]");
     if (max_det < 1) fail("--max-det " + std::to_string(max_det) + ": expected at least 1");
-    const auto run = learn::load_detector_run(model);
+    const auto run = learn::load_detector_run(model, /*fold_bn=*/true);
     learn::NmsConfig nms = learn::NmsConfig::detection();
     nms.score_threshold = score;
     nms.iou_threshold = iou;

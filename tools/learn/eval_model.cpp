@@ -67,7 +67,7 @@ int eval_model(int argc, char** argv) {
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     if (batch < 1) fail("--batch must be at least 1");
-    const auto run = learn::load_detector_run(model);
+    const auto run = learn::load_detector_run(model, /*fold_bn=*/true);
     std::optional<TempDir> temp;
     fs::path shard_dir = data;
     std::optional<annotations::Dataset> dataset;
