@@ -151,7 +151,9 @@ class MYoloV4(nn.Module):
         n = self.neck
         x = n.spp_pre(m4)
         p4 = n.spp_post(torch.cat([x, F.max_pool2d(x, 5, 1, 2), F.max_pool2d(x, 9, 1, 4), F.max_pool2d(x, 13, 1, 6)], 1))
-        up = F.interpolate(n.td_reduce(p4), size=(m3.shape[2], m3.shape[3]), mode="nearest")
+        # m3 is twice p4's side (inputs are multiples of 16); a constant factor keeps the ONNX
+        # graph free of shape arithmetic, which OpenCV 4.6's importer does not take.
+        up = F.interpolate(n.td_reduce(p4), scale_factor=2.0, mode="nearest")
         p3 = n.td_block(torch.cat([n.lateral3(m3), up], 1))
         q4 = n.bu_block(torch.cat([n.bu_down(p3), p4], 1))
         return self.head.p3(p3), self.head.p4(q4)

@@ -14,13 +14,15 @@ namespace timclr::cli {
 namespace {
 
 // The synopsis as written, plus every flag it does not name yet ("[--seed ARG]"), so that the
-// usage line printed with --help and with an error always lists every option.
+// usage line printed with --help and with an error always lists every option. They join the
+// first line (the main form): later lines are other forms ("--list-learners") they are not for.
 std::string full_usage(const std::string& usage, const po::options_description& options,
                        const po::positional_options_description& positional) {
   std::set<std::string> positional_names;
   for (unsigned k = 0; k < std::min(positional.max_total_count(), 16u); ++k)
     positional_names.insert(positional.name_for_position(k));
-  std::string out = usage;
+  const auto line_end = usage.find('\n');
+  std::string out = usage.substr(0, line_end);
   for (const auto& o : options.options()) {
     const std::string& name = o->long_name();
     if (name == "help" || name.empty() || positional_names.count(name)) continue;
@@ -31,7 +33,7 @@ std::string full_usage(const std::string& usage, const po::options_description& 
     const std::string arg = value->max_tokens() > 0 ? " ARG" : "";
     out += value->is_required() ? " " + flag + arg : " [" + flag + arg + "]";
   }
-  return out;
+  return line_end == std::string::npos ? out : out + usage.substr(line_end);
 }
 
 // " (did you mean '--format'?)" for an unknown "--fromat".

@@ -141,6 +141,13 @@ void MYoloV4Impl::set_memory_format(at::MemoryFormat format) {
   memory_format_ = format;
 }
 
+bool MYoloV4Impl::channels_last_pays(std::int64_t batch, std::int64_t side) const {
+  if (batch > 1) return true;
+  // The smallest conv inputs are the stride-16 maps of 256w channels (C4, the neck at P4).
+  const auto cells = (side / 16) * (side / 16);
+  return cells * std::min(block_channels(Block::c4, config_.width), scaled(256, config_.width)) > 20480;
+}
+
 DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb_in, const torch::Tensor& depth_in) {
   const auto layout = [&](const torch::Tensor& x) { return x.defined() ? x.contiguous(memory_format_) : x; };
   const auto rgb = layout(rgb_in), depth = layout(depth_in);

@@ -66,6 +66,11 @@ class MYoloV4Impl : public torch::nn::Module {
   // at 416 px (benchmarks/detector_vs_python.sh); inference loads use it on CPU. Outputs are
   // the same maps (contiguous) either way, to float rounding.
   void set_memory_format(at::MemoryFormat format);
+  // Whether channels-last is faster for inputs of `batch` x `side` px: libtorch sends a conv to
+  // oneDNN only when the batch is above 1, its kernel above 3x3, or its input above 20480 values,
+  // and its fallback is several times slower on channels-last tensors (135 ms against 79 NCHW
+  // at 128 px batch 1, width 1). True when every conv of the network goes to oneDNN.
+  bool channels_last_pays(std::int64_t batch, std::int64_t side) const;
   at::MemoryFormat memory_format() const { return memory_format_; }
   // The feature extractor's modules (trunks, fusion, joins), e.g. to freeze their BN.
   std::vector<std::shared_ptr<torch::nn::Module>> mfef_modules() const;

@@ -175,7 +175,9 @@ DetectorRun load_detector_run(const fs::path& run_dir, bool fold_bn, torch::Devi
   run.model->to(device);
   if (fold_bn) {
     fold_batch_norms(*run.model);
-    if (device.is_cpu()) run.model->set_memory_format(at::MemoryFormat::ChannelsLast);
+    // Channels-last where it is faster even one image at a time (detect; eval batches 8).
+    if (device.is_cpu() && run.model->channels_last_pays(1, run.config.at("size").get<int>()))
+      run.model->set_memory_format(at::MemoryFormat::ChannelsLast);
   }
   for (const auto& c : run.config.at("categories")) {
     run.category_ids.push_back(c.at("id").get<int>());

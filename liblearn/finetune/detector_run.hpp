@@ -83,7 +83,8 @@ struct DetectorRun {
 // config.json), was made by another learner (e.g. a pretraining run), or has no checkpoint. With
 // `fold_bn` the model is made for inference: its BatchNorms folded into their convs on the device
 // (fold_batch_norms; the model must then stay on that device) and, on CPU, channels-last weights
-// (MYoloV4Impl::set_memory_format); the same maps to float rounding. Eval, detect and --val load
+// where they pay at batch 1 and the run's side (MYoloV4Impl::channels_last_pays: 416 px yes,
+// 128 px at width 1 no); the same maps to float rounding. Eval, detect and --val load
 // it so; export and --init do not.
 DetectorRun load_detector_run(const std::filesystem::path& run_dir, bool fold_bn = false,
                               torch::Device device = torch::kCPU);

@@ -407,6 +407,9 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   EXPECT_NE(res.output.find("Average Precision  (AP) @[ IoU=0.50:0.95 | area=   all | maxDets=100 ]"),
             std::string::npos)
       << res.output;
+  // Output that is not a terminal gets the summary line, never carriage-return redraws.
+  EXPECT_EQ(res.output.find('\r'), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("timclr eval: 12 images in"), std::string::npos) << res.output;
   EXPECT_TRUE(fs::exists(dir / "pr.png"));
   // The results file scores the same through `eval coco`.
   res = run_timclr("eval --model " + straight.string() + " --data " + (f / "split.json").string() +
@@ -432,6 +435,61 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   const auto exported = read_state_dict(dir / "det.pt");
   EXPECT_TRUE(exported.tensors.count("head.p3.3.weight"));
   EXPECT_EQ(exported.metadata["format"], "timclr-detector");
+}
+
+// The export through ONNX (scripts/export-onnx) and OpenCV DNN, with the decode, NMS and
+// letterbox the export's metadata describes (tests/scripts/onnx_vs_detect.py), gives the boxes
+// `timclr detect` gives on 8 real test images of the people set.
+TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
+  ScratchDir dir("onnx");
+  auto res = run_timclr(tiny_finetune(dir / "run", {{"--max-steps", "40"}}));
+  ASSERT_EQ(res.status, 0) << res.output;
+  res = run_timclr("finetune export " + (dir / "run").string() + " --out " + (dir / "det.pt").string());
+  ASSERT_EQ(res.status, 0) << res.output;
+  const auto f = learn_detection_fixture();
+  const auto dataset = read_json(f / "split.json");
+  std::ofstream list(dir / "list.txt");
+  int n = 0;
+  for (const auto& image : dataset["images"]) {
+    const auto tags = image.value("tags", nlohmann::json::array());
+    if (n == 8 || std::find(tags.begin(), tags.end(), "split:test") == tags.end()) continue;
+    list << (f / "people" / image["rgb"].get<std::string>()).string() << " "
+         << (f / "people" / image["depth"].get<std::string>()).string() << "\n";
+    ++n;
+  }
+  list.close();
+  ASSERT_EQ(n, 8);
+  const std::string score = "0.05";
+  res = run_timclr("detect --model " + (dir / "run").string() + " --list " + (dir / "list.txt").string() + " --score " +
+                   score + " --json " + (dir / "dt.json").string());
+  ASSERT_EQ(res.status, 0) << res.output;
+  res = run_command("/usr/bin/python3 " + std::string(TIMCLR_SOURCE_DIR) + "/tests/scripts/onnx_vs_detect.py " +
+                    (dir / "det.pt").string() + " " + (dir / "list.txt").string() + " " + (dir / "dt.json").string() +
+                    " " + score + " " + dir.path().string() + " 2>&1");
+  EXPECT_EQ(res.status, 0) << res.output;
+  std::cout << res.output;
+  // The schema document's Python example, on the .pt and on the .onnx.
+  const auto first = f / "people" / dataset["images"][0]["rgb"].get<std::string>();
+  const auto first_depth = f / "people" / dataset["images"][0]["depth"].get<std::string>();
+  for (const auto* weights : {"det.pt", "detector.onnx"}) {
+    res = run_command("/usr/bin/python3 " + std::string(TIMCLR_SOURCE_DIR) +
+                      "/tests/scripts/test_detector_example.py " + (dir / weights).string() + " " + first.string() +
+                      " " + first_depth.string() + " " + (dir / (std::string(weights) + ".png")).string() + " 2>&1");
+    EXPECT_EQ(res.status, 0) << weights << ": " << res.output;
+  }
+}
+
+// Flags the synopsis does not name join its first line (the main form), not the last one.
+TEST(LearnCli, UsageAddsFlagsToTheMainFormNotToListLearners) {
+  const auto help = run_timclr("pretrain --help").output;
+  const auto start = help.find("usage: timclr pretrain --learner");
+  ASSERT_NE(start, std::string::npos) << help;
+  const auto first_end = help.find('\n', start);
+  const std::string main_form = help.substr(start, first_end - start);
+  const std::string second = help.substr(first_end + 1, help.find('\n', first_end + 1) - first_end - 1);
+  EXPECT_NE(main_form.find("[--tau ARG]"), std::string::npos) << main_form;
+  EXPECT_NE(second.find("--list-learners"), std::string::npos) << second;
+  EXPECT_EQ(second.find("--tau"), std::string::npos) << second;
 }
 
 TEST(Finetune, BadInputIsAClearError) {

@@ -32,8 +32,8 @@ double peak_rss_mib() {
 int bench_detector(int argc, char** argv) {
   int size = 416, iterations = 20, warmup = 3, threads = 0;
   double width = 1.0;
-  bool fold_bn = true, channels_last = true, train_step = false;
-  std::string modality = "rgbd", batches = "1,8", device_name = "cpu", save;
+  bool fold_bn = true, train_step = false;
+  std::string modality = "rgbd", batches = "1,8", device_name = "cpu", save, channels_last = "auto";
   po::options_description options("options");
   options.add_options()("size", po::value(&size)->default_value(416), "input side (multiple of 16)")(
       "modality", po::value(&modality)->default_value("rgbd"), "rgbd, rgb or depth")(
@@ -44,8 +44,8 @@ int bench_detector(int argc, char** argv) {
       "threads", po::value(&threads)->default_value(0), "libtorch threads (0 = all cores)")(
       "device", po::value(&device_name)->default_value("cpu"), "cpu or cuda")(
       "fold-bn", po::value(&fold_bn)->default_value(true), "fold BatchNorms into convs, as eval and detect do")(
-      "channels-last", po::value(&channels_last)->default_value(true),
-      "channels-last weights and inputs, as eval and detect use on CPU")(
+      "channels-last", po::value(&channels_last)->default_value("auto"),
+      "channels-last weights: auto (where it pays for the batch and size, as eval and detect choose), true, false")(
       "train-step", po::bool_switch(&train_step),
       "time a training step instead: train mode, forward + a stand-in loss (mean squared maps) + backward, NCHW, "
       "BN unfolded (the network's cost without the YOLO loss, as benchmarks/detector_python.py --train-step)")(
@@ -68,23 +68,30 @@ int bench_detector(int argc, char** argv) {
     if (!save.empty())
       learn::write_state_dict(save, learn::detector_export(*model, size, {1}, {"person"}, learn::InputSpec()));
     model->to(device);
+    if (channels_last != "auto" && channels_last != "true" && channels_last != "false")
+      fail("--channels-last '" + channels_last + "': expected auto, true or false");
     if (train_step) {
-      fold_bn = channels_last = false;
+      fold_bn = false;
+      channels_last = "false";
       model->train();
     }
     if (fold_bn) learn::fold_batch_norms(*model);
-    model->set_memory_format(channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous);
     std::optional<torch::NoGradGuard> no_grad;
     if (!train_step) no_grad.emplace();
     std::cout << "MYOLOv4 " << modality << " width " << width << " at " << size << " px on " << device_name << ", "
-              << torch::get_num_threads() << " threads, BN " << (fold_bn ? "folded" : "unfolded")
-              << (channels_last ? ", channels-last" : ", NCHW") << ", " << iterations << " timed passes ("
+              << torch::get_num_threads() << " threads, BN " << (fold_bn ? "folded" : "unfolded") << ", layout "
+              << (channels_last == "auto"   ? "auto"
+                  : channels_last == "true" ? "channels-last"
+                                            : "NCHW")
+              << ", " << iterations << " timed passes ("
               << (train_step ? "forward + stand-in loss + backward" : "forward + decode + NMS") << ")\n";
     std::stringstream list(batches);
     std::string item;
     while (std::getline(list, item, ',')) {
       const int b = std::stoi(item);
       if (b < 1) fail("--batch: sizes must be positive");
+      const bool nhwc = channels_last == "true" || (channels_last == "auto" && model->channels_last_pays(b, size));
+      model->set_memory_format(nhwc ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous);
       // NCHW as callers give them: forward's conversion to the model's layout is timed too.
       const auto rgb = torch::rand({b, 3, size, size}).to(device);
       const auto depth = torch::rand({b, 1, size, size}).to(device);
@@ -111,8 +118,8 @@ int bench_detector(int argc, char** argv) {
       double sum = 0;
       for (double v : ms) sum += v;
       std::cout << std::fixed << std::setprecision(1) << "batch " << b << ": " << (1000.0 * b * ms.size() / sum)
-                << " images/s, latency p50 " << at(0.5) << " ms, p99 " << at(0.99) << " ms per batch, peak RSS "
-                << peak_rss_mib() << " MiB\n";
+                << " images/s (" << (nhwc ? "channels-last" : "NCHW") << "), latency p50 " << at(0.5) << " ms, p99 "
+                << at(0.99) << " ms per batch, peak RSS " << peak_rss_mib() << " MiB\n";
     }
     return 0;
   });

@@ -2,6 +2,7 @@
 // listed in JSON; a folder or a file list: a COCO results JSON (image ids = 1-based positions in
 // sorted / listed order, written with the file names beside it).
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -174,10 +175,14 @@ int detect(int argc, char** argv) {
     nlohmann::json all = nlohmann::json::array(), files = nlohmann::json::array();
     std::size_t total = 0;
     if (!single && !out.empty()) fs::create_directories(out);
+    std::vector<double> latency_ms;  // per image: read, letterbox, forward, NMS (not drawing or writing)
+    const auto started = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < items.size(); ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
       const auto loaded = load(items[i], needs_depth);
       const int id = static_cast<int>(i) + 1;
       const auto dets = run_one(run, loaded, id, nms);
+      latency_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       total += dets.size();
       for (const auto& d : dets) all.push_back(detection_json(run, d));
       files.push_back({{"id", id}, {"rgb", items[i].rgb.string()}, {"depth", items[i].depth.string()}});
@@ -194,7 +199,17 @@ int detect(int argc, char** argv) {
         if (!cv::imwrite(file.string(), bgr)) fail({file.string()}, "cannot write the picture");
       }
     }
-    if (!single) std::cout << items.size() << " images, " << total << " detections\n";
+    if (!single) {
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      std::sort(latency_ms.begin(), latency_ms.end());
+      const auto at = [&](double q) {
+        return latency_ms[std::min(latency_ms.size() - 1, static_cast<std::size_t>(q * latency_ms.size()))];
+      };
+      std::cout << items.size() << " images, " << total << " detections; " << std::fixed << std::setprecision(1)
+                << items.size() / seconds << " FPS sustained (everything, drawing and writing included), latency p50 "
+                << at(0.5) << " ms, p99 " << at(0.99) << " ms per image (read, letterbox, forward, NMS), "
+                << torch::get_num_threads() << " threads\n";
+    }
     if (!json.empty()) {
       write_json_atomic(json, single ? nlohmann::json{{"image", files[0]}, {"detections", all}} : all);
       if (!single) write_json_atomic(fs::path(json).replace_extension(".images.json"), files);

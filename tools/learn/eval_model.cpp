@@ -11,6 +11,7 @@
 #include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
 #include "libdata/eval/coco_results.hpp"
 #include "libdata/eval/pr_plot.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
@@ -89,10 +90,15 @@ int eval_model(int argc, char** argv) {
     const shards::DetectionShardReader reader(shard_dir);
     const auto gt = dataset ? eval::coco_ground_truth(*dataset) : learn::shard_ground_truth(reader);
     const eval::CocoEvaluator evaluator(gt);
+    // Redrawn in place on a terminal; a log gets the one summary line.
+    Progress progress;
+    std::size_t shown = 0;
     const auto dets = learn::predict_shards(run, reader, learn::NmsConfig::evaluation(), batch,
-                                            [](std::size_t done, std::size_t total) {
-                                              std::cerr << "\rtimclr eval: " << done << "/" << total << " images"
-                                                        << (done == total ? "\n" : "") << std::flush;
+                                            [&](std::size_t done, std::size_t total) {
+                                              if (shown == 0) progress.begin("timclr eval", total, "images");
+                                              progress.advance(done - shown);
+                                              shown = done;
+                                              if (done == total) progress.finish();
                                             });
     auto metrics = evaluator.evaluate(dets);
     std::cout << eval::coco_summary(metrics);
