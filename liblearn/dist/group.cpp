@@ -50,16 +50,23 @@ std::string first_line(const std::string& text) {
   return line;
 }
 
-c10::intrusive_ptr<c10d::TCPStore> store_client(const LaunchEnv& env, std::chrono::milliseconds timeout) {
+// The store's options for this job: the master's port, no waiting for workers in the
+// constructor (the rendezvous counts them itself), `timeout` per operation.
+c10d::TCPStoreOptions store_options(const LaunchEnv& env, bool server, std::chrono::milliseconds timeout) {
   c10d::TCPStoreOptions o;
   o.port = static_cast<std::uint16_t>(env.master_port);
-  o.isServer = false;
+  o.isServer = server;
+  o.numWorkers = static_cast<std::size_t>(env.world_size);
   o.waitWorkers = false;
   o.timeout = timeout;
 #if TIMCLR_TORCH_2_4
   o.useLibUV = false;  // the classic server, as in 1.13: the one the heartbeat and timeouts were tested on
 #endif
-  return c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);
+  return o;
+}
+
+c10::intrusive_ptr<c10d::TCPStore> store_client(const LaunchEnv& env, std::chrono::milliseconds timeout) {
+  return c10::make_intrusive<c10d::TCPStore>(env.master_addr, store_options(env, false, timeout));
 }
 
 // Bumps this rank's counter in the store twice a second until destroyed; its own connection, so
@@ -243,15 +250,7 @@ void C10dPending<PG>::wait() {
 // use is named as such.
 c10::intrusive_ptr<c10d::TCPStore> rendezvous(const LaunchEnv& env) {
   const auto deadline = std::chrono::steady_clock::now() + env.timeout;
-  c10d::TCPStoreOptions o;
-  o.port = static_cast<std::uint16_t>(env.master_port);
-  o.isServer = env.rank == 0;
-  o.numWorkers = static_cast<std::size_t>(env.world_size);
-  o.waitWorkers = false;
-  o.timeout = env.timeout;
-#if TIMCLR_TORCH_2_4
-  o.useLibUV = false;
-#endif
+  const auto o = store_options(env, env.rank == 0, env.timeout);
   c10::intrusive_ptr<c10d::TCPStore> store;
   try {
     store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, o);

@@ -10,13 +10,22 @@ namespace timclr::learn {
 
 namespace {
 
-c10::impl::GenericDict tensor_dict(const std::map<std::string, torch::Tensor>& tensors) {
+// Every tensor detached, on the CPU, contiguous: copied from the device once per checkpoint,
+// for both the digest and the pickle.
+std::map<std::string, torch::Tensor> on_host(const std::map<std::string, torch::Tensor>& tensors) {
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& [name, t] : tensors) out.emplace(name, t.detach().to(torch::kCPU).contiguous());
+  return out;
+}
+
+c10::impl::GenericDict tensor_dict(const std::map<std::string, torch::Tensor>& host) {
   c10::impl::GenericDict d(c10::StringType::get(), c10::TensorType::get());
-  for (const auto& [name, t] : tensors) d.insert(name, t.detach().to(torch::kCPU).contiguous());
+  for (const auto& [name, t] : host) d.insert(name, t);
   return d;
 }
 
-// XXH3-128 over every tensor's name, dtype, shape and bytes, in name order (CPU tensors).
+// XXH3-128 over every tensor's name, dtype, shape and bytes, in name order (a no-op copy for the
+// host tensors save_checkpoint gives it; loaded tensors are on the CPU already).
 std::string tensors_digest(const std::map<std::string, torch::Tensor>& tensors) {
   ByteDigest digest;
   for (const auto& [name, tensor] : tensors) {
@@ -34,13 +43,13 @@ std::string tensors_digest(const std::map<std::string, torch::Tensor>& tensors) 
 
 void save_checkpoint(const std::filesystem::path& file, const torch::nn::Module& model,
                      const std::map<std::string, torch::Tensor>& optimizer_state, const nlohmann::json& meta) {
-  const auto state = named_state(model);
+  const auto state = on_host(named_state(model)), optim = on_host(optimizer_state);
   nlohmann::json m = meta;
   m["model_digest"] = tensors_digest(state);
-  m["optim_digest"] = tensors_digest(optimizer_state);
+  m["optim_digest"] = tensors_digest(optim);
   c10::impl::GenericDict root(c10::StringType::get(), c10::AnyType::get());
   root.insert("model", tensor_dict(state));
-  root.insert("optim", tensor_dict(optimizer_state));
+  root.insert("optim", tensor_dict(optim));
   root.insert("meta", m.dump());
   const std::vector<char> bytes = torch::pickle_save(root);
   write_file_atomic(file, std::string(bytes.begin(), bytes.end()));

@@ -473,7 +473,7 @@ TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
   const auto first_depth = f / "people" / dataset["images"][0]["depth"].get<std::string>();
   for (const auto* weights : {"det.pt", "detector.onnx"}) {
     res = run_command("/usr/bin/python3 " + std::string(TIMCLR_SOURCE_DIR) +
-                      "/tests/scripts/test_detector_example.py " + (dir / weights).string() + " " + first.string() +
+                      "/tests/scripts/run_detector_example.py " + (dir / weights).string() + " " + first.string() +
                       " " + first_depth.string() + " " + (dir / (std::string(weights) + ".png")).string() + " 2>&1");
     EXPECT_EQ(res.status, 0) << weights << ": " << res.output;
   }

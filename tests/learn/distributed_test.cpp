@@ -334,12 +334,6 @@ TEST_P(TwoRanks, EqualOneProcessOnTheGlobalBatch) {
 
 INSTANTIATE_TEST_SUITE_P(Learners, TwoRanks, ::testing::Values("timclr", "simclr"));
 
-int free_port() {
-  return std::stoi(run_command("/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind((\"127.0.0.1\", 0)); "
-                               "print(s.getsockname()[1])'")
-                       .output);
-}
-
 // Starts rank `rank` of 2 in the background; returns its PID.
 int start_rank(int rank, int port, const std::string& args, const fs::path& log) {
   const auto res = run_command("RANK=" + std::to_string(rank) +
@@ -363,7 +357,7 @@ void wait_for_steps(const fs::path& run, std::size_t steps) {
 TEST(Distributed, AKilledRankMakesTheOtherFailNamingItWithinTheTimeout) {
   ScratchDir dir("dist-kill");
   const auto args = test::tiny_pretrain(dir / "run", {{"--epochs", "400"}, {"--dist-timeout", "20"}});
-  const int port = free_port();
+  const int port = test::free_port();
   const int p0 = start_rank(0, port, args, dir / "rank0.log");
   const int p1 = start_rank(1, port, args, dir / "rank1.log");
   wait_for_steps(dir / "run", 2);
@@ -384,7 +378,7 @@ TEST(Distributed, AKilledRankMakesTheOtherFailNamingItWithinTheTimeout) {
 
 TEST(Distributed, ALoneRankFailsTheRendezvousNamingTheMaster) {
   ScratchDir dir("dist-alone");
-  const int port = free_port();
+  const int port = test::free_port();
   const auto started = std::chrono::steady_clock::now();
   const auto res =
       run_command("RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
@@ -400,7 +394,7 @@ TEST(Distributed, ALoneRankFailsTheRendezvousNamingTheMaster) {
 // before any collective could see tensors of different shapes (which Gloo answers with abort).
 TEST(Distributed, RanksWithDifferentSettingsBothFailNamingTheSetting) {
   ScratchDir dir("dist-mismatch");
-  const int port = free_port();
+  const int port = test::free_port();
   const auto started = std::chrono::steady_clock::now();
   const int p0 = start_rank(0, port, test::tiny_pretrain(dir / "run", {{"--width", "0.125"}}), dir / "rank0.log");
   const int p1 = start_rank(1, port, test::tiny_pretrain(dir / "run", {{"--width", "0.25"}}), dir / "rank1.log");
@@ -449,7 +443,7 @@ TEST(Distributed, ResumesAfterEveryRankWasKilled) {
   const auto ref = run_command(launch(2, test::tiny_pretrain(dir / "ref", o)) + " 2>&1");
   ASSERT_EQ(ref.status, 0) << ref.output;
   const auto args = test::tiny_pretrain(dir / "run", o);
-  const int port = free_port();
+  const int port = test::free_port();
   const int p0 = start_rank(0, port, args, dir / "rank0.log");
   const int p1 = start_rank(1, port, args, dir / "rank1.log");
   wait_for_steps(dir / "run", 5);

@@ -123,12 +123,6 @@ TEST(HostileRuns, ThreadCountsAndTimeoutsOutOfProportionAreRefused) {
   EXPECT_NE(timeout.output.find("at most a week"), std::string::npos) << timeout.output;
 }
 
-int free_port() {
-  return std::stoi(run_command("/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind((\"127.0.0.1\", 0)); "
-                               "print(s.getsockname()[1])'")
-                       .output);
-}
-
 TEST(HostileRuns, ALoneRankFailsAtItsTimeoutAndABusyPortAtOnce) {
   ScratchDir dir("hostile-run-rendezvous");
   const auto env = [](int port) {
@@ -136,7 +130,7 @@ TEST(HostileRuns, ALoneRankFailsAtItsTimeoutAndABusyPortAtOnce) {
   };
   // The job's start (cache verification) before the rendezvous, measured alone.
   const auto t0 = std::chrono::steady_clock::now();
-  const int port = free_port();
+  const int port = test::free_port();
   const auto lone = run_command(env(port) + TIMCLR_BINARY + " " +
                                 test::tiny_pretrain(dir / "a", {{"--dist-timeout", "3"}}) + " 2>&1");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -168,7 +162,7 @@ TEST(HostileRuns, ALoneRankFailsAtItsTimeoutAndABusyPortAtOnce) {
 
 TEST(HostileRuns, AStrayRankPointedAtARunningJobFailsAtOnce) {
   ScratchDir dir("hostile-run-stray");
-  const int port = free_port();
+  const int port = test::free_port();
   const auto args = test::tiny_pretrain(dir / "run", {{"--epochs", "400"}, {"--dist-timeout", "20"}});
   std::vector<int> pids;
   for (int r = 0; r < 2; ++r)

@@ -113,6 +113,12 @@ std::string torch_python() {
   return python;
 }
 
+int free_port() {
+  return std::stoi(run_command("/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind((\"127.0.0.1\", 0)); "
+                               "print(s.getsockname()[1])'")
+                       .output);
+}
+
 std::string reference_script() { return std::string(TIMCLR_SOURCE_DIR) + "/tests/learn/reference.py"; }
 
 }  // namespace timclr::test

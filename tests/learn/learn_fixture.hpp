@@ -36,5 +36,7 @@ std::string torch_python();
 
 // Path of tests/learn/reference.py in the source tree.
 std::string reference_script();
+// A TCP port on 127.0.0.1 that nothing listened on a moment ago (for a rendezvous).
+int free_port();
 
 }  // namespace timclr::test

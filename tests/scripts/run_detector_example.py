@@ -1,6 +1,6 @@
 """Runs the Python example of schemas/detector-export.md as a user would copy it.
 
-    /usr/bin/python3 tests/scripts/test_detector_example.py WEIGHTS(.pt|.onnx) RGB DEPTH OUT.png
+    /usr/bin/python3 tests/scripts/run_detector_example.py WEIGHTS(.pt|.onnx) RGB DEPTH OUT.png
 
 The first ```python block of the document is written to a file and run from the repository's
 root with the four arguments; exit 0 when it ran and wrote a readable picture of the image's
