@@ -341,6 +341,11 @@ void validate(const Dataset& d, const std::string& file) {
 }
 
 Dataset read_dataset(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    fail({path.string()},
+         "is a folder; a unified dataset is the JSON file `timclr labels import --format FORMAT --root FOLDER --out "
+         "dataset.json` writes");
   Dataset d = from_json(read_json(path), path.string());
   const fs::path base = path.has_parent_path() ? path.parent_path() : fs::path(".");
   d.root = fs::absolute(d.root.empty() ? base : (d.root.is_absolute() ? d.root : base / d.root)).lexically_normal();

@@ -47,7 +47,19 @@ void write_json_atomic(const fs::path& target, const nlohmann::json& value) {
   write_file_atomic(target, value.dump(2) + "\n");
 }
 
+namespace {
+
+// A folder opens as a stream on Linux and then fails on the first read with libstdc++'s
+// "basic_filebuf::underflow" message: say what it is instead.
+void refuse_folder(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) fail({path.string()}, "is a folder, not a file");
+}
+
+}  // namespace
+
 std::string read_file(const fs::path& path) {
+  refuse_folder(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) fail({path.string()}, "cannot open file");
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -58,6 +70,7 @@ std::string read_file(const fs::path& path, std::uint64_t max_bytes, const std::
     fail({path.string()}, "file is " + size + " bytes, more than " + what + " can be (" + std::to_string(max_bytes) +
                               "); refused unread");
   };
+  refuse_folder(path);
   std::error_code ec;
   const std::uintmax_t size = fs::is_regular_file(path, ec) ? fs::file_size(path, ec) : 0;
   if (!ec && size > max_bytes) too_big(std::to_string(size));

@@ -157,6 +157,11 @@ json Manifest::to_json() const {
 }
 
 Manifest Manifest::from_json(const json& j, const std::string& source) {
+  if (j.is_object() && j.value("kind", std::string()) == "detection-shards")
+    fail({source},
+         "a detection-shard folder (written by `timclr labels shards`), not a pair cache: pretraining "
+         "reads a `timclr pairs build` cache; detection shards are for `timclr finetune --data` and "
+         "`timclr eval --data`");
   if (field<std::string>(j, "format", source) != "timclr-pair-cache")
     fail({source}, "not a pair-cache manifest ('format' is not \"timclr-pair-cache\")");
   const auto version = field<std::int64_t>(j, "format_version", source);

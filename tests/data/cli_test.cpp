@@ -62,14 +62,17 @@ std::vector<std::string> listed_names(const std::string& text) {
   return names;
 }
 
-std::vector<std::string> every_verb() {
+// Every "group verb", and with `with_groups` also every group that runs by itself (`timclr
+// detect`, `timclr pretrain`: their help lists "[options]" among the verbs).
+std::vector<std::string> every_verb(bool with_groups = false) {
   std::vector<std::string> verbs;
   const auto overview = run_timclr("--help").output;
   for (const auto& group : listed_names(overview.substr(overview.find("groups:")))) {
     const auto help = run_timclr(group + " --help");
     if (help.status != 0) continue;  // `learn` has no verbs when liblearn is not built
-    for (const auto& verb : listed_names(help.output.substr(help.output.find("verbs:"))))
-      verbs.push_back(group + " " + verb);
+    const auto listing = help.output.substr(help.output.find("verbs:"));
+    if (with_groups && listing.find("\n  [options]") != std::string::npos) verbs.push_back(group);
+    for (const auto& verb : listed_names(listing)) verbs.push_back(group + " " + verb);
   }
   return verbs;
 }
@@ -77,7 +80,7 @@ std::vector<std::string> every_verb() {
 }  // namespace
 
 TEST(Cli, EveryHelpPrintsDefaultsWithAtMostSixSignificantDigits) {
-  const auto verbs = every_verb();
+  const auto verbs = every_verb(/*with_groups=*/true);
   ASSERT_GE(verbs.size(), 20u);
   // A number with seven or more significant digits after a decimal point, such as
   // 0.080000000000000002 (what Boost prints for a double default given without text).
@@ -110,4 +113,14 @@ TEST(Cli, EveryUsageLineNamesEveryFlag) {
         ADD_FAILURE() << v << ": usage does not name --" << name << "\n" << usage;
     }
   }
+}
+
+// A folder where a file is expected is named as such, not as libstdc++'s
+// "basic_filebuf::underflow error reading the file".
+TEST(Cli, AFolderGivenForADatasetFileIsNamedAsAFolder) {
+  const timclr::test::ScratchDir dir("cli-folder");
+  const auto r = run_timclr("labels shards " + dir.path().string() + " --split train --out " + (dir / "out").string());
+  EXPECT_TRUE(exits_saying(r, 1, {dir.path().string() + ": is a folder", "labels import"}));
+  EXPECT_EQ(r.output.find("underflow"), std::string::npos) << r.output;
+  EXPECT_TRUE(exits_saying(run_timclr("labels stats " + dir.path().string()), 1, {"is a folder"}));
 }

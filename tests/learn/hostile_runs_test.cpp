@@ -38,6 +38,19 @@ std::string resume(const fs::path& run) {
   return test::tiny_pretrain(run, {{"--max-steps", "8"}, {"--checkpoint-every", "4"}, {"--resume", "-"}});
 }
 
+// Detection shards given to pretraining are named as what they are, with the command that reads them.
+TEST(HostileRuns, DetectionShardsGivenAsAPairCacheAreNamed) {
+  ScratchDir dir("hostile-run-detection-shards");
+  const auto r = run_timclr(
+      test::tiny_pretrain(dir / "run", {{"--shards", (test::learn_detection_fixture() / "train").string()}}));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("a detection-shard folder (written by `timclr labels shards`), not a pair cache"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("finetune --data"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("missing key 'format'"), std::string::npos) << r.output;
+}
+
 TEST(HostileRuns, ABitFlipInTheCheckpointIsCaughtByItsCrc) {
   ScratchDir dir("hostile-run-crc");
   const auto run = finished_run(dir);

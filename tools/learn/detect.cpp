@@ -114,9 +114,14 @@ int detect(int argc, char** argv) {
       "list", po::value(&list), "a file of lines 'RGB [DEPTH]' (instead of --rgb)")(
       "out", po::value(&out), "one image: the picture with boxes (PNG); several: a folder for the pictures")(
       "json", po::value(&json), "one image: its detections; several: a COCO results JSON")(
-      "score", po::value(&score)->default_value(learn::NmsConfig::detection().score_threshold),
+      "score",
+      po::value(&score)->default_value(learn::NmsConfig::detection().score_threshold,
+                                       nlohmann::json(learn::NmsConfig::detection().score_threshold).dump()),
       "score threshold (objectness x class)")(
-      "iou", po::value(&iou)->default_value(learn::NmsConfig::detection().iou_threshold), "NMS IoU threshold")(
+      "iou",
+      po::value(&iou)->default_value(learn::NmsConfig::detection().iou_threshold,
+                                     nlohmann::json(learn::NmsConfig::detection().iou_threshold).dump()),
+      "NMS IoU threshold")(
       "max-det", po::value(&max_det)->default_value(static_cast<int>(learn::NmsConfig::detection().max_detections)),
       "detections kept per image");
   auto parsed =
