@@ -167,7 +167,11 @@ RunSummary Runner::run() {
   const std::int64_t bpe = task_.batches_per_epoch();
   if (bpe < config_.accumulate)
     throw DataError("an epoch has " + std::to_string(bpe) + " batches, fewer than one optimiser step needs (" +
-                    std::to_string(config_.accumulate) + "): use a smaller --batch or more pairs");
+                    std::to_string(config_.accumulate) + ")" +
+                    (config_.accumulate > 1
+                         ? ": lower --nominal-batch to at most " + std::to_string(bpe) +
+                               " x --batch (it sets how many batches one step accumulates), or use more " + config_.unit
+                         : ": use a smaller --batch or more " + config_.unit));
   const std::int64_t steps_per_epoch = bpe / config_.accumulate;
   std::int64_t total = steps_per_epoch * config_.epochs;
   if (config_.max_steps > 0) total = std::min(total, config_.max_steps);

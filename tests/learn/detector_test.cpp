@@ -472,9 +472,9 @@ TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
   const auto first = f / "people" / dataset["images"][0]["rgb"].get<std::string>();
   const auto first_depth = f / "people" / dataset["images"][0]["depth"].get<std::string>();
   for (const auto* weights : {"det.pt", "detector.onnx"}) {
-    res = run_command("/usr/bin/python3 " + std::string(TIMCLR_SOURCE_DIR) +
-                      "/tests/scripts/run_detector_example.py " + (dir / weights).string() + " " + first.string() +
-                      " " + first_depth.string() + " " + (dir / (std::string(weights) + ".png")).string() + " 2>&1");
+    res = run_command("/usr/bin/python3 " + std::string(TIMCLR_SOURCE_DIR) + "/tests/scripts/run_detector_example.py " +
+                      (dir / weights).string() + " " + first.string() + " " + first_depth.string() + " " +
+                      (dir / (std::string(weights) + ".png")).string() + " 2>&1");
     EXPECT_EQ(res.status, 0) << weights << ": " << res.output;
   }
 }
@@ -495,6 +495,14 @@ TEST(LearnCli, UsageAddsFlagsToTheMainFormNotToListLearners) {
 TEST(Finetune, BadInputIsAClearError) {
   ScratchDir dir("finetune-bad");
   const auto f = learn_detection_fixture();
+  // A nominal batch larger than the epoch (36 training images, batches of 4: 9 batches, 16 to
+  // a step) names --nominal-batch and images, not only --batch and pairs.
+  {
+    const auto r = run_timclr(tiny_finetune(dir / "r0", {{"--max-steps", "1"}, {"--nominal-batch", "64"}}));
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find("lower --nominal-batch to at most 9 x --batch"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("or use more images"), std::string::npos) << r.output;
+  }
   // A model directory from another learner.
   fs::create_directories(dir / "pre");
   write_json_atomic(dir / "pre" / "config.json", nlohmann::json{{"learner", "timclr"}});
