@@ -110,7 +110,43 @@ void check_shards(const fs::path& dir, bool verify) {
 
 }  // namespace
 
-nlohmann::json resolve_finetune_config(const nlohmann::json& settings) {
+namespace {
+
+// The width and fusion point that an --init source records: a pretrain or finetune export's
+// metadata ("width", "fuse_at") or a finetune run's config.json; empty for a file without them
+// (a torchvision state dict).
+nlohmann::json init_architecture(const fs::path& source) {
+  nlohmann::json out = nlohmann::json::object();
+  if (fs::is_directory(source)) {
+    if (!fs::exists(source / "config.json")) return out;
+    const auto config = read_json(source / "config.json");
+    if (config.contains("width")) out["width"] = config["width"];
+    if (config.contains("fuse-at")) out["fuse-at"] = config["fuse-at"];
+    return out;
+  }
+  const auto meta = read_state_dict(source).metadata;
+  if (meta.contains("width") && meta["width"].is_number()) out["width"] = meta["width"];
+  if (meta.contains("fuse_at") && meta["fuse_at"].is_string()) out["fuse-at"] = meta["fuse_at"];
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in) {
+  // --init without --width / --fuse-at: the source's own (an export at width 0.25 would otherwise
+  // meet a width-1 detector and fail with a shape mismatch per tensor).
+  nlohmann::json settings = settings_in;
+  const std::string init = settings.value("init", std::string());
+  if (!init.empty() && init != "none" && fs::exists(init)) {
+    const auto from = init_architecture(init);
+    for (const auto& [key, value] : from.items())
+      if (!settings.contains(key)) {
+        settings[key] = value;
+        std::cerr << "timclr finetune: --" << key << " "
+                  << (value.is_string() ? value.get<std::string>() : value.dump()) << " from " << init << " (give --"
+                  << key << " to override)\n";
+      }
+  }
   nlohmann::json c = resolve_declared(finetune_options(), settings, "timclr finetune",
                                       {"learner", "categories", "input", "cache", "timclr-version"});
   if (settings.contains("learner") && settings["learner"] != "myolov4")

@@ -334,7 +334,7 @@ TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
 std::vector<nlohmann::json> metrics(const fs::path& run) { return test::read_metrics(run); }
 
 // A tiny finetune: width 1/8, 64 px, batch 4, nominal batch 8, one thread (bit-exact).
-// `overrides` replace or add flags; a flag mapped to "-" is a bare switch.
+// `overrides` replace or add flags; a flag mapped to "-" is a bare switch, to "" left out.
 std::string tiny_finetune(const fs::path& out, const std::map<std::string, std::string>& overrides = {}) {
   const auto f = learn_detection_fixture();
   std::map<std::string, std::string> flags = {{"--data", (f / "train").string()},
@@ -350,7 +350,8 @@ std::string tiny_finetune(const fs::path& out, const std::map<std::string, std::
                                               {"--checkpoint-every", "3"}};
   for (const auto& [k, v] : overrides) flags[k] = v;
   std::string cmd = "finetune --quiet";
-  for (const auto& [k, v] : flags) cmd += " " + k + (v == "-" ? "" : " " + v);
+  for (const auto& [k, v] : flags)
+    if (!v.empty()) cmd += " " + k + (v == "-" ? "" : " " + v);  // "" drops a default flag
   return cmd;
 }
 
@@ -440,6 +441,33 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
 // The export through ONNX (scripts/export-onnx) and OpenCV DNN, with the decode, NMS and
 // letterbox the export's metadata describes (tests/scripts/onnx_vs_detect.py), gives the boxes
 // `timclr detect` gives on 8 real test images of the people set.
+// --init without --width or --fuse-at takes them from the export's metadata, and says so; a
+// flag given still wins (and then a mismatch is the shape error it was).
+TEST(Finetune, InitTakesWidthAndFusionPointFromTheExport) {
+  ScratchDir dir("finetune-init-width");
+  torch::manual_seed(5);
+  RgbdEncoder encoder(EncoderConfig{0.125, Block::c4, Block::c4});
+  StateDict exported;
+  exported.tensors = named_state(*encoder);
+  exported.metadata = {{"format", "timclr-encoder"}, {"width", 0.125}, {"fuse_at", "c4"}};
+  write_state_dict(dir / "encoder.pt", exported);
+  auto res = run_timclr(
+      tiny_finetune(dir / "run", {{"--max-steps", "1"}, {"--width", ""}, {"--init", (dir / "encoder.pt").string()}}) +
+      " 2>&1");
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_NE(res.output.find("--width 0.125 from " + (dir / "encoder.pt").string()), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("--fuse-at c4 from"), std::string::npos) << res.output;
+  const auto config = read_json(dir / "run" / "config.json");
+  EXPECT_EQ(config["width"].get<double>(), 0.125);
+  EXPECT_EQ(config["fuse-at"], "c4");
+  res =
+      run_timclr(tiny_finetune(dir / "run2",
+                               {{"--max-steps", "1"}, {"--width", "0.25"}, {"--init", (dir / "encoder.pt").string()}}) +
+                 " 2>&1");
+  EXPECT_NE(res.status, 0);
+  EXPECT_EQ(res.output.find("--width 0.125 from"), std::string::npos) << res.output;
+}
+
 TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
   ScratchDir dir("onnx");
   auto res = run_timclr(tiny_finetune(dir / "run", {{"--max-steps", "40"}}));
