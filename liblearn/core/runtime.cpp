@@ -1,7 +1,9 @@
 #include "liblearn/core/runtime.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -43,6 +45,14 @@ std::string keep_freed_memory() {
   policy = "system default (not glibc)";
 #endif
   return policy;
+}
+
+int set_threads(int n) {
+  if (n > 0)
+    torch::set_num_threads(n);
+  else if (!env_set("OMP_NUM_THREADS"))
+    torch::set_num_threads(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  return torch::get_num_threads();
 }
 
 RuntimeInfo runtime_info() {

@@ -15,6 +15,12 @@ struct RuntimeInfo {
 
 RuntimeInfo runtime_info();
 
+// Sets libtorch's intra-op threads: n > 0 exactly; 0 = one per hardware thread
+// (std::thread::hardware_concurrency), unless OMP_NUM_THREADS is set, which then decides.
+// libtorch's own default follows OpenMP's, which is 1 on some VMs with 2 cores (this project's
+// CI machine), so "0" would otherwise mean one thread. Returns the count in force.
+int set_threads(int n);
+
 // Keeps freed host memory in the process for reuse (glibc: M_MMAP_MAX 0, M_TRIM_THRESHOLD 1 GiB).
 // By default glibc serves each large tensor (≥ 128 KiB, adaptively up to 32 MiB) from a fresh
 // mmap and unmaps it on free, so every forward pass touches, and page-faults in, hundreds of MB

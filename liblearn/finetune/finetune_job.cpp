@@ -1,4 +1,5 @@
 #include "liblearn/finetune/finetune_job.hpp"
+#include "liblearn/core/runtime.hpp"
 
 #include <cmath>
 #include <iostream>
@@ -212,8 +213,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
     fs::create_directories(run_dir);
     if (!request.resume) write_json_atomic(run_dir / "config.json", c);
   }
-  const auto threads = c["threads"].get<int>();
-  if (threads > 0) torch::set_num_threads(threads);
+  set_threads(c["threads"].get<int>());
   const auto device =
       select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
   const auto place = place_job(request.launch, device, batch);

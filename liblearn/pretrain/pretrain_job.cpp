@@ -1,4 +1,5 @@
 #include "liblearn/pretrain/pretrain_job.hpp"
+#include "liblearn/core/runtime.hpp"
 
 #include <iostream>
 #include <optional>
@@ -213,8 +214,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
                                                  {"training_pairs", train.size()}});
   }
 
-  const auto threads = c["threads"].get<int>();
-  if (threads > 0) torch::set_num_threads(threads);
+  set_threads(c["threads"].get<int>());
   const auto device =
       select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
   const auto place = place_job(request.launch, device, c["batch"].get<std::int64_t>());

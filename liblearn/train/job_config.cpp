@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 const std::vector<OptionDecl>& runner_options() {
   static const std::vector<OptionDecl> options = {
       {"seed", 0, "seeds the weights, the shuffle and every augmentation", between(0, 9007199254740992.0)},
-      {"threads", 0, "libtorch threads (0 = all cores)", between(0, 1024)},
+      {"threads", 0, "libtorch threads (0 = one per core, or OMP_NUM_THREADS)", between(0, 1024)},
       {"data-threads", 1, "augmentation threads, working ahead of the model", between(1, 256)},
       {"checkpoint-every", 100, "optimiser steps between checkpoints", at_least(1)},
       {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},

@@ -21,6 +21,7 @@
 #include "libdata/eval/coco_evaluator.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
 #include "liblearn/backbones/rgbd_encoder.hpp"
+#include "liblearn/core/runtime.hpp"
 #include "liblearn/detect/anchors.hpp"
 #include "liblearn/detect/myolov4.hpp"
 #include "liblearn/detect/nms.hpp"
@@ -504,6 +505,23 @@ TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
                       (dir / weights).string() + " " + first.string() + " " + first_depth.string() + " " +
                       (dir / (std::string(weights) + ".png")).string() + " 2>&1");
     EXPECT_EQ(res.status, 0) << weights << ": " << res.output;
+  }
+}
+
+// --threads 0 means one thread per core even where libtorch's own default (OpenMP's) is 1, as
+// on a 2-core CI VM; a count given is taken as it is; bench detector says what it ran with.
+TEST(LearnCli, ThreadsZeroIsOnePerCore) {
+  const int before = torch::get_num_threads();
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (std::getenv("OMP_NUM_THREADS") == nullptr) {
+    EXPECT_EQ(set_threads(0), cores);
+  }
+  EXPECT_EQ(set_threads(1), 1);
+  torch::set_num_threads(before);
+  if (std::getenv("OMP_NUM_THREADS") == nullptr) {
+    const auto r = run_timclr("bench detector --size 32 --width 0.125 --batch 1 --iterations 1 --warmup 0");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find(", " + std::to_string(cores) + " threads,"), std::string::npos) << r.output;
   }
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "libdata/core/error.hpp"
+#include "liblearn/core/runtime.hpp"
 #include "liblearn/detect/nms.hpp"
 #include "liblearn/detect/yolo_loss.hpp"
 #include "liblearn/finetune/detector_run.hpp"
@@ -41,7 +42,7 @@ int bench_detector(int argc, char** argv) {
       "batch", po::value(&batches)->default_value("1,8"), "batch sizes, comma-separated")(
       "iterations", po::value(&iterations)->default_value(20), "timed passes per batch size")(
       "warmup", po::value(&warmup)->default_value(3), "untimed passes first")(
-      "threads", po::value(&threads)->default_value(0), "libtorch threads (0 = all cores)")(
+      "threads", po::value(&threads)->default_value(0), "libtorch threads (0 = one per core)")(
       "device", po::value(&device_name)->default_value("cpu"), "cpu or cuda")(
       "fold-bn", po::value(&fold_bn)->default_value(true), "fold BatchNorms into convs, as eval and detect do")(
       "channels-last", po::value(&channels_last)->default_value("auto"),
@@ -56,7 +57,7 @@ int bench_detector(int argc, char** argv) {
   return guarded([&] {
     if (size < 32 || size % 16) fail("--size must be a multiple of 16, at least 32");
     if (iterations < 1) fail("--iterations must be at least 1");
-    if (threads > 0) torch::set_num_threads(threads);
+    learn::set_threads(threads);
     const auto device = learn::select_device(device_name);
     learn::DetectorConfig config;
     config.modality = modality;

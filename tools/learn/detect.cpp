@@ -16,6 +16,7 @@
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
+#include "liblearn/core/runtime.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "tools/cli.hpp"
 
@@ -106,7 +107,7 @@ bool is_image(const fs::path& p) {
 int detect(int argc, char** argv) {
   std::string model, rgb, depth, list, out, json;
   double score = 0, iou = 0;
-  int max_det = 0;
+  int max_det = 0, threads = 0;
   po::options_description options("options");
   options.add_options()("model", po::value(&model)->required(), "finetune run directory")(
       "rgb", po::value(&rgb), "an RGB image, or a folder of them")(
@@ -123,7 +124,8 @@ int detect(int argc, char** argv) {
                                      nlohmann::json(learn::NmsConfig::detection().iou_threshold).dump()),
       "NMS IoU threshold")(
       "max-det", po::value(&max_det)->default_value(static_cast<int>(learn::NmsConfig::detection().max_detections)),
-      "detections kept per image");
+      "detections kept per image")("threads", po::value(&threads)->default_value(0),
+                                   "libtorch threads (0 = one per core)");
   auto parsed =
       parse(argc, argv,
             "timclr detect --model RUN_DIR --rgb IMG [--depth DEPTH] [--out vis.png] [--json out.json]\n"
@@ -137,6 +139,8 @@ int detect(int argc, char** argv) {
     if (!(score >= 0 && score <= 1)) fail("--score " + std::to_string(score) + ": expected a number in [0, 1]");
     if (!(iou > 0 && iou <= 1)) fail("--iou " + std::to_string(iou) + ": expected a number in (0, 1]");
     if (max_det < 1) fail("--max-det " + std::to_string(max_det) + ": expected at least 1");
+    if (threads < 0 || threads > 1024) fail("--threads " + std::to_string(threads) + ": expected 0..1024");
+    learn::set_threads(threads);
     const auto run = learn::load_detector_run(model, /*fold_bn=*/true);
     learn::NmsConfig nms = learn::NmsConfig::detection();
     nms.score_threshold = score;

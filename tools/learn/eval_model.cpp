@@ -15,6 +15,7 @@
 #include "libdata/eval/coco_results.hpp"
 #include "libdata/eval/pr_plot.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
+#include "liblearn/core/runtime.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "tools/cli.hpp"
 
@@ -50,7 +51,7 @@ struct TempDir {
 
 int eval_model(int argc, char** argv) {
   std::string model, data, split, testset, out, plot, results;
-  int batch = 8;
+  int batch = 8, threads = 0;
   po::options_description options("options");
   options.add_options()("model", po::value(&model)->required(), "finetune run directory (timclr finetune --out)")(
       "data", po::value(&data)->required(),
@@ -60,7 +61,8 @@ int eval_model(int argc, char** argv) {
       "out", po::value(&out), "write the metrics as JSON")(
       "pr-plot", po::value(&plot), "write the precision-recall PNG")("results", po::value(&results),
                                                                      "write the detections as a COCO results JSON")(
-      "batch", po::value(&batch)->default_value(8), "images per forward pass");
+      "batch", po::value(&batch)->default_value(8), "images per forward pass")(
+      "threads", po::value(&threads)->default_value(0), "libtorch threads (0 = one per core)");
   auto parsed = parse(argc, argv,
                       "timclr eval --model RUN_DIR --data DET_SHARDS|dataset.json [--split test] [--testset TS2] "
                       "[--out metrics.json] [--pr-plot pr.png] [--results dt.json]",
@@ -68,6 +70,8 @@ int eval_model(int argc, char** argv) {
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     if (batch < 1) fail("--batch must be at least 1");
+    if (threads < 0 || threads > 1024) fail("--threads " + std::to_string(threads) + ": expected 0..1024");
+    learn::set_threads(threads);
     const auto run = learn::load_detector_run(model, /*fold_bn=*/true);
     std::optional<TempDir> temp;
     fs::path shard_dir = data;
