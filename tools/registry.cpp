@@ -32,7 +32,7 @@ int eval_coco(int, char**);
 #ifdef TIMCLR_HAS_LEARN
 int learn_info(int, char**), pretrain(int, char**), pretrain_export(int, char**), pretrain_eval(int, char**);
 int finetune(int, char**), finetune_anchors(int, char**), finetune_export(int, char**), eval_model(int, char**),
-    detect(int, char**), bench_detector(int, char**);
+    detect(int, char**), bench_detector(int, char**), study_run(int, char**), study_report(int, char**);
 #endif
 
 const std::vector<Group>& groups() {
@@ -49,6 +49,7 @@ const std::vector<Group>& groups() {
       {"detect", "find people in RGB-D images with a trained detector (libtorch)"},
       {"bench", "speed and memory of the learners (libtorch)"},
       {"learn", "training runtime (libtorch)"},
+      {"study", "run a study (arms x seeds of pretrain + finetune + eval) and report it with error bars"},
 #endif
       {"eval", "score detections: COCO AP/AR with pycocotools' rules"},
   };
@@ -100,6 +101,8 @@ const std::vector<Command>& commands() {
       {"bench", "detector", "MYOLOv4 images/s, latency p50/p99 and peak RSS at batch 1 and 8",
        LEARN_VERB(bench_detector)},
       {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
+      {"study", "run", "every step of a study (resumable, shared steps once), then its report", LEARN_VERB(study_run)},
+      {"study", "report", "AP per arm and factor, bootstrap intervals, rank tests, charts", LEARN_VERB(study_report)},
 #endif
   };
   return table;

@@ -322,6 +322,12 @@ LoadReport init_detector_branch(MYoloV4Impl& model, const fs::path& source, cons
       // A torchvision ResNet-18 file names its tensors "conv1.weight": it fits a trunk.
       if ((prefix == "rgb." || prefix == "depth.") && dict.tensors.count("conv1.weight")) {
         from = "";
+      } else if (prefix == "depth." && dict.tensors.count("rgb.conv1.weight")) {
+        // An RGB-only export given for the depth branch: its RGB trunk is what the user asked
+        // for there (CJ-MYOLOv4's ColorJet depth takes RGB weights as they are; raw depth
+        // takes conv1 averaged over the colour channels, as from a torchvision file).
+        from = "rgb.";
+        log << source.string() << ": no depth.* tensors; its RGB trunk initialises the depth branch\n";
       } else {
         continue;
       }

@@ -332,6 +332,44 @@ TEST(MYoloV4, InitFromAnExportCopiesTheEncoderTensorsExactly) {
   }
 }
 
+TEST(MYoloV4, AnRgbOnlyExportInitialisesTheDepthBranch) {
+  // CJ-MYOLOv4 (MoCo v3 pretrained): the ColorJet depth branch takes an RGB encoder's weights
+  // as they are; a raw-depth branch takes them with conv1 averaged over the colour channels.
+  ScratchDir dir("det-init-rgb-only");
+  torch::manual_seed(6);
+  RgbdEncoder encoder(EncoderConfig{0.125, Block::c3});
+  StateDict exported;
+  for (const auto& [name, t] : named_state(*encoder))
+    if (name.rfind("rgb.", 0) == 0) exported.tensors[name] = t;
+  exported.metadata = {{"format", "timclr-encoder"}};
+  write_state_dict(dir / "encoder.pt", exported);
+  for (const char* encoding : {"colorjet", "raw"}) {
+    DetectorConfig c;
+    c.width = 0.125;
+    c.depth_encoding = encoding;
+    c.anchors = {{4, 5}, {6, 8}, {9, 12}, {14, 18}, {20, 24}, {30, 40}};
+    MYoloV4 m(c);
+    std::ostringstream log;
+    const auto report = init_detector_branch(*m, dir / "encoder.pt", "depth", log);
+    EXPECT_TRUE(report.mismatched.empty());
+    EXPECT_NE(log.str().find("its RGB trunk initialises the depth branch"), std::string::npos) << log.str();
+    const auto state = named_state(*m);
+    std::size_t compared = 0;
+    for (const auto& [name, t] : exported.tensors) {
+      const std::string depth = "depth." + name.substr(4);
+      ASSERT_TRUE(state.count(depth)) << depth;
+      if (std::string(encoding) == "raw" && name == "rgb.conv1.weight")
+        EXPECT_TRUE(torch::allclose(state.at(depth), t.mean(1, true))) << depth;
+      else
+        EXPECT_TRUE(torch::equal(state.at(depth), t)) << depth;
+      ++compared;
+    }
+    EXPECT_GT(compared, 20u);
+    // The RGB branch of an RGB-only export is still the plain case.
+    EXPECT_FALSE(init_detector_branch(*m, dir / "encoder.pt", "rgb", log).loaded.empty());
+  }
+}
+
 std::vector<nlohmann::json> metrics(const fs::path& run) { return test::read_metrics(run); }
 
 // A tiny finetune: width 1/8, 64 px, batch 4, nominal batch 8, one thread (bit-exact).

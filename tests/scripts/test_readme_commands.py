@@ -130,6 +130,10 @@ class Runner:
             filled = fast_training(filled)
         if filled[1:2] == ["finetune"] and filled[2:3] and filled[2].startswith("-"):
             filled = fast_training(filled, FAST_FINETUNE)
+        if filled[1:3] == ["study", "run"]:
+            # A table's study takes an hour; the README's line runs on the tiny one.
+            filled = [os.path.join(SOURCE, "tests", "data", "study", "tiny.json") if t.startswith("studies/") else t
+                      for t in filled] + ["--threads", "1", "--bootstrap", "20"]
         if filled[1:3] == ["bench", "detector"]:
             filled += ["--size", "64", "--iterations", "2", "--warmup", "1", "--width", "0.125"]
         if "--out" in filled and "--resume" not in filled:

@@ -1,0 +1,471 @@
+#include "liblearn/study/study_plan.hpp"
+
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+
+namespace timclr::study {
+
+namespace {
+
+using nlohmann::json;
+
+// Bumped when the commands a step runs change meaning, so that old results are not reused.
+constexpr int kRecipe = 1;
+
+// The flags the runner sets itself, per command.
+const std::set<std::string> kOwnedPretrain = {"shards", "out", "seed", "threads", "resume", "config"};
+const std::set<std::string> kOwnedFinetune = {"data",   "val",  "out",      "seed",       "threads",    "resume",
+                                              "config", "init", "init-rgb", "init-depth", "init-fusion"};
+const std::set<std::string> kOwnedEval = {"model", "data", "split", "out", "results", "pr-plot", "threads", "testset"};
+
+[[noreturn]] void bad(const std::string& file, const std::string& where, const std::string& message) {
+  fail(file + ": " + where + ": " + message);
+}
+
+const json& object_at(const json& parent, const std::string& key, const std::string& file, const std::string& where) {
+  static const json empty = json::object();
+  if (!parent.contains(key) || parent[key].is_null()) return empty;
+  if (!parent[key].is_object()) bad(file, where + "." + key, "expected an object of settings");
+  return parent[key];
+}
+
+// Settings of `over` replace those of `base`; a null removes one.
+json merged(const json& base, const json& over) {
+  json out = base;
+  for (const auto& [k, v] : over.items()) {
+    if (v.is_null())
+      out.erase(k);
+    else
+      out[k] = v;
+  }
+  return out;
+}
+
+// {"max-steps": 300, "verify": false} -> --max-steps 300 --verify false (keys in sorted order).
+std::vector<std::string> flags(const json& settings, const std::set<std::string>& owned, const std::string& file,
+                               const std::string& where) {
+  std::vector<std::string> out;
+  for (const auto& [k, v] : settings.items()) {
+    if (owned.count(k)) bad(file, where + "." + k, "the study runner sets --" + k + " itself");
+    if (k.empty() || k[0] == '-') bad(file, where + "." + k, "write the flag's name without dashes");
+    if (v.is_object() || v.is_array()) bad(file, where + "." + k, "expected a string, number or boolean");
+    out.push_back("--" + k);
+    out.push_back(v.is_string() ? v.get<std::string>() : v.dump());
+  }
+  return out;
+}
+
+std::string digest_key(const std::string& kind, const json& config, const std::vector<std::string>& inputs) {
+  const json keyed = {{"kind", kind}, {"recipe", kRecipe}, {"config", config}, {"inputs", inputs}};
+  return kind + "-" + bytes_digest(keyed.dump()).substr(0, 12);
+}
+
+std::vector<int> seeds_at(const json& seeds, const char* which, const std::vector<int>& fallback,
+                          const std::string& file, const std::string& where) {
+  if (!seeds.contains(which)) return fallback;
+  const json& s = seeds[which];
+  if (!s.is_array() || s.empty()) bad(file, where + "." + which, "expected a non-empty list of seeds");
+  std::vector<int> out;
+  for (const auto& v : s) {
+    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 99)
+      bad(file, where + "." + which, "seeds are whole numbers 0..99");
+    out.push_back(v.get<int>());
+  }
+  if (std::set<int>(out.begin(), out.end()).size() != out.size()) bad(file, where + "." + which, "a seed repeats");
+  return out;
+}
+
+double work_of(const json& settings) {
+  if (settings.contains("max-steps") && settings["max-steps"].is_number() && settings["max-steps"].get<double>() > 0)
+    return settings["max-steps"].get<double>();
+  return 1;
+}
+
+std::string ratio_text(const json& split, const std::string& file) {
+  std::string out;
+  double sum = 0;
+  for (const char* part : {"train", "val", "test"}) {
+    if (!split.contains(part) || !split[part].is_number() || split[part].get<double>() <= 0)
+      bad(file, std::string("data.people.split.") + part, "expected a fraction above 0");
+    sum += split[part].get<double>();
+    std::ostringstream v;
+    v << split[part].get<double>();
+    out += (out.empty() ? "" : ",") + std::string(part) + "=" + v.str();
+  }
+  if (sum > 1 + 1e-9) bad(file, "data.people.split", "the fractions add up to more than 1");
+  return out;
+}
+
+class Planner {
+ public:
+  Planner(Plan& plan, std::string file) : plan_(plan), file_(std::move(file)) {}
+
+  std::string add(Step step) {
+    step.key = digest_key(step.kind, step.config, step.inputs);
+    const std::string key = step.key;
+    if (!index_.count(key)) {
+      index_[key] = plan_.steps.size();
+      plan_.steps.push_back(std::move(step));
+    }
+    return key;
+  }
+
+  std::string dir(const std::string& key, const std::string& rel = "") const {
+    const auto p = plan_.folder(key) / rel;
+    return rel.empty() ? plan_.folder(key).string() : p.string();
+  }
+
+  std::string pairs_step(const json& data) {
+    const json& synth = object_at(data, "synth", file_, "data.pairs");
+    const json& build = object_at(data, "build", file_, "data.pairs");
+    Step s;
+    s.kind = "pairs";
+    s.config = {{"synth", synth}, {"build", build}};
+    s.label = "data: synthetic NTU pair cache";
+    s.key = digest_key(s.kind, s.config, s.inputs);
+    auto args = [&](std::vector<std::string> a, const json& settings, const std::set<std::string>& owned,
+                    const std::string& where) {
+      const auto f = flags(settings, owned, file_, where);
+      a.insert(a.end(), f.begin(), f.end());
+      return a;
+    };
+    s.commands = {
+        {args({"synth", "ntu", "--out", dir(s.key, "ntu")}, synth, {"out"}, "data.pairs.synth"), "ntu"},
+        {{"ntu", "index", "--root", dir(s.key, "ntu"), "--out", dir(s.key, "catalog.json")}},
+        {{"ntu", "register", "--catalog", dir(s.key, "catalog.json"), "--out", dir(s.key, "registration.json")}},
+        {args({"pairs", "build", "--root", dir(s.key, "ntu"), "--catalog", dir(s.key, "catalog.json"), "--registration",
+               dir(s.key, "registration.json"), "--out", dir(s.key, "pairs")},
+              build, {"root", "catalog", "registration", "out", "threads"}, "data.pairs.build"),
+         "", true},
+    };
+    return add(std::move(s));
+  }
+
+  std::string people_step(const json& data) {
+    const json& synth = object_at(data, "synth", file_, "data.people");
+    if (!data.contains("split"))
+      bad(file_, "data.people.split", "missing (e.g. {\"train\": 0.25, \"val\": 0.1, \"test\": 0.65})");
+    const std::string ratios = ratio_text(data["split"], file_);
+    const int split_seed = data.value("split-seed", 0);
+    const int size = data.value("size", 128);
+    Step s;
+    s.kind = "people";
+    s.config = {{"synth", synth}, {"split", data["split"]}, {"split-seed", split_seed}, {"size", size}};
+    s.label = "data: synthetic people set, split, train/val shards";
+    s.key = digest_key(s.kind, s.config, s.inputs);
+    std::vector<std::string> make = {"synth", "people", "--out", dir(s.key, "people")};
+    const auto f = flags(synth, {"out"}, file_, "data.people.synth");
+    make.insert(make.end(), f.begin(), f.end());
+    const std::string side = std::to_string(size);
+    s.commands = {
+        {make, "people"},
+        {{"labels", "import", "--format", "ma", "--root", dir(s.key, "people"), "--out", dir(s.key, "people.json")}},
+        {{"labels", "relabel", dir(s.key, "people.json"), "--map", "ma-person", "--out", dir(s.key, "person.json")}},
+        {{"labels", "split", dir(s.key, "person.json"), "--ratios", ratios, "--group-by", "none", "--seed",
+          std::to_string(split_seed), "--out", dir(s.key, "split.json")}},
+        {{"labels", "shards", dir(s.key, "split.json"), "--split", "train", "--size", side, "--out",
+          dir(s.key, "train")},
+         "train"},
+        {{"labels", "shards", dir(s.key, "split.json"), "--split", "val", "--size", side, "--out", dir(s.key, "val")},
+         "val"},
+    };
+    return add(std::move(s));
+  }
+
+  std::string pretrain_step(const json& settings, int seed, const std::string& pairs, const std::string& label,
+                            const std::string& where) {
+    Step s;
+    s.kind = "pretrain";
+    s.config = {{"settings", settings}, {"seed", seed}};
+    s.inputs = {pairs};
+    s.label = label + ": pretrain";
+    s.work = work_of(settings);
+    s.key = digest_key(s.kind, s.config, s.inputs);
+    std::vector<std::string> train = {"pretrain",        "--shards", dir(pairs, "pairs"), "--out",
+                                      dir(s.key, "run"), "--seed",   std::to_string(seed)};
+    const auto f = flags(settings, kOwnedPretrain, file_, where);
+    train.insert(train.end(), f.begin(), f.end());
+    StepCommand run{train, "", true, "run"};
+    s.commands = {run, {{"pretrain", "export", dir(s.key, "run"), "--out", dir(s.key, "encoder.pt")}}};
+    if (!settings.contains("holdout") || (settings["holdout"].is_number() && settings["holdout"].get<double>() > 0))
+      s.commands.push_back({{"pretrain", "eval", dir(s.key, "run"), "--out", dir(s.key, "retrieval.json")}});
+    return add(std::move(s));
+  }
+
+  std::string finetune_step(const json& settings, int seed, const std::string& people,
+                            const std::map<std::string, std::string>& init, const std::string& label,
+                            const std::string& where) {
+    Step s;
+    s.kind = "finetune";
+    json init_keys = json::object();
+    for (const auto& [branch, key] : init) init_keys[branch] = key;
+    s.config = {{"settings", settings}, {"seed", seed}, {"init", init_keys}};
+    s.inputs = {people};
+    for (const auto& [branch, key] : init) s.inputs.push_back(key);
+    s.label = label + ": finetune";
+    s.work = work_of(settings);
+    s.key = digest_key(s.kind, s.config, s.inputs);
+    std::vector<std::string> train = {"finetune",        "--data",           dir(people, "train"),
+                                      "--val",           dir(people, "val"), "--out",
+                                      dir(s.key, "run"), "--seed",           std::to_string(seed)};
+    for (const auto& [branch, key] : init) {
+      train.push_back(branch == "all" ? "--init" : "--init-" + branch);
+      train.push_back(dir(key, "encoder.pt"));
+    }
+    const auto f = flags(settings, kOwnedFinetune, file_, where);
+    train.insert(train.end(), f.begin(), f.end());
+    s.commands = {{train, "", true, "run"}};
+    return add(std::move(s));
+  }
+
+  std::string eval_step(const json& settings, const std::string& finetune, const std::string& people,
+                        const std::string& label) {
+    Step s;
+    s.kind = "eval";
+    s.config = {{"settings", settings}};
+    s.inputs = {finetune, people};
+    s.label = label + ": eval";
+    s.key = digest_key(s.kind, s.config, s.inputs);
+    std::vector<std::string> args = {"eval",
+                                     "--model",
+                                     dir(finetune, "run"),
+                                     "--data",
+                                     dir(people, "split.json"),
+                                     "--split",
+                                     "test",
+                                     "--out",
+                                     dir(s.key, "metrics.json"),
+                                     "--results",
+                                     dir(s.key, "results.json"),
+                                     "--pr-plot",
+                                     dir(s.key, "pr.png")};
+    const auto f = flags(settings, kOwnedEval, file_, "eval");
+    args.insert(args.end(), f.begin(), f.end());
+    s.commands = {{args, "", true, ""}};
+    return add(std::move(s));
+  }
+
+ private:
+  Plan& plan_;
+  std::string file_;
+  std::map<std::string, std::size_t> index_;
+};
+
+}  // namespace
+
+const Step& Plan::step(const std::string& key) const {
+  for (const auto& s : steps)
+    if (s.key == key) return s;
+  fail("plan: no step " + key);
+}
+
+void apply_override(json& study, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    fail("--set " + assignment + ": expected PATH=VALUE (e.g. pretrain.max-steps=2000)");
+  const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (value.is_discarded()) value = text;
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  json* at = &study;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const bool last = i + 1 == parts.size();
+    const auto& p = parts[i];
+    if (at->is_array()) {
+      json* found = nullptr;
+      for (auto& e : *at)
+        if (e.is_object() && e.value("name", std::string()) == p) found = &e;
+      if (!found) fail("--set " + assignment + ": no arm named '" + p + "'");
+      if (last) fail("--set " + assignment + ": set a setting of the arm, not the arm");
+      at = found;
+      continue;
+    }
+    if (at->is_null()) *at = json::object();
+    if (!at->is_object()) fail("--set " + assignment + ": '" + p + "' is inside a value, not a group of settings");
+    if (last) {
+      (*at)[p] = value;
+      return;
+    }
+    if (!at->contains(p)) {
+      // A group an arm leaves to the study's defaults ("pretrain": {} or absent) may be created.
+      if (p != "pretrain" && p != "finetune" && p != "eval" && p != "seeds")
+        fail("--set " + assignment + ": the study has no '" + p + "'");
+      (*at)[p] = json::object();
+    }
+    at = &(*at)[p];
+  }
+}
+
+Plan make_plan(const json& study, const fs::path& root, const std::string& file, const fs::path& store) {
+  if (!study.is_object()) bad(file, "study", "expected a JSON object");
+  static const std::set<std::string> known = {"format",   "format_version", "name",  "description", "data", "pretrain",
+                                              "finetune", "eval",           "seeds", "compare",     "arms", "budget"};
+  for (const auto& [k, v] : study.items())
+    if (!known.count(k)) bad(file, k, "unknown field (schemas/study.md lists them)");
+  if (study.value("format", std::string()) != "timclr-study") bad(file, "format", "expected \"timclr-study\"");
+  if (study.value("format_version", 0) != 1) bad(file, "format_version", "this timclr reads version 1");
+  if (!study.contains("arms") || !study["arms"].is_array() || study["arms"].empty())
+    bad(file, "arms", "expected a non-empty list of arms");
+
+  Plan plan;
+  plan.study = study;
+  plan.root = root;
+  plan.store = store.empty() ? root / "steps" : store;
+  Planner planner(plan, file);
+  const json& data = object_at(study, "data", file, "study");
+  const std::string pairs = planner.pairs_step(object_at(data, "pairs", file, "data"));
+  plan.people = planner.people_step(object_at(data, "people", file, "data"));
+  const json& pretrain = object_at(study, "pretrain", file, "study");
+  const json& finetune = object_at(study, "finetune", file, "study");
+  const json& eval = object_at(study, "eval", file, "study");
+  const json& seeds = object_at(study, "seeds", file, "study");
+  const auto pretrain_seeds = seeds_at(seeds, "pretrain", {0}, file, "seeds");
+  const auto finetune_seeds = seeds_at(seeds, "finetune", {0}, file, "seeds");
+
+  // The study's own settings, checked where they are written (the arms' merged copies are checked again).
+  flags(pretrain, kOwnedPretrain, file, "pretrain");
+  flags(finetune, kOwnedFinetune, file, "finetune");
+  flags(eval, kOwnedEval, file, "eval");
+
+  std::set<std::string> names;
+  for (std::size_t a = 0; a < study["arms"].size(); ++a) {
+    const json& arm = study["arms"][a];
+    const std::string where = "arms[" + std::to_string(a) + "]";
+    if (!arm.is_object() || !arm.contains("name") || !arm["name"].is_string() || arm["name"].get<std::string>().empty())
+      bad(file, where, "an arm needs a \"name\"");
+    Arm out;
+    out.name = arm["name"].get<std::string>();
+    if (out.name.find_first_of(". /") != std::string::npos)
+      bad(file, where + ".name", "no '.', '/' or space in a name");
+    if (!names.insert(out.name).second) bad(file, where + ".name", "arm '" + out.name + "' appears twice");
+    out.label = arm.value("label", out.name);
+    for (const auto& [k, v] : arm.items())
+      if (k != "name" && k != "label" && k != "pretrain" && k != "finetune" && k != "eval" && k != "seeds")
+        bad(file, where + "." + k, "unknown field of an arm");
+    const json& arm_seeds = object_at(arm, "seeds", file, where);
+    const auto ps = seeds_at(arm_seeds, "pretrain", pretrain_seeds, file, where + ".seeds");
+    const auto fs_ = seeds_at(arm_seeds, "finetune", finetune_seeds, file, where + ".seeds");
+    const json ft = merged(finetune, object_at(arm, "finetune", file, where));
+    const json ev = merged(eval, object_at(arm, "eval", file, where));
+    // Pretraining: none (null or absent), one encoder for every branch, or one per branch.
+    std::map<std::string, json> encoders;
+    if (arm.contains("pretrain") && !arm["pretrain"].is_null()) {
+      const json& pt = arm["pretrain"];
+      if (!pt.is_object()) bad(file, where + ".pretrain", "expected null, settings, or {\"branches\": {...}}");
+      if (pt.contains("branches")) {
+        if (pt.size() != 1 || !pt["branches"].is_object() || pt["branches"].empty())
+          bad(file, where + ".pretrain.branches", "expected {\"rgb\": {...}, \"depth\": {...}} and nothing beside it");
+        for (const auto& [branch, settings] : pt["branches"].items()) {
+          if (branch != "rgb" && branch != "depth" && branch != "fusion")
+            bad(file, where + ".pretrain.branches." + branch, "branches are rgb, depth and fusion");
+          if (!settings.is_object()) bad(file, where + ".pretrain.branches." + branch, "expected settings");
+          encoders[branch] = merged(pretrain, settings);
+        }
+      } else {
+        encoders["all"] = merged(pretrain, pt);
+      }
+    }
+    for (int p : ps)
+      for (int f : fs_) {
+        const std::string label = out.name + " p" + std::to_string(p) + " f" + std::to_string(f);
+        std::map<std::string, std::string> init;
+        for (const auto& [branch, settings] : encoders)
+          init[branch] = planner.pretrain_step(
+              settings, p, pairs, out.name + " p" + std::to_string(p) + (branch == "all" ? "" : " " + branch),
+              where + ".pretrain");
+        // Without pretraining, the pretraining seed still makes a distinct detector.
+        const int seed = encoders.empty() ? 100 * p + f : f;
+        const auto tuned = planner.finetune_step(ft, seed, plan.people, init, label, where + ".finetune");
+        out.runs.push_back({p, f, planner.eval_step(ev, tuned, plan.people, label)});
+      }
+    plan.arms.push_back(std::move(out));
+  }
+  const json& compare = object_at(study, "compare", file, "study");
+  plan.baseline = compare.value("baseline", plan.arms.front().name);
+  plan.reference = compare.value("reference", plan.arms.back().name);
+  for (const auto* which : {&plan.baseline, &plan.reference})
+    if (!names.count(*which)) bad(file, "compare", "'" + *which + "' is not an arm");
+  return plan;
+}
+
+Plan load_plan(const fs::path& file, const std::vector<std::string>& overrides, const fs::path& root,
+               const fs::path& store) {
+  if (fs::is_directory(file))
+    fail(file.string() + ": is a folder; expected a study file (e.g. studies/table2-small.json)");
+  json study = read_json(file, 16u << 20, "a study file");
+  for (const auto& o : overrides) apply_override(study, o);
+  return make_plan(study, root, file.string(), store.empty() ? store : fs::absolute(store));
+}
+
+json plan_json(const Plan& plan) {
+  json steps = json::array();
+  for (const auto& s : plan.steps) {
+    json commands = json::array();
+    for (const auto& c : s.commands) commands.push_back(c.args);
+    steps.push_back({{"key", s.key},
+                     {"kind", s.kind},
+                     {"label", s.label},
+                     {"inputs", s.inputs},
+                     {"config", s.config},
+                     {"work", s.work},
+                     {"commands", commands}});
+  }
+  json arms = json::array();
+  for (const auto& a : plan.arms) {
+    json runs = json::array();
+    for (const auto& r : a.runs)
+      runs.push_back({{"pretrain_seed", r.pretrain_seed}, {"finetune_seed", r.finetune_seed}, {"eval", r.eval}});
+    arms.push_back({{"name", a.name}, {"label", a.label}, {"runs", runs}});
+  }
+  return {{"format", "timclr-study-plan"},
+          {"format_version", 1},
+          {"study", plan.study},
+          {"baseline", plan.baseline},
+          {"reference", plan.reference},
+          {"people", plan.people},
+          {"store", plan.store.string()},
+          {"arms", arms},
+          {"steps", steps}};
+}
+
+Plan read_plan(const fs::path& root) {
+  const auto file = root / "plan.json";
+  if (!fs::exists(file))
+    fail(root.string() + ": no plan.json (not a study folder: `timclr study run STUDY.json --out " + root.string() +
+         "` makes one)");
+  const json j = read_json(file);
+  if (j.value("format", std::string()) != "timclr-study-plan") fail(file.string() + ": not a study plan");
+  Plan plan;
+  plan.root = root;
+  plan.study = j.at("study");
+  plan.baseline = j.at("baseline");
+  plan.reference = j.at("reference");
+  plan.people = j.at("people");
+  plan.store = j.value("store", (root / "steps").string());
+  for (const auto& s : j.at("steps")) {
+    Step step;
+    step.key = s.at("key");
+    step.kind = s.at("kind");
+    step.label = s.at("label");
+    step.inputs = s.at("inputs").get<std::vector<std::string>>();
+    step.config = s.at("config");
+    step.work = s.at("work");
+    plan.steps.push_back(std::move(step));
+  }
+  for (const auto& a : j.at("arms")) {
+    Arm arm;
+    arm.name = a.at("name");
+    arm.label = a.at("label");
+    for (const auto& r : a.at("runs")) arm.runs.push_back({r.at("pretrain_seed"), r.at("finetune_seed"), r.at("eval")});
+    plan.arms.push_back(std::move(arm));
+  }
+  return plan;
+}
+
+}  // namespace timclr::study

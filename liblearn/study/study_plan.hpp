@@ -1,0 +1,91 @@
+#pragma once
+// A study (schemas/study.md): arms of pretraining + finetuning configs, repeated over seeds,
+// scored on one test split. make_plan expands it into steps, each the timclr commands that make
+// one intermediate result, stored in STUDY_DIR/steps/<kind>-<key>/ where the key is a digest of
+// everything the result depends on: the step's own settings and the keys of its inputs. Arms
+// that share a step share its key (one pair cache for every arm, one encoder for every finetune
+// seed), and a changed setting changes exactly the keys downstream of it.
+//
+// Steps, in the order they depend on each other:
+//   pairs     synth ntu -> ntu index -> ntu register -> pairs build        (data.pairs)
+//   people    synth people -> labels import/relabel/split -> labels shards  (data.people)
+//   pretrain  timclr pretrain -> pretrain export -> pretrain eval           (one encoder)
+//   finetune  timclr finetune --init ... --val                              (one detector)
+//   eval      timclr eval --split test, per factor, with the COCO results   (its scores)
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace timclr::study {
+
+// One timclr invocation of a step. `args` follow the program name ("pretrain", "--out", ...).
+struct StepCommand {
+  StepCommand(std::vector<std::string> args_, std::string clears_ = {}, bool threads_ = false,  // NOLINT
+              std::string resumable_ = {})
+      : args(std::move(args_)), clears(std::move(clears_)), threads(threads_), resumable(std::move(resumable_)) {}
+  std::vector<std::string> args;
+  std::string clears;     // output (relative to the step folder) removed before a rerun; "" = none
+  bool threads = false;   // takes --threads (the runner appends its per-job share)
+  std::string resumable;  // a training run folder: rerun with --resume when it holds checkpoint.pt
+};
+
+struct Step {
+  std::string kind;                 // pairs | people | pretrain | finetune | eval
+  std::string key;                  // "<kind>-<12 hex digits>": the folder under steps/
+  nlohmann::json config;            // what the key digests
+  std::vector<std::string> inputs;  // keys of the steps whose outputs it reads
+  std::string label;                // "timclr p0 f1: finetune" (the first arm that needs it)
+  std::vector<StepCommand> commands;
+  double work = 1;  // relative size among steps of its kind (optimiser steps), for the ETA
+};
+
+// One seeded repetition of an arm: the eval step that scores it.
+struct ArmRun {
+  int pretrain_seed = 0, finetune_seed = 0;
+  std::string eval;  // step key
+};
+
+struct Arm {
+  std::string name, label;
+  std::vector<ArmRun> runs;
+};
+
+struct Plan {
+  nlohmann::json study;         // the study after --set overrides
+  std::filesystem::path root;   // STUDY_DIR: plan.json and the report
+  std::filesystem::path store;  // where the steps live: STUDY_DIR/steps, or a store studies share (--steps)
+  std::vector<Step> steps;      // every input before the steps that read it
+  std::vector<Arm> arms;
+  std::string baseline, reference;  // arm names the report compares every arm with
+  std::string people;               // the people step (its split.json holds the test split)
+
+  const Step& step(const std::string& key) const;
+  std::filesystem::path folder(const std::string& key) const { return store / key; }
+};
+
+// Applies "a.b.c=VALUE" to a study: VALUE is read as JSON when it parses (2000, true, "x",
+// [0,1]) and as a string otherwise. Inside "arms", a path element names an arm
+// (arms.timclr.pretrain.lr=0.001). DataError naming the override when its path is not there
+// (only the last element may be new).
+void apply_override(nlohmann::json& study, const std::string& assignment);
+
+// Validates a study and expands it. DataError naming the study file and the field at fault:
+// unknown top-level keys, arms without a name or with a repeated one, settings the runner owns
+// (--out, --shards, --data, --init*, --seed, --threads), empty seed lists, a baseline or
+// reference that is not an arm.
+// `store` empty = root / "steps".
+Plan make_plan(const nlohmann::json& study, const std::filesystem::path& root, const std::string& file = "study",
+               const std::filesystem::path& store = {});
+
+// Reads a study file, applies the overrides in order, and plans it into `root`.
+Plan load_plan(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+               const std::filesystem::path& root, const std::filesystem::path& store = {});
+
+// The plan as written to STUDY_DIR/plan.json (what `study report` reads).
+nlohmann::json plan_json(const Plan& plan);
+Plan read_plan(const std::filesystem::path& root);
+
+}  // namespace timclr::study

@@ -1,0 +1,443 @@
+#include "liblearn/study/study_report.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "libdata/annotations/dataset.hpp"
+#include "libdata/annotations/operations/operations.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/random.hpp"
+#include "libdata/eval/coco_evaluator.hpp"
+#include "libdata/eval/coco_results.hpp"
+#include "liblearn/study/report_charts.hpp"
+#include "liblearn/study/statistics.hpp"
+
+namespace timclr::study {
+
+namespace {
+
+using nlohmann::json;
+constexpr std::size_t kMinSubsetImages = 10;
+const std::set<std::string> kBoxFactors = {"occlusion", "pose", "aid", "truncation", "occluder"};
+
+struct RunScores {
+  std::size_t arm = 0;
+  const ArmRun* run = nullptr;
+  std::vector<eval::CocoDetection> detections;
+  std::vector<std::vector<std::size_t>> by_image;  // detection indices per test image index
+};
+
+json spread_json(const std::vector<double>& v) {
+  const Spread s = spread(v);
+  return {{"n", s.n}, {"mean", s.mean}, {"std", s.std}};
+}
+
+// Test images of each factor subset ("light=low", "occlusion=heavy"), by image id.
+std::map<std::string, std::vector<std::int64_t>> factor_subsets(const annotations::Dataset& test) {
+  std::map<std::string, std::set<std::int64_t>> sets;
+  for (const auto& im : test.images)
+    for (const auto& [key, value] : im.factors)
+      if (std::holds_alternative<std::string>(value)) sets[key + "=" + std::get<std::string>(value)].insert(im.id);
+  for (const auto& a : test.annotations)
+    for (const auto& [key, value] : a.factors)
+      if (kBoxFactors.count(key) && std::holds_alternative<std::string>(value))
+        sets[key + "=" + std::get<std::string>(value)].insert(a.image_id);
+  std::map<std::string, std::vector<std::int64_t>> out;
+  for (const auto& [name, ids] : sets)
+    if (ids.size() >= kMinSubsetImages) out[name] = std::vector<std::int64_t>(ids.begin(), ids.end());
+  return out;
+}
+
+// A bootstrap replicate: the ground truth of the drawn images, renumbered 1..I, and each run's
+// detections on them.
+struct Replicate {
+  eval::CocoGroundTruthSet gt;
+  std::vector<std::size_t> drawn;
+};
+
+Replicate draw(const eval::CocoGroundTruthSet& gt, const std::vector<std::vector<std::size_t>>& gt_by_image,
+               std::uint64_t seed, std::uint64_t replicate) {
+  Replicate r;
+  KeyedRandom random(hash_keys(seed, 0xb0075, replicate));
+  const std::size_t images = gt.image_ids.size();
+  r.gt.categories = gt.categories;
+  std::int64_t next_id = 1;
+  for (std::size_t j = 0; j < images; ++j) {
+    const std::size_t i = static_cast<std::size_t>(random.below(images));
+    r.drawn.push_back(i);
+    r.gt.image_ids.push_back(static_cast<std::int64_t>(j + 1));
+    for (std::size_t a : gt_by_image[i]) {
+      eval::CocoGroundTruth g = gt.annotations[a];
+      g.id = next_id++;
+      g.image_id = static_cast<std::int64_t>(j + 1);
+      r.gt.annotations.push_back(g);
+    }
+  }
+  return r;
+}
+
+std::array<double, 2> score(const eval::CocoEvaluator& evaluator, const RunScores& run,
+                            const std::vector<std::size_t>& drawn) {
+  std::vector<eval::CocoDetection> dets;
+  for (std::size_t j = 0; j < drawn.size(); ++j)
+    for (std::size_t d : run.by_image[drawn[j]]) {
+      eval::CocoDetection copy = run.detections[d];
+      copy.image_id = static_cast<std::int64_t>(j + 1);
+      dets.push_back(copy);
+    }
+  const auto m = evaluator.evaluate(dets);
+  return {m.stats[eval::AP], m.stats[eval::AP50]};
+}
+
+double seconds_of(const Plan& plan, const std::string& key) {
+  const auto file = plan.folder(key) / "done.json";
+  return fs::exists(file) ? read_json(file).value("seconds", 0.0) : 0.0;
+}
+
+}  // namespace
+
+json make_report(const Plan& plan, const ReportOptions& options) {
+  if (options.bootstrap < 0) fail("--bootstrap must be at least 0");
+  const auto split_file = plan.folder(plan.people) / "split.json";
+  if (!fs::exists(split_file)) fail(plan.root.string() + ": no run has finished yet (the test split is not made)");
+  const auto test = annotations::select(annotations::read_dataset(split_file), "test", "");
+  const auto gt = eval::coco_ground_truth(test);
+  const eval::CocoEvaluator evaluator(gt);
+  std::map<std::int64_t, std::size_t> image_index;
+  for (std::size_t i = 0; i < gt.image_ids.size(); ++i) image_index[gt.image_ids[i]] = i;
+  std::vector<std::vector<std::size_t>> gt_by_image(gt.image_ids.size());
+  for (std::size_t a = 0; a < gt.annotations.size(); ++a)
+    gt_by_image[image_index.at(gt.annotations[a].image_id)].push_back(a);
+  const auto subsets = factor_subsets(test);
+
+  // Every finished run's detections.
+  std::vector<RunScores> runs;
+  for (std::size_t a = 0; a < plan.arms.size(); ++a)
+    for (const auto& r : plan.arms[a].runs) {
+      const auto folder = plan.folder(r.eval);
+      if (!fs::exists(folder / "done.json")) continue;
+      RunScores s;
+      s.arm = a;
+      s.run = &r;
+      s.detections = eval::read_coco_results(folder / "results.json");
+      s.by_image.resize(gt.image_ids.size());
+      for (std::size_t d = 0; d < s.detections.size(); ++d) {
+        const auto it = image_index.find(s.detections[d].image_id);
+        if (it == image_index.end())
+          fail((folder / "results.json").string() + ": [" + std::to_string(d) + "]: image_id " +
+               std::to_string(s.detections[d].image_id) + " is not a test image of " + split_file.string());
+        s.by_image[it->second].push_back(d);
+      }
+      runs.push_back(std::move(s));
+    }
+  if (runs.empty()) fail(plan.root.string() + ": no run of the study has finished yet");
+
+  // Whole-set and per-subset scores of each run.
+  std::vector<std::array<double, 2>> whole(runs.size());
+  std::vector<std::map<std::string, std::array<double, 2>>> by_subset(runs.size());
+  tbb::parallel_for(std::size_t(0), runs.size(), [&](std::size_t i) {
+    const auto m = evaluator.evaluate(runs[i].detections);
+    whole[i] = {m.stats[eval::AP], m.stats[eval::AP50]};
+    for (const auto& [name, ids] : subsets) {
+      const auto s = evaluator.evaluate(runs[i].detections, ids);
+      by_subset[i][name] = {s.stats[eval::AP], s.stats[eval::AP50]};
+    }
+  });
+
+  // Bootstrap replicates: every run scored on the same draws.
+  const auto replicates = static_cast<std::size_t>(options.bootstrap);
+  std::vector<std::vector<std::array<double, 2>>> boot(replicates, std::vector<std::array<double, 2>>(runs.size()));
+  tbb::parallel_for(std::size_t(0), replicates, [&](std::size_t b) {
+    const Replicate rep = draw(gt, gt_by_image, options.seed, b);
+    const eval::CocoEvaluator e(rep.gt);
+    for (std::size_t i = 0; i < runs.size(); ++i) boot[b][i] = score(e, runs[i], rep.drawn);
+  });
+
+  json report = {{"format", "timclr-study-report"},
+                 {"format_version", 1},
+                 {"study", plan.study.value("name", std::string())},
+                 {"test_images", gt.image_ids.size()},
+                 {"test_boxes", gt.annotations.size()},
+                 {"bootstrap", {{"replicates", replicates}, {"seed", options.seed}}},
+                 {"baseline", plan.baseline},
+                 {"reference", plan.reference}};
+  std::vector<std::vector<std::size_t>> runs_of(plan.arms.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) runs_of[runs[i].arm].push_back(i);
+  std::map<std::string, std::size_t> arm_index;
+  json arms = json::array();
+  for (std::size_t a = 0; a < plan.arms.size(); ++a) {
+    const Arm& arm = plan.arms[a];
+    arm_index[arm.name] = a;
+    json entry = {
+        {"name", arm.name}, {"label", arm.label}, {"runs_planned", arm.runs.size()}, {"runs_done", runs_of[a].size()}};
+    std::vector<double> ap, ap50;
+    json run_list = json::array();
+    for (std::size_t i : runs_of[a]) {
+      ap.push_back(whole[i][0]);
+      ap50.push_back(whole[i][1]);
+      json r = {{"pretrain_seed", runs[i].run->pretrain_seed},
+                {"finetune_seed", runs[i].run->finetune_seed},
+                {"AP", whole[i][0]},
+                {"AP50", whole[i][1]},
+                {"eval", runs[i].run->eval}};
+      const auto& eval_step = plan.step(runs[i].run->eval);
+      const auto val_file = plan.folder(eval_step.inputs.at(0)) / "run" / "val-metrics.json";
+      if (fs::exists(val_file)) r["val_AP"] = read_json(val_file).at("stats").at("AP");
+      run_list.push_back(r);
+    }
+    entry["runs"] = run_list;
+    if (!ap.empty()) {
+      entry["AP"] = spread_json(ap);
+      entry["AP50"] = spread_json(ap50);
+      json factors = json::object();
+      for (const auto& [name, ids] : subsets) {
+        std::vector<double> f_ap, f_ap50;
+        for (std::size_t i : runs_of[a]) {
+          f_ap.push_back(by_subset[i].at(name)[0]);
+          f_ap50.push_back(by_subset[i].at(name)[1]);
+        }
+        factors[name] = {{"images", ids.size()}, {"AP", spread_json(f_ap)}, {"AP50", spread_json(f_ap50)}};
+      }
+      entry["factors"] = factors;
+    }
+    // The encoders' pair retrieval on held-out videos (pretrain eval), per encoder of the arm.
+    json retrieval = json::array();
+    std::set<std::string> seen;
+    for (const auto& r : arm.runs) {
+      const auto& ft = plan.step(plan.step(r.eval).inputs.at(0));
+      for (std::size_t k = 1; k < ft.inputs.size(); ++k) {
+        const auto file = plan.folder(ft.inputs[k]) / "retrieval.json";
+        if (!seen.insert(ft.inputs[k]).second || !fs::exists(file)) continue;
+        json j = read_json(file);
+        j["encoder"] = ft.inputs[k];
+        j["label"] = plan.step(ft.inputs[k]).label;
+        retrieval.push_back(j);
+      }
+    }
+    if (!retrieval.empty()) entry["retrieval"] = retrieval;
+    arms.push_back(entry);
+  }
+
+  // Paired bootstrap differences to the baseline and the reference arm.
+  for (const auto* other_name : {&plan.baseline, &plan.reference}) {
+    const std::size_t o = arm_index.at(*other_name);
+    for (std::size_t a = 0; a < plan.arms.size(); ++a) {
+      if (a == o || runs_of[a].empty() || runs_of[o].empty()) continue;
+      json diff = json::object();
+      for (int stat = 0; stat < 2; ++stat) {
+        auto mean_of = [&](const std::vector<std::size_t>& idx, auto&& value) {
+          double sum = 0;
+          for (std::size_t i : idx) sum += value(i);
+          return sum / static_cast<double>(idx.size());
+        };
+        const double point = mean_of(runs_of[a], [&](std::size_t i) { return whole[i][stat]; }) -
+                             mean_of(runs_of[o], [&](std::size_t i) { return whole[i][stat]; });
+        json d = {{"difference", point}};
+        if (replicates > 0) {
+          std::vector<double> diffs;
+          std::size_t above = 0;
+          for (std::size_t b = 0; b < replicates; ++b) {
+            const double v = mean_of(runs_of[a], [&](std::size_t i) { return boot[b][i][stat]; }) -
+                             mean_of(runs_of[o], [&](std::size_t i) { return boot[b][i][stat]; });
+            diffs.push_back(v);
+            above += v > 0;
+          }
+          d["ci95"] = {quantile(diffs, 0.025), quantile(diffs, 0.975)};
+          d["fraction_above_0"] = static_cast<double>(above) / static_cast<double>(replicates);
+        }
+        diff[stat == 0 ? "AP" : "AP50"] = d;
+      }
+      arms[a][other_name == &plan.baseline ? "vs_baseline" : "vs_reference"] = diff;
+    }
+  }
+  report["arms"] = arms;
+
+  // Rank tests over the arms' per-run AP.
+  std::vector<std::vector<double>> groups;
+  std::vector<std::string> names;
+  for (std::size_t a = 0; a < plan.arms.size(); ++a) {
+    if (runs_of[a].empty()) continue;
+    std::vector<double> g;
+    for (std::size_t i : runs_of[a]) g.push_back(whole[i][0]);
+    groups.push_back(g);
+    names.push_back(plan.arms[a].name);
+  }
+  if (groups.size() >= 2) {
+    const auto kw = kruskal_wallis(groups);
+    json dunn = json::array();
+    for (const auto& d : dunn_bonferroni(groups))
+      dunn.push_back({{"a", names[d.a]}, {"b", names[d.b]}, {"z", d.z}, {"p", d.p}, {"p_bonferroni", d.p_bonferroni}});
+    report["kruskal_wallis"] = {{"H", kw.h}, {"dof", kw.dof}, {"p", kw.p}, {"runs", kw.n}, {"over", "per-run AP"}};
+    report["dunn"] = dunn;
+  }
+
+  // Wall time (kept apart from the scores: a resumed study has the same scores, not the same times).
+  json timings = {{"by_kind", json::object()}, {"by_arm", json::object()}};
+  for (const auto& s : plan.steps) {
+    const double t = seconds_of(plan, s.key);
+    timings["by_kind"][s.kind] = timings["by_kind"].value(s.kind, 0.0) + t;
+  }
+  for (const auto& arm : plan.arms) {
+    std::set<std::string> keys;
+    for (const auto& r : arm.runs) {
+      keys.insert(r.eval);
+      const auto& ft = plan.step(plan.step(r.eval).inputs.at(0));
+      keys.insert(ft.key);
+      for (std::size_t k = 1; k < ft.inputs.size(); ++k) keys.insert(ft.inputs[k]);
+    }
+    double t = 0;
+    for (const auto& k : keys) t += seconds_of(plan, k);
+    timings["by_arm"][arm.name] = t;
+  }
+  report["timings"] = timings;
+  return report;
+}
+
+namespace {
+
+std::string num(double v, int digits = 3) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << v;
+  return o.str();
+}
+
+std::string pm(const json& s) {
+  if (s.is_null()) return "–";
+  return num(s.at("mean").get<double>()) + " ± " + num(s.at("std").get<double>());
+}
+
+std::string p_text(double p) {
+  if (p < 0.001) return "< 0.001";
+  return num(p, 3);
+}
+
+std::string clock(double seconds) {
+  const auto s = static_cast<long long>(seconds + 0.5);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", s / 3600, (s / 60) % 60, s % 60);
+  return buf;
+}
+
+}  // namespace
+
+std::string report_markdown(const json& report) {
+  std::ostringstream md;
+  const std::string baseline = report.at("baseline"), reference = report.at("reference");
+  md << "# Study report: " << report.value("study", std::string()) << "\n\n"
+     << "Test split: " << report.at("test_images") << " images, " << report.at("test_boxes")
+     << " boxes. AP is COCO AP@[.50:.95] (pycocotools' rules), AP50 at IoU 0.5; mean ± std over each arm's runs "
+     << "(sample std). Intervals: 95 % paired bootstrap over test images (" << report["bootstrap"]["replicates"]
+     << " replicates), pooled over seeds.\n\n";
+  md << "## Arms\n\n| arm | runs | AP | AP50 | ΔAP vs " << baseline << " [95 % CI] | ΔAP vs " << reference
+     << " [95 % CI] | val AP |\n|---|---|---|---|---|---|---|\n";
+  auto ci = [](const json& arm, const char* key) -> std::string {
+    if (!arm.contains(key)) return "–";
+    const auto& d = arm[key]["AP"];
+    std::string out = (d["difference"].get<double>() >= 0 ? "+" : "") + num(d["difference"].get<double>());
+    if (d.contains("ci95"))
+      out += " [" + num(d["ci95"][0].get<double>()) + ", " + num(d["ci95"][1].get<double>()) + "]";
+    return out;
+  };
+  for (const auto& arm : report.at("arms")) {
+    std::vector<double> val;
+    for (const auto& r : arm.at("runs"))
+      if (r.contains("val_AP")) val.push_back(r["val_AP"].get<double>());
+    const Spread v = spread(val);
+    md << "| " << arm.at("label").get<std::string>() << " | " << arm.at("runs_done") << "/" << arm.at("runs_planned")
+       << " | " << pm(arm.value("AP", json())) << " | " << pm(arm.value("AP50", json())) << " | "
+       << ci(arm, "vs_baseline") << " | " << ci(arm, "vs_reference") << " | "
+       << (v.n ? num(v.mean) + " ± " + num(v.std) : "–") << " |\n";
+  }
+  // Factor table: rows are subsets, columns arms.
+  std::set<std::string> subsets;
+  for (const auto& arm : report.at("arms"))
+    if (arm.contains("factors"))
+      for (const auto& [name, _] : arm["factors"].items()) subsets.insert(name);
+  if (!subsets.empty()) {
+    md << "\n## AP per factor (mean ± std over runs)\n\nAn image counts under a box-level factor (occlusion, pose, "
+          "aid, truncation, occluder) when any of its boxes has that value.\n\n| subset (images) |";
+    for (const auto& arm : report.at("arms")) md << " " << arm.at("name").get<std::string>() << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < report.at("arms").size(); ++i) md << "---|";
+    md << "\n";
+    for (const auto& name : subsets) {
+      std::string images;
+      for (const auto& arm : report.at("arms"))
+        if (arm.contains("factors") && arm["factors"].contains(name))
+          images = std::to_string(arm["factors"][name]["images"].get<int>());
+      md << "| " << name << " (" << images << ") |";
+      for (const auto& arm : report.at("arms")) {
+        if (arm.contains("factors") && arm["factors"].contains(name))
+          md << " " << pm(arm["factors"][name]["AP"]) << " |";
+        else
+          md << " – |";
+      }
+      md << "\n";
+    }
+  }
+  if (report.contains("kruskal_wallis")) {
+    const auto& kw = report["kruskal_wallis"];
+    md << "\n## Rank tests (per-run AP)\n\nKruskal–Wallis across " << kw["dof"].get<int>() + 1 << " arms, "
+       << kw["runs"] << " runs: H = " << num(kw["H"].get<double>()) << ", p = " << p_text(kw["p"].get<double>())
+       << ".\n\nDunn's tests with Bonferroni's correction, pairs with " << reference << " or " << baseline
+       << ":\n\n| pair | z | p | p (Bonferroni) |\n|---|---|---|---|\n";
+    for (const auto& d : report.at("dunn")) {
+      const std::string a = d["a"], b = d["b"];
+      if (a != reference && b != reference && a != baseline && b != baseline) continue;
+      md << "| " << a << " – " << b << " | " << num(d["z"].get<double>(), 2) << " | " << p_text(d["p"].get<double>())
+         << " | " << p_text(d["p_bonferroni"].get<double>()) << " |\n";
+    }
+    md << "\nWith few runs per arm the rank tests have little power: read them beside the bootstrap intervals.\n";
+  }
+  bool any_retrieval = false;
+  for (const auto& arm : report.at("arms")) any_retrieval = any_retrieval || arm.contains("retrieval");
+  if (any_retrieval) {
+    md << "\n## Encoders: pair retrieval on held-out videos (pretrain eval)\n\n| encoder | representation | top-1 | "
+          "top-5 | random top-1 |\n|---|---|---|---|---|\n";
+    std::set<std::string> seen;
+    for (const auto& arm : report.at("arms"))
+      if (arm.contains("retrieval"))
+        for (const auto& r : arm["retrieval"]) {
+          if (!seen.insert(r["encoder"].get<std::string>()).second) continue;
+          for (const auto& s : r["scores"])
+            md << "| " << r["label"].get<std::string>() << " | " << s.value("representation", std::string()) << " | "
+               << num(s.value("top1", 0.0)) << " | " << num(s.value("top5", 0.0)) << " | "
+               << num(s.value("random_top1", 0.0)) << " |\n";
+        }
+  }
+  if (report.contains("timings")) {
+    md << "\n## Wall time\n\n| arm | time (its encoders, detectors and evals) |\n|---|---|\n";
+    for (const auto& [arm, t] : report["timings"]["by_arm"].items()) md << "| " << arm << " | " << clock(t) << " |\n";
+    md << "\n| step kind | total |\n|---|---|\n";
+    double total = 0;
+    for (const auto& [kind, t] : report["timings"]["by_kind"].items()) {
+      md << "| " << kind << " | " << clock(t) << " |\n";
+      total += t.get<double>();
+    }
+    md << "| all steps | " << clock(total) << " |\n";
+  }
+  md << "\nCharts: `ap.png` (AP per arm, mean ± std, each run a dot), `factors.png` (mean AP per factor subset and "
+        "arm).\n";
+  return md.str();
+}
+
+json write_report(const Plan& plan, const ReportOptions& options, std::ostream& out) {
+  const json report = make_report(plan, options);
+  write_json_atomic(plan.root / "report.json", report);
+  const std::string md = report_markdown(report);
+  write_file_atomic(plan.root / "report.md", md);
+  write_png_atomic(plan.root / "ap.png", draw_arm_chart(report));
+  write_png_atomic(plan.root / "factors.png", draw_factor_map(report));
+  out << md.substr(0, md.find("\n## AP per factor")) << "\n";
+  return report;
+}
+
+}  // namespace timclr::study

@@ -1,0 +1,167 @@
+// The study runner's pieces: rank tests against scipy's documented values, overrides, plan
+// keys (shared steps once, a change reaches exactly its dependants) and the study files of
+// studies/ planning without error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "liblearn/study/statistics.hpp"
+#include "liblearn/study/study_plan.hpp"
+
+namespace timclr::study {
+namespace {
+
+using nlohmann::json;
+
+TEST(StudyStatistics, KruskalWallisMatchesScipysDocumentedValues) {
+  // scipy.stats.kruskal's docstring: kruskal([1,3,5,7,9], [2,4,6,8,10]) = (0.2727272727272734,
+  // 0.6015081344405895); with ties, kruskal([1,1,1], [2,2,2], [2,2]) = (7.0, 0.0301973834223185).
+  const auto a = kruskal_wallis({{1, 3, 5, 7, 9}, {2, 4, 6, 8, 10}});
+  EXPECT_NEAR(a.h, 0.2727272727272734, 1e-12);
+  EXPECT_NEAR(a.p, 0.6015081344405895, 1e-12);
+  EXPECT_EQ(a.dof, 1);
+  const auto b = kruskal_wallis({{1, 1, 1}, {2, 2, 2}, {2, 2}});
+  EXPECT_NEAR(b.h, 7.0, 1e-12);
+  EXPECT_NEAR(b.p, 0.0301973834223185, 1e-12);
+  const auto tied = kruskal_wallis({{1, 1}, {1, 1}});
+  EXPECT_EQ(tied.h, 0);
+  EXPECT_EQ(tied.p, 1);
+  EXPECT_THROW(kruskal_wallis({{1, 2}}), DataError);
+  EXPECT_THROW(kruskal_wallis({{1, 2}, {}}), DataError);
+}
+
+TEST(StudyStatistics, DunnOfTwoGroupsIsKruskalWallis) {
+  // With two groups Dunn's z^2 equals the tie-corrected H and its two-sided p equals H's
+  // chi-square(1) p: two formulas that agree only when both are right.
+  for (const auto& groups : std::vector<std::vector<std::vector<double>>>{
+           {{1, 3, 5, 7, 9}, {2, 4, 6, 8, 10}}, {{0.2, 0.3, 0.3, 0.5}, {0.3, 0.6, 0.7}}, {{1, 1, 2}, {2, 3, 3, 3}}}) {
+    const auto kw = kruskal_wallis(groups);
+    const auto dunn = dunn_bonferroni(groups);
+    ASSERT_EQ(dunn.size(), 1u);
+    EXPECT_NEAR(dunn[0].z * dunn[0].z, kw.h, 1e-9);
+    EXPECT_NEAR(dunn[0].p, kw.p, 1e-9);
+    EXPECT_EQ(dunn[0].p_bonferroni, dunn[0].p);
+  }
+  const auto three = dunn_bonferroni({{1, 2, 3}, {4, 5, 6}, {7, 8, 9}});
+  ASSERT_EQ(three.size(), 3u);
+  EXPECT_LT(three[1].z, 0);  // group 0 ranks below group 2
+  for (const auto& d : three) EXPECT_NEAR(d.p_bonferroni, std::min(1.0, 3 * d.p), 1e-15);
+}
+
+TEST(StudyStatistics, SpreadQuantileAndRanks) {
+  const auto s = spread({1, 2, 3, 4});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_NEAR(s.std, std::sqrt(5.0 / 3.0), 1e-15);
+  EXPECT_EQ(spread({7}).std, 0);
+  EXPECT_DOUBLE_EQ(quantile({4, 1, 3, 2}, 0.5), 2.5);  // numpy.quantile([1,2,3,4], 0.5)
+  EXPECT_DOUBLE_EQ(quantile({1, 2, 3, 4, 5}, 0.975), 4.9);
+  EXPECT_EQ(average_ranks({10, 20, 10, 30}), (std::vector<double>{1.5, 3, 1.5, 4}));
+}
+
+json tiny_study() { return read_json(fs::path(TIMCLR_SOURCE_DIR) / "tests/data/study/tiny.json"); }
+
+std::set<std::string> keys(const Plan& p) {
+  std::set<std::string> out;
+  for (const auto& s : p.steps) out.insert(s.key);
+  return out;
+}
+
+TEST(StudyPlan, SharedStepsOnceAndChangesReachTheirDependants) {
+  const Plan plan = make_plan(tiny_study(), "/tmp/s");
+  // 1 pair cache + 1 people set + 1 encoder (one pretraining seed) + 6 detectors + 6 evals.
+  EXPECT_EQ(plan.steps.size(), 15u);
+  std::map<std::string, int> kinds;
+  for (const auto& s : plan.steps) ++kinds[s.kind];
+  EXPECT_EQ(kinds["pretrain"], 1);
+  EXPECT_EQ(kinds["finetune"], 6);
+  // Inputs come first.
+  std::set<std::string> seen;
+  for (const auto& s : plan.steps) {
+    for (const auto& in : s.inputs) EXPECT_TRUE(seen.count(in)) << s.key << " reads " << in << " before it is made";
+    seen.insert(s.key);
+  }
+  // The same study plans to the same keys; a finetune setting changes finetune and eval keys only.
+  EXPECT_EQ(keys(make_plan(tiny_study(), "/elsewhere")), keys(plan));
+  json changed = tiny_study();
+  apply_override(changed, "finetune.max-steps=5");
+  const auto after = keys(make_plan(changed, "/tmp/s"));
+  for (const auto& s : plan.steps)
+    EXPECT_EQ(after.count(s.key) == 1, s.kind != "finetune" && s.kind != "eval") << s.key;
+  // An arm's own setting changes that arm's steps only.
+  json arm = tiny_study();
+  apply_override(arm, "arms.timclr.pretrain.lr=0.002");
+  const Plan p2 = make_plan(arm, "/tmp/s");
+  std::size_t differ = 0;
+  for (const auto& s : p2.steps) differ += !keys(plan).count(s.key);
+  EXPECT_EQ(differ, 1u + 2u + 2u);  // its encoder, its two detectors and their evals
+  // Seeds: the scratch arm's runs are distinct detectors.
+  EXPECT_EQ(plan.arms[0].runs.size(), 2u);
+  EXPECT_NE(plan.arms[0].runs[0].eval, plan.arms[0].runs[1].eval);
+}
+
+TEST(StudyPlan, OverridesAndMistakesAreNamed) {
+  json s = tiny_study();
+  apply_override(s, "seeds.finetune=[0,1,2]");
+  EXPECT_EQ(s["seeds"]["finetune"].size(), 3u);
+  apply_override(s, "arms.rgb.label=RGB only");
+  EXPECT_EQ(s["arms"][1]["label"], "RGB only");
+  apply_override(s, "pretrain.optimizer=lars");
+  EXPECT_EQ(s["pretrain"]["optimizer"], "lars");
+  auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message([&] { apply_override(s, "arms.nosuch.pretrain.lr=1"); }).find("no arm named 'nosuch'"),
+            std::string::npos);
+  EXPECT_NE(message([&] { apply_override(s, "nothere.x=1"); }).find("no 'nothere'"), std::string::npos);
+  EXPECT_NE(message([&] { apply_override(s, "pretrain"); }).find("PATH=VALUE"), std::string::npos);
+  json owned = tiny_study();
+  owned["finetune"]["out"] = "x";
+  EXPECT_NE(
+      message([&] { make_plan(owned, "/tmp/s", "t.json"); }).find("t.json: finetune.out: the study runner sets --out"),
+      std::string::npos);
+  json twice = tiny_study();
+  twice["arms"][1]["name"] = "scratch";
+  EXPECT_NE(message([&] { make_plan(twice, "/tmp/s", "t.json"); }).find("appears twice"), std::string::npos);
+  json unknown = tiny_study();
+  unknown["armz"] = json::array();
+  EXPECT_NE(message([&] { make_plan(unknown, "/tmp/s", "t.json"); }).find("t.json: armz: unknown field"),
+            std::string::npos);
+  json compare = tiny_study();
+  compare["compare"]["reference"] = "moco";
+  EXPECT_NE(message([&] { make_plan(compare, "/tmp/s", "t.json"); }).find("'moco' is not an arm"), std::string::npos);
+}
+
+TEST(StudyPlan, TheRepositorysStudiesPlan) {
+  const fs::path dir = fs::path(TIMCLR_SOURCE_DIR) / "studies";
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".json") continue;
+    ++files;
+    const Plan p = load_plan(e.path(), {}, "/tmp/s");
+    EXPECT_GE(p.arms.size(), 2u) << e.path();
+    for (const auto& arm : p.arms) EXPECT_GE(arm.runs.size(), 3u) << e.path() << " " << arm.name;
+    // The plan survives its own file.
+    const Plan back = [&] {
+      const fs::path tmp = fs::temp_directory_path() / ("study-plan-" + std::to_string(::getpid()));
+      fs::create_directories(tmp);
+      write_json_atomic(tmp / "plan.json", plan_json(p));
+      Plan r = read_plan(tmp);
+      fs::remove_all(tmp);
+      return r;
+    }();
+    EXPECT_EQ(back.steps.size(), p.steps.size());
+    EXPECT_EQ(back.arms.size(), p.arms.size());
+  }
+  EXPECT_GE(files, 3);
+}
+
+}  // namespace
+}  // namespace timclr::study
