@@ -1,5 +1,8 @@
 #include "liblearn/pretrain/encoder_export.hpp"
 
+#include <algorithm>
+#include <map>
+
 #include "libdata/augment/view_transform.hpp"
 #include "libdata/core/files.hpp"
 #include "liblearn/io/state_dict.hpp"
@@ -13,6 +16,16 @@ ExportSummary export_encoder(const std::filesystem::path& run_dir, const std::fi
   const auto encoder = run.learner->encoder();
   StateDict dict;
   dict.tensors = named_state(*encoder);
+  // A unimodal learner trains one trunk: the others (and the fusion conv) are as initialised and
+  // are left out, so that `finetune --init` never loads untrained weights as if pretrained.
+  const auto reps = run.learner->representations();
+  if (std::find(reps.begin(), reps.end(), "rgbd") == reps.end()) {
+    std::map<std::string, torch::Tensor> kept;
+    for (const auto& [name, t] : dict.tensors)
+      for (const auto& r : reps)
+        if (name.rfind(r + ".", 0) == 0) kept[name] = t;
+    dict.tensors = std::move(kept);
+  }
   const auto ckpt_meta = read_json(run_dir / "config.json");
   dict.metadata = {
       {"format", "timclr-encoder"},

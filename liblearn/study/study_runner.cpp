@@ -233,7 +233,8 @@ class Scheduler {
         if (status != 0) {
           write_json_atomic(folder / "failed.json",
                             {{"command", args}, {"status", status}, {"at", now_text()}, {"log", "log.txt"}});
-          failure = step.key + " (" + step.label + "): `timclr " + args[0] + (args.size() > 1 ? " " + args[1] : "") +
+          const bool two_words = args.size() > 1 && args[1].rfind("-", 0) != 0;
+          failure = step.key + " (" + step.label + "): `timclr " + args[0] + (two_words ? " " + args[1] : "") +
                     "` exited with status " + std::to_string(status) + ", see " + (folder / "log.txt").string() +
                     ":\n" + tail_of(folder / "log.txt", 6);
           break;

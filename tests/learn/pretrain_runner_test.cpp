@@ -13,6 +13,7 @@
 
 #include "learn/learn_fixture.hpp"
 #include "libdata/core/files.hpp"
+#include "liblearn/io/state_dict.hpp"
 #include "support/test_support.hpp"
 
 namespace timclr::learn {
@@ -119,6 +120,25 @@ TEST(PretrainRunner, ExportLoadsInPythonAndIntoTorchvision) {
   ASSERT_EQ(res.status, 0) << res.output;
   res = run_command(test::torch_python() + " " + test::reference_script() + " export " + (dir / "encoder.pt").string());
   EXPECT_EQ(res.status, 0) << res.output;
+}
+
+TEST(PretrainRunner, UnimodalExportHoldsOnlyTheTrunkItTrained) {
+  // A baseline on one modality leaves the other trunk and the fusion conv as initialised: they
+  // are not exported, so `finetune --init` cannot take them for pretrained weights.
+  ScratchDir dir("pretrain-export-unimodal");
+  for (const char* modality : {"rgb", "depth"}) {
+    const auto run = dir / (std::string("run-") + modality);
+    auto res = run_timclr("pretrain --learner mocov3 --modality " + std::string(modality) + " --shards " +
+                          learn_pair_cache().string() + " --out " + run.string() +
+                          " --size 32 --batch 4 --width 0.125 --mlp-hidden 32 --proj-dim 16 --max-steps 1 --quiet");
+    ASSERT_EQ(res.status, 0) << res.output;
+    const auto file = dir / (std::string(modality) + ".pt");
+    res = run_timclr("pretrain export " + run.string() + " --out " + file.string());
+    ASSERT_EQ(res.status, 0) << res.output;
+    const auto dict = read_state_dict(file);
+    ASSERT_GT(dict.tensors.size(), 20u);
+    for (const auto& [name, t] : dict.tensors) EXPECT_EQ(name.rfind(std::string(modality) + ".", 0), 0u) << name;
+  }
 }
 
 TEST(PretrainRunner, BadInputIsAClearError) {

@@ -44,8 +44,14 @@ int study_run(int argc, char** argv) {
     if (run.log_every_s <= 0) fail("--log-every must be above 0 seconds");
     const auto plan = study::load_plan(file, sets, fs::absolute(out), steps);
     std::error_code ec;
-    run.executable = fs::read_symlink("/proc/self/exe", ec);
-    if (ec) run.executable = argv[0];
+    // This executable, by path: rebuilt while a study runs, the link reads "PATH (deleted)", and
+    // the steps still to run take the new build.
+    std::string self = fs::read_symlink("/proc/self/exe", ec).string();
+    if (ec) self = argv[0];
+    const std::string deleted = " (deleted)";
+    if (self.size() > deleted.size() && self.compare(self.size() - deleted.size(), deleted.size(), deleted) == 0)
+      self.resize(self.size() - deleted.size());
+    run.executable = self;
     if (run.dry_run) {
       const auto s = study::run_plan(plan, run, std::cout);
       std::cout << s.done_before << " of " << s.steps << " steps done\n";
