@@ -48,7 +48,18 @@ for attempt in $(seq 1 12); do
     kills=$((kills + 1))
     # No child may outlive the runner (PR_SET_PDEATHSIG), or it would write into a resumed step.
     sleep 0.3
-    if pgrep -f -- "--out $work/killed/steps" >/dev/null; then echo "a step's command outlived the runner"; exit 1; fi
+    if "$py" - "$work/killed/steps" <<'PY'; then echo "a step's command outlived the runner"; exit 1; fi
+import os, sys
+me = str(os.getpid())
+for pid in filter(str.isdigit, os.listdir("/proc")):
+    try:
+        args = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
+    except OSError:
+        continue
+    if pid != me and any(a.startswith(sys.argv[1].encode()) for a in args):
+        sys.exit(0)
+sys.exit(1)
+PY
   else
     wait "$pid" || { tail -30 "$work/killed.log"; exit 1; }
     break
