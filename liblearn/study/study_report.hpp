@@ -30,7 +30,9 @@
 namespace timclr::study {
 
 struct ReportOptions {
-  int bootstrap = 1000;    // replicates (0: no intervals)
+  // Replicates (0: no intervals). Each scores every run afresh (about 20 ms a run at 432 test
+  // images on this project's 2-core machine): 200 keep a 36-run report near a minute.
+  int bootstrap = 200;
   std::uint64_t seed = 0;  // of the replicates' draws
 };
 

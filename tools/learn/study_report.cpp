@@ -16,8 +16,9 @@ int study_report(int argc, char** argv) {
   study::ReportOptions report;
   po::options_description options("options");
   options.add_options()("dir", po::value(&dir)->required(), "study folder (timclr study run --out)")(
-      "bootstrap", po::value(&report.bootstrap)->default_value(1000), "bootstrap replicates (0 = no intervals)")(
-      "seed", po::value(&report.seed)->default_value(0), "seed of the bootstrap draws");
+      "bootstrap", po::value(&report.bootstrap)->default_value(report.bootstrap),
+      "bootstrap replicates (0 = no intervals)")("seed", po::value(&report.seed)->default_value(0),
+                                                 "seed of the bootstrap draws");
   po::positional_options_description positional;
   positional.add("dir", 1);
   auto parsed = parse(argc, argv, "timclr study report STUDY_DIR [--bootstrap N]", options, positional);

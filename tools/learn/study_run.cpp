@@ -34,7 +34,7 @@ int study_run(int argc, char** argv) {
       "dry-run", po::bool_switch(&run.dry_run), "print each step, whether it is done, and its commands; run nothing")(
       "log-every", po::value(&run.log_every_s)->default_value(30), "seconds between progress lines in a log")(
       "no-report", po::bool_switch(&no_report), "do not write the report at the end")(
-      "bootstrap", po::value(&report.bootstrap)->default_value(1000), "bootstrap replicates of the report");
+      "bootstrap", po::value(&report.bootstrap)->default_value(report.bootstrap), "bootstrap replicates of the report");
   po::positional_options_description positional;
   positional.add("study", 1);
   auto parsed = parse(argc, argv, "timclr study run STUDY.json --out STUDY_DIR [--jobs N] [--set PATH=VALUE ...]",
