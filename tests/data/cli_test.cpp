@@ -109,7 +109,7 @@ TEST(Cli, EveryUsageLineNamesEveryFlag) {
       if (name == "help") continue;
       // A positional argument (dataset, cache, video) is named by its placeholder instead.
       if (usage.find("--" + name) == std::string::npos && name != "dataset" && name != "datasets" && name != "cache" &&
-          name != "caches" && name != "video" && name != "run" && name != "shards")
+          name != "caches" && name != "video" && name != "run" && name != "shards" && name != "study")
         ADD_FAILURE() << v << ": usage does not name --" << name << "\n" << usage;
     }
   }

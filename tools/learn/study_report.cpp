@@ -15,12 +15,12 @@ int study_report(int argc, char** argv) {
   std::string dir;
   study::ReportOptions report;
   po::options_description options("options");
-  options.add_options()("dir", po::value(&dir)->required(), "study folder (timclr study run --out)")(
+  options.add_options()("study", po::value(&dir)->required(), "study folder (timclr study run --out)")(
       "bootstrap", po::value(&report.bootstrap)->default_value(report.bootstrap),
       "bootstrap replicates (0 = no intervals)")("seed", po::value(&report.seed)->default_value(0),
                                                  "seed of the bootstrap draws");
   po::positional_options_description positional;
-  positional.add("dir", 1);
+  positional.add("study", 1);
   auto parsed = parse(argc, argv, "timclr study report STUDY_DIR [--bootstrap N]", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
