@@ -19,6 +19,7 @@
 #include "libdata/eval/coco_results.hpp"
 #include "liblearn/study/report_charts.hpp"
 #include "liblearn/study/statistics.hpp"
+#include "liblearn/study/study_runner.hpp"
 
 namespace timclr::study {
 
@@ -319,13 +320,6 @@ std::string p_text(double p) {
   return num(p, 3);
 }
 
-std::string clock(double seconds) {
-  const auto s = static_cast<long long>(seconds + 0.5);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", s / 3600, (s / 60) % 60, s % 60);
-  return buf;
-}
-
 }  // namespace
 
 std::string report_markdown(const json& report) {
@@ -415,14 +409,15 @@ std::string report_markdown(const json& report) {
   }
   if (report.contains("timings")) {
     md << "\n## Wall time\n\n| arm | time (its encoders, detectors and evals) |\n|---|---|\n";
-    for (const auto& [arm, t] : report["timings"]["by_arm"].items()) md << "| " << arm << " | " << clock(t) << " |\n";
+    for (const auto& [arm, t] : report["timings"]["by_arm"].items())
+      md << "| " << arm << " | " << clock_text(t) << " |\n";
     md << "\n| step kind | total |\n|---|---|\n";
     double total = 0;
     for (const auto& [kind, t] : report["timings"]["by_kind"].items()) {
-      md << "| " << kind << " | " << clock(t) << " |\n";
+      md << "| " << kind << " | " << clock_text(t) << " |\n";
       total += t.get<double>();
     }
-    md << "| all steps | " << clock(total) << " |\n";
+    md << "| all steps | " << clock_text(total) << " |\n";
   }
   md << "\nCharts: `ap.png` (AP per arm, mean ± std, each run a dot), `factors.png` (mean AP per factor subset and "
         "arm).\n";

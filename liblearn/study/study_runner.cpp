@@ -27,13 +27,6 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-std::string clock_text(double seconds) {
-  const auto s = static_cast<long long>(seconds < 0 ? 0 : seconds + 0.5);
-  std::ostringstream o;
-  o << s / 3600 << ":" << std::setw(2) << std::setfill('0') << (s / 60) % 60 << ":" << std::setw(2) << s % 60;
-  return o.str();
-}
-
 std::string now_text() {
   const std::time_t t = std::time(nullptr);
   char buf[32];
@@ -321,6 +314,13 @@ class Scheduler {
 };
 
 }  // namespace
+
+std::string clock_text(double seconds) {
+  const auto s = static_cast<long long>(seconds < 0 ? 0 : seconds + 0.5);
+  std::ostringstream o;
+  o << s / 3600 << ":" << std::setw(2) << std::setfill('0') << (s / 60) % 60 << ":" << std::setw(2) << s % 60;
+  return o.str();
+}
 
 std::string step_state(const Plan& plan, const Step& step) {
   const auto folder = plan.folder(step.key);

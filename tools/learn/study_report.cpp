@@ -17,7 +17,7 @@ int study_report(int argc, char** argv) {
   po::options_description options("options");
   options.add_options()("study", po::value(&dir)->required(), "study folder (timclr study run --out)")(
       "bootstrap", po::value(&report.bootstrap)->default_value(report.bootstrap),
-      "bootstrap replicates (0 = no intervals)")("seed", po::value(&report.seed)->default_value(0),
+      "bootstrap replicates (0 = no intervals)")("seed", po::value(&report.seed)->default_value(report.seed),
                                                  "seed of the bootstrap draws");
   po::positional_options_description positional;
   positional.add("study", 1);
