@@ -41,7 +41,9 @@ int labels_split(int argc, char** argv) {
     o.seed = static_cast<std::uint64_t>(seed);
     const an::Dataset d = an::split(an::read_dataset(in), o);
     an::write_dataset(out, d);
-    std::cout << an::format_counts(an::count_splits(d)) << "wrote " << out << "\n";
+    std::cout << an::format_counts(an::count_splits(d));
+    for (const auto& w : an::split_warnings(d, o)) std::cerr << "timclr labels split: warning: " << w << "\n";
+    std::cout << "wrote " << out << "\n";
     return 0;
   });
 }

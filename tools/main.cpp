@@ -4,10 +4,13 @@
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <string>
+
+#include <opencv2/core/utils/logger.hpp>
 
 #include "libdata/core/version.hpp"
 #if TIMCLR_LEARN_EXECUTABLE
@@ -84,6 +87,10 @@ int main(int argc, char** argv) {
   // A file size limit (ulimit -f) must be a write error (status 1, partial files removed), as
   // for a full disk, not death by SIGXFSZ with a partial file left behind.
   std::signal(SIGXFSZ, SIG_IGN);
+  // OpenCV's own warnings ("[ WARN:0@0.01] global loadsave.cpp ... imread_(...)") would land in
+  // the middle of our error messages, which name the file and the cause themselves.
+  // OPENCV_LOG_LEVEL, when set, still decides.
+  if (std::getenv("OPENCV_LOG_LEVEL") == nullptr) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 #if TIMCLR_LEARN_EXECUTABLE
   // Tensor work reuses freed memory instead of page-faulting in fresh mmaps (runtime.hpp).
   timclr::learn::keep_freed_memory();

@@ -1,4 +1,5 @@
 // timclr ntu index: catalog an NTU RGB+D root (frame counts, usable range, defects).
+#include <algorithm>
 #include <iostream>
 
 #include "libdata/core/error.hpp"
@@ -62,6 +63,21 @@ int ntu_index(int argc, char** argv) {
     write_json_atomic(out, catalog.to_json());
     std::cout << ntu::defect_summary(catalog) << "indexed " << stats.indexed << ", reused " << stats.reused
               << " unchanged; filter " << o.filter.describe() << "\nwrote " << out << "\n";
+    if (!stats.ignored.empty()) {
+      std::cout << "ignored " << stats.ignored.size() << " files whose names are not NTU sample ids "
+                << "(SsssCcccPpppRrrrAaaa_rgb.avi):";
+      for (std::size_t k = 0; k < std::min<std::size_t>(3, stats.ignored.size()); ++k)
+        std::cout << (k ? ", " : " ") << stats.ignored[k];
+      std::cout << (stats.ignored.size() > 3 ? ", ..." : "")
+                << "\n  (your own RGB-D videos or frame folders: `timclr sequences index`, see schemas/sequences.md)\n";
+    }
+    std::size_t usable = 0;
+    for (const auto& e : catalog.samples) usable += e.usable();
+    if (usable == 0) {
+      std::cerr << "timclr: error: " << root << ": no usable sample (" << catalog.samples.size()
+                << " found; a sample needs a readable RGB video and 512x424 depth frames: see the defects above)\n";
+      return 1;
+    }
     return 0;
   });
 }

@@ -1,4 +1,5 @@
-// timclr pairs build: NTU RGB+D → TimCLR pair shards (plan, decode once, register, HDF5).
+// timclr pairs build: NTU RGB+D, or a sequence catalog of any other source → TimCLR pair shards
+// (plan, decode once, register, HDF5).
 #include <csignal>
 #include <iostream>
 
@@ -8,6 +9,7 @@
 #include "libdata/ntu/indexer.hpp"
 #include "libdata/pipeline/ntu_frame_loader.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
+#include "libdata/pipeline/sequence_frame_loader.hpp"
 #include "tools/cli.hpp"
 #include "tools/ntu_filter_options.hpp"
 
@@ -17,7 +19,7 @@ namespace {
 // The build parameters are parsed straight into the options the builder takes; their defaults
 // are the struct's own (shards::BuildParameters), so the CLI and the library cannot disagree.
 struct Args {
-  std::string root, out, catalog, registration, mode;
+  std::string root, out, catalog, registration, mode, sequences;
   long kill_after = 0;
   pipeline::PairCacheOptions build;
 };
@@ -30,6 +32,8 @@ po::options_description describe(Args& a) {
       "out", po::value(&a.out)->required(), "cache directory (created; resumed when it holds this build)")(
       "catalog", po::value(&a.catalog), "catalog.json from `timclr ntu index` (default: index --root now)")(
       "registration", po::value(&a.registration), "registration.json from `timclr ntu register` (default: built-in)")(
+      "sequences", po::value(&a.sequences),
+      "sequences.json from `timclr sequences index`: your own RGB-D sequences instead of NTU RGB+D")(
       "delta-t", po::value(&b.plan.delta_t)->default_value(defaults.plan.delta_t), "frames between t1 and t2")(
       "pairs-per-video", po::value(&b.plan.pairs_per_video)->default_value(defaults.plan.pairs_per_video),
       "pairs drawn from each video")("total-pairs",
@@ -74,6 +78,7 @@ int pairs_build(int argc, char** argv) {
   Args a;
   auto parsed = parse(argc, argv,
                       "timclr pairs build --root NTU_DIR --out CACHE [--catalog catalog.json] "
+                      "[--sequences sequences.json] "
                       "[--registration registration.json] [--delta-t 50] [--pairs-per-video 4 | "
                       "--total-pairs N] [--mode combined] [--seed 0] [--size 256] [--shard-pairs 1024] "
                       "[--threads T] [--worker I --workers N] [--overwrite]",
@@ -92,31 +97,59 @@ int pairs_build(int argc, char** argv) {
       fail("give --pairs-per-video or --total-pairs, not both");
     const ntu::SampleFilter filter = filter_from(parsed.vm);
     Progress terminal;
-    const ntu::Catalog catalog = load_catalog(a, filter, terminal);
     std::vector<ntu::CatalogEntry> entries;
-    for (const auto& e : catalog.samples)
-      if (filter.accepts(e.id)) entries.push_back(e);
-
-    const bool defaults = a.registration.empty();
-    const auto table =
-        defaults ? registration::RegistrationTable::defaults() : registration::RegistrationTable::load(a.registration);
-    if (defaults) o.notes.push_back("registration: built-in defaults (no --registration given)");
-    o.registration = table.digest();
+    ntu::Catalog catalog;
+    sequences::SequenceCatalog own;
+    registration::RegistrationTable table;
+    pipeline::FrameLoader loader;
+    cv::Size frame;
+    if (!a.sequences.empty()) {
+      // Another source: its catalog names the files, the depth scale and the registration.
+      if (!a.root.empty() || !a.catalog.empty() || !a.registration.empty())
+        fail("--sequences replaces --root, --catalog and --registration (they describe NTU RGB+D)");
+      if (filter.describe() != ntu::SampleFilter().describe())
+        fail("the NTU filters (--setups, --benchmark, ...) select NTU samples; a sequence catalog has none");
+      own = sequences::SequenceCatalog::from_json(read_json(a.sequences), a.sequences);
+      entries = sequences::plan_entries(own);
+      o.registration = own.digest();
+      o.filter = "sequences: " + own.layout + " layout, " + std::to_string(own.sequences.size()) + " sequences";
+      o.notes.push_back("source: " + a.sequences + " (" + own.root + "), registration " + own.registration.kind +
+                        " from " + own.registration.from);
+      frame = pipeline::sequence_frame_size(own, static_cast<int>(size));
+      loader = pipeline::sequence_frame_loader(own);
+    } else {
+      catalog = load_catalog(a, filter, terminal);
+      for (const auto& e : catalog.samples)
+        if (filter.accepts(e.id)) entries.push_back(e);
+      const bool defaults = a.registration.empty();
+      table = defaults ? registration::RegistrationTable::defaults()
+                       : registration::RegistrationTable::load(a.registration);
+      if (defaults) o.notes.push_back("registration: built-in defaults (no --registration given)");
+      o.registration = table.digest();
+      o.filter = filter.describe();
+      frame = pipeline::cache_frame_size(catalog, entries, static_cast<int>(size));
+      loader = pipeline::ntu_frame_loader(catalog, table);
+    }
     o.out = a.out;
-    const cv::Size frame = pipeline::cache_frame_size(catalog, entries, static_cast<int>(size));
     o.width = frame.width;
     o.height = frame.height;
-    o.filter = filter.describe();
     o.progress = &terminal;
     o.overwrite = parsed.vm.count("overwrite") > 0;
     if (a.kill_after > 0)
       o.after_pair = [limit = a.kill_after](std::int64_t n) {
         if (n >= limit) std::raise(SIGKILL);
       };
-    const auto r = pipeline::build_pair_cache(entries, o, pipeline::ntu_frame_loader(catalog, table));
+    const auto r = pipeline::build_pair_cache(entries, o, loader);
     std::cout << "cache " << a.out << ": " << r.pairs << " pairs of " << r.planned << " planned, "
               << r.kept_shards + r.written_shards << " shards (" << r.kept_shards << " kept from an earlier run), "
               << r.defects << " defective samples (see manifest.json), " << o.width << "x" << o.height << "\n";
+    if (r.pairs == 0) {
+      std::cerr << "timclr: error: " << a.out << " holds no pair: " << entries.size() << " samples given, " << r.planned
+                << " pairs planned, " << r.defects
+                << " samples skipped or failed (their reasons: manifest.json's defects, or `timclr shards inspect "
+                << a.out << "`); a sample needs delta-t + 1 = " << o.plan.delta_t + 1 << " usable frames\n";
+      return 1;
+    }
     return 0;
   });
 }

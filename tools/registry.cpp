@@ -18,6 +18,8 @@ namespace timclr::cli {
 int synth_ntu(int, char**);
 int synth_people(int, char**);
 int ntu_index(int, char**);
+int sequences_index(int, char**);
+int synth_sequences(int, char**);
 int ntu_register(int, char**);
 int video_probe(int, char**);
 int video_frame(int, char**);
@@ -39,6 +41,7 @@ const std::vector<Group>& groups() {
   static const std::vector<Group> table = {
       {"synth", "generate synthetic datasets in the exact release formats"},
       {"ntu", "NTU RGB+D: catalog, splits, RGB-depth registration"},
+      {"sequences", "your own RGB-D sequences (frame folders, videos, TUM RGB-D) as a pair-cache source"},
       {"video", "inspect what the decoder sees"},
       {"pairs", "build pair-shard caches for TimCLR"},
       {"shards", "verify, inspect and preview shard caches"},
@@ -61,6 +64,8 @@ const std::vector<Command>& commands() {
       {"synth", "ntu", "write a synthetic NTU RGB+D tree (RGB video, 16-bit depth, skeletons)", synth_ntu},
       {"ntu", "index", "catalog a release root: frame counts, usable range, defects, splits", ntu_index},
       {"ntu", "register", "fit the depth-to-colour map of each setup+camera from skeleton joints", ntu_register},
+      {"sequences", "index", "catalog RGB-D sequences in any layout for pairs build --sequences", sequences_index},
+      {"synth", "sequences", "write synthetic non-NTU RGB-D sequences (frames, video or TUM layout)", synth_sequences},
       {"video", "probe", "container, codec, frame count by decoding, keyframes, index check", video_probe},
       {"video", "frame", "write the decoded frame N as PNG (optionally scaled)", video_frame},
       {"pairs", "build", "plan Δt pairs, decode each video once, write HDF5 pair shards (resumable)", pairs_build},

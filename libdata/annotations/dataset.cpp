@@ -108,7 +108,7 @@ int Dataset::next_annotation_id() const {
 }
 
 int Dataset::add_image(Image image, std::vector<Annotation> boxes) {
-  image.id = static_cast<int>(images.size()) + 1;
+  image.id = std::max(static_cast<int>(images.size()) + 1, images.empty() ? 1 : images.back().id + 1);
   for (auto& b : boxes) {
     b.image_id = image.id;
     add_annotation(std::move(b));
@@ -117,8 +117,25 @@ int Dataset::add_image(Image image, std::vector<Annotation> boxes) {
   return images.back().id;
 }
 
+int Dataset::add_image_as(int id, Image image, std::vector<Annotation> boxes) {
+  if (id < 1) fail("image id " + std::to_string(id) + ": must be >= 1");
+  image.id = id;
+  for (auto& b : boxes) {
+    b.image_id = id;
+    if (b.id < 1) {
+      add_annotation(std::move(b));
+    } else {
+      annotations.push_back(std::move(b));
+    }
+  }
+  images.push_back(std::move(image));
+  return id;
+}
+
 int Dataset::add_annotation(Annotation box) {
-  box.id = static_cast<int>(annotations.size()) + 1;
+  // size() + 1 for the sequential ids every generator and importer gives; past the last id
+  // when a COCO import kept the source's (ascending) ids.
+  box.id = std::max(static_cast<int>(annotations.size()) + 1, annotations.empty() ? 1 : annotations.back().id + 1);
   annotations.push_back(std::move(box));
   return annotations.back().id;
 }
@@ -137,6 +154,7 @@ json to_json(const Dataset& d) {
     json j = {{"id", i.id}, {"rgb", i.rgb}, {"width", i.width}, {"height", i.height}};
     if (!i.depth.empty()) j["depth"] = i.depth;
     if (!i.depth_jet.empty()) j["depth_jet"] = i.depth_jet;
+    if (!i.file_name.empty()) j["file_name"] = i.file_name;
     j["group"] = i.group;
     j["tags"] = i.tags;
     if (!i.factors.empty()) j["factors"] = factors_json(i.factors);
@@ -217,6 +235,7 @@ Image read_image(const Reader& r, const json& j, const std::string& p) {
   i.rgb = r.text(j, p, "rgb");
   i.depth = r.text(j, p, "depth", false);
   i.depth_jet = r.text(j, p, "depth_jet", false);
+  i.file_name = r.text(j, p, "file_name", false);
   i.width = r.int32(j, p, "width");
   i.height = r.int32(j, p, "height");
   i.group = r.text(j, p, "group", false);

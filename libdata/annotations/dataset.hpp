@@ -42,6 +42,7 @@ struct Image {
   std::string depth;              // 16-bit depth PNG (millimetres), relative; empty when none
   std::string depth_jet;          // optional 8-bit colour-mapped depth, relative
   int width = 0, height = 0;      // of the RGB image; boxes are in these pixels
+  std::string file_name;          // the source's own name (COCO's file_name), written back on export; may be empty
   std::string group;              // sequence / group id: frames of one group never straddle a split
   std::vector<std::string> tags;  // "split:train", "testset:TS2", "lighting:low", ...
   Factors factors;                // what makes the image hard (synthetic sets): light, depth defects, ...
@@ -79,12 +80,16 @@ struct Dataset {
   int ensure_category(const std::string& name, const std::string& supercategory = {});
   int next_image_id() const;
   int next_annotation_id() const;
-  // The one place sequential ids are given: appends `image` as id images.size() + 1 and its
-  // `boxes` (in order) as annotations.size() + 1, ..., each pointing at the image. Returns the
-  // image's id.
+  // The one place sequential ids are given: appends `image` as id images.size() + 1 (or past the
+  // last image's id, when ids were kept by add_image_as) and its `boxes` (in order) likewise,
+  // each pointing at the image. Returns the image's id.
   int add_image(Image image, std::vector<Annotation> boxes = {});
   // Appends one box as id annotations.size() + 1, keeping its image_id. Returns the id.
   int add_annotation(Annotation box);
+  // Appends `image` under the source's own `id`, and its boxes under their own ids where they
+  // have one (>= 1), else the next free id: how a COCO import keeps the ids that the user's
+  // results and ground truth name. DataError when `id` is < 1; a taken id is validate()'s to refuse.
+  int add_image_as(int id, Image image, std::vector<Annotation> boxes = {});
 };
 
 // "body-part" for the six USAR body-part classes, "person" otherwise.

@@ -42,6 +42,7 @@ nlohmann::json Catalog::to_json() const {
                         {"usable_frames", e.usable_frames},
                         {"defects", e.defects}};
     if (!e.skeleton_error.empty()) s["skeleton_error"] = e.skeleton_error;
+    if (!e.depth_error.empty()) s["depth_error"] = e.depth_error;
     for (const auto& st : e.stamps)
       s["stamps"].push_back({{"path", st.path}, {"size", st.size}, {"mtime_ns", st.mtime_ns}});
     j["samples"].push_back(std::move(s));
@@ -72,6 +73,7 @@ Catalog Catalog::from_json(const nlohmann::json& j) {
       e.usable_frames = s.value("usable_frames", 0L);
       e.defects = s.value("defects", std::vector<std::string>{});
       e.skeleton_error = s.value("skeleton_error", "");
+      e.depth_error = s.value("depth_error", "");
       if (s.contains("stamps"))
         for (const auto& st : s["stamps"])
           e.stamps.push_back({st.at("path").get<std::string>(), st.at("size").get<std::int64_t>(),

@@ -52,6 +52,8 @@ struct CatalogEntry {
   std::vector<std::string> defects;
   // Why the skeleton file is unreadable ("file:line: reason"), with the unreadable-skeleton defect.
   std::string skeleton_error;
+  // Why the depth frames are unreadable ("file: reason"), with the unreadable-depth defect.
+  std::string depth_error;
   std::vector<FileStamp> stamps;  // for incremental re-indexing
 
   bool has_defect(const std::string& code) const;

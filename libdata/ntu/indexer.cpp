@@ -41,7 +41,7 @@ FileStamp stamp(const fs::path& root, const std::string& relative, bool with_siz
 }
 
 // Every sample found under the root, with the relative paths of the files that exist.
-std::map<std::string, CatalogEntry> discover(const fs::path& root) {
+std::map<std::string, CatalogEntry> discover(const fs::path& root, std::vector<std::string>& ignored) {
   std::map<std::string, CatalogEntry> found;
   auto entry = [&](const std::string& id_text) -> CatalogEntry* {
     const auto id = SampleId::parse(id_text);
@@ -54,8 +54,12 @@ std::map<std::string, CatalogEntry> discover(const fs::path& root) {
   for (const auto& f : fs::directory_iterator(root / kRgbDir, ec)) {
     const std::string name = f.path().filename().string();
     const auto pos = name.find("_rgb.");
-    if (pos == std::string::npos || !f.is_regular_file()) continue;
-    if (auto* e = entry(name.substr(0, pos))) e->rgb = std::string(kRgbDir) + "/" + name;
+    if (!f.is_regular_file()) continue;
+    if (auto* e = pos == std::string::npos ? nullptr : entry(name.substr(0, pos))) {
+      e->rgb = std::string(kRgbDir) + "/" + name;
+    } else {
+      ignored.push_back(std::string(kRgbDir) + "/" + name);
+    }
   }
   for (const auto& [dir, pattern] :
        {std::pair{kDepthDir, "Depth-%08d.png"}, std::pair{kMaskedDepthDir, "MDepth-%08d.png"}}) {
@@ -124,6 +128,7 @@ long index_depth(const fs::path& root, CatalogEntry& e) {
   }
   if (ec) {
     e.defects.push_back(defect::kUnreadableDepth);
+    e.depth_error = (root / e.depth_dir).string() + ": cannot list the folder (" + ec.message() + ")";
     return 0;
   }
   if (numbers.empty()) {
@@ -137,8 +142,13 @@ long index_depth(const fs::path& root, CatalogEntry& e) {
     e.defects.push_back(defect::kDepthGap);
   try {
     depth::read_depth_frame(root / e.depth_frame_path(0), e.id.str(), 0);
-  } catch (const DataError&) {
+  } catch (const DataError& error) {
     e.defects.push_back(defect::kUnreadableDepth);
+    e.depth_error = error.what();
+    if (std::string(error.what()).find("expected 512x424") != std::string::npos)
+      e.depth_error +=
+          " (NTU RGB+D depth is the Kinect v2's raw 512x424 map, registered here to the RGB; depth "
+          "already on the RGB grid is a `timclr sequences index --registered` source)";
     return 0;
   }
   return contiguous;
@@ -208,10 +218,10 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
   Catalog catalog;
   catalog.root = root.string();
   catalog.count_by = o.count_by == CountBy::kDecode ? "decode" : "packets";
-  for (auto& [id, e] : discover(root))
+  IndexStats local;
+  for (auto& [id, e] : discover(root, local.ignored))
     if (o.filter.accepts(e.id)) catalog.samples.push_back(std::move(e));
 
-  IndexStats local;
   local.samples = catalog.samples.size();
   std::atomic<std::size_t> reused{0};
   ProgressReport progress(o.progress, "ntu index", catalog.samples.size(), "samples");
@@ -261,6 +271,17 @@ std::string defect_summary(const Catalog& catalog) {
     out << line;
     for (std::size_t i = 0; i < std::min<std::size_t>(3, ids.size()); ++i) out << (i ? ", " : "") << ids[i];
     out << (ids.size() > 3 ? ", ..." : "") << "\n";
+  }
+  bool depth_shown = false, skeleton_shown = false;
+  for (const auto& e : catalog.samples) {
+    if (!depth_shown && !e.depth_error.empty()) {
+      out << "unreadable-depth, first: " << e.depth_error << "\n";
+      depth_shown = true;
+    }
+    if (!skeleton_shown && !e.skeleton_error.empty()) {
+      out << "unreadable-skeleton, first: " << e.skeleton_error << "\n";
+      skeleton_shown = true;
+    }
   }
   return out.str();
 }

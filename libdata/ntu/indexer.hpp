@@ -5,6 +5,7 @@
 // is reused without opening them.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/catalog.hpp"
@@ -29,6 +30,9 @@ struct IndexOptions {
 
 struct IndexStats {
   std::size_t samples = 0, reused = 0, indexed = 0;
+  // Files in nturgb+d_rgb/ whose names are not NTU sample ids (SsssCcccPpppRrrrAaaa_rgb.avi),
+  // relative to the root: not samples, reported so that a user's own videos are not lost silently.
+  std::vector<std::string> ignored;
 };
 
 // DataError when the root has none of the release folders.
@@ -38,7 +42,8 @@ Catalog index_catalog(const IndexOptions& options, IndexStats* stats = nullptr);
 // lines that are not sample ids are ignored). DataError naming the file if it cannot be read.
 std::vector<std::string> read_missing_skeleton_list(const std::filesystem::path& path);
 
-// A terminal table: each defect code with its count and up to 3 example samples.
+// A terminal table: each defect code with its count and up to 3 example samples, then the
+// first recorded reason of the unreadable-depth and unreadable-skeleton defects.
 std::string defect_summary(const Catalog& catalog);
 
 }  // namespace timclr::ntu

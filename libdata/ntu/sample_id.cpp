@@ -5,7 +5,14 @@
 
 namespace timclr::ntu {
 
+SampleId SampleId::named(std::string name) {
+  SampleId id;
+  id.name = std::move(name);
+  return id;
+}
+
 std::string SampleId::str() const {
+  if (!name.empty()) return name;
   char buf[32];
   std::snprintf(buf, sizeof buf, "S%03dC%03dP%03dR%03dA%03d", setup, camera, performer, replication, action);
   return buf;
@@ -32,7 +39,7 @@ std::optional<SampleId> SampleId::parse(std::string_view text) {
     if (v == 0) return std::nullopt;
     values[field] = v;
   }
-  return SampleId{values[0], values[1], values[2], values[3], values[4]};
+  return SampleId{values[0], values[1], values[2], values[3], values[4], {}};
 }
 
 }  // namespace timclr::ntu

@@ -114,9 +114,9 @@ DepthToColorMap fit_depth_to_color(const std::vector<cv::Point2f>& depth, const 
   return m;
 }
 
-cv::Mat register_depth(const cv::Mat& depth, const DepthToColorMap& map, cv::Size rgb_size) {
-  const double sx = static_cast<double>(rgb_size.width) / kFullHd.width;
-  const double sy = static_cast<double>(rgb_size.height) / kFullHd.height;
+cv::Mat register_depth(const cv::Mat& depth, const DepthToColorMap& map, cv::Size rgb_size, cv::Size colour_size) {
+  const double sx = static_cast<double>(rgb_size.width) / colour_size.width;
+  const double sy = static_cast<double>(rgb_size.height) / colour_size.height;
   const cv::Matx23d& a = map.affine;
   // Scaling aligns pixel centres (as sws_scale and cv::resize do): x_rgb = (x_hd + 0.5) sx - 0.5.
   const cv::Matx23d to_rgb(sx * a(0, 0), sx * a(0, 1), sx * a(0, 2) + 0.5 * sx - 0.5, sy * a(1, 0), sy * a(1, 1),

@@ -71,6 +71,9 @@ RegistrationTable fit_registration(const ntu::Catalog& catalog, const FitOptions
 
 // Warps a depth frame onto an RGB grid of `rgb_size` (a scaled full-HD frame): nearest
 // neighbour only, so no value is interpolated across a depth edge, and 0 stays "no reading".
-cv::Mat register_depth(const cv::Mat& depth, const DepthToColorMap& map, cv::Size rgb_size);
+// `colour_size` is the size of the colour frame the map targets (full HD for NTU's maps; another
+// source's own RGB size for a sequence's registration).
+cv::Mat register_depth(const cv::Mat& depth, const DepthToColorMap& map, cv::Size rgb_size,
+                       cv::Size colour_size = kFullHd);
 
 }  // namespace timclr::registration

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "libdata/core/error.hpp"
+#include "libdata/shards/shard_writer.hpp"
 
 namespace timclr::shards {
 namespace {
@@ -94,8 +95,10 @@ void decode_chunk(const std::vector<std::uint8_t>& chunk, bool deflated, std::si
 }
 
 EncodedPair encode_pair(const PairRecord& pair, int height, int width, int deflate_level) {
-  if (pair.meta.sample.size() != 20)
-    fail(Where::in_sample(pair.meta.sample), "sample id must have 20 characters (SsssCcccPpppRrrrAaaa)");
+  if (pair.meta.sample.empty() || pair.meta.sample.size() > kSampleIdLength ||
+      pair.meta.sample.find('\0') != std::string::npos)
+    fail(Where::in_sample(pair.meta.sample),
+         "sample id must have 1 to 20 characters (NTU's SsssCcccPpppRrrrAaaa, or a sequence's key)");
   for (int k = 0; k < 2; ++k) {
     check_frame(pair.rgb[k], CV_8UC3, height, width, pair.meta, k, "rgb");
     check_frame(pair.depth[k], CV_16UC1, height, width, pair.meta, k, "depth");

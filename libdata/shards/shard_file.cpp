@@ -100,6 +100,7 @@ PairShardFile::PairShardFile(const std::filesystem::path& path, std::int64_t exp
   for (std::size_t i = 0; i < n; ++i) {
     PairMeta& m = meta_[i];
     m.sample = packed.substr(i * kSampleIdLength, kSampleIdLength);
+    m.sample.erase(std::min(m.sample.find('\0'), m.sample.size()));  // a sequence key shorter than 20
     m.t1 = columns[0][i];
     m.t2 = columns[1][i];
     m.setup = columns[2][i];

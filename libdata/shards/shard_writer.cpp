@@ -46,7 +46,10 @@ void write_samples(const h5::Handle& file, const std::vector<std::string>& sampl
   if (n > 0) options = {{n}, false, false, 6};
   h5::Handle d = h5::create_dataset(file, "sample", type.id(), {n}, options);
   std::string packed;
-  for (const auto& s : samples) packed += s;
+  for (const auto& s : samples) {  // NUL-padded to the fixed length (an NTU id fills it)
+    packed += s;
+    packed.append(kSampleIdLength - std::min(kSampleIdLength, s.size()), '\0');
+  }
   if (n > 0) h5::write_rows(d, type.id(), 0, n, packed.data());
 }
 

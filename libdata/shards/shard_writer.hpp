@@ -17,7 +17,8 @@ namespace timclr::shards {
 inline constexpr std::int64_t kPairShardFormatVersion = 1;
 // zlib level for rgb/depth, chosen by measurement (see schemas/pair-shards.md, "Compression").
 inline constexpr int kDefaultDeflateLevel = 1;
-// Length of the fixed-length "sample" strings: an NTU id has 20 characters.
+// Length of the fixed-length "sample" strings: an NTU id has 20 characters; a sequence's key
+// (sequences/sequence_catalog.hpp) at most 20, NUL-padded.
 inline constexpr std::size_t kSampleIdLength = 20;
 
 // Side S of materialised views (the augmentation's default output size).
@@ -36,7 +37,7 @@ class ShardWriter {
   ShardWriter& operator=(const ShardWriter&) = delete;
 
   // Appends one pair; DataError naming the sample when a frame has the wrong size or type, or
-  // the sample id is not 20 characters.
+  // the sample id is empty or longer than 20 characters.
   void append(const PairRecord& pair);
   // Appends a pair encoded by encode_pair() with this shard's size and deflate level (and, when
   // the layout has views, its view chunks; DataError when they are missing).

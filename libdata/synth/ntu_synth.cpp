@@ -57,33 +57,6 @@ namespace fs = std::filesystem;
 
 bool two_person_action(int action) { return (action >= 50 && action <= 60) || action >= 106; }
 
-std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t seed) {
-  KeyedRandom r(hash_keys(seed, hash_string(id.str())));
-  auto figure = [&](double x0, double z, double vx) {
-    FigureMotion m;
-    m.x0 = x0 + r.uniform(-0.1, 0.1);
-    m.z = z + r.uniform(-0.2, 0.2);
-    m.vx = vx * r.uniform(0.85, 1.15);
-    m.height = r.uniform(1.55, 1.85);
-    m.frequency = r.uniform(0.8, 1.3);
-    m.phase = r.uniform(0, 2 * M_PI);
-    auto colour = [&] {
-      return cv::Vec3b(static_cast<uchar>(r.below(200) + 30), static_cast<uchar>(r.below(200) + 30),
-                       static_cast<uchar>(r.below(200) + 30));
-    };
-    m.skin = cv::Vec3b(static_cast<uchar>(r.uniform(170, 240)), static_cast<uchar>(r.uniform(120, 190)), 110);
-    m.shirt = colour();
-    m.trousers = colour();
-    return m;
-  };
-  if (two_person_action(id.action))  // they cross: occlusion
-    return {figure(-0.9, 2.7, 0.6), figure(0.9, 3.6, -0.6)};
-  // One performer acts mostly in place, as in NTU's single-person actions: a slow drift to either
-  // side, so that where the figure stands says little about how far apart two frames are.
-  const double x0 = r.uniform(-0.6, 0.6), vx = (r.below(2) ? 1 : -1) * r.uniform(0.05, 0.2);
-  return {figure(x0, 2.7, vx)};
-}
-
 // Colour coordinates carry the Kinect's mapping noise: Gaussian jitter (sigma 0.5 px) and 2 %
 // gross outliers, so that the registration fit must be robust to reproduce the known map.
 cv::Point2d noisy(const cv::Point2d& c, std::uint64_t key) {
@@ -237,6 +210,33 @@ nlohmann::json truth_json(const NtuSynthOptions& o, const NtuSynthResult& result
 }
 
 }  // namespace
+
+std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t seed) {
+  KeyedRandom r(hash_keys(seed, hash_string(id.str())));
+  auto figure = [&](double x0, double z, double vx) {
+    FigureMotion m;
+    m.x0 = x0 + r.uniform(-0.1, 0.1);
+    m.z = z + r.uniform(-0.2, 0.2);
+    m.vx = vx * r.uniform(0.85, 1.15);
+    m.height = r.uniform(1.55, 1.85);
+    m.frequency = r.uniform(0.8, 1.3);
+    m.phase = r.uniform(0, 2 * M_PI);
+    auto colour = [&] {
+      return cv::Vec3b(static_cast<uchar>(r.below(200) + 30), static_cast<uchar>(r.below(200) + 30),
+                       static_cast<uchar>(r.below(200) + 30));
+    };
+    m.skin = cv::Vec3b(static_cast<uchar>(r.uniform(170, 240)), static_cast<uchar>(r.uniform(120, 190)), 110);
+    m.shirt = colour();
+    m.trousers = colour();
+    return m;
+  };
+  if (two_person_action(id.action))  // they cross: occlusion
+    return {figure(-0.9, 2.7, 0.6), figure(0.9, 3.6, -0.6)};
+  // One performer acts mostly in place, as in NTU's single-person actions: a slow drift to either
+  // side, so that where the figure stands says little about how far apart two frames are.
+  const double x0 = r.uniform(-0.6, 0.6), vx = (r.below(2) ? 1 : -1) * r.uniform(0.05, 0.2);
+  return {figure(x0, 2.7, vx)};
+}
 
 NtuSynthResult generate_ntu(const NtuSynthOptions& o) {
   check_options(o);

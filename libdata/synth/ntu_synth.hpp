@@ -16,6 +16,7 @@
 
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/sample_id.hpp"
+#include "libdata/synth/ntu_scene.hpp"
 
 namespace timclr::synth {
 
@@ -61,6 +62,10 @@ cv::Matx23d synth_depth_to_color(int setup, int camera, std::uint64_t seed);
 // The sample ids the generator uses for `count` samples (distinct, deterministic, spread over
 // setups, cameras, performers and actions so that the standard splits have both parts).
 std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed);
+
+// The figures of a sample and how they move (two who cross for NTU's two-person actions, else
+// one acting mostly in place), deterministic in the sample's id and the seed.
+std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t seed);
 
 // Writes the tree; DataError on bad options or an unwritable output directory.
 NtuSynthResult generate_ntu(const NtuSynthOptions& options);

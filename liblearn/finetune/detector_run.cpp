@@ -36,7 +36,8 @@ const std::vector<OptionDecl>& finetune_options() {
       find_learner("myolov4").options,
       {
           {"data", "", "detection shards to train on (a `timclr labels shards` output, e.g. the train split)"},
-          {"val", "", "detection shards scored with COCO AP at the end of the run (val-metrics.json)"},
+          {"val", "", "detection shards scored with COCO AP at the end of the run (val-metrics.json, val.jsonl)"},
+          {"val-every", 0, "with --val: also score every N optimiser steps (0 = only at the end)", at_least(0)},
           {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
           {"init", "", "one file for every branch: a `timclr pretrain export` (or a finetune RUN_DIR)"},
           {"init-rgb", "", "RGB branch: an export, a torchvision ResNet-18 file or a finetune RUN_DIR"},
@@ -80,6 +81,7 @@ const std::set<std::string>& finetune_resume_free() {
   static const std::set<std::string> free = [] {
     auto s = runner_resume_free();
     s.insert("val");
+    s.insert("val-every");
     return s;
   }();
   return free;

@@ -2,6 +2,7 @@
 #include "liblearn/core/runtime.hpp"
 
 #include <cmath>
+#include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -275,16 +276,44 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   rc.optimizer.nesterov = true;
   rc.accumulate = accumulate;
   rc.unit = "images";
-  const auto summary = Runner(task, rc).run();
-
-  if (!val.empty() && lead) {
-    const auto run = load_detector_run(run_dir, /*fold_bn=*/true, device);
-    const shards::DetectionShardReader val_reader(val);
-    const eval::CocoEvaluator evaluator(shard_ground_truth(val_reader));
-    const auto metrics = evaluator.evaluate(predict_shards(run, val_reader, NmsConfig::evaluation()));
-    if (!request.quiet) std::cout << "val " << val.string() << ":\n" << eval::coco_summary(metrics);
-    write_json_atomic(run_dir / "val-metrics.json", eval::metrics_json(metrics));
+  {
+    std::ostringstream data_line;
+    data_line << "data: " << data.string() << ": " << reader.size() << " images, " << reader.category_ids().size()
+              << (reader.category_ids().size() == 1 ? " category" : " categories") << "; batch " << batch << " x "
+              << accumulate << " accumulated (nominal " << batch * accumulate << "), " << c["size"].get<int>()
+              << " px, modality " << c["modality"].get<std::string>();
+    rc.start_lines.push_back(data_line.str());
+    if (!val.empty())
+      rc.start_lines.push_back("val: " + val.string() +
+                               (c["val-every"].get<std::int64_t>() > 0
+                                    ? ", every " + c["val-every"].dump() + " steps and at the end"
+                                    : ", at the end") +
+                               " (val-metrics.json, val.jsonl)");
+    const auto init_text = c["init"].get<std::string>();
+    rc.start_lines.push_back("init: " +
+                             (init_text.empty() || init_text == "none" ? std::string("from scratch") : init_text));
   }
+  std::optional<shards::DetectionShardReader> val_reader;
+  std::optional<eval::CocoEvaluator> evaluator;
+  std::optional<eval::CocoMetrics> last_val;
+  if (!val.empty()) {
+    val_reader.emplace(val);
+    evaluator.emplace(shard_ground_truth(*val_reader));
+    rc.validate_every = c["val-every"].get<std::int64_t>();
+    rc.validate = [&](std::int64_t step) {
+      const auto run = load_detector_run(run_dir, /*fold_bn=*/true, device);
+      const auto metrics = evaluator->evaluate(predict_shards(run, *val_reader, NmsConfig::evaluation()));
+      auto json = eval::metrics_json(metrics);
+      json["step"] = step;
+      write_json_atomic(run_dir / "val-metrics.json", json);
+      last_val = metrics;
+      std::cerr << "val " << val.string() << " at step " << step << ": AP " << std::setprecision(3) << metrics.stats[0]
+                << ", AP50 " << metrics.stats[1] << "\n";
+      return nlohmann::json{{"AP", metrics.stats[0]}, {"AP50", metrics.stats[1]}};
+    };
+  }
+  const auto summary = Runner(task, rc).run();
+  if (last_val && !request.quiet) std::cout << "val " << val.string() << ":\n" << eval::coco_summary(*last_val);
   return summary;
 }
 

@@ -27,8 +27,8 @@ LearnerInfo barlowtwins_learner() {
               {{"modality", "rgb", "representation trained: rgb, depth or rgbd", one_of({"rgb", "depth", "rgbd"})},
                {"lambda-offdiag", 0.0051, "λ, weight of the off-diagonal terms", at_least(0)},
                {"proj-layers", 3, "Linear layers in the projector", between(1, 8)},
-               {"mlp-hidden", 8192, "projector hidden width", at_least(1)},
-               {"proj-dim", 8192, "projector output width", at_least(1)}}),
+               {"mlp-hidden", 8192, "projector hidden width (x --width unless given)", at_least(1)},
+               {"proj-dim", 8192, "projector output width (x --width unless given)", at_least(1)}}),
           make};
 }
 

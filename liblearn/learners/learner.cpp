@@ -99,6 +99,12 @@ nlohmann::json resolve_options(const LearnerInfo& info, const nlohmann::json& op
     if (it == info.options.end()) throw DataError("learner '" + info.name + "' has no option --" + name);
     out[name] = typed_option(*it, value, "learner '" + info.name + "'");
   }
+  // The heads' widths follow the trunk's unless given: at --width 0.25 a 4096-wide MLP would
+  // hold most of the model (an 8 MB encoder in 130-185 MB checkpoints).
+  const double width = out.contains("width") ? out["width"].get<double>() : 1.0;
+  for (const auto* key : {"mlp-hidden", "proj-dim"})
+    if (out.contains(key) && !options.contains(key) && width != 1.0)
+      out[key] = std::max<std::int64_t>(8, std::llround(out[key].get<double>() * width));
   return out;
 }
 
@@ -119,8 +125,8 @@ std::vector<OptionDecl> encoder_options() {
       {"fuse-at", "c3", "fusion point of the RGB and depth backbones: c3 (paper), c4 or c5",
        one_of({"c3", "c4", "c5"})},
       {"zero-init-residual", true, "each residual block's last BN weight starts at 0 (moco-v3's ResNets; false: 1)"},
-      {"mlp-hidden", 4096, "hidden width of the projector and predictor MLPs", at_least(1)},
-      {"proj-dim", 256, "output width of the projector (and predictor)", at_least(1)},
+      {"mlp-hidden", 4096, "hidden width of the projector and predictor MLPs (x --width unless given)", at_least(1)},
+      {"proj-dim", 256, "output width of the projector and predictor (x --width unless given)", at_least(1)},
       {"proj-layers", 2, "Linear layers in the projector", between(1, 8)},
       {"pred-layers", 2, "Linear layers in the predictor (momentum learners)", between(1, 8)},
   };

@@ -55,8 +55,10 @@ const std::vector<OptionDecl>& pretrain_options() {
            "smallest RandomResizedCrop area fraction (moco-v3's ResNet runs; 0.08 is its ViT default, which "
            "leaves 9-10 % of depth views without a person pixel)",
            between(0, 1, true)},
-          {"optimizer", "lars", "lars (MoCo v3), adamw or sgd", one_of({"lars", "adamw", "sgd"})},
-          {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1.5e-4 x batch / 256 for adamw",
+          {"optimizer", "auto",
+           "auto (adamw on a CPU, lars on cuda), lars (MoCo v3's large-batch ResNet recipe), adamw or sgd",
+           one_of({"auto", "lars", "adamw", "sgd"})},
+          {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1e-3 x batch / 32 for adamw",
            at_least(0)},
           {"wd", 1e-6, "weight decay (never on biases and BN parameters)", at_least(0)},
           {"warmup-epochs", 10.0, "linear warm-up before the cosine decay (capped within a shorter run)", at_least(0)},
@@ -76,9 +78,11 @@ const std::set<std::string>& resume_free_settings() {
 
 namespace {
 
+// LARS and SGD: MoCo v3's ResNet rule. AdamW: 1e-3 at batch 32, the rate the studies measured
+// learning on a CPU in a few hundred steps (studies/results/README.md), scaled linearly.
 double default_lr(const nlohmann::json& c) {
   const double b = c.at("batch").get<double>();
-  return c.at("optimizer") == "adamw" ? 1.5e-4 * b / 256.0 : 0.6 * b / 256.0;
+  return c.at("optimizer") == "adamw" ? 1e-3 * b / 32.0 : 0.6 * b / 256.0;
 }
 
 // Wraps the augmented batches of a pair source for the runner (no copy: torch::from_blob over
@@ -125,6 +129,7 @@ nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
   if (c["size"].get<std::int64_t>() < 32) throw DataError("--size must be at least 32 (ResNet-18 downsamples 32x)");
   const double holdout = c["holdout"].get<double>();
   if (!(holdout >= 0 && holdout < 1)) throw DataError("--holdout must be in [0, 1)");
+  if (c["optimizer"] == "auto") c["optimizer"] = c["device"] == "cuda" ? "lars" : "adamw";
   if (c["lr"].get<double>() == 0) c["lr"] = default_lr(c);
   const fs::path cache = c["shards"].get<std::string>();
   if (!fs::exists(cache / shards::kManifestName))
@@ -191,12 +196,13 @@ RunSummary run_pretrain(const PretrainRequest& request) {
 
   // Held-out videos never reach training.
   std::vector<std::size_t> train;
-  std::set<std::string> held, trained;
+  std::set<std::string> videos, trained;
+  for (std::size_t i = 0; i < reader.size(); ++i) videos.insert(reader.meta(i).sample);
+  const double holdout = c["holdout"].get<double>();
+  const auto held = held_out_videos(videos, holdout);
   for (std::size_t i = 0; i < reader.size(); ++i) {
     const auto& sample = reader.meta(i).sample;
-    if (held_out(sample, c["holdout"].get<double>())) {
-      held.insert(sample);
-    } else {
+    if (held.count(sample) == 0) {
       train.push_back(i);
       trained.insert(sample);
     }
@@ -250,6 +256,17 @@ RunSummary run_pretrain(const PretrainRequest& request) {
 
   PairTask task(*learner, source, batches, device);
   RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
+  {
+    std::ostringstream data, hold;
+    data << "data: " << cache.string() << ": " << reader.size() << " pairs from " << videos.size() << " videos; "
+         << train.size() << " pairs from " << trained.size() << " videos train, batch " << c["batch"].get<int>() << ", "
+         << size << " px views, pairs " << mode;
+    rc.start_lines.push_back(data.str());
+    hold << "holdout: " << held.size() << " of " << videos.size() << " videos (--holdout " << holdout
+         << ") for `timclr pretrain eval` (holdout.json)";
+    if (holdout > 0 && held.empty()) hold << "; none with one video: pretrain eval needs --shards with other videos";
+    rc.start_lines.push_back(hold.str());
+  }
   rc.settings_free = resume_free_settings();
   rc.optimizer.kind = c["optimizer"].get<std::string>();
   return Runner(task, rc).run();

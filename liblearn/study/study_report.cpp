@@ -14,6 +14,7 @@
 #include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
 #include "libdata/core/random.hpp"
 #include "libdata/eval/coco_evaluator.hpp"
 #include "libdata/eval/coco_results.hpp"

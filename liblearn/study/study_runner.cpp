@@ -19,6 +19,7 @@
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
 
 namespace timclr::study {
 
@@ -314,13 +315,6 @@ class Scheduler {
 };
 
 }  // namespace
-
-std::string clock_text(double seconds) {
-  const auto s = static_cast<long long>(seconds < 0 ? 0 : seconds + 0.5);
-  std::ostringstream o;
-  o << s / 3600 << ":" << std::setw(2) << std::setfill('0') << (s / 60) % 60 << ":" << std::setw(2) << s % 60;
-  return o.str();
-}
 
 std::string step_state(const Plan& plan, const Step& step) {
   const auto folder = plan.folder(step.key);

@@ -41,9 +41,6 @@ struct RunSummary {
 // Writes STUDY_DIR/plan.json, then runs every step not yet done. Progress to `log`.
 RunSummary run_plan(const Plan& plan, const RunOptions& options, std::ostream& log);
 
-// "h:mm:ss" of a duration in seconds (negative as 0), for progress lines and the report.
-std::string clock_text(double seconds);
-
 // The state of a step's folder: "done", "failed", "partial" (some commands ran) or "new".
 std::string step_state(const Plan& plan, const Step& step);
 

@@ -138,6 +138,25 @@ void write_checkpoint(const RunnerConfig& config, const torch::nn::Module& model
   fs::copy_file(file, config.run_dir / "checkpoints" / name.str(), fs::copy_options::overwrite_existing);
 }
 
+// The start summary: what will be trained, from where, on what, and where it goes.
+void print_start(const RunnerConfig& config, std::int64_t step, std::int64_t total, std::int64_t steps_per_epoch,
+                 std::int64_t warmup, int world) {
+  std::ostringstream o;
+  for (const auto& line : config.start_lines) o << line << "\n";
+  const auto epochs = (total + steps_per_epoch - 1) / steps_per_epoch;
+  o << "steps: " << total << " (" << epochs << (epochs == 1 ? " epoch" : " epochs") << " of " << steps_per_epoch
+    << (config.accumulate > 1 ? ", each step " + std::to_string(config.accumulate) + " batches accumulated" : "")
+    << "), warm-up " << warmup << ", lr " << config.lr << " (" << config.optimizer.kind << ")";
+  if (step > 0) o << "; resuming at step " << step;
+  o << "\n";
+  o << "device: " << config.device.str() << (world > 1 ? ", " + std::to_string(world) + " ranks" : "") << ", "
+    << torch::get_num_threads() << " threads\n";
+  const auto dir = config.run_dir.string();
+  o << "run: " << dir << "/ (config.json, checkpoint.pt every " << config.checkpoint_every
+    << " steps, metrics.jsonl, metrics.csv, loss.png" << (config.validate ? ", val.jsonl" : "") << ")\n";
+  std::cerr << o.str() << std::flush;
+}
+
 }  // namespace
 
 Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std::move(config)) {
@@ -145,6 +164,7 @@ Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std:
   if (config_.accumulate < 1) throw DataError("gradient accumulation must be at least 1 batch");
   if (config_.checkpoint_every < 1) throw DataError("--checkpoint-every must be at least 1");
   if (!(config_.lr > 0)) throw DataError("--lr must be positive");
+  if (config_.validate_every < 0) throw DataError("--val-every must be at least 0");
 }
 
 RunSummary Runner::run() {
@@ -228,12 +248,33 @@ RunSummary Runner::run() {
   std::optional<MetricsLog> metrics;
   if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
 
+  std::optional<MetricsLog> val_log;
+  if (lead && config_.validate) val_log.emplace(config_.run_dir / "val.jsonl", step);
+  if (lead && !config_.quiet) print_start(config_, step, total, steps_per_epoch, warmup, world);
+
   std::optional<Progress> progress;
   if (lead) {
     progress.emplace("train", static_cast<std::size_t>(total), "steps");
-    if (config_.quiet) progress->set_interactive(false);
-    progress->advance(static_cast<std::size_t>(step));
+    if (config_.quiet)
+      progress->set_interactive(false), progress->set_log_interval(0);
+    else
+      progress->set_log_interval(config_.log_every);
+    progress->skip(static_cast<std::size_t>(step));
   }
+  std::vector<std::string> terms;
+  const auto replot = [&] {
+    plot_training(config_.run_dir / "loss.png", metrics->records(),
+                  val_log ? val_log->records() : std::vector<nlohmann::json>{},
+                  {"training loss (" + config_.unit + ")", terms});
+  };
+  const auto validate = [&](std::int64_t at) {
+    if (lead) {
+      auto scalars = config_.validate(at);
+      scalars["step"] = at;
+      val_log->append(scalars);
+    }
+    if (group != nullptr) group->barrier("validation at step " + std::to_string(at));
+  };
 
   RunSummary summary;
   double wait_total = 0, busy_total = 0, comm_total = 0;
@@ -260,6 +301,7 @@ RunSummary Runner::run() {
         if (group != nullptr) group->barrier("retry from the last checkpoint");
         step = restore();
         if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
+        if (lead && val_log) val_log.emplace(config_.run_dir / "val.jsonl", step);
         break;  // restart the epoch loop at the restored position
       }
       const double lr = warmup_cosine_lr(config_.lr, step, warmup, total);
@@ -285,21 +327,57 @@ RunSummary Runner::run() {
       for (const auto& [n, v] : task_.scalars(ctx)) rec[n] = v;
       if (group != nullptr) rec["comm_wait"] = busy > 0 ? comm / busy : 0.0;
       summary.last_loss = losses.loss;
+      if (lead) metrics->append(rec);
+      if (terms.empty())
+        for (const auto& [n, _] : losses.terms) terms.push_back(n);
       if (lead) {
-        metrics->append(rec);
+        std::ostringstream status;
+        status << "epoch " << epoch + 1 << "/" << (total + steps_per_epoch - 1) / steps_per_epoch << "  loss "
+               << std::setprecision(4) << losses.loss << "  lr " << std::setprecision(3) << lr;
+        progress->set_status(status.str());
         progress->advance();
       }
-      if (step % config_.checkpoint_every == 0 || step == total) {
+      const bool validating =
+          config_.validate && ((config_.validate_every > 0 && step % config_.validate_every == 0) || step == total);
+      if (step % config_.checkpoint_every == 0 || step == total || validating) {
         if (group != nullptr) dist::check_replicas(*group, model, "after step " + std::to_string(step));
         save(step);
-        if (lead)
-          plot_curve(config_.run_dir / "loss.png", metrics->records(), "loss", "training loss (" + config_.unit + ")");
+        if (validating) validate(step);
+        if (lead) replot();
       }
     }
   }
-  if (progress) progress->finish();
+  const bool finished_before = steps_run == 0 && step == total;
+  if (finished_before && config_.validate) {
+    // Killed between its last checkpoint and the validation after it: validate now.
+    bool validated = false;
+    if (lead) validated = !val_log->records().empty() && val_log->records().back().value("step", -1) == total;
+    if (group != nullptr) {
+      auto flag = torch::full({1}, validated ? 1.0 : 0.0, torch::TensorOptions().dtype(torch::kDouble));
+      if (config_.device.is_cuda()) flag = flag.to(config_.device);
+      group->broadcast(flag, "broadcast of the validation state");
+      validated = read_to_host(flag)[0] != 0;
+    }
+    if (!validated) {
+      validate(total);
+      if (lead) replot();
+    }
+  }
+  if (progress) {
+    if (finished_before) {
+      if (!config_.quiet)
+        std::cerr << "train: " << config_.run_dir.string() << " had finished (step " << step << " of " << total
+                  << "): nothing left to train\n";
+    } else {
+      progress->finish();
+    }
+  }
   if (group != nullptr) group->barrier("end of training");  // no rank leaves while another still reduces
+  if (finished_before && lead && !metrics->records().empty())
+    summary.last_loss = metrics->records().back().value("loss", 0.0);
   summary.steps = step;
+  summary.total_steps = total;
+  summary.steps_run = steps_run;
   summary.world_size = world;
   if (steps_run > 0) {
     summary.comm_wait_per_step = comm_total / static_cast<double>(steps_run);

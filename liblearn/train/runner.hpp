@@ -63,8 +63,10 @@ struct RunnerConfig {
   std::int64_t checkpoint_every = 100;  // optimiser steps; a checkpoint is also written at 0 and at the end
   bool keep_checkpoints = false;        // also keep checkpoints/step-NNNNNNN.pt for every checkpoint
   bool resume = false;
-  bool quiet = false;
-  std::string unit = "pairs";  // what batch_samples() counts, for the rate
+  bool quiet = false;                    // no start summary and no progress line (the final summary stays)
+  double log_every = 30;                 // seconds between progress lines when stderr is not a terminal (0 = none)
+  std::vector<std::string> start_lines;  // the job's own lines of the start summary (data, holdout)
+  std::string unit = "pairs";            // what batch_samples() counts, for the rate
   torch::Device device = torch::kCPU;
   dist::Group* group = nullptr;          // data-parallel group (nullptr = one process)
   bool sync_batch_norm = true;           // with a group: BatchNorm over the global batch
@@ -74,10 +76,18 @@ struct RunnerConfig {
   // first difference). Null: no check.
   nlohmann::json settings;
   std::set<std::string> settings_free;
+  // Validation, on the rank that writes, of the step just checkpointed (its weights are in
+  // checkpoint.pt): every `validate_every` steps (0 = only at the end) and at the end, also when
+  // a resumed run finds the end reached but not yet validated. Returns the scalars to log in
+  // RUN_DIR/val.jsonl beside "step" ("AP" is drawn in loss.png).
+  std::function<nlohmann::json(std::int64_t step)> validate;
+  std::int64_t validate_every = 0;
 };
 
 struct RunSummary {
-  std::int64_t steps = 0;
+  std::int64_t steps = 0;        // the step the run is at now
+  std::int64_t total_steps = 0;  // of the whole run
+  std::int64_t steps_run = 0;    // by this call (0: the run had finished before)
   double last_loss = 0;
   double seconds = 0;
   double samples_per_second = 0;

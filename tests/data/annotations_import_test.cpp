@@ -1,10 +1,13 @@
 // Importers on generated fixtures, quirks included, and their per-file error handling.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
+#include "libdata/annotations/formats/exporter.hpp"
 #include "libdata/annotations/formats/importer.hpp"
 #include "libdata/annotations/operations/operations.hpp"
 #include "libdata/core/error.hpp"
@@ -307,4 +310,92 @@ TEST(AnnotationsImport, SkippedCocoRecordsAreCountedAsRecordsOfOneFile) {
   // Two broken images, and the boxes that pointed at them: records, all of one file.
   EXPECT_NE(s.find(" records in 1 file\n"), std::string::npos) << s;
   EXPECT_EQ(s.find(" files\n"), std::string::npos) << s;
+}
+
+// A user's own COCO set keeps its identity: image and box ids and file names survive import and
+// COCO export, so results written against either score against the other with pycocotools.
+TEST(AnnotationsImport, CocoIdsAndFileNamesAreTheSources) {
+  auto f = make("coco", 5);
+  auto doc = timclr::read_json(f->dir / "annotations.json");
+  std::map<int, int> renumbered;
+  for (auto& im : doc["images"]) {
+    const int id = im["id"].get<int>();
+    renumbered[id] = 1000 + 7 * id;  // sparse and not starting at 1
+    im["id"] = renumbered[id];
+  }
+  for (auto& a : doc["annotations"]) {
+    a["image_id"] = renumbered.at(a["image_id"].get<int>());
+    a["id"] = 50000 + a["id"].get<int>();
+  }
+  timclr::write_json_atomic(f->dir / "annotations.json", doc);
+  const auto r = an::import_coco(f->options());
+  ASSERT_EQ(r.dataset.images.size(), 5u) << r.report.summary();
+  std::map<int, std::string> names;
+  for (const auto& im : doc["images"]) names[im["id"].get<int>()] = im["file_name"].get<std::string>();
+  for (const auto& im : r.dataset.images) {
+    ASSERT_TRUE(names.count(im.id)) << im.id;
+    EXPECT_EQ(im.file_name, names[im.id]);
+  }
+  std::set<int> box_ids;
+  for (const auto& a : r.dataset.annotations) box_ids.insert(a.id);
+  EXPECT_EQ(*box_ids.begin(), 50001);
+  an::validate(r.dataset);
+  // The dataset file keeps them, and the COCO export writes them back as they came.
+  ScratchDir out("coco-export");
+  an::write_dataset(out / "d.json", r.dataset);
+  const auto back = an::read_dataset(out / "d.json");
+  const auto exported = timclr::read_json(an::export_coco(back, out / "coco", {}));
+  ASSERT_EQ(exported["images"].size(), doc["images"].size());
+  for (std::size_t k = 0; k < doc["images"].size(); ++k) {
+    EXPECT_EQ(exported["images"][k]["id"], doc["images"][k]["id"]);
+    EXPECT_EQ(exported["images"][k]["file_name"], doc["images"][k]["file_name"]);
+  }
+  std::set<int> exported_boxes;
+  for (const auto& a : exported["annotations"]) exported_boxes.insert(a["id"].get<int>());
+  EXPECT_EQ(exported_boxes, box_ids);
+  // Ids below 1 (which our records do not take) renumber every image, and say so.
+  doc["images"][0]["id"] = 0;
+  for (auto& a : doc["annotations"])
+    if (a["image_id"] == renumbered.begin()->second) a["image_id"] = 0;
+  timclr::write_json_atomic(f->dir / "annotations.json", doc);
+  const auto zero = an::import_coco(f->options());
+  ASSERT_EQ(zero.dataset.images.size(), 5u);
+  EXPECT_EQ(zero.dataset.images[0].id, 1);
+  ASSERT_FALSE(zero.report.notes.empty());
+  EXPECT_NE(zero.report.notes.back().find("image ids renumbered 1..N"), std::string::npos);
+}
+
+// Groups come from file-name prefixes; a set whose names share one prefix is one group, and the
+// report says so, as a split that cannot follow its ratios does.
+TEST(AnnotationsImport, GroupsAreReportedAndSplitsThatMissTheirRatiosWarn) {
+  an::Dataset d;
+  d.categories.push_back({1, "person", "person"});
+  for (int k = 0; k < 60; ++k) {
+    an::Image im;
+    im.rgb = "images/frame_" + std::to_string(k) + ".png";
+    im.group = "frame";
+    im.width = im.height = 10;
+    d.add_image(im);
+  }
+  const auto report = an::group_report(d);
+  EXPECT_NE(report.find("60 images in 1 group"), std::string::npos) << report;
+  EXPECT_NE(report.find("--group-by none"), std::string::npos) << report;
+  an::SplitOptions o;
+  o.ratios = {{"train", 0.65}, {"test", 0.35}};
+  auto warnings = an::split_warnings(an::split(d, o), o);
+  ASSERT_EQ(warnings.size(), 1u);  // train's 60 of 39 is within the one group's 60
+  EXPECT_NE(warnings[0].find("split 'test' is empty (35 % asked)"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("`--group-by none`"), std::string::npos) << warnings[0];
+  // Six groups of ten: 65/35 cannot be met closer than a group; 50/10 misses by more than one.
+  for (int k = 0; k < 60; ++k) d.images[static_cast<std::size_t>(k)].group = "g" + std::to_string(k / 10);
+  o.seed = 0;
+  const auto six = an::split(d, o);
+  const auto counts = an::count_splits(six);
+  warnings = an::split_warnings(six, o);
+  const auto train = counts.images.at("train");
+  const bool off = std::abs(static_cast<double>(train) - 39.0) > 10.0;
+  EXPECT_EQ(warnings.empty(), !off) << train;
+  // Image by image, the ratio is met and nothing is said.
+  o.by_group = false;
+  EXPECT_TRUE(an::split_warnings(an::split(d, o), o).empty());
 }

@@ -18,7 +18,7 @@ namespace {
 
 ntu::CatalogEntry entry(int performer, int action, long frames) {
   ntu::CatalogEntry e;
-  e.id = {1, 1 + action % 3, performer, 1, action};
+  e.id = {1, 1 + action % 3, performer, 1, action, {}};
   e.usable_frames = frames;
   return e;
 }

@@ -6,7 +6,7 @@ std::vector<ntu::CatalogEntry> catalog_entries(int n) {
   std::vector<ntu::CatalogEntry> out;
   for (int i = 0; i < n; ++i) {
     ntu::CatalogEntry e;
-    e.id = {1 + i % 2, 1 + i % 3, 1 + i, 1, 1 + i % 60};
+    e.id = {1 + i % 2, 1 + i % 3, 1 + i, 1, 1 + i % 60, {}};
     e.usable_frames = 60 + 7 * i;
     out.push_back(e);
   }

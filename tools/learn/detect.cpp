@@ -1,12 +1,16 @@
 // timclr detect: a trained MYOLOv4 run on RGB(-D) images. One image: boxes drawn into a PNG and
-// listed in JSON; a folder or a file list: a COCO results JSON (image ids = 1-based positions in
-// sorted / listed order, written with the file names beside it).
+// listed in JSON; a folder or a file list: a COCO results JSON. Its image ids are those of the
+// user's own COCO file with --coco (matched by file name), else 1-based positions in sorted /
+// listed order; each detection carries its image's file_name, and RESULTS.images.json lists them.
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <optional>
+#include <set>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -88,12 +92,51 @@ void draw(cv::Mat& bgr, const learn::DetectorRun& run, const std::vector<eval::C
   }
 }
 
-nlohmann::json detection_json(const learn::DetectorRun& run, const eval::CocoDetection& d) {
+nlohmann::json detection_json(const learn::DetectorRun& run, const eval::CocoDetection& d,
+                              const std::string& file_name) {
   return {{"image_id", d.image_id},
+          {"file_name", file_name},
           {"category_id", d.category_id},
           {"category", name_of(run, d.category_id)},
           {"bbox", {d.box.x, d.box.y, d.box.w, d.box.h}},
           {"score", d.score}};
+}
+
+// A COCO file's image ids by file_name, and by the name's last part when that is unique (a
+// folder given to --rgb holds the files, their COCO names may carry a subfolder).
+struct CocoIds {
+  std::map<std::string, int> by_name, by_base;
+  std::set<std::string> ambiguous_base;
+  std::string file;
+  int id_of(const fs::path& rgb, const fs::path& rgb_root) const {
+    const auto rel =
+        rgb_root.empty() ? rgb.filename().generic_string() : rgb.lexically_relative(rgb_root).generic_string();
+    if (auto it = by_name.find(rel); it != by_name.end()) return it->second;
+    const auto base = rgb.filename().string();
+    if (auto it = by_base.find(base); it != by_base.end() && !ambiguous_base.count(base)) return it->second;
+    fail({file}, "no image with file_name '" + rel + "' (or '" + base + "'), for " + rgb.string() +
+                     ": --coco must be the COCO file that lists these images");
+  }
+};
+
+CocoIds read_coco_ids(const std::string& file) {
+  CocoIds ids;
+  ids.file = file;
+  const auto doc = read_json(file, std::uint64_t{512} << 20, "a COCO annotation file");
+  if (!doc.is_object() || !doc.contains("images") || !doc["images"].is_array())
+    fail({file}, "$.images: missing or not an array (not a COCO file?)");
+  for (std::size_t k = 0; k < doc["images"].size(); ++k) {
+    const auto& im = doc["images"][k];
+    if (!im.is_object() || !im.contains("id") || !im["id"].is_number_integer() || !im.contains("file_name") ||
+        !im["file_name"].is_string())
+      fail({file}, "$.images[" + std::to_string(k) + "]: needs an integer id and a string file_name");
+    const auto name = fs::path(im["file_name"].get<std::string>()).lexically_normal().generic_string();
+    const int id = im["id"].get<int>();
+    ids.by_name[name] = id;
+    const auto base = fs::path(name).filename().string();
+    if (!ids.by_base.emplace(base, id).second) ids.ambiguous_base.insert(base);
+  }
+  return ids;
 }
 
 bool is_image(const fs::path& p) {
@@ -105,7 +148,7 @@ bool is_image(const fs::path& p) {
 }  // namespace
 
 int detect(int argc, char** argv) {
-  std::string model, rgb, depth, list, out, json;
+  std::string model, rgb, depth, list, out, json, coco;
   double score = 0, iou = 0;
   int max_det = 0, threads = 0;
   po::options_description options("options");
@@ -115,6 +158,8 @@ int detect(int argc, char** argv) {
       "list", po::value(&list), "a file of lines 'RGB [DEPTH]' (instead of --rgb)")(
       "out", po::value(&out), "one image: the picture with boxes (PNG); several: a folder for the pictures")(
       "json", po::value(&json), "one image: its detections; several: a COCO results JSON")(
+      "coco", po::value(&coco),
+      "several: your COCO file of these images; the results take its image ids (matched by file_name)")(
       "score",
       po::value(&score)->default_value(learn::NmsConfig::detection().score_threshold,
                                        nlohmann::json(learn::NmsConfig::detection().score_threshold).dump()),
@@ -130,7 +175,7 @@ int detect(int argc, char** argv) {
       parse(argc, argv,
             "timclr detect --model RUN_DIR --rgb IMG [--depth DEPTH] [--out vis.png] [--json out.json]\n"
             "       timclr detect --model RUN_DIR (--rgb DIR [--depth DIR] | --list FILE) --json results.json "
-            "[--out DIR]",
+            "[--coco annotations.json] [--out DIR]",
             options);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
@@ -181,6 +226,12 @@ int detect(int argc, char** argv) {
       items.push_back({rgb, depth});
     }
     if (items.empty()) fail({!list.empty() ? list : rgb}, "no image found");
+    std::optional<CocoIds> coco_ids;
+    if (!coco.empty()) {
+      if (single) fail("--coco takes ids for a folder or a --list; one image needs none");
+      coco_ids = read_coco_ids(coco);
+    }
+    const fs::path rgb_root = list.empty() ? fs::path(rgb) : fs::path();
     nlohmann::json all = nlohmann::json::array(), files = nlohmann::json::array();
     std::size_t total = 0;
     if (!single && !out.empty()) fs::create_directories(out);
@@ -189,12 +240,15 @@ int detect(int argc, char** argv) {
     for (std::size_t i = 0; i < items.size(); ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       const auto loaded = load(items[i], needs_depth);
-      const int id = static_cast<int>(i) + 1;
+      const int id = coco_ids ? coco_ids->id_of(items[i].rgb, rgb_root) : static_cast<int>(i) + 1;
       const auto dets = run_one(run, loaded, id, nms);
       latency_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       total += dets.size();
-      for (const auto& d : dets) all.push_back(detection_json(run, d));
-      files.push_back({{"id", id}, {"rgb", items[i].rgb.string()}, {"depth", items[i].depth.string()}});
+      const auto file_name = rgb_root.empty() ? items[i].rgb.filename().generic_string()
+                                              : items[i].rgb.lexically_relative(rgb_root).generic_string();
+      for (const auto& d : dets) all.push_back(detection_json(run, d, file_name));
+      files.push_back(
+          {{"id", id}, {"file_name", file_name}, {"rgb", items[i].rgb.string()}, {"depth", items[i].depth.string()}});
       if (single) std::cout << items[i].rgb.string() << ": " << dets.size() << " detections\n";
       for (const auto& d : single ? dets : std::vector<eval::CocoDetection>{})
         std::cout << "  " << name_of(run, d.category_id) << " " << std::fixed << std::setprecision(3) << d.score

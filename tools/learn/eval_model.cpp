@@ -23,13 +23,22 @@ namespace timclr::cli {
 
 namespace {
 
-nlohmann::json results_json(const std::vector<eval::CocoDetection>& dets) {
+// The detections as a COCO results file: the dataset's own image and category ids (a COCO
+// import keeps the source's), and with a dataset.json each image's file_name (the source's own,
+// else its dataset-relative path).
+nlohmann::json results_json(const std::vector<eval::CocoDetection>& dets, const annotations::Dataset* dataset) {
+  std::map<std::int64_t, std::string> names;
+  if (dataset != nullptr)
+    for (const auto& im : dataset->images) names[im.id] = im.file_name.empty() ? im.rgb : im.file_name;
   nlohmann::json out = nlohmann::json::array();
-  for (const auto& d : dets)
-    out.push_back({{"image_id", d.image_id},
-                   {"category_id", d.category_id},
-                   {"bbox", {d.box.x, d.box.y, d.box.w, d.box.h}},
-                   {"score", d.score}});
+  for (const auto& d : dets) {
+    nlohmann::json j = {{"image_id", d.image_id},
+                        {"category_id", d.category_id},
+                        {"bbox", {d.box.x, d.box.y, d.box.w, d.box.h}},
+                        {"score", d.score}};
+    if (auto it = names.find(d.image_id); it != names.end()) j["file_name"] = it->second;
+    out.push_back(std::move(j));
+  }
   return out;
 }
 
@@ -136,7 +145,7 @@ int eval_model(int argc, char** argv) {
     }
     if (!out.empty()) write_json_atomic(out, report);
     if (!plot.empty()) eval::write_precision_recall_png(plot, metrics, fs::path(model).filename().string());
-    if (!results.empty()) write_json_atomic(results, results_json(dets));
+    if (!results.empty()) write_json_atomic(results, results_json(dets, dataset ? &*dataset : nullptr));
     return 0;
   });
 }

@@ -19,7 +19,8 @@ namespace timclr::cli {
 int finetune(int argc, char** argv) {
   const std::string usage =
       "timclr finetune --data DET_SHARDS --out RUN_DIR [--init encoder.pt] [--val DET_SHARDS] [--epochs 26] "
-      "[--lr 0.01] [--batch 8] [--size 416] [--modality rgbd|rgb|depth] [--resume] [--config RUN_DIR/config.json]";
+      "[--lr 0.01] [--batch 8] [--nominal-batch 64] [--size 416] [--width 1.0] [--modality rgbd|rgb|depth] [--resume] "
+      "[--config RUN_DIR/config.json]";
   return guarded([&] {
     po::options_description first("first pass");
     first.add_options()("config", po::value<std::string>())("out", po::value<std::string>())("resume",

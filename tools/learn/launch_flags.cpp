@@ -1,6 +1,9 @@
 #include "tools/learn/launch_flags.hpp"
 
+#include <cstdio>
 #include <iostream>
+
+#include "libdata/core/progress.hpp"
 
 namespace timclr::cli {
 
@@ -30,11 +33,26 @@ learn::dist::LaunchEnv read_launch(const po::variables_map& vm) {
 
 void print_run_summary(const std::string& command, const learn::RunSummary& s, const std::string& unit, int rank) {
   if (rank != 0) return;
-  std::cout << command << ": " << s.steps << " steps, last loss " << s.last_loss << ", " << s.samples_per_second << " "
-            << unit << "/s, data wait " << 100.0 * s.data_wait_fraction << " % of step time";
-  if (s.world_size > 1)
-    std::cout << "; " << s.world_size << " ranks, all-reduce wait " << 1000.0 * s.comm_wait_per_step << " ms/step, "
-              << s.comm_bytes_per_step / 1e6 << " MB all-reduced/step/rank";
+  char line[512];
+  if (s.steps_run == 0) {
+    std::snprintf(line, sizeof line, "%s: finished before, at step %lld of %lld (last loss %.4g); nothing run now\n",
+                  command.c_str(), static_cast<long long>(s.steps), static_cast<long long>(s.total_steps), s.last_loss);
+    std::cout << line;
+    return;
+  }
+  std::snprintf(line, sizeof line,
+                "%s: step %lld of %lld, %lld run in %s (%.3g steps/s, %.1f %s/s), last loss %.4g, "
+                "data wait %.1f %% of step time",
+                command.c_str(), static_cast<long long>(s.steps), static_cast<long long>(s.total_steps),
+                static_cast<long long>(s.steps_run), clock_text(s.seconds).c_str(),
+                s.seconds > 0 ? static_cast<double>(s.steps_run) / s.seconds : 0.0, s.samples_per_second, unit.c_str(),
+                s.last_loss, 100.0 * s.data_wait_fraction);
+  std::cout << line;
+  if (s.world_size > 1) {
+    std::snprintf(line, sizeof line, "; %d ranks, all-reduce wait %.1f ms/step, %.1f MB all-reduced/step/rank",
+                  s.world_size, 1000.0 * s.comm_wait_per_step, s.comm_bytes_per_step / 1e6);
+    std::cout << line;
+  }
   std::cout << "\n";
 }
 

@@ -26,7 +26,8 @@ void list_learners(std::ostream& out) {
 int pretrain(int argc, char** argv) {
   const std::string usage =
       "timclr pretrain --learner NAME --shards CACHE --out RUN_DIR [--epochs N] [--batch B] [--size S] [--pairs MODE] "
-      "[--optimizer lars|adamw|sgd] [--lr LR] [--wd WD] [--warmup-epochs E] [--threads T] [--seed S] [--resume] "
+      "[--optimizer auto|lars|adamw|sgd] [--lr LR] [--wd WD] [--warmup-epochs E] [--width W] [--threads T] [--seed S] "
+      "[--resume] "
       "[--config RUN_DIR/config.json] [learner options]\n       timclr pretrain --list-learners";
   return guarded([&] {
     // Pass 1: which learner (its options join the parser) and which config file.

@@ -1,4 +1,6 @@
-// Exporter: COCO JSON, following pycocotools' rules (ids from 1, area = w*h).
+// Exporter: COCO JSON, following pycocotools' rules (ids >= 1, area = w*h), with the dataset's own ids.
+#include <optional>
+
 #include <nlohmann/json.hpp>
 
 #include "libdata/annotations/formats/export_images.hpp"
@@ -7,27 +9,54 @@
 
 namespace timclr::annotations {
 
+namespace {
+
+// A depth path (dataset-relative) as seen from `folder` (dataset-relative).
+std::string relative_depth(const std::string& depth, const std::string& folder) {
+  return folder.empty() ? depth : fs::path(depth).lexically_relative(folder).generic_string();
+}
+
+// The folder (dataset-relative, "" for the root) that every image's source file_name is
+// relative to, when there is one: then file_name is written as the source had it.
+std::optional<std::string> common_name_folder(const Dataset& d) {
+  std::optional<std::string> folder;
+  for (const auto& im : d.images) {
+    if (im.file_name.empty()) return std::nullopt;
+    const fs::path rgb = fs::path(im.rgb).lexically_normal(), name = fs::path(im.file_name).lexically_normal();
+    const std::string r = rgb.generic_string(), n = name.generic_string();
+    if (r.size() < n.size() || r.compare(r.size() - n.size(), n.size(), n) != 0) return std::nullopt;
+    std::string prefix = r.substr(0, r.size() - n.size());
+    if (!prefix.empty() && prefix.back() != '/') return std::nullopt;
+    if (!prefix.empty()) prefix.pop_back();
+    if (folder && *folder != prefix) return std::nullopt;
+    folder = prefix;
+  }
+  return folder;
+}
+
+}  // namespace
+
 fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions& options) {
   using nlohmann::json;
   json images = json::array(), annotations = json::array(), categories = json::array();
-  // Our ids are already >= 1 (validated), but renumbering keeps exported files dense.
-  std::map<int, int> image_id, category_id;
-  for (const auto& c : d.categories) {
-    category_id[c.id] = static_cast<int>(categories.size()) + 1;
-    categories.push_back({{"id", category_id[c.id]}, {"name", c.name}, {"supercategory", c.supercategory}});
-  }
+  // Ids are written as they are (>= 1 and unique, validated): an imported COCO set keeps the
+  // ids its own results and ground truth use. file_name is the source's when every image has
+  // one under a common folder (images_root then points there), else the dataset-relative path.
+  const auto name_folder = common_name_folder(d);
+  for (const auto& c : d.categories)
+    categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
   for (const auto& im : d.images) {
-    image_id[im.id] = static_cast<int>(images.size()) + 1;
-    json j = {{"id", image_id[im.id]}, {"file_name", im.rgb}, {"width", im.width}, {"height", im.height}};
-    if (!im.depth.empty()) j["depth_file"] = im.depth;
+    json j = {
+        {"id", im.id}, {"file_name", name_folder ? im.file_name : im.rgb}, {"width", im.width}, {"height", im.height}};
+    if (!im.depth.empty()) j["depth_file"] = name_folder ? relative_depth(im.depth, *name_folder) : im.depth;
     j["sequence"] = im.group;
     j["tags"] = im.tags;
     images.push_back(std::move(j));
   }
   for (const auto& a : d.annotations) {
-    json j = {{"id", static_cast<int>(annotations.size()) + 1},
-              {"image_id", image_id.at(a.image_id)},
-              {"category_id", category_id.at(a.category_id)},
+    json j = {{"id", a.id},
+              {"image_id", a.image_id},
+              {"category_id", a.category_id},
               {"bbox", {a.x, a.y, a.w, a.h}},
               {"area", a.area.value_or(a.w * a.h)},
               {"iscrowd", a.iscrowd}};
@@ -37,7 +66,8 @@ fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions&
   // The images are mirrored at their dataset-relative paths, so file_name stays as it is and
   // resolves against info.images_root (what detectron2 and mmdetection call the image root).
   const fs::path source_root = fs::absolute(d.root).lexically_normal();
-  std::string images_root = source_root.string();
+  const std::string sub = name_folder && !name_folder->empty() ? "/" + *name_folder : std::string();
+  std::string images_root = source_root.string() + sub;
   if (options.images != ExportOptions::Images::kNone) {
     const fs::path images_dir = dir / "images", temp = partial_path(images_dir);
     fs::remove_all(temp);
@@ -46,21 +76,22 @@ fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions&
       for (const std::string* p : {&im.rgb, &im.depth})
         if (!p->empty()) export_detail::place_image(d.root / *p, temp / *p, options.images);
     export_detail::publish_folder(temp, images_dir);
-    images_root = "images";
+    images_root = "images" + sub;
   }
   fs::path out = dir / "annotations.json";  // not const: returned by move
   write_json_atomic(
-      out, {{"info",
-             {{"description", d.name},
-              {"root", source_root.string()},
-              {"images_root", images_root},
-              {"images_root_note", images_root == "images" ? "file_name and depth_file are relative to images/ beside "
-                                                             "this file"
-                                                           : "file_name and depth_file are relative to this folder"}}},
-            {"licenses", json::array()},
-            {"images", std::move(images)},
-            {"annotations", std::move(annotations)},
-            {"categories", std::move(categories)}});
+      out,
+      {{"info",
+        {{"description", d.name},
+         {"root", source_root.string()},
+         {"images_root", images_root},
+         {"images_root_note", options.images != ExportOptions::Images::kNone
+                                  ? "file_name and depth_file are relative to " + images_root + "/ beside this file"
+                                  : std::string("file_name and depth_file are relative to this folder")}}},
+       {"licenses", json::array()},
+       {"images", std::move(images)},
+       {"annotations", std::move(annotations)},
+       {"categories", std::move(categories)}});
   return out;
 }
 

@@ -129,6 +129,14 @@ class CocoReader {
   // Adds the images whose entries and boxes all read, after checking their files.
   void assemble() {
     for (const auto& [id, why] : broken_) r_.report.skipped.push_back({shown_, why + " (image skipped)"});
+    // The source's image and box ids are kept, so that results and ground truth written by
+    // others name the same images; ids below 1 (which our records do not take) renumber all.
+    const bool keep_ids = index_of_.empty() || (index_of_.begin()->first >= 1 &&
+                                                index_of_.rbegin()->first <= std::numeric_limits<int>::max());
+    if (!keep_ids)
+      r_.report.notes.push_back(shown_ +
+                                ": image ids renumbered 1..N in id order (the file has ids below 1, which "
+                                "timclr's records do not take); file names are kept");
     for (const auto& [coco_id, at] : index_of_) {
       if (broken_.count(coco_id)) continue;
       Image im = images_[at];
@@ -138,7 +146,13 @@ class CocoReader {
         r_.report.skipped.push_back({shown_, e.what()});
         continue;
       }
-      r_.dataset.add_image(std::move(im), boxes_[coco_id]);
+      if (keep_ids) {
+        r_.dataset.add_image_as(static_cast<int>(coco_id), std::move(im), boxes_[coco_id]);
+      } else {
+        auto boxes = boxes_[coco_id];
+        for (auto& b : boxes) b.id = 0;
+        r_.dataset.add_image(std::move(im), std::move(boxes));
+      }
     }
   }
 
@@ -158,6 +172,7 @@ class CocoReader {
     Image im;
     const std::string name = text(j, "file_name", shown_, p);
     im.rgb = image_path(o_, rgb_dir_, name, {shown_});
+    im.file_name = name;
     const std::string depth = j.value("depth_file", fs::path(name).replace_extension(".png").string());
     im.depth = image_path(o_, depth_dir_, depth, {shown_});
     im.width = int_member(j, "width", shown_, p);
@@ -185,6 +200,7 @@ class CocoReader {
     auto at = index_of_.find(image_id);
     if (at == index_of_.end()) fail({shown_}, p + ".image_id: no image with id " + std::to_string(image_id));
     Annotation b;
+    b.id = id <= std::numeric_limits<int>::max() ? static_cast<int>(id) : 0;  // 0: the next free id
     b.category_id = int_member(j, "category_id", shown_, p);
     if (!r_.dataset.category(b.category_id))
       fail({shown_}, p + ".category_id: no category with id " + std::to_string(b.category_id));

@@ -42,6 +42,7 @@ struct Importer {
   const char* name;
   const char* summary;
   ImportFunction run;
+  const char* layout;  // the default files and folders under the root (what --rgb-dir etc. replace)
 };
 
 // ma, iod, voc, yolo, coco.

@@ -9,11 +9,17 @@ namespace timclr::annotations {
 
 const std::vector<Importer>& importers() {
   static const std::vector<Importer> table = {
-      {"ma", "Mobility Aids: OpenCV YAML per frame, ImageSets test sets", import_ma},
-      {"iod", "InOutDoor People: OpenCV YAML in full-HD pixels, seq0..3 lists", import_iod},
-      {"voc", "Pascal VOC XML per image (USAR or any other source)", import_voc},
-      {"yolo", "YOLO txt per image + classes.txt", import_yolo},
-      {"coco", "COCO JSON", import_coco},
+      {"ma", "Mobility Aids: OpenCV YAML per frame, ImageSets test sets", import_ma,
+       "Images_RGB/, Images_Depth/, Images_DepthJet/, Annotations_RGB/ (+ Annotations_RGB_TestSet2/), ImageSets/"},
+      {"iod", "InOutDoor People: OpenCV YAML in full-HD pixels, seq0..3 lists", import_iod,
+       "Images/ or ImagesQhd/, Depth/, DepthJet/ (DepthJetQhd/), Annotations/, ImageSets/"},
+      {"voc", "Pascal VOC XML per image (USAR or any other source)", import_voc,
+       "JPEGImages/, Depth/, Annotations/*.xml, ImageSets/"},
+      {"yolo", "YOLO txt per image + classes.txt", import_yolo,
+       "images/, depth/, labels/*.txt, classes.txt (in the root or beside labels/), ImageSets/"},
+      {"coco", "COCO JSON", import_coco,
+       "annotations.json (--annotations names another), images/ (file_name is relative to it), depth/ (the "
+       "image's depth_file, else its file name with .png), ImageSets/"},
   };
   return table;
 }

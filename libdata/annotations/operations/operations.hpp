@@ -52,6 +52,13 @@ Dataset split(const Dataset& dataset, const SplitOptions& options);
 std::vector<std::pair<std::string, double>> parse_ratios(const std::string& text);
 SplitCounts count_splits(const Dataset& dataset);
 std::string format_counts(const SplitCounts& counts);
+// "N images in G groups (largest: K images)", and a warning line when every image falls in one
+// group or when groups are so large that a split cannot follow its ratios (a split keeps
+// groups whole: an importer's groups, or file-name prefixes, see labels import --help).
+std::string group_report(const Dataset& dataset);
+// Warnings on a split just made: a requested part left empty, or a part that misses its
+// ratio by more than the largest group's size; each suggests --group-by none.
+std::vector<std::string> split_warnings(const Dataset& split, const SplitOptions& options);
 
 // Joins datasets: categories unified by name, image and annotation ids renumbered, image paths
 // rewritten against the deepest common root. DataError when two images share one RGB path.

@@ -165,4 +165,64 @@ std::string format_counts(const SplitCounts& c) {
   return out.str();
 }
 
+namespace {
+
+std::map<std::string, std::size_t> group_sizes(const Dataset& d) {
+  std::map<std::string, std::size_t> sizes;
+  for (std::size_t k = 0; k < d.images.size(); ++k)
+    ++sizes[d.images[k].group.empty() ? "\x01" + std::to_string(k) : d.images[k].group];
+  return sizes;
+}
+
+std::size_t largest(const std::map<std::string, std::size_t>& sizes) {
+  std::size_t m = 0;
+  for (const auto& [_, n] : sizes) m = std::max(m, n);
+  return m;
+}
+
+}  // namespace
+
+std::string group_report(const Dataset& d) {
+  const auto sizes = group_sizes(d);
+  std::ostringstream out;
+  out << d.images.size() << " images in " << sizes.size() << (sizes.size() == 1 ? " group" : " groups")
+      << " (largest: " << largest(sizes) << " images; a split keeps a group whole)\n";
+  if (sizes.size() == 1 && d.images.size() > 1)
+    out << "warning: every image is in group '" << sizes.begin()->first
+        << "', so a split puts them all in one part: split with `labels split --group-by none`, or give the images a "
+           "sequence (COCO `sequence`, or file names like NAME_0001)\n";
+  return out.str();
+}
+
+std::vector<std::string> split_warnings(const Dataset& d, const SplitOptions& o) {
+  std::vector<std::string> warnings;
+  if (d.images.empty()) return warnings;
+  const auto counts = count_splits(d);
+  const auto sizes = o.by_group ? group_sizes(d) : std::map<std::string, std::size_t>{};
+  const std::size_t group = o.by_group ? largest(sizes) : 1;
+  double sum = 0;
+  for (const auto& [_, r] : o.ratios) sum += r;
+  const auto n = static_cast<double>(d.images.size());
+  const std::string hint = o.by_group
+                               ? " (groups of up to " + std::to_string(group) + " images, " +
+                                     std::to_string(sizes.size()) + " groups: `--group-by none` splits image by image)"
+                               : "";
+  for (const auto& [name, ratio] : o.ratios) {
+    const auto it = counts.images.find(name);
+    const std::size_t got = it == counts.images.end() ? 0 : it->second;
+    const double want = n * ratio / sum;
+    std::ostringstream w;
+    if (got == 0) {
+      w << "split '" << name << "' is empty (" << std::llround(100 * ratio / sum) << " % asked)" << hint;
+    } else if (std::abs(static_cast<double>(got) - want) > static_cast<double>(group)) {
+      w << "split '" << name << "' holds " << got << " images (" << std::llround(100.0 * got / n) << " %), "
+        << std::llround(100 * ratio / sum) << " % asked" << hint;
+    } else {
+      continue;
+    }
+    warnings.push_back(w.str());
+  }
+  return warnings;
+}
+
 }  // namespace timclr::annotations
