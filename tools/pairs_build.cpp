@@ -124,7 +124,11 @@ int pairs_build(int argc, char** argv) {
       const bool defaults = a.registration.empty();
       table = defaults ? registration::RegistrationTable::defaults()
                        : registration::RegistrationTable::load(a.registration);
-      if (defaults) o.notes.push_back("registration: built-in defaults (no --registration given)");
+      if (defaults) {
+        o.notes.push_back("registration: built-in defaults (no --registration given)");
+        std::cout << "registration: the nominal Kinect v2 map for every setup and camera (no --registration; "
+                     "`timclr ntu register` fits one per setup+camera from the skeletons)\n";
+      }
       o.registration = table.digest();
       o.filter = filter.describe();
       frame = pipeline::cache_frame_size(catalog, entries, static_cast<int>(size));

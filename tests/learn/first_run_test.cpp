@@ -189,3 +189,24 @@ TEST(FirstRun, FinetuneValidatesEveryNStepsAndKeepsTheUsersCocoIds) {
                  (dir / "mine.json").string() + " --json " + (dir / "dt2.json").string());
   EXPECT_TRUE(exits_saying(r, 1, {"mine.json", "no image with file_name 'stray.png'"}));
 }
+
+// The Python example of schemas/pretrain-run.md, copied as a user would, on an export at width
+// 1/8: it builds the RGB trunk at the export's width and loads every rgb.* tensor into it.
+TEST(FirstRun, ThePythonSnippetForTheEncoderRunsAtAnyWidth) {
+  const auto python = timclr::test::torch_python();
+  ASSERT_FALSE(python.empty());
+  ScratchDir dir("first-snippet");
+  auto r = run_timclr(tiny_pretrain(dir / "run", {{"--max-steps", "1"}}));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_timclr("pretrain export " + (dir / "run").string() + " --out " + (dir / "encoder.pt").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string doc = timclr::read_file(fs::path(TIMCLR_SOURCE_DIR) / "schemas" / "pretrain-run.md");
+  const auto start = doc.find("```python\n"), end = doc.find("```", start + 10);
+  ASSERT_NE(start, std::string::npos);
+  timclr::write_file_atomic(dir / "snippet.py", doc.substr(start + 10, end - start - 10));
+  r = timclr::test::run_command(python + " " + (dir / "snippet.py").string() + " " + (dir / "encoder.pt").string() +
+                                " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("width 0.125: 60 RGB tensors loaded, 52 left at their init"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("C3 map of a 224 px image: (1, 16, 28, 28)"), std::string::npos) << r.output;
+}
