@@ -1,5 +1,6 @@
 // timclr pairs build: NTU RGB+D, or a sequence catalog of any other source → TimCLR pair shards
 // (plan, decode once, register, HDF5).
+#include <cmath>
 #include <csignal>
 #include <iostream>
 
@@ -20,6 +21,7 @@ namespace {
 // are the struct's own (shards::BuildParameters), so the CLI and the library cannot disagree.
 struct Args {
   std::string root, out, catalog, registration, mode, sequences;
+  double delta_t_seconds = 0;
   long kill_after = 0;
   pipeline::PairCacheOptions build;
 };
@@ -35,6 +37,8 @@ po::options_description describe(Args& a) {
       "sequences", po::value(&a.sequences),
       "sequences.json from `timclr sequences index`: your own RGB-D sequences instead of NTU RGB+D")(
       "delta-t", po::value(&b.plan.delta_t)->default_value(defaults.plan.delta_t), "frames between t1 and t2")(
+      "delta-t-seconds", po::value(&a.delta_t_seconds)->default_value(0, "0"),
+      "with --sequences of a timestamped layout (tum): Δt in seconds, as frames at the sequences' median rate")(
       "pairs-per-video", po::value(&b.plan.pairs_per_video)->default_value(defaults.plan.pairs_per_video),
       "pairs drawn from each video")("total-pairs",
                                      po::value(&b.plan.total_pairs)->default_value(defaults.plan.total_pairs),
@@ -103,6 +107,8 @@ int pairs_build(int argc, char** argv) {
     registration::RegistrationTable table;
     pipeline::FrameLoader loader;
     cv::Size frame;
+    if (a.delta_t_seconds < 0 || !std::isfinite(a.delta_t_seconds)) fail("--delta-t-seconds must be positive");
+    if (a.delta_t_seconds > 0 && a.sequences.empty()) fail("--delta-t-seconds needs --sequences (NTU counts frames)");
     if (!a.sequences.empty()) {
       // Another source: its catalog names the files, the depth scale and the registration.
       if (!a.root.empty() || !a.catalog.empty() || !a.registration.empty())
@@ -110,6 +116,16 @@ int pairs_build(int argc, char** argv) {
       if (filter.describe() != ntu::SampleFilter().describe())
         fail("the NTU filters (--setups, --benchmark, ...) select NTU samples; a sequence catalog has none");
       own = sequences::SequenceCatalog::from_json(read_json(a.sequences), a.sequences);
+      if (a.delta_t_seconds > 0) {
+        if (!parsed.vm["delta-t"].defaulted()) fail("give --delta-t (frames) or --delta-t-seconds, not both");
+        const double fps = sequences::median_frame_rate(own);
+        if (!(fps > 0))
+          fail(a.sequences + ": --delta-t-seconds needs timestamped sequences (the tum layout); this catalog's " +
+               own.layout + " layout has none: give --delta-t in frames");
+        o.plan.delta_t = std::max(1L, std::lround(a.delta_t_seconds * fps));
+        std::cout << "delta-t: " << a.delta_t_seconds << " s = " << o.plan.delta_t
+                  << " frames at the sequences' median " << std::round(fps * 100) / 100 << " frames/s\n";
+      }
       entries = sequences::plan_entries(own);
       o.registration = own.digest();
       o.filter = "sequences: " + own.layout + " layout, " + std::to_string(own.sequences.size()) + " sequences";

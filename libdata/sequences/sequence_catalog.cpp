@@ -183,7 +183,8 @@ double finite(const json& j, const char* key, const std::string& file, const std
 }
 
 Registration registration_of(const IndexOptions& o) {
-  const int given = (o.registered ? 1 : 0) + (o.registration_file.empty() ? 0 : 1) + (o.intrinsics_file.empty() ? 0 : 1);
+  const int given =
+      (o.registered ? 1 : 0) + (o.registration_file.empty() ? 0 : 1) + (o.intrinsics_file.empty() ? 0 : 1);
   if (given > 1) fail("give one of --registered, --registration FILE and --intrinsics FILE");
   Registration r;
   if (given == 0) {
@@ -191,9 +192,10 @@ Registration registration_of(const IndexOptions& o) {
       r.from = "tum (TUM RGB-D's depth is registered to its RGB)";
       return r;
     }
-    fail("say how depth lies on the RGB: --registered (depth already on the RGB grid), --registration FILE "
-         "(a 2x3 map from depth to RGB pixels) or --intrinsics FILE (both cameras' fx, fy, cx, cy); see "
-         "schemas/sequences.md");
+    fail(
+        "say how depth lies on the RGB: --registered (depth already on the RGB grid), --registration FILE "
+        "(a 2x3 map from depth to RGB pixels) or --intrinsics FILE (both cameras' fx, fy, cx, cy); see "
+        "schemas/sequences.md");
   }
   if (o.registered) {
     r.from = "--registered";
@@ -336,8 +338,7 @@ void pair_by_number(Candidate& c, Sequence& s) {
   std::map<long, std::string> rgb, depth;
   bool numbered = true;
   for (const auto& f : c.rgb) numbered = numbered && frame_number(f) >= 0 && rgb.emplace(frame_number(f), f).second;
-  for (const auto& f : c.depth)
-    numbered = numbered && frame_number(f) >= 0 && depth.emplace(frame_number(f), f).second;
+  for (const auto& f : c.depth) numbered = numbered && frame_number(f) >= 0 && depth.emplace(frame_number(f), f).second;
   if (numbered) {
     for (const auto& [n, f] : rgb)
       if (auto d = depth.find(n); d != depth.end()) {
@@ -351,9 +352,8 @@ void pair_by_number(Candidate& c, Sequence& s) {
   }
   const auto paired = s.rgb_frames.size();
   if (paired < c.rgb.size() || paired < c.depth.size())
-    s.notes.push_back(std::to_string(c.rgb.size()) + " RGB and " + std::to_string(c.depth.size()) +
-                      " depth frames, " + std::to_string(paired) + " paired by " +
-                      (numbered ? "the number in their names" : "order"));
+    s.notes.push_back(std::to_string(c.rgb.size()) + " RGB and " + std::to_string(c.depth.size()) + " depth frames, " +
+                      std::to_string(paired) + " paired by " + (numbered ? "the number in their names" : "order"));
 }
 
 // TUM's associate.py: every (rgb, depth) within the limit, closest first, each stamp used once.
@@ -490,7 +490,8 @@ std::string build_sequence(const IndexOptions& o, const fs::path& root, const Re
     if (!c.video.empty()) {
       s.rgb_video = c.video;
       const auto info = video::probe_video((root / c.video).string());
-      const long frames = info.index_verified ? info.presented : video::VideoReader((root / c.video).string()).count_frames();
+      const long frames =
+          info.index_verified ? info.presented : video::VideoReader((root / c.video).string()).count_frames();
       s.rgb_size = {info.width, info.height};
       const auto n = std::min<long>(frames, static_cast<long>(c.depth.size()));
       s.depth_frames.assign(c.depth.begin(), c.depth.begin() + n);
@@ -558,8 +559,8 @@ SequenceCatalog index_sequences(const IndexOptions& o) {
   progress.finish();
   std::set<std::string> names;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
-    const auto where = candidates[i].video.empty() ? (candidates[i].folder.empty() ? "." : candidates[i].folder)
-                                                   : candidates[i].video;
+    const auto where =
+        candidates[i].video.empty() ? (candidates[i].folder.empty() ? "." : candidates[i].folder) : candidates[i].video;
     if (!why[i].empty()) {
       catalog.skipped.push_back({where, why[i]});
     } else if (!names.insert(sample_key(built[i].name)).second) {
@@ -571,6 +572,17 @@ SequenceCatalog index_sequences(const IndexOptions& o) {
   std::sort(catalog.sequences.begin(), catalog.sequences.end(),
             [](const Sequence& a, const Sequence& b) { return a.name < b.name; });
   return catalog;
+}
+
+double median_frame_rate(const SequenceCatalog& catalog) {
+  std::vector<double> rates;
+  for (const auto& s : catalog.sequences)
+    if (s.times.size() >= 2 && s.times.back() > s.times.front())
+      rates.push_back(static_cast<double>(s.times.size() - 1) / (s.times.back() - s.times.front()));
+  if (rates.empty()) return 0;
+  std::sort(rates.begin(), rates.end());
+  const auto n = rates.size();
+  return n % 2 ? rates[n / 2] : 0.5 * (rates[n / 2 - 1] + rates[n / 2]);
 }
 
 std::vector<ntu::CatalogEntry> plan_entries(const SequenceCatalog& catalog) {
@@ -603,7 +615,8 @@ cv::Mat depth_on_rgb_grid(const SequenceCatalog& catalog, const Sequence& s, lon
     fail(Where(path.string(), -1, frame, s.name),
          "depth frame is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + ", the sequence's first is " +
              std::to_string(s.depth_size.width) + "x" + std::to_string(s.depth_size.height));
-  if (catalog.depth_scale_mm != 1.0) raw.convertTo(raw, CV_16U, catalog.depth_scale_mm);  // rounds, saturates; 0 stays 0
+  if (catalog.depth_scale_mm != 1.0)
+    raw.convertTo(raw, CV_16U, catalog.depth_scale_mm);  // rounds, saturates; 0 stays 0
   if (catalog.registration.kind == "registered") {
     cv::Mat out;
     cv::resize(raw, out, size, 0, 0, cv::INTER_NEAREST);

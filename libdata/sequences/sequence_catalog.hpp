@@ -47,8 +47,8 @@ struct Skipped {
 };
 
 struct SequenceCatalog {
-  std::string root;    // absolute
-  std::string layout;  // frames | video | tum
+  std::string root;             // absolute
+  std::string layout;           // frames | video | tum
   double depth_scale_mm = 1.0;  // millimetres per depth unit (TUM: 0.2, 5000 units per metre)
   Registration registration;
   std::vector<Sequence> sequences;  // usable ones, by name
@@ -93,6 +93,10 @@ SequenceCatalog index_sequences(const IndexOptions& options);
 // A sequence's id in pair shards, whose sample strings hold 20 bytes: its name when that fits,
 // else the first 11 bytes, '~' and 8 hex digits of the name's XXH3 digest.
 std::string sample_key(const std::string& name);
+
+// The median over the sequences with timestamps of (frames - 1) / (last stamp - first stamp):
+// their frame rate, for a Δt given in seconds. 0 when no sequence has stamps.
+double median_frame_rate(const SequenceCatalog& catalog);
 
 // The catalog's sequences as the pair planner's entries (ntu::SampleId::named(sample_key),
 // usable_frames).

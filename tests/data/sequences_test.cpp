@@ -175,6 +175,33 @@ TEST(SequencesCli, EachLayoutBuildsACacheOfTheSequencesNames) {
   }
 }
 
+TEST(SequencesCli, TimestampedSequencesTakeDeltaTInSeconds) {
+  ScratchDir dir("seq-seconds");
+  ASSERT_EQ(run_timclr("synth sequences --out " + quoted(dir / "t") +
+                       " --layout tum --sequences 2 --frames 40 --size " + "64x48")
+                .status,
+            0);
+  ASSERT_EQ(run_timclr("sequences index --root " + quoted(dir / "t") + " --layout tum --out " + quoted(dir / "t.json"))
+                .status,
+            0);
+  // 38 of 40 frames kept (frames 7 and 27 have no depth), over 39/30 s: 37 / 1.3 = 28.46 frames/s; 0.5 s is 14 frames.
+  ASSERT_TRUE(
+      exits_saying(run_timclr("pairs build --sequences " + quoted(dir / "t.json") + " --out " + quoted(dir / "c") +
+                              " --size 32 --delta-t-seconds 0.5 --pairs-per-video 2"),
+                   0, {"delta-t: 0.5 s = 14 frames at the sequences' median 28.46 frames/s", "4 pairs of 4 planned"}));
+  timclr::shards::ShardReader reader(dir / "c");
+  EXPECT_EQ(reader.meta(0).t2 - reader.meta(0).t1, 14);
+  // Frames without stamps cannot take seconds.
+  ASSERT_EQ(run_timclr("synth sequences --out " + quoted(dir / "f") + " --sequences 1 --frames 20 --size 64x36").status,
+            0);
+  ASSERT_EQ(run_timclr("sequences index --root " + quoted(dir / "f") + " --registered --out " + quoted(dir / "f.json"))
+                .status,
+            0);
+  EXPECT_TRUE(exits_saying(run_timclr("pairs build --sequences " + quoted(dir / "f.json") + " --out " +
+                                      quoted(dir / "c2") + " --size 32 --delta-t-seconds 0.5"),
+                           1, {"needs timestamped sequences", "give --delta-t in frames"}));
+}
+
 TEST(SequencesCli, NothingUsableEndsWithStatusOneAndTheReasons) {
   ScratchDir dir("seq-none");
   fs::create_directories(dir / "empty");
