@@ -1,4 +1,4 @@
-// verify_detection_shards (declared in detection_shards.hpp): what `shards verify` checks on a
+// verify_detection_shards (declared in detection_shard_writer.hpp): what `shards verify` checks on a
 // detection-shard folder.
 #include <nlohmann/json.hpp>
 

@@ -12,7 +12,7 @@
 //
 // Outputs: two scales, stride 8 (from C3) and 16 (from C4), 3 anchors each; a scale's raw map
 // is [B, 3, H, W, 5 + classes] = (tx, ty, tw, th, objectness, class logits...). Decoding
-// (yolo_box.hpp) uses YOLOv4's grid sensitivity: centre (2σ(t) − 0.5 + cell) × stride, size
+// (yolo_loss.hpp) uses YOLOv4's grid sensitivity: centre (2σ(t) − 0.5 + cell) × stride, size
 // (2σ(t))² × anchor.
 //
 // Tensor names (documented for users moving the weights; names before the neck are exactly

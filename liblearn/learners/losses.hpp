@@ -1,6 +1,6 @@
 #pragma once
 // The contrastive losses of the learners, as pure functions of their inputs (tested against
-// PyTorch in Python on the same tensors: tests/scripts/test_learn_reference.py).
+// PyTorch in Python on the same tensors: tests/learn/reference_test.cpp with tests/learn/reference.py).
 #include <torch/torch.h>
 
 namespace timclr::learn {

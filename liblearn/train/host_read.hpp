@@ -3,7 +3,7 @@
 // device-to-host synchronisation (a GPU stalls its pipeline there), so the loop gathers what a
 // step logs (losses, terms, gradient norm, the non-finite flag) into one tensor and reads it once
 // per step. host_reads() counts the calls; a test bounds them per step, and
-// tests/learn/host_sync_test.cpp also scans the hot-loop sources for any other read.
+// tests/learn/gpu_readiness_test.cpp also scans the hot-loop sources for any other read.
 #include <cstdint>
 #include <vector>
 
