@@ -27,7 +27,7 @@ endif()
 # files it needs: small enough to build instrumented in CI's data-layer sanitizer suite, where
 # the rest of liblearn stays out (TIMCLR_SANITIZE=data scripts/test sets this).
 if(TIMCLR_SANITIZE_LEARN_IO AND NOT TIMCLR_BUILD_LEARN)
-  add_executable(timclr_io_asan_tests ${PROJECT_SOURCE_DIR}/liblearn/io/state_dict.cpp
+  add_executable(timclr_io_asan_tests ${PROJECT_SOURCE_DIR}/liblearn/io/state_dict.cpp ${PROJECT_SOURCE_DIR}/liblearn/io/pickle.cpp
                  ${PROJECT_SOURCE_DIR}/libdata/core/error.cpp ${PROJECT_SOURCE_DIR}/libdata/core/files.cpp
                  ${PROJECT_SOURCE_DIR}/libdata/core/write_env.cpp learn/hostile_files_test.cpp learn/learn_fixture.cpp
                  support/test_support.cpp)

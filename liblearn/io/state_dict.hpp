@@ -4,8 +4,9 @@
 // Reading: any zip-format file written by torch.save(state_dict) (an OrderedDict, as
 // torchvision's checkpoints are; libtorch 1.13's pickle_load turns those into None) or by
 // torch::pickle_save (a plain dict), timclr's checkpoints included: one bounded reader for every
-// file timclr reads (libtorch's own pickle_load checks no bounds). The pickle is read by a small interpreter of the
-// opcodes torch.save emits (protocol 2, plus the protocol-4 framing opcodes), tensors from the zip's data/ records.
+// file timclr reads (libtorch's own pickle_load checks no bounds): the archive and its pickle are
+// read by pickle.hpp's interpreter, tensors from the zip's data/ records; this file gives the
+// values their meaning (tensors, metadata, wrappers).
 // Pre-1.6 "legacy" files are refused with the one-line conversion to run in Python.
 //
 // Writing: a plain dict str -> tensor (plus str -> dict metadata entries) through
