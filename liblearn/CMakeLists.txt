@@ -3,7 +3,7 @@
 # needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
 # (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
 set(TIMCLR_LEARN_MODEL_DIRS backbones detect dist learners)
-set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp)
+set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/core/options.cpp)
 foreach(dir ${TIMCLR_LEARN_MODEL_DIRS})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
   list(APPEND TIMCLR_LEARN_MODEL_SOURCES ${sources})
@@ -69,7 +69,7 @@ list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES})
 add_library(timclr_learn ${TIMCLR_LEARN_SOURCES})
 add_library(timclr::learn ALIAS timclr_learn)
 set_target_properties(timclr_learn PROPERTIES EXPORT_NAME learn)
-# libdeflate: the CRC-32 of every torch.save record read (io/state_dict.cpp).
+# libdeflate: the CRC-32 of every torch.save record read (io/pickle.cpp).
 target_link_libraries(timclr_learn PUBLIC timclr_learn_model timclr_data ${TORCH_LIBRARIES}
                       PRIVATE $<BUILD_INTERFACE:timclr_warnings> PkgConfig::LIBDEFLATE)
 target_compile_options(timclr_learn PRIVATE ${TORCH_CXX_FLAGS})

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "libdata/core/error.hpp"
-#include "liblearn/learners/learner.hpp"
 
 namespace timclr::learn {
 
@@ -193,18 +192,15 @@ DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb_in, const torch::Te
   return out;
 }
 
-LearnerInfo myolov4_learner() {
-  return {
-      "myolov4",
-      "MYOLOv4 RGB-D detector (stage 2): MFEF from a pretrain export + SPP + PAN + YOLO heads; trained by "
-      "timclr finetune",
-      {{"modality", "rgbd", "rgbd (MYOLOv4), rgb (YOLOv4 on RGB) or depth", one_of({"rgbd", "rgb", "depth"})},
-       {"depth-encoding", "raw", "raw (1 channel) or colorjet (depth as a ColorJet image: CJ-MYOLOv4)",
-        one_of({"raw", "colorjet"})},
-       {"fuse-at", "c3", "fusion point, as the encoder's: c3, c4 or c5", one_of({"c3", "c4", "c5"})},
-       {"width", 1.0, "channel multiplier of trunks and neck (1 = ResNet-18; match the export's)", between(0, 8, true)},
-       {"anchors", "", "6 anchors w,h,... in pixels at --size (empty = k-means on the training boxes)"}},
-      nullptr};  // null factory: not a contrastive learner, `timclr finetune` trains it
+const std::vector<OptionDecl>& detector_options() {
+  static const std::vector<OptionDecl> options = {
+      {"modality", "rgbd", "rgbd (MYOLOv4), rgb (YOLOv4 on RGB) or depth", one_of({"rgbd", "rgb", "depth"})},
+      {"depth-encoding", "raw", "raw (1 channel) or colorjet (depth as a ColorJet image: CJ-MYOLOv4)",
+       one_of({"raw", "colorjet"})},
+      {"fuse-at", "c3", "fusion point, as the encoder's: c3, c4 or c5", one_of({"c3", "c4", "c5"})},
+      {"width", 1.0, "channel multiplier of trunks and neck (1 = ResNet-18; match the export's)", between(0, 8, true)},
+      {"anchors", "", "6 anchors w,h,... in pixels at --size (empty = k-means on the training boxes)"}};
+  return options;
 }
 
 }  // namespace timclr::learn

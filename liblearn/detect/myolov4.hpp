@@ -28,6 +28,7 @@
 #include <torch/torch.h>
 
 #include "liblearn/backbones/resnet.hpp"
+#include "liblearn/core/options.hpp"
 
 namespace timclr::learn {
 
@@ -49,6 +50,10 @@ struct DetectorConfig {
 
 // DataError on a bad modality, encoding, class count or anchor count.
 void validate(const DetectorConfig& config);
+
+// The model's options as `timclr finetune` declares them (modality, depth-encoding, fuse-at,
+// width, anchors): declared here, beside the model, once; finetune_options() adds the run's.
+const std::vector<OptionDecl>& detector_options();
 
 struct DetectorOutput {
   std::array<torch::Tensor, kDetectionScales> maps;  // [B, 3, H, W, 5 + classes] raw logits

@@ -31,9 +31,9 @@ std::vector<std::array<float, 2>> anchor_box_sizes(const shards::DetectionShardR
 }
 
 const std::vector<OptionDecl>& finetune_options() {
-  // The model's options are declared once, in the learner table's myolov4 row.
+  // The model's options are declared once, beside the model (detect/myolov4.hpp).
   static const std::vector<OptionDecl> options = merge_options(
-      find_learner("myolov4").options,
+      detector_options(),
       {
           {"data", "", "detection shards to train on (a `timclr labels shards` output, e.g. the train split)"},
           {"val", "", "detection shards scored with COCO AP at the end of the run (val-metrics.json, val.jsonl)"},

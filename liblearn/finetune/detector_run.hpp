@@ -16,9 +16,9 @@
 #include <nlohmann/json.hpp>
 
 #include "libdata/augment/view_transform.hpp"
+#include "liblearn/core/options.hpp"
 #include "liblearn/detect/myolov4.hpp"
 #include "liblearn/io/state_dict.hpp"
-#include "liblearn/learners/learner.hpp"
 
 namespace timclr::shards {
 class DetectionShardReader;

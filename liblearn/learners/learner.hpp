@@ -18,51 +18,14 @@
 #include <nlohmann/json.hpp>
 
 #include "liblearn/backbones/rgbd_encoder.hpp"
+#include "liblearn/core/options.hpp"
+#include "liblearn/train/step.hpp"
 
 namespace timclr::learn {
-
-// The values a declared option allows, checked once where options are resolved
-// (check_option_value): a numeric interval, each end closed, open or absent, or the names an
-// enumerated string takes. Empty: any value of the option's type (paths, free text).
-struct OptionRange {
-  std::optional<double> min, max;
-  bool min_open = false, max_open = false;
-  std::vector<std::string> choices;
-  bool empty() const { return !min && !max && choices.empty(); }
-  // "[0, 1)", "> 0", ">= 1", "one of c3, c4, c5"
-  std::string describe() const;
-};
-OptionRange at_least(double lo);  // [lo, inf)
-OptionRange above(double lo);     // (lo, inf)
-OptionRange between(double lo, double hi, bool lo_open = false, bool hi_open = false);
-OptionRange one_of(std::vector<std::string> names);
-
-// One declared option. `value` is the default and fixes the type (number, integer, string, bool).
-struct OptionDecl {
-  std::string name;  // flag without dashes: "lambda-rgbd"
-  nlohmann::json value;
-  std::string help;
-  OptionRange range = {};
-};
-
-// `v` as the type of the declaration's default, inside its range; DataError naming `owner`,
-// the flag, the value and the allowed range otherwise.
-nlohmann::json typed_option(const OptionDecl& decl, const nlohmann::json& v, const std::string& owner);
 
 // Two views of B pairs, on the training device: rgb [B,3,S,S], depth [B,1,S,S] per view.
 struct PairBatch {
   torch::Tensor rgb[2], depth[2];
-};
-
-// Where training stands when a step runs: step counts from 0; total = steps of the whole run.
-struct StepContext {
-  std::int64_t step = 0, total_steps = 1;
-  double progress() const { return total_steps > 0 ? static_cast<double>(step) / total_steps : 0.0; }
-};
-
-struct LossOutput {
-  torch::Tensor loss;                                        // the scalar to back-propagate
-  std::vector<std::pair<std::string, torch::Tensor>> terms;  // its named parts (detached)
 };
 
 class Learner : public torch::nn::Module {
@@ -111,8 +74,5 @@ EncoderConfig encoder_config(const nlohmann::json& options);
 // "rgb" | "depth" | "rgbd"; DataError otherwise.
 Needs needs_for(const std::string& modality);
 torch::Tensor representation(const Representations& reps, const std::string& which);
-
-// Concatenates option lists (later ones override earlier defaults of the same name).
-std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vector<OptionDecl>& b);
 
 }  // namespace timclr::learn

@@ -28,11 +28,10 @@ namespace timclr::learn {
 namespace fs = std::filesystem;
 
 namespace {
-// The learners `timclr pretrain` trains: every row of the table with a factory.
+// The learners `timclr pretrain` trains: every row of the table.
 std::vector<std::string> pretrain_learner_names() {
   std::vector<std::string> names;
-  for (const auto& l : learners())
-    if (l.make) names.push_back(l.name);
+  for (const auto& l : learners()) names.push_back(l.name);
   return names;
 }
 }  // namespace
@@ -116,11 +115,11 @@ class PairTask : public IteratorTask<shards::AugmentedBatchIterator> {
 }  // namespace
 
 nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
+  if (settings.value("learner", std::string()) == "myolov4")
+    throw DataError("myolov4 is the detector (stage 2): timclr finetune trains it, not timclr pretrain");
   nlohmann::json c =
       resolve_declared(pretrain_options(), settings, "timclr pretrain", {"learner-options", "cache", "timclr-version"});
   const auto& info = find_learner(c["learner"].get<std::string>());
-  if (!info.make)
-    throw DataError("learner '" + info.name + "' is a detector: timclr finetune trains it, not timclr pretrain");
   c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
   if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
   if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");

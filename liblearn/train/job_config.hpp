@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "liblearn/dist/group.hpp"
-#include "liblearn/learners/learner.hpp"
+#include "liblearn/core/options.hpp"
 #include "liblearn/train/runner.hpp"
 
 namespace timclr::learn {

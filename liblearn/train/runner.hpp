@@ -28,7 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "liblearn/dist/group.hpp"
-#include "liblearn/learners/learner.hpp"
+#include "liblearn/train/step.hpp"
 #include "liblearn/train/optimizer.hpp"
 
 namespace timclr::learn {

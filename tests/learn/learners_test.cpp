@@ -26,8 +26,10 @@ PairBatch random_batch(std::int64_t b = 6, std::int64_t s = 32) {
 TEST(Learners, RegistryHasThePapersLearners) {
   std::vector<std::string> names;
   for (const auto& l : learners()) names.push_back(l.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"timclr", "mocov3", "simclr", "barlowtwins", "myolov4"}));
-  EXPECT_EQ(find_learner("myolov4").make, nullptr);  // stage 2: `timclr finetune` trains it
+  EXPECT_EQ(names, (std::vector<std::string>{"timclr", "mocov3", "simclr", "barlowtwins"}));
+  // The detector is not a learner: its options are detector_options(), `timclr finetune` trains it.
+  EXPECT_THROW(find_learner("myolov4"), DataError);
+  for (const auto& l : learners()) EXPECT_NE(l.make, nullptr) << l.name;
   EXPECT_THROW(find_learner("byol"), DataError);
   EXPECT_THROW(resolve_options(find_learner("timclr"), {{"no-such", 1}}), DataError);
   EXPECT_THROW(resolve_options(find_learner("timclr"), {{"tau", "warm"}}), DataError);
@@ -96,7 +98,6 @@ TEST(Learners, CosineMomentumRisesToOne) {
 
 TEST(Learners, EveryLearnerAndModalityGivesAFiniteLossAndGradient) {
   for (const auto& l : learners()) {
-    if (!l.make) continue;  // the detector row
     for (const std::string modality : {"rgb", "depth", "rgbd"}) {
       if (l.name == "timclr" && modality != "rgbd") continue;
       torch::manual_seed(2);

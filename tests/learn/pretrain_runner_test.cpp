@@ -187,10 +187,14 @@ TEST(PretrainRunner, BadInputIsAClearError) {
 TEST(PretrainRunner, ListLearnersShowsEveryLearnerWithItsOptions) {
   const auto res = run_timclr("pretrain --list-learners");
   ASSERT_EQ(res.status, 0) << res.output;
-  for (const char* s : {"timclr:", "mocov3:", "simclr:", "barlowtwins:", "myolov4:", "[timclr finetune]",
-                        "--depth-encoding (default raw)", "--lambda-rgb-d (default 1.0)",
-                        "--lambda-offdiag (default 0.0051)", "--tau (default 0.2)"})
+  for (const char* s : {"timclr:", "mocov3:", "simclr:", "barlowtwins:", "trained by timclr finetune",
+                        "--lambda-rgb-d (default 1.0)", "--lambda-offdiag (default 0.0051)", "--tau (default 0.2)"})
     EXPECT_NE(res.output.find(s), std::string::npos) << s << "\n" << res.output;
+  // The detector is not in the learners' table: no row, no options of its own there.
+  EXPECT_EQ(res.output.find("myolov4:"), std::string::npos) << res.output;
+  EXPECT_EQ(res.output.find("--depth-encoding"), std::string::npos) << res.output;
+  EXPECT_TRUE(timclr::test::exits_saying(run_timclr("pretrain --learner myolov4 --shards x --out y"), 1,
+                                         {"myolov4 is the detector (stage 2): timclr finetune trains it"}));
 }
 
 }  // namespace

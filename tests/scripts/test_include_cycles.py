@@ -1,7 +1,9 @@
 #!/usr/bin/python3
-"""libdata's folders form a layered graph: if any file of folder A includes
-"libdata/B/...", A depends on B, and no chain of such dependencies may lead back to its
-start. A sub-folder is a node of its own (annotations/formats is not annotations): it may
+"""libdata's and liblearn's folders each form a layered graph: if any file of folder A includes
+"libdata/B/..." (or "liblearn/B/..."), A depends on B, and no chain of such dependencies may
+lead back to its start. A call is a dependency too, also when no header carries it: a .cpp
+that declares a function itself (`LearnerInfo myolov4_learner();`) which another folder's .cpp
+defines makes an edge to that folder (the cross-folder call graph that includes alone miss). A sub-folder is a node of its own (annotations/formats is not annotations): it may
 depend on its parent, never the parent on it, and FORBIDDEN lists edges between siblings that
 must not exist. The script first proves on small synthetic graphs that it finds a cycle, a
 parent including its sub-folder and a forbidden edge (so a broken detector cannot pass
@@ -12,6 +14,10 @@ import sys
 
 SOURCE = os.environ.get("TIMCLR_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 INCLUDE = re.compile(r'^\s*#\s*include\s+"libdata/((?:[^/"]+/)+)[^/"]+"')
+# A function declared at namespace scope in a .cpp (no body): `Type name(args);`
+LOCAL_DECL = re.compile(r"^[A-Za-z_][\w:<>,&* ]*[\s*&]([A-Za-z_]\w*)\([^;{}]*\);\s*$")
+# A function defined at namespace scope: `Type name(args) {` (or `) const {`)
+DEFINITION = re.compile(r"^[A-Za-z_][\w:<>,&* ]*[\s*&:]([A-Za-z_]\w*)\([^;]*\)\s*(?:const\s*)?\{\s*$")
 
 # (from, to): sibling edges that are not allowed, with the reason printed on failure.
 FORBIDDEN = {
@@ -20,10 +26,22 @@ FORBIDDEN = {
 }
 
 
-def folder_graph(libdata_dir):
-    """{folder: {folder it includes: first 'file:line' that does so}}, self-edges left out.
-    Folders are paths below libdata ('core', 'annotations/formats')."""
-    graph = {}
+# liblearn: the training engine knows no method, and the models no job.
+LEARN_FORBIDDEN = {
+    ("train", "learners"): "the training loop (train/) knows no method: its vocabulary is train/step.hpp",
+    ("train", "detect"): "the training loop (train/) knows no method",
+    ("detect", "learners"): "the detector is not a contrastive learner (its options: core/options.hpp)",
+    ("learners", "detect"): "the contrastive learners know no detector",
+    ("learners", "pretrain"): "methods know no job",
+    ("detect", "finetune"): "methods know no job",
+}
+
+
+def folder_graph(libdata_dir, library="libdata"):
+    """{folder: {folder it includes or calls: first 'file:line' that does so}}, self-edges left out.
+    Folders are paths below the library ('core', 'annotations/formats')."""
+    include = re.compile(r'^\s*#\s*include\s+"%s/((?:[^/"]+/)+)[^/"]+"' % library)
+    graph, declared, defined = {}, [], {}
     for root, _, files in os.walk(libdata_dir):
         rel = os.path.relpath(root, libdata_dir)
         if rel == ".":
@@ -36,12 +54,28 @@ def folder_graph(libdata_dir):
             path = os.path.join(root, name)
             with open(path, encoding="utf-8") as f:
                 for n, line in enumerate(f, 1):
-                    m = INCLUDE.match(line)
+                    m = include.match(line)
                     target = m.group(1).rstrip("/") if m else None
                     if target and target != folder:
                         where = "%s:%d" % (os.path.relpath(path, libdata_dir), n)
                         graph[folder].setdefault(target, where)
+                    if name.endswith(".cpp"):
+                        d = LOCAL_DECL.match(line)
+                        if d and not line.startswith(("return", "using", "static_assert")):
+                            declared.append((folder, d.group(1), "%s:%d" % (os.path.relpath(path, libdata_dir), n)))
+                        b = DEFINITION.match(line)
+                        if b:
+                            defined.setdefault(b.group(1), set()).add(folder)
+    add_call_edges(graph, declared, defined)
     return graph
+
+
+def add_call_edges(graph, declared, defined):
+    """An edge from each folder that declares a function itself to the folder(s) defining it."""
+    for folder, function, where in declared:
+        for target in sorted(defined.get(function, ())):
+            if target != folder:
+                graph.setdefault(folder, {}).setdefault(target, where + " (declares " + function + "(), defined there)")
 
 
 def layering_violations(graph, forbidden):
@@ -147,31 +181,47 @@ def self_check():
     return True
 
 
-def main():
-    if not self_check():
-        return 1
-    libdata = os.path.join(SOURCE, "libdata")
-    graph = folder_graph(libdata)
-    if len(graph) < 5:
-        print("FAIL: found only %d folders under %s" % (len(graph), libdata))
-        return 1
+def check_library(library, forbidden, minimum):
+    root = os.path.join(SOURCE, library)
+    graph = folder_graph(root, library)
+    if len(graph) < minimum:
+        print("FAIL: found only %d folders under %s" % (len(graph), root))
+        return False
     cycles = find_cycles(graph)
     for cycle in cycles:
         steps = ["%s -> %s (%s)" % (a, b, graph[a][b]) for a, b in zip(cycle, cycle[1:])]
-        print("FAIL: folder include cycle %s\n  %s" % (" -> ".join(cycle), "\n  ".join(steps)))
-    for a, b in sorted(FORBIDDEN):
+        print("FAIL: %s folder cycle %s\n  %s" % (library, " -> ".join(cycle), "\n  ".join(steps)))
+    for a, b in sorted(forbidden):
         if a not in graph or b not in graph:
-            print("FAIL: FORBIDDEN names %s -> %s, but %s is not a libdata folder"
-                  % (a, b, a if a not in graph else b))
-            return 1
-    violations = layering_violations(graph, FORBIDDEN)
+            print("FAIL: FORBIDDEN names %s -> %s, but %s is not a %s folder"
+                  % (a, b, a if a not in graph else b, library))
+            return False
+    violations = layering_violations(graph, forbidden)
     for line in violations:
         print("FAIL: " + line)
     if cycles or violations:
+        return False
+    print("ok: %d %s folders, %d folder-level edges (includes and calls), no cycle, sub-folders layered"
+          % (len(graph), library, sum(len(e) for e in graph.values())))
+    return True
+
+
+def main():
+    if not self_check():
         return 1
-    print("ok: %d libdata folders, %d folder-level edges, no cycle, sub-folders layered"
-          % (len(graph), sum(len(e) for e in graph.values())))
-    return 0
+    graph = {"learners": {}, "detect": {}}
+    add_call_edges(graph, [("learners", "myolov4_learner", "learners/registry.cpp:9")],
+                   {"myolov4_learner": {"detect"}})
+    graph["detect"]["learners"] = "detect/myolov4.cpp:6"
+    if find_cycles(graph) != [["detect", "learners", "detect"]]:
+        print("FAIL: a call through a local declaration does not close the cycle it makes")
+        return 1
+    if not LOCAL_DECL.match("LearnerInfo myolov4_learner();") or LOCAL_DECL.match("  return f(x);"):
+        print("FAIL: the local-declaration pattern")
+        return 1
+    ok = check_library("libdata", FORBIDDEN, 5)
+    ok = check_library("liblearn", LEARN_FORBIDDEN, 8) and ok
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

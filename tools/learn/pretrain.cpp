@@ -14,11 +14,12 @@ namespace {
 
 void list_learners(std::ostream& out) {
   for (const auto& l : learn::learners()) {
-    out << l.name << ": " << l.summary << (l.make ? "" : " [timclr finetune]") << "\n";
+    out << l.name << ": " << l.summary << "\n";
     for (const auto& d : l.options)
       out << "    --" << d.name << " (default " << (d.value.is_string() ? d.value.get<std::string>() : d.value.dump())
           << ")  " << d.help << "\n";
   }
+  out << "(the MYOLOv4 detector, stage 2, is trained by timclr finetune: its options in timclr finetune --help)\n";
 }
 
 }  // namespace
@@ -49,6 +50,8 @@ int pretrain(int argc, char** argv) {
     }
     std::string learner = base.value("learner", std::string("timclr"));
     if (vm1.count("learner")) learner = vm1["learner"].as<std::string>();
+    if (learner == "myolov4")
+      throw DataError("myolov4 is the detector (stage 2): timclr finetune trains it, not timclr pretrain");
     const auto& info = learn::find_learner(learner);
 
     po::options_description runner("run options");

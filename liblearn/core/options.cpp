@@ -1,0 +1,94 @@
+#include "liblearn/core/options.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "libdata/core/error.hpp"
+
+namespace timclr::learn {
+
+namespace {
+std::string number(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+}  // namespace
+
+std::string OptionRange::describe() const {
+  if (!choices.empty()) {
+    std::string all;
+    for (const auto& c : choices) all += (all.empty() ? "" : ", ") + c;
+    return "one of " + all;
+  }
+  if (min && max)
+    return std::string(min_open ? "(" : "[") + number(*min) + ", " + number(*max) + (max_open ? ")" : "]");
+  if (min) return std::string(min_open ? "> " : ">= ") + number(*min);
+  if (max) return std::string(max_open ? "< " : "<= ") + number(*max);
+  return "any value";
+}
+
+OptionRange at_least(double lo) {
+  OptionRange r;
+  r.min = lo;
+  return r;
+}
+
+OptionRange above(double lo) {
+  OptionRange r;
+  r.min = lo;
+  r.min_open = true;
+  return r;
+}
+
+OptionRange between(double lo, double hi, bool lo_open, bool hi_open) {
+  OptionRange r;
+  r.min = lo;
+  r.max = hi;
+  r.min_open = lo_open;
+  r.max_open = hi_open;
+  return r;
+}
+
+OptionRange one_of(std::vector<std::string> names) {
+  OptionRange r;
+  r.choices = std::move(names);
+  return r;
+}
+
+nlohmann::json typed_option(const OptionDecl& d, const nlohmann::json& v, const std::string& owner) {
+  const auto& def = d.value;
+  const bool ok = (def.is_number() && v.is_number() && (!def.is_number_integer() || v.is_number_integer())) ||
+                  (def.is_string() && v.is_string()) || (def.is_boolean() && v.is_boolean());
+  if (!ok) throw DataError(owner + ": --" + d.name + " wants a value like " + def.dump() + ", got " + v.dump());
+  const auto& r = d.range;
+  bool inside = true;
+  if (v.is_number()) {
+    const double x = v.get<double>();
+    inside = std::isfinite(x) && (!r.min || (r.min_open ? x > *r.min : x >= *r.min)) &&
+             (!r.max || (r.max_open ? x < *r.max : x <= *r.max));
+  } else if (v.is_string() && !r.choices.empty()) {
+    inside = std::find(r.choices.begin(), r.choices.end(), v.get<std::string>()) != r.choices.end();
+  }
+  if (!inside) {
+    // JSON has no NaN or infinity (dump() writes null): say what was given.
+    std::string shown = v.is_string() ? v.get<std::string>() : v.dump();
+    if (v.is_number_float() && !std::isfinite(v.get<double>()))
+      shown = std::isnan(v.get<double>()) ? "nan" : (v.get<double>() > 0 ? "inf" : "-inf");
+    throw DataError(owner + ": --" + d.name + " " + shown + " is out of range: expected " + r.describe());
+  }
+  return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
+}
+
+std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vector<OptionDecl>& b) {
+  for (const auto& d : b) {
+    bool replaced = false;
+    for (auto& e : a)
+      if (e.name == d.name) e = d, replaced = true;
+    if (!replaced) a.push_back(d);
+  }
+  return a;
+}
+
+}  // namespace timclr::learn
