@@ -10,8 +10,8 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
-#include "liblearn/dist/group.hpp"
 #include "liblearn/core/options.hpp"
+#include "liblearn/dist/group.hpp"
 #include "liblearn/train/runner.hpp"
 
 namespace timclr::learn {

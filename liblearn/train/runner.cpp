@@ -12,6 +12,7 @@
 #include "libdata/core/progress.hpp"
 #include "liblearn/dist/gradient_sync.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/hooks.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "liblearn/train/metrics_log.hpp"
@@ -139,25 +140,104 @@ void write_checkpoint(const RunnerConfig& config, const torch::nn::Module& model
 }
 
 // The start summary: what will be trained, from where, on what, and where it goes.
-void print_start(const RunnerConfig& config, std::int64_t step, std::int64_t total, std::int64_t steps_per_epoch,
-                 std::int64_t warmup, int world) {
-  std::ostringstream o;
-  for (const auto& line : config.start_lines) o << line << "\n";
+std::vector<std::string> start_summary(const RunnerConfig& config, std::int64_t step, std::int64_t total,
+                                       std::int64_t steps_per_epoch, std::int64_t warmup, int world) {
+  std::vector<std::string> lines = config.start_lines;
   const auto epochs = (total + steps_per_epoch - 1) / steps_per_epoch;
-  o << "steps: " << total << " (" << epochs << (epochs == 1 ? " epoch" : " epochs") << " of " << steps_per_epoch
-    << (config.accumulate > 1 ? ", each step " + std::to_string(config.accumulate) + " batches accumulated" : "")
-    << "), warm-up " << warmup << ", lr " << config.lr << " (" << config.optimizer.kind << ")";
-  if (step > 0) o << "; resuming at step " << step;
-  o << "\n";
-  o << "device: " << config.device.str() << (world > 1 ? ", " + std::to_string(world) + " ranks" : "") << ", "
-    << torch::get_num_threads() << " threads\n";
-  const auto dir = config.run_dir.string();
-  o << "run: " << dir << "/ (config.json, checkpoint.pt every " << config.checkpoint_every
-    << " steps, metrics.jsonl, metrics.csv, loss.png" << (config.validate ? ", val.jsonl" : "") << ")\n";
-  std::cerr << o.str() << std::flush;
+  std::ostringstream steps, device, run;
+  steps << "steps: " << total << " (" << epochs << (epochs == 1 ? " epoch" : " epochs") << " of " << steps_per_epoch
+        << (config.accumulate > 1 ? ", each step " + std::to_string(config.accumulate) + " batches accumulated" : "")
+        << "), warm-up " << warmup << ", lr " << config.lr << " (" << config.optimizer.kind << ")";
+  if (step > 0) steps << "; resuming at step " << step;
+  device << "device: " << config.device.str() << (world > 1 ? ", " + std::to_string(world) + " ranks" : "") << ", "
+         << torch::get_num_threads() << " threads";
+  run << "run: " << config.run_dir.string() << "/ (config.json, checkpoint.pt every " << config.checkpoint_every
+      << " steps, metrics.jsonl, metrics.csv, loss.png" << (config.validate ? ", val.jsonl" : "") << ")";
+  for (auto* o : {&steps, &device, &run}) lines.push_back(o->str());
+  return lines;
 }
 
+// The run's length: steps per epoch (DataError when an epoch is shorter than one step), the
+// total, and the warm-up.
+struct RunShape {
+  std::int64_t steps_per_epoch = 1, total = 0, warmup = 0;
+};
+RunShape run_shape(const RunnerConfig& c, std::int64_t batches_per_epoch, bool lead) {
+  if (batches_per_epoch < c.accumulate)
+    throw DataError("an epoch has " + std::to_string(batches_per_epoch) +
+                    " batches, fewer than one optimiser step needs (" + std::to_string(c.accumulate) + ")" +
+                    (c.accumulate > 1
+                         ? ": lower --nominal-batch to at most " + std::to_string(batches_per_epoch) +
+                               " x --batch (it sets how many batches one step accumulates), or use more " + c.unit
+                         : ": use a smaller --batch or more " + c.unit));
+  RunShape r;
+  r.steps_per_epoch = batches_per_epoch / c.accumulate;
+  r.total = r.steps_per_epoch * c.epochs;
+  if (c.max_steps > 0) r.total = std::min(r.total, c.max_steps);
+  std::string notice;
+  r.warmup = warmup_steps(c.warmup_epochs, r.steps_per_epoch, c.epochs, r.total, notice);
+  if (lead && !notice.empty()) std::cerr << "timclr: " << notice << "\n";
+  return r;
+}
+
+// The run's checkpoint: written (by the writing rank) with the run's shape and settings, and
+// read back with every check that it belongs to this run.
+class CheckpointIo {
+ public:
+  CheckpointIo(const RunnerConfig& config, torch::nn::Module& model, Optimizer& optimizer, const RunShape& shape,
+               bool lead)
+      : config_(config), model_(model), optimizer_(optimizer), shape_(shape), lead_(lead) {}
+  void save(std::int64_t at) const {
+    if (!lead_) return;
+    nlohmann::json meta = {{"step", at}, {"total_steps", shape_.total}, {"steps_per_epoch", shape_.steps_per_epoch}};
+    if (!config_.settings.is_null()) meta["settings"] = config_.settings;
+    write_checkpoint(config_, model_, optimizer_, meta);
+  }
+  std::int64_t restore() const {
+    const fs::path ckpt = checkpoint_path(config_.run_dir);
+    const auto loaded = load_checkpoint(ckpt, model_);
+    const auto& meta = loaded.meta;
+    if (!meta.contains("step") || !meta["step"].is_number_integer())
+      throw DataError(ckpt.string() + ": the checkpoint records no step");
+    const auto at = meta["step"].get<std::int64_t>();
+    if (at < 0 || at > shape_.total)
+      throw DataError(ckpt.string() + ": its step " + std::to_string(at) + " is outside this run's 0.." +
+                      std::to_string(shape_.total) + " steps (a damaged file, or another run's checkpoint?)");
+    if (meta.contains("steps_per_epoch") && meta["steps_per_epoch"] != shape_.steps_per_epoch)
+      throw DataError(ckpt.string() + ": made with " + meta["steps_per_epoch"].dump() +
+                      " steps per epoch, this run has " + std::to_string(shape_.steps_per_epoch) +
+                      " (another --batch, --nominal-batch or cache?)");
+    if (meta.contains("settings") && !config_.settings.is_null()) {
+      try {
+        check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free);
+      } catch (const DataError& e) {
+        throw DataError(ckpt.string() + ": the run's settings now differ from those its checkpoint was saved with (" +
+                        e.what() + "); was config.json edited? Restore it, or start a new run");
+      }
+    }
+    try {
+      optimizer_.load_state(loaded.optimizer_state);
+    } catch (const DataError& e) {
+      throw DataError(ckpt.string() + ": " + e.what());
+    }
+    return at;
+  }
+
+ private:
+  const RunnerConfig& config_;
+  torch::nn::Module& model_;
+  Optimizer& optimizer_;
+  RunShape shape_;
+  bool lead_;
+};
+
 }  // namespace
+
+// What the run summary adds up over the steps of this call.
+struct Tally {
+  double wait = 0, busy = 0, comm = 0;
+  std::int64_t steps = 0, samples = 0;
+};
 
 Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std::move(config)) {
   if (config_.epochs < 1) throw DataError("--epochs must be at least 1");
@@ -165,6 +245,32 @@ Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std:
   if (config_.checkpoint_every < 1) throw DataError("--checkpoint-every must be at least 1");
   if (!(config_.lr > 0)) throw DataError("--lr must be positive");
   if (config_.validate_every < 0) throw DataError("--val-every must be at least 0");
+}
+
+std::vector<std::unique_ptr<Hook>> Runner::make_hooks(bool lead, dist::Group* group,
+                                                      std::vector<std::string> start_lines,
+                                                      const std::function<void(std::int64_t)>& save) {
+  std::vector<std::unique_ptr<Hook>> hooks;
+  MetricsHook* metrics = nullptr;
+  ValidationHook* validation = nullptr;
+  if (lead) {
+    hooks.push_back(std::make_unique<MetricsHook>(config_.run_dir));
+    metrics = static_cast<MetricsHook*>(hooks.back().get());
+    hooks.push_back(
+        std::make_unique<ProgressHook>(std::move(start_lines), config_.quiet, config_.log_every, config_.run_dir));
+  }
+  if (group != nullptr) hooks.push_back(std::make_unique<ReplicaCheckHook>(*group, task_.model()));
+  hooks.push_back(std::make_unique<CheckpointHook>(save));
+  if (config_.validate) {
+    hooks.push_back(std::make_unique<ValidationHook>(config_.validate, config_.validate_every, config_.run_dir, lead,
+                                                     group, config_.device));
+    validation = static_cast<ValidationHook*>(hooks.back().get());
+  }
+  if (lead)
+    hooks.push_back(std::make_unique<PlotHook>(config_.run_dir / "loss.png", "training loss (" + config_.unit + ")",
+                                               *metrics, validation));
+  metrics_ = metrics;
+  return hooks;
 }
 
 RunSummary Runner::run() {
@@ -183,212 +289,112 @@ RunSummary Runner::run() {
     for (const auto& [_, p] : params) tensors.push_back(p);
     sync.emplace(*group, tensors, config_.bucket_bytes);
   }
-
-  const std::int64_t bpe = task_.batches_per_epoch();
-  if (bpe < config_.accumulate)
-    throw DataError("an epoch has " + std::to_string(bpe) + " batches, fewer than one optimiser step needs (" +
-                    std::to_string(config_.accumulate) + ")" +
-                    (config_.accumulate > 1
-                         ? ": lower --nominal-batch to at most " + std::to_string(bpe) +
-                               " x --batch (it sets how many batches one step accumulates), or use more " + config_.unit
-                         : ": use a smaller --batch or more " + config_.unit));
-  const std::int64_t steps_per_epoch = bpe / config_.accumulate;
-  std::int64_t total = steps_per_epoch * config_.epochs;
-  if (config_.max_steps > 0) total = std::min(total, config_.max_steps);
-  std::string warmup_notice;
-  const auto warmup = warmup_steps(config_.warmup_epochs, steps_per_epoch, config_.epochs, total, warmup_notice);
-  if (lead && !warmup_notice.empty()) std::cerr << "timclr: " << warmup_notice << "\n";
-  const fs::path ckpt = checkpoint_path(config_.run_dir);
-
-  std::int64_t step = 0;
-  const auto save = [&](std::int64_t at) {
-    if (!lead) return;
-    nlohmann::json meta = {{"step", at}, {"total_steps", total}, {"steps_per_epoch", steps_per_epoch}};
-    if (!config_.settings.is_null()) meta["settings"] = config_.settings;
-    write_checkpoint(config_, model, optimizer, meta);
-  };
-  const auto restore = [&]() {
-    const auto loaded = load_checkpoint(ckpt, model);
-    const auto& meta = loaded.meta;
-    if (!meta.contains("step") || !meta["step"].is_number_integer())
-      throw DataError(ckpt.string() + ": the checkpoint records no step");
-    const auto at = meta["step"].get<std::int64_t>();
-    if (at < 0 || at > total)
-      throw DataError(ckpt.string() + ": its step " + std::to_string(at) + " is outside this run's 0.." +
-                      std::to_string(total) + " steps (a damaged file, or another run's checkpoint?)");
-    if (meta.contains("steps_per_epoch") && meta["steps_per_epoch"] != steps_per_epoch)
-      throw DataError(ckpt.string() + ": made with " + meta["steps_per_epoch"].dump() +
-                      " steps per epoch, this run has " + std::to_string(steps_per_epoch) +
-                      " (another --batch, --nominal-batch or cache?)");
-    if (meta.contains("settings") && !config_.settings.is_null()) {
-      try {
-        check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free);
-      } catch (const DataError& e) {
-        throw DataError(ckpt.string() + ": the run's settings now differ from those its checkpoint was saved with (" +
-                        e.what() + "); was config.json edited? Restore it, or start a new run");
-      }
-    }
-    try {
-      optimizer.load_state(loaded.optimizer_state);
-    } catch (const DataError& e) {
-      throw DataError(ckpt.string() + ": " + e.what());
-    }
-    return at;
-  };
-  if (config_.resume && !fs::exists(ckpt))
+  const RunShape shape = run_shape(config_, task_.batches_per_epoch(), lead);
+  const CheckpointIo checkpoints(config_, model, optimizer, shape, lead);
+  LoopState state;
+  state.total = shape.total;
+  state.steps_per_epoch = shape.steps_per_epoch;
+  state.warmup = shape.warmup;
+  if (config_.resume && !fs::exists(checkpoint_path(config_.run_dir)))
     throw DataError("--resume: " + config_.run_dir.string() +
                     " has no checkpoint.pt (the run stopped before its first checkpoint): run the same command "
                     "without --resume to start it");
-  if (config_.resume) {
-    step = restore();
-  } else {
-    save(0);  // θ at step 0: the retry point before the first periodic checkpoint
-  }
-  if (group != nullptr) join_rank_zero(*group, model, step, ckpt, config_.device);
-  std::optional<MetricsLog> metrics;
-  if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
-
-  std::optional<MetricsLog> val_log;
-  if (lead && config_.validate) val_log.emplace(config_.run_dir / "val.jsonl", step);
-  if (lead && !config_.quiet) print_start(config_, step, total, steps_per_epoch, warmup, world);
-
-  std::optional<Progress> progress;
-  if (lead) {
-    progress.emplace("train", static_cast<std::size_t>(total), "steps");
-    if (config_.quiet)
-      progress->set_interactive(false), progress->set_log_interval(0);
-    else
-      progress->set_log_interval(config_.log_every);
-    progress->skip(static_cast<std::size_t>(step));
-  }
-  std::vector<std::string> terms;
-  const auto replot = [&] {
-    plot_training(config_.run_dir / "loss.png", metrics->records(),
-                  val_log ? val_log->records() : std::vector<nlohmann::json>{},
-                  {"training loss (" + config_.unit + ")", terms});
-  };
-  const auto validate = [&](std::int64_t at) {
-    if (lead) {
-      auto scalars = config_.validate(at);
-      scalars["step"] = at;
-      val_log->append(scalars);
-    }
-    if (group != nullptr) group->barrier("validation at step " + std::to_string(at));
-  };
-
-  RunSummary summary;
-  double wait_total = 0, busy_total = 0, comm_total = 0;
+  if (config_.resume) state.step = checkpoints.restore();
+  if (!config_.resume) checkpoints.save(0);  // θ at step 0: the retry point before the first periodic checkpoint
+  if (group != nullptr) join_rank_zero(*group, model, state.step, checkpoint_path(config_.run_dir), config_.device);
+  auto hooks = make_hooks(lead, group,
+                          start_summary(config_, state.step, shape.total, shape.steps_per_epoch, shape.warmup, world),
+                          [&](std::int64_t at) { checkpoints.save(at); });
+  for (auto& h : hooks) h->before_train(state);
+  Tally tally;
+  NonFinitePolicy non_finite(lead);
   const std::uint64_t bytes_at_start = group != nullptr ? group->allreduce_bytes() : 0;
-  std::int64_t steps_run = 0;
-  std::int64_t samples_total = 0;
-  bool retried = false;
   const auto start = Clock::now();
-  while (step < total) {
-    const std::int64_t epoch = step / steps_per_epoch;
-    task_.start_epoch(epoch, (step % steps_per_epoch) * config_.accumulate);
-    for (; step < total && step / steps_per_epoch == epoch;) {
-      const auto t0 = Clock::now();
-      StepContext ctx{step, total};
-      StepLosses losses = accumulate_gradients(task_, ctx, config_.accumulate, world, sync ? &*sync : nullptr);
-      const double comm = group != nullptr ? sync->finish() : 0.0;
-      read_step(group, grad_norm(params), losses);
-      if (!losses.finite) {
-        const std::string what = non_finite_message(step, losses);
-        if (retried) throw DataError(what + " (again after a retry from the last checkpoint)");
-        if (lead) std::cerr << "timclr: " << what << "; retrying once from the last checkpoint\n";
-        retried = true;
-        optimizer.zero_grad();
-        if (group != nullptr) group->barrier("retry from the last checkpoint");
-        step = restore();
-        if (lead) metrics.emplace(config_.run_dir / "metrics.jsonl", step);
-        if (lead && val_log) val_log.emplace(config_.run_dir / "val.jsonl", step);
+  while (state.step < shape.total) {
+    state.epoch = state.step / shape.steps_per_epoch;
+    task_.start_epoch(state.epoch, (state.step % shape.steps_per_epoch) * config_.accumulate);
+    while (state.step < shape.total && state.step / shape.steps_per_epoch == state.epoch) {
+      if (!train_step(state, tally, params, optimizer, group, sync ? &*sync : nullptr, non_finite, world)) {
+        state.step = checkpoints.restore();
+        for (auto& h : hooks) h->after_restore(state);
         break;  // restart the epoch loop at the restored position
       }
-      const double lr = warmup_cosine_lr(config_.lr, step, warmup, total);
-      optimizer.step(lr);
-      optimizer.zero_grad();
-      task_.after_step(ctx);
-      if (group != nullptr && !config_.sync_batch_norm) dist::broadcast_buffers(*group, model);
-      ++step;
-      const double busy = seconds_since(t0);
-      wait_total += losses.wait;
-      busy_total += busy;
-      comm_total += comm;
-      ++steps_run;
-      samples_total += losses.samples;
-      nlohmann::json rec = {{"step", step},
-                            {"epoch", epoch},
-                            {"loss", losses.loss},
-                            {"lr", lr},
-                            {"grad_norm", losses.grad_norm},
-                            {config_.unit + "_per_s", static_cast<double>(losses.samples) / busy},
-                            {"data_wait", busy > 0 ? losses.wait / busy : 0.0}};
-      for (const auto& [n, v] : losses.terms) rec[n] = v;
-      for (const auto& [n, v] : task_.scalars(ctx)) rec[n] = v;
-      if (group != nullptr) rec["comm_wait"] = busy > 0 ? comm / busy : 0.0;
-      summary.last_loss = losses.loss;
-      if (lead) metrics->append(rec);
-      if (terms.empty())
-        for (const auto& [n, _] : losses.terms) terms.push_back(n);
-      if (lead) {
-        std::ostringstream status;
-        status << "epoch " << epoch + 1 << "/" << (total + steps_per_epoch - 1) / steps_per_epoch << "  loss "
-               << std::setprecision(4) << losses.loss << "  lr " << std::setprecision(3) << lr;
-        progress->set_status(status.str());
-        progress->advance();
-      }
-      const bool validating =
-          config_.validate && ((config_.validate_every > 0 && step % config_.validate_every == 0) || step == total);
-      if (step % config_.checkpoint_every == 0 || step == total || validating) {
-        if (group != nullptr) dist::check_replicas(*group, model, "after step " + std::to_string(step));
-        save(step);
-        if (validating) validate(step);
-        if (lead) replot();
-      }
+      state.checkpoint = state.step % config_.checkpoint_every == 0 || state.step == shape.total;
+      for (const auto& h : hooks) state.checkpoint = state.checkpoint || h->wants_checkpoint(state);
+      for (auto& h : hooks) h->after_step(state);
     }
   }
-  const bool finished_before = steps_run == 0 && step == total;
-  if (finished_before && config_.validate) {
-    // Killed between its last checkpoint and the validation after it: validate now.
-    bool validated = false;
-    if (lead) validated = !val_log->records().empty() && val_log->records().back().value("step", -1) == total;
-    if (group != nullptr) {
-      auto flag = torch::full({1}, validated ? 1.0 : 0.0, torch::TensorOptions().dtype(torch::kDouble));
-      if (config_.device.is_cuda()) flag = flag.to(config_.device);
-      group->broadcast(flag, "broadcast of the validation state");
-      validated = read_to_host(flag)[0] != 0;
-    }
-    if (!validated) {
-      validate(total);
-      if (lead) replot();
-    }
-  }
-  if (progress) {
-    if (finished_before) {
-      if (!config_.quiet)
-        std::cerr << "train: " << config_.run_dir.string() << " had finished (step " << step << " of " << total
-                  << "): nothing left to train\n";
-    } else {
-      progress->finish();
-    }
-  }
+  state.finished_before = tally.steps == 0 && state.step == shape.total;
+  for (auto& h : hooks) h->after_train(state);
   if (group != nullptr) group->barrier("end of training");  // no rank leaves while another still reduces
-  if (finished_before && lead && !metrics->records().empty())
-    summary.last_loss = metrics->records().back().value("loss", 0.0);
-  summary.steps = step;
-  summary.total_steps = total;
-  summary.steps_run = steps_run;
-  summary.world_size = world;
-  if (steps_run > 0) {
-    summary.comm_wait_per_step = comm_total / static_cast<double>(steps_run);
-    if (group != nullptr)
-      summary.comm_bytes_per_step =
-          static_cast<double>(group->allreduce_bytes() - bytes_at_start) / static_cast<double>(steps_run);
+  return summary(state, tally, world, group, bytes_at_start, seconds_since(start));
+}
+
+// One optimiser step: forward and backward over the accumulated batches, the one host read, the
+// non-finite policy (false: restore and go on), the update, and the step's metrics record.
+bool Runner::train_step(LoopState& state, Tally& tally,
+                        const std::vector<std::pair<std::string, torch::Tensor>>& params, Optimizer& optimizer,
+                        dist::Group* group, dist::GradientSync* sync, NonFinitePolicy& non_finite, int world) {
+  const auto t0 = Clock::now();
+  const StepContext ctx{state.step, state.total};
+  StepLosses losses = accumulate_gradients(task_, ctx, config_.accumulate, world, sync);
+  const double comm = group != nullptr ? sync->finish() : 0.0;
+  read_step(group, grad_norm(params), losses);
+  if (!losses.finite) {
+    non_finite.retry(non_finite_message(state.step, losses));
+    optimizer.zero_grad();
+    if (group != nullptr) group->barrier("retry from the last checkpoint");
+    return false;
   }
-  summary.seconds = seconds_since(start);
-  summary.samples_per_second = busy_total > 0 ? static_cast<double>(samples_total) / busy_total : 0;
-  summary.data_wait_fraction = busy_total > 0 ? wait_total / busy_total : 0;
-  return summary;
+  const double lr = warmup_cosine_lr(config_.lr, state.step, state.warmup, state.total);
+  optimizer.step(lr);
+  optimizer.zero_grad();
+  task_.after_step(ctx);
+  if (group != nullptr && !config_.sync_batch_norm) dist::broadcast_buffers(*group, task_.model());
+  ++state.step;
+  const double busy = seconds_since(t0);
+  tally.wait += losses.wait;
+  tally.busy += busy;
+  tally.comm += comm;
+  ++tally.steps;
+  tally.samples += losses.samples;
+  state.loss = losses.loss;
+  state.lr = lr;
+  state.record = {{"step", state.step},
+                  {"epoch", state.epoch},
+                  {"loss", losses.loss},
+                  {"lr", lr},
+                  {"grad_norm", losses.grad_norm},
+                  {config_.unit + "_per_s", static_cast<double>(losses.samples) / busy},
+                  {"data_wait", busy > 0 ? losses.wait / busy : 0.0}};
+  for (const auto& [n, v] : losses.terms) state.record[n] = v;
+  for (const auto& [n, v] : task_.scalars(ctx)) state.record[n] = v;
+  if (group != nullptr) state.record["comm_wait"] = busy > 0 ? comm / busy : 0.0;
+  if (state.terms.empty())
+    for (const auto& [n, _] : losses.terms) state.terms.push_back(n);
+  return true;
+}
+
+RunSummary Runner::summary(const LoopState& state, const Tally& tally, int world, dist::Group* group,
+                           std::uint64_t bytes_at_start, double seconds) const {
+  RunSummary s;
+  s.last_loss = state.loss;
+  if (state.finished_before && metrics_ != nullptr && !metrics_->records().empty())
+    s.last_loss = metrics_->records().back().value("loss", 0.0);
+  s.steps = state.step;
+  s.total_steps = state.total;
+  s.steps_run = tally.steps;
+  s.world_size = world;
+  if (tally.steps > 0) {
+    s.comm_wait_per_step = tally.comm / static_cast<double>(tally.steps);
+    if (group != nullptr)
+      s.comm_bytes_per_step =
+          static_cast<double>(group->allreduce_bytes() - bytes_at_start) / static_cast<double>(tally.steps);
+  }
+  s.seconds = seconds;
+  s.samples_per_second = tally.busy > 0 ? static_cast<double>(tally.samples) / tally.busy : 0;
+  s.data_wait_fraction = tally.busy > 0 ? tally.wait / tally.busy : 0;
+  return s;
 }
 
 }  // namespace timclr::learn

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <set>
 #include <string>
 #include <utility>
@@ -28,8 +29,8 @@
 #include <nlohmann/json.hpp>
 
 #include "liblearn/dist/group.hpp"
-#include "liblearn/train/step.hpp"
 #include "liblearn/train/optimizer.hpp"
+#include "liblearn/train/step.hpp"
 
 namespace timclr::learn {
 
@@ -100,16 +101,36 @@ struct RunSummary {
 // The checkpoint file of a run directory.
 std::filesystem::path checkpoint_path(const std::filesystem::path& run_dir);
 
+struct LoopState;
+class Hook;
+class MetricsHook;
+class NonFinitePolicy;
+class Optimizer;
+struct Tally;
+namespace dist {
+class GradientSync;
+}
+
 class Runner {
  public:
   Runner(TrainTask& task, RunnerConfig config);
   // Trains to the end (or resumes to it). DataError on a non-finite loss that a retry from the
-  // last checkpoint did not cure (naming the step and every loss term).
+  // last checkpoint did not cure (naming the step and every loss term). The loop itself is the
+  // step and the hooks (train/hooks.hpp): metrics, progress, replica check, checkpoint,
+  // validation, plot, in that order.
   RunSummary run();
 
  private:
+  std::vector<std::unique_ptr<Hook>> make_hooks(bool lead, dist::Group* group, std::vector<std::string> start_lines,
+                                                const std::function<void(std::int64_t)>& save);
+  bool train_step(LoopState& state, Tally& tally, const std::vector<std::pair<std::string, torch::Tensor>>& params,
+                  Optimizer& optimizer, dist::Group* group, dist::GradientSync* sync, NonFinitePolicy& non_finite,
+                  int world);
+  RunSummary summary(const LoopState& state, const Tally& tally, int world, dist::Group* group,
+                     std::uint64_t bytes_at_start, double seconds) const;
   TrainTask& task_;
   RunnerConfig config_;
+  const MetricsHook* metrics_ = nullptr;
 };
 
 }  // namespace timclr::learn
