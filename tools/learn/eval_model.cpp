@@ -104,15 +104,16 @@ int eval_model(int argc, char** argv) {
     const auto gt = dataset ? eval::coco_ground_truth(*dataset) : learn::shard_ground_truth(reader);
     const eval::CocoEvaluator evaluator(gt);
     // Redrawn in place on a terminal; a log gets the one summary line.
-    Progress progress;
+    // Begun before the first batch, so that the final line's time and rate cover the work.
+    Progress progress("timclr eval", reader.size(), "images");
     std::size_t shown = 0;
     const auto dets = learn::predict_shards(run, reader, learn::NmsConfig::evaluation(), batch,
                                             [&](std::size_t done, std::size_t total) {
-                                              if (shown == 0) progress.begin("timclr eval", total, "images");
                                               progress.advance(done - shown);
                                               shown = done;
                                               if (done == total) progress.finish();
                                             });
+    progress.finish();
     auto metrics = evaluator.evaluate(dets);
     std::cout << eval::coco_summary(metrics);
     nlohmann::json report = eval::metrics_json(metrics);
