@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """COCO export follows pycocotools' rules, checked with json alone (pycocotools is not needed):
-ids from 1 and unique, area = w*h, iscrowd 0, categories from 1, every reference resolves,
+ids from 1 and unique (1..N for these sets, which were not imported from COCO; an imported
+COCO set keeps its own ids: tests/data/annotations_import_test.cpp), area = w*h, iscrowd 0, categories from 1, every reference resolves,
 boxes inside their image. Runs the real CLI: synth -> import -> relabel -> split -> export."""
 import json
 import os

@@ -17,7 +17,7 @@ BARE = re.compile(r"(?<![\w./-])([A-Za-z_][\w-]*\.(?:hpp|cpp))\b")
 EXTERNAL = {"cocoeval.py", "associate.py", "resnet.py", "main_moco.py", "builder.py", "loader.py", "lars.py",
             "distributed_c10d.py", "cmake_pch.hxx", "version.hpp", "loadsave.cpp"}
 # Paths that name no file on purpose: the checkers' own synthetic examples.
-INTENDED = {("tests/scripts/test_include_cycles.py", "libdata/B"),
+INTENDED = {("tests/scripts/test_include_cycles.py", "libdata/B"), ("tests/scripts/test_include_cycles.py", "liblearn/B"),
             ("tests/scripts/test_readme_links.py", "schemas/no-such-file.md")}
 GLOB_CHARS = set("*?[{<$")
 

@@ -1,4 +1,5 @@
-// Exporter: COCO JSON, following pycocotools' rules (ids >= 1, area = w*h), with the dataset's own ids.
+// Exporter: COCO JSON, following pycocotools' rules (ids >= 1, area = w*h): 1..N, or an imported COCO set's own.
+#include <map>
 #include <optional>
 
 #include <nlohmann/json.hpp>
@@ -39,24 +40,31 @@ std::optional<std::string> common_name_folder(const Dataset& d) {
 fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions& options) {
   using nlohmann::json;
   json images = json::array(), annotations = json::array(), categories = json::array();
-  // Ids are written as they are (>= 1 and unique, validated): an imported COCO set keeps the
-  // ids its own results and ground truth use. file_name is the source's when every image has
-  // one under a common folder (images_root then points there), else the dataset-relative path.
+  // A set imported from COCO (every image has its source file_name under one folder) keeps its
+  // ids and names, those its own results and ground truth use; images_root then points at that
+  // folder. Any other set is numbered 1..N densely, as before (validated ids are >= 1 anyway).
   const auto name_folder = common_name_folder(d);
-  for (const auto& c : d.categories)
-    categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
+  const bool source_ids = name_folder.has_value();
+  std::map<int, int> image_id, category_id;
+  for (const auto& c : d.categories) {
+    category_id[c.id] = source_ids ? c.id : static_cast<int>(categories.size()) + 1;
+    categories.push_back({{"id", category_id[c.id]}, {"name", c.name}, {"supercategory", c.supercategory}});
+  }
   for (const auto& im : d.images) {
-    json j = {
-        {"id", im.id}, {"file_name", name_folder ? im.file_name : im.rgb}, {"width", im.width}, {"height", im.height}};
+    image_id[im.id] = source_ids ? im.id : static_cast<int>(images.size()) + 1;
+    json j = {{"id", image_id[im.id]},
+              {"file_name", name_folder ? im.file_name : im.rgb},
+              {"width", im.width},
+              {"height", im.height}};
     if (!im.depth.empty()) j["depth_file"] = name_folder ? relative_depth(im.depth, *name_folder) : im.depth;
     j["sequence"] = im.group;
     j["tags"] = im.tags;
     images.push_back(std::move(j));
   }
   for (const auto& a : d.annotations) {
-    json j = {{"id", a.id},
-              {"image_id", a.image_id},
-              {"category_id", a.category_id},
+    json j = {{"id", source_ids ? a.id : static_cast<int>(annotations.size()) + 1},
+              {"image_id", image_id.at(a.image_id)},
+              {"category_id", category_id.at(a.category_id)},
               {"bbox", {a.x, a.y, a.w, a.h}},
               {"area", a.area.value_or(a.w * a.h)},
               {"iscrowd", a.iscrowd}};
