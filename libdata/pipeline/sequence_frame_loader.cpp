@@ -1,5 +1,8 @@
 #include "libdata/pipeline/sequence_frame_loader.hpp"
 
+#include <map>
+#include <memory>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -25,9 +28,13 @@ cv::Mat read_rgb_frame(const std::filesystem::path& path, const std::string& sam
 }  // namespace
 
 FrameLoader sequence_frame_loader(const sequences::SequenceCatalog& catalog) {
-  return [&catalog](const ntu::CatalogEntry& entry, const std::vector<long>& indices, cv::Size size) {
-    const auto* s = catalog.find(entry.id.str());
-    if (s == nullptr) fail(Where::in_sample(entry.id.str()), "not in the sequence catalog");
+  // By sample key, built once: a lookup per sample must not hash every sequence's name again.
+  auto by_key = std::make_shared<std::map<std::string, const sequences::Sequence*>>();
+  for (const auto& s : catalog.sequences) (*by_key)[sequences::sample_key(s.name)] = &s;
+  return [&catalog, by_key](const ntu::CatalogEntry& entry, const std::vector<long>& indices, cv::Size size) {
+    const auto it = by_key->find(entry.id.str());
+    if (it == by_key->end()) fail(Where::in_sample(entry.id.str()), "not in the sequence catalog");
+    const auto* s = it->second;
     std::vector<rgbd::RgbdFrame> frames(indices.size());
     for (std::size_t i = 0; i < indices.size(); ++i) {
       if (indices[i] < 0 || indices[i] >= s->frames || (i && indices[i] <= indices[i - 1]))
