@@ -36,12 +36,6 @@ std::vector<std::string> pretrain_learner_names() {
 }
 }  // namespace
 
-const LearnerInfo& pretrain_learner(const std::string& name) {
-  if (name == "myolov4")
-    throw DataError("myolov4 is the detector (stage 2): timclr finetune trains it, not timclr pretrain");
-  return find_learner(name);
-}
-
 const std::vector<OptionDecl>& pretrain_options() {
   static const std::vector<OptionDecl> options = merge_options(
       {
@@ -121,8 +115,8 @@ class PairTask : public IteratorTask<shards::AugmentedBatchIterator> {
 }  // namespace
 
 nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
-  if (settings.contains("learner") && settings["learner"].is_string())
-    pretrain_learner(settings["learner"].get<std::string>());  // the detector's name is refused with its verb
+  if (settings.value("learner", std::string()) == "myolov4")
+    throw DataError("myolov4 is the detector (stage 2): timclr finetune trains it, not timclr pretrain");
   nlohmann::json c =
       resolve_declared(pretrain_options(), settings, "timclr pretrain", {"learner-options", "cache", "timclr-version"});
   const auto& info = find_learner(c["learner"].get<std::string>());

@@ -20,10 +20,6 @@
 
 namespace timclr::learn {
 
-// The learner `timclr pretrain --learner NAME` trains (find_learner); DataError naming
-// `timclr finetune` for the detector's name.
-const LearnerInfo& pretrain_learner(const std::string& name);
-
 // The runner's settings with their defaults (the learner's own come from its LearnerInfo).
 const std::vector<OptionDecl>& pretrain_options();
 

@@ -50,7 +50,9 @@ int pretrain(int argc, char** argv) {
     }
     std::string learner = base.value("learner", std::string("timclr"));
     if (vm1.count("learner")) learner = vm1["learner"].as<std::string>();
-    const auto& info = learn::pretrain_learner(learner);
+    if (learner == "myolov4")
+      throw DataError("myolov4 is the detector (stage 2): timclr finetune trains it, not timclr pretrain");
+    const auto& info = learn::find_learner(learner);
 
     po::options_description runner("run options");
     add_declared(runner, learn::pretrain_options());
