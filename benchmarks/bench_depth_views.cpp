@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   for (std::string item; std::getline(list, item, ',');) {
     auto config = augment::AugmentConfig::for_mode("combined");
     config.size = size;
-    config.scale_min = std::stod(item);
+    config.crop_min = std::stod(item);
     std::size_t views = 0, empty = 0;
     for (int e = 0; e < epochs; ++e)
       for (std::size_t i = 0; i < pairs.size(); ++i)

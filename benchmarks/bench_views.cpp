@@ -72,11 +72,11 @@ double cpu_seconds() {
 
 // Runs whole epochs until at least `pairs` pairs went through; prints views/s.
 void measure(const char* label, const shards::PairSource& source, int threads, std::size_t pairs, std::size_t batch) {
-  shards::BatchConfig config;
+  batches::BatchConfig config;
   config.batch_size = std::min(batch, source.size());
   config.threads = threads;
   config.seed = 1;
-  shards::AugmentedBatchIterator batches(source, config);
+  batches::AugmentedBatchIterator batches(source, config);
   batches.next();  // warm-up: pools, page faults, first HDF5 chunks
   std::size_t done = 0;
   const double cpu0 = cpu_seconds();

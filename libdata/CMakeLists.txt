@@ -1,5 +1,7 @@
 # libdata: the dataset layer (NTU RGB+D, detection datasets, shards). No libtorch here.
 file(GLOB_RECURSE TIMCLR_DATA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+include(${PROJECT_SOURCE_DIR}/cmake/TimclrOptions.cmake)
+list(REMOVE_ITEM TIMCLR_DATA_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/core/options.cpp)
 configure_file(core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/libdata/core/version.hpp @ONLY)
 add_library(timclr_data ${TIMCLR_DATA_SOURCES})
 add_library(timclr::data ALIAS timclr_data)
@@ -10,11 +12,11 @@ target_include_directories(timclr_data PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE
 target_include_directories(timclr_data SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(timclr_data
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d ${HDF5_C_LIBRARIES} TBB::tbb
-         nlohmann_json::nlohmann_json Threads::Threads timclr_sanitize
+         nlohmann_json::nlohmann_json Threads::Threads timclr_sanitize timclr_options
   PRIVATE PkgConfig::FFMPEG PkgConfig::XXHASH PkgConfig::LIBDEFLATE PkgConfig::PUGIXML
           $<BUILD_INTERFACE:timclr_warnings>)
 target_include_directories(timclr_data SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-install(TARGETS timclr_data EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+install(TARGETS timclr_options timclr_data EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/libdata
         FILES_MATCHING PATTERN "*.hpp")

@@ -3,7 +3,9 @@
 # needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
 # (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
 set(TIMCLR_LEARN_MODEL_DIRS backbones detect dist learners)
-set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/core/options.cpp)
+set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp)
+# The declared settings: timclr_options (cmake/TimclrOptions.cmake), JSON only.
+include(${PROJECT_SOURCE_DIR}/cmake/TimclrOptions.cmake)
 foreach(dir ${TIMCLR_LEARN_MODEL_DIRS})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
   list(APPEND TIMCLR_LEARN_MODEL_SOURCES ${sources})
@@ -11,7 +13,7 @@ endforeach()
 add_library(timclr_learn_model STATIC ${TIMCLR_LEARN_MODEL_SOURCES})
 target_include_directories(timclr_learn_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(timclr_learn_model PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+target_link_libraries(timclr_learn_model PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json timclr_options)
 target_compile_options(timclr_learn_model PRIVATE ${TORCH_CXX_FLAGS})
 if(TARGET timclr_warnings)
   target_link_libraries(timclr_learn_model PRIVATE $<BUILD_INTERFACE:timclr_warnings>)

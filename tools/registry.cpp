@@ -1,15 +1,14 @@
 // The one table of subcommands. Adding a verb = one file tools/<group>_<verb>.cpp (learner verbs:
 // tools/learn/<group>_<verb>.cpp) defining `int <group>_<verb>(int, char**)` + one declaration and
-// one row here. This file is compiled into both executables: `timclr` holds the data verbs and
-// `timclr-learn` (linked with libtorch) the learner verbs, so each binary's rows point at its own
-// verbs and name the other's as nullptr (main runs those in the other executable).
+// one row here. This file is compiled into both executables (tools/CMakeLists.txt): `timclr`
+// holds the data verbs and starts without libtorch; `timclr-learn` holds every verb, the learner
+// verbs included. A learner verb's row (LEARN_VERB) points at its function in timclr-learn and is
+// nullptr in timclr, whose main runs timclr-learn for it.
 #include "tools/command.hpp"
 
 #ifdef TIMCLR_LEARN_EXECUTABLE
-#define fn nullptr
 #define LEARN_VERB(fn) fn
 #else
-#define fn fn
 #define LEARN_VERB(fn) nullptr
 #endif
 

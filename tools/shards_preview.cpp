@@ -6,6 +6,7 @@
 #include "libdata/shards/preview.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "tools/cli.hpp"
+#include "tools/declared_options.hpp"
 
 namespace timclr::cli {
 
@@ -17,12 +18,12 @@ int shards_preview(int argc, char** argv) {
       "seed", po::value<std::uint64_t>(), "augmentation seed (default: the cache's build seed)")(
       "epoch", po::value<std::uint64_t>()->default_value(0), "epoch whose augmentation to show")(
       "mode", po::value<std::string>(), "combined | augment-only | natural-only (default: the cache's mode)")(
-      "crop-min", po::value<double>()->default_value(0.2, "0.2"),
-      "RandomResizedCrop minimum area fraction (pretrain's default)")("size", po::value<int>()->default_value(224),
-                                                                      "view side in pixels")(
       "cell-height", po::value<int>()->default_value(160), "height of every image on the sheet")(
       "depth-near", po::value<float>()->default_value(500), "depth colour range start (mm)")(
       "depth-far", po::value<float>()->default_value(4500), "depth colour range end (mm)");
+  // --size, --crop-min: the view recipe's own declarations, as timclr pretrain has them.
+  const auto view_options = declarations(augment::AugmentConfig::settings());
+  add_declared(options, view_options);
   po::positional_options_description positional;
   positional.add("cache", 1);
   auto parsed =
@@ -35,8 +36,8 @@ int shards_preview(int argc, char** argv) {
     shards::PreviewConfig config;
     config.augment = vm.count("mode") ? augment::AugmentConfig::for_mode(vm["mode"].as<std::string>())
                                       : augment::AugmentConfig::for_mode(build.plan.mode);
-    config.augment.scale_min = vm["crop-min"].as<double>();
-    config.augment.size = vm["size"].as<int>();
+    apply_settings(config.augment, augment::AugmentConfig::settings(),
+                   declared_values(vm, view_options, "timclr shards preview"));
     config.pairs = vm["pairs"].as<std::size_t>();
     config.seed = vm.count("seed") ? vm["seed"].as<std::uint64_t>() : build.plan.seed;
     config.epoch = vm["epoch"].as<std::uint64_t>();
@@ -44,9 +45,7 @@ int shards_preview(int argc, char** argv) {
     config.depth_near_mm = vm["depth-near"].as<float>();
     config.depth_far_mm = vm["depth-far"].as<float>();
     if (config.cell_height < 16) fail("--cell-height must be at least 16 pixels");
-    if (config.augment.size < 8) fail("--size must be at least 8 pixels");
     if (!(config.depth_far_mm > config.depth_near_mm)) fail("--depth-far must be larger than --depth-near");
-    if (!(config.augment.scale_min > 0 && config.augment.scale_min <= 1)) fail("--crop-min must be in (0, 1]");
     const auto out = vm["out"].as<std::string>();
     const std::size_t rows = shards::write_contact_sheet(reader, config, out);
     std::cout << "wrote " << out << ": " << rows << " pairs of " << reader.size() << "\n";

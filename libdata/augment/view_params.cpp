@@ -41,13 +41,13 @@ AugmentConfig AugmentConfig::for_mode(pairs::PairMode mode) {
 
 AugmentConfig AugmentConfig::for_mode(const std::string& mode) { return for_mode(pairs::parse_pair_mode(mode)); }
 
-cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double scale_min, double scale_max, double ratio_min,
+cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double crop_min, double crop_max, double ratio_min,
                            double ratio_max) {
   const int width = source.width, height = source.height;
   const double area = static_cast<double>(width) * height;
   const double log_lo = std::log(ratio_min), log_hi = std::log(ratio_max);
   for (int attempt = 0; attempt < 10; ++attempt) {
-    const double target_area = area * rng.uniform(scale_min, scale_max);
+    const double target_area = area * rng.uniform(crop_min, crop_max);
     const double aspect = std::exp(rng.uniform(log_lo, log_hi));
     const int w = round_half_even(std::sqrt(target_area * aspect));
     const int h = round_half_even(std::sqrt(target_area / aspect));
@@ -67,6 +67,18 @@ cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double scale_min, d
   return {(width - w) / 2, (height - h) / 2, w, h};
 }
 
+const std::vector<Setting<AugmentConfig>>& AugmentConfig::settings() {
+  static const std::vector<Setting<AugmentConfig>> rows = {
+      setting("size", &AugmentConfig::size, "side of the square views (at most the cache's frame height)",
+              between(32, 4096)),
+      setting("crop-min", &AugmentConfig::crop_min,
+              "smallest RandomResizedCrop area fraction (moco-v3's ResNet runs; 0.08 is its ViT default, which "
+              "leaves 9-10 % of depth views without a person pixel)",
+              between(0, 1, true)),
+  };
+  return rows;
+}
+
 ViewParams natural_view_params(cv::Size source) {
   const int side = std::min(source.width, source.height);
   ViewParams params;
@@ -82,7 +94,7 @@ ViewParams draw_view_params(const AugmentConfig& config, const StreamKey& key, c
   ViewParams params;
   // The steps in moco-v3's order; the flip comes last there but commutes with every
   // photometric step, so where it is applied does not matter.
-  params.crop = draw_resized_crop(rng, source, config.scale_min, config.scale_max, config.ratio_min, config.ratio_max);
+  params.crop = draw_resized_crop(rng, source, config.crop_min, config.crop_max, config.ratio_min, config.ratio_max);
   draw_jitter(config, rng, params);
   params.gray = rng.bernoulli(config.gray_p);
   params.blur = rng.bernoulli(config.blur_p[view]);

@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "libdata/augment/counter_rng.hpp"
+#include "libdata/core/options.hpp"
 #include "libdata/pairs/plan_options.hpp"
 
 namespace timclr::augment {
@@ -16,10 +17,12 @@ namespace timclr::augment {
 // The recipe. Defaults are MoCo v3's (moco-v3 main_moco.py, augmentation1 / augmentation2);
 // index [0] is view 1 and [1] is view 2 where the two views differ.
 struct AugmentConfig {
-  int size = 224;           // output side S (square views)
-  bool augment = true;      // false: natural-only, the centre square resized to S
-  double scale_min = 0.08;  // RandomResizedCrop area fraction; 0.2 in the ResNet runs
-  double scale_max = 1.0;
+  int size = 224;       // output side S (square views)
+  bool augment = true;  // false: natural-only, the centre square resized to S
+  // RandomResizedCrop area fraction: 0.2, moco-v3's ResNet runs (its ViT default, 0.08, leaves
+  // 9-10 % of depth views without a person pixel: benchmarks/bench_depth_views.cpp).
+  double crop_min = 0.2;
+  double crop_max = 1.0;
   double ratio_min = 3.0 / 4.0;  // RandomResizedCrop aspect ratio w / h
   double ratio_max = 4.0 / 3.0;
   double flip_p = 0.5;    // horizontal flip, shared by RGB and depth
@@ -39,6 +42,9 @@ struct AugmentConfig {
   static AugmentConfig for_mode(pairs::PairMode mode);
   // The same for a mode's name (pairs::parse_pair_mode: DataError on other names).
   static AugmentConfig for_mode(const std::string& mode);
+  // What a user sets (--size, --crop-min), declared here for every tool that draws views
+  // (pretrain, shards preview); the rest is the fixed recipe.
+  static const std::vector<Setting<AugmentConfig>>& settings();
 };
 
 // ColorJitter's four steps; torchvision applies them in a random order drawn per image.
@@ -61,7 +67,7 @@ struct ViewParams {
 // torchvision's RandomResizedCrop.get_params: up to 10 tries of (area fraction ~ U(scale),
 // log aspect ~ U(log ratio)), sides rounded half-to-even like Python's round(), accepted when the
 // box fits; else the centre crop clamped to the ratio range. `source` must be non-empty.
-cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double scale_min, double scale_max, double ratio_min,
+cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double crop_min, double crop_max, double ratio_min,
                            double ratio_max);
 
 // All draws of view `key.view` (0 or 1) of a pair whose frames are `source` pixels. Pure function

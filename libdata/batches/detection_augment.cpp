@@ -9,6 +9,21 @@
 #include "libdata/core/error.hpp"
 
 namespace timclr::batches {
+
+const std::vector<Setting<DetectionAugmentConfig>>& DetectionAugmentConfig::settings() {
+  using C = DetectionAugmentConfig;
+  static const std::vector<Setting<C>> rows = {
+      setting("size", &C::size, "training side in pixels (a multiple of 16)", between(32, 4096)),
+      setting("mosaic", &C::mosaic, "probability that a training image is a 4-image mosaic", between(0, 1)),
+      setting("flip", &C::flip, "horizontal flip probability", between(0, 1)),
+      setting("scale", &C::scale, "zoom uniform in 1 +- scale", between(0, 1, false, true)),
+      setting("translate", &C::translate, "shift uniform in +- translate x size", between(0, 1)),
+      setting("hsv-h", &C::hsv_h, "hue gain 1 +- h (RGB only)", between(0, 1)),
+      setting("hsv-s", &C::hsv_s, "saturation gain 1 +- s (RGB only)", between(0, 1)),
+      setting("hsv-v", &C::hsv_v, "value gain 1 +- v (RGB only)", between(0, 1)),
+  };
+  return rows;
+}
 namespace {
 
 constexpr int kPadRgb = 114;

@@ -24,6 +24,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "libdata/core/options.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
 
 namespace timclr::batches {
@@ -36,7 +37,7 @@ struct DetectionAugmentConfig {
   double hsv_h = 0.015;    // hue gain uniform in 1 +- hsv_h (YOLOv5's defaults)
   double hsv_s = 0.7;      // saturation gain uniform in 1 +- hsv_s
   double hsv_v = 0.4;      // value gain uniform in 1 +- hsv_v
-  double mosaic = 0.0;     // probability that an image becomes a mosaic of itself and 3 others
+  double mosaic = 0.5;     // probability that an image becomes a mosaic of itself and 3 others
   // Tiny-box rule: after clipping a box is dropped when its width or height is below
   // min_box_side pixels, or when less than min_box_visible of its transformed area is left.
   float min_box_side = 2.0f;
@@ -46,6 +47,10 @@ struct DetectionAugmentConfig {
   // that expects them.
   std::array<float, 3> rgb_mean{0.0f, 0.0f, 0.0f};
   std::array<float, 3> rgb_std{1.0f, 1.0f, 1.0f};
+
+  // What a user sets (--size, --mosaic, --flip, --scale, --translate, --hsv-h/s/v), declared
+  // here once for timclr finetune; the tiny-box rule and the normalisation are fixed.
+  static const std::vector<Setting<DetectionAugmentConfig>>& settings();
 };
 
 // out = s * in + t on each axis, in continuous pixel coordinates; sx < 0 is a horizontal flip.

@@ -32,7 +32,7 @@ void check_config(const DetectionBatchConfig& c) {
   in(a.min_box_side, 0, a.size, "min_box_side");
   in(a.min_box_visible, 0, 1, "min_box_visible");
   for (float s : a.rgb_std) in(s, 1e-6, 1e6, "rgb_std");
-  shards::rank_slice({}, c.rank, c.world_size, c.drop_last);  // validates rank and world size
+  batches::rank_slice({}, c.rank, c.world_size, c.drop_last);  // validates rank and world size
 }
 
 }  // namespace
@@ -112,8 +112,8 @@ void DetectionBatchIterator::start_epoch(std::uint64_t epoch, std::size_t first_
   State& s = *state_;
   s.prefetcher.restart(epoch, 0);  // drains the batches of the previous epoch first
   s.slice = std::make_shared<const std::vector<std::size_t>>(
-      shards::rank_slice(shards::epoch_order(s.source.size(), s.config.seed, epoch), s.config.rank, s.config.world_size,
-                         s.config.drop_last));
+      batches::rank_slice(batches::epoch_order(s.source.size(), s.config.seed, epoch), s.config.rank,
+                          s.config.world_size, s.config.drop_last));
   const std::size_t b = s.config.batch_size;
   s.batches = s.config.drop_last ? s.slice->size() / b : (s.slice->size() + b - 1) / b;
   s.prefetcher.restart(epoch, s.batches, first_batch);

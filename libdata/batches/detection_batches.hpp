@@ -36,7 +36,7 @@ struct DetectionDestination {
 
 struct DetectionBatchConfig {
   std::size_t batch_size = 8;  // B
-  bool drop_last = false;      // drop this rank's final short batch (see shards::rank_slice)
+  bool drop_last = false;      // drop this rank's final short batch (see batches::rank_slice)
   std::uint64_t seed = 0;      // keys the shuffle and every augmentation draw
   int rank = 0;
   int world_size = 1;
@@ -66,7 +66,7 @@ struct DetectionBatch {
   float* rgb = nullptr;                 // [B, 3, S, S]: the storage below or the caller's
   float* depth = nullptr;               // [B, 1, S, S]
   std::vector<float> boxes;             // [K, 6]
-  shards::FloatArray rgb_storage, depth_storage;
+  FloatArray rgb_storage, depth_storage;
 
   std::size_t size() const { return images.size(); }
   std::size_t box_count() const { return boxes.size() / 6; }

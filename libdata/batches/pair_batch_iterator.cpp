@@ -13,7 +13,7 @@
 #include "libdata/batches/batch_prefetcher.hpp"
 #include "libdata/core/error.hpp"
 
-namespace timclr::shards {
+namespace timclr::batches {
 
 std::vector<std::size_t> epoch_order(std::size_t pairs, std::uint64_t seed, std::uint64_t epoch) {
   std::vector<std::size_t> order(pairs);
@@ -38,8 +38,8 @@ std::vector<std::size_t> rank_slice(const std::vector<std::size_t>& order, int r
   return slice;
 }
 
-void augment_pair_into(const PairRecord& record, std::size_t pair, std::uint64_t epoch, const BatchConfig& config,
-                       AugmentedBatch& batch, std::size_t slot) {
+void augment_pair_into(const shards::PairRecord& record, std::size_t pair, std::uint64_t epoch,
+                       const BatchConfig& config, AugmentedBatch& batch, std::size_t slot) {
   const std::size_t plane = static_cast<std::size_t>(config.augment.size) * config.augment.size;
   for (std::uint64_t view = 0; view < 2; ++view) {
     const cv::Mat& rgb = record.rgb[view];
@@ -57,7 +57,7 @@ void augment_pair_into(const PairRecord& record, std::size_t pair, std::uint64_t
 }
 
 struct AugmentedBatchIterator::State {
-  State(const PairSource& source_, BatchConfig config_)
+  State(const shards::PairSource& source_, BatchConfig config_)
       : source(source_),
         config(config_),
         prefetcher(config.threads, config.prefetch,
@@ -68,7 +68,7 @@ struct AugmentedBatchIterator::State {
   AugmentedBatch make_batch(const std::vector<std::size_t>& slice, std::uint64_t batch_epoch, std::size_t index,
                             AugmentedBatch batch);
 
-  const PairSource& source;
+  const shards::PairSource& source;
   BatchConfig config;
 
   std::shared_ptr<const std::vector<std::size_t>> slice;  // replaced only while nothing is in flight
@@ -96,7 +96,7 @@ AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::
   // calls run as one stripe on the calling worker, measured no faster with setNumThreads(0).
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t slot = range.begin(); slot != range.end(); ++slot) {
-      const PairRecord record = source.read(batch.pairs[slot]);
+      const shards::PairRecord record = source.read(batch.pairs[slot]);
       // Keyed on the plan index when the shard has one, as `pairs build --views` draws.
       const std::size_t key =
           record.meta.plan_pair >= 0 ? static_cast<std::size_t>(record.meta.plan_pair) : batch.pairs[slot];
@@ -107,7 +107,7 @@ AugmentedBatch AugmentedBatchIterator::State::make_batch(const std::vector<std::
   return batch;
 }
 
-AugmentedBatchIterator::AugmentedBatchIterator(const PairSource& source, BatchConfig config) {
+AugmentedBatchIterator::AugmentedBatchIterator(const shards::PairSource& source, BatchConfig config) {
   if (config.batch_size == 0) fail("batch size must be at least 1");
   if (config.prefetch == 0) fail("prefetch must be at least 1 batch");
   if (config.augment.size < 1) fail("view size must be at least 1 pixel");
@@ -134,4 +134,4 @@ void AugmentedBatchIterator::recycle(AugmentedBatch batch) { state_->prefetcher.
 
 std::size_t AugmentedBatchIterator::batches_per_epoch() const { return state_->batches; }
 
-}  // namespace timclr::shards
+}  // namespace timclr::batches

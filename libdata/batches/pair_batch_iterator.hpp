@@ -14,7 +14,7 @@
 #include "libdata/augment/view_params.hpp"
 #include "libdata/shards/pair_record.hpp"
 
-namespace timclr::shards {
+namespace timclr::batches {
 
 struct BatchConfig {
   std::size_t batch_size = 256;  // B
@@ -59,11 +59,11 @@ struct ViewTensors {
 
 struct AugmentedBatch {
   std::uint64_t epoch = 0;
-  std::size_t index = 0;             // batch number within the epoch on this rank
-  int image_size = 0;                // S
-  std::vector<std::size_t> pairs;    // PairSource indices, batch order
-  std::vector<PairMeta> meta;        // the same order
-  std::array<ViewTensors, 2> views;  // view 1 (from frame t1) and view 2 (from frame t2)
+  std::size_t index = 0;               // batch number within the epoch on this rank
+  int image_size = 0;                  // S
+  std::vector<std::size_t> pairs;      // shards::PairSource indices, batch order
+  std::vector<shards::PairMeta> meta;  // the same order
+  std::array<ViewTensors, 2> views;    // view 1 (from frame t1) and view 2 (from frame t2)
   std::size_t size() const { return pairs.size(); }
 };
 
@@ -80,14 +80,14 @@ std::vector<std::size_t> rank_slice(const std::vector<std::size_t>& order, int r
 // The two augmented views of pair `pair` (already read) in `epoch`, written into slot `slot` of
 // `batch` (whose buffers must hold at least slot + 1 pairs). Deterministic in its arguments.
 // A DataError from a bad frame names the pair's sample and frame.
-void augment_pair_into(const PairRecord& record, std::size_t pair, std::uint64_t epoch, const BatchConfig& config,
-                       AugmentedBatch& batch, std::size_t slot);
+void augment_pair_into(const shards::PairRecord& record, std::size_t pair, std::uint64_t epoch,
+                       const BatchConfig& config, AugmentedBatch& batch, std::size_t slot);
 
 class AugmentedBatchIterator {
  public:
   // `source` must outlive the iterator. DataError on batch_size 0, prefetch 0, a bad rank, or a
   // mode the augmentation rejects. Starts epoch 0.
-  AugmentedBatchIterator(const PairSource& source, BatchConfig config);
+  AugmentedBatchIterator(const shards::PairSource& source, BatchConfig config);
   ~AugmentedBatchIterator();  // waits for the batches in flight
   AugmentedBatchIterator(const AugmentedBatchIterator&) = delete;
   AugmentedBatchIterator& operator=(const AugmentedBatchIterator&) = delete;
@@ -110,4 +110,4 @@ class AugmentedBatchIterator {
   std::unique_ptr<State> state_;
 };
 
-}  // namespace timclr::shards
+}  // namespace timclr::batches

@@ -152,6 +152,28 @@ CocoGroundTruthSet read_coco_ground_truth(const std::filesystem::path& file) {
   return gt;
 }
 
+nlohmann::json coco_results_json(const std::vector<CocoDetection>& detections,
+                                 const std::map<std::int64_t, std::string>& file_names,
+                                 const std::map<std::int64_t, std::string>& category_names) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& d : detections) {
+    nlohmann::json j = {{"image_id", d.image_id},
+                        {"category_id", d.category_id},
+                        {"bbox", {d.box.x, d.box.y, d.box.w, d.box.h}},
+                        {"score", d.score}};
+    if (auto it = file_names.find(d.image_id); it != file_names.end()) j["file_name"] = it->second;
+    if (auto it = category_names.find(d.category_id); it != category_names.end()) j["category"] = it->second;
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+void write_coco_results(const std::filesystem::path& file, const std::vector<CocoDetection>& detections,
+                        const std::map<std::int64_t, std::string>& file_names,
+                        const std::map<std::int64_t, std::string>& category_names) {
+  write_json_atomic(file, coco_results_json(detections, file_names, category_names));
+}
+
 std::vector<CocoDetection> read_coco_results(const std::filesystem::path& file) {
   const json doc = parse(file);
   if (!doc.is_array())

@@ -14,16 +14,17 @@
 
 #include <opencv2/core.hpp>
 
+#include "libdata/augment/letterbox.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 
 namespace timclr::shards {
 
 // One letterboxed image with its boxes, all in shard pixels (the S x S square of the shard).
 struct DetectionRecord {
-  cv::Mat rgb;                       // CV_8UC3, RGB order, S x S, padding 114 grey
-  cv::Mat depth;                     // CV_16UC1 millimetres, S x S, padding 0; empty when the image has no depth
-  annotations::Letterbox letterbox;  // shard = source * scale + pad
-  int image_id = 0;                  // id in the source dataset.json
+  cv::Mat rgb;                   // CV_8UC3, RGB order, S x S, padding 114 grey
+  cv::Mat depth;                 // CV_16UC1 millimetres, S x S, padding 0; empty when the image has no depth
+  augment::Letterbox letterbox;  // shard = source * scale + pad
+  int image_id = 0;              // id in the source dataset.json
   int source_width = 0, source_height = 0;
   std::vector<std::array<float, 4>> boxes;  // x, y, w, h (top-left corner and size), shard pixels
   std::vector<int> categories;              // dataset.json category id of each box

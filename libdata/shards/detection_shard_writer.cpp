@@ -8,6 +8,7 @@
 #include <unordered_map>
 
 #include "libdata/annotations/operations/operations.hpp"
+#include "libdata/augment/letterbox.hpp"
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
@@ -18,25 +19,6 @@
 namespace timclr::annotations {
 
 namespace h5 = shards::h5;
-
-Letterbox letterbox_for(cv::Size source, int size) {
-  Letterbox l;
-  l.scale = std::min(static_cast<double>(size) / source.width, static_cast<double>(size) / source.height);
-  l.pad_x = std::floor((size - std::round(source.width * l.scale)) / 2);
-  l.pad_y = std::floor((size - std::round(source.height * l.scale)) / 2);
-  return l;
-}
-
-cv::Mat letterbox_image(const cv::Mat& source, int size, int interpolation, const cv::Scalar& fill) {
-  const Letterbox l = letterbox_for(source.size(), size);
-  const cv::Size scaled(static_cast<int>(std::round(source.cols * l.scale)),
-                        static_cast<int>(std::round(source.rows * l.scale)));
-  cv::Mat resized;
-  cv::resize(source, resized, scaled, 0, 0, interpolation);
-  cv::Mat out(size, size, source.type(), fill);
-  resized.copyTo(out(cv::Rect(static_cast<int>(l.pad_x), static_cast<int>(l.pad_y), scaled.width, scaled.height)));
-  return out;
-}
 
 namespace {
 
@@ -84,7 +66,7 @@ class ShardWriter {
     }
   }
 
-  void add(const cv::Mat& rgb, const cv::Mat& depth, const Letterbox& l, const Image& im,
+  void add(const cv::Mat& rgb, const cv::Mat& depth, const augment::Letterbox& l, const Image& im,
            const std::vector<const Annotation*>& boxes) {
     h5::set_rows(rgb_, rows_ + 1);
     h5::set_rows(depth_, rows_ + 1);
@@ -172,8 +154,8 @@ std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int siz
     // Nearest-neighbour: interpolated depth would invent distances at object edges.
     if (depth.size() != rgb.size()) cv::resize(depth, depth, rgb.size(), 0, 0, cv::INTER_NEAREST);
   }
-  return {letterbox_image(rgb, size, cv::INTER_LINEAR, cv::Scalar::all(114)),
-          letterbox_image(depth, size, cv::INTER_NEAREST, cv::Scalar(0))};
+  return {augment::letterbox_image(rgb, size, cv::INTER_LINEAR, cv::Scalar::all(114)),
+          augment::letterbox_image(depth, size, cv::INTER_NEAREST, cv::Scalar(0))};
 }
 
 }  // namespace
@@ -216,7 +198,7 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
       name = buf;
       writer = std::make_unique<ShardWriter>(out / name, d, o);
     }
-    writer->add(pair.first, pair.second, letterbox_for({im.width, im.height}, o.size), im, boxes[im.id]);
+    writer->add(pair.first, pair.second, augment::letterbox_for({im.width, im.height}, o.size), im, boxes[im.id]);
     if (writer->images() == static_cast<std::size_t>(o.images_per_shard)) close_shard();
   }
   close_shard();

@@ -30,16 +30,6 @@ namespace timclr::annotations {
 // box_area: no crowds, area w * h) is still read.
 inline constexpr std::int64_t kDetectionShardWriteVersion = 2;
 
-struct Letterbox {
-  double scale = 1;
-  double pad_x = 0, pad_y = 0;
-};
-
-// The transform that fits `source` into a `size` x `size` square, centred, aspect kept.
-Letterbox letterbox_for(cv::Size source, int size);
-// Applies it (interpolation: cv::INTER_LINEAR for RGB, cv::INTER_NEAREST for depth).
-cv::Mat letterbox_image(const cv::Mat& source, int size, int interpolation, const cv::Scalar& fill);
-
 struct DetectionShardOptions {
   std::string split;  // images tagged split:<split>; empty = all images
   int size = 416;

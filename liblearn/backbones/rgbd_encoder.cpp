@@ -4,6 +4,24 @@
 
 namespace timclr::learn {
 
+const std::vector<std::pair<std::string, Block>>& fusion_points() {
+  static const std::vector<std::pair<std::string, Block>> points = {
+      {"c3", Block::c3}, {"c4", Block::c4}, {"c5", Block::c5}};
+  return points;
+}
+
+const std::vector<Setting<EncoderConfig>>& EncoderConfig::settings() {
+  static const std::vector<Setting<EncoderConfig>> rows = {
+      setting("width", &EncoderConfig::width,
+              "ResNet-18 channel multiplier (1 = torchvision's network; 0.125 for quick CPU runs)",
+              between(0, 8, true)),
+      fuse_at_setting(&EncoderConfig::fuse_at),
+      setting("zero-init-residual", &EncoderConfig::zero_init_residual,
+              "each residual block's last BN weight starts at 0 (moco-v3's ResNets; false: 1)"),
+  };
+  return rows;
+}
+
 namespace nn = torch::nn;
 
 RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {

@@ -20,6 +20,7 @@
 
 #include <torch/torch.h>
 
+#include "libdata/core/options.hpp"
 #include "liblearn/backbones/resnet.hpp"
 
 namespace timclr::learn {
@@ -32,7 +33,22 @@ struct EncoderConfig {
   Block unimodal_at = Block::c3;
   // moco-v3 builds its ResNets with torchvision's zero_init_residual=True.
   bool zero_init_residual = true;
+
+  // --width, --fuse-at, --zero-init-residual: declared here once for every contrastive learner
+  // (unimodal_at is the learner's to set: learners/learner.hpp).
+  static const std::vector<Setting<EncoderConfig>>& settings();
 };
+
+// The fusion points a user may choose, by name: c3 (the paper's), c4, c5.
+const std::vector<std::pair<std::string, Block>>& fusion_points();
+
+// --fuse-at bound to `member` of any struct that builds an RGB-D trunk (the encoder here, the
+// detector in detect/myolov4.hpp): one flag, one help, one range, one parse.
+template <class Config>
+Setting<Config> fuse_at_setting(Block Config::*member) {
+  return named_setting("fuse-at", member, fusion_points(),
+                       "fusion point of the RGB and depth backbones: c3 (the paper's), c4 or c5");
+}
 
 struct Representations {
   torch::Tensor rgbd, rgb, depth;  // [B, representation_dim(name)] each; undefined when not computed

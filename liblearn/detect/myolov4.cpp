@@ -57,6 +57,8 @@ void validate(const DetectorConfig& c) {
     if (!(a[0] > 0 && a[1] > 0 && std::isfinite(a[0]) && std::isfinite(a[1])))
       throw DataError("anchor sizes must be positive and finite");
   if (!(c.width > 0)) throw DataError("--width must be positive");
+  if (static_cast<int>(c.fuse_at) < static_cast<int>(Block::c3))
+    throw DataError("--fuse-at " + block_name(c.fuse_at) + ": expected c3, c4 or c5");
 }
 
 MYoloV4Impl::MYoloV4Impl(DetectorConfig config) : config_(std::move(config)) {
@@ -192,14 +194,24 @@ DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb_in, const torch::Te
   return out;
 }
 
+const std::vector<Setting<DetectorConfig>>& DetectorConfig::settings() {
+  using C = DetectorConfig;
+  static const std::vector<Setting<C>> rows = {
+      setting("modality", &C::modality, "rgbd (MYOLOv4), rgb (YOLOv4 on RGB) or depth",
+              one_of({"rgbd", "rgb", "depth"})),
+      setting("depth-encoding", &C::depth_encoding,
+              "raw (1 channel) or colorjet (depth as a ColorJet image: CJ-MYOLOv4)", one_of({"raw", "colorjet"})),
+      fuse_at_setting(&C::fuse_at),
+      setting("width", &C::width, "channel multiplier of trunks and neck (1 = ResNet-18; match the export's)",
+              between(0, 8, true)),
+  };
+  return rows;
+}
+
 const std::vector<OptionDecl>& detector_options() {
-  static const std::vector<OptionDecl> options = {
-      {"modality", "rgbd", "rgbd (MYOLOv4), rgb (YOLOv4 on RGB) or depth", one_of({"rgbd", "rgb", "depth"})},
-      {"depth-encoding", "raw", "raw (1 channel) or colorjet (depth as a ColorJet image: CJ-MYOLOv4)",
-       one_of({"raw", "colorjet"})},
-      {"fuse-at", "c3", "fusion point, as the encoder's: c3, c4 or c5", one_of({"c3", "c4", "c5"})},
-      {"width", 1.0, "channel multiplier of trunks and neck (1 = ResNet-18; match the export's)", between(0, 8, true)},
-      {"anchors", "", "6 anchors w,h,... in pixels at --size (empty = k-means on the training boxes)"}};
+  static const std::vector<OptionDecl> options =
+      merge_options(declarations(DetectorConfig::settings()),
+                    {{"anchors", "", "6 anchors w,h,... in pixels at --size (empty = k-means on the training boxes)"}});
   return options;
 }
 

@@ -27,8 +27,9 @@
 
 #include <torch/torch.h>
 
+#include "libdata/core/options.hpp"
 #include "liblearn/backbones/resnet.hpp"
-#include "liblearn/core/options.hpp"
+#include "liblearn/backbones/rgbd_encoder.hpp"
 
 namespace timclr::learn {
 
@@ -37,15 +38,19 @@ inline constexpr int kDetectionScales = 2;
 inline constexpr std::array<int, kDetectionScales> kDetectionStrides{8, 16};
 
 struct DetectorConfig {
-  std::string modality = "rgbd";       // rgb | depth | rgbd
-  std::string depth_encoding = "raw";  // raw (1 channel) | colorjet (3-channel ColorJet image)
-  double width = 1.0;                  // channel multiplier of trunks and neck
-  Block fuse_at = Block::c3;
+  std::string modality = "rgbd";            // rgb | depth | rgbd
+  std::string depth_encoding = "raw";       // raw (1 channel) | colorjet (3-channel ColorJet image)
+  double width = 1.0;                       // channel multiplier of trunks and neck
+  Block fuse_at = EncoderConfig{}.fuse_at;  // the encoder's: a pretrained export fits by default
   std::int64_t classes = 1;
   // 6 anchors (w, h in input pixels), the 3 of stride 8 first, each scale's by area.
   std::vector<std::array<float, 2>> anchors;
   // Side the prior biases are initialised for (objectness bias log(8 / cells)).
   std::int64_t prior_size = 416;
+
+  // --modality, --depth-encoding, --width, --fuse-at: declared here once (the class count
+  // comes from the data, the anchors from --anchors or the training boxes).
+  static const std::vector<Setting<DetectorConfig>>& settings();
 };
 
 // DataError on a bad modality, encoding, class count or anchor count.

@@ -11,13 +11,13 @@ std::vector<RetrievalScore> pair_retrieval(RgbdEncoder encoder, const shards::Pa
                                            torch::Device device, std::size_t batch) {
   if (pairs.size() < 2)
     throw DataError("pair retrieval needs at least 2 held-out pairs, got " + std::to_string(pairs.size()));
-  shards::BatchConfig config;
+  batches::BatchConfig config;
   config.batch_size = std::min(batch, pairs.size());
   config.drop_last = false;
   config.threads = 1;
   config.augment = augment::AugmentConfig::for_mode("natural-only");
   config.augment.size = size;
-  shards::AugmentedBatchIterator it(pairs, config);
+  batches::AugmentedBatchIterator it(pairs, config);
   encoder->to(device);
   encoder->eval();
   torch::NoGradGuard no_grad;

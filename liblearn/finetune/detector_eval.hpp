@@ -29,7 +29,7 @@ std::vector<std::vector<Detection>> detect_batch(MYoloV4Impl& model, const Detec
 
 // Detections mapped to source pixels (shard = source * scale + pad), clipped to the image,
 // as COCO results with the dataset's category ids.
-std::vector<eval::CocoDetection> to_source(const std::vector<Detection>& dets, const annotations::Letterbox& lb,
+std::vector<eval::CocoDetection> to_source(const std::vector<Detection>& dets, const augment::Letterbox& lb,
                                            int source_width, int source_height, int image_id,
                                            const std::vector<int>& category_ids);
 

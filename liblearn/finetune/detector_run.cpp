@@ -4,6 +4,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "libdata/batches/detection_augment.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
@@ -48,20 +49,12 @@ const std::vector<OptionDecl>& finetune_options() {
           {"batch", 8, "images per forward pass, over all ranks (each of N data-parallel ranks takes batch / N)",
            at_least(1)},
           {"nominal-batch", 64, "images per optimiser step, reached by gradient accumulation", at_least(1)},
-          {"size", 416, "training side in pixels (a multiple of 16)", between(32, 4096)},
           {"lr", 0.01, "SGD learning rate (for the nominal batch)", above(0)},
           {"momentum", 0.937, "SGD momentum (Nesterov)", between(0, 1, false, true)},
           {"wd", 5e-4, "weight decay on weights only (never on biases and BN parameters)", at_least(0)},
           {"warmup-epochs", 3.0, "linear warm-up before the cosine decay (capped within a shorter run)", at_least(0)},
-          {"mosaic", 0.5, "probability that a training image is a 4-image mosaic", between(0, 1)},
           {"multi-scale", 0.0, "per batch, resize to a side drawn in size x [1 - f, 1 + f] (multiples of 16)",
            between(0, 1, false, true)},
-          {"flip", 0.5, "horizontal flip probability", between(0, 1)},
-          {"scale", 0.5, "zoom uniform in 1 +- scale", between(0, 1, false, true)},
-          {"translate", 0.1, "shift uniform in +- translate x size", between(0, 1)},
-          {"hsv-h", 0.015, "hue gain 1 +- h (RGB only)", between(0, 1)},
-          {"hsv-s", 0.7, "saturation gain 1 +- s (RGB only)", between(0, 1)},
-          {"hsv-v", 0.4, "value gain 1 +- v (RGB only)", between(0, 1)},
           {"ema-decay", 0.9999, "EMA of the weights: decay at the end of the ramp", between(0, 1)},
           {"ema-tau", 2000.0, "EMA ramp: decay x (1 - exp(-updates / tau))", above(0)},
           {"freeze-bn", false, "keep the feature extractor's BatchNorm statistics and affine frozen"},
@@ -71,8 +64,10 @@ const std::vector<OptionDecl>& finetune_options() {
           {"obj-weight", 1.0, "weight of the objectness BCE", at_least(0)},
           {"cls-weight", 0.5, "weight of the class BCE", at_least(0)},
       });
+  // --size, --mosaic, --flip, ...: declared by the augmentation that consumes them.
   static const std::vector<OptionDecl> with_runner =
-      merge_options(merge_options(options, runner_options()),
+      merge_options(merge_options(merge_options(options, declarations(batches::DetectionAugmentConfig::settings())),
+                                  runner_options()),
                     {{"checkpoint-every", 50, "optimiser steps between checkpoints", at_least(1)}});
   return with_runner;
 }
@@ -119,10 +114,7 @@ std::string format_anchors(const std::vector<std::array<float, 2>>& anchors) {
 
 DetectorConfig detector_config(const nlohmann::json& c) {
   DetectorConfig d;
-  d.modality = c.at("modality").get<std::string>();
-  d.depth_encoding = c.at("depth-encoding").get<std::string>();
-  d.width = c.at("width").get<double>();
-  d.fuse_at = parse_block(c.at("fuse-at").get<std::string>());
+  apply_settings(d, DetectorConfig::settings(), c);
   d.classes = static_cast<std::int64_t>(c.at("categories").size());
   d.anchors = parse_anchors(c.at("anchors").get<std::string>());
   d.prior_size = c.at("size").get<std::int64_t>();

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "libdata/augment/view_transform.hpp"
-#include "liblearn/core/options.hpp"
+#include "libdata/core/options.hpp"
 #include "liblearn/detect/myolov4.hpp"
 #include "liblearn/io/state_dict.hpp"
 

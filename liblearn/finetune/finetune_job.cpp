@@ -246,14 +246,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   bc.drop_last = place.world_size > 1;  // every rank the same number of batches
   bc.seed = c["seed"].get<std::uint64_t>();
   bc.threads = c["data-threads"].get<int>();
-  bc.augment.size = c["size"].get<int>();
-  bc.augment.flip = c["flip"].get<double>();
-  bc.augment.scale = c["scale"].get<double>();
-  bc.augment.translate = c["translate"].get<double>();
-  bc.augment.hsv_h = c["hsv-h"].get<double>();
-  bc.augment.hsv_s = c["hsv-s"].get<double>();
-  bc.augment.hsv_v = c["hsv-v"].get<double>();
-  bc.augment.mosaic = c["mosaic"].get<double>();
+  apply_settings(bc.augment, batches::DetectionAugmentConfig::settings(), c);
   for (int i = 0; i < 3; ++i) {
     bc.augment.rgb_mean[i] = InputSpec().rgb_mean[i];
     bc.augment.rgb_std[i] = InputSpec().rgb_std[i];

@@ -24,8 +24,9 @@ namespace {
 constexpr std::size_t kMaxPickleBytes = std::size_t{4} << 20;  // data.pkl of a state dict: KBs to a few 100 KB
 // A state dict's pickle makes about 15 values per tensor (a width-1 TimCLR checkpoint with its
 // optimiser state: ~2 100 tensors, ~30 000 values). Each value costs ~250 bytes, so this caps the
-// interpreter near 130 MB however the pickle is made (a 4 MB run of NONE opcodes took 1.1 GB).
-constexpr std::size_t kMaxValues = std::size_t{1} << 19;
+// interpreter near 65 MB however the pickle is made (a 4 MB run of NONE opcodes took 1.1 GB), with
+// 8x headroom over that checkpoint (a width-1 finetune run: model, EMA and momentum, fewer).
+constexpr std::size_t kMaxValues = std::size_t{1} << 18;
 constexpr int kMaxMetadataDepth = 64;  // nested lists / dicts in metadata
 
 // ---- the zip's central directory ----------------------------------------------------------

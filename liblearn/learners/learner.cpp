@@ -36,26 +36,21 @@ nlohmann::json resolve_options(const LearnerInfo& info, const nlohmann::json& op
 }
 
 std::vector<OptionDecl> encoder_options() {
-  return {
-      {"width", 1.0, "ResNet-18 channel multiplier (1 = torchvision's network; 0.125 for quick CPU runs)",
-       between(0, 8, true)},
-      {"fuse-at", "c3", "fusion point of the RGB and depth backbones: c3 (paper), c4 or c5",
-       one_of({"c3", "c4", "c5"})},
-      {"zero-init-residual", true, "each residual block's last BN weight starts at 0 (moco-v3's ResNets; false: 1)"},
-      {"mlp-hidden", 4096, "hidden width of the projector and predictor MLPs (x --width unless given)", at_least(1)},
-      {"proj-dim", 256, "output width of the projector and predictor (x --width unless given)", at_least(1)},
-      {"proj-layers", 2, "Linear layers in the projector", between(1, 8)},
-      {"pred-layers", 2, "Linear layers in the predictor (momentum learners)", between(1, 8)},
-  };
+  // --width, --fuse-at, --zero-init-residual: the encoder's own declarations.
+  return merge_options(
+      declarations(EncoderConfig::settings()),
+      {
+          {"mlp-hidden", 4096, "hidden width of the projector and predictor MLPs (x --width unless given)",
+           at_least(1)},
+          {"proj-dim", 256, "output width of the projector and predictor (x --width unless given)", at_least(1)},
+          {"proj-layers", 2, "Linear layers in the projector", between(1, 8)},
+          {"pred-layers", 2, "Linear layers in the predictor (momentum learners)", between(1, 8)},
+      });
 }
 
 EncoderConfig encoder_config(const nlohmann::json& options) {
   EncoderConfig c;
-  c.width = options.at("width").get<double>();
-  c.fuse_at = parse_block(options.at("fuse-at").get<std::string>());
-  if (c.fuse_at == Block::c1 || c.fuse_at == Block::c2) throw DataError("--fuse-at must be c3, c4 or c5");
-  if (!(c.width > 0) || c.width > 8) throw DataError("--width must be in (0, 8]");
-  c.zero_init_residual = options.value("zero-init-residual", true);
+  apply_settings(c, EncoderConfig::settings(), options);
   if (options.contains("unimodal-at")) {
     c.unimodal_at = options["unimodal-at"] == "c5" ? Block::c5 : c.fuse_at;
   } else {

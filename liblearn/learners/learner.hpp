@@ -17,8 +17,8 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
+#include "libdata/core/options.hpp"
 #include "liblearn/backbones/rgbd_encoder.hpp"
-#include "liblearn/core/options.hpp"
 #include "liblearn/train/step.hpp"
 
 namespace timclr::learn {

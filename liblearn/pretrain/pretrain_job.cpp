@@ -37,7 +37,7 @@ std::vector<std::string> pretrain_learner_names() {
 }  // namespace
 
 const std::vector<OptionDecl>& pretrain_options() {
-  static const std::vector<OptionDecl> options = merge_options(
+  static const std::vector<OptionDecl> head = merge_options(
       {
           {"learner", "timclr", "learner to train (timclr pretrain --list-learners)", one_of(pretrain_learner_names())},
           {"shards", "", "pair-shard cache to train on (a `timclr pairs build` output)"},
@@ -45,27 +45,30 @@ const std::vector<OptionDecl>& pretrain_options() {
           {"epochs", 100, "passes over the training pairs", at_least(1)},
           {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)", at_least(0)},
           {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)", at_least(2)},
-          {"size", 224, "side of the square views (at most the cache's frame height)", between(32, 4096)},
-          {"pairs", "combined",
-           "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
-           "natural-only (no augmentation)",
-           one_of({"combined", "augment-only", "natural-only"})},
-          {"crop-min", 0.2,
-           "smallest RandomResizedCrop area fraction (moco-v3's ResNet runs; 0.08 is its ViT default, which "
-           "leaves 9-10 % of depth views without a person pixel)",
-           between(0, 1, true)},
-          {"optimizer", "auto",
-           "auto (adamw on a CPU, lars on cuda), lars (MoCo v3's large-batch ResNet recipe), adamw or sgd",
-           one_of({"auto", "lars", "adamw", "sgd"})},
-          {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1e-3 x batch / 32 for adamw",
-           at_least(0)},
-          {"wd", 1e-6, "weight decay (never on biases and BN parameters)", at_least(0)},
-          {"warmup-epochs", 10.0, "linear warm-up before the cosine decay (capped within a shorter run)", at_least(0)},
-          {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)",
-           between(0, 1, false, true)},
-          {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
-          {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
       },
+      // --size and --crop-min: declared by the view recipe that consumes them.
+      declarations(augment::AugmentConfig::settings()));
+  static const std::vector<OptionDecl> options = merge_options(
+      merge_options(
+          head,
+          {
+              {"pairs", "combined",
+               "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
+               "natural-only (no augmentation)",
+               one_of({"combined", "augment-only", "natural-only"})},
+              {"optimizer", "auto",
+               "auto (adamw on a CPU, lars on cuda), lars (MoCo v3's large-batch ResNet recipe), adamw or sgd",
+               one_of({"auto", "lars", "adamw", "sgd"})},
+              {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1e-3 x batch / 32 for adamw",
+               at_least(0)},
+              {"wd", 1e-6, "weight decay (never on biases and BN parameters)", at_least(0)},
+              {"warmup-epochs", 10.0, "linear warm-up before the cosine decay (capped within a shorter run)",
+               at_least(0)},
+              {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)",
+               between(0, 1, false, true)},
+              {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
+              {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
+          }),
       runner_options());
   return options;
 }
@@ -86,9 +89,9 @@ double default_lr(const nlohmann::json& c) {
 
 // Wraps the augmented batches of a pair source for the runner (no copy: torch::from_blob over
 // the iterator's buffers, which live until release()).
-class PairTask : public IteratorTask<shards::AugmentedBatchIterator> {
+class PairTask : public IteratorTask<batches::AugmentedBatchIterator> {
  public:
-  PairTask(Learner& learner, const shards::PairSource& source, shards::BatchConfig config, torch::Device device)
+  PairTask(Learner& learner, const shards::PairSource& source, batches::BatchConfig config, torch::Device device)
       : IteratorTask(source, std::move(config)), learner_(learner), device_(device) {}
   torch::nn::Module& model() override { return learner_; }
   LossOutput loss(const StepContext& ctx) override {
@@ -243,15 +246,14 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const auto mode = c["pairs"].get<std::string>();
   const shards::PairSource& source = mode == "augment-only" ? static_cast<const shards::PairSource&>(same_frame)
                                                             : static_cast<const shards::PairSource&>(train_pairs);
-  shards::BatchConfig batches;
+  batches::BatchConfig batches;
   batches.batch_size = static_cast<std::size_t>(place.rank_batch);
   batches.rank = place.rank;
   batches.world_size = place.world_size;
   batches.seed = c["seed"].get<std::uint64_t>();
   batches.threads = c["data-threads"].get<int>();
   batches.augment = augment::AugmentConfig::for_mode(mode);
-  batches.augment.size = size;
-  batches.augment.scale_min = c["crop-min"].get<double>();
+  apply_settings(batches.augment, augment::AugmentConfig::settings(), c);
 
   PairTask task(*learner, source, batches, device);
   RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);

@@ -10,7 +10,7 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
-#include "liblearn/core/options.hpp"
+#include "libdata/core/options.hpp"
 #include "liblearn/dist/group.hpp"
 #include "liblearn/train/runner.hpp"
 

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "libdata/annotations/formats/importer.hpp"
+#include "libdata/augment/letterbox.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
@@ -19,7 +20,7 @@ using timclr::test::imported_ma;
 using timclr::test::ScratchDir;
 
 TEST(AnnotationsShards, LetterboxCentresAndKeepsAspect) {
-  const an::Letterbox l = an::letterbox_for({960, 540}, 416);
+  const timclr::augment::Letterbox l = timclr::augment::letterbox_for({960, 540}, 416);
   EXPECT_DOUBLE_EQ(l.scale, 416.0 / 960);
   EXPECT_EQ(l.pad_x, 0);
   EXPECT_EQ(l.pad_y, std::floor((416 - 234) / 2.0));

@@ -36,20 +36,20 @@ void expect_rate(const std::vector<ViewParams>& draws, double p, Flag flag) {
 }
 
 TEST(AugmentParams, CropAreaFractionStaysWithinScaleRange) {
-  for (const double scale_min : {0.08, 0.2}) {
+  for (const double crop_min : {0.08, 0.2}) {
     AugmentConfig config;
-    config.scale_min = scale_min;
+    config.crop_min = crop_min;
     double smallest = 1, largest = 0;
     for (const auto& params : draw_many(config, 0)) {
       const double area = static_cast<double>(kSource.area());
       // Sides are rounded to whole pixels, so allow half a pixel on each side.
-      EXPECT_GE((params.crop.width + 0.5) * (params.crop.height + 0.5), scale_min * area);
+      EXPECT_GE((params.crop.width + 0.5) * (params.crop.height + 0.5), crop_min * area);
       EXPECT_LE((params.crop.width - 0.5) * (params.crop.height - 0.5), area);
       const double fraction = params.crop.area() / area;
       smallest = std::min(smallest, fraction);
       largest = std::max(largest, fraction);
     }
-    EXPECT_LT(smallest, scale_min + 0.02);  // the whole range is reached
+    EXPECT_LT(smallest, crop_min + 0.02);  // the whole range is reached
     EXPECT_GT(largest, 0.7);
   }
 }

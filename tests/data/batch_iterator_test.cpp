@@ -20,8 +20,10 @@
 #include "libdata/batches/pair_batch_iterator.hpp"
 #include "libdata/core/error.hpp"
 
-namespace timclr::shards {
+namespace timclr::batches {
 namespace {
+
+using namespace timclr::shards;  // the storage these batches read
 
 // Pairs of small noisy frames; frame t1 and t2 differ, pair i's content depends on i.
 class MemoryPairs : public PairSource {
@@ -293,7 +295,7 @@ TEST(AugmentedBatchIterator, ZeroBatchSizeIsAClearError) {
 }
 
 }  // namespace
-}  // namespace timclr::shards
+}  // namespace timclr::batches
 
 namespace timclr::batches {
 namespace {

@@ -95,6 +95,7 @@ b::DetectionBatchConfig quiet_config(int size) {
   c.augment.scale = 0;
   c.augment.translate = 0;
   c.augment.hsv_h = c.augment.hsv_s = c.augment.hsv_v = 0;
+  c.augment.mosaic = 0;
   return c;
 }
 
@@ -450,6 +451,7 @@ TEST(DetectionBatches, PaddingStaysPaddingThroughResamplingAndHsv) {
   b::DetectionBatchConfig c;
   c.batch_size = 6;
   c.augment.size = 128;
+  c.augment.mosaic = 0;
   c.augment.hsv_v = 0.9;
   c.augment.translate = 0.3;
   b::DetectionBatchIterator it(reader, c);

@@ -389,13 +389,13 @@ TEST(PairCacheBuilder, MaterialisedViewsMatchTheBatchIteratorAfterADefectiveSamp
   EXPECT_EQ(reader.meta(0).plan_pair, 3);
   EXPECT_EQ(reader.meta(5).plan_pair, 8);
 
-  shards::BatchConfig config;
+  batches::BatchConfig config;
   config.batch_size = 6;
   config.drop_last = false;
   config.seed = o.plan.seed;
   config.threads = 1;
   config.augment = augment::AugmentConfig::for_mode("combined");
-  shards::AugmentedBatchIterator batches(reader, config);
+  batches::AugmentedBatchIterator batches(reader, config);
   const auto batch = batches.next();  // epoch 0 = view pair 0 of the stored views
   ASSERT_TRUE(batch.has_value());
   const std::size_t slot =

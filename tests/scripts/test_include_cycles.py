@@ -30,7 +30,7 @@ FORBIDDEN = {
 LEARN_FORBIDDEN = {
     ("train", "learners"): "the training loop (train/) knows no method: its vocabulary is train/step.hpp",
     ("train", "detect"): "the training loop (train/) knows no method",
-    ("detect", "learners"): "the detector is not a contrastive learner (its options: core/options.hpp)",
+    ("detect", "learners"): "the detector is not a contrastive learner (its options: libdata/core/options.hpp)",
     ("learners", "detect"): "the contrastive learners know no detector",
     ("learners", "pretrain"): "methods know no job",
     ("detect", "finetune"): "methods know no job",

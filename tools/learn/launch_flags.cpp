@@ -3,9 +3,27 @@
 #include <cstdio>
 #include <iostream>
 
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
 #include "libdata/core/progress.hpp"
 
 namespace timclr::cli {
+
+nlohmann::json earlier_settings(int argc, char** argv) {
+  po::options_description first("first pass");
+  first.add_options()("config", po::value<std::string>())("out", po::value<std::string>())("resume", po::bool_switch());
+  po::variables_map vm;
+  po::store(po::command_line_parser(argc, argv).options(first).allow_unregistered().run(), vm);
+  if (vm.count("config")) return read_json(vm["config"].as<std::string>());
+  if (!vm["resume"].as<bool>() || !vm.count("out")) return nlohmann::json::object();
+  // `--out RUN --resume`: the run's own settings.
+  const auto saved = std::filesystem::path(vm["out"].as<std::string>()) / "config.json";
+  if (!std::filesystem::exists(saved))
+    throw DataError(vm["out"].as<std::string>() +
+                    ": nothing to resume (no config.json, which a run directory holds from its start): check "
+                    "--out, or start the run without --resume");
+  return read_json(saved);
+}
 
 po::options_description launch_flags() {
   po::options_description d("data-parallel training (torchrun / Slurm variables are read too; see README)");

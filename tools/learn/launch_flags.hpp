@@ -5,6 +5,8 @@
 // config reruns on any number of processes.
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "liblearn/dist/launch_env.hpp"
 #include "liblearn/train/runner.hpp"
 #include "tools/cli.hpp"
@@ -16,5 +18,8 @@ learn::dist::LaunchEnv read_launch(const po::variables_map& vm);
 // The last line of a training command: steps, loss, rate, data wait, and the all-reduce cost in
 // a data-parallel run (printed by rank 0 only; other ranks print nothing).
 void print_run_summary(const std::string& command, const learn::RunSummary& s, const std::string& unit, int rank);
+// The settings a training command starts from, before its flags: those of --config FILE, or
+// with `--out RUN --resume` the run's own config.json (DataError when it has none), else {}.
+nlohmann::json earlier_settings(int argc, char** argv);
 
 }  // namespace timclr::cli

@@ -1,11 +1,9 @@
 // timclr pretrain: train a contrastive learner on a pair-shard cache (or list the learners).
-#include <filesystem>
 #include <iostream>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/files.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
-#include "tools/learn/declared_options.hpp"
+#include "tools/declared_options.hpp"
 #include "tools/learn/launch_flags.hpp"
 
 namespace timclr::cli {
@@ -28,26 +26,14 @@ int pretrain(int argc, char** argv) {
   const std::string usage =
       "timclr pretrain --learner NAME --shards CACHE --out RUN_DIR [--epochs N] [--batch B] [--size S] [--pairs MODE] "
       "[--optimizer auto|lars|adamw|sgd] [--lr LR] [--wd WD] [--warmup-epochs E] [--width W] [--threads T] [--seed S] "
-      "[--resume] "
-      "[--config RUN_DIR/config.json] [learner options]\n       timclr pretrain --list-learners";
+      "[--resume] [--config RUN_DIR/config.json] [learner options]\n       timclr pretrain --list-learners";
   return guarded([&] {
     // Pass 1: which learner (its options join the parser) and which config file.
     po::options_description first("first pass");
-    first.add_options()("learner", po::value<std::string>())("config", po::value<std::string>())(
-        "out", po::value<std::string>())("resume", po::bool_switch());
+    first.add_options()("learner", po::value<std::string>());
     po::variables_map vm1;
     po::store(po::command_line_parser(argc, argv).options(first).allow_unregistered().run(), vm1);
-    nlohmann::json base = nlohmann::json::object();
-    if (vm1.count("config")) {
-      base = read_json(vm1["config"].as<std::string>());
-    } else if (vm1["resume"].as<bool>() && vm1.count("out")) {  // `--out RUN --resume`: the run's own settings
-      const auto saved = std::filesystem::path(vm1["out"].as<std::string>()) / "config.json";
-      if (!std::filesystem::exists(saved))
-        throw DataError(vm1["out"].as<std::string>() +
-                        ": nothing to resume (no config.json, which a run directory holds from its start): check "
-                        "--out, or start the run without --resume");
-      base = read_json(saved);
-    }
+    const nlohmann::json base = earlier_settings(argc, argv);
     std::string learner = base.value("learner", std::string("timclr"));
     if (vm1.count("learner")) learner = vm1["learner"].as<std::string>();
     if (learner == "myolov4")

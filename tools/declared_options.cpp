@@ -1,4 +1,4 @@
-#include "tools/learn/declared_options.hpp"
+#include "tools/declared_options.hpp"
 
 #include "libdata/core/error.hpp"
 
@@ -8,7 +8,7 @@ namespace {
 std::string as_written(const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 }  // namespace
 
-void add_declared(po::options_description& options, const std::vector<learn::OptionDecl>& decls) {
+void add_declared(po::options_description& options, const std::vector<OptionDecl>& decls) {
   for (const auto& d : decls) {
     auto* value = po::value<std::string>()->default_value(as_written(d.value));
     if (d.value.is_boolean()) value->implicit_value("true");
@@ -17,7 +17,7 @@ void add_declared(po::options_description& options, const std::vector<learn::Opt
   }
 }
 
-nlohmann::json given_values(const po::variables_map& vm, const std::vector<learn::OptionDecl>& decls) {
+nlohmann::json given_values(const po::variables_map& vm, const std::vector<OptionDecl>& decls) {
   nlohmann::json out = nlohmann::json::object();
   for (const auto& d : decls) {
     if (!vm.count(d.name) || vm[d.name].defaulted()) continue;
@@ -47,6 +47,16 @@ nlohmann::json given_values(const po::variables_map& vm, const std::vector<learn
                                                      : "a number"));
     }
   }
+  return out;
+}
+
+nlohmann::json declared_values(const po::variables_map& vm, const std::vector<OptionDecl>& decls,
+                               const std::string& owner) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& d : decls) out[d.name] = d.value;
+  const auto given = given_values(vm, decls);
+  for (const auto& d : decls)
+    if (given.contains(d.name)) out[d.name] = typed_option(d, given[d.name], owner);
   return out;
 }
 

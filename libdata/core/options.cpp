@@ -1,4 +1,4 @@
-#include "liblearn/core/options.hpp"
+#include "libdata/core/options.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "libdata/core/error.hpp"
 
-namespace timclr::learn {
+namespace timclr {
 
 namespace {
 std::string number(double v) {
@@ -91,4 +91,4 @@ std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vect
   return a;
 }
 
-}  // namespace timclr::learn
+}  // namespace timclr

@@ -1,0 +1,248 @@
+#include "liblearn/finetune/detect_job.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "libdata/augment/letterbox.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/image_header.hpp"
+#include "libdata/eval/coco_results.hpp"
+#include "liblearn/core/runtime.hpp"
+#include "liblearn/finetune/detector_eval.hpp"
+
+namespace timclr::learn {
+
+namespace fs = std::filesystem;
+
+std::string DetectReport::category_name(std::int64_t id) const {
+  for (std::size_t k = 0; k < category_ids.size(); ++k)
+    if (category_ids[k] == id) return category_names[k];
+  return std::to_string(id);
+}
+
+namespace {
+
+struct Item {
+  fs::path rgb, depth;
+};
+
+struct Loaded {
+  cv::Mat rgb, depth;  // source size: RGB order; CV_16UC1 or empty
+};
+
+Loaded load(const Item& item, bool needs_depth, std::ostream& log) {
+  Loaded l;
+  // The importers' header checks before any decode: a 12000 x 12000 PNG would take 1 GB.
+  check_image_header(item.rgb, Where(item.rgb.string()));
+  if (!item.depth.empty()) check_image_header(item.depth, Where(item.depth.string()));
+  const cv::Mat bgr = cv::imread(item.rgb.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) fail({item.rgb.string()}, "cannot read the image (missing, or not an image OpenCV decodes)");
+  cv::cvtColor(bgr, l.rgb, cv::COLOR_BGR2RGB);
+  if (!item.depth.empty()) {
+    l.depth = cv::imread(item.depth.string(), cv::IMREAD_ANYDEPTH);
+    if (l.depth.empty()) fail({item.depth.string()}, "cannot read the depth image");
+    if (l.depth.type() != CV_16UC1) fail({item.depth.string()}, "depth must be a 16-bit PNG of millimetres");
+    if (l.depth.size() != l.rgb.size())
+      fail({item.depth.string()}, "depth is " + std::to_string(l.depth.cols) + "x" + std::to_string(l.depth.rows) +
+                                      " but the RGB image is " + std::to_string(l.rgb.cols) + "x" +
+                                      std::to_string(l.rgb.rows) + " (register depth to the RGB grid first)");
+  } else if (needs_depth) {
+    log << "timclr detect: " << item.rgb.string() << ": no --depth; the model was trained with depth, which "
+        << "is read as 'no reading' everywhere\n";
+  }
+  return l;
+}
+
+std::vector<eval::CocoDetection> run_one(const DetectorRun& run, const Loaded& l, int image_id, const NmsConfig& nms) {
+  const auto lb = augment::letterbox_for(l.rgb.size(), run.size);
+  const cv::Mat rgb = augment::letterbox_image(l.rgb, run.size, cv::INTER_LINEAR, cv::Scalar::all(114));
+  const cv::Mat depth =
+      l.depth.empty() ? cv::Mat() : augment::letterbox_image(l.depth, run.size, cv::INTER_NEAREST, cv::Scalar(0));
+  const auto dets = detect_batch(*run.model.ptr(), make_input({rgb}, {depth}, run.input), nms);
+  return to_source(dets[0], lb, l.rgb.cols, l.rgb.rows, image_id, run.category_ids);
+}
+
+void draw(cv::Mat& bgr, const DetectReport& report, const std::vector<eval::CocoDetection>& dets) {
+  const int thick = std::max(1, bgr.cols / 400);
+  for (const auto& d : dets) {
+    const cv::Rect r(cvRound(d.box.x), cvRound(d.box.y), cvRound(d.box.w), cvRound(d.box.h));
+    const cv::Scalar colour(40, 220, 40);
+    cv::rectangle(bgr, r, colour, thick);
+    std::ostringstream label;
+    label << report.category_name(d.category_id) << " " << std::fixed << std::setprecision(2) << d.score;
+    int base = 0;
+    const double scale = 0.4 + bgr.cols / 1600.0;
+    const auto ts = cv::getTextSize(label.str(), cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base);
+    const cv::Point at(r.x, std::max(ts.height + 2, r.y - 2));
+    cv::rectangle(bgr, at + cv::Point(0, base), at + cv::Point(ts.width, -ts.height - 2), colour, cv::FILLED);
+    cv::putText(bgr, label.str(), at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+}
+
+// A COCO file's image ids by file_name, and by the name's last part when that is unique (a
+// folder given to --rgb holds the files, their COCO names may carry a subfolder).
+struct CocoIds {
+  std::map<std::string, int> by_name, by_base;
+  std::set<std::string> ambiguous_base;
+  std::string file;
+  int id_of(const fs::path& rgb, const fs::path& rgb_root) const {
+    const auto rel =
+        rgb_root.empty() ? rgb.filename().generic_string() : rgb.lexically_relative(rgb_root).generic_string();
+    if (auto it = by_name.find(rel); it != by_name.end()) return it->second;
+    const auto base = rgb.filename().string();
+    if (auto it = by_base.find(base); it != by_base.end() && !ambiguous_base.count(base)) return it->second;
+    fail({file}, "no image with file_name '" + rel + "' (or '" + base + "'), for " + rgb.string() +
+                     ": --coco must be the COCO file that lists these images");
+  }
+};
+
+CocoIds read_coco_ids(const std::string& file) {
+  CocoIds ids;
+  ids.file = file;
+  const auto doc = read_json(file, std::uint64_t{512} << 20, "a COCO annotation file");
+  if (!doc.is_object() || !doc.contains("images") || !doc["images"].is_array())
+    fail({file}, "$.images: missing or not an array (not a COCO file?)");
+  for (std::size_t k = 0; k < doc["images"].size(); ++k) {
+    const auto& im = doc["images"][k];
+    if (!im.is_object() || !im.contains("id") || !im["id"].is_number_integer() || !im.contains("file_name") ||
+        !im["file_name"].is_string())
+      fail({file}, "$.images[" + std::to_string(k) + "]: needs an integer id and a string file_name");
+    const auto name = fs::path(im["file_name"].get<std::string>()).lexically_normal().generic_string();
+    const int id = im["id"].get<int>();
+    ids.by_name[name] = id;
+    const auto base = fs::path(name).filename().string();
+    if (!ids.by_base.emplace(base, id).second) ids.ambiguous_base.insert(base);
+  }
+  return ids;
+}
+
+bool is_image(const fs::path& p) {
+  auto ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp";
+}
+
+// The images of a request: a list file's lines, a folder's images (sorted, depth by file name),
+// or the one image.
+std::vector<Item> inputs(const DetectRequest& r, bool& single) {
+  std::vector<Item> items;
+  single = false;
+  if (!r.list.empty()) {
+    std::ifstream in(r.list);
+    if (!in) fail({r.list}, "cannot open the list");
+    std::string line;
+    for (long n = 1; std::getline(in, line); ++n) {
+      std::istringstream words(line);
+      Item item;
+      std::string a, b, extra;
+      if (!(words >> a)) continue;
+      words >> b;
+      if (words >> extra) fail({r.list + ":" + std::to_string(n)}, "expected 'RGB [DEPTH]'");
+      const auto base = fs::path(r.list).parent_path();
+      item.rgb = fs::path(a).is_absolute() ? fs::path(a) : base / a;
+      if (!b.empty()) item.depth = fs::path(b).is_absolute() ? fs::path(b) : base / b;
+      items.push_back(item);
+    }
+  } else if (fs::is_directory(r.rgb)) {
+    for (const auto& e : fs::directory_iterator(r.rgb))
+      if (e.is_regular_file() && is_image(e.path())) items.push_back({e.path(), {}});
+    std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.rgb < b.rgb; });
+    if (!r.depth.empty())
+      for (auto& item : items) {
+        auto d = fs::path(r.depth) / item.rgb.filename();
+        d.replace_extension(".png");
+        if (!fs::exists(d)) fail({d.string()}, "no depth image for " + item.rgb.string());
+        item.depth = d;
+      }
+  } else {
+    single = true;
+    items.push_back({r.rgb, r.depth});
+  }
+  if (items.empty()) fail({!r.list.empty() ? r.list : r.rgb}, "no image found");
+  return items;
+}
+
+}  // namespace
+
+DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
+  if (r.rgb.empty() == r.list.empty()) fail("give --rgb IMG|DIR or --list FILE");
+  set_threads(r.threads);
+  const auto run = load_detector_run(r.model, /*fold_bn=*/true);
+  DetectReport report;
+  report.category_ids = run.category_ids;
+  report.category_names = run.category_names;
+  const bool needs_depth = run.config.at("modality") != "rgb";
+  const auto items = inputs(r, report.single);
+  std::optional<CocoIds> coco_ids;
+  if (!r.coco.empty()) {
+    if (report.single) fail("--coco takes ids for a folder or a --list; one image needs none");
+    coco_ids = read_coco_ids(r.coco);
+  }
+  const fs::path rgb_root = r.list.empty() ? fs::path(r.rgb) : fs::path();
+  if (!report.single && !r.out.empty()) fs::create_directories(r.out);
+  std::vector<double> latency_ms;  // per image: read, letterbox, forward, NMS (not drawing or writing)
+  const auto started = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto loaded = load(items[i], needs_depth, log);
+    DetectedImage image;
+    image.id = coco_ids ? coco_ids->id_of(items[i].rgb, rgb_root) : static_cast<int>(i) + 1;
+    image.detections = run_one(run, loaded, image.id, r.nms);
+    latency_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    report.detections += image.detections.size();
+    image.file_name = rgb_root.empty() ? items[i].rgb.filename().generic_string()
+                                       : items[i].rgb.lexically_relative(rgb_root).generic_string();
+    image.rgb = items[i].rgb;
+    image.depth = items[i].depth;
+    if (!r.out.empty()) {
+      cv::Mat bgr;
+      cv::cvtColor(loaded.rgb, bgr, cv::COLOR_RGB2BGR);
+      draw(bgr, report, image.detections);
+      const fs::path file =
+          report.single ? fs::path(r.out) : fs::path(r.out) / (items[i].rgb.stem().string() + ".detections.png");
+      if (!cv::imwrite(file.string(), bgr)) fail({file.string()}, "cannot write the picture");
+    }
+    report.images.push_back(std::move(image));
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::sort(latency_ms.begin(), latency_ms.end());
+  const auto at = [&](double q) {
+    return latency_ms[std::min(latency_ms.size() - 1, static_cast<std::size_t>(q * latency_ms.size()))];
+  };
+  report.p50_ms = at(0.5);
+  report.p99_ms = at(0.99);
+  report.threads = torch::get_num_threads();
+  if (!r.json.empty()) {
+    std::vector<eval::CocoDetection> all;
+    std::map<std::int64_t, std::string> file_names, category_names;
+    nlohmann::json files = nlohmann::json::array();
+    for (const auto& im : report.images) {
+      all.insert(all.end(), im.detections.begin(), im.detections.end());
+      file_names[im.id] = im.file_name;
+      files.push_back(
+          {{"id", im.id}, {"file_name", im.file_name}, {"rgb", im.rgb.string()}, {"depth", im.depth.string()}});
+    }
+    for (std::size_t k = 0; k < run.category_ids.size(); ++k)
+      category_names[run.category_ids[k]] = run.category_names[k];
+    auto results = eval::coco_results_json(all, file_names, category_names);
+    if (report.single) {
+      write_json_atomic(r.json, {{"image", files[0]}, {"detections", results}});
+    } else {
+      write_json_atomic(r.json, results);
+      write_json_atomic(fs::path(r.json).replace_extension(".images.json"), files);
+    }
+  }
+  return report;
+}
+
+}  // namespace timclr::learn

@@ -1,0 +1,120 @@
+#include "liblearn/finetune/eval_job.hpp"
+
+#include <unistd.h>
+
+#include <map>
+#include <optional>
+#include <variant>
+
+#include "libdata/annotations/dataset.hpp"
+#include "libdata/annotations/operations/operations.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/core/progress.hpp"
+#include "libdata/eval/coco_results.hpp"
+#include "libdata/eval/pr_plot.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
+#include "liblearn/core/runtime.hpp"
+#include "liblearn/finetune/detector_eval.hpp"
+
+namespace timclr::learn {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A temporary folder removed when the scope ends.
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("timclr-eval-" + std::to_string(getpid()));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+// Per test set and per categorical image factor: the ids of the images of each value.
+std::map<std::string, std::map<std::string, std::vector<std::int64_t>>> subsets_of(const annotations::Dataset& d) {
+  std::map<std::string, std::map<std::string, std::vector<std::int64_t>>> groups;
+  for (const auto& im : d.images) {
+    if (const auto ts = im.tag_value("testset"); !ts.empty()) groups["testset"][ts].push_back(im.id);
+    for (const auto& [key, value] : im.factors)
+      if (std::holds_alternative<std::string>(value))
+        groups["factor:" + key][std::get<std::string>(value)].push_back(im.id);
+  }
+  return groups;
+}
+
+}  // namespace
+
+EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
+  if (r.batch < 1) fail("--batch must be at least 1");
+  set_threads(r.threads);
+  const auto run = load_detector_run(r.model, /*fold_bn=*/true);
+  std::optional<TempDir> temp;
+  fs::path shard_dir = r.data;
+  std::optional<annotations::Dataset> dataset;
+  if (!fs::is_directory(r.data)) {
+    dataset = annotations::read_dataset(r.data);
+    if (!r.split.empty() || !r.testset.empty()) dataset = annotations::select(*dataset, r.split, r.testset);
+    if (dataset->images.empty())
+      fail({r.data}, "no image selected (--split " + r.split + " --testset " + r.testset + ")");
+    temp.emplace();
+    annotations::DetectionShardOptions so;
+    so.size = run.size;
+    const auto summary = annotations::write_detection_shards(*dataset, temp->path, so);
+    for (const auto& s : summary.skipped) log << "timclr eval: skipped " << s.file << ": " << s.reason << "\n";
+    shard_dir = temp->path;
+  } else if (!r.split.empty() || !r.testset.empty()) {
+    fail("--split and --testset select images of a dataset.json; shards hold one split already");
+  }
+  const shards::DetectionShardReader reader(shard_dir);
+  const auto gt = dataset ? eval::coco_ground_truth(*dataset) : shard_ground_truth(reader);
+  const eval::CocoEvaluator evaluator(gt);
+  // Redrawn in place on a terminal; a log gets the one summary line. Begun before the first
+  // batch, so that the final line's time and rate cover the work.
+  Progress progress("timclr eval", reader.size(), "images");
+  std::size_t shown = 0;
+  const auto dets =
+      predict_shards(run, reader, NmsConfig::evaluation(), r.batch, [&](std::size_t done, std::size_t total) {
+        progress.advance(done - shown);
+        shown = done;
+        if (done == total) progress.finish();
+      });
+  progress.finish();
+  EvalReport report;
+  report.metrics = evaluator.evaluate(dets);
+  report.json = eval::metrics_json(report.metrics);
+  report.json["model"] = r.model.string();
+  report.json["data"] = r.data;
+  std::map<std::int64_t, std::string> file_names;
+  if (dataset) {
+    nlohmann::json by = nlohmann::json::object();
+    for (const auto& [key, values] : subsets_of(*dataset)) {
+      if (values.size() < 2 && key != "testset") continue;
+      for (const auto& [value, ids] : values) {
+        const auto m = evaluator.evaluate(dets, ids);
+        report.subsets.push_back({key, value, ids.size(), m.stats[eval::AP], m.stats[eval::AP50], m.stats[eval::AP75],
+                                  m.stats[eval::AR100]});
+        by[key][value] = {{"images", ids.size()},
+                          {"AP", m.stats[eval::AP]},
+                          {"AP50", m.stats[eval::AP50]},
+                          {"AP75", m.stats[eval::AP75]},
+                          {"AR100", m.stats[eval::AR100]}};
+      }
+    }
+    report.json["subsets"] = by;
+    // The source's own file name (a COCO import keeps it), else the dataset-relative path.
+    for (const auto& im : dataset->images) file_names[im.id] = im.file_name.empty() ? im.rgb : im.file_name;
+  }
+  if (!r.out.empty()) write_json_atomic(r.out, report.json);
+  if (!r.plot.empty()) eval::write_precision_recall_png(r.plot, report.metrics, r.model.filename().string());
+  if (!r.results.empty()) eval::write_coco_results(r.results, dets, file_names);
+  return report;
+}
+
+}  // namespace timclr::learn

@@ -1,0 +1,118 @@
+// Settings declared once, by the struct that consumes them (libdata/core/options.hpp): each
+// flag's default is its member's initialiser, the jobs apply the resolved value to that member,
+// and two tools that take the same setting share one declaration.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "libdata/augment/view_params.hpp"
+#include "libdata/batches/detection_augment.hpp"
+#include "libdata/core/error.hpp"
+#include "liblearn/backbones/rgbd_encoder.hpp"
+#include "liblearn/detect/myolov4.hpp"
+#include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/learners/learner.hpp"
+#include "liblearn/pretrain/pretrain_job.hpp"
+#include "liblearn/train/job_config.hpp"
+
+namespace timclr::learn {
+namespace {
+
+const OptionDecl& find(const std::vector<OptionDecl>& decls, const std::string& name) {
+  const auto it = std::find_if(decls.begin(), decls.end(), [&](const OptionDecl& d) { return d.name == name; });
+  if (it == decls.end()) throw std::runtime_error("no --" + name);
+  return *it;
+}
+
+bool same(const OptionDecl& a, const OptionDecl& b) {
+  return a.name == b.name && a.value == b.value && a.help == b.help && a.range.describe() == b.range.describe();
+}
+
+TEST(Settings, DefaultsAreTheStructsMemberInitialisers) {
+  EXPECT_EQ(find(pretrain_options(), "crop-min").value.get<double>(), augment::AugmentConfig{}.crop_min);
+  EXPECT_EQ(find(pretrain_options(), "size").value.get<int>(), augment::AugmentConfig{}.size);
+  EXPECT_EQ(find(finetune_options(), "mosaic").value.get<double>(), batches::DetectionAugmentConfig{}.mosaic);
+  EXPECT_EQ(find(finetune_options(), "size").value.get<int>(), batches::DetectionAugmentConfig{}.size);
+  EXPECT_EQ(find(finetune_options(), "fuse-at").value, block_name(DetectorConfig{}.fuse_at));
+  EXPECT_EQ(find(find_learner("timclr").options, "fuse-at").value, block_name(EncoderConfig{}.fuse_at));
+  // A detector built with defaults fits an encoder built with defaults.
+  EXPECT_EQ(DetectorConfig{}.fuse_at, EncoderConfig{}.fuse_at);
+}
+
+TEST(Settings, OneDeclarationPerSettingAcrossTools) {
+  // --fuse-at: every learner and the detector hold the same row (flag, default, help, range).
+  const auto& detector = find(finetune_options(), "fuse-at");
+  for (const auto& info : learners()) EXPECT_TRUE(same(find(info.options, "fuse-at"), detector)) << info.name;
+  // --crop-min and --size: pretrain's rows are the view recipe's (shards preview adds the same).
+  const auto view = declarations(augment::AugmentConfig::settings());
+  EXPECT_TRUE(same(find(pretrain_options(), "crop-min"), find(view, "crop-min")));
+  EXPECT_TRUE(same(find(pretrain_options(), "size"), find(view, "size")));
+  const auto det = declarations(batches::DetectionAugmentConfig::settings());
+  for (const auto* flag : {"mosaic", "flip", "scale", "translate", "hsv-h", "hsv-s", "hsv-v", "size"})
+    EXPECT_TRUE(same(find(finetune_options(), flag), find(det, flag))) << flag;
+}
+
+TEST(Settings, ResolvedValuesReachTheMembersInTheirOwnType) {
+  const auto resolved =
+      resolve_declared(pretrain_options(), {{"crop-min", 0.35}, {"size", 96}}, "timclr pretrain", {"learner-options"});
+  auto augment = augment::AugmentConfig::for_mode("combined");
+  apply_settings(augment, augment::AugmentConfig::settings(), resolved);
+  EXPECT_EQ(augment.crop_min, 0.35);
+  EXPECT_EQ(augment.size, 96);
+  EXPECT_TRUE(augment.augment);  // what the mode set, untouched
+
+  const auto opts = resolve_options(find_learner("timclr"), {{"fuse-at", "c5"}, {"width", 0.25}});
+  const auto encoder = encoder_config(opts);
+  EXPECT_EQ(encoder.fuse_at, Block::c5);
+  EXPECT_EQ(encoder.width, 0.25);
+  EXPECT_TRUE(encoder.zero_init_residual);
+
+  nlohmann::json det = nlohmann::json::object();
+  for (const auto& d : finetune_options()) det[d.name] = d.value;
+  det["fuse-at"] = "c4";
+  det["modality"] = "rgb";
+  det["categories"] = nlohmann::json::array({"person"});
+  det["anchors"] = "1,1,2,2,3,3,4,4,5,5,6,6";
+  const auto detector = detector_config(det);
+  EXPECT_EQ(detector.fuse_at, Block::c4);
+  EXPECT_EQ(detector.modality, "rgb");
+  batches::DetectionAugmentConfig da;
+  det["mosaic"] = 0.25;
+  apply_settings(da, batches::DetectionAugmentConfig::settings(), det);
+  EXPECT_EQ(da.mosaic, 0.25);
+}
+
+TEST(Settings, APretrainRunAtItsDefaultsDrawsTheViewsACacheMaterialises) {
+  // pairs build --views V stores view pair v as the online reader's epoch v (schemas/pair-shards.md),
+  // with the mode's recipe: that is pretrain's recipe at its defaults (the crop was 0.08 there
+  // and 0.2 in pretrain while each wrote its own default).
+  nlohmann::json defaults = nlohmann::json::object();
+  for (const auto& d : pretrain_options()) defaults[d.name] = d.value;
+  auto trained = augment::AugmentConfig::for_mode(defaults["pairs"].get<std::string>());
+  apply_settings(trained, augment::AugmentConfig::settings(), defaults);
+  const auto stored = augment::AugmentConfig::for_mode(pairs::PairMode::kCombined);
+  EXPECT_EQ(trained.crop_min, stored.crop_min);
+  EXPECT_EQ(trained.size, stored.size);
+  EXPECT_EQ(trained.augment, stored.augment);
+}
+
+TEST(Settings, AnEnumeratedSettingTakesOnlyItsNames) {
+  const auto& row = find(find_learner("timclr").options, "fuse-at");
+  for (const auto* bad : {"c1", "c2", "C3", "layer3"}) {
+    try {
+      typed_option(row, bad, "learner 'timclr'");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("one of c3, c4, c5"), std::string::npos) << e.what();
+    }
+  }
+  DetectorConfig programmatic;
+  programmatic.fuse_at = Block::c2;
+  programmatic.anchors.assign(6, {1.0f, 1.0f});
+  EXPECT_THROW(validate(programmatic), DataError);
+}
+
+}  // namespace
+}  // namespace timclr::learn
