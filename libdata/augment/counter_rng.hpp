@@ -20,25 +20,15 @@ struct StreamKey {
 
 inline constexpr std::uint64_t kShuffleStream = ~std::uint64_t{0};
 
-class CounterRng {
+class CounterRng : public Draws<CounterRng> {
  public:
   // Chains the four key words through the mixer, so (1, 2) and (2, 1) are unrelated streams.
   explicit CounterRng(const StreamKey& key)
       : base_(mix64(mix64(mix64(mix64(key.seed) ^ key.epoch) ^ key.pair) ^ key.view)) {}
 
   // Draw number `counter_` of this stream; two mixing rounds decorrelate neighbouring counters.
-  std::uint64_t next_u64() { return mix64(base_ ^ mix64(counter_++)); }
-
-  // Uniform in [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  bool bernoulli(double p) { return uniform() < p; }
-
-  // Uniform integer in [0, n), n > 0 (scaled 53-bit draw; bias below 2^-20 for n < 2^32).
-  std::uint64_t below(std::uint64_t n) {
-    const auto k = static_cast<std::uint64_t>(uniform() * static_cast<double>(n));
-    return k < n ? k : n - 1;  // rounding of the product can reach n for very large n
-  }
+  // The views draw integers by the scaled rule (Draws::scaled).
+  std::uint64_t next() { return mix64(base_ ^ mix64(counter_++)); }
 
  private:
   std::uint64_t base_;

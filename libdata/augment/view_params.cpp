@@ -16,7 +16,7 @@ int round_half_even(double x) { return static_cast<int>(std::nearbyint(x)); }
 std::array<JitterStep, 4> draw_jitter_order(CounterRng& rng) {
   std::array<JitterStep, 4> order = {JitterStep::brightness, JitterStep::contrast, JitterStep::saturation,
                                      JitterStep::hue};
-  for (std::size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
+  for (std::size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[rng.scaled(i + 1)]);
   return order;
 }
 
@@ -52,8 +52,8 @@ cv::Rect draw_resized_crop(CounterRng& rng, cv::Size source, double crop_min, do
     const int w = round_half_even(std::sqrt(target_area * aspect));
     const int h = round_half_even(std::sqrt(target_area / aspect));
     if (0 < w && w <= width && 0 < h && h <= height) {
-      const int y = static_cast<int>(rng.below(static_cast<std::uint64_t>(height - h + 1)));
-      const int x = static_cast<int>(rng.below(static_cast<std::uint64_t>(width - w + 1)));
+      const int y = static_cast<int>(rng.scaled(static_cast<std::uint64_t>(height - h + 1)));
+      const int x = static_cast<int>(rng.scaled(static_cast<std::uint64_t>(width - w + 1)));
       return {x, y, w, h};
     }
   }

@@ -170,7 +170,7 @@ void augment_detection_into(const shards::DetectionSource& source, std::size_t i
         {x0, y0, x1 - x0, y1 - y0}, {x1, y0, x2 - x1, y1 - y0}, {x0, y1, x1 - x0, y2 - y1}, {x1, y1, x2 - x1, y2 - y1}};
     const double full = side / in;  // shard pixels -> full-size canvas pixels
     for (int k = 0; k < 4; ++k) {
-      const shards::DetectionRecord other = k == 0 ? shards::DetectionRecord{} : source.read(rng.below(source.size()));
+      const shards::DetectionRecord other = k == 0 ? shards::DetectionRecord{} : source.read(rng.scaled(source.size()));
       const shards::DetectionRecord& r = k == 0 ? first : other;
       const bool flip = rng.bernoulli(c.flip);
       const double sx = flip ? -full : full;

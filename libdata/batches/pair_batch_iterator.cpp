@@ -19,7 +19,7 @@ std::vector<std::size_t> epoch_order(std::size_t pairs, std::uint64_t seed, std:
   std::vector<std::size_t> order(pairs);
   std::iota(order.begin(), order.end(), std::size_t{0});
   augment::CounterRng rng({seed, epoch, augment::kShuffleStream, augment::kShuffleStream});
-  for (std::size_t i = pairs; i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+  for (std::size_t i = pairs; i > 1; --i) std::swap(order[i - 1], order[rng.scaled(i)]);
   return order;
 }
 

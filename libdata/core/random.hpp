@@ -34,16 +34,39 @@ constexpr std::uint64_t hash_string(std::string_view s) {
   return h;
 }
 
+// The generator family: every generator of the project (KeyedRandom and SplitMix64 here,
+// augment::CounterRng for the views) derives from Draws, which turns its 64-bit words
+// (Gen::next()) into draws. The two integer rules are named, never one `below` that means one
+// or the other: each stream's rule is fixed by what it already produced (stored plans, splits,
+// fixtures, views), so both stay.
+//   modulo(n)  next() % n: the plans', splits' and fixtures' rule; bias below n / 2^64
+//   scaled(n)  floor(uniform() * n): the views' and shuffles' rule; bias below 2^-20 for n < 2^32
+template <class Gen>
+class Draws {
+ public:
+  // Uniform in [0, 1) with 53 random bits.
+  double uniform() { return static_cast<double>(gen().next() >> 11) * 0x1.0p-53; }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  bool bernoulli(double p) { return uniform() < p; }
+  // Uniform integers in [0, n); 0 for n = 0.
+  std::uint64_t modulo(std::uint64_t n) { return n ? gen().next() % n : 0; }
+  std::uint64_t scaled(std::uint64_t n) {
+    if (n == 0) return 0;
+    const auto k = static_cast<std::uint64_t>(uniform() * static_cast<double>(n));
+    return k < n ? k : n - 1;  // rounding of the product can reach n for very large n
+  }
+  // Uniform integer in [lo, hi] (hi >= lo), by the modulo rule.
+  int between(int lo, int hi) { return lo + static_cast<int>(modulo(static_cast<std::uint64_t>(hi - lo + 1))); }
+
+ private:
+  Gen& gen() { return static_cast<Gen&>(*this); }
+};
+
 // A small deterministic stream seeded from keys: draw n (n = 0, 1, ...) is mix64(key + n).
-class KeyedRandom {
+class KeyedRandom : public Draws<KeyedRandom> {
  public:
   explicit KeyedRandom(std::uint64_t key) : state_(key) {}
   std::uint64_t next() { return mix64(state_++); }
-  // Uniform in [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  // Uniform integer in [0, n).
-  std::uint64_t below(std::uint64_t n) { return n ? next() % n : 0; }
 
  private:
   std::uint64_t state_;
@@ -52,14 +75,10 @@ class KeyedRandom {
 // The reference SplitMix64 sequence: draw n (n = 1, 2, ...) is mix64_finalise(seed + n * gamma).
 // Its stream is the same on every platform and standard library, unlike
 // std::uniform_*_distribution: fixtures, splits and pair plans must not depend on libstdc++.
-class SplitMix64 {
+class SplitMix64 : public Draws<SplitMix64> {
  public:
   explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
   std::uint64_t next() { return mix64_finalise(state_ += kGoldenGamma); }
-  // Uniform in [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  // Uniform integer in [lo, hi] (hi >= lo).
-  int between(int lo, int hi) { return lo + static_cast<int>(next() % static_cast<std::uint64_t>(hi - lo + 1)); }
 
  private:
   std::uint64_t state_;

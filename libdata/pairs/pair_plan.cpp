@@ -19,8 +19,9 @@ class SampleStream {
  public:
   SampleStream(std::uint64_t seed, const ntu::SampleId& id, std::uint64_t purpose) : stream_(key(seed, id, purpose)) {}
   std::uint64_t next() { return stream_.next(); }
-  // Uniform in [0, n); the modulo bias is below 2^-40 for any realistic frame count.
-  long below(long n) { return static_cast<long>(next() % static_cast<std::uint64_t>(n)); }
+  // Uniform in [0, n) by the modulo rule (core/random.hpp); its bias is below 2^-40 for any
+  // realistic frame count.
+  long modulo(long n) { return static_cast<long>(stream_.modulo(static_cast<std::uint64_t>(n))); }
 
  private:
   static std::uint64_t key(std::uint64_t seed, const ntu::SampleId& id, std::uint64_t purpose) {
@@ -41,7 +42,7 @@ std::vector<long> draw_start_frames(SampleStream& stream, long range, long count
   const long rest = count % range;
   std::set<long> chosen;
   for (long j = range - rest; j < range; ++j) {
-    const long t = stream.below(j + 1);
+    const long t = stream.modulo(j + 1);
     chosen.insert(chosen.count(t) ? j : t);
   }
   out.insert(out.end(), chosen.begin(), chosen.end());

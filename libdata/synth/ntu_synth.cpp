@@ -117,7 +117,7 @@ void damage_video(const fs::path& video, const SynthSample& s) {
   if (has(planted::kUnreadableVideo)) {
     std::string garbage(4096, '\0');
     KeyedRandom r(hash_string(s.id.str()));
-    for (char& c : garbage) c = static_cast<char>(r.below(256));
+    for (char& c : garbage) c = static_cast<char>(r.modulo(256));
     write_file_atomic(video, garbage);
   }
 }
@@ -222,8 +222,8 @@ std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t se
     m.frequency = r.uniform(0.8, 1.3);
     m.phase = r.uniform(0, 2 * M_PI);
     auto colour = [&] {
-      return cv::Vec3b(static_cast<uchar>(r.below(200) + 30), static_cast<uchar>(r.below(200) + 30),
-                       static_cast<uchar>(r.below(200) + 30));
+      return cv::Vec3b(static_cast<uchar>(r.modulo(200) + 30), static_cast<uchar>(r.modulo(200) + 30),
+                       static_cast<uchar>(r.modulo(200) + 30));
     };
     m.skin = cv::Vec3b(static_cast<uchar>(r.uniform(170, 240)), static_cast<uchar>(r.uniform(120, 190)), 110);
     m.shirt = colour();
@@ -234,7 +234,7 @@ std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t se
     return {figure(-0.9, 2.7, 0.6), figure(0.9, 3.6, -0.6)};
   // One performer acts mostly in place, as in NTU's single-person actions: a slow drift to either
   // side, so that where the figure stands says little about how far apart two frames are.
-  const double x0 = r.uniform(-0.6, 0.6), vx = (r.below(2) ? 1 : -1) * r.uniform(0.05, 0.2);
+  const double x0 = r.uniform(-0.6, 0.6), vx = (r.modulo(2) ? 1 : -1) * r.uniform(0.05, 0.2);
   return {figure(x0, 2.7, vx)};
 }
 

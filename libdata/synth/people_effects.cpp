@@ -72,10 +72,10 @@ void apply_depth_defects(cv::Mat& depth, DepthDefects& d, std::uint64_t key) {
   }
   if (d.holes) {
     const int before = cv::countNonZero(depth == 0);
-    const int n = 3 + static_cast<int>(r.below(8));
+    const int n = 3 + static_cast<int>(r.modulo(8));
     for (int k = 0; k < n; ++k) {
-      const cv::Point c(static_cast<int>(r.below(static_cast<std::uint64_t>(depth.cols))),
-                        static_cast<int>(r.below(static_cast<std::uint64_t>(depth.rows))));
+      const cv::Point c(static_cast<int>(r.modulo(static_cast<std::uint64_t>(depth.cols))),
+                        static_cast<int>(r.modulo(static_cast<std::uint64_t>(depth.rows))));
       const cv::Size axes(static_cast<int>(depth.cols * r.uniform(0.01, 0.05)),
                           static_cast<int>(depth.rows * r.uniform(0.01, 0.06)));
       cv::ellipse(depth, c, axes, r.uniform(0, 180), 0, 360, cv::Scalar(0), cv::FILLED);

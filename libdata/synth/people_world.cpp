@@ -17,8 +17,8 @@ enum Stream : std::uint64_t { kCount = 1, kPerson, kBorder, kAid, kFurniture, kO
 const cv::Vec3b kMetal(160, 160, 170), kRubber(35, 35, 40);
 
 cv::Vec3b colour(KeyedRandom& r) {
-  return cv::Vec3b(static_cast<uchar>(30 + r.below(200)), static_cast<uchar>(30 + r.below(200)),
-                   static_cast<uchar>(30 + r.below(200)));
+  return cv::Vec3b(static_cast<uchar>(30 + r.modulo(200)), static_cast<uchar>(30 + r.modulo(200)),
+                   static_cast<uchar>(30 + r.modulo(200)));
 }
 
 FigureMotion figure(KeyedRandom& r, double x, double z) {
@@ -139,7 +139,7 @@ void add_occluding_furniture(std::vector<Primitive>& out, int instance, KeyedRan
   const double at = std::max(1.2, z - r.uniform(0.3, 0.8));
   const cv::Vec3b c(static_cast<uchar>(r.uniform(60, 200)), static_cast<uchar>(r.uniform(40, 150)),
                     static_cast<uchar>(r.uniform(30, 110)));
-  switch (r.below(4)) {
+  switch (r.modulo(4)) {
     case 0: {  // table
       const double w = r.uniform(0.5, 0.7), dx = r.uniform(-0.3, 0.3), top = floor + r.uniform(0.7, 0.8);
       add_block(out, instance, x + dx - w, x + dx + w, top - 0.08, top, at, c);  // table top, then legs
@@ -224,7 +224,7 @@ LightEffect draw_light(const PeopleSynthOptions& o, std::uint64_t key) {
   } else if (u < o.low_light + o.over_exposure + o.colour_cast) {
     static const char* casts[] = {"warm", "cool", "green", "magenta"};
     l.condition = "cast";
-    l.cast = casts[r.below(4)];
+    l.cast = casts[r.modulo(4)];
     l.cast_strength = between(r, o.cast_strength);
   }
   return l;
@@ -247,7 +247,7 @@ WorldPlan plan_world(const PeopleSynthOptions& o, const PeopleCamera& cam, std::
   WorldPlan w;
   KeyedRandom count(hash_keys(key, kCount));
   const int lo = static_cast<int>(o.people.first), hi = static_cast<int>(o.people.second);
-  const int people = lo + static_cast<int>(count.below(static_cast<std::uint64_t>(hi - lo + 1)));
+  const int people = lo + static_cast<int>(count.modulo(static_cast<std::uint64_t>(hi - lo + 1)));
   const double floor = cam.floor_y();
   auto place = [&](PersonPlan plan, KeyedRandom& r, double x, double z, bool in_wheelchair) {
     FigureMotion m = figure(r, x, z);
@@ -270,7 +270,7 @@ WorldPlan plan_world(const PeopleSynthOptions& o, const PeopleCamera& cam, std::
     plan.instance = k + 1;
     plan.pose = draw_pose(r, o.pose_weights);
     plan.at_border = border.uniform() < o.truncation;
-    if (aid.uniform() < o.aids) plan.aid = 1 + static_cast<int>(aid.below(4));
+    if (aid.uniform() < o.aids) plan.aid = 1 + static_cast<int>(aid.modulo(4));
     if (plan.aid && plan.pose != PoseKind::kStanding && plan.pose != PoseKind::kWalking && plan.aid != 3)
       plan.pose = PoseKind::kWalking;  // walkers, crutches and pushing go with standing or walking
     const double z = plan.pose == PoseKind::kLying ? r.uniform(2.2, 4.5) : r.uniform(2.0, 6.0);
@@ -285,7 +285,7 @@ WorldPlan plan_world(const PeopleSynthOptions& o, const PeopleCamera& cam, std::
   KeyedRandom occ(hash_keys(key, kOccluder));
   if (!w.people.empty() && occ.uniform() < o.people_occlusion) {
     // Another person steps in front of one of them.
-    const PersonPlan target = w.people[occ.below(w.people.size())];
+    const PersonPlan target = w.people[occ.modulo(w.people.size())];
     PersonPlan plan;
     plan.instance = people + 1;
     plan.occluder = true;

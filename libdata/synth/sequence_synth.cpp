@@ -88,7 +88,7 @@ std::vector<std::string> generate_sequences(const SequenceSynthOptions& o) {
         write_png(o.out / (name + "_depth") / numbered("", f + 1), on_rgb, name, f);
       } else {
         const double t = 1305031102.0 + f / 30.0;
-        const double td = t + 0.001 * static_cast<double>(lr.below(9)) - 0.004;
+        const double td = t + 0.001 * static_cast<double>(lr.modulo(9)) - 0.004;
         std::ostringstream ts, tds;
         ts << std::fixed << std::setprecision(6) << t;
         tds << std::fixed << std::setprecision(6) << td;

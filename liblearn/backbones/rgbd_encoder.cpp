@@ -31,10 +31,7 @@ RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {
   rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, config.unimodal_at, 3, config.width));
   depth_trunk = register_module("depth", ResNetTrunk(Block::c1, config.unimodal_at, 1, config.width));
   const auto c = block_channels(config.fuse_at, config.width);
-  auto fusion = std::make_shared<nn::Module>();
-  fusion_conv = fusion->register_module("conv", nn::Conv2d(nn::Conv2dOptions(2 * c, c, 1).bias(false)));
-  fusion_bn = fusion->register_module("bn", BatchNorm(c));
-  register_module("fusion", fusion);
+  fusion = register_module("fusion", FusionUnit(c));
   if (config.fuse_at != Block::c5) {
     const auto next = static_cast<Block>(static_cast<int>(config.fuse_at) + 1);
     fused_trunk = register_module("rgbd", ResNetTrunk(next, Block::c5, c, config.width));
@@ -64,7 +61,7 @@ Representations RgbdEncoderImpl::forward(const torch::Tensor& rgb, const torch::
     if (needs.depth) out.depth = pool(maps.back());
   }
   if (needs.rgbd) {
-    auto x = fusion_bn(fusion_conv(torch::cat({rgb_at_fuse, depth_at_fuse}, 1))).relu_();  // concat + 1x1
+    auto x = fusion->forward(rgb_at_fuse, depth_at_fuse);  // concat + 1x1 conv + BN + ReLU
     if (fused_trunk) x = fused_trunk->forward(x);
     out.rgbd = pool(x);
   }

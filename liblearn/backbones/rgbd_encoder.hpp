@@ -21,6 +21,7 @@
 #include <torch/torch.h>
 
 #include "libdata/core/options.hpp"
+#include "liblearn/backbones/fusion.hpp"
 #include "liblearn/backbones/resnet.hpp"
 
 namespace timclr::learn {
@@ -74,8 +75,7 @@ class RgbdEncoderImpl : public torch::nn::Module {
  private:
   EncoderConfig config_;
   ResNetTrunk rgb_trunk{nullptr}, depth_trunk{nullptr}, fused_trunk{nullptr};
-  torch::nn::Conv2d fusion_conv{nullptr};
-  BatchNorm fusion_bn{nullptr};
+  FusionUnit fusion{nullptr};
 };
 TORCH_MODULE(RgbdEncoder);
 

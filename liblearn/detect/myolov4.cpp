@@ -29,15 +29,6 @@ nn::Sequential cbl2(std::int64_t in, std::int64_t mid, std::int64_t k1, std::int
   return add_cbl(s, mid, out, k2);
 }
 
-// Concat of two maps + 1x1 conv + BN + ReLU back to `c` channels: the encoder's fusion unit.
-nn::Sequential join(std::int64_t c) {
-  nn::Sequential s;
-  s->push_back("conv", nn::Conv2d(nn::Conv2dOptions(2 * c, c, 1).bias(false)));
-  s->push_back("bn", BatchNorm(c));
-  s->push_back("relu", nn::ReLU());
-  return s;
-}
-
 std::int64_t scaled(std::int64_t c, double width) {
   return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(c * width)));
 }
@@ -75,10 +66,10 @@ MYoloV4Impl::MYoloV4Impl(DetectorConfig config) : config_(std::move(config)) {
         register_module("depth", ResNetTrunk(Block::c1, last, config_.depth_encoding == "colorjet" ? 3 : 1, w));
   const auto c3 = block_channels(Block::c3, w), c4 = block_channels(Block::c4, w);
   if (fused) {
-    if (fuse <= 4) fusion = register_module("fusion", join(block_channels(config_.fuse_at, w)));
+    if (fuse <= 4) fusion = register_module("fusion", FusionUnit(block_channels(config_.fuse_at, w)));
     if (fuse == 3) fused_trunk = register_module("rgbd", ResNetTrunk(Block::c4, Block::c4, c3, w));
-    if (fuse >= 4) join3 = register_module("join3", join(c3));
-    if (fuse == 5) join4 = register_module("join4", join(c4));
+    if (fuse >= 4) join3 = register_module("join3", FusionUnit(c3));
+    if (fuse == 5) join4 = register_module("join4", FusionUnit(c4));
   }
   init_resnet_weights(*this);
 
@@ -159,16 +150,16 @@ DetectorOutput MYoloV4Impl::forward(const torch::Tensor& rgb_in, const torch::Te
     const auto d = depth_trunk->forward_blocks(encode_depth(depth));
     switch (static_cast<int>(config_.fuse_at)) {
       case 3:
-        m3 = fusion->forward(cat(r[2], d[2]));
+        m3 = fusion->forward(r[2], d[2]);
         m4 = fused_trunk->forward(m3);
         break;
       case 4:
-        m3 = join3->forward(cat(r[2], d[2]));
-        m4 = fusion->forward(cat(r[3], d[3]));
+        m3 = join3->forward(r[2], d[2]);
+        m4 = fusion->forward(r[3], d[3]);
         break;
       default:
-        m3 = join3->forward(cat(r[2], d[2]));
-        m4 = join4->forward(cat(r[3], d[3]));
+        m3 = join3->forward(r[2], d[2]);
+        m4 = join4->forward(r[3], d[3]);
     }
   } else {
     const auto maps = rgb_trunk ? rgb_trunk->forward_blocks(rgb) : depth_trunk->forward_blocks(encode_depth(depth));

@@ -91,7 +91,7 @@ class MYoloV4Impl : public torch::nn::Module {
   DetectorConfig config_;
   at::MemoryFormat memory_format_ = at::MemoryFormat::Contiguous;
   ResNetTrunk rgb_trunk{nullptr}, depth_trunk{nullptr}, fused_trunk{nullptr};
-  torch::nn::Sequential fusion{nullptr}, join3{nullptr}, join4{nullptr};
+  FusionUnit fusion{nullptr}, join3{nullptr}, join4{nullptr};  // backbones/fusion.hpp
   torch::nn::Sequential spp_pre{nullptr}, spp_post{nullptr}, td_reduce{nullptr}, lateral3{nullptr}, td_block{nullptr},
       bu_down{nullptr}, bu_block{nullptr};
   std::array<torch::nn::Sequential, kDetectionScales> heads{nullptr, nullptr};

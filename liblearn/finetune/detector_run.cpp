@@ -304,50 +304,8 @@ LoadReport init_detector_branch(MYoloV4Impl& model, const fs::path& source, cons
     dict = read_state_dict(source);
     for (const auto& note : dict.notes) log << source.string() << ": " << note << "\n";
   }
-  const auto module_state = named_state(model);
-  LoadReport total;
-  for (const auto& prefix : branch_prefixes(branch)) {
-    bool in_module = false, in_file = false;
-    for (const auto& [name, _] : module_state) in_module = in_module || name.rfind(prefix, 0) == 0;
-    for (const auto& [name, _] : dict.tensors) in_file = in_file || name.rfind(prefix, 0) == 0;
-    if (!in_module) continue;
-    std::string from = prefix;
-    if (!in_file) {
-      // A torchvision ResNet-18 file names its tensors "conv1.weight": it fits a trunk.
-      if ((prefix == "rgb." || prefix == "depth.") && dict.tensors.count("conv1.weight")) {
-        from = "";
-      } else if (prefix == "depth." && dict.tensors.count("rgb.conv1.weight")) {
-        // An RGB-only export given for the depth branch: its RGB trunk is what the user asked
-        // for there (CJ-MYOLOv4's ColorJet depth takes RGB weights as they are; raw depth
-        // takes conv1 averaged over the colour channels, as from a torchvision file).
-        from = "rgb.";
-        log << source.string() << ": no depth.* tensors; its RGB trunk initialises the depth branch\n";
-      } else {
-        continue;
-      }
-    }
-    const auto r = load_into(model, dict, from, prefix, prefix == "depth.");
-    using List = std::vector<std::string> LoadReport::*;
-    for (List list : {&LoadReport::loaded, &LoadReport::adapted, &LoadReport::skipped, &LoadReport::missing,
-                      &LoadReport::mismatched})
-      (total.*list).insert((total.*list).end(), (r.*list).begin(), (r.*list).end());
-  }
-  log << "init " << branch << " from " << source.string() << ": " << total.summary() << "\n";
-  for (const auto& a : total.adapted) log << "  adapted " << a << "\n";
-  if (!total.skipped.empty())
-    log << "  skipped " << total.skipped.size() << " tensors the detector does not use (e.g. " << total.skipped.front()
-        << ")\n";
-  for (const auto& m : total.missing) log << "  new " << m << "\n";
-  if (!total.mismatched.empty()) {
-    std::string all;
-    for (const auto& m : total.mismatched) all += "\n  " + m;
-    throw DataError(source.string() + ": " + std::to_string(total.mismatched.size()) + " tensors of the " + branch +
-                    " branch do not fit the detector (another --width, --fuse-at or --depth-encoding?):" + all);
-  }
-  if (total.loaded.empty() && total.adapted.empty())
-    throw DataError(source.string() + ": nothing for the " + branch + " branch (no " + branch_prefixes(branch)[0] +
-                    "* tensors" + (branch == "fusion" ? "" : " and not a torchvision ResNet-18 file") + ")");
-  return total;
+  return load_branch(model, dict, source.string(), {branch, branch_prefixes(branch)}, log,
+                     "another --width, --fuse-at or --depth-encoding?");
 }
 
 }  // namespace timclr::learn

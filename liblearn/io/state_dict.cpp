@@ -136,6 +136,56 @@ LoadReport load_into(torch::nn::Module& module, const StateDict& dict, const std
   return report;
 }
 
+LoadReport load_branch(torch::nn::Module& module, const StateDict& dict, const std::string& source,
+                       const Branch& branch, std::ostream& log, const std::string& hint) {
+  const auto module_state = named_state(module);
+  const auto has = [](const auto& names, const std::string& prefix) {
+    for (const auto& [name, _] : names)
+      if (name.rfind(prefix, 0) == 0) return true;
+    return false;
+  };
+  LoadReport total;
+  for (const auto& prefix : branch.prefixes) {
+    if (!has(module_state, prefix)) continue;
+    std::string from = prefix;
+    if (!has(dict.tensors, prefix)) {
+      if ((prefix == "rgb." || prefix == "depth.") && dict.tensors.count("conv1.weight")) {
+        from = "";  // torchvision's names
+      } else if (prefix == "depth." && dict.tensors.count("rgb.conv1.weight")) {
+        // An RGB-only export given for the depth branch: its RGB trunk is what the user asked
+        // for there (ColorJet depth takes RGB weights as they are; raw depth takes conv1
+        // averaged over the colour channels, as from a torchvision file).
+        from = "rgb.";
+        log << source << ": no depth.* tensors; its RGB trunk initialises the depth branch\n";
+      } else {
+        continue;
+      }
+    }
+    const auto r = load_into(module, dict, from, prefix, prefix == "depth.");
+    using List = std::vector<std::string> LoadReport::*;
+    for (List list : {&LoadReport::loaded, &LoadReport::adapted, &LoadReport::skipped, &LoadReport::missing,
+                      &LoadReport::mismatched})
+      (total.*list).insert((total.*list).end(), (r.*list).begin(), (r.*list).end());
+  }
+  log << "init " << branch.name << " from " << source << ": " << total.summary() << "\n";
+  for (const auto& a : total.adapted) log << "  adapted " << a << "\n";
+  if (!total.skipped.empty())
+    log << "  skipped " << total.skipped.size() << " tensors the model does not use (e.g. " << total.skipped.front()
+        << ")\n";
+  for (const auto& m : total.missing) log << "  new " << m << "\n";
+  if (!total.mismatched.empty()) {
+    std::string all;
+    for (const auto& m : total.mismatched) all += "\n  " + m;
+    throw DataError(source + ": " + std::to_string(total.mismatched.size()) + " tensors of the " + branch.name +
+                    " branch do not fit the model (" + hint + "):" + all);
+  }
+  if (total.loaded.empty() && total.adapted.empty())
+    throw DataError(
+        source + ": nothing for the " + branch.name + " branch (no " + branch.prefixes.front() + "* tensors" +
+        (branch.name == "rgb" || branch.name == "depth" ? " and not a torchvision ResNet-18 file" : "") + ")");
+  return total;
+}
+
 std::string LoadReport::summary() const {
   std::ostringstream s;
   s << loaded.size() << " loaded, " << adapted.size() << " adapted, " << skipped.size() << " skipped, "

@@ -65,6 +65,25 @@ struct LoadReport {
 LoadReport load_into(torch::nn::Module& module, const StateDict& dict, const std::string& from_prefix,
                      const std::string& to_prefix, bool average_input_channels = false);
 
+// A branch of a model: the word messages use ("rgb", "depth", "fusion") and the module's
+// tensor name prefixes that make it up.
+struct Branch {
+  std::string name;
+  std::vector<std::string> prefixes;
+};
+
+// The one weight loader of every --init flag (pretrain --init-rgb / --init-depth, finetune
+// --init / --init-rgb / --init-depth / --init-fusion): `branch` of `module` from `dict`, read
+// from `source`. Per prefix the module has: the dict's tensors under the same prefix (a timclr
+// export or run); else, for a trunk ("rgb." / "depth."), a torchvision ResNet-18's unprefixed
+// tensors ("conv1.weight"); else, for "depth.", an RGB-only export's "rgb." trunk (said on
+// `log`). A depth conv1 with fewer input channels takes the mean over the file's. The report goes
+// to `log`: counts, each adaptation, how many entries were skipped, each tensor left new.
+// DataError naming `source` when tensors do not fit (each listed, with `hint`, e.g. "another
+// --width?"), or when nothing loads.
+LoadReport load_branch(torch::nn::Module& module, const StateDict& dict, const std::string& source,
+                       const Branch& branch, std::ostream& log, const std::string& hint);
+
 // The parameters and buffers of `module` whose names start with `prefix` (prefix kept).
 std::map<std::string, torch::Tensor> named_state(const torch::nn::Module& module, const std::string& prefix = "");
 

@@ -151,23 +151,8 @@ LoadReport init_trunk_from_file(RgbdEncoderImpl& encoder, const fs::path& file, 
                                 std::ostream& log) {
   const auto dict = read_state_dict(file);
   for (const auto& note : dict.notes) log << file.string() << ": " << note << "\n";
-  // A torchvision file names its tensors "conv1.weight"; a timclr export names them "rgb.conv1.weight".
-  bool exported = false;
-  for (const auto& [name, _] : dict.tensors) exported = exported || name.rfind(prefix, 0) == 0;
-  const auto report = load_into(encoder, dict, exported ? prefix : "", prefix, prefix == "depth.");
-  log << "init " << prefix.substr(0, prefix.size() - 1) << " from " << file.string() << ": " << report.summary()
-      << "\n";
-  for (const auto& a : report.adapted) log << "  adapted " << a << "\n";
-  for (const auto& s : report.skipped) log << "  skipped " << s << "\n";
-  if (!report.mismatched.empty()) {
-    std::string all;
-    for (const auto& m : report.mismatched) all += "\n  " + m;
-    throw DataError(file.string() + ": " + std::to_string(report.mismatched.size()) +
-                    " tensors do not fit the model (another width? a ResNet other than 18?):" + all);
-  }
-  if (report.loaded.empty() && report.adapted.empty())
-    throw DataError(file.string() + ": no tensor matches the " + prefix + " trunk (not a ResNet-18 state dict?)");
-  return report;
+  return load_branch(encoder, dict, file.string(), {prefix.substr(0, prefix.size() - 1), {prefix}}, log,
+                     "another --width? a ResNet other than 18?");
 }
 
 RunSummary run_pretrain(const PretrainRequest& request) {

@@ -73,7 +73,7 @@ Replicate draw(const eval::CocoGroundTruthSet& gt, const std::vector<std::vector
   r.gt.categories = gt.categories;
   std::int64_t next_id = 1;
   for (std::size_t j = 0; j < images; ++j) {
-    const std::size_t i = static_cast<std::size_t>(random.below(images));
+    const std::size_t i = static_cast<std::size_t>(random.modulo(images));
     r.drawn.push_back(i);
     r.gt.image_ids.push_back(static_cast<std::int64_t>(j + 1));
     for (std::size_t a : gt_by_image[i]) {

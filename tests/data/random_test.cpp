@@ -18,9 +18,9 @@ TEST(Random, SplitMix64MatchesTheReferenceSequence) {
 
 TEST(Random, ViewStreamKeepsItsComposition) {
   timclr::augment::CounterRng c({7, 1, 42, 1});
-  EXPECT_EQ(c.next_u64(), 0xac65199da032ccc6ULL);
-  EXPECT_EQ(c.next_u64(), 0x3e32f7f87f0cf4e2ULL);
-  EXPECT_EQ(c.next_u64(), 0x1f6a30bed511ab98ULL);
+  EXPECT_EQ(c.next(), 0xac65199da032ccc6ULL);
+  EXPECT_EQ(c.next(), 0x3e32f7f87f0cf4e2ULL);
+  EXPECT_EQ(c.next(), 0x1f6a30bed511ab98ULL);
 }
 
 TEST(Random, KeyedStreamKeepsItsComposition) {
@@ -38,6 +38,26 @@ TEST(Random, PlanStreamIsSplitMix64FromAChainedKey) {
   EXPECT_EQ(s.next(), 0x8f1a45e7d28ea92aULL);
   EXPECT_EQ(s.next(), 0x6b4ace7997dd5b66ULL);
   EXPECT_EQ(s.next(), 0xc47919bd772a9c5aULL);
+}
+
+TEST(Random, OneFamilyWithItsTwoIntegerRulesNamed) {
+  // The same 64-bit words give each rule's integer: modulo is next() % n, scaled is
+  // floor(uniform() * n); the uniforms of all three generators use the same 53 bits.
+  for (const std::uint64_t n : {1ULL, 7ULL, 1000ULL, 1ULL << 40}) {
+    timclr::KeyedRandom a(42), b(42);
+    EXPECT_EQ(a.modulo(n), b.next() % n);
+    timclr::augment::CounterRng c({3, 1, 4, 1}), d({3, 1, 4, 1});
+    EXPECT_EQ(c.scaled(n), static_cast<std::uint64_t>(d.uniform() * static_cast<double>(n)));
+    timclr::SplitMix64 e(9), f(9);
+    EXPECT_EQ(e.uniform(), static_cast<double>(f.next() >> 11) * 0x1.0p-53);
+  }
+  timclr::KeyedRandom r(1);
+  EXPECT_EQ(r.modulo(0), 0u);
+  EXPECT_EQ(r.scaled(0), 0u);
+  for (int i = 0; i < 1000; ++i) {
+    const int v = r.between(-3, 3);
+    EXPECT_TRUE(v >= -3 && v <= 3) << v;
+  }
 }
 
 }  // namespace
