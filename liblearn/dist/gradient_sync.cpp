@@ -1,10 +1,11 @@
 #include "liblearn/dist/gradient_sync.hpp"
 
 #include <chrono>
+#include <cstring>
 #include <map>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/files.hpp"
+#include "libdata/core/random.hpp"
 
 namespace timclr::learn::dist {
 
@@ -162,17 +163,29 @@ void broadcast_buffers(Group& group, torch::nn::Module& module) { broadcast_tens
 
 void check_replicas(Group& group, torch::nn::Module& module, const std::string& when) {
   torch::NoGradGuard no_grad;
-  // XXH3 over every tensor's bytes in a fixed order: any flipped bit changes it. A tensor is
-  // copied only when it is not already contiguous on the CPU (one tensor at a time).
-  ByteDigest digest;
+  // A 64-bit checksum over every tensor's bytes in a fixed order: SplitMix64's mixer chained
+  // over 8-byte words (the tail zero-padded), so any flipped bit changes it (header-only, so the
+  // model-only build needs no hashing library). A tensor is copied only when it is not already
+  // contiguous on the CPU (one tensor at a time).
+  std::uint64_t h = kGoldenGamma;
   const auto add = [&](const torch::Tensor& t) {
     const auto c = t.detach().to(torch::kCPU).contiguous();
-    digest.update(c.data_ptr(), c.numel() * c.element_size());
+    const auto* bytes = static_cast<const unsigned char*>(c.data_ptr());
+    const std::size_t n = c.numel() * c.element_size();
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      std::uint64_t w = 0;
+      std::memcpy(&w, bytes + i, 8);
+      h = mix64(h ^ w);
+    }
+    std::uint64_t tail = 0;
+    std::memcpy(&tail, bytes + i, n - i);
+    h = mix64(h ^ tail ^ (static_cast<std::uint64_t>(n) << 32));
   };
   const auto parameters = module.parameters(true);
   for (const auto& p : parameters) add(p);
   for (const auto& b : module.buffers(true)) add(b);
-  const std::int64_t sum = static_cast<std::int64_t>(digest.words().second);
+  const std::int64_t sum = static_cast<std::int64_t>(h);
   // The checksum travels on the weights' device (a NCCL group all-gathers CUDA tensors only).
   const auto device = parameters.empty() ? torch::Device(torch::kCPU) : parameters.front().device();
   const auto mine = torch::full({1}, sum, torch::TensorOptions().dtype(torch::kLong).device(device));

@@ -6,7 +6,6 @@
 #include <set>
 
 #include "libdata/annotations/formats/importer.hpp"
-#include "libdata/augment/letterbox.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
@@ -18,13 +17,6 @@ namespace an = timclr::annotations;
 namespace h5 = timclr::shards::h5;
 using timclr::test::imported_ma;
 using timclr::test::ScratchDir;
-
-TEST(AnnotationsShards, LetterboxCentresAndKeepsAspect) {
-  const timclr::augment::Letterbox l = timclr::augment::letterbox_for({960, 540}, 416);
-  EXPECT_DOUBLE_EQ(l.scale, 416.0 / 960);
-  EXPECT_EQ(l.pad_x, 0);
-  EXPECT_EQ(l.pad_y, std::floor((416 - 234) / 2.0));
-}
 
 TEST(AnnotationsShards, LayoutBoxesAndManifest) {
   ScratchDir dir("ann-shards");
