@@ -233,6 +233,16 @@ RunSummary run_finetune(const FinetuneRequest& request) {
                               (std::string(branch) == "depth" && c["modality"] != "rgb") ||
                               (std::string(branch) == "fusion" && c["modality"] == "rgbd");
       if (!has_branch) continue;
+      if (std::string(branch) == "fusion" && c["fuse-at"] == "c5") {
+        // At c5 the detector has no fusion unit (detect/myolov4.hpp): its C3 and C4 joins are new.
+        if (!c["init-fusion"].get<std::string>().empty())
+          throw DataError("--init-fusion " + file +
+                          ": at --fuse-at c5 the detector has no fusion unit to initialise (its C3 and C4 joins "
+                          "start new)");
+        (lead ? std::cerr : quiet_log) << "init fusion: nothing to take at --fuse-at c5 (the detector's C3 and C4 "
+                                          "joins start new)\n";
+        continue;
+      }
       init_detector_branch(*state->model, file, branch, lead ? std::cerr : quiet_log);
     }
     state->reset_ema();

@@ -507,6 +507,31 @@ TEST(Finetune, InitTakesWidthAndFusionPointFromTheExport) {
   EXPECT_EQ(res.output.find("--width 0.125 from"), std::string::npos) << res.output;
 }
 
+// An encoder fused at c5 (whole ResNet-18 trunks) starts a detector at --fuse-at c5, which has no
+// fusion unit: --init takes the trunks and says the joins start new; --init-fusion is refused.
+TEST(Finetune, InitAtFuseC5TakesTheTrunksAndNoFusion) {
+  ScratchDir dir("finetune-init-c5");
+  torch::manual_seed(6);
+  RgbdEncoder encoder(EncoderConfig{0.125, Block::c5, Block::c5});
+  StateDict exported;
+  exported.tensors = named_state(*encoder);
+  exported.metadata = {{"format", "timclr-encoder"}, {"width", 0.125}, {"fuse_at", "c5"}};
+  write_state_dict(dir / "encoder.pt", exported);
+  auto res = run_timclr(tiny_finetune(dir / "run", {{"--max-steps", "1"}, {"--init", (dir / "encoder.pt").string()}}) +
+                        " 2>&1");
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_NE(res.output.find("init rgb from"), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("init depth from"), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("init fusion: nothing to take at --fuse-at c5"), std::string::npos) << res.output;
+  EXPECT_EQ(read_json(dir / "run" / "config.json")["fuse-at"], "c5");
+  res = run_timclr(
+      tiny_finetune(dir / "run2",
+                    {{"--max-steps", "1"}, {"--fuse-at", "c5"}, {"--init-fusion", (dir / "encoder.pt").string()}}) +
+      " 2>&1");
+  EXPECT_NE(res.status, 0);
+  EXPECT_NE(res.output.find("no fusion unit to initialise"), std::string::npos) << res.output;
+}
+
 TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
   ScratchDir dir("onnx");
   auto res = run_timclr(tiny_finetune(dir / "run", {{"--max-steps", "40"}}));
