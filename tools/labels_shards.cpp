@@ -9,7 +9,7 @@ namespace timclr::cli {
 int labels_shards(int argc, char** argv) {
   namespace an = annotations;
   std::string in, out;
-  an::DetectionShardOptions o;
+  shards::DetectionShardOptions o;
   po::options_description options("options");
   options.add_options()("dataset", po::value(&in)->required(), "unified dataset JSON")(
       "split", po::value(&o.split), "only images tagged split:S (default: all)")(
@@ -23,7 +23,7 @@ int labels_shards(int argc, char** argv) {
       parse(argc, argv, "timclr labels shards dataset.json --split train --size 416 --out DIR", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    const auto s = an::write_detection_shards(an::read_dataset(in), out, o);
+    const auto s = shards::write_detection_shards(an::read_dataset(in), out, o);
     std::cout << "wrote " << s.shards << " shards, " << s.images << " images, " << s.boxes << " boxes to " << out
               << "; skipped " << s.skipped.size() << " images\n";
     for (const auto& k : s.skipped) std::cout << "skipped: " << k.reason << "\n";

@@ -61,7 +61,7 @@ int shards_inspect(int argc, char** argv) {
   auto parsed = parse(argc, argv, "timclr shards inspect CACHE [--all-shards]", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    if (annotations::is_detection_shard_folder(cache)) return inspect_detection_shards(cache);
+    if (shards::is_detection_shard_folder(cache)) return inspect_detection_shards(cache);
     const auto m = shards::Manifest::load(cache);
     std::cout << "cache " << cache << (m.complete ? "" : " (build not complete)") << "\n\n";
     char header[128];

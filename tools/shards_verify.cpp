@@ -16,8 +16,8 @@ int shards_verify(int argc, char** argv) {
   auto parsed = parse(argc, argv, "timclr shards verify CACHE", options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {
-    if (annotations::is_detection_shard_folder(cache)) {
-      const auto report = annotations::verify_detection_shards(cache);
+    if (shards::is_detection_shard_folder(cache)) {
+      const auto report = shards::verify_detection_shards(cache);
       for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
       std::cout << cache << ": detection shards, " << report.shards << " shards, " << report.images << " images, "
                 << report.boxes

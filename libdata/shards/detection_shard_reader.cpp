@@ -14,7 +14,7 @@
 namespace timclr::shards {
 namespace {
 
-bool readable_version(std::int64_t v) { return v == 1 || v == annotations::kDetectionShardWriteVersion; }
+bool readable_version(std::int64_t v) { return v == 1 || v == shards::kDetectionShardWriteVersion; }
 
 void expect_type(const h5::Handle& dataset, H5T_class_t cls, std::size_t bytes, const char* expected) {
   const h5::ElementType type = h5::element_type(dataset);
@@ -83,7 +83,7 @@ class DetectionShardFile {
     const auto version = h5::int_attribute(file_, "format_version");
     if (!readable_version(version))
       fail({path_}, "format_version " + std::to_string(version) + " is not supported (this timclr reads 1 and " +
-                        std::to_string(annotations::kDetectionShardWriteVersion) + ")");
+                        std::to_string(shards::kDetectionShardWriteVersion) + ")");
     if (h5::int_attribute(file_, "size") != size)
       fail({path_}, "size attribute " + std::to_string(h5::int_attribute(file_, "size")) +
                         " differs from the manifest's " + std::to_string(size));

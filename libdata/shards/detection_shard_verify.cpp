@@ -7,10 +7,8 @@
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 
-namespace timclr::annotations {
+namespace timclr::shards {
 namespace {
-
-namespace h5 = shards::h5;
 
 void check_shard(const fs::path& path, const nlohmann::json& entry, std::int64_t size, DetectionVerifyReport& r) {
   if (!fs::exists(path)) return r.problems.push_back(path.string() + ": missing");
@@ -69,4 +67,4 @@ DetectionVerifyReport verify_detection_shards(const fs::path& dir) {
   return r;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::shards

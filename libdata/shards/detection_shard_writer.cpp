@@ -16,9 +16,12 @@
 #include "libdata/core/write_env.hpp"
 #include "libdata/shards/h5.hpp"
 
-namespace timclr::annotations {
+namespace timclr::shards {
 
-namespace h5 = shards::h5;
+using annotations::Annotation;
+using annotations::Dataset;
+using annotations::Image;
+using annotations::SkippedFile;
 
 namespace {
 
@@ -223,4 +226,4 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
   return summary;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::shards

@@ -17,6 +17,7 @@
 //               dataset, split
 // Shards are written under a temporary name and renamed when complete; <out>/manifest.json lists
 // them with image and box counts and XXH3-128 digests, and is written last.
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -24,7 +25,7 @@
 #include "libdata/annotations/dataset.hpp"
 #include "libdata/annotations/formats/importer.hpp"
 
-namespace timclr::annotations {
+namespace timclr::shards {
 
 // The version this timclr writes (file attribute and manifest). Version 1 (no box_crowd, no
 // box_area: no crowds, area w * h) is still read.
@@ -39,11 +40,11 @@ struct DetectionShardOptions {
 
 struct DetectionShardSummary {
   std::size_t shards = 0, images = 0, boxes = 0;
-  std::vector<SkippedFile> skipped;  // images that could not be read (recorded, the job goes on)
+  std::vector<annotations::SkippedFile> skipped;  // images that could not be read (recorded, the job goes on)
 };
 
 // Writes the shards and manifest into `out`. DataError when no image could be written.
-DetectionShardSummary write_detection_shards(const Dataset& dataset, const fs::path& out,
+DetectionShardSummary write_detection_shards(const annotations::Dataset& dataset, const std::filesystem::path& out,
                                              const DetectionShardOptions& options);
 
 struct DetectionVerifyReport {
@@ -53,10 +54,10 @@ struct DetectionVerifyReport {
 };
 
 // True when `dir` holds a manifest.json of kind "detection-shards".
-bool is_detection_shard_folder(const fs::path& dir);
+bool is_detection_shard_folder(const std::filesystem::path& dir);
 // Checks a folder written by write_detection_shards: every listed shard present with its digest,
 // its size attribute and its image and box counts as the manifest says, and the totals. Never
 // throws for a bad folder: every problem goes in the report.
-DetectionVerifyReport verify_detection_shards(const fs::path& dir);
+DetectionVerifyReport verify_detection_shards(const std::filesystem::path& dir);
 
-}  // namespace timclr::annotations
+}  // namespace timclr::shards

@@ -64,9 +64,9 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
     if (dataset->images.empty())
       fail({r.data}, "no image selected (--split " + r.split + " --testset " + r.testset + ")");
     temp.emplace();
-    annotations::DetectionShardOptions so;
+    shards::DetectionShardOptions so;
     so.size = run.size;
-    const auto summary = annotations::write_detection_shards(*dataset, temp->path, so);
+    const auto summary = shards::write_detection_shards(*dataset, temp->path, so);
     for (const auto& s : summary.skipped) log << "timclr eval: skipped " << s.file << ": " << s.reason << "\n";
     shard_dir = temp->path;
   } else if (!r.split.empty() || !r.testset.empty()) {

@@ -105,9 +105,9 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
 };
 
 void check_shards(const fs::path& dir, bool verify) {
-  if (!annotations::is_detection_shard_folder(dir))
+  if (!shards::is_detection_shard_folder(dir))
     throw DataError(dir.string() + ": not a detection-shard folder (a `timclr labels shards` output)");
-  if (verify) throw_if_unverified(dir, annotations::verify_detection_shards(dir).problems, "shards fail");
+  if (verify) throw_if_unverified(dir, shards::verify_detection_shards(dir).problems, "shards fail");
 }
 
 }  // namespace
@@ -164,7 +164,7 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in) {
   if (!(ms >= 0 && ms < 1)) throw DataError("--multi-scale must be in [0, 1)");
   if (!(c["ema-tau"].get<double>() > 0)) throw DataError("--ema-tau must be positive");
   const fs::path data = c["data"].get<std::string>();
-  if (!annotations::is_detection_shard_folder(data))
+  if (!shards::is_detection_shard_folder(data))
     throw DataError(data.string() + ": not a detection-shard folder (a `timclr labels shards` output)");
   const shards::DetectionShardReader reader(data);
   nlohmann::json cats = nlohmann::json::array();

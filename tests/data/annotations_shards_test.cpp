@@ -45,9 +45,9 @@ TEST(AnnotationsShards, LayoutBoxesAndManifest) {
 TEST(AnnotationsShards, DepthIsResampledNearestNeighbour) {
   ScratchDir dir("ann-shards");
   const an::Dataset d = imported_ma(dir, 1);
-  an::DetectionShardOptions o;
+  timclr::shards::DetectionShardOptions o;
   o.size = 96;
-  an::write_detection_shards(d, dir / "out", o);
+  timclr::shards::write_detection_shards(d, dir / "out", o);
   const h5::Handle f = h5::open_file(dir / "out/det-00000.h5");
   std::vector<std::uint16_t> depth(96 * 96);
   h5::read_rows(h5::open_dataset(f, "depth"), H5T_NATIVE_UINT16, 0, 1, depth.data());
@@ -61,9 +61,9 @@ TEST(AnnotationsShards, MissingImageIsSkippedAndRecorded) {
   ScratchDir dir("ann-shards");
   const an::Dataset d = imported_ma(dir, 3);
   std::filesystem::remove(d.root / d.images[1].rgb);
-  an::DetectionShardOptions o;
+  timclr::shards::DetectionShardOptions o;
   o.size = 64;
-  const auto s = an::write_detection_shards(d, dir / "out", o);
+  const auto s = timclr::shards::write_detection_shards(d, dir / "out", o);
   EXPECT_EQ(s.images, 2u);
   ASSERT_EQ(s.skipped.size(), 1u);
   EXPECT_NE(s.skipped[0].reason.find(d.images[1].rgb), std::string::npos);

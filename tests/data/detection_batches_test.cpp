@@ -207,12 +207,12 @@ TEST(DetectionShardReader, RecordsMatchTheDataset) {
 TEST(DetectionShardReader, ReadsUncompressedShards) {
   ScratchDir dir("det-batches");
   const an::Dataset d = planted_dataset(dir, 3, 120, 90, true);
-  an::DetectionShardOptions o;
+  sh::DetectionShardOptions o;
   o.size = 64;
   o.deflate = 0;
-  an::write_detection_shards(d, dir / "raw", o);
+  sh::write_detection_shards(d, dir / "raw", o);
   o.deflate = 6;
-  an::write_detection_shards(d, dir / "deflated", o);
+  sh::write_detection_shards(d, dir / "deflated", o);
   const sh::DetectionShardReader raw(dir / "raw"), deflated(dir / "deflated");
   for (std::size_t i = 0; i < 3; ++i) {
     const sh::DetectionRecord a = raw.read(i), c = deflated.read(i);

@@ -233,9 +233,9 @@ TEST(DetectionShards, ASecondWriterOfTheSameFolderFails) {
   test::ScratchDir dir("det-lock");
   const annotations::Dataset d = test::imported_ma(dir, 2);
   const DirectoryLock held(dir / "out", "labels shards");
-  annotations::DetectionShardOptions o;
+  shards::DetectionShardOptions o;
   o.size = 64;
-  const std::string error = test::data_error_of([&] { annotations::write_detection_shards(d, dir / "out", o); });
+  const std::string error = test::data_error_of([&] { shards::write_detection_shards(d, dir / "out", o); });
   EXPECT_NE(error.find("PID " + std::to_string(::getpid())), std::string::npos) << error;
 }
 
@@ -281,13 +281,13 @@ TEST(FaultInjection, EveryFailingWritePointOfAPairBuildEndsInAnErrorAndARerunMat
 TEST(FaultInjection, EveryFailingWritePointOfADetectionShardBuildEndsInAnErrorAndARerunMatches) {
   test::ScratchDir dir("faults-det");
   const annotations::Dataset d = test::imported_ma(dir, 3);
-  annotations::DetectionShardOptions o;
+  shards::DetectionShardOptions o;
   o.size = 64;
   o.images_per_shard = 2;
   long points = 0;
   {
     FailingEnv counting(0);
-    annotations::write_detection_shards(d, dir / "clean", o);
+    shards::write_detection_shards(d, dir / "clean", o);
     points = counting.calls();
   }
   ASSERT_GE(points, 3);
@@ -296,10 +296,10 @@ TEST(FaultInjection, EveryFailingWritePointOfADetectionShardBuildEndsInAnErrorAn
     const fs::path out = dir / ("k" + std::to_string(k));
     {
       FailingEnv failing(k);
-      EXPECT_THROW(annotations::write_detection_shards(d, out, o), DataError) << "k = " << k;
+      EXPECT_THROW(shards::write_detection_shards(d, out, o), DataError) << "k = " << k;
     }
     EXPECT_FALSE(fs::exists(out / "manifest.json")) << "k = " << k << ": a manifest after a failed run";
-    annotations::write_detection_shards(d, out, o);
+    shards::write_detection_shards(d, out, o);
     EXPECT_EQ(read_json(out / "manifest.json"), clean) << "k = " << k;
   }
 }
@@ -352,13 +352,13 @@ TEST(DetectionShards, VerifyChecksDigestsAndCounts) {
   test::ScratchDir dir("det-verify");
   const annotations::Dataset d = test::imported_ma(dir, 3);
   test::write_shards(d, dir / "out", 64, 2);
-  ASSERT_TRUE(annotations::is_detection_shard_folder(dir / "out"));
-  const auto good = annotations::verify_detection_shards(dir / "out");
+  ASSERT_TRUE(shards::is_detection_shard_folder(dir / "out"));
+  const auto good = shards::verify_detection_shards(dir / "out");
   EXPECT_TRUE(good.ok()) << good.problems.front();
   EXPECT_EQ(good.images, 3);
   std::ofstream(dir / "out/det-00001.h5", std::ios::app) << "x";
   fs::remove(dir / "out/det-00000.h5");
-  const auto bad = annotations::verify_detection_shards(dir / "out");
+  const auto bad = shards::verify_detection_shards(dir / "out");
   ASSERT_EQ(bad.problems.size(), 3u);  // missing, digest, totals
   EXPECT_NE(bad.problems[0].find("det-00000.h5: missing"), std::string::npos) << bad.problems[0];
   EXPECT_NE(bad.problems[1].find("det-00001.h5: xxh128 digest differs"), std::string::npos) << bad.problems[1];

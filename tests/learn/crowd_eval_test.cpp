@@ -84,9 +84,9 @@ TEST(CrowdEval, ShardsScoreCrowdsAndAreasAsPycocotoolsScoresTheOriginalJson) {
   annotations::ImportOptions io;
   io.root = dir / "coco";
   const auto imported = annotations::import_coco(io);
-  annotations::DetectionShardOptions so;
+  shards::DetectionShardOptions so;
   so.size = 64;
-  annotations::write_detection_shards(imported.dataset, dir / "shards", so);
+  shards::write_detection_shards(imported.dataset, dir / "shards", so);
   const shards::DetectionShardReader reader(dir / "shards");
 
   // The shard records carry the flags and areas.

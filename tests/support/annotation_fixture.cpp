@@ -15,12 +15,12 @@ annotations::Dataset imported_ma(const ScratchDir& dir, int images) {
   return annotations::import_ma(io).dataset;
 }
 
-annotations::DetectionShardSummary write_shards(const annotations::Dataset& d, const std::filesystem::path& out,
-                                                int size, int images_per_shard) {
-  annotations::DetectionShardOptions o;
+shards::DetectionShardSummary write_shards(const annotations::Dataset& d, const std::filesystem::path& out, int size,
+                                           int images_per_shard) {
+  shards::DetectionShardOptions o;
   o.size = size;
   o.images_per_shard = images_per_shard;
-  return annotations::write_detection_shards(d, out, o);
+  return shards::write_detection_shards(d, out, o);
 }
 
 }  // namespace timclr::test

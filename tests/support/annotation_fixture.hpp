@@ -10,7 +10,7 @@ namespace timclr::test {
 annotations::Dataset imported_ma(const ScratchDir& dir, int images);
 
 // Writes `d`'s detection shards into `out`: `size`-pixel letterboxes, `images_per_shard` a file.
-annotations::DetectionShardSummary write_shards(const annotations::Dataset& d, const std::filesystem::path& out,
-                                                int size, int images_per_shard = 512);
+shards::DetectionShardSummary write_shards(const annotations::Dataset& d, const std::filesystem::path& out, int size,
+                                           int images_per_shard = 512);
 
 }  // namespace timclr::test
