@@ -52,12 +52,7 @@ nlohmann::json given_values(const po::variables_map& vm, const std::vector<Optio
 
 nlohmann::json declared_values(const po::variables_map& vm, const std::vector<OptionDecl>& decls,
                                const std::string& owner) {
-  nlohmann::json out = nlohmann::json::object();
-  for (const auto& d : decls) out[d.name] = d.value;
-  const auto given = given_values(vm, decls);
-  for (const auto& d : decls)
-    if (given.contains(d.name)) out[d.name] = typed_option(d, given[d.name], owner);
-  return out;
+  return resolve_settings(decls, given_values(vm, decls), owner);
 }
 
 }  // namespace timclr::cli

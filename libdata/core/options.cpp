@@ -81,6 +81,19 @@ nlohmann::json typed_option(const OptionDecl& d, const nlohmann::json& v, const 
   return def.is_number_float() ? nlohmann::json(v.get<double>()) : v;
 }
 
+nlohmann::json resolve_settings(const std::vector<OptionDecl>& decls, const nlohmann::json& given,
+                                const std::string& owner, const std::vector<std::string>& ignored) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& d : decls) out[d.name] = d.value;
+  for (const auto& [k, v] : given.items()) {
+    if (std::find(ignored.begin(), ignored.end(), k) != ignored.end()) continue;
+    const auto it = std::find_if(decls.begin(), decls.end(), [&](const OptionDecl& d) { return d.name == k; });
+    if (it == decls.end()) throw DataError(owner + " has no option --" + k);
+    out[k] = typed_option(*it, v, owner);
+  }
+  return out;
+}
+
 std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vector<OptionDecl>& b) {
   for (const auto& d : b) {
     bool replaced = false;

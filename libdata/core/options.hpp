@@ -50,6 +50,12 @@ struct OptionDecl {
 // the flag, the value and the allowed range otherwise.
 nlohmann::json typed_option(const OptionDecl& decl, const nlohmann::json& v, const std::string& owner);
 
+// Every declaration's default, overridden by `given` (keys in `ignored` skipped), each value
+// checked by typed_option. DataError "<owner> has no option --x" for an undeclared key. The one
+// resolution of declared options: jobs, learners and the data verbs' flags all go through it.
+nlohmann::json resolve_settings(const std::vector<OptionDecl>& decls, const nlohmann::json& given,
+                                const std::string& owner, const std::vector<std::string>& ignored = {});
+
 // Concatenates option lists (later ones override earlier defaults of the same name).
 std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vector<OptionDecl>& b);
 

@@ -93,20 +93,17 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
   report.json["data"] = r.data;
   std::map<std::int64_t, std::string> file_names;
   if (dataset) {
-    nlohmann::json by = nlohmann::json::object();
     for (const auto& [key, values] : subsets_of(*dataset)) {
       if (values.size() < 2 && key != "testset") continue;
       for (const auto& [value, ids] : values) {
         const auto m = evaluator.evaluate(dets, ids);
         report.subsets.push_back({key, value, ids.size(), m.stats[eval::AP], m.stats[eval::AP50], m.stats[eval::AP75],
                                   m.stats[eval::AR100]});
-        by[key][value] = {{"images", ids.size()},
-                          {"AP", m.stats[eval::AP]},
-                          {"AP50", m.stats[eval::AP50]},
-                          {"AP75", m.stats[eval::AP75]},
-                          {"AR100", m.stats[eval::AR100]}};
       }
     }
+    nlohmann::json by = nlohmann::json::object();
+    for (const auto& s : report.subsets)
+      by[s.key][s.value] = {{"images", s.images}, {"AP", s.ap}, {"AP50", s.ap50}, {"AP75", s.ap75}, {"AR100", s.ar100}};
     report.json["subsets"] = by;
     // The source's own file name (a COCO import keeps it), else the dataset-relative path.
     for (const auto& im : dataset->images) file_names[im.id] = im.file_name.empty() ? im.rgb : im.file_name;

@@ -18,14 +18,7 @@ const LearnerInfo& find_learner(const std::string& name) {
 }
 
 nlohmann::json resolve_options(const LearnerInfo& info, const nlohmann::json& options) {
-  nlohmann::json out = nlohmann::json::object();
-  for (const auto& d : info.options) out[d.name] = d.value;
-  for (const auto& [name, value] : options.items()) {
-    const auto it =
-        std::find_if(info.options.begin(), info.options.end(), [&](const OptionDecl& d) { return d.name == name; });
-    if (it == info.options.end()) throw DataError("learner '" + info.name + "' has no option --" + name);
-    out[name] = typed_option(*it, value, "learner '" + info.name + "'");
-  }
+  nlohmann::json out = resolve_settings(info.options, options, "learner '" + info.name + "'");
   // The heads' widths follow the trunk's unless given: at --width 0.25 a 4096-wide MLP would
   // hold most of the model (an 8 MB encoder in 130-185 MB checkpoints).
   const double width = out.contains("width") ? out["width"].get<double>() : 1.0;

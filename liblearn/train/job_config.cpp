@@ -63,14 +63,7 @@ torch::Device select_device(const std::string& name, int local_rank, bool determ
 
 nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,
                                 const std::string& command, const std::set<std::string>& ignored) {
-  nlohmann::json c = nlohmann::json::object();
-  for (const auto& d : decls) c[d.name] = d.value;
-  for (const auto& [k, v] : settings.items()) {
-    if (ignored.count(k)) continue;
-    const auto it = std::find_if(decls.begin(), decls.end(), [&](const OptionDecl& d) { return d.name == k; });
-    if (it == decls.end()) throw DataError(command + " has no option --" + k);
-    c[k] = typed_option(*it, v, command);
-  }
+  nlohmann::json c = resolve_settings(decls, settings, command, {ignored.begin(), ignored.end()});
   // Thread counts beyond the machine only slow a run down (1000 libtorch threads on 2 cores did
   // not finish a 3-second step in 90 s): at most 4 per core.
   const auto cores = std::max(1u, std::thread::hardware_concurrency());

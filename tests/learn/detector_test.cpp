@@ -477,6 +477,16 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   EXPECT_EQ(exported.metadata["format"], "timclr-detector");
 }
 
+// A width-1/8 encoder fused (and pooling) at `fuse`, seeded, written as a timclr export.
+void write_encoder_export(const fs::path& file, Block fuse, std::uint64_t seed) {
+  torch::manual_seed(seed);
+  RgbdEncoder encoder(EncoderConfig{0.125, fuse, fuse});
+  StateDict exported;
+  exported.tensors = named_state(*encoder);
+  exported.metadata = {{"format", "timclr-encoder"}, {"width", 0.125}, {"fuse_at", block_name(fuse)}};
+  write_state_dict(file, exported);
+}
+
 // The export through ONNX (scripts/export-onnx) and OpenCV DNN, with the decode, NMS and
 // letterbox the export's metadata describes (tests/scripts/onnx_vs_detect.py), gives the boxes
 // `timclr detect` gives on 8 real test images of the people set.
@@ -484,12 +494,7 @@ TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
 // flag given still wins (and then a mismatch is the shape error it was).
 TEST(Finetune, InitTakesWidthAndFusionPointFromTheExport) {
   ScratchDir dir("finetune-init-width");
-  torch::manual_seed(5);
-  RgbdEncoder encoder(EncoderConfig{0.125, Block::c4, Block::c4});
-  StateDict exported;
-  exported.tensors = named_state(*encoder);
-  exported.metadata = {{"format", "timclr-encoder"}, {"width", 0.125}, {"fuse_at", "c4"}};
-  write_state_dict(dir / "encoder.pt", exported);
+  write_encoder_export(dir / "encoder.pt", Block::c4, 5);
   auto res = run_timclr(
       tiny_finetune(dir / "run", {{"--max-steps", "1"}, {"--width", ""}, {"--init", (dir / "encoder.pt").string()}}) +
       " 2>&1");
@@ -511,12 +516,7 @@ TEST(Finetune, InitTakesWidthAndFusionPointFromTheExport) {
 // fusion unit: --init takes the trunks and says the joins start new; --init-fusion is refused.
 TEST(Finetune, InitAtFuseC5TakesTheTrunksAndNoFusion) {
   ScratchDir dir("finetune-init-c5");
-  torch::manual_seed(6);
-  RgbdEncoder encoder(EncoderConfig{0.125, Block::c5, Block::c5});
-  StateDict exported;
-  exported.tensors = named_state(*encoder);
-  exported.metadata = {{"format", "timclr-encoder"}, {"width", 0.125}, {"fuse_at", "c5"}};
-  write_state_dict(dir / "encoder.pt", exported);
+  write_encoder_export(dir / "encoder.pt", Block::c5, 6);
   auto res = run_timclr(tiny_finetune(dir / "run", {{"--max-steps", "1"}, {"--init", (dir / "encoder.pt").string()}}) +
                         " 2>&1");
   ASSERT_EQ(res.status, 0) << res.output;

@@ -46,15 +46,6 @@ fs::path tiny_detector() {
   return run;
 }
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const DataError& e) {
-    return e.what();
-  }
-  return {};
-}
-
 TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   ScratchDir dir("jobs-detect");
   const auto f = learn_detection_fixture();
@@ -99,7 +90,7 @@ TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   // An image the COCO file does not list is named, with the file that should list it.
   const fs::path stray = images / dataset["images"][5]["rgb"].get<std::string>();
   fs::copy_file(stray, dir / "rgb" / stray.filename());
-  auto message = message_of([&] { run_detect(r, log); });
+  auto message = test::data_error_of([&] { run_detect(r, log); });
   EXPECT_NE(message.find(stray.filename().string()), std::string::npos) << message;
   EXPECT_NE(message.find("coco.json"), std::string::npos) << message;
 }
@@ -114,18 +105,18 @@ TEST(Jobs, DetectNamesTheListLineAndTheDepthThatDoesNotFit) {
   r.model = tiny_detector();
   r.list = (dir / "list.txt").string();
   std::ostringstream log;
-  auto message = message_of([&] { run_detect(r, log); });
+  auto message = test::data_error_of([&] { run_detect(r, log); });
   EXPECT_NE(message.find("list.txt:3"), std::string::npos) << message;
   // A depth image of another size than the RGB: both sizes said.
   cv::imwrite((dir / "small.png").string(), cv::Mat(10, 10, CV_16UC1, cv::Scalar(1000)));
   r.list.clear();
   r.rgb = rgb.string();
   r.depth = (dir / "small.png").string();
-  message = message_of([&] { run_detect(r, log); });
+  message = test::data_error_of([&] { run_detect(r, log); });
   EXPECT_NE(message.find("depth is 10x10"), std::string::npos) << message;
   // Neither --rgb nor --list.
   r.rgb.clear();
-  EXPECT_NE(message_of([&] { run_detect(r, log); }).find("--rgb"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { run_detect(r, log); }).find("--rgb"), std::string::npos);
 }
 
 TEST(Jobs, EvalReportsItsSubsetsAndItsResultsRescoreTheSame) {
@@ -150,10 +141,10 @@ TEST(Jobs, EvalReportsItsSubsetsAndItsResultsRescoreTheSame) {
   for (const auto& d : read_json(dir / "dt.json")) EXPECT_TRUE(d.contains("file_name"));
   // --split on shards is refused before any work.
   r.data = (f / "test").string();
-  EXPECT_NE(message_of([&] { run_eval(r, log); }).find("--split and --testset"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { run_eval(r, log); }).find("--split and --testset"), std::string::npos);
   r.split.clear();
   r.batch = 0;
-  EXPECT_NE(message_of([&] { run_eval(r, log); }).find("--batch"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { run_eval(r, log); }).find("--batch"), std::string::npos);
 }
 
 TEST(Jobs, PretrainEvalNamesADeviceThisMachineLacks) {
@@ -171,10 +162,10 @@ TEST(Jobs, PretrainEvalNamesADeviceThisMachineLacks) {
   if (!torch::cuda::is_available()) {
     // It used to fall back to the CPU without a word.
     r.device = "cuda";
-    EXPECT_NE(message_of([&] { run_pretrain_eval(r); }).find("--device cuda"), std::string::npos);
+    EXPECT_NE(test::data_error_of([&] { run_pretrain_eval(r); }).find("--device cuda"), std::string::npos);
   }
   r.run = dir.path();  // not a run
-  EXPECT_NE(message_of([&] { run_pretrain_eval(r); }).find("not a pretraining run"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { run_pretrain_eval(r); }).find("not a pretraining run"), std::string::npos);
 }
 
 }  // namespace
