@@ -85,11 +85,12 @@ nlohmann::json resolve_settings(const std::vector<OptionDecl>& decls, const nloh
                                 const std::string& owner, const std::vector<std::string>& ignored) {
   nlohmann::json out = nlohmann::json::object();
   for (const auto& d : decls) out[d.name] = d.value;
-  for (const auto& [k, v] : given.items()) {
+  for (const auto& item : given.items()) {
+    const std::string& k = item.key();  // a named variable: C++17 lambdas cannot capture a structured binding
     if (std::find(ignored.begin(), ignored.end(), k) != ignored.end()) continue;
     const auto it = std::find_if(decls.begin(), decls.end(), [&](const OptionDecl& d) { return d.name == k; });
     if (it == decls.end()) throw DataError(owner + " has no option --" + k);
-    out[k] = typed_option(*it, v, owner);
+    out[k] = typed_option(*it, item.value(), owner);
   }
   return out;
 }
