@@ -13,7 +13,7 @@ namespace timclr::cli {
 
 int ntu_index(int argc, char** argv) {
   po::options_description options("options");
-  std::string root, out, missing, count_by;
+  std::string root, out, missing, count_by, depth;
   int threads = 0;
   options.add_options()("root", po::value(&root)->required(), "NTU RGB+D release root")(
       "out", po::value(&out)->default_value("catalog.json"), "catalog file (re-used incrementally if it exists)")(
@@ -22,6 +22,9 @@ int ntu_index(int argc, char** argv) {
       "name in --root, if there (NTU_RGBD120_samples_with_missing_skeletons.txt, else the NTU60 one)")(
       "count-by", po::value(&count_by)->default_value("packets"),
       "RGB frame counting: packets (demux only) or decode (decode every frame)")(
+      "depth", po::value(&depth)->default_value("masked"),
+      "which depth release a sample takes when both are there: masked (nturgb+d_depth_masked) or full "
+      "(nturgb+d_depth, the whole room); a sample with only one takes that one")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")(
       "rebuild", "ignore an existing catalog at --out");
   add_filter_options(options);
@@ -43,6 +46,10 @@ int ntu_index(int argc, char** argv) {
           break;
         }
     o.threads = threads;
+    if (depth == "full")
+      o.prefer_full_depth = true;
+    else if (depth != "masked")
+      fail("--depth must be 'masked' or 'full', got '" + depth + "'");
     if (count_by == "decode")
       o.count_by = ntu::CountBy::kDecode;
     else if (count_by != "packets")

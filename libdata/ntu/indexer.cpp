@@ -41,7 +41,8 @@ FileStamp stamp(const fs::path& root, const std::string& relative, bool with_siz
 }
 
 // Every sample found under the root, with the relative paths of the files that exist.
-std::map<std::string, CatalogEntry> discover(const fs::path& root, std::vector<std::string>& ignored) {
+std::map<std::string, CatalogEntry> discover(const fs::path& root, bool prefer_full_depth,
+                                             std::vector<std::string>& ignored) {
   std::map<std::string, CatalogEntry> found;
   auto entry = [&](const std::string& id_text) -> CatalogEntry* {
     const auto id = SampleId::parse(id_text);
@@ -61,11 +62,13 @@ std::map<std::string, CatalogEntry> discover(const fs::path& root, std::vector<s
       ignored.push_back(std::string(kRgbDir) + "/" + name);
     }
   }
-  for (const auto& [dir, pattern] :
-       {std::pair{kDepthDir, "Depth-%08d.png"}, std::pair{kMaskedDepthDir, "MDepth-%08d.png"}}) {
+  // The preferred release is listed second, so that it wins where a sample has both.
+  const std::pair<const char*, const char*> full{kDepthDir, "Depth-%08d.png"},
+      masked{kMaskedDepthDir, "MDepth-%08d.png"};
+  for (const auto& [dir, pattern] : prefer_full_depth ? std::vector{masked, full} : std::vector{full, masked}) {
     for (const auto& f : fs::directory_iterator(root / dir, ec)) {
       if (!f.is_directory()) continue;
-      if (auto* e = entry(f.path().filename().string())) {  // masked wins: it is listed second
+      if (auto* e = entry(f.path().filename().string())) {
         e->depth_dir = std::string(dir) + "/" + f.path().filename().string();
         e->depth_pattern = pattern;
       }
@@ -219,7 +222,7 @@ Catalog index_catalog(const IndexOptions& o, IndexStats* stats) {
   catalog.root = root.string();
   catalog.count_by = o.count_by == CountBy::kDecode ? "decode" : "packets";
   IndexStats local;
-  for (auto& [id, e] : discover(root, local.ignored))
+  for (auto& [id, e] : discover(root, o.prefer_full_depth, local.ignored))
     if (o.filter.accepts(e.id)) catalog.samples.push_back(std::move(e));
 
   local.samples = catalog.samples.size();

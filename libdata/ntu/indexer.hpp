@@ -24,6 +24,7 @@ struct IndexOptions {
   CountBy count_by = CountBy::kPackets;
   std::filesystem::path missing_skeletons;  // official list file(s), optional
   const Catalog* previous = nullptr;        // reuse unchanged entries
+  bool prefer_full_depth = false;           // both depth releases there: take nturgb+d_depth, not the masked
   int threads = 0;                          // 0 = all cores
   ProgressSink* progress = nullptr;         // null: silent
 };

@@ -14,7 +14,11 @@
 #include "libdata/core/files.hpp"
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"
+#include "libdata/ntu/filter.hpp"
 #include "libdata/ntu/skeleton.hpp"
+#include "libdata/synth/ntu_actions.hpp"
+#include "libdata/synth/ntu_body.hpp"
+#include "libdata/synth/ntu_room.hpp"
 #include "libdata/synth/ntu_scene.hpp"
 #include "libdata/synth/video_encoder.hpp"
 
@@ -36,17 +40,34 @@ cv::Matx23d synth_depth_to_color(int setup, int camera, std::uint64_t seed) {
   return {s * std::cos(theta), -s * std::sin(theta), tx, s * std::sin(theta), s * std::cos(theta), ty};
 }
 
-std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed) {
+std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed, bool ntu120) {
+  const int setups = ntu120 ? 32 : 17, actions = ntu120 ? 120 : 60;
+  const auto& train = ntu::cross_subject_training_performers(ntu120 ? ntu::Benchmark::kNtu120 : ntu::Benchmark::kNtu60);
+  std::vector<int> test;
+  for (int p = 1; p <= (ntu120 ? 106 : 40); ++p)
+    if (std::find(train.begin(), train.end(), p) == train.end()) test.push_back(p);
   std::vector<ntu::SampleId> ids;
   std::set<std::string> seen;
-  for (int i = 0; static_cast<int>(ids.size()) < count; ++i) {
+  for (std::uint64_t k = 0; static_cast<int>(ids.size()) < count; ++k) {  // performance k
     ntu::SampleId id;
-    id.setup = 1 + i % 4;
-    id.camera = 1 + (i / 4) % 3;
-    id.performer = 1 + static_cast<int>((7 * static_cast<std::uint64_t>(i) + seed) % 40);
-    id.replication = 1 + (i / 12) % 2;
-    id.action = i % 5 == 2 ? 50 + i % 11 : 1 + (11 * i + 3) % 49;  // A050-A060 are two-person actions
-    if (seen.insert(id.str()).second) ids.push_back(id);
+    // Four performances (twelve videos) a setup before the next: as in NTU, a camera's room is
+    // shared by many videos, so that a background alone does not tell two videos apart.
+    id.setup = 1 + static_cast<int>((7 * (k / 4) + seed) % static_cast<std::uint64_t>(setups));
+    const auto& part = k % 2 == 0 ? train : test;  // the cross-subject parts alternate
+    id.performer = part[static_cast<std::size_t>((7 * (k / 2) + seed) % part.size())];
+    id.replication = 1 + static_cast<int>((k / 2) % 2);
+    if (k % 5 == 2) {  // a two-person action
+      const int pairs = ntu120 ? 26 : 11;
+      const int j = static_cast<int>((3 * k + seed) % static_cast<std::uint64_t>(pairs));
+      id.action = j < 11 ? 50 + j : 106 + (j - 11);
+    } else {
+      id.action = 1 + static_cast<int>((11 * k + 3 + seed) % static_cast<std::uint64_t>(actions));
+      if (two_person_action(id.action)) id.action = id.action >= 106 ? id.action - 45 : id.action - 10;
+    }
+    for (int camera = 1; camera <= 3 && static_cast<int>(ids.size()) < count; ++camera) {
+      id.camera = camera;
+      if (seen.insert(id.str()).second) ids.push_back(id);
+    }
   }
   return ids;
 }
@@ -54,8 +75,6 @@ std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed) {
 namespace {
 
 namespace fs = std::filesystem;
-
-bool two_person_action(int action) { return (action >= 50 && action <= 60) || action >= 106; }
 
 // Colour coordinates carry the Kinect's mapping noise: Gaussian jitter (sigma 0.5 px) and 2 %
 // gross outliers, so that the registration fit must be robust to reproduce the known map.
@@ -68,7 +87,9 @@ cv::Point2d noisy(const cv::Point2d& c, std::uint64_t key) {
   return out;
 }
 
-ntu::Body skeleton_body(const Pose& pose, const SceneRenderer& scene, std::uint64_t body_id, std::uint64_t key) {
+// A body of the skeleton file: joints in the Kinect's camera space, their depth-image pixels,
+// and their colour pixels through the known map with the sensor's jitter.
+ntu::Body skeleton_body(const Pose& room_joints, const NtuRenderer& scene, std::uint64_t body_id, std::uint64_t key) {
   ntu::Body body;
   body.id = body_id;
   body.hand_left_confidence = body.hand_right_confidence = 1;
@@ -79,7 +100,7 @@ ntu::Body skeleton_body(const Pose& pose, const SceneRenderer& scene, std::uint6
   body.joints.resize(ntu::kJointCount);
   for (int k = 0; k < ntu::kJointCount; ++k) {
     ntu::Joint& j = body.joints[static_cast<std::size_t>(k)];
-    const cv::Point3d& p = pose[static_cast<std::size_t>(k)];
+    const cv::Point3d p = scene.view().to_camera(room_joints[static_cast<std::size_t>(k)]);
     const cv::Point2d d = scene.camera().project(p);
     const cv::Point2d c = noisy(scene.depth_to_color(d), hash_keys(key, static_cast<std::uint64_t>(k)));
     j.x = static_cast<float>(p.x), j.y = static_cast<float>(p.y), j.z = static_cast<float>(p.z);
@@ -122,55 +143,94 @@ void damage_video(const fs::path& video, const SynthSample& s) {
   }
 }
 
+bool has_defect(const SynthSample& s, const char* code) {
+  return std::count(s.defects.begin(), s.defects.end(), code) > 0;
+}
+
+void write_png(const fs::path& path, const cv::Mat& image, int frame, const std::string& id) {
+  if (!cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+    fail(Where(path.string(), -1, frame, id), "cannot write depth frame");
+}
+
+// The seat of a sit-down or stand-up action: under the seated pelvis, its top just below it.
+RoomBox seat_of(const ActionPlan& plan, const PerformerLook& look) {
+  double top = 0.45;
+  for (double t : {plan.start + plan.duration + 0.1, plan.start - 0.1}) {
+    const auto poses = action_poses(plan, t);
+    if (poses[0].seated) top = body_joints(poses[0], look)[kinect::kSpineBase].y - 0.1 * look.girth;
+  }
+  const double hw = 0.21;
+  return {{plan.chair_x - hw, 0, plan.chair_z - hw}, {plan.chair_x + hw, top, plan.chair_z + hw}, {90, 70, 55}, 1};
+}
+
 void write_sample(const NtuSynthOptions& o, SynthSample& s) {
-  auto has = [&](const char* code) { return std::count(s.defects.begin(), s.defects.end(), code) > 0; };
   const std::string id = s.id.str();
-  s.rgb_frames = o.frames;
-  s.depth_frames = has(planted::kCountMismatch) ? o.frames - 4 : o.frames;
-  s.skeleton_frames = has(planted::kCountMismatch) ? o.frames - 2 : o.frames;
-  const auto motions = draw_motions(s.id, o.seed);
-  s.figures = static_cast<int>(motions.size());
-  SceneRenderer scene(
-      synth_depth_to_color(s.id.setup, s.id.camera, o.seed), cv::Size(o.width, o.height),
-      hash_keys(o.seed, static_cast<std::uint64_t>(s.id.setup), static_cast<std::uint64_t>(s.id.camera)));
+  const int frames = o.frames;
+  s.rgb_frames = frames;
+  s.depth_frames = has_defect(s, planted::kCountMismatch) ? frames - 4 : frames;
+  s.skeleton_frames = has_defect(s, planted::kCountMismatch) ? frames - 2 : frames;
+  const ActionPlan plan = plan_action(s.id, o.seed, frames / 30.0);
+  std::vector<PerformerLook> looks;
+  for (const auto& a : plan.actors) looks.push_back(performer_look(a.performer, o.seed));
+  s.figures = static_cast<int>(plan.actors.size());
+  for (const auto& a : plan.actors) s.performers.push_back(a.performer);
+  Room room = ntu_room(s.id.setup, o.seed);
+  if (plan.chair) room.boxes.push_back(seat_of(plan, looks[0]));
+  NtuRenderer scene(room, camera_view(s.id.setup, s.id.camera, o.seed),
+                    synth_depth_to_color(s.id.setup, s.id.camera, o.seed), cv::Size(o.width, o.height));
   const fs::path video = o.out / "nturgb+d_rgb" / (id + "_rgb.avi");
-  const fs::path depth_dir = o.out / "nturgb+d_depth_masked" / id;
-  fs::create_directories(depth_dir);
+  const fs::path masked_dir = o.out / "nturgb+d_depth_masked" / id, full_dir = o.out / "nturgb+d_depth" / id;
+  if (o.write_masked) fs::create_directories(masked_dir);
+  if (o.write_full) fs::create_directories(full_dir);
   EncoderOptions eo;
   eo.codec = o.codec;
   VideoEncoder encoder(video.string(), o.width, o.height, eo);
   ntu::SkeletonSequence skeleton;
-  cv::Mat rgb, depth;
+  cv::Mat rgb, depth, body, masked;
+  const std::uint64_t sample_key = hash_keys(o.seed, hash_string(id));
   const int last = std::max({s.rgb_frames, s.depth_frames, s.skeleton_frames});
   for (int f = 0; f < last; ++f) {
     const double t = f / 30.0;
-    std::vector<Pose> poses;
-    poses.reserve(motions.size());
-    for (const auto& m : motions) poses.push_back(pose_at(m, t));
+    const auto poses = action_poses(plan, t);
+    std::vector<Pose> joints;
+    std::vector<BodyFigure> figures;
+    for (std::size_t b = 0; b < poses.size(); ++b) {
+      joints.push_back(body_joints(poses[b], looks[b]));
+      const cv::Point3d forward = facing(poses[b].yaw);
+      figures.push_back({body_parts(joints.back(), looks[b], forward), &looks[b], forward});
+    }
+    if (f == 0) s.subject_distance_m = scene.view().to_camera(joints[0][kinect::kSpineBase]).z;
     KeyedRandom lr(hash_keys(o.seed, hash_string(id), static_cast<std::uint64_t>(f), 0x11647));
     Lighting light;  // drawn per frame: it differs between a pair's frames but carries no time
-    light.level = lr.uniform(0.75, 1.0);
-    light.sweep = lr.uniform(0.0, 0.15);
+    light.level = lr.uniform(0.8, 1.0);
+    light.sweep = lr.uniform(0.0, 0.12);
     light.phase = lr.uniform(0.0, 2 * M_PI);
-    scene.render(poses, motions, light, rgb, depth);
+    scene.render(figures, light, hash_keys(sample_key, static_cast<std::uint64_t>(f)), rgb, depth, body);
     if (f < s.rgb_frames) encoder.write(rgb);
-    if (f < s.depth_frames && !(has(planted::kMissingDepthFrame) && f == o.frames / 2)) {
+    if (f < s.depth_frames && !(has_defect(s, planted::kMissingDepthFrame) && f == frames / 2)) {
       char name[32];
-      std::snprintf(name, sizeof name, "MDepth-%08d.png", f + 1);
-      if (!cv::imwrite((depth_dir / name).string(), depth, {cv::IMWRITE_PNG_COMPRESSION, 1}))
-        fail(Where((depth_dir / name).string(), -1, f, id), "cannot write depth frame");
+      if (o.write_full) {
+        std::snprintf(name, sizeof name, "Depth-%08d.png", f + 1);
+        write_png(full_dir / name, depth, f, id);
+      }
+      if (o.write_masked) {
+        masked = cv::Mat::zeros(depth.size(), depth.type());
+        depth.copyTo(masked, body);
+        std::snprintf(name, sizeof name, "MDepth-%08d.png", f + 1);
+        write_png(masked_dir / name, masked, f, id);
+      }
     }
     if (f < s.skeleton_frames) {
       ntu::SkeletonFrame frame;
-      for (std::size_t b = 0; b < poses.size(); ++b)
-        frame.bodies.push_back(skeleton_body(poses[b], scene, 72057594037927936ULL + hash_string(id) % 100000 + b,
+      for (std::size_t b = 0; b < joints.size(); ++b)
+        frame.bodies.push_back(skeleton_body(joints[b], scene, 72057594037927936ULL + hash_string(id) % 100000 + b,
                                              hash_keys(o.seed, hash_string(id), static_cast<std::uint64_t>(f), b)));
       skeleton.frames.push_back(std::move(frame));
     }
   }
   encoder.finish();
   damage_video(video, s);
-  if (!has(planted::kMissingSkeleton)) {
+  if (!has_defect(s, planted::kMissingSkeleton)) {
     plant_skeleton_defects(skeleton, s);
     write_file_atomic(o.out / "nturgb+d_skeletons" / (id + ".skeleton"), ntu::format_skeleton(skeleton));
   }
@@ -178,7 +238,8 @@ void write_sample(const NtuSynthOptions& o, SynthSample& s) {
 
 void check_options(const NtuSynthOptions& o) {
   if (o.out.empty()) fail("synth ntu: --out is required");
-  if (o.samples < 1) fail("synth ntu: --samples must be at least 1");
+  const int samples = o.ids.empty() ? o.samples : static_cast<int>(o.ids.size());
+  if (samples < 1) fail("synth ntu: --samples must be at least 1");
   if (o.frames < 8) fail("synth ntu: --frames must be at least 8 (defects need room)");
   if (o.width < 16 || o.height < 16 || o.width % 2 || o.height % 2)
     fail("synth ntu: --width and --height must be even and at least 16 (yuv420p video)");
@@ -186,7 +247,14 @@ void check_options(const NtuSynthOptions& o) {
     if (std::find(planted::all().begin(), planted::all().end(), d) == planted::all().end())
       fail("synth ntu: unknown defect '" + d + "' (known: missing-skeleton, empty-skeleton-frames, " +
            "more-than-2-bodies, frame-count-mismatch, truncated-video, unreadable-video, missing-depth-frame)");
-  if (static_cast<int>(o.defects.size()) >= o.samples)
+  if (!o.write_masked && !o.write_full) fail("synth ntu: --depth must write masked, full or both");
+  for (const auto& id : o.ids)
+    if (!id.name.empty() || id.setup < 1 || id.setup > 32 || id.camera < 1 || id.camera > 3 || id.performer < 1 ||
+        id.performer > 106 || id.action < 1 || id.action > 120 || id.replication < 1 || id.replication > 2)
+      fail("synth ntu: '" + id.str() +
+           "' is not an NTU RGB+D sample id (S001-S032, C001-C003, P001-P106, R001-R002, "
+           "A001-A120)");
+  if (static_cast<int>(o.defects.size()) >= samples)
     fail("synth ntu: " + std::to_string(o.defects.size()) + " defects need at least " +
          std::to_string(o.defects.size() + 1) + " samples (sample 0 stays clean)");
 }
@@ -194,18 +262,32 @@ void check_options(const NtuSynthOptions& o) {
 nlohmann::json truth_json(const NtuSynthOptions& o, const NtuSynthResult& result) {
   nlohmann::json j;
   j["format"] = "timclr-synth-ntu-truth";
-  j["version"] = 1;
+  j["version"] = 2;
+  j["depth"] = o.write_full && o.write_masked ? "both" : (o.write_full ? "full" : "masked");
   j["seed"] = o.seed;
   j["rgb_size"] = {o.width, o.height};
   for (const auto& [key, m] : result.depth_to_color)
     j["depth_to_color"][key] = {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}};
-  for (const auto& s : result.samples)
+  for (const auto& s : result.samples) {
+    const CameraView v = camera_view(s.id.setup, s.id.camera, o.seed);
     j["samples"].push_back({{"id", s.id.str()},
                             {"rgb_frames", s.rgb_frames},
                             {"depth_frames", s.depth_frames},
                             {"skeleton_frames", s.skeleton_frames},
                             {"figures", s.figures},
+                            {"performers", s.performers},
+                            {"motion", motion_name(s.id.action)},
+                            {"low_motion", low_motion_action(s.id.action)},
+                            {"subject_distance_m", s.subject_distance_m},
+                            {"camera",
+                             {{"height_m", v.height},
+                              {"distance_m", v.distance},
+                              {"yaw_deg", v.yaw_deg},
+                              {"pitch_deg", v.pitch_deg},
+                              {"roll_deg", v.roll_deg}}},
+                            {"room_key", ntu_room_key(s.id.setup, o.seed)},
                             {"defects", s.defects}});
+  }
   return j;
 }
 
@@ -240,11 +322,16 @@ std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t se
 
 NtuSynthResult generate_ntu(const NtuSynthOptions& o) {
   check_options(o);
-  for (const char* dir : {"nturgb+d_rgb", "nturgb+d_depth_masked", "nturgb+d_skeletons"})
-    fs::create_directories(o.out / dir);
+  fs::create_directories(o.out / "nturgb+d_rgb");
+  fs::create_directories(o.out / "nturgb+d_skeletons");
+  if (o.write_masked) fs::create_directories(o.out / "nturgb+d_depth_masked");
+  if (o.write_full) fs::create_directories(o.out / "nturgb+d_depth");
   NtuSynthResult result;
-  for (const auto& id : synth_sample_ids(o.samples, o.seed)) {
-    result.samples.push_back(SynthSample{id, 0, 0, 0, 1, {}});
+  std::set<std::string> distinct;
+  for (const auto& id : o.ids)
+    if (!distinct.insert(id.str()).second) fail("synth ntu: sample id " + id.str() + " is listed twice");
+  for (const auto& id : o.ids.empty() ? synth_sample_ids(o.samples, o.seed, o.ntu120) : o.ids) {
+    result.samples.push_back(SynthSample{id, 0, 0, 0, 1, {}, {}, 0});
     result.depth_to_color[id.setup_camera()] = synth_depth_to_color(id.setup, id.camera, o.seed);
   }
   for (std::size_t d = 0; d < o.defects.size(); ++d) result.samples[d + 1].defects.push_back(o.defects[d]);

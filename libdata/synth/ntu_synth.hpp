@@ -1,10 +1,16 @@
 #pragma once
 // The synthetic NTU RGB+D generator: a tree in the exact release layout (schemas/source-formats.md) —
 //   nturgb+d_rgb/<id>_rgb.avi                  RGB video through libavcodec (mpeg4 in AVI)
-//   nturgb+d_depth_masked/<id>/MDepth-%08d.png 16-bit 512x424 millimetres, numbered from 1
+//   nturgb+d_depth/<id>/Depth-%08d.png         16-bit 512x424 millimetres of the whole room, from 1
+//   nturgb+d_depth_masked/<id>/MDepth-%08d.png the same frames under the body mask (0 elsewhere)
 //   nturgb+d_skeletons/<id>.skeleton           the official text format
-// plus `synth_truth.json` (the known depth->colour maps, the planted defects and frame counts)
-// and, when skeletons are missing, the official-style missing-skeleton list.
+// plus `synth_truth.json` (the known depth->colour maps, each sample's cameras, performers and
+// motion, the planted defects and frame counts) and the official-style missing-skeleton list.
+//
+// What it renders is what NTU RGB+D holds (schemas/synth-ntu.md): actions as motions over the clip
+// (ntu_actions.hpp), performers who keep their look in every video (ntu_body.hpp), setups with
+// their own camera height and distance, three cameras at -45, 0 and +45 degrees and a room of
+// their own, and full-room Kinect depth with the sensor's defects (ntu_room.hpp).
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -40,8 +46,11 @@ struct NtuSynthOptions {
   std::uint64_t seed = 0;
   std::vector<std::string> defects;  // codes from `planted`; each goes to its own sample
   std::string codec = "mpeg4";
-  int threads = 0;                   // 0 = TBB default
-  ProgressSink* progress = nullptr;  // null: silent
+  bool write_masked = true, write_full = true;  // which depth releases to write (at least one)
+  bool ntu120 = false;                          // ids over NTU-120's setups, performers and actions
+  std::vector<ntu::SampleId> ids;               // explicit sample ids (default: synth_sample_ids)
+  int threads = 0;                              // 0 = TBB default
+  ProgressSink* progress = nullptr;             // null: silent
 };
 
 struct SynthSample {
@@ -49,6 +58,8 @@ struct SynthSample {
   int rgb_frames = 0, depth_frames = 0, skeleton_frames = 0;
   int figures = 1;
   std::vector<std::string> defects;
+  std::vector<int> performers;    // the performers in view (the id's first)
+  double subject_distance_m = 0;  // camera z of the first performer's pelvis at frame 0
 };
 
 struct NtuSynthResult {
@@ -59,12 +70,15 @@ struct NtuSynthResult {
 // The known depth->colour map of a setup+camera (deterministic in seed, setup, camera).
 cv::Matx23d synth_depth_to_color(int setup, int camera, std::uint64_t seed);
 
-// The sample ids the generator uses for `count` samples (distinct, deterministic, spread over
-// setups, cameras, performers and actions so that the standard splits have both parts).
-std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed);
+// The sample ids the generator uses for `count` samples: performances (setup, performer,
+// replication, action) each filmed by the three cameras C001-C003, as in NTU RGB+D; distinct,
+// deterministic, four performances a setup before the next (a room is shared by many videos),
+// performers alternating the cross-subject parts, actions spread over the list (one in five a
+// two-person action), so that the standard splits have both parts.
+std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed, bool ntu120 = false);
 
-// The figures of a sample and how they move (two who cross for NTU's two-person actions, else
-// one acting mostly in place), deterministic in the sample's id and the seed.
+// The walking figures of `synth sequences` (two who cross for NTU's two-person actions, else one
+// walking mostly in place), deterministic in the id and the seed. `synth ntu` does not use them.
 std::vector<FigureMotion> draw_motions(const ntu::SampleId& id, std::uint64_t seed);
 
 // Writes the tree; DataError on bad options or an unwritable output directory.

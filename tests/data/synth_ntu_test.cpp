@@ -136,6 +136,7 @@ TEST(SynthNtu, EveryPlantedDefectIsPresent) {
 TEST(SynthNtu, SameSeedSameBytesAndTwoPersonActionsHaveTwoFigures) {
   auto o = test::small_ntu_options(true);
   o.samples = 3;
+  o.ids.resize(3);
   const fs::path a = test::ntu_fixture(o);
   test::ScratchDir scratch("synth-repeat");
   o.out = scratch / "b";

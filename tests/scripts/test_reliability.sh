@@ -9,8 +9,8 @@ tmp=$(mktemp -d /tmp/timclr-reliability-XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
-# Seed 2: its shards grow (130.7, 132.4, 133.6 KB), which the file-size-limit case below needs.
-"$T" synth ntu --out "$tmp/ntu" --samples 4 --frames 70 --size 320x180 --seed 2 >/dev/null
+# Seed 6: its shards grow (106.3, 109.2, 112.2 KB), which the file-size-limit case below needs.
+"$T" synth ntu --out "$tmp/ntu" --samples 4 --frames 70 --size 320x180 --seed 6 >/dev/null
 "$T" ntu index --root "$tmp/ntu" --out "$tmp/catalog.json" >/dev/null 2>&1
 build() { "$T" pairs build --root "$tmp/ntu" --catalog "$tmp/catalog.json" --size 64 --delta-t 20 \
   --pairs-per-video 3 --shard-pairs 4 --threads 2 "$@"; }
