@@ -461,14 +461,25 @@ void NtuRenderer::render(const std::vector<BodyFigure>& room_figures, const Ligh
   // Depth: the nearest surface's z, then the sensor.
   cv::Mat t = depth_grid_.room_t.clone(), part;
   cast_bodies(depth_grid_, figures, false, t, part);
-  body = part >= 0;
-  cv::Mat noise(t.size(), CV_32F);
-  cv::RNG rng(key);
-  rng.fill(noise, cv::RNG::NORMAL, 0, 1);
-  const float sigma = static_cast<float>(kinect.noise_mm_at_1m / 1000.0);
-  cv::Mat z = t + noise.mul(t.mul(t)) * sigma;
-  z.setTo(0, t == 0);
-  z.convertTo(depth, CV_16U, 1000.0);
+  // Gaussian noise (the sum of four uniforms of one 64-bit draw per pixel, scaled to unit
+  // variance: Irwin-Hall, within 1 % of a normal's quantiles over +-2.5 sigma).
+  const float sigma = static_cast<float>(kinect.noise_mm_at_1m);  // mm at 1 m, times z^2 in m
+  depth.create(t.size(), CV_16U);
+  for (int y = 0; y < t.rows; ++y) {
+    const float* tr = t.ptr<float>(y);
+    auto* out = depth.ptr<std::uint16_t>(y);
+    for (int x = 0; x < t.cols; ++x) {
+      if (tr[x] == 0) {
+        out[x] = 0;
+        continue;
+      }
+      const std::uint64_t h = mix64(key + static_cast<std::uint64_t>(y * t.cols + x));
+      const float n =
+          (static_cast<float>((h & 0xffff) + ((h >> 16) & 0xffff) + ((h >> 32) & 0xffff) + (h >> 48)) / 65535.f - 2.f) *
+          1.7320508f;
+      out[x] = cv::saturate_cast<std::uint16_t>(1000.f * tr[x] + n * sigma * tr[x] * tr[x]);
+    }
+  }
   DepthDefects sensor;
   sensor.flying = kinect.flying;
   sensor.quantise = kinect.quantise;
@@ -477,9 +488,15 @@ void NtuRenderer::render(const std::vector<BodyFigure>& room_figures, const Ligh
   apply_depth_defects(depth, sensor, hash_keys(key, 0xf1));
   // The body index, as the Kinect derives it from depth: body pixels whose reading is still the
   // body's (a flying pixel that took the background's side is not).
-  cv::Mat reading;
-  depth.convertTo(reading, CV_32F, 0.001);
-  body &= (cv::abs(reading - t) < 0.2f) & (depth > 0);
+  body.create(t.size(), CV_8U);
+  for (int y = 0; y < t.rows; ++y) {
+    const int* pr = part.ptr<int>(y);
+    const float* tr = t.ptr<float>(y);
+    const auto* dr = depth.ptr<std::uint16_t>(y);
+    auto* out = body.ptr<std::uint8_t>(y);
+    for (int x = 0; x < t.cols; ++x)
+      out[x] = pr[x] >= 0 && dr[x] > 0 && std::fabs(0.001f * dr[x] - tr[x]) < 0.2f ? 255 : 0;
+  }
   // Colour: the lit room, then the bodies shaded by the room's light.
   cv::Mat tc = colour_grid_.room_t.clone(), pc;
   cast_bodies(colour_grid_, figures, true, tc, pc);

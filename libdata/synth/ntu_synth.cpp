@@ -14,6 +14,7 @@
 #include "libdata/core/files.hpp"
 #include "libdata/core/progress_sink.hpp"
 #include "libdata/core/random.hpp"
+#include "libdata/depth/depth_png.hpp"
 #include "libdata/ntu/filter.hpp"
 #include "libdata/ntu/skeleton.hpp"
 #include "libdata/synth/ntu_actions.hpp"
@@ -148,8 +149,11 @@ bool has_defect(const SynthSample& s, const char* code) {
 }
 
 void write_png(const fs::path& path, const cv::Mat& image, int frame, const std::string& id) {
-  if (!cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+  try {
+    depth::write_depth_png(path, image);
+  } catch (const DataError&) {
     fail(Where(path.string(), -1, frame, id), "cannot write depth frame");
+  }
 }
 
 // The seat of a sit-down or stand-up action: under the seated pelvis, its top just below it.

@@ -1,6 +1,7 @@
 #include "libdata/synth/people_effects.hpp"
 
 #include <cmath>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -35,10 +36,21 @@ std::string DepthDefects::summary() const {
   return s.empty() ? "none" : s;
 }
 
+namespace {
+
+// std::round for 0 <= x < 2^31, without the library call (the conversion and the difference are
+// exact there, so the result is the same double).
+double round_non_negative(double x) {
+  const auto r = static_cast<double>(static_cast<std::int64_t>(x));
+  return x - r >= 0.5 ? r + 1 : r;
+}
+
+}  // namespace
+
 std::uint16_t quantise_depth(std::uint16_t z) {
   if (z == 0) return 0;
   const double step = 1 + 1.25e-6 * z * static_cast<double>(z);
-  return static_cast<std::uint16_t>(std::min(65535.0, std::round(std::round(z / step) * step)));
+  return static_cast<std::uint16_t>(std::min(65535.0, round_non_negative(round_non_negative(z / step) * step)));
 }
 
 void apply_depth_defects(cv::Mat& depth, DepthDefects& d, std::uint64_t key) {
@@ -59,11 +71,18 @@ void apply_depth_defects(cv::Mat& depth, DepthDefects& d, std::uint64_t key) {
     }
     d.flying_fraction = changed / total;
   }
-  if (d.quantise)
+  if (d.quantise) {
+    // quantise_depth of every 16-bit value, computed once (the frames take it per pixel).
+    static const std::vector<std::uint16_t> quantised = [] {
+      std::vector<std::uint16_t> table(65536);
+      for (std::size_t z = 0; z < table.size(); ++z) table[z] = quantise_depth(static_cast<std::uint16_t>(z));
+      return table;
+    }();
     for (int y = 0; y < depth.rows; ++y) {
       auto* row = depth.ptr<std::uint16_t>(y);
-      for (int x = 0; x < depth.cols; ++x) row[x] = quantise_depth(row[x]);
+      for (int x = 0; x < depth.cols; ++x) row[x] = quantised[row[x]];
     }
+  }
   if (d.range) {
     const auto far = static_cast<std::uint16_t>(std::lround(d.range_max_m * 1000));
     cv::Mat out = (depth > far) | ((depth < 500) & (depth > 0));
