@@ -11,7 +11,7 @@ prints one table row per measure:
   - silhouette IoU of the masked depth between t and t + delta-t within a video, and between two
     different videos at the same t.
   - pose change: mean joint displacement (m) between t and t + delta-t after removing the
-    pelvis translation (skeletons, first body).
+    pelvis translation (skeletons, first body), over every t (step 5) a cache could draw.
   - valid-depth fraction of the unmasked depth (nturgb+d_depth) frames; n/a when not written.
   - subject distance: camera z of the pelvis at frame 0 (skeletons): min, max, std.
   - subject yaw to the camera: the angle of the shoulder line in the camera's x-z plane
@@ -121,14 +121,23 @@ def main():
     rows["silhouette IoU t vs t+dt, same video"] = float(np.mean(within))
     rows["silhouette IoU, two videos at t"] = float(np.mean(across))
     # Pose change without the translation.
-    moves = []
+    # Pose change over the pairs a cache draws: every t (step 5) with t + dt in the clip.
+    moves, video_moves = [], []
     for v in vids:
         sk = v["skel"]
-        if sk and sk[v["t"]] and sk[v["t"] + dt]:
-            p0 = np.array(sk[v["t"]]); p1 = np.array(sk[v["t"] + dt])
-            moves.append(float(np.linalg.norm((p0 - p0[0]) - (p1 - p1[0]), axis=1).mean()))
-    rows["pose change t vs t+dt (mean joint m)"] = float(np.mean(moves)) if moves else float("nan")
-    rows["videos with pose change > 0.10 m"] = float(np.mean([m > 0.10 for m in moves])) if moves else float("nan")
+        if not sk:
+            continue
+        here = []
+        for t0 in range(0, len(sk) - dt, 5):
+            if sk[t0] and sk[t0 + dt]:
+                p0 = np.array(sk[t0]); p1 = np.array(sk[t0 + dt])
+                here.append(float(np.linalg.norm((p0 - p0[0]) - (p1 - p1[0]), axis=1).mean()))
+        moves += here
+        if here:
+            video_moves.append(max(here))
+    rows["pose change t vs t+dt (mean joint m, all t)"] = float(np.mean(moves)) if moves else float("nan")
+    rows["pairs with pose change > 0.10 m"] = float(np.mean([m > 0.10 for m in moves])) if moves else float("nan")
+    rows["videos with a pair > 0.10 m"] = float(np.mean([m > 0.10 for m in video_moves])) if video_moves else float("nan")
     # Unmasked depth.
     full = [v["full_t"] for v in vids if v["full_t"] is not None]
     rows["valid pixels of unmasked depth"] = float(np.mean([(f > 0).mean() for f in full])) if full else float("nan")

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "libdata/core/random.hpp"
+#include "libdata/ntu/filter.hpp"
 
 namespace timclr::synth {
 
@@ -237,12 +238,21 @@ BodyPose standing(const ActorPlan& a, double t, double phase) {
   return b;
 }
 
-const LimbAngles kHandAtFace{0.35, 0.55, 0.1, 2.55};
-const LimbAngles kHandOverHead{0.6, 1.2, 0.3, 2.9};
+// Arm targets (fitted by forward kinematics to where the fingertips should end, at 1.7 m): the
+// hand at the mouth with the elbow in front of the chest; over the head; on the chest; on the
+// lower back; in a trouser pocket; straight up.
+const LimbAngles kHandAtFace{-0.4, 0.6, -0.2, 3.1};
+const LimbAngles kHandOverHead{2.6, 0.0, -1.0, 3.1};
+const LimbAngles kHandOnChest{0.8, 0.4, -1.2, 1.93};
+const LimbAngles kHandOnBack{0.4, -1.2, -0.6, 0.17};
+const LimbAngles kHandInPocket{0.6, -0.6, -0.4, 0.56};
 const LimbAngles kArmForward{0.1, 1.45, 0.08, 1.5};
-const LimbAngles kArmUp{2.7, 0.2, 2.9, 0.2};
+const LimbAngles kArmUp{2.8, -0.2, 0.0, 3.1};
 const LimbAngles kReachDown{0.1, 1.2, 0.05, 1.1};
 const LimbAngles kHandInFront{0.2, 0.6, -0.35, 1.5};
+
+// How far behind a standing performer the seat of A008 / A009 stands (metres, its centre).
+constexpr double kSeatBack = 0.24;
 
 void sit(BodyPose& b, double k) {
   for (int side : {-1, 1}) {
@@ -291,7 +301,7 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       const double back = hold(u, 0.3, 0.45), fwd = u > 0.45 ? hold((u - 0.45) / 0.55, 0.2, 0.5) : 0;
       blend(arm(b, s), {0.4, -0.9, 0.6, 1.8}, back);
       blend(arm(b, s), {0.15, 1.7, 0.1, 1.8}, fwd);
-      b.torso_twist += s * (0.4 * back - 0.4 * fwd);
+      b.torso_twist += s * (0.4 * fwd - 0.4 * back);  // the throwing shoulder back, then forward
       b.torso_pitch += 0.3 * fwd;
       break;
     }
@@ -299,6 +309,8 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
     case Motion::kStandUp: {
       const double k = m == Motion::kSitDown ? smooth(u) : 1 - smooth(u);
       sit(b, k);
+      const cv::Point3d f = facing(b.yaw);  // back onto the seat behind
+      b.x -= f.x * kSeatBack * k, b.z -= f.z * kSeatBack * k;
       b.torso_pitch += 0.5 * std::sin(M_PI * clamp01(u));  // lean forward while moving
       for (int side : {-1, 1}) arm(b, side).upper_flex += 0.4 * k;
       break;
@@ -338,7 +350,7 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
     case Motion::kWave:
       blend(arm(b, s), kArmUp, h);
       arm(b, s).lower_abduct += 0.5 * h * wave(t, 1.8 * r);
-      arm(b, s).upper_flex += 0.3 * h;
+      arm(b, s).upper_flex -= 0.2 * h;
       break;
     case Motion::kKick:
     case Motion::kKickOther: {
@@ -350,7 +362,7 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       break;
     }
     case Motion::kPocket:  // reach into a pocket: the arm bends back, the body leans and looks
-      blend(arm(b, s), {0.55, -0.35, 0.2, 0.9}, h);
+      blend(arm(b, s), kHandInPocket, h);
       b.torso_roll += s * 0.2 * h;
       b.torso_pitch += 0.25 * h;
       b.head_pitch += 0.4 * h;
@@ -374,7 +386,7 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       break;
     }
     case Motion::kPoint:
-      blend(arm(b, s), p.rate > 1.1 ? LimbAngles{0.4, 2.2, 0.5, 2.6} : kArmForward, h);
+      blend(arm(b, s), p.action == 32 ? LimbAngles{0.4, 2.2, 0.5, 2.6} : kArmForward, h);
       b.torso_twist += 0.2 * s * h;
       break;
     case Motion::kBow:
@@ -389,28 +401,30 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       gait(b, t, 0.5 * k, r);
       b.torso_roll += 0.25 * k * wave(t, 0.45 * r);
       b.yaw += 0.4 * k * wave(t, 0.3 * r);
-      b.x += 0.35 * std::sin(M_PI * clamp01(u)) * std::cos(b.yaw);
+      const cv::Point3d f = facing(b.yaw), right(f.z, 0, -f.x);  // sideways steps
+      const double side_step = 0.35 * std::sin(M_PI * clamp01(u));
+      b.x += side_step * right.x, b.z += side_step * right.z;
       break;
     }
     case Motion::kFall: {
       const double k = smooth((u - 0.2) / 0.5);
       for (int side : {-1, 1}) {
-        leg(b, side).upper_flex = 0.9 * std::sin(M_PI * k) + 0.2 * k;
+        leg(b, side).upper_flex = 0.9 * std::sin(M_PI * k);  // buckle, then in line with the body
         leg(b, side).lower_flex = leg(b, side).upper_flex - 1.2 * std::sin(M_PI * k);
         blend(arm(b, side), {0.5, 1.3, 0.4, 1.2}, std::sin(M_PI * k) + 0.3 * k);
       }
-      b.body_pitch = (s > 0 ? 1 : -1) * 1.45 * k;
+      b.body_pitch = (s > 0 ? 1 : -1) * 1.5 * k;
       const cv::Point3d f = facing(b.yaw);
       const double ahead = (s > 0 ? 0.6 : -0.4) * k;
       b.x += f.x * ahead, b.z += f.z * ahead;
       break;
     }
     case Motion::kPainChest:
-      for (int side : {-1, 1}) blend(arm(b, side), {0.0, 0.7, -0.7, 1.9}, h);
+      for (int side : {-1, 1}) blend(arm(b, side), kHandOnChest, h);
       b.torso_pitch += 0.45 * h;
       break;
     case Motion::kPainBack:
-      blend(arm(b, s), {0.6, -0.8, -0.2, 0.6}, h);
+      blend(arm(b, s), kHandOnBack, h);
       b.torso_pitch += 0.45 * h;
       b.torso_roll += -s * 0.15 * h;
       break;
@@ -463,7 +477,7 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       b.torso_pitch += 0.2 * k;
       // Step in; the other recoils from a punch or a push.
       const cv::Point3d f = facing(b.yaw);
-      const double in = (m == Motion::kHug ? 0.35 : 0.15) * k;
+      const double in = std::min(m == Motion::kHug ? 0.35 : 0.15, std::max(0.0, (p.gap - 0.45) / 2)) * k;
       b.x += f.x * in, b.z += f.z * in;
       if (m == Motion::kPunch || m == Motion::kPush) {
         const double back = (m == Motion::kPush ? 0.45 : 0.15) * smooth((u - 0.4) / 0.3);
@@ -481,7 +495,9 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
         if (m == Motion::kApart) w.yaw += M_PI;  // backs to each other
         gait(w, t, 0.8 * (u > 0 && u < 1 ? 1 : 0.05), r);
         const cv::Point3d f = facing(w.yaw);
-        const double dist = 0.8 * p.duration * smooth(u) * 0.5;
+        // Towards: each stops 0.3 m short of the middle.
+        const double reach = m == Motion::kTowards ? std::max(0.0, p.gap / 2 - 0.3) : 1e9;
+        const double dist = std::min(reach, 0.8 * p.duration * smooth(u) * 0.5);
         w.x += f.x * dist, w.z += f.z * dist;
       }
       break;
@@ -513,21 +529,30 @@ ActionPlan plan_action(const ntu::SampleId& id, std::uint64_t seed, double clip_
   p.side = r.bernoulli(0.75) ? 1 : -1;
   if (two_person_action(id.action)) {
     // Facing each other across the subject area; the partner is another performer of the set.
-    const int partner = 1 + static_cast<int>((static_cast<std::uint64_t>(id.performer) + 6 + r.modulo(30)) % 40);
+    // The partner is another performer of the same cross-subject part (looks are keyed by the
+    // performer, so a partner from the other part would carry a test performer into training).
+    const bool ntu120 = id.performer > 40 || id.setup > 17 || id.action > 60;
+    const auto& train =
+        ntu::cross_subject_training_performers(ntu120 ? ntu::Benchmark::kNtu120 : ntu::Benchmark::kNtu60);
+    const bool in_train = std::find(train.begin(), train.end(), id.performer) != train.end();
+    std::vector<int> part;
+    for (int q = 1; q <= (ntu120 ? 106 : 40); ++q)
+      if (q != id.performer && (std::find(train.begin(), train.end(), q) != train.end()) == in_train) part.push_back(q);
+    const int partner = part[static_cast<std::size_t>(r.modulo(part.size()))];
     const double gap = m == Motion::kTowards ? r.uniform(2.0, 2.6) : (m == Motion::kApart ? 0.7 : r.uniform(0.75, 1.0));
+    p.gap = gap;
     const double axis = r.uniform(-0.4, 0.4) + M_PI / 2;  // roughly across the middle camera's view
     const cv::Point3d f = facing(axis);
     const double cx = r.uniform(-0.2, 0.2), cz = r.uniform(-0.2, 0.2);
     p.actors.push_back({id.performer, cx - f.x * gap / 2, cz - f.z * gap / 2, axis});
-    p.actors.push_back(
-        {partner == id.performer ? 1 + partner % 40 : partner, cx + f.x * gap / 2, cz + f.z * gap / 2, axis + M_PI});
+    p.actors.push_back({partner, cx + f.x * gap / 2, cz + f.z * gap / 2, axis + M_PI});
   } else {
     p.actors.push_back({id.performer, r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3), face});
   }
   if (m == Motion::kSitDown || m == Motion::kStandUp) {
     p.chair = true;
     const cv::Point3d f = facing(p.actors[0].yaw);
-    p.chair_x = p.actors[0].x - 0.05 * f.x, p.chair_z = p.actors[0].z - 0.05 * f.z;
+    p.chair_x = p.actors[0].x - kSeatBack * f.x, p.chair_z = p.actors[0].z - kSeatBack * f.z;
   }
   return p;
 }

@@ -35,6 +35,7 @@ struct ActionPlan {
   double start = 0.4, duration = 2.0;  // seconds: when the main movement runs
   double amplitude = 1, rate = 1;      // scale of the movement and of its repetitions
   int side = 1;                        // +1: the right hand or leg, -1: the left
+  double gap = 0;                      // two-person: metres between the two at the start
   bool chair = false;                  // sit down / stand up: a seat behind actors[0]
   double chair_x = 0, chair_z = 0;     // where the seat stands (room coordinates)
 };

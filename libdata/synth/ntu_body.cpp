@@ -177,10 +177,22 @@ Pose body_joints(const BodyPose& b, const PerformerLook& look) {
     const double radius = trunk ? 0.15 * look.girth : (k == kHead ? 0.11 : 0.05);
     lowest = std::min(lowest, q.y - radius);
   }
-  // Room frame: X (the body's right) = up x forward, Z = forward.
-  const P3 fwd = facing(b.yaw), right(fwd.z, 0, -fwd.x);
+  // Room frame: Z = forward, X (the body's right) = forward x up. The Kinect's camera space and
+  // images are mirrored (x grows to the sensor's left): for a performer facing it, ShoulderRight
+  // has the larger x and lies on the image's right. A body built with its right on forward x up
+  // and seen through an unmirrored camera gives exactly those labels and images.
+  const P3 fwd = facing(b.yaw), right(-fwd.z, 0, fwd.x);
   for (auto& q : p) q = P3(b.x, q.y - lowest + b.lift, b.z) + right * q.x + fwd * q.z;
   return p;
+}
+
+cv::Point3d face_direction(const BodyPose& b) {
+  // The head's forward through the same turns as body_joints: head, chest, whole body, room.
+  const P3 head = rot_y(rot_x({0, 0, 1}, b.head_pitch), -b.head_yaw);
+  const P3 chest = rot_y(rot_z(rot_x(head, b.torso_pitch), -b.torso_roll), -b.torso_twist);
+  const P3 local = rot_x(chest, b.body_pitch);
+  const P3 fwd = facing(b.yaw), right(-fwd.z, 0, fwd.x);
+  return right * local.x + P3(0, local.y, 0) + fwd * local.z;
 }
 
 std::vector<BodyPart> body_parts(const Pose& j, const PerformerLook& l, const cv::Point3d& forward) {

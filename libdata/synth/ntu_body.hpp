@@ -5,7 +5,8 @@
 // coordinates, and the solid parts (capsules with a surface each) the renderer ray-casts.
 //
 // Room coordinates: metres, y up, the floor is y = 0; the subject area is around the origin and
-// camera C002 looks along +z. A body's own frame is X = its right, Y = up, Z = the way it faces.
+// camera C002 looks along +z. A body's own frame is X = its right, Y = up, Z = the way it faces;
+// its right is labelled as the Kinect labels it in its mirrored camera space (body_joints).
 #include <cstdint>
 #include <vector>
 
@@ -56,7 +57,7 @@ struct BodyPose {
   double torso_twist = 0;  // turn of the chest to the left
   double head_pitch = 0, head_yaw = 0;
   LimbAngles arm_l, arm_r, leg_l, leg_r;
-  bool seated = false;  // rests on a seat at knee height, not on the feet
+  bool seated = false;  // sits (a seat is drawn under it; the body still rests on its feet)
 };
 
 // Kinect v2's 25 joints (Pose order) in room coordinates.
@@ -74,9 +75,13 @@ struct BodyPart {
   Surface surface = Surface::kSkin;
 };
 
-// The parts of a body in `joints` (from body_joints with the same look); `forward` is the way it
-// faces (the reference for the cloth patterns around each part).
-std::vector<BodyPart> body_parts(const Pose& joints, const PerformerLook& look, const cv::Point3d& forward);
+// The parts of a body in `joints` (from body_joints with the same look); `face` is the way its
+// face looks (face_direction: where the glasses go, the hair and the backpack behind).
+std::vector<BodyPart> body_parts(const Pose& joints, const PerformerLook& look, const cv::Point3d& face);
+
+// The way the face of `pose` looks (room coordinates): its facing turned by the head's pitch and
+// yaw, the chest's bend, lean and twist, and the whole body's tip.
+cv::Point3d face_direction(const BodyPose& pose);
 
 // Albedo (RGB 0-255) of `surface` at a point `along` metres down a part's axis and `around`
 // metres round its circumference.

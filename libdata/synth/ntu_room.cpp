@@ -73,8 +73,9 @@ bool in_the_way(const RoomBox& b, const std::vector<CameraView>& cams) {
 }
 
 void add_furniture(Room& room, KeyedRandom& r, const std::vector<CameraView>& cams) {
-  const int wanted = 3 + static_cast<int>(r.modulo(5));
-  for (int attempt = 0; attempt < 40 && static_cast<int>(room.boxes.size()) < wanted * 3; ++attempt) {
+  const int wanted = 3 + static_cast<int>(r.modulo(5));  // pieces (a table is five boxes, a sofa two)
+  int pieces = 0;
+  for (int attempt = 0; attempt < 60 && pieces < wanted; ++attempt) {
     const int kind = static_cast<int>(r.modulo(5));  // cabinet, table, sofa, shelf, clutter
     double w = 0, d = 0, h = 0;
     switch (kind) {
@@ -111,6 +112,7 @@ void add_furniture(Room& room, KeyedRandom& r, const std::vector<CameraView>& ca
     for (const auto& o : room.boxes)
       overlaps |= b.lo.x < o.hi.x && b.hi.x > o.lo.x && b.lo.z < o.hi.z && b.hi.z > o.lo.z;
     if (overlaps) continue;
+    ++pieces;
     if (kind == 1) {  // a table: a top and four legs
       const double top = 0.04, leg = 0.05;
       room.boxes.push_back({{b.lo.x, h - top, b.lo.z}, {b.hi.x, h, b.hi.z}, b.colour, b.texture});
@@ -141,17 +143,26 @@ void add_decals(Room& room, KeyedRandom& r) {
     const double u0 = r.uniform(lo + 0.2, hi - 0.2 - w);
     room.decals.push_back({wall, u0, u0 + w, v0, v1, kind, c, s});
   };
+  // Every draw into a named value first: the order of a call's arguments is unspecified.
   const int windows = 1 + static_cast<int>(r.modulo(2));
-  for (int i = 0; i < windows; ++i)
-    place(0, static_cast<int>(r.modulo(3)), r.uniform(0.8, 1.8), r.uniform(0.8, 1.0), r.uniform(1.9, 2.3),
-          {235, 242, 255}, pick(r, kFurniture));
+  for (int i = 0; i < windows; ++i) {
+    const int wall = static_cast<int>(r.modulo(3));
+    const double w = r.uniform(0.8, 1.8), v0 = r.uniform(0.8, 1.0), v1 = r.uniform(1.9, 2.3);
+    const cv::Vec3f frame = pick(r, kFurniture);
+    place(0, wall, w, v0, v1, {235, 242, 255}, frame);
+  }
   const int posters = static_cast<int>(r.modulo(4));
   for (int i = 0; i < posters; ++i) {
-    const double v0 = r.uniform(1.1, 1.5);
-    place(1, static_cast<int>(r.modulo(3)), r.uniform(0.4, 0.9), v0, v0 + r.uniform(0.5, 0.9), pick(r, kPoster),
-          pick(r, kPoster));
+    const int wall = static_cast<int>(r.modulo(3));
+    const double w = r.uniform(0.4, 0.9), v0 = r.uniform(1.1, 1.5), v1 = v0 + r.uniform(0.5, 0.9);
+    const cv::Vec3f a = pick(r, kPoster), b = pick(r, kPoster);
+    place(1, wall, w, v0, v1, a, b);
   }
-  if (r.bernoulli(0.6)) place(2, static_cast<int>(r.modulo(3)), 0.9, 0, 2.05, pick(r, kFurniture), {40, 40, 40});
+  if (r.bernoulli(0.6)) {
+    const int wall = static_cast<int>(r.modulo(3));
+    const cv::Vec3f door = pick(r, kFurniture);
+    place(2, wall, 0.9, 0, 2.05, door, {40, 40, 40});
+  }
 }
 
 struct Hit {
@@ -290,7 +301,8 @@ double ray_capsule(const P3& d, const P3& a, const P3& b, double r) {
     if (y > 0 && y < baba) return t;
     return sphere(y <= 0 ? oa : P3(-b.x, -b.y, -b.z));
   }
-  return std::max(0.0, sphere(oa) > 0 ? sphere(oa) : sphere(P3(-b.x, -b.y, -b.z)));
+  const double ta = sphere(oa), tb = sphere(P3(-b.x, -b.y, -b.z));  // along the axis: the nearer cap
+  return ta > 0 && tb > 0 ? std::min(ta, tb) : std::max({ta, tb, 0.0});
 }
 
 }  // namespace
@@ -352,7 +364,7 @@ Room ntu_room(int setup, std::uint64_t seed) {
 }
 
 NtuRenderer::NtuRenderer(const Room& room, const CameraView& view, const cv::Matx23d& map, cv::Size size)
-    : room_(room), view_(view), map_(map), scale_(size.width / 1920.0) {
+    : room_(room), view_(view), map_(map), scale_(size.width / 1920.0, size.height / 1080.0) {
   cv::invertAffineTransform(map_, inverse_);
   depth_grid_.size = {512, 424};
   colour_grid_.size = size;
@@ -363,7 +375,7 @@ NtuRenderer::NtuRenderer(const Room& room, const CameraView& view, const cv::Mat
   for (int v = 0; v < size.height; ++v)
     for (int u = 0; u < size.width; ++u) {
       // Output pixel -> full-HD pixel (centres aligned, as sws_scale) -> depth-camera plane.
-      const double cx = (u + 0.5) / scale_ - 0.5, cy = (v + 0.5) / scale_ - 0.5;
+      const double cx = (u + 0.5) / scale_.x - 0.5, cy = (v + 0.5) / scale_.y - 0.5;
       const double dx = inverse_(0, 0) * cx + inverse_(0, 1) * cy + inverse_(0, 2);
       const double dy = inverse_(1, 0) * cx + inverse_(1, 1) * cy + inverse_(1, 2);
       colour_grid_.rays.emplace_back(static_cast<float>((dx - camera_.cx) / camera_.fx),
@@ -412,14 +424,17 @@ cv::Point2d NtuRenderer::depth_to_color(const cv::Point2d& d) const {
 
 cv::Rect NtuRenderer::pixel_box(const Grid& grid, bool colour, const P3& a, const P3& b, double r) const {
   const double z = std::max(0.05, std::min(a.z, b.z) - r);
-  const double pad = r * camera_.fx / z + 2;
+  // A sphere off the axis projects stretched: pad by the larger slope of the two ends.
+  const double slope = std::max(a.x * a.x + a.y * a.y, b.x * b.x + b.y * b.y) / (z * z);
+  const double pad = r * camera_.fx / z * (1 + slope) + 2;
   const cv::Point2d pa = camera_.project(a), pb = camera_.project(b);
   double x0 = std::min(pa.x, pb.x) - pad, x1 = std::max(pa.x, pb.x) + pad;
   double y0 = std::min(pa.y, pb.y) - pad, y1 = std::max(pa.y, pb.y) + pad;
   if (colour) {
     double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
     for (const cv::Point2d& q : {cv::Point2d(x0, y0), cv::Point2d(x1, y0), cv::Point2d(x0, y1), cv::Point2d(x1, y1)}) {
-      const cv::Point2d c = (depth_to_color(q) + cv::Point2d(0.5, 0.5)) * scale_ - cv::Point2d(0.5, 0.5);
+      const cv::Point2d f = depth_to_color(q);
+      const cv::Point2d c((f.x + 0.5) * scale_.x - 0.5, (f.y + 0.5) * scale_.y - 0.5);
       u0 = std::min(u0, c.x), u1 = std::max(u1, c.x), v0 = std::min(v0, c.y), v1 = std::max(v1, c.y);
     }
     x0 = u0 - 1, x1 = u1 + 1, y0 = v0 - 1, y1 = v1 + 1;

@@ -115,7 +115,7 @@ class NtuRenderer {
   Room room_;
   CameraView view_;
   cv::Matx23d map_, inverse_;
-  double scale_;
+  cv::Point2d scale_;  // output pixels per full-HD pixel, per axis
   DepthCamera camera_;
   Grid depth_grid_, colour_grid_;
   cv::Mat room_rgb_;  // CV_32FC3 lit room at the colour size

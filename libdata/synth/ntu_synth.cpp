@@ -63,7 +63,8 @@ std::vector<ntu::SampleId> synth_sample_ids(int count, std::uint64_t seed, bool 
       id.action = j < 11 ? 50 + j : 106 + (j - 11);
     } else {
       id.action = 1 + static_cast<int>((11 * k + 3 + seed) % static_cast<std::uint64_t>(actions));
-      if (two_person_action(id.action)) id.action = id.action >= 106 ? id.action - 45 : id.action - 10;
+      // A two-person id falls on a single-person action (A050-A060 -> A039-A049, A106-A120 -> A061-A075).
+      if (two_person_action(id.action)) id.action = id.action >= 106 ? id.action - 45 : id.action - 11;
     }
     for (int camera = 1; camera <= 3 && static_cast<int>(ids.size()) < count; ++camera) {
       id.camera = camera;
@@ -201,7 +202,7 @@ void write_sample(const NtuSynthOptions& o, SynthSample& s) {
     for (std::size_t b = 0; b < poses.size(); ++b) {
       joints.push_back(body_joints(poses[b], looks[b]));
       const cv::Point3d forward = facing(poses[b].yaw);
-      figures.push_back({body_parts(joints.back(), looks[b], forward), &looks[b], forward});
+      figures.push_back({body_parts(joints.back(), looks[b], face_direction(poses[b])), &looks[b], forward});
     }
     if (f == 0) s.subject_distance_m = scene.view().to_camera(joints[0][kinect::kSpineBase]).z;
     KeyedRandom lr(hash_keys(o.seed, hash_string(id), static_cast<std::uint64_t>(f), 0x11647));
