@@ -53,6 +53,7 @@ for key in runs[0]["rows"]:
     cells = []
     for r in runs:
         v = r["rows"].get(key, float("nan"))
+        v = v + 0.0  # no "-0.000"
         cells.append("n/a" if v != v else ("%.3f" % v if abs(v) < 100 else "%.0f" % v))
     print("| %s | %s |" % (key, " | ".join(cells)))
 PY

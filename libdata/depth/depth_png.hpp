@@ -1,9 +1,10 @@
 #pragma once
 // Fast 16-bit depth PNG encoding for the generators: each row filtered with PNG's Sub filter
 // (depth is smooth along a row) and compressed by libdeflate at level 1, instead of OpenCV's
-// encoder, which tries five filters per row and compresses with zlib (3x the time of a whole
-// `synth ntu` frame, measured in schemas/synth-ntu.md). A standard PNG: any reader (OpenCV,
-// libpng, h5py's users' PIL) reads it back bit for bit.
+// encoder, which tries five filters per row and compresses with zlib (under callgrind, on a
+// 320x180 `synth ntu` sample, a frame's two depth PNGs were about half of all its instructions
+// through OpenCV and a third here). A standard PNG: any reader (OpenCV, libpng, PIL) reads it
+// back bit for bit.
 #include <filesystem>
 #include <string>
 
