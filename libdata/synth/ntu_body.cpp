@@ -46,7 +46,7 @@ const std::vector<cv::Vec3f>& cloth_palette() {
 }
 
 cv::Vec3f pick(KeyedRandom& r, const std::vector<cv::Vec3f>& palette) {
-  const cv::Vec3f c = palette[static_cast<std::size_t>(r.modulo(palette.size()))];
+  const cv::Vec3f& c = palette[static_cast<std::size_t>(r.modulo(palette.size()))];
   const float k = static_cast<float>(r.uniform(0.85, 1.15));
   return {std::min(255.f, c[0] * k), std::min(255.f, c[1] * k), std::min(255.f, c[2] * k)};
 }

@@ -137,7 +137,7 @@ void add_decals(Room& room, KeyedRandom& r) {
   auto wall_span = [&](int wall) {
     return wall == 0 || wall == 3 ? std::pair{-room.half_width, room.half_width} : std::pair{-room.front, room.back};
   };
-  auto place = [&](int kind, int wall, double w, double v0, double v1, cv::Vec3f c, cv::Vec3f s) {
+  auto place = [&](int kind, int wall, double w, double v0, double v1, const cv::Vec3f& c, const cv::Vec3f& s) {
     const auto [lo, hi] = wall_span(wall);
     if (hi - lo < w + 0.4) return;
     const double u0 = r.uniform(lo + 0.2, hi - 0.2 - w);
