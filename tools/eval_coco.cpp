@@ -2,6 +2,7 @@
 // pycocotools' rules, prints pycocotools' 12-line summary, optionally writes metrics JSON and
 // a precision-recall PNG.
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "libdata/core/error.hpp"
@@ -33,6 +34,40 @@ std::vector<std::int64_t> parse_ids(const std::string& list) {
   return ids;
 }
 
+// Ground-truth images the results never mention count as misses (pycocotools does the same); a
+// results file from a detector that ran on some of the images then scores far below what those
+// images give. Says so, with the --image-ids that score only the images the results cover.
+void note_images_without_detections(const eval::CocoGroundTruthSet& gt, const std::vector<eval::CocoDetection>& dt,
+                                    const std::vector<std::int64_t>& subset, const std::string& dt_path) {
+  std::set<std::int64_t> scored(subset.begin(), subset.end());
+  if (scored.empty()) scored.insert(gt.image_ids.begin(), gt.image_ids.end());
+  std::set<std::int64_t> with_boxes, covered;
+  for (const auto& a : gt.annotations) with_boxes.insert(a.image_id);
+  for (const auto& d : dt) covered.insert(d.image_id);
+  std::size_t missing = 0, missing_with_boxes = 0;
+  std::vector<std::int64_t> covered_scored;
+  for (std::int64_t id : scored) {
+    if (covered.count(id)) {
+      covered_scored.push_back(id);
+    } else {
+      ++missing;
+      missing_with_boxes += with_boxes.count(id);
+    }
+  }
+  if (missing == 0) return;
+  std::cerr << "note: " << missing << " of " << scored.size() << " ground-truth images have no detection in " << dt_path
+            << " (" << missing_with_boxes << " of them with boxes): they count as misses, as in pycocotools.\n";
+  if (covered_scored.empty() || !subset.empty()) return;
+  std::string ids;
+  for (std::size_t i = 0; i < covered_scored.size() && i < 20; ++i)
+    ids += (i ? "," : "") + std::to_string(covered_scored[i]);
+  if (covered_scored.size() <= 20)
+    std::cerr << "      If the detector ran on only some images, score those with --image-ids " << ids << "\n";
+  else
+    std::cerr << "      If the detector ran on only some images, score those with --image-ids and the "
+              << covered_scored.size() << " ids the results cover (the first 20: " << ids << ")\n";
+}
+
 }  // namespace
 
 int eval_coco(int argc, char** argv) {
@@ -48,7 +83,8 @@ int eval_coco(int argc, char** argv) {
   if (parsed.exit) return parsed.status;
   return guarded([&] {
     if (iou_type != "bbox") fail("--iou-type " + iou_type + ": only bbox is supported");
-    const eval::CocoEvaluator evaluator(eval::read_coco_ground_truth(gt));
+    const eval::CocoGroundTruthSet truth = eval::read_coco_ground_truth(gt);
+    const eval::CocoEvaluator evaluator(truth);
     const std::vector<eval::CocoDetection> detections = eval::read_coco_results(dt);
     const std::vector<std::int64_t> subset = image_ids.empty() ? std::vector<std::int64_t>{} : parse_ids(image_ids);
     eval::CocoMetrics metrics;
@@ -58,6 +94,7 @@ int eval_coco(int argc, char** argv) {
       fail({dt}, e.what());
     }
     std::cout << eval::coco_summary(metrics) << std::flush;
+    note_images_without_detections(truth, detections, subset, dt);
     if (!out.empty()) write_json_atomic(out, eval::metrics_json(metrics));
     if (!plot.empty()) eval::write_precision_recall_png(plot, metrics, fs::path(dt).filename().string());
     return 0;

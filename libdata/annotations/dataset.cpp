@@ -91,7 +91,7 @@ int Dataset::ensure_category(const std::string& n, const std::string& supercateg
   if (const auto* c = category_named(n)) return c->id;
   int id = 1;
   for (const auto& c : categories) id = std::max(id, c.id + 1);
-  categories.push_back({id, n, supercategory.empty() ? default_supercategory(n) : supercategory});
+  categories.push_back({id, n, supercategory.empty() ? default_supercategory(n) : supercategory, {}});
   return id;
 }
 
@@ -148,8 +148,11 @@ std::string default_supercategory(const std::string& class_name) {
 json to_json(const Dataset& d) {
   json out = {{"format_version", kFormatVersion}, {"name", d.name}, {"root", d.root.string()}};
   json cats = json::array(), imgs = json::array(), anns = json::array();
-  for (const auto& c : d.categories)
-    cats.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
+  for (const auto& c : d.categories) {
+    json j = {{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}};
+    if (!c.source_supercategory.empty()) j["source_supercategory"] = c.source_supercategory;
+    cats.push_back(std::move(j));
+  }
   for (const auto& i : d.images) {
     json j = {{"id", i.id}, {"rgb", i.rgb}, {"width", i.width}, {"height", i.height}};
     if (!i.depth.empty()) j["depth"] = i.depth;
@@ -292,6 +295,7 @@ Dataset from_json(const json& v, const std::string& file) {
     c.id = r.int32(cats[k], p, "id");
     c.name = r.text(cats[k], p, "name");
     c.supercategory = r.text(cats[k], p, "supercategory");
+    c.source_supercategory = r.text(cats[k], p, "source_supercategory", false);
     d.categories.push_back(std::move(c));
   }
   const json& imgs = r.array(v, "$", "images");

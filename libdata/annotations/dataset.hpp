@@ -33,7 +33,8 @@ const FactorValue* find_factor(const Factors& box, const Factors& image, const s
 struct Category {
   int id = 0;                            // >= 1, unique
   std::string name;                      // unique
-  std::string supercategory = "person";  // "person" or "body-part"
+  std::string supercategory = "person";  // "person" or "body-part": what the tool maps the class to
+  std::string source_supercategory;      // the source's own supercategory (COCO), written back on export
 };
 
 struct Image {

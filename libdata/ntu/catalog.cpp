@@ -51,8 +51,14 @@ nlohmann::json Catalog::to_json() const {
 }
 
 Catalog Catalog::from_json(const nlohmann::json& j) {
+  if (j.is_object() && j.value("format", "") == "timclr-sequences")
+    fail(
+        "catalog: this is a sequence catalog (`timclr sequences index`), not an NTU catalog: give it to "
+        "`pairs build --sequences`");
   if (!j.is_object() || j.value("format", "") != "timclr-ntu-catalog")
-    fail("catalog: 'format' is not \"timclr-ntu-catalog\"");
+    fail(
+        "catalog: 'format' is not \"timclr-ntu-catalog\" (an `ntu index` output; a `sequences index` output goes "
+        "to --sequences)");
   Catalog c;
   std::size_t i = 0;
   try {

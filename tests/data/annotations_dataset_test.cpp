@@ -17,7 +17,7 @@ namespace {
 an::Dataset small_dataset() {
   an::Dataset d;
   d.name = "small";
-  d.categories = {{1, "person", "person"}, {2, "head", "body-part"}};
+  d.categories = {{1, "person", "person", {}}, {2, "head", "body-part", {}}};
   an::Image im;
   im.id = 1;
   im.rgb = "rgb/a.png";

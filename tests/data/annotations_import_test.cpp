@@ -369,7 +369,7 @@ TEST(AnnotationsImport, CocoIdsAndFileNamesAreTheSources) {
 // report says so, as a split that cannot follow its ratios does.
 TEST(AnnotationsImport, GroupsAreReportedAndSplitsThatMissTheirRatiosWarn) {
   an::Dataset d;
-  d.categories.push_back({1, "person", "person"});
+  d.categories.push_back({1, "person", "person", {}});
   for (int k = 0; k < 60; ++k) {
     an::Image im;
     im.rgb = "images/frame_" + std::to_string(k) + ".png";

@@ -206,3 +206,28 @@ TEST(ExporterRegistry, EachRowWritesItsLayoutAndRefusesNoImagesExactlyWhenItSays
     }
   }
 }
+
+TEST(AnnotationsRoundTrip, CocoKeepsTheSourcesSupercategoriesAndSaysWhatItMapsThemTo) {
+  ScratchDir dir("ann-super");
+  const an::Dataset d = imported_ma(dir, 4);
+  an::export_coco(d, dir / "coco");
+  // The user's own words: "human" for the people, and a "robot" class of supercategory "machine".
+  auto coco = timclr::read_json(dir / "coco/annotations.json");
+  for (auto& c : coco["categories"]) c["supercategory"] = "human";
+  coco["categories"].push_back({{"id", 99}, {"name", "robot"}, {"supercategory", "machine"}});
+  timclr::write_json_atomic(dir / "coco/annotations.json", coco);
+  const auto r = reimport(d, an::import_coco, dir / "coco/annotations.json", ".", ".");
+  for (const auto& c : r.dataset.categories) {
+    EXPECT_EQ(c.source_supercategory, c.name == "robot" ? "machine" : "human") << c.name;
+    EXPECT_TRUE(c.supercategory == "person" || c.supercategory == "body-part") << c.name;
+  }
+  // Kept through the unified file and written back by the COCO export.
+  const auto again = an::from_json(an::to_json(r.dataset), "dataset.json");
+  ASSERT_EQ(again.categories.size(), r.dataset.categories.size());
+  EXPECT_EQ(again.categories.back().source_supercategory, "machine");
+  an::export_coco(again, dir / "coco2");
+  const auto written = timclr::read_json(dir / "coco2/annotations.json");
+  std::set<std::string> supers;
+  for (const auto& c : written["categories"]) supers.insert(c["supercategory"].get<std::string>());
+  EXPECT_EQ(supers, (std::set<std::string>{"human", "machine"})) << written["categories"].dump();
+}

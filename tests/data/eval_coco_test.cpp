@@ -323,5 +323,25 @@ TEST(CocoGroundTruth, FromTheUnifiedDatasetUsesWidthTimesHeight) {
   EXPECT_TRUE(gt.annotations[0].crowd);
 }
 
+TEST(CocoResultsFile, TheCliSaysWhichGroundTruthImagesHaveNoDetectionAndHowToScoreTheRest) {
+  test::ScratchDir dir("coco-cli-missing");
+  write(dir / "gt.json", R"({"images": [{"id": 7}, {"id": 8}, {"id": 9}], "categories": [{"id": 1, "name": "person"}],
+    "annotations": [{"id": 1, "image_id": 7, "category_id": 1, "bbox": [0, 0, 50, 50], "area": 2500, "iscrowd": 0},
+                    {"id": 2, "image_id": 8, "category_id": 1, "bbox": [0, 0, 50, 50], "area": 2500, "iscrowd": 0}]})");
+  write(dir / "dt.json", R"([{"image_id": 7, "category_id": 1, "bbox": [0, 0, 50, 50], "score": 0.9}])");
+  const std::string gt = (dir / "gt.json").string(), dt = (dir / "dt.json").string();
+  auto r = test::run_timclr("eval coco --gt " + gt + " --dt " + dt);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("note: 2 of 3 ground-truth images have no detection in " + dt + " (1 of them with boxes)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("score those with --image-ids 7"), std::string::npos) << r.output;
+  // Scored on the images the results cover, nothing is missing and nothing is said.
+  r = test::run_timclr("eval coco --gt " + gt + " --dt " + dt + " --image-ids 7");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("note:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("maxDets=100 ] = 1.000"), std::string::npos) << r.output;
+}
+
 }  // namespace
 }  // namespace timclr::eval

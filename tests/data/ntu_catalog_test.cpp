@@ -169,3 +169,20 @@ TEST(NtuCatalog, CliWithoutAListInTheRootMarksNoSampleAsListed) {
   const auto c = ntu::Catalog::from_json(read_json(scratch / "c.json"));
   EXPECT_FALSE(planted_in(c, copy, "missing-skeleton").has_defect(ntu::defect::kListedMissingSkeleton));
 }
+
+TEST(NtuCatalog, ASequenceCatalogGivenAsAnNtuCatalogNamesTheFlagItBelongsTo) {
+  const std::string e = test::data_error_of([] {
+    ntu::Catalog::from_json(
+        nlohmann::json{{"format", "timclr-sequences"}, {"version", 1}, {"sequences", nlohmann::json::array()}});
+  });
+  EXPECT_NE(e.find("sequence catalog"), std::string::npos) << e;
+  EXPECT_NE(e.find("pairs build --sequences"), std::string::npos) << e;
+  const std::string other = test::data_error_of([] { ntu::Catalog::from_json(nlohmann::json{{"format", "x"}}); });
+  EXPECT_NE(other.find("--sequences"), std::string::npos) << other;
+  test::ScratchDir scratch("catalog-kind");
+  write_file_atomic(scratch / "seqs.json", R"({"format": "timclr-sequences", "version": 1, "sequences": []})");
+  const auto r = test::run_timclr("pairs build --root " + scratch.path().string() + " --catalog " +
+                                  (scratch / "seqs.json").string() + " --out " + (scratch / "cache").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("pairs build --sequences"), std::string::npos) << r.output;
+}

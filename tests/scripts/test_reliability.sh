@@ -9,13 +9,32 @@ tmp=$(mktemp -d /tmp/timclr-reliability-XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
-# Seed 6: its shards grow (106.3, 109.2, 112.2 KB), which the file-size-limit case below needs.
-"$T" synth ntu --out "$tmp/ntu" --samples 4 --frames 70 --size 320x180 --seed 6 >/dev/null
-"$T" ntu index --root "$tmp/ntu" --out "$tmp/catalog.json" >/dev/null 2>&1
 build() { "$T" pairs build --root "$tmp/ntu" --catalog "$tmp/catalog.json" --size 64 --delta-t 20 \
   --pairs-per-video 3 --shard-pairs 4 --threads 2 "$@"; }
 digests() { python3 -c 'import json,sys; print(" ".join(s["xxh128"] for s in json.load(open(sys.argv[1]))["shards"]))' "$1/manifest.json"; }
-build --out "$tmp/clean" >/dev/null 2>&1
+# A file size limit between two shards' sizes: the first commits and a later, larger one fails
+# (item 3 below). Empty when no shard is larger than every one before it.
+growing_limit() {
+  python3 - "$1" <<'PY'
+import json, math, os, sys
+d = sys.argv[1]
+sizes = [os.path.getsize(os.path.join(d, s["file"])) for s in json.load(open(os.path.join(d, "manifest.json")))["shards"]]
+for j in range(1, len(sizes)):
+    blocks = math.ceil(max(sizes[:j]) / 1024)
+    if sizes[j] > blocks * 1024:
+        print(blocks)
+        break
+PY
+}
+# The first seed whose shards grow, which the file-size-limit case needs (the sizes follow the
+# generator, so the seed is searched rather than fixed).
+for seed in 0 1 2 3 4 5 6 7 8 9 10 11; do
+  rm -rf "$tmp/ntu" "$tmp/clean" "$tmp/catalog.json"
+  "$T" synth ntu --out "$tmp/ntu" --samples 4 --frames 70 --size 320x180 --seed "$seed" >/dev/null 2>&1
+  "$T" ntu index --root "$tmp/ntu" --out "$tmp/catalog.json" >/dev/null 2>&1
+  build --out "$tmp/clean" >/dev/null 2>&1
+  [ -n "$(growing_limit "$tmp/clean")" ] && break
+done
 
 # Item 2: the file size limit makes HDF5's writes fail at a different point for each limit.
 failed=0
@@ -54,18 +73,8 @@ echo "$out" | grep -q "timclr: error:" || fail "file size limit without a trap: 
 # it byte-identical to a clean build's and listed with their digests, no partial file, nothing
 # else. The file size limit is set between two shards' sizes, so that the first shard commits and
 # a later, larger one fails inside HDF5.
-limit=$(python3 - "$tmp/clean" <<'PY'
-import json, math, os, sys
-d = sys.argv[1]
-sizes = [os.path.getsize(os.path.join(d, s["file"])) for s in json.load(open(os.path.join(d, "manifest.json")))["shards"]]
-for j in range(1, len(sizes)):
-    blocks = math.ceil(max(sizes[:j]) / 1024)
-    if sizes[j] > blocks * 1024:
-        print(blocks)
-        break
-PY
-)
-[ -n "$limit" ] || fail "the fixture's shards are all the same size: no file size limit lets one commit and fail a later one"
+limit=$(growing_limit "$tmp/clean")
+[ -n "$limit" ] || fail "no seed of 0-11 gives shards that grow: no file size limit lets one commit and fail a later one"
 set +e
 out=$(bash -c "trap '' XFSZ; ulimit -f $limit; exec \"\$0\" pairs build --root '$tmp/ntu' --catalog '$tmp/catalog.json' \
   --size 64 --delta-t 20 --pairs-per-video 3 --shard-pairs 4 --threads 1 --out '$tmp/hdf5-fail'" "$T" 2>&1)

@@ -48,7 +48,10 @@ fs::path export_coco(const Dataset& d, const fs::path& dir, const ExportOptions&
   std::map<int, int> image_id, category_id;
   for (const auto& c : d.categories) {
     category_id[c.id] = source_ids ? c.id : static_cast<int>(categories.size()) + 1;
-    categories.push_back({{"id", category_id[c.id]}, {"name", c.name}, {"supercategory", c.supercategory}});
+    categories.push_back(
+        {{"id", category_id[c.id]},
+         {"name", c.name},
+         {"supercategory", c.source_supercategory.empty() ? c.supercategory : c.source_supercategory}});
   }
   for (const auto& im : d.images) {
     image_id[im.id] = source_ids ? im.id : static_cast<int>(images.size()) + 1;

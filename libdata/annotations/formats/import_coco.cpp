@@ -82,7 +82,9 @@ void read_categories(const json& doc, const std::string& shown, Dataset& d) {
     if (d.category(c.id)) fail({shown}, p + ".id: duplicate category id " + std::to_string(c.id));
     if (d.category_named(c.name)) fail({shown}, p + ".name: duplicate category name '" + c.name + "'");
     const std::string super = cats[k].value("supercategory", std::string());
+    // The schema's own field says what the class is to this tool; the source's word is kept for export.
     c.supercategory = super == "person" || super == "body-part" ? super : default_supercategory(c.name);
+    c.source_supercategory = super;
     d.categories.push_back(c);
   }
 }
