@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "libdata/core/random.hpp"
+#include "libdata/synth/ntu_paint.hpp"
 
 namespace timclr::synth {
 
@@ -26,9 +27,11 @@ P3 rot_z(const P3& v, double a) {  // positive: up turns left
   const double c = std::cos(a), s = std::sin(a);
   return {v.x * c - v.y * s, v.x * s + v.y * c, v.z};
 }
-P3 unit(const P3& v) {
-  const double n = std::sqrt(v.dot(v));
-  return n > 1e-12 ? v * (1.0 / n) : P3(0, 1, 0);
+P3 unit(const P3& v) { return paint::unit_or(v, {0, 1, 0}); }
+
+// The chest's turns (bend, lean, twist) of a body-frame vector.
+P3 chest_turn(const BodyPose& b, const P3& v) {
+  return rot_y(rot_z(rot_x(v, b.torso_pitch), -b.torso_roll), -b.torso_twist);
 }
 
 // A segment's direction in its parent frame; side +1 for the right limb, -1 for the left.
@@ -46,9 +49,7 @@ const std::vector<cv::Vec3f>& cloth_palette() {
 }
 
 cv::Vec3f pick(KeyedRandom& r, const std::vector<cv::Vec3f>& palette) {
-  const cv::Vec3f& c = palette[static_cast<std::size_t>(r.modulo(palette.size()))];
-  const float k = static_cast<float>(r.uniform(0.85, 1.15));
-  return {std::min(255.f, c[0] * k), std::min(255.f, c[1] * k), std::min(255.f, c[2] * k)};
+  return paint::palette_pick(r, palette, 0.85, 1.15);
 }
 
 Cloth draw_cloth(KeyedRandom& r, bool patterned) {
@@ -73,10 +74,7 @@ float grain(double along, double around, std::uint64_t key) {
          6.f;
 }
 
-cv::Vec3f shade(const cv::Vec3f& c, float delta) {
-  return {std::clamp(c[0] + delta, 0.f, 255.f), std::clamp(c[1] + delta, 0.f, 255.f),
-          std::clamp(c[2] + delta, 0.f, 255.f)};
-}
+cv::Vec3f shade(const cv::Vec3f& c, float delta) { return paint::add_luminance(c, delta); }
 
 cv::Vec3f cloth_albedo(const Cloth& c, double along, double around, std::uint64_t key) {
   bool second = false;
@@ -138,7 +136,7 @@ cv::Point3d facing(double yaw) { return {std::sin(yaw), 0, -std::cos(yaw)}; }
 Pose body_joints(const BodyPose& b, const PerformerLook& look) {
   const double s = look.height / 1.7;
   const P3 pelvis(0, 0.90 * s, 0);
-  auto torso = [&](const P3& v) { return rot_y(rot_z(rot_x(v, b.torso_pitch), -b.torso_roll), -b.torso_twist); };
+  auto torso = [&](const P3& v) { return chest_turn(b, v); };
   Pose p;
   p[kSpineBase] = pelvis;
   p[kSpineMid] = pelvis + torso({0, 0.25 * s, 0});
@@ -189,8 +187,7 @@ Pose body_joints(const BodyPose& b, const PerformerLook& look) {
 cv::Point3d face_direction(const BodyPose& b) {
   // The head's forward through the same turns as body_joints: head, chest, whole body, room.
   const P3 head = rot_y(rot_x({0, 0, 1}, b.head_pitch), -b.head_yaw);
-  const P3 chest = rot_y(rot_z(rot_x(head, b.torso_pitch), -b.torso_roll), -b.torso_twist);
-  const P3 local = rot_x(chest, b.body_pitch);
+  const P3 local = rot_x(chest_turn(b, head), b.body_pitch);
   const P3 fwd = facing(b.yaw), right(-fwd.z, 0, fwd.x);
   return right * local.x + P3(0, local.y, 0) + fwd * local.z;
 }

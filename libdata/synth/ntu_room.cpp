@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "libdata/core/random.hpp"
+#include "libdata/synth/ntu_paint.hpp"
 #include "libdata/synth/people_effects.hpp"
 
 namespace timclr::synth {
@@ -16,18 +17,12 @@ using P3 = cv::Point3d;
 
 constexpr double kDeg = M_PI / 180.0;
 
-P3 unit(const P3& v) {
-  const double n = std::sqrt(v.dot(v));
-  return n > 1e-12 ? v * (1.0 / n) : P3(0, 0, 1);
-}
+P3 unit(const P3& v) { return paint::unit_or(v, {0, 0, 1}); }
 
-cv::Vec3f jitter(KeyedRandom& r, const cv::Vec3f& c, double k) {
-  const float g = static_cast<float>(r.uniform(1 - k, 1 + k));
-  return {std::min(255.f, c[0] * g), std::min(255.f, c[1] * g), std::min(255.f, c[2] * g)};
-}
+cv::Vec3f jitter(KeyedRandom& r, const cv::Vec3f& c, double k) { return paint::random_gain(r, c, 1 - k, 1 + k); }
 
 cv::Vec3f pick(KeyedRandom& r, const std::vector<cv::Vec3f>& palette, double k = 0.08) {
-  return jitter(r, palette[static_cast<std::size_t>(r.modulo(palette.size()))], k);
+  return paint::palette_pick(r, palette, 1 - k, 1 + k);
 }
 
 const std::vector<cv::Vec3f> kWallPaint = {{225, 222, 210}, {200, 205, 210}, {215, 200, 170}, {180, 200, 215},
@@ -46,9 +41,7 @@ float grain(double u, double v, double cell, std::uint64_t key, int amplitude) {
   return static_cast<float>(static_cast<int>(h % static_cast<std::uint64_t>(2 * amplitude + 1)) - amplitude);
 }
 
-cv::Vec3f lum(const cv::Vec3f& c, float d) {
-  return {std::clamp(c[0] + d, 0.f, 255.f), std::clamp(c[1] + d, 0.f, 255.f), std::clamp(c[2] + d, 0.f, 255.f)};
-}
+cv::Vec3f lum(const cv::Vec3f& c, float d) { return paint::add_luminance(c, d); }
 
 bool band(double x, double period) { return static_cast<std::int64_t>(std::floor(x / period)) % 2 != 0; }
 
@@ -72,29 +65,25 @@ bool in_the_way(const RoomBox& b, const std::vector<CameraView>& cams) {
   return false;
 }
 
+// Width along the wall, depth from it and height (metres) of each kind of furniture.
+struct FurnitureSize {
+  double w[2], d[2], h[2];
+};
+constexpr FurnitureSize kFurnitureSizes[5] = {{{0.6, 1.6}, {0.4, 0.6}, {0.8, 2.0}},    // cabinet
+                                              {{1.0, 1.8}, {0.6, 0.9}, {0.70, 0.78}},  // table
+                                              {{1.6, 2.2}, {0.75, 0.9}, {0.42, 0.5}},  // sofa
+                                              {{0.5, 1.0}, {0.3, 0.4}, {1.6, 2.2}},    // shelf
+                                              {{0.2, 0.5}, {0.2, 0.5}, {0.15, 0.6}}};  // clutter
+
 void add_furniture(Room& room, KeyedRandom& r, const std::vector<CameraView>& cams) {
   const int wanted = 3 + static_cast<int>(r.modulo(5));  // pieces (a table is five boxes, a sofa two)
   int pieces = 0;
   for (int attempt = 0; attempt < 60 && pieces < wanted; ++attempt) {
     const int kind = static_cast<int>(r.modulo(5));  // cabinet, table, sofa, shelf, clutter
-    double w = 0, d = 0, h = 0;
-    switch (kind) {
-      case 0:
-        w = r.uniform(0.6, 1.6), d = r.uniform(0.4, 0.6), h = r.uniform(0.8, 2.0);
-        break;
-      case 1:
-        w = r.uniform(1.0, 1.8), d = r.uniform(0.6, 0.9), h = r.uniform(0.70, 0.78);
-        break;
-      case 2:
-        w = r.uniform(1.6, 2.2), d = r.uniform(0.75, 0.9), h = r.uniform(0.42, 0.5);
-        break;
-      case 3:
-        w = r.uniform(0.5, 1.0), d = r.uniform(0.3, 0.4), h = r.uniform(1.6, 2.2);
-        break;
-      default:
-        w = r.uniform(0.2, 0.5), d = r.uniform(0.2, 0.5), h = r.uniform(0.15, 0.6);
-        break;
-    }
+    const FurnitureSize& size = kFurnitureSizes[kind];
+    const double w = r.uniform(size.w[0], size.w[1]);
+    const double d = r.uniform(size.d[0], size.d[1]);
+    const double h = r.uniform(size.h[0], size.h[1]);
     const int wall = static_cast<int>(r.modulo(3));  // back, left, right
     RoomBox b;
     if (wall == 0) {

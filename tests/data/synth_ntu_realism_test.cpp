@@ -117,9 +117,8 @@ TEST(SynthNtuRealism, MotionActionsChangeThePoseWithinFiftyFrames) {
       ntu::SampleId id;
       id.setup = 1 + performer % 17, id.camera = 1, id.performer = performer, id.replication = 1 + performer % 2;
       id.action = action;
-      const auto plan = synth::action_poses(synth::plan_action(id, kSeed, 80 / 30.0), 0).size();
-      ASSERT_EQ(plan, synth::two_person_action(action) ? 2u : 1u) << action;
       const auto p = synth::plan_action(id, kSeed, 80 / 30.0);
+      ASSERT_EQ(synth::action_poses(p, 0).size(), synth::two_person_action(action) ? 2u : 1u) << action;
       const auto look = synth::performer_look(performer, kSeed);
       double best = 0;  // the largest change over the clip's pairs (t, t + 50)
       for (int t = 0; t + 50 < 80; t += 5)
