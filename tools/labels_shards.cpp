@@ -27,6 +27,9 @@ int labels_shards(int argc, char** argv) {
     std::cout << "wrote " << s.shards << " shards, " << s.images << " images, " << s.boxes << " boxes to " << out
               << "; skipped " << s.skipped.size() << " images\n";
     for (const auto& k : s.skipped) std::cout << "skipped: " << k.reason << "\n";
+    if (s.depth_resized)
+      std::cout << "note: " << s.depth_resized << " depth images are not at their RGB's size and were resized "
+                << "(nearest neighbour) onto the RGB grid, e.g. " << s.depth_resized_example << "\n";
     return 0;
   });
 }

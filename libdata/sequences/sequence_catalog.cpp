@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <set>
 #include <sstream>
@@ -523,6 +524,13 @@ std::string build_sequence(const IndexOptions& o, const fs::path& root, const Re
         return "depth is " + std::to_string(s.depth_size.width) + "x" + std::to_string(s.depth_size.height) +
                " and RGB " + std::to_string(s.rgb_size.width) + "x" + std::to_string(s.rgb_size.height) +
                ": not the same aspect, so not registered to it (give --registration or --intrinsics)";
+      if (s.depth_size != s.rgb_size) {
+        std::ostringstream note;
+        note << "depth " << s.depth_size.width << "x" << s.depth_size.height << " is resized x" << std::setprecision(3)
+             << static_cast<double>(s.rgb_size.width) / s.depth_size.width << " (nearest neighbour) onto the RGB's "
+             << s.rgb_size.width << "x" << s.rgb_size.height << " grid";
+        s.notes.push_back(note.str());
+      }
     }
   } catch (const DataError& e) {
     return e.what();

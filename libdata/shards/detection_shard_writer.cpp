@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <unordered_map>
 
 #include "libdata/annotations/operations/operations.hpp"
@@ -139,7 +141,7 @@ void remove_previous_output(const fs::path& out) {
 }
 
 // RGB (in RGB order) and depth on the RGB grid, both letterboxed; DataError naming the file.
-std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int size) {
+std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int size, DetectionShardSummary& summary) {
   const fs::path rgb_path = d.root / im.rgb;
   check_image_header(rgb_path, {im.rgb});  // before the decoder allocates by the header
   cv::Mat rgb = cv::imread(rgb_path.string(), cv::IMREAD_COLOR);
@@ -155,7 +157,15 @@ std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int siz
     if (depth.empty()) fail({im.depth}, "missing or unreadable depth image");
     if (depth.type() != CV_16UC1) fail({im.depth}, "depth image is not 16-bit single-channel");
     // Nearest-neighbour: interpolated depth would invent distances at object edges.
-    if (depth.size() != rgb.size()) cv::resize(depth, depth, rgb.size(), 0, 0, cv::INTER_NEAREST);
+    if (depth.size() != rgb.size()) {
+      if (summary.depth_resized++ == 0) {
+        std::ostringstream example;
+        example << im.depth << ": " << depth.cols << "x" << depth.rows << " -> " << rgb.cols << "x" << rgb.rows << " (x"
+                << std::setprecision(3) << static_cast<double>(rgb.cols) / depth.cols << ")";
+        summary.depth_resized_example = example.str();
+      }
+      cv::resize(depth, depth, rgb.size(), 0, 0, cv::INTER_NEAREST);
+    }
   }
   return {augment::letterbox_image(rgb, size, cv::INTER_LINEAR, cv::Scalar::all(114)),
           augment::letterbox_image(depth, size, cv::INTER_NEAREST, cv::Scalar(0))};
@@ -190,7 +200,7 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
   for (const auto& im : d.images) {
     std::pair<cv::Mat, cv::Mat> pair;
     try {
-      pair = load_pair(d, im, o.size);
+      pair = load_pair(d, im, o.size, summary);
     } catch (const DataError& e) {
       summary.skipped.push_back({im.rgb, e.what()});
       continue;

@@ -41,6 +41,10 @@ struct DetectionShardOptions {
 struct DetectionShardSummary {
   std::size_t shards = 0, images = 0, boxes = 0;
   std::vector<annotations::SkippedFile> skipped;  // images that could not be read (recorded, the job goes on)
+  // Depth images of another size than their RGB, resized (nearest neighbour) onto the RGB grid:
+  // how many, and the first one's size and factor, for the job's note.
+  std::size_t depth_resized = 0;
+  std::string depth_resized_example;  // "FILE: 320x240 -> 640x480 (x2)"
 };
 
 // Writes the shards and manifest into `out`. DataError when no image could be written.

@@ -40,7 +40,7 @@ struct Loaded {
   cv::Mat rgb, depth;  // source size: RGB order; CV_16UC1 or empty
 };
 
-Loaded load(const Item& item, bool needs_depth, std::ostream& log) {
+Loaded load(const Item& item) {
   Loaded l;
   // The importers' header checks before any decode: a 12000 x 12000 PNG would take 1 GB.
   check_image_header(item.rgb, Where(item.rgb.string()));
@@ -56,9 +56,6 @@ Loaded load(const Item& item, bool needs_depth, std::ostream& log) {
       fail({item.depth.string()}, "depth is " + std::to_string(l.depth.cols) + "x" + std::to_string(l.depth.rows) +
                                       " but the RGB image is " + std::to_string(l.rgb.cols) + "x" +
                                       std::to_string(l.rgb.rows) + " (register depth to the RGB grid first)");
-  } else if (needs_depth) {
-    log << "timclr detect: " << item.rgb.string() << ": no --depth; the model was trained with depth, which "
-        << "is read as 'no reading' everywhere\n";
   }
   return l;
 }
@@ -89,13 +86,18 @@ void draw(cv::Mat& bgr, const DetectReport& report, const std::vector<eval::Coco
   }
 }
 
-// A COCO file's image ids by file_name, and by the name's last part when that is unique (a
-// folder given to --rgb holds the files, their COCO names may carry a subfolder).
+// A COCO file's images by file_name, and by the name's last part when that is unique (a folder
+// given to --rgb holds the files, their COCO names may carry a subfolder). The match gives the
+// image's id and its file_name as the user's file wrote it.
+struct CocoImage {
+  int id = 0;
+  std::string file_name;
+};
 struct CocoIds {
-  std::map<std::string, int> by_name, by_base;
+  std::map<std::string, CocoImage> by_name, by_base;
   std::set<std::string> ambiguous_base;
   std::string file;
-  int id_of(const fs::path& rgb, const fs::path& rgb_root) const {
+  CocoImage find(const fs::path& rgb, const fs::path& rgb_root) const {
     const auto rel =
         rgb_root.empty() ? rgb.filename().generic_string() : rgb.lexically_relative(rgb_root).generic_string();
     if (auto it = by_name.find(rel); it != by_name.end()) return it->second;
@@ -117,11 +119,12 @@ CocoIds read_coco_ids(const std::string& file) {
     if (!im.is_object() || !im.contains("id") || !im["id"].is_number_integer() || !im.contains("file_name") ||
         !im["file_name"].is_string())
       fail({file}, "$.images[" + std::to_string(k) + "]: needs an integer id and a string file_name");
-    const auto name = fs::path(im["file_name"].get<std::string>()).lexically_normal().generic_string();
-    const int id = im["id"].get<int>();
-    ids.by_name[name] = id;
+    const auto written = im["file_name"].get<std::string>();
+    const auto name = fs::path(written).lexically_normal().generic_string();
+    const CocoImage image{im["id"].get<int>(), written};
+    ids.by_name[name] = image;
     const auto base = fs::path(name).filename().string();
-    if (!ids.by_base.emplace(base, id).second) ids.ambiguous_base.insert(base);
+    if (!ids.by_base.emplace(base, image).second) ids.ambiguous_base.insert(base);
   }
   return ids;
 }
@@ -184,24 +187,31 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   const bool needs_depth = run.config.at("modality") != "rgb";
   const auto items = inputs(r, report.single);
   std::optional<CocoIds> coco_ids;
-  if (!r.coco.empty()) {
-    if (report.single) fail("--coco takes ids for a folder or a --list; one image needs none");
-    coco_ids = read_coco_ids(r.coco);
-  }
-  const fs::path rgb_root = r.list.empty() ? fs::path(r.rgb) : fs::path();
+  if (!r.coco.empty()) coco_ids = read_coco_ids(r.coco);
+  // Names are relative to the --rgb folder; one image and a list's lines are named by file name.
+  const fs::path rgb_root = r.list.empty() && !report.single ? fs::path(r.rgb) : fs::path();
+  std::size_t without_depth = 0;
   if (!report.single && !r.out.empty()) fs::create_directories(r.out);
   std::vector<double> latency_ms;  // per image: read, letterbox, forward, NMS (not drawing or writing)
   const auto started = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < items.size(); ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto loaded = load(items[i], needs_depth, log);
+    const auto loaded = load(items[i]);
+    if (needs_depth && loaded.depth.empty() && without_depth++ == 0)
+      log << "timclr detect: " << items[i].rgb.string() << ": no --depth; the model was trained with depth, which "
+          << "is read as 'no reading' everywhere (said once; the images without depth are counted at the end)\n";
     DetectedImage image;
-    image.id = coco_ids ? coco_ids->id_of(items[i].rgb, rgb_root) : static_cast<int>(i) + 1;
+    std::optional<CocoImage> listed;
+    if (coco_ids) listed = coco_ids->find(items[i].rgb, rgb_root);
+    image.id = listed ? listed->id : static_cast<int>(i) + 1;
     image.detections = run_one(run, loaded, image.id, r.nms);
     latency_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     report.detections += image.detections.size();
-    image.file_name = rgb_root.empty() ? items[i].rgb.filename().generic_string()
-                                       : items[i].rgb.lexically_relative(rgb_root).generic_string();
+    if (listed)
+      image.file_name = listed->file_name;  // the user's own name, folder included
+    else
+      image.file_name = rgb_root.empty() ? items[i].rgb.filename().generic_string()
+                                         : items[i].rgb.lexically_relative(rgb_root).generic_string();
     image.rgb = items[i].rgb;
     image.depth = items[i].depth;
     if (!r.out.empty()) {
@@ -215,6 +225,9 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
     report.images.push_back(std::move(image));
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  report.without_depth = without_depth;
+  if (without_depth > 1)
+    log << "timclr detect: " << without_depth << " of " << items.size() << " images had no depth\n";
   std::sort(latency_ms.begin(), latency_ms.end());
   const auto at = [&](double q) {
     return latency_ms[std::min(latency_ms.size() - 1, static_cast<std::size_t>(q * latency_ms.size()))];

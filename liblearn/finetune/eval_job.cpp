@@ -49,6 +49,14 @@ std::map<std::string, std::map<std::string, std::vector<std::int64_t>>> subsets_
   return groups;
 }
 
+// Images per split part ("split:NAME" tags); empty when the dataset was never split.
+std::map<std::string, std::size_t> split_parts(const annotations::Dataset& d) {
+  std::map<std::string, std::size_t> parts;
+  for (const auto& im : d.images)
+    if (const auto part = im.tag_value("split"); !part.empty()) ++parts[part];
+  return parts;
+}
+
 }  // namespace
 
 EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
@@ -58,15 +66,30 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
   std::optional<TempDir> temp;
   fs::path shard_dir = r.data;
   std::optional<annotations::Dataset> dataset;
+  bool all_parts = false;  // a dataset with several split parts, scored whole
   if (!fs::is_directory(r.data)) {
     dataset = annotations::read_dataset(r.data);
-    if (!r.split.empty() || !r.testset.empty()) dataset = annotations::select(*dataset, r.split, r.testset);
+    if (!r.split.empty() || !r.testset.empty()) {
+      dataset = annotations::select(*dataset, r.split, r.testset);
+    } else if (const auto parts = split_parts(*dataset); parts.size() > 1) {
+      // A split file scored whole mixes training images into the headline AP: said loudly, once.
+      std::string listed;
+      for (const auto& [name, n] : parts)
+        listed += (listed.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
+      log << "timclr eval: warning: no --split: scoring all " << dataset->images.size() << " images of " << r.data
+          << ", every part included: " << listed << "; give --split " << (parts.count("test") ? "test" : "NAME")
+          << " to score one part\n";
+      all_parts = true;
+    }
     if (dataset->images.empty())
       fail({r.data}, "no image selected (--split " + r.split + " --testset " + r.testset + ")");
     temp.emplace();
     shards::DetectionShardOptions so;
     so.size = run.size;
     const auto summary = shards::write_detection_shards(*dataset, temp->path, so);
+    if (summary.depth_resized)
+      log << "timclr eval: note: " << summary.depth_resized << " depth images are not at their RGB's size and were "
+          << "resized (nearest neighbour) onto the RGB grid, e.g. " << summary.depth_resized_example << "\n";
     for (const auto& s : summary.skipped) log << "timclr eval: skipped " << s.file << ": " << s.reason << "\n";
     shard_dir = temp->path;
   } else if (!r.split.empty() || !r.testset.empty()) {
@@ -91,6 +114,7 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
   report.json = eval::metrics_json(report.metrics);
   report.json["model"] = r.model.string();
   report.json["data"] = r.data;
+  if (all_parts) report.json["selection"] = "all parts (no --split)";
   std::map<std::int64_t, std::string> file_names;
   if (dataset) {
     for (const auto& [key, values] : subsets_of(*dataset)) {

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "libdata/annotations/formats/importer.hpp"
@@ -55,6 +56,27 @@ TEST(AnnotationsShards, DepthIsResampledNearestNeighbour) {
   std::set<std::uint16_t> allowed(source.begin<std::uint16_t>(), source.end<std::uint16_t>());
   allowed.insert(0);
   for (auto v : depth) ASSERT_TRUE(allowed.count(v)) << v << " is not a source depth value";
+}
+
+// A depth image of another size than its RGB is resized onto the RGB grid, and the summary counts
+// it with the first one's sizes and factor (the job's note); same-size depth is not counted.
+TEST(AnnotationsShards, ResizedDepthIsCountedWithItsFactor) {
+  ScratchDir dir("ann-shards-resized");
+  const an::Dataset d = imported_ma(dir, 2);
+  timclr::shards::DetectionShardOptions o;
+  o.size = 64;
+  EXPECT_EQ(timclr::shards::write_detection_shards(d, dir / "out", o).depth_resized, 0u);
+  const auto depth_file = d.root / d.images[1].depth;
+  const cv::Mat full = cv::imread(depth_file.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat half;
+  cv::resize(full, half, {full.cols / 2, full.rows / 2}, 0, 0, cv::INTER_NEAREST);
+  ASSERT_TRUE(cv::imwrite(depth_file.string(), half));
+  const auto s = timclr::shards::write_detection_shards(d, dir / "out", o);
+  EXPECT_EQ(s.depth_resized, 1u);
+  EXPECT_EQ(s.depth_resized_example, d.images[1].depth + ": " + std::to_string(half.cols) + "x" +
+                                         std::to_string(half.rows) + " -> " + std::to_string(full.cols) + "x" +
+                                         std::to_string(full.rows) + " (x2)");
+  EXPECT_EQ(s.images, 2u);
 }
 
 TEST(AnnotationsShards, MissingImageIsSkippedAndRecorded) {

@@ -44,7 +44,7 @@ an::Dataset planted_dataset(const ScratchDir& dir, int images, int width, int he
   d.name = "planted";
   d.root = dir / "src";
   std::filesystem::create_directories(d.root);
-  d.categories = {{kCategoryIds[0], "person", "person"}, {kCategoryIds[1], "head", "body-part"}};
+  d.categories = {{kCategoryIds[0], "person", "person", ""}, {kCategoryIds[1], "head", "body-part", ""}};
   int annotation = 1;
   for (int i = 0; i < images; ++i) {
     cv::Mat rgb(height, width, CV_8UC3, cv::Scalar::all(40));

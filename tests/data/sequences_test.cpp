@@ -69,8 +69,10 @@ TEST(Sequences, FramesPairByTheNumberInTheirNamesAndMissingDepthIsNoted) {
   EXPECT_EQ(s.rgb_frames[2], "walk/rgb/f_9.png");  // natural order: 9 before 10
   EXPECT_EQ(s.depth_frames[2], "walk/depth/d_9.png");
   EXPECT_EQ(s.depth_size, depth);
-  ASSERT_EQ(s.notes.size(), 1u);
+  ASSERT_EQ(s.notes.size(), 2u);
   EXPECT_NE(s.notes[0].find("6 RGB and 5 depth frames, 5 paired by the number in their names"), std::string::npos);
+  // The depth is smaller than the RGB: said once, with its factor.
+  EXPECT_EQ(s.notes[1], "depth 32x18 is resized x2 (nearest neighbour) onto the RGB's 64x36 grid");
   // Registered depth at half the RGB's resolution lands on the RGB grid, scaled to millimetres.
   auto scaled = c;
   scaled.depth_scale_mm = 0.2;

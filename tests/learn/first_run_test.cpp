@@ -154,7 +154,8 @@ TEST(FirstRun, FinetuneValidatesEveryNStepsAndKeepsTheUsersCocoIds) {
   EXPECT_TRUE(fs::exists(run / "metrics.csv"));
   EXPECT_NE(lines_of(run / "metrics.csv")[0].find(",box,"), std::string::npos);
 
-  // detect on a folder with the user's COCO file: the results carry its ids and file names.
+  // detect on a folder with the user's COCO file: the results carry its ids and its file names,
+  // folder included, as the user wrote them.
   const auto split = read_json(f / "split.json");
   fs::create_directories(dir / "imgs");
   nlohmann::json coco = {{"images", nlohmann::json::array()},
@@ -177,12 +178,12 @@ TEST(FirstRun, FinetuneValidatesEveryNStepsAndKeepsTheUsersCocoIds) {
   std::set<int> ids;
   for (const auto& d : dt) {
     ids.insert(d["image_id"].get<int>());
-    EXPECT_EQ(d["file_name"].get<std::string>().rfind("cam_", 0), 0u) << d.dump();
+    EXPECT_EQ(d["file_name"].get<std::string>().rfind("imgs/cam_", 0), 0u) << d.dump();
   }
   for (const int id : ids) EXPECT_TRUE(id == 9000 || id == 9011 || id == 9022) << id;
   const auto listed = read_json(dir / "dt.images.json");
   EXPECT_EQ(listed[1]["id"], 9011);
-  EXPECT_EQ(listed[1]["file_name"], "cam_1" + fs::path(listed[1]["rgb"].get<std::string>()).extension().string());
+  EXPECT_EQ(listed[1]["file_name"], "imgs/cam_1" + fs::path(listed[1]["rgb"].get<std::string>()).extension().string());
   // An image the COCO file does not list is named.
   fs::copy_file(dir / "imgs" / fs::path(listed[0]["rgb"].get<std::string>()).filename(), dir / "imgs" / "stray.png");
   r = run_timclr("detect --model " + run.string() + " --rgb " + (dir / "imgs").string() + " --coco " +

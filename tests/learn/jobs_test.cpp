@@ -46,6 +46,13 @@ fs::path tiny_detector() {
   return run;
 }
 
+// How often `needle` occurs in `text`.
+std::size_t count_of(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (auto at = text.find(needle); at != std::string::npos; at = text.find(needle, at + needle.size())) ++n;
+  return n;
+}
+
 TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   ScratchDir dir("jobs-detect");
   const auto f = learn_detection_fixture();
@@ -74,8 +81,12 @@ TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   std::set<int> ids;
   for (const auto& im : report.images) ids.insert(im.id);
   EXPECT_EQ(ids, (std::set<int>{700, 701, 702}));
-  // Without --depth on a depth model each image is said once.
-  EXPECT_NE(log.str().find("no --depth"), std::string::npos) << log.str();
+  // Without --depth on a depth model: said once, for the first image, and the rest counted.
+  EXPECT_EQ(count_of(log.str(), "no --depth"), 1u) << log.str();
+  EXPECT_NE(log.str().find("3 of 3 images had no depth"), std::string::npos) << log.str();
+  EXPECT_EQ(report.without_depth, 3u);
+  // The file names written back are the COCO file's own, folder included.
+  for (const auto& im : report.images) EXPECT_EQ(im.file_name.rfind("frames/", 0), 0u) << im.file_name;
   // The results file is what read_coco_results reads back, detection for detection.
   const auto back = eval::read_coco_results(dir / "dt.json");
   EXPECT_EQ(back.size(), report.detections);
@@ -93,6 +104,39 @@ TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   auto message = test::data_error_of([&] { run_detect(r, log); });
   EXPECT_NE(message.find(stray.filename().string()), std::string::npos) << message;
   EXPECT_NE(message.find("coco.json"), std::string::npos) << message;
+}
+
+// One image names the file it read (was "." and id 1), and takes its id from a --coco file.
+TEST(Jobs, DetectOnOneImageNamesItAndTakesItsCocoId) {
+  ScratchDir dir("jobs-detect-one");
+  const auto f = learn_detection_fixture();
+  const auto dataset = read_json(f / "split.json");
+  const fs::path rgb = f / "people" / dataset["images"][0]["rgb"].get<std::string>();
+  DetectRequest r;
+  r.model = tiny_detector();
+  r.rgb = rgb.string();
+  r.json = (dir / "one.json").string();
+  r.nms.score_threshold = 0.0001;
+  r.threads = 1;
+  std::ostringstream log;
+  auto report = run_detect(r, log);
+  ASSERT_TRUE(report.single);
+  EXPECT_EQ(report.images[0].file_name, rgb.filename().string());
+  auto doc = read_json(dir / "one.json");
+  EXPECT_EQ(doc["image"]["file_name"], rgb.filename().string());
+  EXPECT_EQ(doc["image"]["id"], 1);
+  for (const auto& d : doc["detections"]) EXPECT_EQ(d["file_name"], rgb.filename().string());
+  EXPECT_EQ(count_of(log.str(), "no --depth"), 1u) << log.str();
+  EXPECT_EQ(log.str().find("images had no depth"), std::string::npos) << log.str();  // one image: nothing to count
+
+  write_json_atomic(dir / "coco.json",
+                    {{"images", {{{"id", 9001}, {"file_name", "shots/" + rgb.filename().string()}}}}});
+  r.coco = (dir / "coco.json").string();
+  report = run_detect(r, log);
+  EXPECT_EQ(report.images[0].id, 9001);
+  doc = read_json(dir / "one.json");
+  EXPECT_EQ(doc["image"]["id"], 9001);
+  EXPECT_EQ(doc["image"]["file_name"], "shots/" + rgb.filename().string());
 }
 
 TEST(Jobs, DetectNamesTheListLineAndTheDepthThatDoesNotFit) {
@@ -139,6 +183,16 @@ TEST(Jobs, EvalReportsItsSubsetsAndItsResultsRescoreTheSame) {
   EXPECT_NEAR(again.stats[eval::AP], report.metrics.stats[eval::AP], 1e-9);
   // Every detection carries its image's file name.
   for (const auto& d : read_json(dir / "dt.json")) EXPECT_TRUE(d.contains("file_name"));
+  EXPECT_EQ(log.str().find("warning: no --split"), std::string::npos) << log.str();
+  EXPECT_FALSE(report.json.contains("selection"));
+  // A split file without --split: scored whole, said loudly with the parts and their sizes, and
+  // recorded in the metrics.
+  r.split.clear();
+  const auto whole = run_eval(r, log);
+  EXPECT_NE(log.str().find("warning: no --split: scoring all"), std::string::npos) << log.str();
+  EXPECT_NE(log.str().find("give --split test"), std::string::npos) << log.str();
+  EXPECT_EQ(whole.json["selection"], "all parts (no --split)");
+  r.split = "test";
   // --split on shards is refused before any work.
   r.data = (f / "test").string();
   EXPECT_NE(test::data_error_of([&] { run_eval(r, log); }).find("--split and --testset"), std::string::npos);

@@ -21,9 +21,12 @@ int detect(int argc, char** argv) {
       "depth", po::value(&r.depth), "its 16-bit depth PNG (mm, on the RGB grid), or a folder with the same file names")(
       "list", po::value(&r.list), "a file of lines 'RGB [DEPTH]' (instead of --rgb)")(
       "out", po::value(&r.out), "one image: the picture with boxes (PNG); several: a folder for the pictures")(
-      "json", po::value(&r.json), "one image: its detections; several: a COCO results JSON")(
+      "json", po::value(&r.json),
+      "one image: the image and its detections; several: a COCO results JSON, and beside it "
+      "NAME.images.json listing every image (id, file_name, rgb, depth), images without detections included")(
       "coco", po::value(&r.coco),
-      "several: your COCO file of these images; the results take its image ids (matched by file_name)")(
+      "your COCO file of these images: the results take its image ids and file names (matched by file_name, "
+      "then by the name's last part)")(
       "score",
       po::value(&score)->default_value(learn::NmsConfig::detection().score_threshold,
                                        nlohmann::json(learn::NmsConfig::detection().score_threshold).dump()),
@@ -37,7 +40,8 @@ int detect(int argc, char** argv) {
                                    "libtorch threads (0 = one per core)");
   auto parsed =
       parse(argc, argv,
-            "timclr detect --model RUN_DIR --rgb IMG [--depth DEPTH] [--out vis.png] [--json out.json]\n"
+            "timclr detect --model RUN_DIR --rgb IMG [--depth DEPTH] [--out vis.png] [--json out.json] "
+            "[--coco annotations.json]\n"
             "       timclr detect --model RUN_DIR (--rgb DIR [--depth DIR] | --list FILE) --json results.json "
             "[--coco annotations.json] [--out DIR]",
             options);
