@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "libdata/core/error.hpp"
-#include "tools/suggest.hpp"
+#include "libdata/core/suggest.hpp"
 
 namespace timclr::cli {
 
@@ -49,26 +49,55 @@ std::string flag_hint(const std::string& typed, const po::options_description& o
 
 }  // namespace
 
+namespace {
+
+thread_local ParseCheck* active_check = nullptr;
+
+}  // namespace
+
+ParseCheck::ParseCheck() : previous_(active_check) { active_check = this; }
+ParseCheck::~ParseCheck() { active_check = previous_; }
+
+bool ParseCheck::record(const std::string& message) {
+  if (!active_check) return false;
+  active_check->error_ = message;
+  return true;
+}
+
 Parsed parse(int argc, char** argv, const std::string& usage, po::options_description options,
              const po::positional_options_description& positional) {
   Parsed out;
   options.add_options()("help,h", "show this help");
   const std::string synopsis = full_usage(usage, options, positional);
+  std::string error;
+  bool refused_value = false;  // a declared option's value: status 1, as the verb itself would give
   try {
     po::store(po::command_line_parser(argc, argv).options(options).positional(positional).run(), out.vm);
-    if (out.vm.count("help")) {
+    if (out.vm.count("help") && !active_check) {
       std::cout << "usage: " << synopsis << "\n\n" << options << "\n";
       out.exit = true;
       return out;
     }
     po::notify(out.vm);
   } catch (const po::unknown_option& e) {
-    std::cerr << "timclr: error: " << e.what() << flag_hint(e.get_option_name(), options) << "\nusage: " << synopsis
-              << "\n(try --help)\n";
-    out.exit = true;
-    out.status = 2;
+    error = e.what() + flag_hint(e.get_option_name(), options);
   } catch (const po::error& e) {
-    std::cerr << "timclr: error: " << e.what() << "\nusage: " << synopsis << "\n(try --help)\n";
+    error = e.what();
+  } catch (const DataError& e) {  // a declared option's value (declared_options.cpp's notifier)
+    error = e.what();
+    refused_value = true;
+  }
+  if (ParseCheck::record(error)) {  // checked, not run
+    out.exit = true;
+    out.status = error.empty() ? 0 : refused_value ? 1 : 2;
+    return out;
+  }
+  if (refused_value) {
+    std::cerr << "timclr: error: " << error << "\n";
+    out.exit = true;
+    out.status = 1;
+  } else if (!error.empty()) {
+    std::cerr << "timclr: error: " << error << "\nusage: " << synopsis << "\n(try --help)\n";
     out.exit = true;
     out.status = 2;
   }
@@ -79,12 +108,12 @@ int guarded(const std::function<int()>& body) {
   try {
     return body();
   } catch (const DataError& e) {
-    std::cerr << "timclr: error: " << e.what() << "\n";
+    if (!ParseCheck::record(e.what())) std::cerr << "timclr: error: " << e.what() << "\n";
   } catch (const std::exception& e) {
     // libtorch's errors carry a C++ backtrace after their message: the message is what helps.
     std::string what = e.what();
     const auto trace = what.find("\nException raised from");
-    std::cerr << "timclr: error: " << what.substr(0, trace) << "\n";
+    if (!ParseCheck::record(what.substr(0, trace))) std::cerr << "timclr: error: " << what.substr(0, trace) << "\n";
   }
   return 1;
 }

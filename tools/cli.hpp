@@ -23,6 +23,28 @@ struct Parsed {
 Parsed parse(int argc, char** argv, const std::string& usage, po::options_description options,
              const po::positional_options_description& positional = {});
 
+// Parse-only mode, for checking a command line without running it (a study's commands at plan
+// time): while a ParseCheck lives on this thread, parse() prints nothing and ends every verb right
+// after its options parse (exit, status 0 when they parse, 2 when not); error() is then the
+// message the verb would have printed (unknown flag with its did-you-mean, a missing or
+// malformed value), or empty. Verbs parse before they do any work, so a checked verb does none.
+class ParseCheck {
+ public:
+  ParseCheck();
+  ~ParseCheck();
+  ParseCheck(const ParseCheck&) = delete;
+  ParseCheck& operator=(const ParseCheck&) = delete;
+  const std::string& error() const { return error_; }
+  void clear() { error_.clear(); }
+  // In parse-only mode: keeps `message` as the error (guarded() and parse() call it) and
+  // returns true; otherwise returns false.
+  static bool record(const std::string& message);
+
+ private:
+  std::string error_;
+  ParseCheck* previous_;
+};
+
 // Runs `body`, turning DataError/std::exception into "timclr: error: ..." and exit status 1.
 int guarded(const std::function<int()>& body);
 

@@ -12,6 +12,20 @@ void add_declared(po::options_description& options, const std::vector<OptionDecl
   for (const auto& d : decls) {
     auto* value = po::value<std::string>()->default_value(as_written(d.value));
     if (d.value.is_boolean()) value->implicit_value("true");
+    // Checked as it parses (type and range), so that a parse alone (a study's plan-time check,
+    // cli.hpp's ParseCheck) refuses a value the verb would refuse; the verbs convert again.
+    value->notifier([d](const std::string& text) {
+      po::variables_map one;
+      one.insert({d.name, po::variable_value(boost::any(text), false)});
+      const auto given = given_values(one, {d});
+      if (!given.contains(d.name)) return;
+      try {
+        typed_option(d, given[d.name], "-");
+      } catch (const DataError& e) {  // "-: --lr -1 is out of range ..." without the owner
+        const std::string m = e.what();
+        throw DataError(m.rfind("-: ", 0) == 0 ? m.substr(3) : m);
+      }
+    });
     const std::string help = d.range.empty() ? d.help : d.help + " [" + d.range.describe() + "]";
     options.add_options()(d.name.c_str(), value, help.c_str());
   }

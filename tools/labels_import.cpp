@@ -18,10 +18,14 @@ int labels_import(int argc, char** argv) {
   options.add_options()("format", po::value(&format)->required(), ("source format: " + formats).c_str())(
       "root", po::value(&root)->required(), "dataset root; every path must stay inside it")(
       "out", po::value(&out)->required(), "unified dataset JSON to write")(
-      "rgb-dir", po::value(&o.rgb_dir), "RGB image folder (relative to the root), instead of the format's")(
-      "depth-dir", po::value(&o.depth_dir), "16-bit depth folder, instead of the format's")(
-      "annotations-dir", po::value(&o.annotations_dir), "annotation folder, instead of the format's")(
-      "annotations", po::value<std::string>(), "coco: the JSON file, instead of ROOT/annotations.json")(
+      "rgb-dir", po::value(&o.rgb_dir),
+      "RGB image folder (relative to the root), instead of the format's; '.' when the annotations' file "
+      "names carry their folder (COCO file_name \"images/x.png\")")(
+      "depth-dir", po::value(&o.depth_dir), "16-bit depth folder (relative to the root), instead of the format's")(
+      "annotations-dir", po::value(&o.annotations_dir),
+      "annotation folder (relative to the root, or absolute), instead of the format's")(
+      "annotations", po::value<std::string>(),
+      "coco: the JSON file (relative to the root, or absolute), instead of ROOT/annotations.json")(
       "strict", "reject files with boxes outside the image instead of clipping them")(
       "no-check-images", "do not open images (sizes come from the annotation files)");
   std::string layouts = "default layout under --root, per format:\n";

@@ -16,8 +16,9 @@
 #if TIMCLR_LEARN_EXECUTABLE
 #include "liblearn/core/runtime.hpp"
 #endif
+#include "libdata/core/suggest.hpp"
 #include "tools/command.hpp"
-#include "tools/suggest.hpp"
+#include "tools/omp_wait.hpp"
 
 namespace {
 
@@ -44,11 +45,11 @@ std::string suggestion(const std::string& group, const std::string& verb) {
   std::vector<std::string> names;
   if (!verb.empty())
     for (const auto& c : commands()) names.push_back(std::string(c.group) + " " + c.verb);
-  std::string hint = timclr::cli::did_you_mean(timclr::cli::nearest(verb.empty() ? group : group + " " + verb, names));
+  std::string hint = timclr::did_you_mean(timclr::nearest(verb.empty() ? group : group + " " + verb, names));
   names.clear();
   for (const auto& g : groups()) names.push_back(g.name);
   if (!hint.empty() || std::find(names.begin(), names.end(), group) != names.end()) return hint;
-  return timclr::cli::did_you_mean(timclr::cli::nearest(group, names));
+  return timclr::did_you_mean(timclr::nearest(group, names));
 }
 
 bool print_group(const std::string& group, std::ostream& out) {
@@ -68,6 +69,7 @@ int run_in_learn_executable(char** argv) {
   std::error_code ec;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
   const auto learn = (ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path()) / "timclr-learn";
+  timclr::cli::choose_omp_wait_policy();  // read by libgomp when timclr-learn loads it (omp_wait.hpp)
   execv(learn.c_str(), argv);
   std::cerr << "timclr: cannot run " << learn.string() << ": " << std::strerror(errno)
             << " (the learner verbs live there; was timclr built with TIMCLR_BUILD_LEARN?)\n";
@@ -92,6 +94,13 @@ int main(int argc, char** argv) {
   // OPENCV_LOG_LEVEL, when set, still decides.
   if (std::getenv("OPENCV_LOG_LEVEL") == nullptr) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 #if TIMCLR_LEARN_EXECUTABLE
+  // libgomp has read its wait policy already; started directly (not through timclr), the process
+  // runs again once with the policy in its environment (omp_wait.hpp).
+  if (timclr::cli::choose_omp_wait_policy()) {
+    std::error_code ec;
+    const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (!ec) execv(self.c_str(), argv);  // on failure, go on with libgomp's default
+  }
   // Tensor work reuses freed memory instead of page-faulting in fresh mmaps (runtime.hpp).
   timclr::learn::keep_freed_memory();
 #endif

@@ -10,6 +10,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
+#include "libdata/depth/depth_colour.hpp"
 
 namespace timclr::annotations {
 
@@ -88,7 +89,7 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::st
     const cv::Size size(im.width, im.height);
     cv::Mat rgb = load_or_placeholder(d.root / im.rgb, cv::IMREAD_COLOR, size, "RGB");
     cv::Mat depth = im.depth.empty() ? cv::Mat() : read_if_sane(d.root / im.depth, cv::IMREAD_UNCHANGED);
-    depth = depth.type() == CV_16UC1 ? depth_jet(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
+    depth = depth.type() == CV_16UC1 ? depth::colorize_depth(depth) : load_or_placeholder({}, 0, size, "16-bit depth");
     // Boxes and names are drawn at the tile's scale, so a label stays readable whatever the
     // image size: the name (and the factor value with --color-by) on a box of its colour.
     const double scale = static_cast<double>(tile_width) / size.width;
@@ -127,7 +128,10 @@ cv::Mat contact_sheet(const Dataset& d, int count, int tile_width, const std::st
   }
   const int columns = n >= 4 ? 2 : 1;
   const int rows = static_cast<int>((n + columns - 1) / columns);
-  cv::Mat sheet(rows * tile_height, columns * 2 * tile_width, CV_8UC3, cv::Scalar::all(30));
+  constexpr int kLegend = 24;  // the depth scale under the tiles (depth/depth_colour.hpp)
+  cv::Mat sheet(rows * tile_height + kLegend, columns * 2 * tile_width, CV_8UC3, cv::Scalar::all(30));
+  depth::draw_depth_legend(sheet, cv::Point(6, rows * tile_height + 1), depth::kColourNearMm, depth::kColourFarMm,
+                           cv::Scalar::all(230));
   for (std::size_t k = 0; k < tiles.size(); ++k) {
     const int r = static_cast<int>(k) / columns, c = static_cast<int>(k) % columns;
     const cv::Mat& t = tiles[k];

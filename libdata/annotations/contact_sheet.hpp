@@ -1,6 +1,7 @@
 #pragma once
 // A contact sheet for checking a conversion by eye: each image's boxes drawn on the RGB image and
-// on its colour-mapped depth, side by side.
+// on its depth, side by side; depth in the colour scale every timclr picture shares
+// (depth/depth_colour.hpp: 0.5 to 4.5 m, black = no reading), with its legend under the tiles.
 #include <string>
 
 #include <opencv2/core.hpp>

@@ -33,6 +33,7 @@ void Progress::begin(const std::string& label, std::size_t total, const std::str
   status_.clear();
   done_ = 0;
   skipped_ = 0;
+  first_done_ = 0;
   start_ = last_draw_ = std::chrono::steady_clock::now();
   finished_ = false;
 }
@@ -71,13 +72,26 @@ std::string Progress::line_locked(std::chrono::steady_clock::time_point now) con
   char r[48];
   std::snprintf(r, sizeof r, "  %.*f %s/s", rate < 10 ? 2 : 1, rate, unit_.c_str());
   o << r;
-  if (total_ > 0 && rate > 0 && done <= total_) o << "  ETA " << clock_text(static_cast<double>(total_ - done) / rate);
+  // The ETA takes the rate since the first item was done (the start-up before it, building a model
+  // or opening a cache, is not the pace of the rest), once two more items have been done since.
+  if (total_ > 0 && done < total_ && first_done_ > 0) {
+    const std::size_t since = done - first_done_;
+    const double elapsed = std::chrono::duration<double>(now - first_at_).count();
+    if (since >= 2 && elapsed > 0)
+      o << "  ETA " << clock_text(static_cast<double>(total_ - done) * elapsed / static_cast<double>(since));
+    else
+      o << "  ETA settling";
+  }
   return o.str();
 }
 
 void Progress::draw(bool force) {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto now = std::chrono::steady_clock::now();
+  if (first_done_ == 0 && done_.load() > skipped_) {
+    first_done_ = done_.load();
+    first_at_ = now;
+  }
   if (interactive_) {
     if (!force && now - last_draw_ < std::chrono::milliseconds(200)) return;
     last_draw_ = now;

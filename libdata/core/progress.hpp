@@ -1,6 +1,8 @@
 #pragma once
 // The progress sink of long jobs: count, rate, ETA (h:mm:ss) and an optional status text
-// (a training run's epoch, loss and lr).
+// (a training run's epoch, loss and lr). The ETA is the pace since the first item was done, shown
+// once two more are done ("ETA settling" before): the start-up before the first item (a model
+// built, a cache opened, the first step's allocations) made the first lines' ETA 15x too long.
 //  - On a terminal the line is redrawn in place, at most 5 times a second.
 //  - Elsewhere (a log, a Slurm output file) a plain line is printed every log interval
 //    (30 s by default; set_log_interval, `--log-every`), so that a log shows a long job moving.
@@ -52,6 +54,8 @@ class Progress : public ProgressSink {
   std::string line_locked(std::chrono::steady_clock::time_point now) const;
   std::string label_, unit_, status_;
   std::size_t total_ = 0, skipped_ = 0;
+  std::size_t first_done_ = 0;                      // the count when the first item of this run was seen
+  std::chrono::steady_clock::time_point first_at_;  // and when
   std::atomic<std::size_t> done_{0};
   std::chrono::steady_clock::time_point start_, last_draw_;
   std::mutex mutex_;

@@ -57,7 +57,7 @@ void render_row(cv::Mat& sheet, const PairRecord& record, std::size_t pair, cons
   int x = kGap;
   for (int t = 0; t < 2; ++t) {
     x = paste(sheet, to_bgr(record.rgb[t]), x, y, layout.frame_width, layout.height);
-    x = paste(sheet, colorize_depth(record.depth[t], config.depth_near_mm, config.depth_far_mm), x, y,
+    x = paste(sheet, depth::colorize_depth(record.depth[t], config.depth_near_mm, config.depth_far_mm), x, y,
               layout.frame_width, layout.height);
   }
   // Keyed on the plan index when the shard has one, as training and `pairs build --views` draw.
@@ -67,8 +67,8 @@ void render_row(cv::Mat& sheet, const PairRecord& record, std::size_t pair, cons
         augment::draw_view_params(config.augment, {config.seed, config.epoch, key, v}, record.rgb[v].size());
     const auto view = augment::apply_view(params, config.augment, record.rgb[v], record.depth[v]);
     x = paste(sheet, to_bgr(view.rgb), x, y, layout.view_width, layout.height);
-    x = paste(sheet, colorize_depth(view.depth, config.depth_near_mm, config.depth_far_mm), x, y, layout.view_width,
-              layout.height);
+    x = paste(sheet, depth::colorize_depth(view.depth, config.depth_near_mm, config.depth_far_mm), x, y,
+              layout.view_width, layout.height);
   }
 }
 
@@ -84,33 +84,10 @@ void render_titles(cv::Mat& sheet, const Layout& layout) {
 
 // The depth colour scale under the rows: near ... far in metres, and what black means.
 void render_legend(cv::Mat& sheet, const PreviewConfig& config, int y) {
-  char near[32], far[32];
-  std::snprintf(near, sizeof near, "%.1f m", config.depth_near_mm / 1000.0);
-  std::snprintf(far, sizeof far, "%.1f m", config.depth_far_mm / 1000.0);
-  put_label(sheet, std::string("depth ") + near, cv::Point(kGap, y));
-  const int bar_x = kGap + 90, bar_width = std::max(16, std::min(256, sheet.cols - bar_x - 260));
-  cv::Mat ramp(1, bar_width, CV_16UC1);
-  for (int i = 0; i < bar_width; ++i)
-    ramp.at<std::uint16_t>(0, i) = static_cast<std::uint16_t>(
-        config.depth_near_mm + (config.depth_far_mm - config.depth_near_mm) * i / std::max(1, bar_width - 1));
-  cv::Mat bar;
-  cv::resize(colorize_depth(ramp, config.depth_near_mm, config.depth_far_mm), bar, cv::Size(bar_width, 12), 0, 0,
-             cv::INTER_NEAREST);
-  if (bar_x + bar_width <= sheet.cols && y + 17 <= sheet.rows) bar.copyTo(sheet(cv::Rect(bar_x, y + 5, bar_width, 12)));
-  put_label(sheet, std::string(far) + " (clipped outside; black = no reading)", cv::Point(bar_x + bar_width + 6, y));
+  depth::draw_depth_legend(sheet, cv::Point(kGap, y), config.depth_near_mm, config.depth_far_mm, kText);
 }
 
 }  // namespace
-
-cv::Mat colorize_depth(const cv::Mat& depth, float near_mm, float far_mm) {
-  CV_Assert(depth.type() == CV_16UC1 && far_mm > near_mm);
-  cv::Mat scaled, colour;
-  const double gain = 255.0 / (far_mm - near_mm);
-  depth.convertTo(scaled, CV_8U, gain, -near_mm * gain);  // saturates outside the range
-  cv::applyColorMap(scaled, colour, cv::COLORMAP_TURBO);
-  colour.setTo(cv::Scalar(0, 0, 0), depth == 0);
-  return colour;
-}
 
 cv::Mat render_contact_sheet(const PairSource& source, const PreviewConfig& config) {
   if (source.size() == 0) fail("preview: the cache holds no pairs");

@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "libdata/augment/view_params.hpp"
+#include "libdata/depth/depth_colour.hpp"
 #include "libdata/shards/pair_record.hpp"
 
 namespace timclr::shards {
@@ -16,14 +17,14 @@ struct PreviewConfig {
   std::size_t pairs = 8;   // rows; spread evenly over the source
   std::uint64_t seed = 0;  // augmentation keys (seed, epoch, pair, view), as in training
   std::uint64_t epoch = 0;
-  int cell_height = 160;      // every image is scaled to this height
-  float depth_near_mm = 500;  // colour range: Kinect v2 reads from 0.5 m to about 4.5 m
-  float depth_far_mm = 4500;  // reliably; outside it colours clip to the ends
+  int cell_height = 160;                       // every image is scaled to this height
+  float depth_near_mm = depth::kColourNearMm;  // colour range (depth/depth_colour.hpp)
+  float depth_far_mm = depth::kColourFarMm;
   augment::AugmentConfig augment;
 };
 
-// Depth (CV_16UC1, mm) as BGR with cv::COLORMAP_TURBO over [near, far] (clipped); 0 is black.
-cv::Mat colorize_depth(const cv::Mat& depth, float near_mm, float far_mm);
+// Depth is drawn with depth::colorize_depth (libdata/depth/depth_colour.hpp), the scale every
+// depth picture of timclr shares.
 
 // The sheet (CV_8UC3, BGR for cv::imwrite): a title row naming the columns, then per pair a label
 // (pair index, sample id, t1, t2) above t1 RGB, t1 depth, t2 RGB, t2 depth, view 1 RGB, view 1

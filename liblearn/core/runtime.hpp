@@ -19,7 +19,16 @@ RuntimeInfo runtime_info();
 // (std::thread::hardware_concurrency), unless OMP_NUM_THREADS is set, which then decides.
 // libtorch's own default follows OpenMP's, which is 1 on some VMs with 2 cores (this project's
 // CI machine), so "0" would otherwise mean one thread. Returns the count in force.
+// When more than one thread is in force and other work holds the cores (the 1-minute load
+// average, capped by the processes runnable now, plus the threads exceeds the cores by more than
+// half a core), writes one note to stderr per process: the job will run slower than on a quiet
+// machine. (--threads 1 is no cure for the detector: libtorch's single-threaded convolutions take
+// another, 5x slower path at batch 1; benchmarks/threads_under_load.sh.)
 int set_threads(int n);
+
+// That note, or empty: `load` the 1-minute load average, `cores` the hardware threads, `threads`
+// the intra-op threads in force.
+std::string busy_cores_note(double load, int cores, int threads);
 
 // Keeps freed host memory in the process for reuse (glibc: M_MMAP_MAX 0, M_TRIM_THRESHOLD 1 GiB).
 // By default glibc serves each large tensor (≥ 128 KiB, adaptively up to 32 MiB) from a fresh

@@ -5,6 +5,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/shard_reader.hpp"
+#include "liblearn/core/runtime.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
 #include "liblearn/train/job_config.hpp"
@@ -14,6 +15,8 @@ namespace timclr::learn {
 namespace fs = std::filesystem;
 
 PretrainEvalReport run_pretrain_eval(const PretrainEvalRequest& r) {
+  if (r.threads < 0 || r.threads > 1024) fail("--threads " + std::to_string(r.threads) + ": expected 0..1024");
+  set_threads(r.threads);
   const auto run = load_pretrain_run(r.run);
   const auto& c = run.config;
   const std::string cache = r.shards.empty() ? c["shards"].get<std::string>() : r.shards;

@@ -22,6 +22,7 @@ struct PretrainEvalRequest {
   int size = 0;                 // view side; 0 = the run's --size
   std::string device;           // cpu | cuda; empty = the run's (DataError where it is not there)
   std::string out;              // write the scores as JSON
+  int threads = 0;              // libtorch threads, 0 = one per core (core/runtime.hpp)
 };
 
 struct PretrainEvalReport {

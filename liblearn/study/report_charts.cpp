@@ -94,33 +94,43 @@ cv::Mat draw_factor_map(const nlohmann::json& report) {
   int label_w = 0, col_w = 60;
   for (const auto& a : arms) label_w = std::max(label_w, text_width(a.at("label").get<std::string>()));
   for (const auto& s : subsets) col_w = std::max(col_w, text_width(s, 0.38) + 10);
-  const int row = 30, left = label_w + 24, head = 80;
-  const int width = std::max(left + col_w * static_cast<int>(subsets.size()) + 20, 520);
-  cv::Mat m(head + row * static_cast<int>(arms.size()) + 50, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  // Wrapped into blocks of columns, each with its own header, so that the chart keeps a page's
+  // width (at most 1400 px) however many subsets there are: one strip of 36 subsets was 2764 x 190.
+  const int row = 30, left = label_w + 24, title = 44, header = 36, gap = 14, max_width = 1400;
+  const int per_block = std::max(1, std::min(static_cast<int>(subsets.size()), (max_width - left - 20) / col_w));
+  const int blocks = std::max(1, (static_cast<int>(subsets.size()) + per_block - 1) / per_block);
+  const int block_h = header + row * static_cast<int>(arms.size()) + gap;
+  const int width = std::max(left + col_w * per_block + 20, 520);
+  cv::Mat m(title + blocks * block_h + 20, width, CV_8UC3, cv::Scalar(255, 255, 255));
   text(m, "mean AP per factor subset (rows: arms; colour from " + fixed(lo) + " to " + fixed(hi) + ")", {20, 28}, 0.5);
   cv::Mat ramp(1, 256, CV_8UC1);
   for (int v = 0; v < 256; ++v) ramp.at<std::uint8_t>(0, v) = static_cast<std::uint8_t>(v);
   cv::Mat colours;
   cv::applyColorMap(ramp, colours, cv::COLORMAP_VIRIDIS);
-  for (std::size_t c = 0; c < subsets.size(); ++c)
-    text(m, subsets[c], {left + col_w * static_cast<int>(c) + 4, head - 10}, 0.38);
-  int r = 0;
-  for (const auto& a : arms) {
-    const int y = head + row * r++;
-    const std::string label = a.at("label").get<std::string>();
-    text(m, label, {left - 10 - text_width(label), y + row / 2 + 5});
-    for (std::size_t c = 0; c < subsets.size(); ++c) {
-      const cv::Rect cell(left + col_w * static_cast<int>(c), y, col_w - 2, row - 2);
-      if (!a.contains("factors") || !a["factors"].contains(subsets[c])) {
-        cv::rectangle(m, cell, kGrid, cv::FILLED);
-        continue;
+  for (int b = 0; b < blocks; ++b) {
+    const int top = title + b * block_h;
+    const std::size_t first = static_cast<std::size_t>(b * per_block);
+    const std::size_t last = std::min(subsets.size(), first + static_cast<std::size_t>(per_block));
+    for (std::size_t c = first; c < last; ++c)
+      text(m, subsets[c], {left + col_w * static_cast<int>(c - first) + 4, top + header - 10}, 0.38);
+    int r = 0;
+    for (const auto& a : arms) {
+      const int y = top + header + row * r++;
+      const std::string label = a.at("label").get<std::string>();
+      text(m, label, {left - 10 - text_width(label), y + row / 2 + 5});
+      for (std::size_t c = first; c < last; ++c) {
+        const cv::Rect cell(left + col_w * static_cast<int>(c - first), y, col_w - 2, row - 2);
+        if (!a.contains("factors") || !a["factors"].contains(subsets[c])) {
+          cv::rectangle(m, cell, kGrid, cv::FILLED);
+          continue;
+        }
+        const double v = a["factors"][subsets[c]]["AP"]["mean"];
+        const int level = std::clamp(static_cast<int>((v - lo) / (hi - lo) * 255), 0, 255);
+        const auto bgr = colours.at<cv::Vec3b>(0, level);
+        cv::rectangle(m, cell, cv::Scalar(bgr[0], bgr[1], bgr[2]), cv::FILLED);
+        const cv::Scalar ink = level > 150 ? cv::Scalar(0, 0, 0) : cv::Scalar(255, 255, 255);
+        text(m, fixed(v), {cell.x + 6, cell.y + row / 2 + 4}, 0.4, ink);
       }
-      const double v = a["factors"][subsets[c]]["AP"]["mean"];
-      const int level = std::clamp(static_cast<int>((v - lo) / (hi - lo) * 255), 0, 255);
-      const auto bgr = colours.at<cv::Vec3b>(0, level);
-      cv::rectangle(m, cell, cv::Scalar(bgr[0], bgr[1], bgr[2]), cv::FILLED);
-      const cv::Scalar ink = level > 150 ? cv::Scalar(0, 0, 0) : cv::Scalar(255, 255, 255);
-      text(m, fixed(v), {cell.x + 6, cell.y + row / 2 + 4}, 0.4, ink);
     }
   }
   return m;

@@ -1,11 +1,13 @@
 #include "liblearn/study/study_plan.hpp"
 
+#include <algorithm>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/suggest.hpp"
 
 namespace timclr::study {
 
@@ -24,6 +26,17 @@ const std::set<std::string> kOwnedEval = {"model", "data", "split", "out", "resu
 
 [[noreturn]] void bad(const std::string& file, const std::string& where, const std::string& message) {
   fail(file + ": " + where + ": " + message);
+}
+
+// Every key of `object` is one of `known`; an unknown one fails naming it, with the nearest.
+void only_keys(const json& object, const std::vector<std::string>& known, const std::string& file,
+               const std::string& where) {
+  for (const auto& [k, v] : object.items())
+    if (std::find(known.begin(), known.end(), k) == known.end()) {
+      std::string list;
+      for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+      bad(file, where + "." + k, "unknown field" + did_you_mean(nearest(k, known)) + "; the fields are " + list);
+    }
 }
 
 const json& object_at(const json& parent, const std::string& key, const std::string& file, const std::string& where) {
@@ -307,7 +320,10 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   static const std::set<std::string> known = {"format",   "format_version", "name",  "description", "data", "pretrain",
                                               "finetune", "eval",           "seeds", "compare",     "arms", "budget"};
   for (const auto& [k, v] : study.items())
-    if (!known.count(k)) bad(file, k, "unknown field (schemas/study.md lists them)");
+    if (!known.count(k))
+      bad(file, k,
+          "unknown field" + did_you_mean(nearest(k, std::vector<std::string>(known.begin(), known.end()))) +
+              " (schemas/study.md lists them)");
   if (study.value("format", std::string()) != "timclr-study") bad(file, "format", "expected \"timclr-study\"");
   if (study.value("format_version", 0) != 1) bad(file, "format_version", "this timclr reads version 1");
   if (!study.contains("arms") || !study["arms"].is_array() || study["arms"].empty())
@@ -319,6 +335,11 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   plan.store = store.empty() ? root / "steps" : store;
   Planner planner(plan, file);
   const json& data = object_at(study, "data", file, "study");
+  only_keys(data, {"pairs", "people"}, file, "data");
+  only_keys(object_at(data, "pairs", file, "data"), {"synth", "build"}, file, "data.pairs");
+  only_keys(object_at(data, "people", file, "data"), {"synth", "split", "split-seed", "size"}, file, "data.people");
+  only_keys(object_at(study, "seeds", file, "study"), {"pretrain", "finetune"}, file, "seeds");
+  only_keys(object_at(study, "compare", file, "study"), {"baseline", "reference"}, file, "compare");
   const std::string pairs = planner.pairs_step(object_at(data, "pairs", file, "data"));
   plan.people = planner.people_step(object_at(data, "people", file, "data"));
   const json& pretrain = object_at(study, "pretrain", file, "study");
@@ -347,7 +368,9 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
     out.label = arm.value("label", out.name);
     for (const auto& [k, v] : arm.items())
       if (k != "name" && k != "label" && k != "pretrain" && k != "finetune" && k != "eval" && k != "seeds")
-        bad(file, where + "." + k, "unknown field of an arm");
+        bad(file, where + "." + k,
+            "unknown field of an arm" +
+                did_you_mean(nearest(k, {"name", "label", "pretrain", "finetune", "eval", "seeds"})));
     const json& arm_seeds = object_at(arm, "seeds", file, where);
     const auto ps = seeds_at(arm_seeds, "pretrain", pretrain_seeds, file, where + ".seeds");
     const auto fs_ = seeds_at(arm_seeds, "finetune", finetune_seeds, file, where + ".seeds");

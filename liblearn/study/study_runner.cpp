@@ -25,6 +25,14 @@ namespace timclr::study {
 
 namespace {
 
+// Seconds per unit of work (a step's max-steps; 1 for the data steps) of the reference run
+// (estimate_plan): studies/results/table2-small/report.json's timings.by_kind over its plan's
+// work per kind, 2 threads on a 2-core VM: pretrain 3139 s / (9 steps x 800), finetune 5096 s /
+// (36 x 500), eval 379 s / 36, people 4 s. The pairs step took 127 s there with the old synth ntu;
+// the realistic generator takes 118 s more for its 400 videos (README, "Synthetic data").
+constexpr double kReferencePairs = 245, kReferencePeople = 4, kReferencePretrain = 3139.3 / 7200,
+                 kReferenceFinetune = 5095.5 / 18000, kReferenceEval = 379.0 / 36;
+
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
@@ -315,6 +323,59 @@ class Scheduler {
 };
 
 }  // namespace
+
+Estimate estimate_plan(const Plan& plan) {
+  // Seconds per unit of work on the reference run: studies/results/table2-small (report.json's
+  // timings.by_kind over the plan's work per kind), a 2-core VM, 2 threads.
+  static const std::map<std::string, double> kReference = {{"pairs", kReferencePairs},
+                                                           {"people", kReferencePeople},
+                                                           {"pretrain", kReferencePretrain},
+                                                           {"finetune", kReferenceFinetune},
+                                                           {"eval", kReferenceEval}};
+  std::map<std::string, std::pair<double, double>> measured;  // kind -> seconds, work of done steps
+  std::map<std::string, std::size_t> measured_steps;
+  std::error_code ec;
+  if (fs::is_directory(plan.store, ec))
+    for (const auto& e : fs::directory_iterator(plan.store, ec)) {
+      const auto done = e.path() / "done.json";
+      if (!fs::exists(done, ec)) continue;
+      try {
+        const auto j = read_json(done);
+        const std::string name = e.path().filename().string();
+        const std::string kind = name.substr(0, name.find('-'));
+        const double seconds = j.value("seconds", 0.0), work = j.value("work", 1.0);
+        if (seconds > 0 && work > 0) {
+          measured[kind].first += seconds;
+          measured[kind].second += work;
+          ++measured_steps[kind];
+        }
+      } catch (const DataError&) {  // a damaged done.json gives no speed
+      }
+    }
+  Estimate out;
+  std::map<std::string, Estimate::Kind> kinds;
+  for (const auto& step : plan.steps) {
+    if (step_state(plan, step) == "done") continue;
+    auto& k = kinds[step.kind];
+    k.kind = step.kind;
+    ++k.steps;
+    double rate = 0;
+    if (const auto m = measured.find(step.kind); m != measured.end()) {
+      rate = m->second.first / m->second.second;
+      k.source = "measured: " + std::to_string(measured_steps[step.kind]) + " done steps in " + plan.store.string();
+    } else if (const auto r = kReference.find(step.kind); r != kReference.end()) {
+      rate = r->second;
+      k.source = "reference: studies/results/table2-small, 2-core VM";
+    }
+    k.seconds += rate * step.work;
+  }
+  for (const char* kind : {"pairs", "people", "pretrain", "finetune", "eval"})
+    if (kinds.count(kind)) {
+      out.kinds.push_back(kinds[kind]);
+      out.seconds += kinds[kind].seconds;
+    }
+  return out;
+}
 
 std::string step_state(const Plan& plan, const Step& step) {
   const auto folder = plan.folder(step.key);

@@ -38,6 +38,24 @@ struct RunSummary {
   bool complete() const { return failed.empty(); }
 };
 
+// What a dry run prints after the steps: the time the steps not yet done should take, per step
+// kind and in total (one job; --jobs N divides what can run side by side). A kind's speed
+// (seconds per unit of work, a step's max-steps) is measured from the steps of that kind already
+// done in the plan's store when there are any, else taken from the reference run named in
+// `source` (studies/results/table2-small on a 2-core VM); either way it scales with max-steps
+// only, not with size, width or batch.
+struct Estimate {
+  struct Kind {
+    std::string kind;
+    std::size_t steps = 0;  // not yet done
+    double seconds = 0;
+    std::string source;  // "measured: 3 done steps in STORE" or the reference
+  };
+  std::vector<Kind> kinds;
+  double seconds = 0;
+};
+Estimate estimate_plan(const Plan& plan);
+
 // Writes STUDY_DIR/plan.json, then runs every step not yet done. Progress to `log`.
 RunSummary run_plan(const Plan& plan, const RunOptions& options, std::ostream& log);
 

@@ -365,6 +365,39 @@ TEST(AnnotationsImport, CocoIdsAndFileNamesAreTheSources) {
   EXPECT_NE(zero.report.notes.back().find("image ids renumbered 1..N"), std::string::npos);
 }
 
+// A COCO file_name that carries its folder ("images/x.png") under the default images/ folder
+// looks for images/images/x.png: the skip says so and names --rgb-dir ., which then imports all.
+// An --annotations path given from the working directory, not the root, says how to give it.
+TEST(AnnotationsImport, CocoFileNamesWithTheirFolderGetAHintAndRgbDirDotReadsThem) {
+  auto f = make("coco", 3);
+  auto doc = timclr::read_json(f->dir / "annotations.json");
+  for (auto& im : doc["images"]) {
+    im["file_name"] = "images/" + im["file_name"].get<std::string>();
+    im["depth_file"] = "depth/" + std::filesystem::path(im["file_name"].get<std::string>()).stem().string() + ".png";
+  }
+  timclr::write_json_atomic(f->dir / "annotations.json", doc);
+  auto o = f->options();
+  auto r = an::import_coco(o);
+  EXPECT_TRUE(r.dataset.images.empty());
+  EXPECT_TRUE(any_reason_contains(r.report, "images/images/")) << r.report.summary();
+  EXPECT_TRUE(any_reason_contains(r.report, "give --rgb-dir .")) << r.report.summary();
+  o.rgb_dir = ".";
+  o.depth_dir = ".";
+  r = an::import_coco(o);
+  EXPECT_EQ(r.dataset.images.size(), 3u) << r.report.summary();
+  EXPECT_EQ(r.dataset.images[0].file_name.rfind("images/", 0), 0u);
+
+  ScratchDir other("ann-import-cwd");
+  timclr::write_json_atomic(other / "mine.json", doc);
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(other.path());
+  o.annotations_dir = "mine.json";
+  const auto message = timclr::test::data_error_of([&] { an::import_coco(o); });
+  std::filesystem::current_path(cwd);
+  EXPECT_NE(message.find("--annotations is taken relative to --root"), std::string::npos) << message;
+  EXPECT_NE(message.find((other / "mine.json").string()), std::string::npos) << message;
+}
+
 // Groups come from file-name prefixes; a set whose names share one prefix is one group, and the
 // report says so, as a split that cannot follow its ratios does.
 TEST(AnnotationsImport, GroupsAreReportedAndSplitsThatMissTheirRatiosWarn) {

@@ -6,8 +6,10 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 
+#include "libdata/annotations/contact_sheet.hpp"
 #include "libdata/annotations/formats/importer.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/depth/depth_colour.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/synth/detection_synth.hpp"
@@ -77,6 +79,29 @@ TEST(AnnotationsShards, ResizedDepthIsCountedWithItsFactor) {
                                          std::to_string(half.rows) + " -> " + std::to_string(full.cols) + "x" +
                                          std::to_string(full.rows) + " (x2)");
   EXPECT_EQ(s.images, 2u);
+}
+
+// labels draw's sheet colours depth as shards preview does (one scale, depth_colour.hpp) and ends
+// with the legend: a pixel of 4 m is the scale's colour for 4 m in both, and the legend's bar is
+// drawn under the tiles.
+TEST(AnnotationsShards, TheContactSheetSharesThePreviewsDepthScaleAndHasALegend) {
+  ScratchDir dir("ann-sheet");
+  an::Dataset d = imported_ma(dir, 1);
+  const auto depth_file = d.root / d.images[0].depth;
+  cv::Mat depth(d.images[0].height, d.images[0].width, CV_16UC1, cv::Scalar(4000));
+  depth(cv::Rect(0, 0, depth.cols / 4, depth.rows / 4)).setTo(0);
+  ASSERT_TRUE(cv::imwrite(depth_file.string(), depth));
+  d.annotations.clear();
+  const int tile = 160;
+  const cv::Mat sheet = an::contact_sheet(d, 1, tile);
+  const int tile_h = cvRound(d.images[0].height * static_cast<double>(tile) / d.images[0].width);
+  ASSERT_EQ(sheet.rows, tile_h + 24);
+  const cv::Mat four_m = timclr::depth::colorize_depth(cv::Mat(1, 1, CV_16UC1, cv::Scalar(4000)));
+  EXPECT_EQ(sheet.at<cv::Vec3b>(tile_h - 2, 2 * tile - 2), four_m.at<cv::Vec3b>(0, 0));
+  EXPECT_EQ(sheet.at<cv::Vec3b>(2, tile + 2), cv::Vec3b(0, 0, 0));  // no reading: black
+  // The legend's bar starts 100 px in: its first colour is the scale's near end.
+  const cv::Mat near = timclr::depth::colorize_depth(cv::Mat(1, 1, CV_16UC1, cv::Scalar(500)));
+  EXPECT_EQ(sheet.at<cv::Vec3b>(tile_h + 1 + 10, 6 + 100), near.at<cv::Vec3b>(0, 0));
 }
 
 TEST(AnnotationsShards, MissingImageIsSkippedAndRecorded) {

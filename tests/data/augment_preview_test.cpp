@@ -56,7 +56,7 @@ TEST(AugmentPreview, RowsAreCappedBySourceSize) {
 TEST(AugmentPreview, MissingDepthIsBlackAndValidDepthIsColoured) {
   cv::Mat depth(2, 2, CV_16UC1, cv::Scalar(0));
   depth.at<std::uint16_t>(0, 1) = 2500;
-  const cv::Mat colour = colorize_depth(depth, 500, 4500);
+  const cv::Mat colour = depth::colorize_depth(depth, 500, 4500);
   EXPECT_EQ(colour.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 0));
   EXPECT_NE(colour.at<cv::Vec3b>(0, 1), cv::Vec3b(0, 0, 0));
 }

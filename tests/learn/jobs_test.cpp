@@ -220,6 +220,14 @@ TEST(Jobs, PretrainEvalNamesADeviceThisMachineLacks) {
   }
   r.run = dir.path();  // not a run
   EXPECT_NE(test::data_error_of([&] { run_pretrain_eval(r); }).find("not a pretraining run"), std::string::npos);
+  // --threads, as every other learner verb takes it (it was refused as an unrecognised option).
+  r.run = run;
+  r.device.clear();
+  r.threads = -1;
+  EXPECT_NE(test::data_error_of([&] { run_pretrain_eval(r); }).find("--threads -1"), std::string::npos);
+  const auto cli = run_timclr("pretrain eval " + run.string() + " --threads 1");
+  EXPECT_EQ(cli.status, 0) << cli.output;
+  EXPECT_NE(cli.output.find("pair retrieval on"), std::string::npos) << cli.output;
 }
 
 }  // namespace

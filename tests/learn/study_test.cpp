@@ -8,6 +8,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "liblearn/study/report_charts.hpp"
 #include "liblearn/study/statistics.hpp"
 #include "liblearn/study/study_plan.hpp"
 
@@ -134,9 +135,51 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
   unknown["armz"] = json::array();
   EXPECT_NE(message([&] { make_plan(unknown, "/tmp/s", "t.json"); }).find("t.json: armz: unknown field"),
             std::string::npos);
+  EXPECT_NE(message([&] { make_plan(unknown, "/tmp/s", "t.json"); }).find("(did you mean 'arms'?)"), std::string::npos);
+  // Fields inside data, seeds and compare are checked too (an unknown one was ignored), with the
+  // nearest name and the list.
+  json nested = tiny_study();
+  nested["data"]["pairs"]["cache"] = "x";
+  auto said = message([&] { make_plan(nested, "/tmp/s", "t.json"); });
+  EXPECT_NE(said.find("t.json: data.pairs.cache: unknown field"), std::string::npos) << said;
+  EXPECT_NE(said.find("the fields are synth, build"), std::string::npos) << said;
+  nested = tiny_study();
+  nested["data"]["people"]["splitt"] = json::object();
+  said = message([&] { make_plan(nested, "/tmp/s", "t.json"); });
+  EXPECT_NE(said.find("data.people.splitt: unknown field (did you mean 'split'"), std::string::npos) << said;
+  nested = tiny_study();
+  nested["arms"][0]["finetun"] = json::object();
+  said = message([&] { make_plan(nested, "/tmp/s", "t.json"); });
+  EXPECT_NE(said.find("(did you mean 'finetune'?)"), std::string::npos) << said;
   json compare = tiny_study();
   compare["compare"]["reference"] = "moco";
   EXPECT_NE(message([&] { make_plan(compare, "/tmp/s", "t.json"); }).find("'moco' is not an arm"), std::string::npos);
+}
+
+// factors.png wraps its columns into blocks that keep a page's width (one 36-subset strip was
+// 2764 x 190 px); every subset is still drawn.
+TEST(StudyCharts, TheFactorMapWrapsIntoRowsThatFitAPage) {
+  json report = {{"arms", json::array()}};
+  for (int a = 0; a < 3; ++a) {
+    json arm = {{"label", "arm " + std::to_string(a)}, {"factors", json::object()}};
+    for (int f = 0; f < 36; ++f)
+      arm["factors"]["factor:light=" + std::to_string(f)] = {{"AP", {{"mean", 0.1 + 0.01 * f + 0.001 * a}}}};
+    report["arms"].push_back(arm);
+  }
+  const cv::Mat wide = draw_factor_map(report);
+  EXPECT_LE(wide.cols, 1400);
+  EXPECT_GE(wide.rows, 3 * (36 + 3 * 30));  // three blocks or more, each a header and three rows
+  EXPECT_LT(static_cast<double>(wide.cols) / wide.rows, 3.0) << wide.cols << "x" << wide.rows;
+  // A few subsets stay one block.
+  json small = report;
+  for (auto& arm : small["arms"]) {
+    json kept = json::object();
+    for (int f = 0; f < 3; ++f)
+      kept["factor:light=" + std::to_string(f)] = arm["factors"]["factor:light=" + std::to_string(f)];
+    arm["factors"] = kept;
+  }
+  const cv::Mat narrow = draw_factor_map(small);
+  EXPECT_LT(narrow.rows, 44 + 36 + 3 * 30 + 14 + 21);
 }
 
 TEST(StudyPlan, TheRepositorysStudiesPlan) {

@@ -81,12 +81,20 @@ test "$(grep -c '^new ' "$work/dry.log")" -eq 12
 test "$(grep -c '^new .*finetune-' "$work/dry.log")" -eq 6
 test "$(grep -c '^done .*pretrain-' "$work/dry.log")" -eq 1
 
-# 5. A failing step is named with its log, and the others still run.
-if "$TIMCLR" study run "$study" --out "$work/bad" --threads 1 --set arms.rgb.finetune.modality=infrared \
+# 5. A setting its verb refuses fails when the study is planned, before any step runs
+# (test_study_plan_check.sh has more); a step that fails when it runs is named with its log, and
+# the others still run.
+if "$TIMCLR" study run "$study" --out "$work/refused" --threads 1 --set arms.rgb.finetune.modality=infrared \
+  > "$work/refused.log" 2>&1; then
+  echo "a refused setting did not fail the study"; exit 1
+fi
+grep -q 'infrared is out of range' "$work/refused.log"
+test ! -e "$work/refused/steps"
+if "$TIMCLR" study run "$study" --out "$work/bad" --threads 1 --set arms.rgb.finetune.anchors=bogus \
   > "$work/bad.log" 2>&1; then
   echo "a failing step did not fail the study"; exit 1
 fi
 grep -q 'FAILED rgb p0 f0: finetune' "$work/bad.log"
-grep -q 'infrared' "$work/bad.log"
+grep -q 'bogus' "$work/bad/steps/finetune-"*/log.txt
 test "$(ls "$work"/bad/steps/eval-*/done.json | wc -l)" -eq 4  # scratch and timclr: 2 runs each
 echo ok

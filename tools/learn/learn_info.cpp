@@ -6,6 +6,7 @@
 #include "liblearn/core/runtime.hpp"
 #include "tools/cli.hpp"
 #include "tools/learn/launch_flags.hpp"
+#include "tools/omp_wait.hpp"
 
 namespace timclr::cli {
 
@@ -19,7 +20,8 @@ int learn_info(int argc, char** argv) {
   const auto info = learn::runtime_info();
   std::cout << "libtorch " << info.torch_version << "\nintra-op threads " << info.intra_op_threads << "\ncuda "
             << (info.cuda_available ? "yes (" + std::to_string(info.cuda_devices) + " devices)" : std::string("no"))
-            << "\nhost allocator " << info.allocator << "\n";
+            << "\nhost allocator " << info.allocator << "\nOpenMP wait policy " << omp_wait_policy_description()
+            << "\n";
   const auto launch = read_launch(parsed.vm);
   const auto show = [](const learn::dist::RankDevice& d) {
     return d.cuda ? "cuda:" + std::to_string(d.index) : std::string("cpu");

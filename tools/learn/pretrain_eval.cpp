@@ -18,14 +18,15 @@ int pretrain_eval(int argc, char** argv) {
       "max-pairs", po::value(&r.max_pairs)->default_value(512), "candidates N (the first N held-out pairs)")(
       "trained-videos", po::bool_switch(&r.trained_videos),
       "score pairs of the videos the run trained on instead (a memorisation check: compare with held-out)")(
-      "size", po::value(&r.size), "view side (default: the run's --size)")(
-      "device", po::value(&r.device), "cpu or cuda (default: the run's)")("out", po::value(&r.out),
-                                                                          "write the scores as JSON");
+      "size", po::value(&r.size), "view side (default: the run's --size)")("device", po::value(&r.device),
+                                                                           "cpu or cuda (default: the run's)")(
+      "threads", po::value(&r.threads)->default_value(0), "libtorch threads (0 = one per core)")(
+      "out", po::value(&r.out), "write the scores as JSON");
   po::positional_options_description positional;
   positional.add("run", 1);
   auto parsed = parse(argc, argv,
                       "timclr pretrain eval RUN_DIR [--shards CACHE] [--max-pairs N] [--size S] [--trained-videos] "
-                      "[--device cpu|cuda] [--out metrics.json]",
+                      "[--device cpu|cuda] [--threads N] [--out metrics.json]",
                       options, positional);
   if (parsed.exit) return parsed.status;
   return guarded([&] {

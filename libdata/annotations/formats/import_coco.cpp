@@ -17,10 +17,18 @@ namespace {
 
 using nlohmann::json;
 
+// --annotations is relative to --root (or absolute); one that is not there but would be from the
+// working directory says so.
 fs::path annotation_file(const ImportOptions& o) {
   if (o.annotations_dir.empty()) return o.root / "annotations.json";
   const fs::path p = import_detail::folder(o, o.annotations_dir, "");
-  return p.extension() == ".json" ? p : p / "annotations.json";
+  const fs::path file = p.extension() == ".json" ? p : p / "annotations.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec) && !fs::path(o.annotations_dir).is_absolute() && fs::exists(o.annotations_dir, ec))
+    fail({file.string()}, "not found: --annotations is taken relative to --root (" + o.root.string() + "); '" +
+                              o.annotations_dir + "' is there from the working directory, so give it as " +
+                              fs::absolute(o.annotations_dir).lexically_normal().string() + " or relative to the root");
+  return file;
 }
 
 const json& array_of(const json& doc, const char* key, const std::string& shown) {

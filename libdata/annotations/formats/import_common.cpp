@@ -117,8 +117,36 @@ PixelFormat pixel_format(const fs::path& path, const Where& where) {
 
 }  // namespace
 
+namespace {
+
+// For an image that is not there: a hint when the path without its first folders is (a COCO
+// file_name "images/x.png" under the default images/ folder looks for images/images/x.png).
+void fail_missing(const ImportOptions& o, const std::string& rel, const Where& where, const char* what) {
+  std::error_code ec;
+  if (fs::exists(o.root / rel, ec)) return;
+  std::string hint;
+  const fs::path path(rel);
+  std::vector<fs::path> parts(path.begin(), path.end());
+  for (std::size_t k = 1; k + 1 < parts.size() && hint.empty(); ++k) {
+    fs::path tail;
+    for (std::size_t i = k; i < parts.size(); ++i) tail /= parts[i];
+    if (fs::exists(o.root / tail, ec)) {
+      fs::path folder;
+      for (std::size_t i = 0; i < k; ++i) folder /= parts[i];
+      hint = "; " + tail.generic_string() + " is there: the file name carries its folder already, so give --" + what +
+             "-dir . (or the folder it is relative to; the --*-dir folders are relative to --root), not the default " +
+             folder.generic_string() + "/";
+    }
+  }
+  fail(where, std::string(what == std::string("rgb") ? "missing image " : "missing depth image ") +
+                  (o.root / rel).string() + hint);
+}
+
+}  // namespace
+
 Size check_rgb(const ImportOptions& o, const std::string& rgb, const Where& where) {
   if (!o.check_images) return {};
+  fail_missing(o, rgb, where, "rgb");
   const PixelFormat f = pixel_format(o.root / rgb, where);
   if (f.width <= 0 || f.height <= 0) fail(where, "image " + rgb + " has no size");
   return {f.width, f.height};
@@ -132,6 +160,7 @@ void check_stated_size(int width, int height, const Where& where) {
 
 void check_depth(const ImportOptions& o, const std::string& depth, const Where& where) {
   if (!o.check_images || depth.empty()) return;
+  fail_missing(o, depth, where, "depth");
   const PixelFormat f = pixel_format(o.root / depth, where);
   if (f.bit_depth != 16 || f.channels != 1)
     fail(where, "depth image " + depth + " is " + std::to_string(f.bit_depth) + "-bit with " +

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace timclr::cli {
+namespace timclr {
 
 // Edit distance with adjacent transpositions ("fromat" → "format" is 1).
 std::size_t edit_distance(const std::string& a, const std::string& b);
@@ -18,4 +18,4 @@ std::vector<std::string> nearest(const std::string& typed, const std::vector<std
 // or "" when `matches` is empty. At most three names are listed.
 std::string did_you_mean(const std::vector<std::string>& matches, const std::string& prefix = "");
 
-}  // namespace timclr::cli
+}  // namespace timclr

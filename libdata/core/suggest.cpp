@@ -1,9 +1,9 @@
-#include "tools/suggest.hpp"
+#include "libdata/core/suggest.hpp"
 
 #include <algorithm>
 #include <numeric>
 
-namespace timclr::cli {
+namespace timclr {
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   // Optimal string alignment: three rows of the dynamic-programming table.
@@ -52,4 +52,4 @@ std::string did_you_mean(const std::vector<std::string>& matches, const std::str
   return s + "?)";
 }
 
-}  // namespace timclr::cli
+}  // namespace timclr

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# A study's settings are checked when it is planned, before any step runs: a mistyped setting
+# (a verb's flag, a study field) fails `study run --dry-run` naming the step, the verb and the
+# nearest name; a dry run needs no --out and ends with an estimate per step kind.
+set -euo pipefail
+: "${TIMCLR:?}" "${TIMCLR_SOURCE_DIR:?}"
+if ! "$TIMCLR" study run --help >/dev/null 2>&1; then
+  echo "skipped: this timclr has no learner commands (a TIMCLR_BUILD_LEARN=OFF build)"
+  exit 0
+fi
+study="$TIMCLR_SOURCE_DIR/tests/data/study/tiny.json"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+expect_fail() {  # NAME TEXT... -- ARGS...
+  local name=$1 texts=()
+  shift
+  while [ "$1" != -- ]; do texts+=("$1"); shift; done
+  shift
+  if "$TIMCLR" "$@" >"$name.log" 2>&1; then
+    echo "$name: expected a failure"; cat "$name.log"; exit 1
+  fi
+  for t in "${texts[@]}"; do
+    grep -qF -- "$t" "$name.log" || { echo "$name: no '$t' in:"; cat "$name.log"; exit 1; }
+  done
+}
+
+# 1. A dry run without --out: the commands under STUDY_DIR, every setting parsed, an estimate.
+"$TIMCLR" study run "$study" --dry-run >dry.log 2>&1 || { cat dry.log; exit 1; }
+grep -q "STUDY_DIR/steps/" dry.log
+grep -q "every command's settings parse" dry.log
+grep -q "^estimate for the " dry.log
+grep -Eq "^  pretrain +[0-9]+ steps  [0-9]+:[0-9]{2}:[0-9]{2}  \(reference: " dry.log
+grep -Eq "^  total +[0-9]+:[0-9]{2}:[0-9]{2}" dry.log
+test ! -e STUDY_DIR  # nothing written
+
+# 2. A flag a verb does not take: named at plan time with the nearest, nothing has run.
+expect_fail typo "\`timclr pretrain\` refuses its settings" "max_steps" "(did you mean '--max-steps'?)" \
+  "nothing has run" -- study run "$study" --dry-run --set pretrain.max_steps=5
+expect_fail sampels "timclr synth ntu" "sampels" "(did you mean '--samples'?)" -- \
+  study run "$study" --out "$work/out" --set data.pairs.synth.sampels=3
+test ! -e "$work/out/steps"  # failed before the first step
+
+# 3. A study field that is not one: the field, the nearest, the list.
+expect_fail cache "data.pairs.cache: unknown field" "the fields are synth, build" -- \
+  study run "$study" --dry-run --set data.pairs.cache=x
+
+# 4. A run needs --out; a value of the wrong type is a parse error of its verb.
+expect_fail noout "--out STUDY_DIR is required" -- study run "$study"
+expect_fail badvalue "finetune" "max-steps" -- study run "$study" --dry-run --set finetune.max-steps=lots
+echo "study plan checks: ok"
