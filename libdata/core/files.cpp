@@ -95,6 +95,10 @@ nlohmann::json parse_json(const fs::path& path, const std::string& text) {
     const std::size_t offset = std::min<std::size_t>(e.byte, text.size());
     const long line = 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n'));
     fail({path.string(), line}, std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // A number past double's range ("2e308") is an out_of_range error of the parser, not a
+    // parse_error (found by fuzzing: it escaped every reader of a JSON file).
+    fail({path.string()}, std::string("invalid JSON: ") + e.what());
   }
 }
 

@@ -49,7 +49,7 @@ json parse(const std::filesystem::path& file) {
   const std::string text = null_non_finite(read_file(file, std::uint64_t{1} << 30, "a COCO results file"));
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // out_of_range ("2e308") as well as parse_error (found by fuzzing)
     fail({file.string()}, std::string("not valid JSON: ") + e.what());
   }
 }

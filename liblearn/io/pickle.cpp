@@ -1,6 +1,6 @@
 #include "liblearn/io/pickle.hpp"
 
-#include <caffe2/serialize/inline_container.h>
+#include <caffe2/serialize/versions.h>
 #include <libdeflate.h>
 #include <torch/serialize.h>
 
@@ -38,6 +38,7 @@ constexpr int kMaxMetadataDepth = 64;  // nested lists / dicts in metadata
 struct ZipEntry {
   std::uint32_t crc = 0;
   std::uint16_t method = 0;
+  std::uint64_t header = 0, size = 0;  // the local header's offset, the record's stored size
 };
 using ZipIndex = std::map<std::string, ZipEntry>;  // by the name after the archive's folder ("data/0")
 
@@ -45,6 +46,36 @@ std::uint64_t le(const unsigned char* p, int n) {
   std::uint64_t v = 0;
   for (int k = n - 1; k >= 0; --k) v = (v << 8) | p[k];
   return v;
+}
+
+// The archive's "version" record: a decimal number in the range this libtorch reads, as
+// torch.load checks it.
+void check_version(const std::string& name, std::ifstream& in, std::uint64_t file_size, const ZipIndex& index) {
+  const auto bad = [&](const std::string& what) -> DataError { return DataError(name + ": " + what); };
+  const auto it = index.find("version");
+  if (it == index.end()) throw bad("the archive has no version record: not a file torch.save wrote");
+  const ZipEntry& v = it->second;
+  unsigned char local[30];
+  if (v.header > file_size || file_size - v.header < 30) throw bad("the version record lies outside the file");
+  in.seekg(static_cast<std::streamoff>(v.header));
+  in.read(reinterpret_cast<char*>(local), 30);
+  if (!in || le(local, 4) != 0x04034b50) throw bad("a damaged zip record (version)");
+  const std::uint64_t data = v.header + 30 + le(local + 26, 2) + le(local + 28, 2);
+  if (v.size == 0 || v.size > 32 || data > file_size || file_size - data < v.size)
+    throw bad("a damaged version record");
+  std::string text(v.size, '\0');
+  in.seekg(static_cast<std::streamoff>(data));
+  in.read(text.data(), static_cast<std::streamsize>(v.size));
+  if (!in) throw bad("cannot read the version record");
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  const bool digits = !text.empty() && text.size() <= 6 &&
+                      std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  const std::uint64_t number = digits ? std::stoull(text) : 0;
+  if (!digits || number < caffe2::serialize::kMinSupportedFileFormatVersion ||
+      number > caffe2::serialize::kMaxSupportedFileFormatVersion)
+    throw bad("archive format version '" + text.substr(0, 8) + "' is not one this libtorch reads (" +
+              std::to_string(caffe2::serialize::kMinSupportedFileFormatVersion) + ".." +
+              std::to_string(caffe2::serialize::kMaxSupportedFileFormatVersion) + ")");
 }
 
 ZipIndex read_zip_index(const std::string& name, std::ifstream& in, std::uint64_t file_size) {
@@ -83,6 +114,7 @@ ZipIndex read_zip_index(const std::string& name, std::ifstream& in, std::uint64_
   if (!in) throw bad("cannot read the zip directory");
   const auto* d = reinterpret_cast<const unsigned char*>(dir.data());
   ZipIndex index;
+  std::string folder;
   std::uint64_t at = 0;
   for (std::uint64_t e = 0; e < entries; ++e) {
     if (at + 46 > dir_size || le(d + at, 4) != 0x02014b50) throw bad("a damaged zip directory");
@@ -91,13 +123,28 @@ ZipIndex read_zip_index(const std::string& name, std::ifstream& in, std::uint64_
     const auto name_len = le(d + at + 28, 2), extra = le(d + at + 30, 2), comment = le(d + at + 32, 2);
     if (at + 46 + name_len > dir_size) throw bad("a damaged zip directory");
     std::string entry(dir.data() + at + 46, name_len);
+    std::string shown = entry.substr(0, 80);  // for messages: printable, one line
+    for (char& c : shown)
+      if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
     if (method != 0)
-      throw bad("record " + entry + " is compressed (method " + std::to_string(method) +
+      throw bad("record " + shown + " is compressed (method " + std::to_string(method) +
                 "); torch.save stores records uncompressed, so this is not a file torch.save wrote (a zip bomb?)");
+    // torch.save puts every record in one folder, as torch.load expects.
     const auto slash = entry.find('/');
-    index[slash == std::string::npos ? entry : entry.substr(slash + 1)] = {crc, method};
+    if (slash == std::string::npos || slash == 0)
+      throw bad("record '" + shown + "' is not in the archive's folder: not a file torch.save wrote");
+    if (folder.empty()) folder = entry.substr(0, slash);
+    if (entry.compare(0, slash, folder) != 0 || slash != folder.size())
+      throw bad("records in two folders ('" + folder.substr(0, 80) + "' and '" + shown.substr(0, slash) +
+                "'): not a file torch.save wrote");
+    const std::uint64_t stored = le(d + at + 20, 4), size = le(d + at + 24, 4);
+    if (stored != size)  // a stored record's two sizes are one; libtorch reads by the second
+      throw bad("record " + shown + " says " + std::to_string(stored) + " bytes stored but " + std::to_string(size) +
+                " bytes long: a damaged zip directory");
+    index[entry.substr(slash + 1)] = {crc, method, le(d + at + 42, 4), size};
     at += 46 + name_len + extra + comment;
   }
+  check_version(name, in, file_size, index);
   return index;
 }
 
@@ -115,6 +162,47 @@ std::string torch_message(const std::exception& e) {
   return what.substr(0, 200);
 }
 
+// The records of a checked zip directory, read straight from the file: torch.save stores every
+// record uncompressed (read_zip_index refuses any other method), so a record is its local
+// header, its name and extra field, then its bytes. Not libtorch's PyTorchStreamReader: its
+// miniz reader throws from its constructor on damage our index does not look for (an
+// encryption flag, a local header that disagrees) and leaks itself when it does (libtorch
+// 1.13; found by fuzzing).
+class StoredZip {
+ public:
+  StoredZip(std::string name, std::uint64_t file_size, const ZipIndex& index)
+      : name_(std::move(name)), size_(file_size), index_(index), in_(name_, std::ios::binary) {
+    if (!in_) throw DataError(name_ + ": cannot open file");
+  }
+  bool has(const std::string& record) const { return index_.count(record) > 0; }
+  // The record's bytes; DataError naming the record when they do not lie inside the file.
+  std::string read(const std::string& record) {
+    const auto bad = [&](const std::string& what) { return DataError(name_ + ": record " + record + ": " + what); };
+    const auto it = index_.find(record);
+    if (it == index_.end()) throw bad("not in the zip directory");
+    const ZipEntry& e = it->second;
+    unsigned char local[30];
+    if (e.header > size_ || size_ - e.header < 30) throw bad("its header lies outside the file");
+    in_.clear();
+    in_.seekg(static_cast<std::streamoff>(e.header));
+    in_.read(reinterpret_cast<char*>(local), 30);
+    if (!in_ || le(local, 4) != 0x04034b50) throw bad("a damaged local header");
+    const std::uint64_t data = e.header + 30 + le(local + 26, 2) + le(local + 28, 2);
+    if (data > size_ || size_ - data < e.size) throw bad("its bytes lie outside the file (truncated?)");
+    std::string bytes(static_cast<std::size_t>(e.size), '\0');
+    in_.seekg(static_cast<std::streamoff>(data));
+    in_.read(bytes.data(), static_cast<std::streamsize>(e.size));
+    if (!in_) throw bad("cannot read its bytes");
+    return bytes;
+  }
+
+ private:
+  std::string name_;
+  std::uint64_t size_;
+  const ZipIndex& index_;
+  std::ifstream in_;
+};
+
 void check_crc(const ZipIndex& index, const std::string& file, const std::string& record, const void* data,
                std::size_t size) {
   const auto it = index.find(record);
@@ -126,7 +214,7 @@ void check_crc(const ZipIndex& index, const std::string& file, const std::string
 
 class Unpickler {
  public:
-  Unpickler(std::string bytes, caffe2::serialize::PyTorchStreamReader& zip, const ZipIndex& index, std::string file)
+  Unpickler(std::string bytes, StoredZip& zip, const ZipIndex& index, std::string file)
       : data_(std::move(bytes)), zip_(zip), index_(index), file_(std::move(file)) {
     if (data_.size() > kMaxPickleBytes)
       fail("data.pkl is " + std::to_string(data_.size()) + " bytes, more than a state dict's pickle needs (" +
@@ -491,15 +579,16 @@ class Unpickler {
       const auto dtype = dtypes.find(type);
       if (dtype == dtypes.end()) fail("storage type " + type + " is not supported");
       const std::string record = "data/" + key;
-      if (!zip_.hasRecord(record)) fail("the archive has no record " + record);
-      auto [ptr, size] = zip_.getRecord(record);
-      check_crc(index_, file_, record, ptr.get(), size);
+      if (!zip_.has(record)) fail("the archive has no record " + record);
+      const std::string bytes = zip_.read(record);
+      const std::size_t size = bytes.size();
+      check_crc(index_, file_, record, bytes.data(), size);
       const auto element = torch::elementSize(dtype->second);
       if (size % element != 0)
         fail("record " + record + " holds " + std::to_string(size) + " bytes, not a whole number of " + type +
              " elements (" + std::to_string(element) + " bytes each)");
       auto flat = torch::empty({static_cast<std::int64_t>(size / element)}, torch::TensorOptions(dtype->second));
-      if (size > 0) std::memcpy(flat.data_ptr(), ptr.get(), size);
+      if (size > 0) std::memcpy(flat.data_ptr(), bytes.data(), size);
       cached = storages_.emplace(key, flat).first;
     }
     auto v = make(Value::Kind::storage);
@@ -509,7 +598,7 @@ class Unpickler {
 
   std::string data_;
   std::size_t pos_ = 0;
-  caffe2::serialize::PyTorchStreamReader& zip_;
+  StoredZip& zip_;
   const ZipIndex& index_;
   std::string file_;
   std::vector<ValuePtr> stack_, memo_, made_;
@@ -597,11 +686,11 @@ void read_archive(const std::filesystem::path& file, const std::function<void(co
   const auto index = read_zip_index(name, in, file_size);
   in.close();
   try {
-    caffe2::serialize::PyTorchStreamReader zip(name);
-    if (!zip.hasRecord("data.pkl")) throw DataError(name + ": the archive has no data.pkl");
-    auto [ptr, size] = zip.getRecord("data.pkl");
-    check_crc(index, name, "data.pkl", ptr.get(), size);
-    Unpickler unpickler(std::string(static_cast<const char*>(ptr.get()), size), zip, index, name);
+    StoredZip zip(name, file_size, index);
+    if (!zip.has("data.pkl")) throw DataError(name + ": the archive has no data.pkl");
+    std::string pickle = zip.read("data.pkl");
+    check_crc(index, name, "data.pkl", pickle.data(), pickle.size());
+    Unpickler unpickler(std::move(pickle), zip, index, name);
     const auto root = unpickler.run();
     if (root->kind != Value::Kind::dict)
       throw DataError(name + ": the file holds no dict (a whole pickled model?). Save model.state_dict() instead");

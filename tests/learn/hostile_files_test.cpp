@@ -66,6 +66,11 @@ TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
       {"text", "a text file, not a torch.save file"},
       {"truncated", "not a complete zip archive"},
       {"pickled_module", "holds a pickled Python object (torch.nn.modules.linear.Linear)"},
+      {"no_version", "the archive has no version record"},
+      {"version_99", "archive format version '99' is not one this libtorch reads"},
+      {"version_text", "archive format version 'three' is not one"},
+      {"two_folders", "records in two folders ('archive' and 'other')"},
+      {"no_folder", "record 'data.pkl' is not in the archive's folder"},
   };
   const long before = peak_rss_mb();
   for (const auto& [name, why] : cause) {
@@ -85,6 +90,33 @@ TEST(HostileFiles, EveryCaseIsRefusedNamingTheFileAndTheCause) {
   constexpr long kBoundMb = 200;
 #endif
   EXPECT_LT(peak_rss_mb() - before, kBoundMb) << "peak RSS grew by " << peak_rss_mb() - before << " MB";
+}
+
+// Found by fuzzing (tests/fuzz/corpus/fuzz_state_dict/finding-no-version-record-leak.pt): an
+// archive without a version record passed the zip index, then PyTorchStreamReader threw in its
+// constructor and leaked its zip reader (LeakSanitizer). The layout and the version are checked
+// before it is constructed; records in two folders and a version out of range are refused too.
+TEST(HostileFiles, AnArchiveWithoutAVersionRecordIsRefusedBeforeLibtorchOpensIt) {
+  const auto file = std::filesystem::path(TIMCLR_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_state_dict" /
+                    "finding-no-version-record-leak.pt";
+  std::string message;
+  try {
+    read_state_dict(file);
+  } catch (const DataError& e) {
+    message = e.what();
+  }
+  // (minimised, its one record's name is not even in a folder: refused before the version check)
+  EXPECT_NE(message.find("not a file torch.save wrote"), std::string::npos) << message;
+  EXPECT_NE(message.find("finding-no-version-record-leak.pt"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;  // the record's name made printable
+  // The second: a version record whose directory entry says 2 bytes stored, 590082 long.
+  message.clear();
+  try {
+    read_state_dict(file.parent_path() / "finding-version-sizes-disagree-leak.pt");
+  } catch (const DataError& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("says 2 bytes stored but 590082 bytes long"), std::string::npos) << message;
 }
 
 TEST(HostileFiles, WrappersAreUnwrappedAndSaid) {

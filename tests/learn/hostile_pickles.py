@@ -65,7 +65,20 @@ def file_cases(out, ok_pkl, ok_records):
     open(f"{out}/truncated.pt", "wb").write(bytes(raw[: len(raw) // 2]))
     # a whole pickled module: NEWOBJ of a Python class, as torch.save(model) writes
     write(f"{out}/pickled_module.pt", b"\x80\x02ctorch.nn.modules.linear\nLinear\n)\x81}b.", {})
-    return ["deflated", "bit_flip", "empty", "text", "truncated", "pickled_module"]
+    # the archive's layout, which PyTorchStreamReader checks in its constructor (where libtorch
+    # 1.13 leaks when it throws; found by fuzzing): no version record, a version it does not
+    # read, records in two folders, a record outside any folder
+    def zipped(name, files):
+        with zipfile.ZipFile(f"{out}/{name}.pt", "w", zipfile.ZIP_STORED) as z:
+            for path, data in files:
+                z.writestr(path, data)
+    zipped("no_version", [("archive/data.pkl", ok_pkl)])
+    zipped("version_99", [("archive/data.pkl", ok_pkl), ("archive/version", b"99\n")])
+    zipped("version_text", [("archive/data.pkl", ok_pkl), ("archive/version", b"three\n")])
+    zipped("two_folders", [("archive/data.pkl", ok_pkl), ("other/version", b"3\n")])
+    zipped("no_folder", [("data.pkl", ok_pkl), ("version", b"3\n")])
+    return ["deflated", "bit_flip", "empty", "text", "truncated", "pickled_module", "no_version", "version_99",
+            "version_text", "two_folders", "no_folder"]
 
 
 def main(out):

@@ -154,6 +154,10 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
     fail({shown, line_of(text, bad)}, "not UTF-8 (byte " + std::to_string(bad) + "); re-save the file as UTF-8");
   if (text.find('\0') != std::string::npos) fail({shown, line_of(text, text.find('\0'))}, "contains a NUL byte");
   if (text.compare(0, 5, "%YAML") != 0) fail({shown, 1}, "missing the OpenCV '%YAML:1.0' header line");
+  // OpenCV's YAML reader never returns on some files with a second directive ("   d %YAML:1.0\n
+  // -a\n--\n", found by fuzzing); an OpenCV file has one, on its first line.
+  if (const auto again = text.find("%YAML", 1); again != std::string::npos)
+    fail({shown, line_of(text, again)}, "a second %YAML directive (an OpenCV file has one, on its first line)");
   check_integers_fit(text, shown);
   cv::FileStorage fs;
   try {
@@ -161,6 +165,10 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
   } catch (const cv::Exception& e) {
     const ParseProblem p = parse_problem(e);
     fail({shown, p.line}, "YAML does not parse: " + p.text);
+  } catch (const std::exception& e) {
+    // OpenCV's YAML parser lets std::length_error out of some malformed keys ("e:e\n   :", found
+    // by fuzzing), not only cv::Exception.
+    fail({shown}, std::string("YAML does not parse: ") + e.what());
   }
   if (!fs.isOpened()) fail({shown}, "YAML does not parse");
   const cv::FileNode root = fs["annotation"];
@@ -210,6 +218,10 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
     }
   } catch (const cv::Exception& e) {
     fail({shown}, "unreadable annotation: " + std::string(e.err));
+  } catch (const DataError&) {
+    throw;
+  } catch (const std::exception& e) {
+    fail({shown}, std::string("unreadable annotation: ") + e.what());
   }
   return a;
 }

@@ -1,0 +1,75 @@
+// What coverage-guided fuzzing found in the data layer's parsers (tests/fuzz/README.md), each a
+// unit test beside the input libFuzzer minimised (tests/fuzz/corpus/<target>/finding-*): every one
+// must now be refused with a DataError that names the file, as any bad input is.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "libdata/annotations/formats/opencv_yaml.hpp"
+#include "libdata/core/error.hpp"
+#include "libdata/core/files.hpp"
+#include "libdata/eval/coco_results.hpp"
+#include "support/test_support.hpp"
+
+namespace timclr {
+namespace {
+
+namespace fs = std::filesystem;
+using test::data_error_of;
+using test::ScratchDir;
+
+fs::path finding(const std::string& target, const std::string& name) {
+  return fs::path(TIMCLR_SOURCE_DIR) / "tests/fuzz/corpus" / target / name;
+}
+
+std::string bytes_of(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write(const fs::path& file, const std::string& bytes) {
+  fs::create_directories(file.parent_path());
+  std::ofstream(file, std::ios::binary) << bytes;
+}
+
+// "2e308" is past double's range: nlohmann's parser throws out_of_range, not parse_error, which
+// escaped read_json (every catalog, manifest, study and config) and the COCO readers.
+TEST(FuzzFindings, ANumberPastDoublesRangeIsInvalidJson) {
+  ScratchDir dir("fuzz-json");
+  write(dir / "n.json", bytes_of(finding("fuzz_study", "finding-number-out-of-range.json")));
+  auto message = data_error_of([&] { read_json(dir / "n.json"); });
+  EXPECT_NE(message.find("invalid JSON"), std::string::npos) << message;
+  EXPECT_NE(message.find("n.json"), std::string::npos) << message;
+  // The COCO readers parse on their own (non-finite numbers become null first).
+  const std::string coco = bytes_of(finding("fuzz_json_files", "finding-coco-number-out-of-range.json"));
+  write(dir / "gt.json", coco.substr(1));  // the target's first byte picks the reader
+  message = data_error_of([&] { eval::read_coco_ground_truth(dir / "gt.json"); });
+  EXPECT_NE(message.find("not valid JSON"), std::string::npos) << message;
+  write(dir / "dt.json", "[{\"image_id\": 1, \"score\": 1e999}]");
+  message = data_error_of([&] { eval::read_coco_results(dir / "dt.json"); });
+  EXPECT_NE(message.find("dt.json"), std::string::npos) << message;
+}
+
+// OpenCV's YAML reader let std::length_error out of a malformed key, and never returned on a
+// file with a second %YAML directive: both are refused, naming the file (and the line).
+TEST(FuzzFindings, OpenCvYamlThatBreaksOpenCvsReaderIsRefused) {
+  ScratchDir dir("fuzz-yaml");
+  const std::string marker = "\n#--split--#\n";
+  auto first_part = [&](const std::string& target, const std::string& name) {
+    const std::string all = bytes_of(finding(target, name));
+    return all.substr(0, all.find(marker));
+  };
+  write(dir / "a.yml", first_part("fuzz_import_iod", "finding-yaml-length-error.yml"));
+  auto message = data_error_of([&] { annotations::read_opencv_annotation(dir / "a.yml", "a.yml"); });
+  EXPECT_NE(message.find("a.yml"), std::string::npos) << message;
+  write(dir / "b.yml", first_part("fuzz_import_ma", "finding-yaml-second-directive-hang.yml"));
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "b.yml", "b.yml"); });
+  EXPECT_NE(message.find("b.yml:2"), std::string::npos) << message;
+  EXPECT_NE(message.find("a second %YAML directive"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace timclr
