@@ -69,6 +69,18 @@ TEST(FuzzFindings, OpenCvYamlThatBreaksOpenCvsReaderIsRefused) {
   message = data_error_of([&] { annotations::read_opencv_annotation(dir / "b.yml", "b.yml"); });
   EXPECT_NE(message.find("b.yml:2"), std::string::npos) << message;
   EXPECT_NE(message.find("a second %YAML directive"), std::string::npos) << message;
+  // It also hung on a line that is no "key: value" nor "- " item ("9 5  -"); such lines are
+  // refused first, naming the line (this input also has a '%' on line 2, refused before it).
+  write(dir / "c.yml", first_part("fuzz_import_iod", "finding-yaml-bare-scalar-hang.yml"));
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "c.yml", "c.yml"); });
+  EXPECT_NE(message.find("c.yml:2: YAML does not parse"), std::string::npos) << message;
+  write(dir / "e.yml", "%YAML:1.0\n            ymax:4\n9 5  -\n g \"");
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "e.yml", "e.yml"); });
+  EXPECT_NE(message.find("e.yml:3: YAML does not parse: Missing ':'"), std::string::npos) << message;
+  // And on a '%' in the middle of a line ("   depth    %Y- L:1.0").
+  write(dir / "d.yml", first_part("fuzz_import_ma", "finding-yaml-percent-hang.yml"));
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "d.yml", "d.yml"); });
+  EXPECT_NE(message.find("d.yml:2: YAML does not parse: '%' outside quotes"), std::string::npos) << message;
 }
 
 }  // namespace

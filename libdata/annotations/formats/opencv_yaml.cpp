@@ -146,6 +146,40 @@ std::size_t first_invalid_utf8(const std::string& text) {
   return std::string::npos;
 }
 
+namespace {
+
+// Every line of a file OpenCV's FileStorage writes is a "key: value", a "- " item, "---" or
+// blank, indented with spaces. OpenCV 4.6's YAML reader never returns on some files that break
+// this ("   ymax:4\n9 5  -\n g \"", found by fuzzing), so a line of any other shape is refused
+// before the reader sees the file.
+void check_lines(const std::string& text, const std::string& shown) {
+  long line = 1;
+  for (std::size_t at = text.find('\n'); at != std::string::npos && at + 1 < text.size(); ++line) {
+    const std::size_t begin = at + 1, end = text.find('\n', begin);
+    std::string l = text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    const std::size_t first = l.find_first_not_of(' ');
+    at = end;
+    if (first == std::string::npos) continue;
+    if (l[first] == '\t') fail({shown, line + 1}, "YAML does not parse: a tab in the indentation (YAML takes spaces)");
+    bool quoted = false;  // a '%' outside quotes is a directive to OpenCV, which then hangs (fuzzing)
+    for (std::size_t k = first; k < l.size(); ++k) {
+      if (l[k] == '"') quoted = !quoted;
+      if (l[k] == '%' && !quoted)
+        fail({shown, line + 1},
+             "YAML does not parse: '%' outside quotes (a YAML directive, which only the first "
+             "line holds)");
+    }
+    const char c = l[first];
+    if (c == '#' || c == '-' || l.find(':', first) != std::string::npos || l.compare(first, 3, "...") == 0) continue;
+    fail({shown, line + 1},
+         "YAML does not parse: Missing ':' (each line of an OpenCV annotation file is 'key: value', "
+         "a '- ' item or '---')");
+  }
+}
+
+}  // namespace
+
 FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const std::string& shown) {
   const std::string text = read_file(file, kMaxAnnotationBytes, "an annotation file");
   if (text.empty()) fail({shown}, "empty annotation file");
@@ -158,6 +192,7 @@ FrameAnnotation read_opencv_annotation(const std::filesystem::path& file, const 
   // -a\n--\n", found by fuzzing); an OpenCV file has one, on its first line.
   if (const auto again = text.find("%YAML", 1); again != std::string::npos)
     fail({shown, line_of(text, again)}, "a second %YAML directive (an OpenCV file has one, on its first line)");
+  check_lines(text, shown);
   check_integers_fit(text, shown);
   cv::FileStorage fs;
   try {
