@@ -49,14 +49,6 @@ std::map<std::string, std::map<std::string, std::vector<std::int64_t>>> subsets_
   return groups;
 }
 
-// Images per split part ("split:NAME" tags); empty when the dataset was never split.
-std::map<std::string, std::size_t> split_parts(const annotations::Dataset& d) {
-  std::map<std::string, std::size_t> parts;
-  for (const auto& im : d.images)
-    if (const auto part = im.tag_value("split"); !part.empty()) ++parts[part];
-  return parts;
-}
-
 }  // namespace
 
 EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
@@ -71,15 +63,18 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
     dataset = annotations::read_dataset(r.data);
     if (!r.split.empty() || !r.testset.empty()) {
       dataset = annotations::select(*dataset, r.split, r.testset);
-    } else if (const auto parts = split_parts(*dataset); parts.size() > 1) {
+    } else {
       // A split file scored whole mixes training images into the headline AP: said loudly, once.
+      auto parts = annotations::count_splits(*dataset).images;  // per split tag, "(none)", "all"
+      parts.erase("all");
+      all_parts = parts.size() > 1;
       std::string listed;
       for (const auto& [name, n] : parts)
         listed += (listed.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
-      log << "timclr eval: warning: no --split: scoring all " << dataset->images.size() << " images of " << r.data
-          << ", every part included: " << listed << "; give --split " << (parts.count("test") ? "test" : "NAME")
-          << " to score one part\n";
-      all_parts = true;
+      if (all_parts)
+        log << "timclr eval: warning: no --split: scoring all " << dataset->images.size() << " images of " << r.data
+            << ", every part included: " << listed << "; give --split " << (parts.count("test") ? "test" : "NAME")
+            << " to score one part\n";
     }
     if (dataset->images.empty())
       fail({r.data}, "no image selected (--split " + r.split + " --testset " + r.testset + ")");
