@@ -8,7 +8,7 @@
 //
 // Tensor names (all torchvision's under a prefix, so Python reads them):
 //   rgb.*     torchvision resnet18 blocks C1..C(unimodal_at): conv1, bn1, layer1, layer2 at c3
-//   depth.*   the same with a 1-channel conv1
+//   depth.*   the same with a 1-channel conv1 (3 channels with depth-encoding colorjet)
 //   fusion.conv.weight, fusion.bn.*   the 1x1 reduction (in: 2 x C(fuse_at), out: C(fuse_at))
 //   rgbd.layerK.*   the fused trunk: blocks after the fusion point (layer3, layer4 at c3)
 //
@@ -34,8 +34,13 @@ struct EncoderConfig {
   Block unimodal_at = Block::c3;
   // moco-v3 builds its ResNets with torchvision's zero_init_residual=True.
   bool zero_init_residual = true;
+  // raw: the depth trunk takes depth as one channel (the paper); colorjet: as a 3-channel
+  // ColorJet image (backbones/colorjet.hpp), the input CJ-MYOLOv4's depth trunk takes, so that a
+  // depth trunk pretrained on it initialises that detector as trained (not from RGB weights).
+  std::string depth_encoding = "raw";
 
-  // --width, --fuse-at, --zero-init-residual: declared here once for every contrastive learner
+  // --width, --fuse-at, --zero-init-residual, --depth-encoding: declared here once for every
+  // contrastive learner
   // (unimodal_at is the learner's to set: learners/learner.hpp).
   static const std::vector<Setting<EncoderConfig>>& settings();
 };
@@ -63,7 +68,8 @@ struct Needs {
 class RgbdEncoderImpl : public torch::nn::Module {
  public:
   explicit RgbdEncoderImpl(EncoderConfig config);
-  // rgb [B,3,S,S] (ImageNet-normalised), depth [B,1,S,S] (scaled to [0,1]).
+  // rgb [B,3,S,S] (ImageNet-normalised), depth [B,1,S,S] (scaled to [0,1]; colour-mapped here
+  // with depth-encoding colorjet).
   Representations forward(const torch::Tensor& rgb, const torch::Tensor& depth, Needs needs = {});
   // Width of a representation: C5's channels for "rgbd", C(unimodal_at)'s for "rgb" and "depth".
   std::int64_t representation_dim(const std::string& name) const;

@@ -38,8 +38,7 @@ std::int64_t scaled(std::int64_t c, double width) {
 void validate(const DetectorConfig& c) {
   if (c.modality != "rgb" && c.modality != "depth" && c.modality != "rgbd")
     throw DataError("--modality '" + c.modality + "': expected rgb, depth or rgbd");
-  if (c.depth_encoding != "raw" && c.depth_encoding != "colorjet")
-    throw DataError("--depth-encoding '" + c.depth_encoding + "': expected raw or colorjet");
+  depth_channels(c.depth_encoding);  // DataError for another encoding
   if (c.classes < 1) throw DataError("a detector needs at least one class");
   if (c.anchors.size() != kAnchorsPerScale * kDetectionScales)
     throw DataError("a detector needs " + std::to_string(kAnchorsPerScale * kDetectionScales) + " anchors, got " +
@@ -63,7 +62,7 @@ MYoloV4Impl::MYoloV4Impl(DetectorConfig config) : config_(std::move(config)) {
   if (rgb) rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, last, 3, w));
   if (depth)
     depth_trunk =
-        register_module("depth", ResNetTrunk(Block::c1, last, config_.depth_encoding == "colorjet" ? 3 : 1, w));
+        register_module("depth", ResNetTrunk(Block::c1, last, depth_channels(config_.depth_encoding), w));
   const auto c3 = block_channels(Block::c3, w), c4 = block_channels(Block::c4, w);
   if (fused) {
     if (fuse <= 4) fusion = register_module("fusion", FusionUnit(block_channels(config_.fuse_at, w)));
@@ -106,15 +105,8 @@ MYoloV4Impl::MYoloV4Impl(DetectorConfig config) : config_(std::move(config)) {
   }
 }
 
-torch::Tensor colorjet(const torch::Tensor& depth) {
-  const auto v = depth.clamp(0, 1);
-  const auto channel = [&](double centre) { return (1.5 - (4 * v - centre).abs()).clamp(0, 1); };
-  const auto valid = (depth > 0).to(depth.dtype());
-  return torch::cat({channel(3), channel(2), channel(1)}, 1) * valid;
-}
-
 torch::Tensor MYoloV4Impl::encode_depth(const torch::Tensor& depth) const {
-  return config_.depth_encoding == "colorjet" ? colorjet(depth) : depth;
+  return learn::encode_depth(depth, config_.depth_encoding);
 }
 
 std::vector<std::shared_ptr<nn::Module>> MYoloV4Impl::mfef_modules() const {

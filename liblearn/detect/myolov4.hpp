@@ -28,6 +28,7 @@
 #include <torch/torch.h>
 
 #include "libdata/core/options.hpp"
+#include "liblearn/backbones/colorjet.hpp"
 #include "liblearn/backbones/resnet.hpp"
 #include "liblearn/backbones/rgbd_encoder.hpp"
 
@@ -97,9 +98,5 @@ class MYoloV4Impl : public torch::nn::Module {
   std::array<torch::nn::Sequential, kDetectionScales> heads{nullptr, nullptr};
 };
 TORCH_MODULE(MYoloV4);
-
-// The classic jet colour map of depth in [0, 1] (the shape of OpenCV's COLORMAP_JET: blue near,
-// red far), 0 (no reading) black: [B,1,S,S] -> [B,3,S,S] in [0, 1].
-torch::Tensor colorjet(const torch::Tensor& depth);
 
 }  // namespace timclr::learn

@@ -34,6 +34,7 @@ ExportSummary export_encoder(const std::filesystem::path& run_dir, const std::fi
       {"width", encoder->config().width},
       {"fuse_at", block_name(encoder->config().fuse_at)},
       {"unimodal_at", block_name(encoder->config().unimodal_at)},
+      {"depth_encoding", encoder->config().depth_encoding},
       {"representations", run.learner->representations()},
       {"input",
        {{"rgb", "RGB order, (v / 255 - mean) / std"},

@@ -44,9 +44,15 @@ PretrainEvalReport run_pretrain_eval(const PretrainEvalRequest& r) {
   PretrainEvalReport report;
   report.trained_videos = r.trained_videos;
   report.pairs = picked.size();
-  report.trained = pair_retrieval(run.learner->encoder(), pairs, size, device);
   const auto random = make_learner(c);
-  report.random = pair_retrieval(random->encoder(), pairs, size, device);
+  const auto scores = pair_retrieval({encoder_matcher(run.learner->encoder(), device),
+                                      encoder_matcher(random->encoder(), device), thumbnail_matcher(),
+                                      histogram_matcher()},
+                                     pairs, size);
+  report.trained = scores[0];
+  report.random = scores[1];
+  report.thumbnail = scores[2];
+  report.histogram = scores[3];
   std::set<std::string> videos;
   for (auto i : picked) videos.insert(reader.meta(i).sample);
   report.videos = videos.size();
@@ -64,8 +70,18 @@ PretrainEvalReport run_pretrain_eval(const PretrainEvalRequest& r) {
                                      {"video_top1", t.video_top1},
                                      {"random_top1", z.top1},
                                      {"random_top5", z.top5},
-                                     {"random_video_top1", z.video_top1}});
+                                     {"random_video_top1", z.video_top1},
+                                     {"thumbnail_top1", report.thumbnail[k].top1},
+                                     {"thumbnail_top5", report.thumbnail[k].top5},
+                                     {"thumbnail_video_top1", report.thumbnail[k].video_top1},
+                                     {"histogram_top1", report.histogram[k].top1},
+                                     {"histogram_top5", report.histogram[k].top5},
+                                     {"histogram_video_top1", report.histogram[k].video_top1}});
   }
+  report.json["baselines"] = {
+      {"thumbnail", "views area-averaged to 8x8 (RGB ImageNet-normalised, depth in [0, 1]), nearest by squared L2"},
+      {"histogram",
+       "joint 8x8x8 RGB histogram and 64-bin depth histogram, each summing to 1, nearest by intersection"}};
   if (!r.out.empty()) write_json_atomic(r.out, report.json);
   return report;
 }

@@ -2,7 +2,9 @@
 // `timclr pretrain eval`: a label-free check of a pretraining run, pair retrieval
 // (eval/retrieval.hpp) on pairs of videos the run did not train on (its holdout.json; with
 // another cache, every video the run did not train on), for the trained encoder and for the
-// same network at its random initialisation (seeded as the run was).
+// same network at its random initialisation (seeded as the run was), beside two matchers that
+// learned nothing (an 8x8 thumbnail and a colour / depth histogram: eval/retrieval.hpp), which
+// give the numbers their scale.
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -28,7 +30,8 @@ struct PretrainEvalRequest {
 struct PretrainEvalReport {
   std::size_t pairs = 0, videos = 0;
   bool trained_videos = false;
-  std::vector<RetrievalScore> trained, random;  // one per representation, in the same order
+  // One per representation, in the same order (rgbd, rgb, depth).
+  std::vector<RetrievalScore> trained, random, thumbnail, histogram;
   nlohmann::json json;                          // what --out writes
 };
 

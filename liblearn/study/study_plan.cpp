@@ -135,9 +135,12 @@ class Planner {
   std::string pairs_step(const json& data) {
     const json& synth = object_at(data, "synth", file_, "data.pairs");
     const json& build = object_at(data, "build", file_, "data.pairs");
+    // `ntu index`'s own settings (e.g. {"depth": "full"}: the unmasked room), when the study gives any.
+    const json index = data.contains("index") ? object_at(data, "index", file_, "data.pairs") : json::object();
     Step s;
     s.kind = "pairs";
     s.config = {{"synth", synth}, {"build", build}};
+    if (!index.empty()) s.config["index"] = index;
     s.label = "data: synthetic NTU pair cache";
     s.key = digest_key(s.kind, s.config, s.inputs);
     auto args = [&](std::vector<std::string> a, const json& settings, const std::set<std::string>& owned,
@@ -148,7 +151,8 @@ class Planner {
     };
     s.commands = {
         {args({"synth", "ntu", "--out", dir(s.key, "ntu")}, synth, {"out"}, "data.pairs.synth"), "ntu"},
-        {{"ntu", "index", "--root", dir(s.key, "ntu"), "--out", dir(s.key, "catalog.json")}},
+        {args({"ntu", "index", "--root", dir(s.key, "ntu"), "--out", dir(s.key, "catalog.json")}, index,
+              {"root", "out", "threads"}, "data.pairs.index")},
         {{"ntu", "register", "--catalog", dir(s.key, "catalog.json"), "--out", dir(s.key, "registration.json")}},
         {args({"pairs", "build", "--root", dir(s.key, "ntu"), "--catalog", dir(s.key, "catalog.json"), "--registration",
                dir(s.key, "registration.json"), "--out", dir(s.key, "pairs")},
@@ -336,7 +340,7 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   Planner planner(plan, file);
   const json& data = object_at(study, "data", file, "study");
   only_keys(data, {"pairs", "people"}, file, "data");
-  only_keys(object_at(data, "pairs", file, "data"), {"synth", "build"}, file, "data.pairs");
+  only_keys(object_at(data, "pairs", file, "data"), {"synth", "index", "build"}, file, "data.pairs");
   only_keys(object_at(data, "people", file, "data"), {"synth", "split", "split-seed", "size"}, file, "data.people");
   only_keys(object_at(study, "seeds", file, "study"), {"pretrain", "finetune"}, file, "seeds");
   only_keys(object_at(study, "compare", file, "study"), {"baseline", "reference"}, file, "compare");

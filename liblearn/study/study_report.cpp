@@ -316,6 +316,9 @@ std::string pm(const json& s) {
   return num(s.at("mean").get<double>()) + " ± " + num(s.at("std").get<double>());
 }
 
+// A number that older files may not have: "–" where absent.
+std::string opt(const json& j, const char* key) { return j.contains(key) ? num(j[key].get<double>()) : "–"; }
+
 std::string p_text(double p) {
   if (p < 0.001) return "< 0.001";
   return num(p, 3);
@@ -395,8 +398,11 @@ std::string report_markdown(const json& report) {
   bool any_retrieval = false;
   for (const auto& arm : report.at("arms")) any_retrieval = any_retrieval || arm.contains("retrieval");
   if (any_retrieval) {
-    md << "\n## Encoders: pair retrieval on held-out videos (pretrain eval)\n\n| encoder | representation | top-1 | "
-          "top-5 | random top-1 |\n|---|---|---|---|---|\n";
+    md << "\n## Encoders: pair retrieval on held-out videos (pretrain eval)\n\nBeside each encoder, on the same "
+          "pairs: the same network at its initialisation (random), and two matchers that learned nothing: 8x8 "
+          "thumbnails by L2 and colour / depth histograms by intersection (eval/retrieval.hpp). An encoder below them "
+          "has learned less about these pairs than their pixels tell.\n\n| encoder | representation | top-1 | "
+          "top-5 | random top-1 | thumbnail top-1 | histogram top-1 |\n|---|---|---|---|---|---|---|\n";
     std::set<std::string> seen;
     for (const auto& arm : report.at("arms"))
       if (arm.contains("retrieval"))
@@ -405,7 +411,8 @@ std::string report_markdown(const json& report) {
           for (const auto& s : r["scores"])
             md << "| " << r["label"].get<std::string>() << " | " << s.value("representation", std::string()) << " | "
                << num(s.value("top1", 0.0)) << " | " << num(s.value("top5", 0.0)) << " | "
-               << num(s.value("random_top1", 0.0)) << " |\n";
+               << num(s.value("random_top1", 0.0)) << " | " << opt(s, "thumbnail_top1") << " | "
+               << opt(s, "histogram_top1") << " |\n";
         }
   }
   if (report.contains("timings")) {

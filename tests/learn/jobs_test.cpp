@@ -212,6 +212,11 @@ TEST(Jobs, PretrainEvalNamesADeviceThisMachineLacks) {
   const auto report = run_pretrain_eval(r);
   EXPECT_GE(report.pairs, 2u);
   EXPECT_EQ(report.trained.size(), report.random.size());
+  // The two matchers that learned nothing, on the same pairs (their scale).
+  EXPECT_EQ(report.thumbnail.size(), report.trained.size());
+  EXPECT_EQ(report.histogram.size(), report.trained.size());
+  EXPECT_TRUE(report.json["scores"][0].contains("thumbnail_top1"));
+  EXPECT_TRUE(report.json["scores"][0].contains("histogram_top1"));
   EXPECT_EQ(read_json(dir / "scores.json"), report.json);
   if (!torch::cuda::is_available()) {
     // It used to fall back to the CPU without a word.
@@ -228,6 +233,7 @@ TEST(Jobs, PretrainEvalNamesADeviceThisMachineLacks) {
   const auto cli = run_timclr("pretrain eval " + run.string() + " --threads 1");
   EXPECT_EQ(cli.status, 0) << cli.output;
   EXPECT_NE(cli.output.find("pair retrieval on"), std::string::npos) << cli.output;
+  EXPECT_NE(cli.output.find("thumbnail  rgbd"), std::string::npos) << cli.output;
 }
 
 }  // namespace

@@ -142,7 +142,7 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
   nested["data"]["pairs"]["cache"] = "x";
   auto said = message([&] { make_plan(nested, "/tmp/s", "t.json"); });
   EXPECT_NE(said.find("t.json: data.pairs.cache: unknown field"), std::string::npos) << said;
-  EXPECT_NE(said.find("the fields are synth, build"), std::string::npos) << said;
+  EXPECT_NE(said.find("the fields are synth, index, build"), std::string::npos) << said;
   nested = tiny_study();
   nested["data"]["people"]["splitt"] = json::object();
   said = message([&] { make_plan(nested, "/tmp/s", "t.json"); });

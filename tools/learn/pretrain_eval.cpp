@@ -1,5 +1,5 @@
 // timclr pretrain eval: pair retrieval on held-out videos, trained encoder against its random
-// initialisation (the job: liblearn/pretrain/pretrain_eval_job.hpp).
+// initialisation and two matchers that learned nothing (the job: liblearn/pretrain/pretrain_eval_job.hpp).
 #include <algorithm>
 #include <cstdio>
 
@@ -37,14 +37,17 @@ int pretrain_eval(int argc, char** argv) {
     std::printf("pair retrieval on %zu %s pairs from %zu videos (chance top-1 %.3f, top-5 %.3f, video top-1 %.3f)\n",
                 report.pairs, report.trained_videos ? "trained-on" : "held-out", report.videos, 1.0 / n,
                 std::min(1.0, 5.0 / n), report.trained.front().video_chance);
-    std::printf("%-8s %10s %10s %10s %12s %12s %12s\n", "repr", "top-1", "top-5", "video@1", "random top-1",
-                "random top-5", "random vid@1");
-    for (std::size_t k = 0; k < report.trained.size(); ++k) {
-      const auto& t = report.trained[k];
-      const auto& z = report.random[k];
-      std::printf("%-8s %10.3f %10.3f %10.3f %12.3f %12.3f %12.3f\n", t.representation.c_str(), t.top1, t.top5,
-                  t.video_top1, z.top1, z.top5, z.video_top1);
-    }
+    std::printf("%-10s %-8s %8s %8s %8s\n", "matcher", "repr", "top-1", "top-5", "video@1");
+    const std::pair<const char*, const std::vector<learn::RetrievalScore>*> rows[] = {
+        {"trained", &report.trained},
+        {"random", &report.random},
+        {"thumbnail", &report.thumbnail},
+        {"histogram", &report.histogram}};
+    for (const auto& [name, scores] : rows)
+      for (const auto& s : *scores)
+        std::printf("%-10s %-8s %8.3f %8.3f %8.3f\n", name, s.representation.c_str(), s.top1, s.top5, s.video_top1);
+    std::printf("random: the same network at its initialisation; thumbnail: 8x8 views by L2; histogram: colour and "
+                "depth histograms by intersection (matchers that learned nothing)\n");
     return 0;
   });
 }
