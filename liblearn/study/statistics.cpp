@@ -7,8 +7,65 @@
 #include <numeric>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/random.hpp"
 
 namespace timclr::study {
+
+namespace {
+
+// Run indices per group, groups in the order they first appear.
+std::vector<std::vector<std::size_t>> runs_by_group(const std::vector<double>& values, const std::vector<int>& group) {
+  if (values.size() != group.size())
+    throw DataError("hierarchical bootstrap: " + std::to_string(values.size()) + " values for " +
+                    std::to_string(group.size()) + " groups");
+  if (values.empty()) throw DataError("hierarchical bootstrap: no runs");
+  std::vector<int> ids;
+  std::vector<std::vector<std::size_t>> out;
+  for (std::size_t r = 0; r < group.size(); ++r) {
+    const auto it = std::find(ids.begin(), ids.end(), group[r]);
+    if (it == ids.end()) {
+      ids.push_back(group[r]);
+      out.push_back({r});
+    } else {
+      out[static_cast<std::size_t>(it - ids.begin())].push_back(r);
+    }
+  }
+  return out;
+}
+
+double mean_over(const std::vector<double>& values, const std::vector<std::size_t>& runs) {
+  double sum = 0;
+  for (std::size_t r : runs) sum += values[r];
+  return sum / static_cast<double>(runs.size());
+}
+
+}  // namespace
+
+double grouped_mean(const std::vector<double>& values, const std::vector<int>& group) {
+  const auto groups = runs_by_group(values, group);
+  double sum = 0;
+  for (const auto& g : groups) sum += mean_over(values, g);
+  return sum / static_cast<double>(groups.size());
+}
+
+double hierarchical_mean(const std::vector<double>& values, const std::vector<int>& group, std::uint64_t key) {
+  const auto groups = runs_by_group(values, group);
+  const std::size_t count = groups.size();
+  double centre = 0;
+  for (const auto& g : groups) centre += mean_over(values, g);
+  centre /= static_cast<double>(count);
+  KeyedRandom random(key);
+  double deviation = 0;
+  for (std::size_t j = 0; j < count; ++j) {
+    const auto g = static_cast<std::size_t>(random.modulo(count));
+    const auto& runs = groups[g];
+    double drawn = 0;
+    for (std::size_t k = 0; k < runs.size(); ++k) drawn += values[runs[random.modulo(runs.size())]];
+    drawn /= static_cast<double>(runs.size());
+    deviation += drawn - centre;
+  }
+  return centre + deviation / static_cast<double>(count);
+}
 
 Spread spread(const std::vector<double>& values) {
   Spread s;

@@ -168,7 +168,12 @@ json make_report(const Plan& plan, const ReportOptions& options) {
                  {"study", plan.study.value("name", std::string())},
                  {"test_images", gt.image_ids.size()},
                  {"test_boxes", gt.annotations.size()},
-                 {"bootstrap", {{"replicates", replicates}, {"seed", options.seed}}},
+                 {"bootstrap",
+                  {{"replicates", replicates},
+                   {"seed", options.seed},
+                   {"intervals",
+                    "hierarchical: pretraining seeds, then finetune seeds within them, then test images; "
+                    "ci95_images_only: test images alone, seeds fixed"}}},
                  {"baseline", plan.baseline},
                  {"reference", plan.reference}};
   std::vector<std::vector<std::size_t>> runs_of(plan.arms.size());
@@ -228,32 +233,79 @@ json make_report(const Plan& plan, const ReportOptions& options) {
     arms.push_back(entry);
   }
 
-  // Paired bootstrap differences to the baseline and the reference arm.
+  // Per run: its group for the hierarchical bootstrap (its pretraining seed; one group for an arm
+  // without pretraining, whose runs differ by their finetune seed alone) and the seed its
+  // finetune ran with (runs of two arms with the same one share data order and head init).
+  std::vector<int> group(runs.size()), finetune_seed(runs.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& ft = plan.step(plan.step(runs[i].run->eval).inputs.at(0));
+    group[i] = ft.inputs.size() > 1 ? runs[i].run->pretrain_seed : 0;
+    finetune_seed[i] = ft.config.value("seed", runs[i].run->finetune_seed);
+  }
+  auto values_of = [&](std::size_t arm, auto&& value) {
+    std::vector<double> v;
+    std::vector<int> g;
+    for (std::size_t i : runs_of[arm]) {
+      v.push_back(value(i));
+      g.push_back(group[i]);
+    }
+    return std::make_pair(v, g);
+  };
+  auto pretrain_seeds_of = [&](std::size_t arm) {
+    std::set<int> seeds;
+    for (std::size_t i : runs_of[arm]) seeds.insert(group[i]);
+    return seeds.size();
+  };
+  for (std::size_t a = 0; a < plan.arms.size(); ++a)
+    if (!runs_of[a].empty()) arms[a]["pretraining_seeds_resampled"] = pretrain_seeds_of(a);
+
+  // Differences to the baseline and the reference arm: the point difference of the arms' means,
+  // the hierarchical bootstrap interval (pretraining seeds, then finetune seeds within them, then
+  // test images: statistics.hpp), the images-only interval the reports gave before (seeds held
+  // fixed, so it leaves seed variance out), and the paired per-seed differences.
   for (const auto* other_name : {&plan.baseline, &plan.reference}) {
     const std::size_t o = arm_index.at(*other_name);
     for (std::size_t a = 0; a < plan.arms.size(); ++a) {
       if (a == o || runs_of[a].empty() || runs_of[o].empty()) continue;
       json diff = json::object();
       for (int stat = 0; stat < 2; ++stat) {
-        auto mean_of = [&](const std::vector<std::size_t>& idx, auto&& value) {
-          double sum = 0;
-          for (std::size_t i : idx) sum += value(i);
-          return sum / static_cast<double>(idx.size());
-        };
-        const double point = mean_of(runs_of[a], [&](std::size_t i) { return whole[i][stat]; }) -
-                             mean_of(runs_of[o], [&](std::size_t i) { return whole[i][stat]; });
-        json d = {{"difference", point}};
+        const auto [va, ga] = values_of(a, [&](std::size_t i) { return whole[i][stat]; });
+        const auto [vo, go] = values_of(o, [&](std::size_t i) { return whole[i][stat]; });
+        json d = {{"difference", grouped_mean(va, ga) - grouped_mean(vo, go)}};
         if (replicates > 0) {
-          std::vector<double> diffs;
+          std::vector<double> hierarchical, images_only;
           std::size_t above = 0;
           for (std::size_t b = 0; b < replicates; ++b) {
-            const double v = mean_of(runs_of[a], [&](std::size_t i) { return boot[b][i][stat]; }) -
-                             mean_of(runs_of[o], [&](std::size_t i) { return boot[b][i][stat]; });
-            diffs.push_back(v);
-            above += v > 0;
+            const auto [ba, gba] = values_of(a, [&](std::size_t i) { return boot[b][i][stat]; });
+            const auto [bo, gbo] = values_of(o, [&](std::size_t i) { return boot[b][i][stat]; });
+            const double h = hierarchical_mean(ba, gba, hash_keys(options.seed, 0x41e7a, b, a)) -
+                             hierarchical_mean(bo, gbo, hash_keys(options.seed, 0x41e7a, b, o));
+            hierarchical.push_back(h);
+            images_only.push_back(grouped_mean(ba, gba) - grouped_mean(bo, gbo));
+            above += h > 0;
           }
-          d["ci95"] = {quantile(diffs, 0.025), quantile(diffs, 0.975)};
+          d["ci95"] = {quantile(hierarchical, 0.025), quantile(hierarchical, 0.975)};
           d["fraction_above_0"] = static_cast<double>(above) / static_cast<double>(replicates);
+          d["ci95_images_only"] = {quantile(images_only, 0.025), quantile(images_only, 0.975)};
+        }
+        // Runs of the two arms that finetuned with the same seed (and pretraining seed label).
+        std::vector<double> paired;
+        json pairs = json::array();
+        for (std::size_t i : runs_of[a])
+          for (std::size_t j : runs_of[o])
+            if (finetune_seed[i] == finetune_seed[j] && runs[i].run->pretrain_seed == runs[j].run->pretrain_seed) {
+              paired.push_back(whole[i][stat] - whole[j][stat]);
+              pairs.push_back({{"pretrain_seed", runs[i].run->pretrain_seed},
+                               {"finetune_seed", finetune_seed[i]},
+                               {"difference", paired.back()}});
+            }
+        if (!paired.empty()) {
+          const Spread sp = spread(paired);
+          d["paired_seeds"] = {{"pairs", pairs},
+                               {"n", sp.n},
+                               {"mean", sp.mean},
+                               {"std", sp.std},
+                               {"above_0", std::count_if(paired.begin(), paired.end(), [](double v) { return v > 0; })}};
         }
         diff[stat == 0 ? "AP" : "AP50"] = d;
       }
@@ -333,7 +385,11 @@ std::string report_markdown(const json& report) {
      << "Test split: " << report.at("test_images") << " images, " << report.at("test_boxes")
      << " boxes. AP is COCO AP@[.50:.95] (pycocotools' rules), AP50 at IoU 0.5; mean ± std over each arm's runs "
      << "(sample std). Intervals: 95 % paired bootstrap over test images (" << report["bootstrap"]["replicates"]
-     << " replicates), pooled over seeds.\n\n";
+     << " replicates), hierarchical: each replicate draws the arms' pretraining seeds, then their finetune seeds within "
+        "those, then the test images (shared by every arm), so the intervals hold seed variance as well as test-set "
+        "variance (liblearn/study/statistics.hpp). An arm with one pretraining seed has no pretraining-seed spread to "
+        "draw from: its interval holds finetune-seed and image variance only. The images-only intervals of earlier "
+        "reports (seeds held fixed) are in the table after this one.\n\n";
   md << "## Arms\n\n| arm | runs | AP | AP50 | ΔAP vs " << baseline << " [95 % CI] | ΔAP vs " << reference
      << " [95 % CI] | val AP |\n|---|---|---|---|---|---|---|\n";
   auto ci = [](const json& arm, const char* key) -> std::string {
@@ -353,6 +409,33 @@ std::string report_markdown(const json& report) {
        << " | " << pm(arm.value("AP", json())) << " | " << pm(arm.value("AP50", json())) << " | "
        << ci(arm, "vs_baseline") << " | " << ci(arm, "vs_reference") << " | "
        << (v.n ? num(v.mean) + " ± " + num(v.std) : "–") << " |\n";
+  }
+  // The intervals side by side, and the paired per-seed differences.
+  for (const char* key : {"vs_baseline", "vs_reference"}) {
+    const std::string other = key == std::string("vs_baseline") ? baseline : reference;
+    md << "\n## ΔAP vs " << other << ": intervals and paired seeds\n\n"
+       << "Paired seeds: the runs of both arms that finetuned with the same seed, their AP differences as mean ± std "
+          "and how many are above 0.\n\n| arm | pretraining seeds | ΔAP | hierarchical 95 % | images only 95 % | "
+          "P(Δ > 0) | paired seeds |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& arm : report.at("arms")) {
+      if (!arm.contains(key)) continue;
+      const auto& d = arm[key]["AP"];
+      const auto interval = [&](const char* name) {
+        return d.contains(name) ? "[" + num(d[name][0].get<double>()) + ", " + num(d[name][1].get<double>()) + "]"
+                                : std::string("–");
+      };
+      std::string paired = "–";
+      if (d.contains("paired_seeds")) {
+        const auto& p = d["paired_seeds"];
+        paired = std::to_string(p["n"].get<int>()) + ": " + num(p["mean"].get<double>()) + " ± " +
+                 num(p["std"].get<double>()) + ", " + std::to_string(p["above_0"].get<int>()) + " above 0";
+      }
+      md << "| " << arm.at("label").get<std::string>() << " | " << arm.value("pretraining_seeds_resampled", 0)
+         << " | " << num(d["difference"].get<double>()) << " | " << interval("ci95") << " | "
+         << interval("ci95_images_only") << " | "
+         << (d.contains("fraction_above_0") ? num(d["fraction_above_0"].get<double>()) : "–") << " | " << paired
+         << " |\n";
+    }
   }
   // Factor table: rows are subsets, columns arms.
   std::set<std::string> subsets;

@@ -35,6 +35,20 @@ echo "uninterrupted run: $((SECONDS - start)) s"
 for f in report.json report.md ap.png factors.png plan.json; do test -s "$work/clean/$f"; done
 grep -q '^| TimCLR + MYOLOv4 | 2/2 |' "$work/clean/report.md"
 grep -q 'Kruskal' "$work/clean/report.md"
+# Intervals with seed variance beside the images-only ones, paired per-seed differences (scratch
+# and timclr finetune with the same seeds), and the retrieval matchers that learned nothing.
+grep -q '^## ΔAP vs scratch: intervals and paired seeds' "$work/clean/report.md"
+grep -q '| thumbnail top-1 | histogram top-1 |' "$work/clean/report.md"
+"$py" - "$work/clean/report.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+t = next(a for a in r["arms"] if a["name"] == "timclr")
+d = t["vs_baseline"]["AP"]
+assert "ci95" in d and "ci95_images_only" in d, d
+assert d["paired_seeds"]["n"] == 2, d
+assert abs(d["paired_seeds"]["mean"] - d["difference"]) < 1e-9, d  # same seeds: the means' difference
+assert "thumbnail_top1" in t["retrieval"][0]["scores"][0], t["retrieval"]
+PY
 
 # 2. Killed at random points (every kill lands while some step runs), then resumed to the end.
 kills=0
