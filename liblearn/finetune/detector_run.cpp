@@ -58,6 +58,11 @@ const std::vector<OptionDecl>& finetune_options() {
           {"ema-decay", 0.9999, "EMA of the weights: decay at the end of the ramp", between(0, 1)},
           {"ema-tau", 2000.0, "EMA ramp: decay x (1 - exp(-updates / tau))", above(0)},
           {"freeze-bn", false, "keep the feature extractor's BatchNorm statistics and affine frozen"},
+          {"freeze", "none",
+           "none (train everything); encoder (keep fixed what a pretraining export gives: the RGB and depth trunks, "
+           "the fusion conv and the fused C4; train the joins, neck and heads: a frozen probe); trunks (keep only "
+           "the RGB and depth trunks fixed). Frozen parts run with BN in eval mode and have no optimiser state",
+           one_of({"none", "encoder", "trunks"})},
           {"anchor-iou", 0.213, "a box also takes every anchor above this IoU (YOLOv4's iou_thresh)", between(0, 1)},
           {"neighbour-cells", true, "a box also goes to the two nearer neighbour cells (YOLOv5)"},
           {"box-weight", 0.07, "weight of 1 - CIoU (YOLOv4's iou_normalizer)", at_least(0)},
@@ -280,7 +285,18 @@ StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& 
 }
 
 StateDict detector_state_dict(const DetectorRun& run) {
-  return detector_export(*run.model.ptr(), run.size, run.category_ids, run.category_names, run.input);
+  auto dict = detector_export(*run.model.ptr(), run.size, run.category_ids, run.category_names, run.input);
+  // How it was trained, where that changes what its weights mean: a frozen probe's trunks are
+  // its init's, not finetuned.
+  dict.metadata["training"] = {{"freeze", run.config.value("freeze", std::string("none"))}};
+  return dict;
+}
+
+std::vector<std::string> frozen_children(const std::string& freeze) {
+  if (freeze == "none") return {};
+  if (freeze == "trunks") return {"rgb", "depth"};
+  if (freeze == "encoder") return {"rgb", "depth", "fusion", "rgbd"};
+  throw DataError("--freeze '" + freeze + "': expected none, encoder or trunks");
 }
 
 namespace {

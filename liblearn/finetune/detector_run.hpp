@@ -91,7 +91,14 @@ DetectorRun load_detector_run(const std::filesystem::path& run_dir, bool fold_bn
 
 // The detector's weights as a plain state dict with metadata (schemas/detector-export.md, format
 // version 2: numeric anchors and strides, the NMS presets and score rule, the input spec).
+// Its metadata also says how the run trained where that changes what the weights mean:
+// "training": {"freeze": none | encoder | trunks}.
 StateDict detector_state_dict(const DetectorRun& run);
+
+// The detector's children that --freeze keeps fixed (names of MYoloV4Impl's modules): none ->
+// {}, trunks -> rgb, depth; encoder -> rgb, depth, fusion, rgbd (what a pretraining export
+// initialises; the joins of fuse-at c4 / c5 start new and are trained). DataError otherwise.
+std::vector<std::string> frozen_children(const std::string& freeze);
 // The same for any model (e.g. bench detector's random one): `size` the side it was trained at,
 // categories in class-index order.
 StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& category_ids,

@@ -51,6 +51,16 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
         freeze_bn_(c["freeze-bn"].get<bool>()),
         use_rgb_(c["modality"] != "depth"),
         use_depth_(c["modality"] != "rgb") {
+    // --freeze: the frozen children's weights take no gradient (so the runner gives them no
+    // optimiser state) and their BN layers stay in eval mode (running statistics as loaded).
+    for (const auto& name : frozen_children(c.value("freeze", std::string("none"))))
+      for (const auto& child : state_->model->named_children())
+        if (child.key() == name) {
+          for (auto& p : child.value()->parameters()) p.requires_grad_(false);
+          for (auto& sub : child.value()->modules())
+            if (sub->as<BatchNorm>()) frozen_bn_.push_back(sub);
+          frozen_tensors_ += child.value()->parameters().size();
+        }
     if (freeze_bn_)
       for (const auto& m : state_->model->mfef_modules())
         for (auto& sub : m->modules())
@@ -60,6 +70,7 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
           }
   }
   torch::nn::Module& model() override { return *state_; }
+  std::size_t frozen_tensors() const { return frozen_tensors_; }
   LossOutput loss(const StepContext& /*ctx*/) override {
     for (auto& bn : frozen_bn_) bn->eval();  // the runner's model.train() turned them back on
     auto& batch = this->batch();
@@ -100,7 +111,8 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
   std::uint64_t seed_;
   double multi_scale_, ema_decay_, ema_tau_;
   bool freeze_bn_, use_rgb_, use_depth_;
-  std::vector<std::shared_ptr<torch::nn::Module>> frozen_bn_;  // the MFEF's BN layers with --freeze-bn
+  std::vector<std::shared_ptr<torch::nn::Module>> frozen_bn_;  // BN layers kept in eval mode (--freeze, --freeze-bn)
+  std::size_t frozen_tensors_ = 0;
   double positives_ = 0;
 };
 
@@ -295,6 +307,13 @@ RunSummary run_finetune(const FinetuneRequest& request) {
     const auto init_text = c["init"].get<std::string>();
     rc.start_lines.push_back("init: " +
                              (init_text.empty() || init_text == "none" ? std::string("from scratch") : init_text));
+    const auto freeze = c["freeze"].get<std::string>();
+    if (freeze != "none") {
+      std::string names;
+      for (const auto& n : frozen_children(freeze)) names += (names.empty() ? "" : ", ") + n;
+      rc.start_lines.push_back("freeze " + freeze + ": " + names + " fixed (" + std::to_string(task.frozen_tensors()) +
+                               " weight tensors, BN in eval mode); the rest trains");
+    }
   }
   std::optional<shards::DetectionShardReader> val_reader;
   std::optional<eval::CocoEvaluator> evaluator;

@@ -532,6 +532,79 @@ TEST(Finetune, InitAtFuseC5TakesTheTrunksAndNoFusion) {
   EXPECT_NE(res.output.find("no fusion unit to initialise"), std::string::npos) << res.output;
 }
 
+// The optimiser state of a checkpoint.pt, by "<slot>/<name>".
+std::map<std::string, torch::Tensor> checkpoint_optim(const fs::path& file) {
+  const std::string bytes = read_file(file);
+  const auto root = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& e : root.at("optim").toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
+  return out;
+}
+
+// --freeze encoder (the frozen probe) keeps every tensor the export gave, BN statistics included,
+// gives them no optimiser state and trains the neck and heads; --freeze trunks lets the fusion
+// conv and the fused C4 train; the run's config and export say what was frozen.
+TEST(Finetune, FreezeKeepsTheEncoderAsLoadedAndTrainsTheRest) {
+  ScratchDir dir("finetune-freeze");
+  write_encoder_export(dir / "encoder.pt", Block::c3, 11);
+  const auto exported = read_state_dict(dir / "encoder.pt").tensors;
+  const auto train = [&](const std::string& name, const std::string& freeze) {
+    const auto res = run_timclr(tiny_finetune(dir / name, {{"--max-steps", "4"},
+                                                            {"--init", (dir / "encoder.pt").string()},
+                                                            {"--freeze", freeze}}) +
+                                " 2>&1");
+    EXPECT_EQ(res.status, 0) << res.output;
+    return res.output;
+  };
+  train("probe", "encoder");
+  train("trunks", "trunks");
+  train("full", "none");
+  const auto model = [&](const std::string& name) { return test::checkpoint_model(dir / name / "checkpoint.pt"); };
+  const auto optim = [&](const std::string& name) { return checkpoint_optim(dir / name / "checkpoint.pt"); };
+  const auto has_state = [](const std::map<std::string, torch::Tensor>& o, const std::string& tensor) {
+    for (const auto& [key, _] : o)
+      if (key.size() > tensor.size() && key.compare(key.size() - tensor.size(), tensor.size(), tensor) == 0 &&
+          key[key.size() - tensor.size() - 1] == '/')
+        return true;
+    return false;
+  };
+  const auto probe_model = model("probe"), trunks_model = model("trunks"), full_model = model("full");
+  const auto probe_optim = optim("probe"), trunks_optim = optim("trunks");
+  std::size_t compared = 0;
+  for (const auto& [name, t] : exported) {
+    if (name.rfind("rgbd.layer4.", 0) == 0) continue;  // the detector stops at C4
+    const std::string m = "model." + name;
+    ASSERT_TRUE(probe_model.count(m)) << m;
+    // Weights and BN statistics as loaded, in the model and its EMA.
+    EXPECT_TRUE(torch::equal(probe_model.at(m), t)) << m;
+    EXPECT_TRUE(torch::equal(probe_model.at("ema." + name), t)) << name;
+    EXPECT_FALSE(has_state(probe_optim, m)) << m;
+    const bool trunk = name.rfind("rgb.", 0) == 0 || name.rfind("depth.", 0) == 0;
+    if (trunk) {
+      EXPECT_TRUE(torch::equal(trunks_model.at(m), t)) << m;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 50u);
+  // What is not frozen trains: the neck and heads of the probe, the fusion conv under --freeze
+  // trunks, everything of a full finetune.
+  EXPECT_TRUE(has_state(probe_optim, "model.head.p3.0.0.weight") || has_state(probe_optim, "model.neck.spp_pre.0.weight"));
+  EXPECT_FALSE(torch::equal(trunks_model.at("model.fusion.conv.weight"), exported.at("fusion.conv.weight")));
+  EXPECT_TRUE(has_state(trunks_optim, "model.fusion.conv.weight"));
+  EXPECT_FALSE(torch::equal(full_model.at("model.rgb.conv1.weight"), exported.at("rgb.conv1.weight")));
+  EXPECT_FALSE(torch::equal(full_model.at("model.rgb.bn1.running_mean"), exported.at("rgb.bn1.running_mean")));
+  // Recorded: the config that reruns it, and the export.
+  EXPECT_EQ(read_json(dir / "probe" / "config.json")["freeze"], "encoder");
+  const auto res = run_timclr("finetune export " + (dir / "probe").string() + " --out " +
+                              (dir / "probe.pt").string() + " 2>&1");
+  ASSERT_EQ(res.status, 0) << res.output;
+  EXPECT_EQ(read_state_dict(dir / "probe.pt").metadata["training"]["freeze"], "encoder");
+  // A bad value names the flag and the choices.
+  const auto bad = run_timclr(tiny_finetune(dir / "bad", {{"--freeze", "heads"}}) + " 2>&1");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--freeze"), std::string::npos) << bad.output;
+}
+
 TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
   ScratchDir dir("onnx");
   auto res = run_timclr(tiny_finetune(dir / "run", {{"--max-steps", "40"}}));
