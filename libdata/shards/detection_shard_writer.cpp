@@ -1,5 +1,6 @@
 #include "libdata/shards/detection_shard_writer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
@@ -15,6 +16,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
+#include "libdata/core/random.hpp"
 #include "libdata/core/write_env.hpp"
 #include "libdata/shards/h5.hpp"
 
@@ -176,7 +178,16 @@ std::pair<cv::Mat, cv::Mat> load_pair(const Dataset& d, const Image& im, int siz
 DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path& out, const DetectionShardOptions& o) {
   if (o.size < 32) fail("shards: --size must be at least 32");
   if (o.images_per_shard < 1) fail("shards: images per shard must be at least 1");
-  const Dataset d = o.split.empty() ? all : select(all, o.split, "");
+  Dataset d = o.split.empty() ? all : select(all, o.split, "");
+  if (o.images > 0) {
+    if (o.images > d.images.size())
+      fail("shards: --images " + std::to_string(o.images) + ": the selection has " + std::to_string(d.images.size()) +
+           " images" + (o.split.empty() ? std::string() : " (split " + o.split + ")"));
+    std::stable_sort(d.images.begin(), d.images.end(), [&](const Image& a, const Image& b) {
+      return hash_keys(o.order_seed, hash_string(a.rgb)) < hash_keys(o.order_seed, hash_string(b.rgb));
+    });
+    d.images.resize(o.images);
+  }
   std::unordered_map<int, std::vector<const Annotation*>> boxes;
   for (const auto& a : d.annotations) boxes[a.image_id].push_back(&a);
   // One writer per output folder, and a clean restart: the old manifest goes first (so that an
@@ -223,16 +234,18 @@ DetectionShardSummary write_detection_shards(const Dataset& all, const fs::path&
   for (const auto& c : d.categories) categories.push_back({{"id", c.id}, {"name", c.name}});
   nlohmann::json skipped = nlohmann::json::array();
   for (const auto& s : summary.skipped) skipped.push_back({{"image", s.file}, {"reason", s.reason}});
-  write_json_atomic(out / "manifest.json", {{"format_version", kDetectionShardWriteVersion},
-                                            {"kind", "detection-shards"},
-                                            {"dataset", d.name},
-                                            {"split", o.split},
-                                            {"size", o.size},
-                                            {"categories", categories},
-                                            {"images", summary.images},
-                                            {"boxes", summary.boxes},
-                                            {"shards", shards},
-                                            {"skipped", skipped}});
+  nlohmann::json manifest = {{"format_version", kDetectionShardWriteVersion},
+                             {"kind", "detection-shards"},
+                             {"dataset", d.name},
+                             {"split", o.split},
+                             {"size", o.size},
+                             {"categories", categories},
+                             {"images", summary.images},
+                             {"boxes", summary.boxes},
+                             {"shards", shards},
+                             {"skipped", skipped}};
+  if (o.images > 0) manifest["budget"] = {{"images", o.images}, {"order_seed", o.order_seed}};
+  write_json_atomic(out / "manifest.json", manifest);
   return summary;
 }
 

@@ -33,6 +33,11 @@ inline constexpr std::int64_t kDetectionShardWriteVersion = 2;
 
 struct DetectionShardOptions {
   std::string split;  // images tagged split:<split>; empty = all images
+  // A label budget: > 0 keeps the first `images` of the selected images in one fixed order (by a
+  // keyed hash of each image's RGB path under `order_seed`), so budgets of one seed are nested
+  // (the 16 are among the 40) and the same on every machine. DataError when fewer are there.
+  std::size_t images = 0;
+  std::uint64_t order_seed = 0;
   int size = 416;
   int images_per_shard = 512;
   int deflate = 1;

@@ -33,7 +33,8 @@ RgbdEncoderImpl::RgbdEncoderImpl(EncoderConfig config) : config_(config) {
     throw DataError("the unimodal backbones must reach the fusion point (unimodal-at " +
                     block_name(config.unimodal_at) + " is before fuse-at " + block_name(config.fuse_at) + ")");
   rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, config.unimodal_at, 3, config.width));
-  depth_trunk = register_module("depth", ResNetTrunk(Block::c1, config.unimodal_at, depth_channels(config.depth_encoding), config.width));
+  depth_trunk = register_module(
+      "depth", ResNetTrunk(Block::c1, config.unimodal_at, depth_channels(config.depth_encoding), config.width));
   const auto c = block_channels(config.fuse_at, config.width);
   fusion = register_module("fusion", FusionUnit(c));
   if (config.fuse_at != Block::c5) {
@@ -60,7 +61,8 @@ Representations RgbdEncoderImpl::forward(const torch::Tensor& rgb, const torch::
     if (needs.rgb) out.rgb = pool(maps.back());
   }
   if (needs.depth || needs.rgbd) {
-    const auto maps = depth_trunk->forward_blocks(encode_depth(depth, config_.depth_encoding), needs.depth ? config_.unimodal_at : config_.fuse_at);
+    const auto maps = depth_trunk->forward_blocks(encode_depth(depth, config_.depth_encoding),
+                                                  needs.depth ? config_.unimodal_at : config_.fuse_at);
     depth_at_fuse = maps[fuse - 1];
     if (needs.depth) out.depth = pool(maps.back());
   }

@@ -61,8 +61,7 @@ MYoloV4Impl::MYoloV4Impl(DetectorConfig config) : config_(std::move(config)) {
   const Block last = fused && fuse == 3 ? Block::c3 : Block::c4;
   if (rgb) rgb_trunk = register_module("rgb", ResNetTrunk(Block::c1, last, 3, w));
   if (depth)
-    depth_trunk =
-        register_module("depth", ResNetTrunk(Block::c1, last, depth_channels(config_.depth_encoding), w));
+    depth_trunk = register_module("depth", ResNetTrunk(Block::c1, last, depth_channels(config_.depth_encoding), w));
   const auto c3 = block_channels(Block::c3, w), c4 = block_channels(Block::c4, w);
   if (fused) {
     if (fuse <= 4) fusion = register_module("fusion", FusionUnit(block_channels(config_.fuse_at, w)));

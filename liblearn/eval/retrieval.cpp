@@ -31,7 +31,9 @@ Matcher thumbnail_matcher() {
   m.name = "thumbnail";
   m.features = [](const torch::Tensor& rgb, const torch::Tensor& depth) {
     // Area averaging to 8x8, as cv::resize's INTER_AREA for sides that are multiples of 8.
-    const auto pool = [](const torch::Tensor& x) { return F::adaptive_avg_pool2d(x, F::AdaptiveAvgPool2dFuncOptions({8, 8})).flatten(1); };
+    const auto pool = [](const torch::Tensor& x) {
+      return F::adaptive_avg_pool2d(x, F::AdaptiveAvgPool2dFuncOptions({8, 8})).flatten(1);
+    };
     const auto r = pool(rgb), d = pool(depth);
     return std::array<torch::Tensor, 3>{torch::cat({r, d}, 1), r, d};
   };
@@ -75,8 +77,7 @@ Matcher histogram_matcher() {
 }
 
 std::vector<std::vector<RetrievalScore>> pair_retrieval(const std::vector<Matcher>& matchers,
-                                                        const shards::PairSource& pairs, int size,
-                                                        std::size_t batch) {
+                                                        const shards::PairSource& pairs, int size, std::size_t batch) {
   if (pairs.size() < 2)
     throw DataError("pair retrieval needs at least 2 held-out pairs, got " + std::to_string(pairs.size()));
   batches::BatchConfig config;

@@ -45,10 +45,10 @@ PretrainEvalReport run_pretrain_eval(const PretrainEvalRequest& r) {
   report.trained_videos = r.trained_videos;
   report.pairs = picked.size();
   const auto random = make_learner(c);
-  const auto scores = pair_retrieval({encoder_matcher(run.learner->encoder(), device),
-                                      encoder_matcher(random->encoder(), device), thumbnail_matcher(),
-                                      histogram_matcher()},
-                                     pairs, size);
+  const auto scores =
+      pair_retrieval({encoder_matcher(run.learner->encoder(), device), encoder_matcher(random->encoder(), device),
+                      thumbnail_matcher(), histogram_matcher()},
+                     pairs, size);
   report.trained = scores[0];
   report.random = scores[1];
   report.thumbnail = scores[2];

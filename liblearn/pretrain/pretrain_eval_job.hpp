@@ -32,7 +32,7 @@ struct PretrainEvalReport {
   bool trained_videos = false;
   // One per representation, in the same order (rgbd, rgb, depth).
   std::vector<RetrievalScore> trained, random, thumbnail, histogram;
-  nlohmann::json json;                          // what --out writes
+  nlohmann::json json;  // what --out writes
 };
 
 // DataError for a directory that is not a pretraining run, a cache that does not open, fewer

@@ -1,6 +1,8 @@
 #include "liblearn/study/report_charts.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -134,6 +136,123 @@ cv::Mat draw_factor_map(const nlohmann::json& report) {
     }
   }
   return m;
+}
+
+namespace {
+
+// One line of a line chart: points (x, y) with optional whiskers [lo, hi] at each.
+struct Series {
+  std::string name;
+  std::vector<std::array<double, 4>> points;  // x, y, lo, hi
+};
+
+// A distinct colour per series (tab10's hues, BGR).
+cv::Scalar series_colour(std::size_t i) {
+  static const cv::Scalar colours[] = {{180, 119, 31},  {14, 127, 255}, {44, 160, 44},   {40, 39, 214},
+                                       {189, 103, 148}, {75, 86, 140},  {194, 119, 227}, {127, 127, 127},
+                                       {34, 189, 188},  {207, 190, 23}};
+  return colours[i % 10];
+}
+
+// Axes, a zero line where 0 is in range, the series as lines with dots and whiskers, a legend
+// on the right. `log_x` spaces x by its logarithm (label budgets).
+cv::Mat line_chart(const std::string& title, const std::string& x_name, const std::string& y_name,
+                   const std::vector<Series>& series, bool log_x) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  int legend_w = 0;
+  for (const auto& s : series) {
+    legend_w = std::max(legend_w, text_width(s.name, 0.4));
+    for (const auto& p : s.points) {
+      x0 = std::min(x0, p[0]), x1 = std::max(x1, p[0]);
+      y0 = std::min({y0, p[1], p[2]}), y1 = std::max({y1, p[1], p[3]});
+    }
+  }
+  if (x1 < x0) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  if (x1 - x0 < 1e-9) x1 = x0 + 1;
+  const double pad = std::max(1e-3, (y1 - y0) * 0.08);
+  y0 -= pad, y1 += pad;
+  const auto fx = [&](double x) { return log_x ? std::log(std::max(x, 1e-9)) : x; };
+  const int left = 70, top = 50, plot_w = 640, plot_h = 360;
+  cv::Mat m(top + plot_h + 60, left + plot_w + legend_w + 60, CV_8UC3, cv::Scalar(255, 255, 255));
+  text(m, title, {20, 28}, 0.5);
+  const auto px = [&](double x) {
+    return left + static_cast<int>((fx(x) - fx(x0)) / std::max(1e-12, fx(x1) - fx(x0)) * plot_w);
+  };
+  const auto py = [&](double y) { return top + plot_h - static_cast<int>((y - y0) / (y1 - y0) * plot_h); };
+  for (int t = 0; t <= 5; ++t) {
+    const double y = y0 + (y1 - y0) * t / 5;
+    cv::line(m, {left, py(y)}, {left + plot_w, py(y)}, kGrid, 1);
+    text(m, fixed(y), {8, py(y) + 4}, 0.38);
+  }
+  std::set<double> xs;
+  for (const auto& s : series)
+    for (const auto& p : s.points) xs.insert(p[0]);
+  int last_label = -1000;
+  for (double x : xs) {
+    if (px(x) - last_label < 40) continue;
+    last_label = px(x);
+    const std::string label = x == std::floor(x) ? std::to_string(static_cast<long long>(x)) : fixed(x, 2);
+    text(m, label, {px(x) - text_width(label, 0.38) / 2, top + plot_h + 18}, 0.38);
+  }
+  text(m, x_name, {left + plot_w / 2 - text_width(x_name) / 2, top + plot_h + 40});
+  text(m, y_name, {8, top - 10}, 0.4);
+  if (y0 < 0 && y1 > 0) cv::line(m, {left, py(0)}, {left + plot_w, py(0)}, kInk, 1);
+  cv::rectangle(m, {left, top}, {left + plot_w, top + plot_h}, kInk, 1);
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const auto colour = series_colour(i);
+    const auto& pts = series[i].points;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const cv::Point at(px(pts[k][0]), py(pts[k][1]));
+      if (k > 0) cv::line(m, {px(pts[k - 1][0]), py(pts[k - 1][1])}, at, colour, 2, cv::LINE_AA);
+      if (pts[k][2] != pts[k][3]) cv::line(m, {at.x, py(pts[k][2])}, {at.x, py(pts[k][3])}, colour, 1);
+      cv::circle(m, at, 3, colour, cv::FILLED);
+    }
+    const int ly = top + 10 + 20 * static_cast<int>(i);
+    cv::line(m, {left + plot_w + 16, ly - 4}, {left + plot_w + 36, ly - 4}, colour, 2);
+    text(m, series[i].name, {left + plot_w + 42, ly}, 0.4);
+  }
+  return m;
+}
+
+}  // namespace
+
+cv::Mat draw_val_curves(const nlohmann::json& report) {
+  std::vector<Series> series;
+  for (const auto& a : report.at("arms")) {
+    if (!a.contains("val_curve")) continue;
+    Series s{a.at("name").get<std::string>(), {}};
+    for (const auto& p : a["val_curve"]) {
+      const double mean = p.at("mean"), sd = p.at("std");
+      s.points.push_back({p.at("step").get<double>(), mean, mean - sd, mean + sd});
+    }
+    series.push_back(std::move(s));
+  }
+  return line_chart("val AP against the finetune step (mean +- std over each arm's runs), study " +
+                        report.value("study", std::string()),
+                    "optimiser step", "val AP", series, false);
+}
+
+cv::Mat draw_budget_chart(const nlohmann::json& report) {
+  std::vector<Series> series;
+  for (const auto& a : report.at("arms")) {
+    const auto budget = a.value("budget", std::size_t{0});
+    if (budget == 0 || !a.contains("vs_baseline")) continue;
+    const std::string base = a.value("base", a.at("name").get<std::string>());
+    auto it = std::find_if(series.begin(), series.end(), [&](const Series& s) { return s.name == base; });
+    if (it == series.end()) {
+      series.push_back({base, {}});
+      it = series.end() - 1;
+    }
+    const auto& d = a["vs_baseline"]["AP"];
+    const double v = d.at("difference");
+    const double lo = d.contains("ci95") ? d["ci95"][0].get<double>() : v;
+    const double hi = d.contains("ci95") ? d["ci95"][1].get<double>() : v;
+    it->points.push_back({static_cast<double>(budget), v, lo, hi});
+  }
+  for (auto& s : series) std::sort(s.points.begin(), s.points.end());
+  return line_chart(
+      "AP - baseline AP per label budget (hierarchical 95 % intervals), study " + report.value("study", std::string()),
+      "labelled train images", "delta AP", series, true);
 }
 
 void write_png_atomic(const std::filesystem::path& path, const cv::Mat& image) {

@@ -13,6 +13,13 @@ cv::Mat draw_arm_chart(const nlohmann::json& report);
 // (viridis, over the range of the table) and shows it.
 cv::Mat draw_factor_map(const nlohmann::json& report);
 
+// Val AP against the finetune step, a line per arm (its runs' mean; arms' "val_curve").
+cv::Mat draw_val_curves(const nlohmann::json& report);
+
+// ΔAP against the baseline per label budget (log-spaced x), a line per study arm with its
+// hierarchical intervals as whiskers; 0 drawn.
+cv::Mat draw_budget_chart(const nlohmann::json& report);
+
 // PNG, written atomically.
 void write_png_atomic(const std::filesystem::path& path, const cv::Mat& image);
 

@@ -19,6 +19,8 @@ using nlohmann::json;
 constexpr int kRecipe = 1;
 
 // The flags the runner sets itself, per command.
+const std::set<std::string> kArmFields = {"name", "label", "pretrain",     "finetune",
+                                          "eval", "seeds", "train-images", "baseline"};
 const std::set<std::string> kOwnedPretrain = {"shards", "out", "seed", "threads", "resume", "config"};
 const std::set<std::string> kOwnedFinetune = {"data",   "val",  "out",      "seed",       "threads",    "resume",
                                               "config", "init", "init-rgb", "init-depth", "init-fusion"};
@@ -89,6 +91,23 @@ std::vector<int> seeds_at(const json& seeds, const char* which, const std::vecto
     out.push_back(v.get<int>());
   }
   if (std::set<int>(out.begin(), out.end()).size() != out.size()) bad(file, where + "." + which, "a seed repeats");
+  return out;
+}
+
+// Label budgets: a whole number or a non-empty list of them, each at least 1, none repeated.
+std::vector<std::size_t> budgets_at(const json& holder, const std::string& file, const std::string& where) {
+  if (!holder.contains("train-images")) return {};
+  const json& b = holder["train-images"];
+  const json list = b.is_array() ? b : json::array({b});
+  if (list.empty()) bad(file, where + ".train-images", "expected a number of images or a non-empty list of them");
+  std::vector<std::size_t> out;
+  for (const auto& v : list) {
+    if (!v.is_number_integer() || v.get<long long>() < 1)
+      bad(file, where + ".train-images", "budgets are whole numbers of images, at least 1 (got " + v.dump() + ")");
+    out.push_back(v.get<std::size_t>());
+  }
+  if (std::set<std::size_t>(out.begin(), out.end()).size() != out.size())
+    bad(file, where + ".train-images", "a budget repeats");
   return out;
 }
 
@@ -193,6 +212,21 @@ class Planner {
     return add(std::move(s));
   }
 
+  // The first `images` train images of the people set in the order keyed by `order_seed`.
+  std::string budget_step(std::size_t images, std::uint64_t order_seed, int size) {
+    Step s;
+    s.kind = "budget";
+    s.config = {{"train-images", images}, {"order-seed", order_seed}, {"size", size}};
+    s.inputs = {plan_.people};
+    s.label = "data: " + std::to_string(images) + " labelled train images";
+    s.key = digest_key(s.kind, s.config, s.inputs);
+    s.commands = {
+        {{"labels", "shards", dir(plan_.people, "split.json"), "--split", "train", "--images", std::to_string(images),
+          "--order-seed", std::to_string(order_seed), "--size", std::to_string(size), "--out", dir(s.key, "train")},
+         "train"}};
+    return add(std::move(s));
+  }
+
   std::string pretrain_step(const json& settings, int seed, const std::string& pairs, const std::string& label,
                             const std::string& where) {
     Step s;
@@ -213,29 +247,32 @@ class Planner {
     return add(std::move(s));
   }
 
-  std::string finetune_step(const json& settings, int seed, const std::string& people,
+  // `train`: the step whose train/ the detector trains on (the people step, or a budget of it);
+  // val/ is always the people step's.
+  std::string finetune_step(const json& settings, int seed, const std::string& train,
                             const std::map<std::string, std::string>& init, const std::string& label,
                             const std::string& where) {
+    const std::string& people = plan_.people;
     Step s;
     s.kind = "finetune";
     json init_keys = json::object();
     for (const auto& [branch, key] : init) init_keys[branch] = key;
     s.config = {{"settings", settings}, {"seed", seed}, {"init", init_keys}};
-    s.inputs = {people};
+    s.inputs = {train};  // first: the data; then the encoders (the report reads them so)
     for (const auto& [branch, key] : init) s.inputs.push_back(key);
     s.label = label + ": finetune";
     s.work = work_of(settings);
     s.key = digest_key(s.kind, s.config, s.inputs);
-    std::vector<std::string> train = {"finetune",        "--data",           dir(people, "train"),
-                                      "--val",           dir(people, "val"), "--out",
-                                      dir(s.key, "run"), "--seed",           std::to_string(seed)};
+    std::vector<std::string> args = {"finetune",        "--data",           dir(train, "train"),
+                                     "--val",           dir(people, "val"), "--out",
+                                     dir(s.key, "run"), "--seed",           std::to_string(seed)};
     for (const auto& [branch, key] : init) {
-      train.push_back(branch == "all" ? "--init" : "--init-" + branch);
-      train.push_back(dir(key, "encoder.pt"));
+      args.push_back(branch == "all" ? "--init" : "--init-" + branch);
+      args.push_back(dir(key, "encoder.pt"));
     }
     const auto f = flags(settings, kOwnedFinetune, file_, where);
-    train.insert(train.end(), f.begin(), f.end());
-    s.commands = {{train, "", true, "run"}};
+    args.insert(args.end(), f.begin(), f.end());
+    s.commands = {{args, "", true, "run"}};
     return add(std::move(s));
   }
 
@@ -341,7 +378,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   const json& data = object_at(study, "data", file, "study");
   only_keys(data, {"pairs", "people"}, file, "data");
   only_keys(object_at(data, "pairs", file, "data"), {"synth", "index", "build"}, file, "data.pairs");
-  only_keys(object_at(data, "people", file, "data"), {"synth", "split", "split-seed", "size"}, file, "data.people");
+  only_keys(object_at(data, "people", file, "data"),
+            {"synth", "split", "split-seed", "size", "train-images", "budget-seed"}, file, "data.people");
   only_keys(object_at(study, "seeds", file, "study"), {"pretrain", "finetune"}, file, "seeds");
   only_keys(object_at(study, "compare", file, "study"), {"baseline", "reference"}, file, "compare");
   const std::string pairs = planner.pairs_step(object_at(data, "pairs", file, "data"));
@@ -358,6 +396,12 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   flags(finetune, kOwnedFinetune, file, "finetune");
   flags(eval, kOwnedEval, file, "eval");
 
+  // Label budgets (data.people.train-images), in one order keyed by budget-seed.
+  const json& people_data = object_at(data, "people", file, "data");
+  const auto study_budgets = budgets_at(people_data, file, "data.people");
+  const auto budget_seed = static_cast<std::uint64_t>(people_data.value("budget-seed", 0));
+  const int people_size = people_data.value("size", 128);
+
   std::set<std::string> names;
   for (std::size_t a = 0; a < study["arms"].size(); ++a) {
     const json& arm = study["arms"][a];
@@ -366,15 +410,18 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
       bad(file, where, "an arm needs a \"name\"");
     Arm out;
     out.name = arm["name"].get<std::string>();
-    if (out.name.find_first_of(". /") != std::string::npos)
-      bad(file, where + ".name", "no '.', '/' or space in a name");
+    if (out.name.find_first_of(". /@") != std::string::npos)
+      bad(file, where + ".name", "no '.', '/', '@' or space in a name ('@' marks a budget: timclr@16)");
     if (!names.insert(out.name).second) bad(file, where + ".name", "arm '" + out.name + "' appears twice");
     out.label = arm.value("label", out.name);
     for (const auto& [k, v] : arm.items())
-      if (k != "name" && k != "label" && k != "pretrain" && k != "finetune" && k != "eval" && k != "seeds")
+      if (!kArmFields.count(k))
         bad(file, where + "." + k,
             "unknown field of an arm" +
-                did_you_mean(nearest(k, {"name", "label", "pretrain", "finetune", "eval", "seeds"})));
+                did_you_mean(nearest(k, std::vector<std::string>(kArmFields.begin(), kArmFields.end()))));
+    if (arm.contains("baseline") && !arm["baseline"].is_string())
+      bad(file, where + ".baseline", "expected the name of the arm this one is compared with");
+    const auto arm_budgets = arm.contains("train-images") ? budgets_at(arm, file, where) : study_budgets;
     const json& arm_seeds = object_at(arm, "seeds", file, where);
     const auto ps = seeds_at(arm_seeds, "pretrain", pretrain_seeds, file, where + ".seeds");
     const auto fs_ = seeds_at(arm_seeds, "finetune", finetune_seeds, file, where + ".seeds");
@@ -398,26 +445,54 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
         encoders["all"] = merged(pretrain, pt);
       }
     }
-    for (int p : ps)
-      for (int f : fs_) {
-        const std::string label = out.name + " p" + std::to_string(p) + " f" + std::to_string(f);
-        std::map<std::string, std::string> init;
-        for (const auto& [branch, settings] : encoders)
-          init[branch] = planner.pretrain_step(
-              settings, p, pairs, out.name + " p" + std::to_string(p) + (branch == "all" ? "" : " " + branch),
-              where + ".pretrain");
-        // Without pretraining, the pretraining seed still makes a distinct detector.
-        const int seed = encoders.empty() ? 100 * p + f : f;
-        const auto tuned = planner.finetune_step(ft, seed, plan.people, init, label, where + ".finetune");
-        out.runs.push_back({p, f, planner.eval_step(ev, tuned, plan.people, label)});
-      }
-    plan.arms.push_back(std::move(out));
+    // One arm per budget ("name@16"), or one on the whole train split.
+    const std::vector<std::size_t> variants = arm_budgets.empty() ? std::vector<std::size_t>{0} : arm_budgets;
+    for (const std::size_t budget : variants) {
+      Arm v;
+      v.base = out.name;
+      v.budget = budget;
+      v.name = budget ? out.name + "@" + std::to_string(budget) : out.name;
+      v.label = budget ? out.label + ", " + std::to_string(budget) + " images" : out.label;
+      v.baseline = arm.value("baseline", std::string());
+      const std::string train = budget ? planner.budget_step(budget, budget_seed, people_size) : plan.people;
+      for (int p : ps)
+        for (int f : fs_) {
+          const std::string label = v.name + " p" + std::to_string(p) + " f" + std::to_string(f);
+          std::map<std::string, std::string> init;
+          for (const auto& [branch, settings] : encoders)
+            init[branch] = planner.pretrain_step(
+                settings, p, pairs, out.name + " p" + std::to_string(p) + (branch == "all" ? "" : " " + branch),
+                where + ".pretrain");
+          // Without pretraining, the pretraining seed still makes a distinct detector.
+          const int seed = encoders.empty() ? 100 * p + f : f;
+          const auto tuned = planner.finetune_step(ft, seed, train, init, label, where + ".finetune");
+          v.runs.push_back({p, f, planner.eval_step(ev, tuned, plan.people, label)});
+        }
+      plan.arms.push_back(std::move(v));
+    }
   }
   const json& compare = object_at(study, "compare", file, "study");
-  plan.baseline = compare.value("baseline", plan.arms.front().name);
-  plan.reference = compare.value("reference", plan.arms.back().name);
+  plan.baseline = compare.value("baseline", plan.arms.front().base);
+  plan.reference = compare.value("reference", plan.arms.back().base);
   for (const auto* which : {&plan.baseline, &plan.reference})
     if (!names.count(*which)) bad(file, "compare", "'" + *which + "' is not an arm");
+  for (std::size_t a = 0; a < plan.arms.size(); ++a)
+    if (!plan.arms[a].baseline.empty() && !names.count(plan.arms[a].baseline))
+      bad(file, "arms." + plan.arms[a].base + ".baseline", "'" + plan.arms[a].baseline + "' is not an arm");
+  // Each arm is compared at its own budget where the other arm has it, else with its whole-split arm.
+  const auto at_budget = [&](const std::string& base, std::size_t budget) {
+    std::string fallback;
+    for (const auto& other : plan.arms)
+      if (other.base == base) {
+        if (other.budget == budget) return other.name;
+        if (fallback.empty() || other.budget == 0) fallback = other.name;
+      }
+    return fallback;
+  };
+  for (auto& arm : plan.arms) {
+    arm.baseline = at_budget(arm.baseline.empty() ? plan.baseline : arm.baseline, arm.budget);
+    arm.reference = at_budget(plan.reference, arm.budget);
+  }
   return plan;
 }
 
@@ -448,7 +523,13 @@ json plan_json(const Plan& plan) {
     json runs = json::array();
     for (const auto& r : a.runs)
       runs.push_back({{"pretrain_seed", r.pretrain_seed}, {"finetune_seed", r.finetune_seed}, {"eval", r.eval}});
-    arms.push_back({{"name", a.name}, {"label", a.label}, {"runs", runs}});
+    arms.push_back({{"name", a.name},
+                    {"label", a.label},
+                    {"runs", runs},
+                    {"base", a.base},
+                    {"budget", a.budget},
+                    {"baseline", a.baseline},
+                    {"reference", a.reference}});
   }
   return {{"format", "timclr-study-plan"},
           {"format_version", 1},
@@ -490,6 +571,11 @@ Plan read_plan(const fs::path& root) {
     arm.name = a.at("name");
     arm.label = a.at("label");
     for (const auto& r : a.at("runs")) arm.runs.push_back({r.at("pretrain_seed"), r.at("finetune_seed"), r.at("eval")});
+    // Plans written before budgets: every arm on the whole split, compared with the study's arms.
+    arm.base = a.value("base", arm.name);
+    arm.budget = a.value("budget", std::size_t{0});
+    arm.baseline = a.value("baseline", plan.baseline);
+    arm.reference = a.value("reference", plan.reference);
     plan.arms.push_back(std::move(arm));
   }
   return plan;

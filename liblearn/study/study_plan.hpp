@@ -9,6 +9,8 @@
 // Steps, in the order they depend on each other:
 //   pairs     synth ntu -> ntu index -> ntu register -> pairs build        (data.pairs)
 //   people    synth people -> labels import/relabel/split -> labels shards  (data.people)
+//   budget    labels shards --images N: the first N train images of one fixed order
+//             (data.people.train-images; budgets of one order nest, the same for every arm)
 //   pretrain  timclr pretrain -> pretrain export -> pretrain eval           (one encoder)
 //   finetune  timclr finetune --init ... --val                              (one detector)
 //   eval      timclr eval --split test, per factor, with the COCO results   (its scores)
@@ -51,6 +53,13 @@ struct ArmRun {
 struct Arm {
   std::string name, label;
   std::vector<ArmRun> runs;
+  // With label budgets, one Arm per (study arm, budget): name "<base>@<budget>". budget 0 = the
+  // whole train split.
+  std::string base;
+  std::size_t budget = 0;
+  // The arms the report compares this one with: the study's baseline and reference (or the arm's
+  // own "baseline"), at the same budget where they have it.
+  std::string baseline, reference;
 };
 
 struct Plan {
@@ -59,7 +68,7 @@ struct Plan {
   std::filesystem::path store;  // where the steps live: STUDY_DIR/steps, or a store studies share (--steps)
   std::vector<Step> steps;      // every input before the steps that read it
   std::vector<Arm> arms;
-  std::string baseline, reference;  // arm names the report compares every arm with
+  std::string baseline, reference;  // arm names (study arms, before budgets) the report compares with
   std::string people;               // the people step (its split.json holds the test split)
 
   const Step& step(const std::string& key) const;
@@ -75,7 +84,7 @@ void apply_override(nlohmann::json& study, const std::string& assignment);
 // Validates a study and expands it. DataError naming the study file and the field at fault:
 // unknown top-level keys, arms without a name or with a repeated one, settings the runner owns
 // (--out, --shards, --data, --init*, --seed, --threads), empty seed lists, a baseline or
-// reference that is not an arm.
+// reference that is not an arm, a label budget that is not a positive whole number.
 // `store` empty = root / "steps".
 Plan make_plan(const nlohmann::json& study, const std::filesystem::path& root, const std::string& file = "study",
                const std::filesystem::path& store = {});

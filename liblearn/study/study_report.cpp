@@ -183,8 +183,12 @@ json make_report(const Plan& plan, const ReportOptions& options) {
   for (std::size_t a = 0; a < plan.arms.size(); ++a) {
     const Arm& arm = plan.arms[a];
     arm_index[arm.name] = a;
-    json entry = {
-        {"name", arm.name}, {"label", arm.label}, {"runs_planned", arm.runs.size()}, {"runs_done", runs_of[a].size()}};
+    json entry = {{"name", arm.name},
+                  {"label", arm.label},
+                  {"base", arm.base},
+                  {"budget", arm.budget},
+                  {"runs_planned", arm.runs.size()},
+                  {"runs_done", runs_of[a].size()}};
     std::vector<double> ap, ap50;
     json run_list = json::array();
     for (std::size_t i : runs_of[a]) {
@@ -198,9 +202,39 @@ json make_report(const Plan& plan, const ReportOptions& options) {
       const auto& eval_step = plan.step(runs[i].run->eval);
       const auto val_file = plan.folder(eval_step.inputs.at(0)) / "run" / "val-metrics.json";
       if (fs::exists(val_file)) r["val_AP"] = read_json(val_file).at("stats").at("AP");
+      // Val AP against the optimiser step (finetune --val-every): val.jsonl, one record a score.
+      const auto curve_file = plan.folder(eval_step.inputs.at(0)) / "run" / "val.jsonl";
+      if (fs::exists(curve_file)) {
+        json curve = json::array();
+        std::istringstream lines(read_file(curve_file));
+        std::string line;
+        while (std::getline(lines, line)) {
+          if (line.empty()) continue;
+          const auto j = json::parse(line, nullptr, false);
+          if (j.is_object() && j.contains("step") && j.contains("AP")) curve.push_back({j["step"], j["AP"]});
+        }
+        if (curve.size() > 1) r["val_curve"] = curve;
+      }
       run_list.push_back(r);
     }
     entry["runs"] = run_list;
+    // The arm's val curve: mean and std over its runs at each step all of them scored.
+    {
+      std::map<std::int64_t, std::vector<double>> at_step;
+      std::size_t curves = 0;
+      for (const auto& r : run_list)
+        if (r.contains("val_curve")) {
+          ++curves;
+          for (const auto& p : r["val_curve"]) at_step[p[0].get<std::int64_t>()].push_back(p[1].get<double>());
+        }
+      json curve = json::array();
+      for (const auto& [step, values] : at_step)
+        if (values.size() == curves) {
+          const Spread sp = spread(values);
+          curve.push_back({{"step", step}, {"mean", sp.mean}, {"std", sp.std}});
+        }
+      if (curves > 0 && curve.size() > 1) entry["val_curve"] = curve;
+    }
     if (!ap.empty()) {
       entry["AP"] = spread_json(ap);
       entry["AP50"] = spread_json(ap50);
@@ -263,9 +297,11 @@ json make_report(const Plan& plan, const ReportOptions& options) {
   // the hierarchical bootstrap interval (pretraining seeds, then finetune seeds within them, then
   // test images: statistics.hpp), the images-only interval the reports gave before (seeds held
   // fixed, so it leaves seed variance out), and the paired per-seed differences.
-  for (const auto* other_name : {&plan.baseline, &plan.reference}) {
-    const std::size_t o = arm_index.at(*other_name);
+  for (const bool to_baseline : {true, false}) {
     for (std::size_t a = 0; a < plan.arms.size(); ++a) {
+      const std::string& other = to_baseline ? plan.arms[a].baseline : plan.arms[a].reference;
+      if (!arm_index.count(other)) continue;
+      const std::size_t o = arm_index.at(other);
       if (a == o || runs_of[a].empty() || runs_of[o].empty()) continue;
       json diff = json::object();
       for (int stat = 0; stat < 2; ++stat) {
@@ -301,15 +337,17 @@ json make_report(const Plan& plan, const ReportOptions& options) {
             }
         if (!paired.empty()) {
           const Spread sp = spread(paired);
-          d["paired_seeds"] = {{"pairs", pairs},
-                               {"n", sp.n},
-                               {"mean", sp.mean},
-                               {"std", sp.std},
-                               {"above_0", std::count_if(paired.begin(), paired.end(), [](double v) { return v > 0; })}};
+          d["paired_seeds"] = {
+              {"pairs", pairs},
+              {"n", sp.n},
+              {"mean", sp.mean},
+              {"std", sp.std},
+              {"above_0", std::count_if(paired.begin(), paired.end(), [](double v) { return v > 0; })}};
         }
         diff[stat == 0 ? "AP" : "AP50"] = d;
       }
-      arms[a][other_name == &plan.baseline ? "vs_baseline" : "vs_reference"] = diff;
+      diff["arm"] = other;
+      arms[a][to_baseline ? "vs_baseline" : "vs_reference"] = diff;
     }
   }
   report["arms"] = arms;
@@ -385,7 +423,8 @@ std::string report_markdown(const json& report) {
      << "Test split: " << report.at("test_images") << " images, " << report.at("test_boxes")
      << " boxes. AP is COCO AP@[.50:.95] (pycocotools' rules), AP50 at IoU 0.5; mean ± std over each arm's runs "
      << "(sample std). Intervals: 95 % paired bootstrap over test images (" << report["bootstrap"]["replicates"]
-     << " replicates), hierarchical: each replicate draws the arms' pretraining seeds, then their finetune seeds within "
+     << " replicates), hierarchical: each replicate draws the arms' pretraining seeds, then their finetune seeds "
+        "within "
         "those, then the test images (shared by every arm), so the intervals hold seed variance as well as test-set "
         "variance (liblearn/study/statistics.hpp). An arm with one pretraining seed has no pretraining-seed spread to "
         "draw from: its interval holds finetune-seed and image variance only. The images-only intervals of earlier "
@@ -430,12 +469,54 @@ std::string report_markdown(const json& report) {
         paired = std::to_string(p["n"].get<int>()) + ": " + num(p["mean"].get<double>()) + " ± " +
                  num(p["std"].get<double>()) + ", " + std::to_string(p["above_0"].get<int>()) + " above 0";
       }
-      md << "| " << arm.at("label").get<std::string>() << " | " << arm.value("pretraining_seeds_resampled", 0)
-         << " | " << num(d["difference"].get<double>()) << " | " << interval("ci95") << " | "
-         << interval("ci95_images_only") << " | "
+      const std::string against = arm[key].value("arm", other);
+      md << "| " << arm.at("label").get<std::string>() << (against != other ? " (vs " + against + ")" : "") << " | "
+         << arm.value("pretraining_seeds_resampled", 0) << " | " << num(d["difference"].get<double>()) << " | "
+         << interval("ci95") << " | " << interval("ci95_images_only") << " | "
          << (d.contains("fraction_above_0") ? num(d["fraction_above_0"].get<double>()) : "–") << " | " << paired
          << " |\n";
     }
+  }
+  // Label budgets: ΔAP against the baseline at each budget.
+  std::vector<std::size_t> budgets;
+  for (const auto& arm : report.at("arms")) {
+    const auto b = arm.value("budget", std::size_t{0});
+    if (b > 0 && std::find(budgets.begin(), budgets.end(), b) == budgets.end()) budgets.push_back(b);
+  }
+  std::sort(budgets.begin(), budgets.end());
+  if (!budgets.empty()) {
+    md << "\n## ΔAP against the baseline per label budget (hierarchical 95 % interval)\n\nEach budget is the first N "
+          "images of one fixed order of the train split (budgets nest; every arm trains on the same N).\n\n| arm |";
+    for (auto b : budgets) md << " " << b << " images |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < budgets.size(); ++i) md << "---|";
+    md << "\n";
+    std::vector<std::string> bases;
+    for (const auto& arm : report.at("arms")) {
+      const std::string base = arm.value("base", arm.at("name").get<std::string>());
+      if (std::find(bases.begin(), bases.end(), base) == bases.end()) bases.push_back(base);
+    }
+    for (const auto& base : bases) {
+      std::string row = "| " + base + " |";
+      bool any = false;
+      for (auto b : budgets) {
+        std::string cell = " – |";
+        for (const auto& arm : report.at("arms"))
+          if (arm.value("base", std::string()) == base && arm.value("budget", std::size_t{0}) == b &&
+              arm.contains("vs_baseline")) {
+            const auto& d = arm["vs_baseline"]["AP"];
+            cell = " " + num(d["difference"].get<double>()) +
+                   (d.contains("ci95")
+                        ? " [" + num(d["ci95"][0].get<double>()) + ", " + num(d["ci95"][1].get<double>()) + "]"
+                        : "") +
+                   " |";
+            any = true;
+          }
+        row += cell;
+      }
+      if (any) md << row << "\n";
+    }
+    md << "\nChart: `budgets.png` (ΔAP against budget per arm, with the intervals).\n";
   }
   // Factor table: rows are subsets, columns arms.
   std::set<std::string> subsets;
@@ -510,8 +591,14 @@ std::string report_markdown(const json& report) {
     }
     md << "| all steps | " << clock_text(total) << " |\n";
   }
+  bool curves = false;
+  for (const auto& arm : report.at("arms")) curves = curves || arm.contains("val_curve");
   md << "\nCharts: `ap.png` (AP per arm, mean ± std, each run a dot), `factors.png` (mean AP per factor subset and "
-        "arm).\n";
+        "arm)"
+     << (curves ? ", `val.png` (val AP against the finetune step, mean over each arm's runs: whether an init only "
+                  "speeds convergence)"
+                : "")
+     << ".\n";
   return md.str();
 }
 
@@ -522,6 +609,13 @@ json write_report(const Plan& plan, const ReportOptions& options, std::ostream& 
   write_file_atomic(plan.root / "report.md", md);
   write_png_atomic(plan.root / "ap.png", draw_arm_chart(report));
   write_png_atomic(plan.root / "factors.png", draw_factor_map(report));
+  bool curves = false, budgets = false;
+  for (const auto& arm : report.at("arms")) {
+    curves = curves || arm.contains("val_curve");
+    budgets = budgets || arm.value("budget", std::size_t{0}) > 0;
+  }
+  if (curves) write_png_atomic(plan.root / "val.png", draw_val_curves(report));
+  if (budgets) write_png_atomic(plan.root / "budgets.png", draw_budget_chart(report));
   out << md.substr(0, md.find("\n## AP per factor")) << "\n";
   return report;
 }

@@ -327,11 +327,9 @@ class Scheduler {
 Estimate estimate_plan(const Plan& plan) {
   // Seconds per unit of work on the reference run: studies/results/table2-small (report.json's
   // timings.by_kind over the plan's work per kind), a 2-core VM, 2 threads.
-  static const std::map<std::string, double> kReference = {{"pairs", kReferencePairs},
-                                                           {"people", kReferencePeople},
-                                                           {"pretrain", kReferencePretrain},
-                                                           {"finetune", kReferenceFinetune},
-                                                           {"eval", kReferenceEval}};
+  static const std::map<std::string, double> kReference = {
+      {"pairs", kReferencePairs},       {"people", kReferencePeople},     {"budget", kReferencePeople},
+      {"pretrain", kReferencePretrain}, {"finetune", kReferenceFinetune}, {"eval", kReferenceEval}};
   std::map<std::string, std::pair<double, double>> measured;  // kind -> seconds, work of done steps
   std::map<std::string, std::size_t> measured_steps;
   std::error_code ec;
@@ -369,7 +367,7 @@ Estimate estimate_plan(const Plan& plan) {
     }
     k.seconds += rate * step.work;
   }
-  for (const char* kind : {"pairs", "people", "pretrain", "finetune", "eval"})
+  for (const char* kind : {"pairs", "people", "budget", "pretrain", "finetune", "eval"})
     if (kinds.count(kind)) {
       out.kinds.push_back(kinds[kind]);
       out.seconds += kinds[kind].seconds;

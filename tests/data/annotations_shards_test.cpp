@@ -8,8 +8,10 @@
 
 #include "libdata/annotations/contact_sheet.hpp"
 #include "libdata/annotations/formats/importer.hpp"
+#include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/depth/depth_colour.hpp"
+#include "libdata/shards/detection_shard_reader.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/synth/detection_synth.hpp"
@@ -115,4 +117,44 @@ TEST(AnnotationsShards, MissingImageIsSkippedAndRecorded) {
   ASSERT_EQ(s.skipped.size(), 1u);
   EXPECT_NE(s.skipped[0].reason.find(d.images[1].rgb), std::string::npos);
   EXPECT_EQ(timclr::read_json(dir / "out/manifest.json")["skipped"].size(), 1u);
+}
+
+// A label budget (labels shards --images N --order-seed S) keeps the first N images of one order:
+// a smaller budget's images are among a larger one's, another seed draws another order, the
+// manifest records the budget, and a budget above the selection is refused naming both counts.
+TEST(AnnotationsShards, LabelBudgetsNestAndAreRecorded) {
+  ScratchDir dir("ann-shards-budget");
+  const an::Dataset d = imported_ma(dir, 8);
+  const auto ids = [&](std::size_t images, std::uint64_t seed, const std::string& name) {
+    timclr::shards::DetectionShardOptions o;
+    o.size = 64;
+    o.images = images;
+    o.order_seed = seed;
+    timclr::shards::write_detection_shards(d, dir / name, o);
+    const timclr::shards::DetectionShardReader reader(dir / name);
+    std::set<int> out;
+    for (std::size_t i = 0; i < reader.size(); ++i) out.insert(reader.read_labels(i).image_id);
+    return out;
+  };
+  const auto two = ids(2, 0, "b2"), five = ids(5, 0, "b5"), all = ids(8, 0, "b8");
+  EXPECT_EQ(two.size(), 2u);
+  EXPECT_EQ(five.size(), 5u);
+  EXPECT_EQ(all.size(), 8u);
+  for (int id : two) EXPECT_TRUE(five.count(id)) << id;
+  EXPECT_EQ(ids(5, 0, "b5again"), five);  // the same on every run
+  bool differs = false;
+  for (std::uint64_t seed = 1; seed < 6 && !differs; ++seed)
+    differs = ids(5, seed, "b5s" + std::to_string(seed)) != five;
+  EXPECT_TRUE(differs) << "five seeds drew the same 5 of 8 images";
+  const auto manifest = timclr::read_json(dir / "b2/manifest.json");
+  EXPECT_EQ(manifest["budget"]["images"], 2);
+  EXPECT_EQ(manifest["budget"]["order_seed"], 0);
+  timclr::shards::DetectionShardOptions o;
+  o.images = 9;
+  try {
+    timclr::shards::write_detection_shards(d, dir / "b9", o);
+    ADD_FAILURE() << "a budget of 9 from 8 images was written";
+  } catch (const timclr::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("--images 9: the selection has 8 images"), std::string::npos) << e.what();
+  }
 }

@@ -549,10 +549,10 @@ TEST(Finetune, FreezeKeepsTheEncoderAsLoadedAndTrainsTheRest) {
   write_encoder_export(dir / "encoder.pt", Block::c3, 11);
   const auto exported = read_state_dict(dir / "encoder.pt").tensors;
   const auto train = [&](const std::string& name, const std::string& freeze) {
-    const auto res = run_timclr(tiny_finetune(dir / name, {{"--max-steps", "4"},
-                                                            {"--init", (dir / "encoder.pt").string()},
-                                                            {"--freeze", freeze}}) +
-                                " 2>&1");
+    const auto res = run_timclr(
+        tiny_finetune(dir / name,
+                      {{"--max-steps", "4"}, {"--init", (dir / "encoder.pt").string()}, {"--freeze", freeze}}) +
+        " 2>&1");
     EXPECT_EQ(res.status, 0) << res.output;
     return res.output;
   };
@@ -588,15 +588,16 @@ TEST(Finetune, FreezeKeepsTheEncoderAsLoadedAndTrainsTheRest) {
   EXPECT_GT(compared, 50u);
   // What is not frozen trains: the neck and heads of the probe, the fusion conv under --freeze
   // trunks, everything of a full finetune.
-  EXPECT_TRUE(has_state(probe_optim, "model.head.p3.0.0.weight") || has_state(probe_optim, "model.neck.spp_pre.0.weight"));
+  EXPECT_TRUE(has_state(probe_optim, "model.head.p3.0.0.weight") ||
+              has_state(probe_optim, "model.neck.spp_pre.0.weight"));
   EXPECT_FALSE(torch::equal(trunks_model.at("model.fusion.conv.weight"), exported.at("fusion.conv.weight")));
   EXPECT_TRUE(has_state(trunks_optim, "model.fusion.conv.weight"));
   EXPECT_FALSE(torch::equal(full_model.at("model.rgb.conv1.weight"), exported.at("rgb.conv1.weight")));
   EXPECT_FALSE(torch::equal(full_model.at("model.rgb.bn1.running_mean"), exported.at("rgb.bn1.running_mean")));
   // Recorded: the config that reruns it, and the export.
   EXPECT_EQ(read_json(dir / "probe" / "config.json")["freeze"], "encoder");
-  const auto res = run_timclr("finetune export " + (dir / "probe").string() + " --out " +
-                              (dir / "probe.pt").string() + " 2>&1");
+  const auto res =
+      run_timclr("finetune export " + (dir / "probe").string() + " --out " + (dir / "probe.pt").string() + " 2>&1");
   ASSERT_EQ(res.status, 0) << res.output;
   EXPECT_EQ(read_state_dict(dir / "probe.pt").metadata["training"]["freeze"], "encoder");
   // A bad value names the flag and the choices.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <set>
 
 #include "libdata/core/error.hpp"
@@ -64,6 +65,16 @@ TEST(StudyStatistics, SpreadQuantileAndRanks) {
 
 json tiny_study() { return read_json(fs::path(TIMCLR_SOURCE_DIR) / "tests/data/study/tiny.json"); }
 
+// The DataError a call raises, or "no error".
+std::string test_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 std::set<std::string> keys(const Plan& p) {
   std::set<std::string> out;
   for (const auto& s : p.steps) out.insert(s.key);
@@ -101,6 +112,69 @@ TEST(StudyPlan, SharedStepsOnceAndChangesReachTheirDependants) {
   // Seeds: the scratch arm's runs are distinct detectors.
   EXPECT_EQ(plan.arms[0].runs.size(), 2u);
   EXPECT_NE(plan.arms[0].runs[0].eval, plan.arms[0].runs[1].eval);
+}
+
+// Label budgets: every arm at every budget ("timclr@4"), one budget step per budget shared by the
+// arms, whose shards take the first N images of one order (labels shards --images, nested);
+// each arm is compared with the baseline at its own budget; an arm's own "train-images" and
+// "baseline" override the study's; the plan keeps it all through plan.json.
+TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
+  json study = tiny_study();
+  study["data"]["people"]["train-images"] = json::array({4, 8});
+  study["arms"].push_back({{"name", "probe"},
+                           {"pretrain", {{"learner", "timclr"}}},
+                           {"finetune", {{"freeze", "encoder"}}},
+                           {"train-images", 8},
+                           {"baseline", "rgb"}});
+  const Plan plan = make_plan(study, "/tmp/s");
+  std::vector<std::string> names;
+  for (const auto& a : plan.arms) names.push_back(a.name);
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"scratch@4", "scratch@8", "rgb@4", "rgb@8", "timclr@4", "timclr@8", "probe@8"}));
+  std::map<std::string, const Step*> budget;
+  for (const auto& s : plan.steps)
+    if (s.kind == "budget") budget[s.config.at("train-images").dump()] = &s;
+  ASSERT_EQ(budget.size(), 2u);
+  const auto& cmd = budget.at("4")->commands.at(0).args;
+  EXPECT_NE(std::find(cmd.begin(), cmd.end(), "--images"), cmd.end());
+  EXPECT_EQ(budget.at("4")->inputs, std::vector<std::string>{plan.people});
+  for (const auto& a : plan.arms) {
+    const std::string b = std::to_string(a.budget);
+    EXPECT_EQ(a.baseline, (a.base == "probe" ? "rgb@" : "scratch@") + b) << a.name;
+    EXPECT_EQ(a.reference, "timclr@" + b) << a.name;
+    // Its detectors train on its budget's shards and validate on the whole val split.
+    const auto& ft = plan.step(plan.step(a.runs.at(0).eval).inputs.at(0));
+    EXPECT_EQ(ft.inputs.at(0), budget.at(b)->key) << a.name;
+    const auto& args = ft.commands.at(0).args;
+    const auto data = std::find(args.begin(), args.end(), "--data");
+    ASSERT_NE(data, args.end());
+    EXPECT_EQ(*(data + 1), (plan.folder(budget.at(b)->key) / "train").string());
+  }
+  // The probe trains frozen, its pretraining is the timclr arm's (one encoder for both).
+  EXPECT_EQ(plan.step(plan.step(plan.arms.back().runs[0].eval).inputs.at(0)).inputs.at(1),
+            plan.step(plan.step(plan.arms[4].runs[0].eval).inputs.at(0)).inputs.at(1));
+  // Through plan.json and back.
+  const auto root = fs::temp_directory_path() / "timclr-study-budget-plan";
+  fs::create_directories(root);
+  Plan written = plan;
+  written.root = root;
+  write_json_atomic(root / "plan.json", plan_json(written));
+  const Plan read = read_plan(root);
+  ASSERT_EQ(read.arms.size(), plan.arms.size());
+  EXPECT_EQ(read.arms.back().budget, 8u);
+  EXPECT_EQ(read.arms.back().baseline, "rgb@8");
+  fs::remove_all(root);
+  // Mistakes are named.
+  json bad = tiny_study();
+  bad["data"]["people"]["train-images"] = json::array({4, 0});
+  EXPECT_NE(test_error([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("data.people.train-images"),
+            std::string::npos);
+  bad = tiny_study();
+  bad["arms"][0]["baseline"] = "nobody";
+  EXPECT_NE(test_error([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("'nobody' is not an arm"), std::string::npos);
+  bad = tiny_study();
+  bad["arms"][0]["name"] = "a@4";
+  EXPECT_NE(test_error([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("'@'"), std::string::npos);
 }
 
 TEST(StudyPlan, OverridesAndMistakesAreNamed) {

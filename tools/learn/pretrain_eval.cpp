@@ -38,16 +38,16 @@ int pretrain_eval(int argc, char** argv) {
                 report.pairs, report.trained_videos ? "trained-on" : "held-out", report.videos, 1.0 / n,
                 std::min(1.0, 5.0 / n), report.trained.front().video_chance);
     std::printf("%-10s %-8s %8s %8s %8s\n", "matcher", "repr", "top-1", "top-5", "video@1");
-    const std::pair<const char*, const std::vector<learn::RetrievalScore>*> rows[] = {
-        {"trained", &report.trained},
-        {"random", &report.random},
-        {"thumbnail", &report.thumbnail},
-        {"histogram", &report.histogram}};
+    const std::pair<const char*, const std::vector<learn::RetrievalScore>*> rows[] = {{"trained", &report.trained},
+                                                                                      {"random", &report.random},
+                                                                                      {"thumbnail", &report.thumbnail},
+                                                                                      {"histogram", &report.histogram}};
     for (const auto& [name, scores] : rows)
       for (const auto& s : *scores)
         std::printf("%-10s %-8s %8.3f %8.3f %8.3f\n", name, s.representation.c_str(), s.top1, s.top5, s.video_top1);
-    std::printf("random: the same network at its initialisation; thumbnail: 8x8 views by L2; histogram: colour and "
-                "depth histograms by intersection (matchers that learned nothing)\n");
+    std::printf(
+        "random: the same network at its initialisation; thumbnail: 8x8 views by L2; histogram: colour and "
+        "depth histograms by intersection (matchers that learned nothing)\n");
     return 0;
   });
 }
