@@ -235,8 +235,11 @@ cv::Mat draw_val_curves(const nlohmann::json& report) {
 cv::Mat draw_budget_chart(const nlohmann::json& report) {
   std::vector<Series> series;
   for (const auto& a : report.at("arms")) {
-    const auto budget = a.value("budget", std::size_t{0});
-    if (budget == 0 || !a.contains("vs_baseline")) continue;
+    if (!a.value("budgeted", false) || !a.contains("vs_baseline")) continue;
+    // "all": the train split's size.
+    std::size_t budget = a.value("budget", std::size_t{0});
+    if (budget == 0) budget = report.value("train_images", std::size_t{0});
+    if (budget == 0) continue;
     const std::string base = a.value("base", a.at("name").get<std::string>());
     auto it = std::find_if(series.begin(), series.end(), [&](const Series& s) { return s.name == base; });
     if (it == series.end()) {

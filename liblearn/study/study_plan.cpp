@@ -19,8 +19,8 @@ using nlohmann::json;
 constexpr int kRecipe = 1;
 
 // The flags the runner sets itself, per command.
-const std::set<std::string> kArmFields = {"name", "label", "pretrain",     "finetune",
-                                          "eval", "seeds", "train-images", "baseline"};
+const std::set<std::string> kArmFields = {"name",  "label",        "pretrain", "finetune", "eval",
+                                          "seeds", "train-images", "baseline", "reference"};
 const std::set<std::string> kOwnedPretrain = {"shards", "out", "seed", "threads", "resume", "config"};
 const std::set<std::string> kOwnedFinetune = {"data",   "val",  "out",      "seed",       "threads",    "resume",
                                               "config", "init", "init-rgb", "init-depth", "init-fusion"};
@@ -94,7 +94,8 @@ std::vector<int> seeds_at(const json& seeds, const char* which, const std::vecto
   return out;
 }
 
-// Label budgets: a whole number or a non-empty list of them, each at least 1, none repeated.
+// Label budgets: a whole number, "all" (the whole train split, given as 0), or a non-empty list
+// of them, none repeated.
 std::vector<std::size_t> budgets_at(const json& holder, const std::string& file, const std::string& where) {
   if (!holder.contains("train-images")) return {};
   const json& b = holder["train-images"];
@@ -102,8 +103,13 @@ std::vector<std::size_t> budgets_at(const json& holder, const std::string& file,
   if (list.empty()) bad(file, where + ".train-images", "expected a number of images or a non-empty list of them");
   std::vector<std::size_t> out;
   for (const auto& v : list) {
+    if (v == "all") {
+      out.push_back(0);
+      continue;
+    }
     if (!v.is_number_integer() || v.get<long long>() < 1)
-      bad(file, where + ".train-images", "budgets are whole numbers of images, at least 1 (got " + v.dump() + ")");
+      bad(file, where + ".train-images",
+          "budgets are whole numbers of images, at least 1, or \"all\" (got " + v.dump() + ")");
     out.push_back(v.get<std::size_t>());
   }
   if (std::set<std::size_t>(out.begin(), out.end()).size() != out.size())
@@ -419,8 +425,9 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
         bad(file, where + "." + k,
             "unknown field of an arm" +
                 did_you_mean(nearest(k, std::vector<std::string>(kArmFields.begin(), kArmFields.end()))));
-    if (arm.contains("baseline") && !arm["baseline"].is_string())
-      bad(file, where + ".baseline", "expected the name of the arm this one is compared with");
+    for (const char* key : {"baseline", "reference"})
+      if (arm.contains(key) && !arm[key].is_string())
+        bad(file, where + "." + key, "expected the name of the arm this one is compared with");
     const auto arm_budgets = arm.contains("train-images") ? budgets_at(arm, file, where) : study_budgets;
     const json& arm_seeds = object_at(arm, "seeds", file, where);
     const auto ps = seeds_at(arm_seeds, "pretrain", pretrain_seeds, file, where + ".seeds");
@@ -451,9 +458,11 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
       Arm v;
       v.base = out.name;
       v.budget = budget;
-      v.name = budget ? out.name + "@" + std::to_string(budget) : out.name;
-      v.label = budget ? out.label + ", " + std::to_string(budget) + " images" : out.label;
+      v.budgeted = !arm_budgets.empty();
+      v.name = v.budgeted ? out.name + "@" + (budget ? std::to_string(budget) : "all") : out.name;
+      v.label = v.budgeted ? out.label + ", " + (budget ? std::to_string(budget) : "all") + " images" : out.label;
       v.baseline = arm.value("baseline", std::string());
+      v.reference = arm.value("reference", std::string());
       const std::string train = budget ? planner.budget_step(budget, budget_seed, people_size) : plan.people;
       for (int p : ps)
         for (int f : fs_) {
@@ -476,22 +485,21 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   plan.reference = compare.value("reference", plan.arms.back().base);
   for (const auto* which : {&plan.baseline, &plan.reference})
     if (!names.count(*which)) bad(file, "compare", "'" + *which + "' is not an arm");
-  for (std::size_t a = 0; a < plan.arms.size(); ++a)
-    if (!plan.arms[a].baseline.empty() && !names.count(plan.arms[a].baseline))
-      bad(file, "arms." + plan.arms[a].base + ".baseline", "'" + plan.arms[a].baseline + "' is not an arm");
-  // Each arm is compared at its own budget where the other arm has it, else with its whole-split arm.
+  for (const auto& arm : plan.arms)
+    for (const auto* other : {&arm.baseline, &arm.reference})
+      if (!other->empty() && !names.count(*other))
+        bad(file, "arms." + arm.base + (other == &arm.baseline ? ".baseline" : ".reference"),
+            "'" + *other + "' is not an arm");
+  // Each arm is compared with the other arm at its own budget, or with the other arm's one
+  // variant when that has no budgets; none ("") when the other has budgets but not this one.
   const auto at_budget = [&](const std::string& base, std::size_t budget) {
-    std::string fallback;
     for (const auto& other : plan.arms)
-      if (other.base == base) {
-        if (other.budget == budget) return other.name;
-        if (fallback.empty() || other.budget == 0) fallback = other.name;
-      }
-    return fallback;
+      if (other.base == base && (!other.budgeted || other.budget == budget)) return other.name;
+    return std::string();
   };
   for (auto& arm : plan.arms) {
     arm.baseline = at_budget(arm.baseline.empty() ? plan.baseline : arm.baseline, arm.budget);
-    arm.reference = at_budget(plan.reference, arm.budget);
+    arm.reference = at_budget(arm.reference.empty() ? plan.reference : arm.reference, arm.budget);
   }
   return plan;
 }
@@ -528,6 +536,7 @@ json plan_json(const Plan& plan) {
                     {"runs", runs},
                     {"base", a.base},
                     {"budget", a.budget},
+                    {"budgeted", a.budgeted},
                     {"baseline", a.baseline},
                     {"reference", a.reference}});
   }
@@ -574,6 +583,7 @@ Plan read_plan(const fs::path& root) {
     // Plans written before budgets: every arm on the whole split, compared with the study's arms.
     arm.base = a.value("base", arm.name);
     arm.budget = a.value("budget", std::size_t{0});
+    arm.budgeted = a.value("budgeted", false);
     arm.baseline = a.value("baseline", plan.baseline);
     arm.reference = a.value("reference", plan.reference);
     plan.arms.push_back(std::move(arm));

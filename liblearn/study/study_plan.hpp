@@ -53,12 +53,13 @@ struct ArmRun {
 struct Arm {
   std::string name, label;
   std::vector<ArmRun> runs;
-  // With label budgets, one Arm per (study arm, budget): name "<base>@<budget>". budget 0 = the
-  // whole train split.
+  // With label budgets, one Arm per (study arm, budget): name "<base>@<budget>" ("<base>@all"
+  // for the whole train split, budget 0). budgeted: the arm has budgets (else its name is base).
   std::string base;
   std::size_t budget = 0;
+  bool budgeted = false;
   // The arms the report compares this one with: the study's baseline and reference (or the arm's
-  // own "baseline"), at the same budget where they have it.
+  // own "baseline" / "reference"), at the same budget where they have it.
   std::string baseline, reference;
 };
 

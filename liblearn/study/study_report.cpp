@@ -163,19 +163,21 @@ json make_report(const Plan& plan, const ReportOptions& options) {
     for (std::size_t i = 0; i < runs.size(); ++i) boot[b][i] = score(e, runs[i], rep.drawn);
   });
 
-  json report = {{"format", "timclr-study-report"},
-                 {"format_version", 1},
-                 {"study", plan.study.value("name", std::string())},
-                 {"test_images", gt.image_ids.size()},
-                 {"test_boxes", gt.annotations.size()},
-                 {"bootstrap",
-                  {{"replicates", replicates},
-                   {"seed", options.seed},
-                   {"intervals",
-                    "hierarchical: pretraining seeds, then finetune seeds within them, then test images; "
-                    "ci95_images_only: test images alone, seeds fixed"}}},
-                 {"baseline", plan.baseline},
-                 {"reference", plan.reference}};
+  json report = {
+      {"format", "timclr-study-report"},
+      {"format_version", 1},
+      {"study", plan.study.value("name", std::string())},
+      {"test_images", gt.image_ids.size()},
+      {"test_boxes", gt.annotations.size()},
+      {"train_images", annotations::select(annotations::read_dataset(split_file), "train", "").images.size()},
+      {"bootstrap",
+       {{"replicates", replicates},
+        {"seed", options.seed},
+        {"intervals",
+         "hierarchical: pretraining seeds, then finetune seeds within them, then test images; "
+         "ci95_images_only: test images alone, seeds fixed"}}},
+      {"baseline", plan.baseline},
+      {"reference", plan.reference}};
   std::vector<std::vector<std::size_t>> runs_of(plan.arms.size());
   for (std::size_t i = 0; i < runs.size(); ++i) runs_of[runs[i].arm].push_back(i);
   std::map<std::string, std::size_t> arm_index;
@@ -187,6 +189,7 @@ json make_report(const Plan& plan, const ReportOptions& options) {
                   {"label", arm.label},
                   {"base", arm.base},
                   {"budget", arm.budget},
+                  {"budgeted", arm.budgeted},
                   {"runs_planned", arm.runs.size()},
                   {"runs_done", runs_of[a].size()}};
     std::vector<double> ap, ap50;
@@ -478,16 +481,19 @@ std::string report_markdown(const json& report) {
     }
   }
   // Label budgets: ΔAP against the baseline at each budget.
+  // Budgets in images, "all" (0) last.
   std::vector<std::size_t> budgets;
   for (const auto& arm : report.at("arms")) {
     const auto b = arm.value("budget", std::size_t{0});
-    if (b > 0 && std::find(budgets.begin(), budgets.end(), b) == budgets.end()) budgets.push_back(b);
+    if (arm.value("budgeted", false) && std::find(budgets.begin(), budgets.end(), b) == budgets.end())
+      budgets.push_back(b);
   }
-  std::sort(budgets.begin(), budgets.end());
+  std::sort(budgets.begin(), budgets.end(), [](std::size_t a, std::size_t b) { return (a - 1) < (b - 1); });
   if (!budgets.empty()) {
     md << "\n## ΔAP against the baseline per label budget (hierarchical 95 % interval)\n\nEach budget is the first N "
           "images of one fixed order of the train split (budgets nest; every arm trains on the same N).\n\n| arm |";
-    for (auto b : budgets) md << " " << b << " images |";
+    for (auto b : budgets)
+      md << " " << (b ? std::to_string(b) : "all " + report.value("train_images", json()).dump()) << " images |";
     md << "\n|---|";
     for (std::size_t i = 0; i < budgets.size(); ++i) md << "---|";
     md << "\n";
@@ -502,8 +508,8 @@ std::string report_markdown(const json& report) {
       for (auto b : budgets) {
         std::string cell = " – |";
         for (const auto& arm : report.at("arms"))
-          if (arm.value("base", std::string()) == base && arm.value("budget", std::size_t{0}) == b &&
-              arm.contains("vs_baseline")) {
+          if (arm.value("base", std::string()) == base && arm.value("budgeted", false) &&
+              arm.value("budget", std::size_t{0}) == b && arm.contains("vs_baseline")) {
             const auto& d = arm["vs_baseline"]["AP"];
             cell = " " + num(d["difference"].get<double>()) +
                    (d.contains("ci95")
@@ -612,7 +618,7 @@ json write_report(const Plan& plan, const ReportOptions& options, std::ostream& 
   bool curves = false, budgets = false;
   for (const auto& arm : report.at("arms")) {
     curves = curves || arm.contains("val_curve");
-    budgets = budgets || arm.value("budget", std::size_t{0}) > 0;
+    budgets = budgets || arm.value("budgeted", false);
   }
   if (curves) write_png_atomic(plan.root / "val.png", draw_val_curves(report));
   if (budgets) write_png_atomic(plan.root / "budgets.png", draw_budget_chart(report));

@@ -126,11 +126,12 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
                            {"finetune", {{"freeze", "encoder"}}},
                            {"train-images", 8},
                            {"baseline", "rgb"}});
+  study["arms"].push_back({{"name", "whole"}, {"pretrain", nullptr}, {"train-images", "all"}});
   const Plan plan = make_plan(study, "/tmp/s");
   std::vector<std::string> names;
   for (const auto& a : plan.arms) names.push_back(a.name);
-  EXPECT_EQ(names,
-            (std::vector<std::string>{"scratch@4", "scratch@8", "rgb@4", "rgb@8", "timclr@4", "timclr@8", "probe@8"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"scratch@4", "scratch@8", "rgb@4", "rgb@8", "timclr@4", "timclr@8",
+                                             "probe@8", "whole@all"}));
   std::map<std::string, const Step*> budget;
   for (const auto& s : plan.steps)
     if (s.kind == "budget") budget[s.config.at("train-images").dump()] = &s;
@@ -138,7 +139,12 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
   const auto& cmd = budget.at("4")->commands.at(0).args;
   EXPECT_NE(std::find(cmd.begin(), cmd.end(), "--images"), cmd.end());
   EXPECT_EQ(budget.at("4")->inputs, std::vector<std::string>{plan.people});
+  // The whole train split: the people step's shards; no baseline at that budget, so none.
+  const Arm& whole = plan.arms.back();
+  EXPECT_EQ(plan.step(plan.step(whole.runs.at(0).eval).inputs.at(0)).inputs.at(0), plan.people);
+  EXPECT_EQ(whole.baseline, "");
   for (const auto& a : plan.arms) {
+    if (a.base == "whole") continue;
     const std::string b = std::to_string(a.budget);
     EXPECT_EQ(a.baseline, (a.base == "probe" ? "rgb@" : "scratch@") + b) << a.name;
     EXPECT_EQ(a.reference, "timclr@" + b) << a.name;
@@ -151,7 +157,7 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
     EXPECT_EQ(*(data + 1), (plan.folder(budget.at(b)->key) / "train").string());
   }
   // The probe trains frozen, its pretraining is the timclr arm's (one encoder for both).
-  EXPECT_EQ(plan.step(plan.step(plan.arms.back().runs[0].eval).inputs.at(0)).inputs.at(1),
+  EXPECT_EQ(plan.step(plan.step(plan.arms[6].runs[0].eval).inputs.at(0)).inputs.at(1),
             plan.step(plan.step(plan.arms[4].runs[0].eval).inputs.at(0)).inputs.at(1));
   // Through plan.json and back.
   const auto root = fs::temp_directory_path() / "timclr-study-budget-plan";
@@ -161,8 +167,9 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
   write_json_atomic(root / "plan.json", plan_json(written));
   const Plan read = read_plan(root);
   ASSERT_EQ(read.arms.size(), plan.arms.size());
-  EXPECT_EQ(read.arms.back().budget, 8u);
-  EXPECT_EQ(read.arms.back().baseline, "rgb@8");
+  EXPECT_EQ(read.arms[6].budget, 8u);
+  EXPECT_EQ(read.arms[6].baseline, "rgb@8");
+  EXPECT_TRUE(read.arms.back().budgeted);
   fs::remove_all(root);
   // Mistakes are named.
   json bad = tiny_study();
