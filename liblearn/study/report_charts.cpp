@@ -176,7 +176,7 @@ cv::Mat line_chart(const std::string& title, const std::string& x_name, const st
   cv::Mat m(top + plot_h + 60, left + plot_w + legend_w + 60, CV_8UC3, cv::Scalar(255, 255, 255));
   text(m, title, {20, 28}, 0.5);
   const auto px = [&](double x) {
-    return left + static_cast<int>((fx(x) - fx(x0)) / std::max(1e-12, fx(x1) - fx(x0)) * plot_w);
+    return left + 24 + static_cast<int>((fx(x) - fx(x0)) / std::max(1e-12, fx(x1) - fx(x0)) * (plot_w - 48));
   };
   const auto py = [&](double y) { return top + plot_h - static_cast<int>((y - y0) / (y1 - y0) * plot_h); };
   for (int t = 0; t <= 5; ++t) {

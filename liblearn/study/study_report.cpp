@@ -425,7 +425,7 @@ std::string report_markdown(const json& report) {
   md << "# Study report: " << report.value("study", std::string()) << "\n\n"
      << "Test split: " << report.at("test_images") << " images, " << report.at("test_boxes")
      << " boxes. AP is COCO AP@[.50:.95] (pycocotools' rules), AP50 at IoU 0.5; mean ± std over each arm's runs "
-     << "(sample std). Intervals: 95 % paired bootstrap over test images (" << report["bootstrap"]["replicates"]
+     << "(sample std). Intervals: 95 % bootstrap (" << report["bootstrap"]["replicates"]
      << " replicates), hierarchical: each replicate draws the arms' pretraining seeds, then their finetune seeds "
         "within "
         "those, then the test images (shared by every arm), so the intervals hold seed variance as well as test-set "
