@@ -532,15 +532,6 @@ TEST(Finetune, InitAtFuseC5TakesTheTrunksAndNoFusion) {
   EXPECT_NE(res.output.find("no fusion unit to initialise"), std::string::npos) << res.output;
 }
 
-// The optimiser state of a checkpoint.pt, by "<slot>/<name>".
-std::map<std::string, torch::Tensor> checkpoint_optim(const fs::path& file) {
-  const std::string bytes = read_file(file);
-  const auto root = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
-  std::map<std::string, torch::Tensor> out;
-  for (const auto& e : root.at("optim").toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
-  return out;
-}
-
 // --freeze encoder (the frozen probe) keeps every tensor the export gave, BN statistics included,
 // gives them no optimiser state and trains the neck and heads; --freeze trunks lets the fusion
 // conv and the fused C4 train; the run's config and export say what was frozen.
@@ -560,7 +551,9 @@ TEST(Finetune, FreezeKeepsTheEncoderAsLoadedAndTrainsTheRest) {
   train("trunks", "trunks");
   train("full", "none");
   const auto model = [&](const std::string& name) { return test::checkpoint_model(dir / name / "checkpoint.pt"); };
-  const auto optim = [&](const std::string& name) { return checkpoint_optim(dir / name / "checkpoint.pt"); };
+  const auto optim = [&](const std::string& name) {
+    return test::checkpoint_tensors(dir / name / "checkpoint.pt", "optim");
+  };
   const auto has_state = [](const std::map<std::string, torch::Tensor>& o, const std::string& tensor) {
     for (const auto& [key, _] : o)
       if (key.size() > tensor.size() && key.compare(key.size() - tensor.size(), tensor.size(), tensor) == 0 &&

@@ -88,12 +88,16 @@ std::string tiny_pretrain(const fs::path& out, const std::map<std::string, std::
   return cmd;
 }
 
-std::map<std::string, torch::Tensor> checkpoint_model(const fs::path& file) {
+std::map<std::string, torch::Tensor> checkpoint_tensors(const fs::path& file, const std::string& part) {
   const std::string bytes = read_file(file);
   const auto root = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
   std::map<std::string, torch::Tensor> out;
-  for (const auto& e : root.at("model").toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
+  for (const auto& e : root.at(part).toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
   return out;
+}
+
+std::map<std::string, torch::Tensor> checkpoint_model(const fs::path& file) {
+  return checkpoint_tensors(file, "model");
 }
 
 std::vector<nlohmann::json> read_metrics(const fs::path& run) {

@@ -25,7 +25,9 @@ std::filesystem::path learn_detection_fixture();
 // "96"); a flag mapped to "" is dropped, one mapped to "-" is a bare switch.
 std::string tiny_pretrain(const std::filesystem::path& out, const std::map<std::string, std::string>& overrides = {});
 
-// The "model" tensors of a checkpoint.pt, by name.
+// The "model" tensors of a checkpoint.pt, by name; checkpoint_tensors(file, "optim"): the
+// optimiser's, by "<slot>/<name>".
+std::map<std::string, torch::Tensor> checkpoint_tensors(const std::filesystem::path& file, const std::string& part);
 std::map<std::string, torch::Tensor> checkpoint_model(const std::filesystem::path& file);
 
 // The records of RUN_DIR/metrics.jsonl, in order.

@@ -12,6 +12,7 @@
 #include "liblearn/study/report_charts.hpp"
 #include "liblearn/study/statistics.hpp"
 #include "liblearn/study/study_plan.hpp"
+#include "support/test_support.hpp"
 
 namespace timclr::study {
 namespace {
@@ -64,16 +65,6 @@ TEST(StudyStatistics, SpreadQuantileAndRanks) {
 }
 
 json tiny_study() { return read_json(fs::path(TIMCLR_SOURCE_DIR) / "tests/data/study/tiny.json"); }
-
-// The DataError a call raises, or "no error".
-std::string test_error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const DataError& e) {
-    return e.what();
-  }
-  return "no error";
-}
 
 std::set<std::string> keys(const Plan& p) {
   std::set<std::string> out;
@@ -174,14 +165,15 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
   // Mistakes are named.
   json bad = tiny_study();
   bad["data"]["people"]["train-images"] = json::array({4, 0});
-  EXPECT_NE(test_error([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("data.people.train-images"),
+  EXPECT_NE(test::data_error_of([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("data.people.train-images"),
             std::string::npos);
   bad = tiny_study();
   bad["arms"][0]["baseline"] = "nobody";
-  EXPECT_NE(test_error([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("'nobody' is not an arm"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("'nobody' is not an arm"),
+            std::string::npos);
   bad = tiny_study();
   bad["arms"][0]["name"] = "a@4";
-  EXPECT_NE(test_error([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("'@'"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { make_plan(bad, "/tmp/s", "t.json"); }).find("'@'"), std::string::npos);
 }
 
 TEST(StudyPlan, OverridesAndMistakesAreNamed) {
