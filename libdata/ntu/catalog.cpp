@@ -1,6 +1,7 @@
 #include "libdata/ntu/catalog.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 
 #include "libdata/core/error.hpp"
@@ -61,6 +62,20 @@ Catalog Catalog::from_json(const nlohmann::json& j) {
         "to --sequences)");
   Catalog c;
   std::size_t i = 0;
+  // A whole number that fits int64 (a number past its range is parsed as a double, and
+  // converting that double would be undefined behaviour: a fuzzing finding).
+  const auto whole = [&](const nlohmann::json& o, const char* key, std::int64_t fallback, bool required) {
+    if (!o.contains(key)) {
+      if (required) fail("catalog: samples[" + std::to_string(i) + "]: no '" + key + "'");
+      return fallback;
+    }
+    const auto& v = o.at(key);
+    if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX))
+      fail("catalog: samples[" + std::to_string(i) + "]." + key + ": " + v.dump() + " is out of range");
+    if (!v.is_number_integer())
+      fail("catalog: samples[" + std::to_string(i) + "]." + key + ": " + v.dump() + " is not a whole number");
+    return v.get<std::int64_t>();
+  };
   try {
     c.root = j.at("root").get<std::string>();
     c.count_by = j.value("count_by", "packets");
@@ -73,17 +88,17 @@ Catalog Catalog::from_json(const nlohmann::json& j) {
       e.depth_dir = s.value("depth_dir", "");
       e.depth_pattern = s.value("depth_pattern", "MDepth-%08d.png");
       e.skeleton = s.value("skeleton", "");
-      e.rgb_frames = s.value("rgb_frames", -1L);
-      e.depth_frames = s.value("depth_frames", -1L);
-      e.skeleton_frames = s.value("skeleton_frames", -1L);
-      e.usable_frames = s.value("usable_frames", 0L);
+      e.rgb_frames = whole(s, "rgb_frames", -1, false);
+      e.depth_frames = whole(s, "depth_frames", -1, false);
+      e.skeleton_frames = whole(s, "skeleton_frames", -1, false);
+      e.usable_frames = whole(s, "usable_frames", 0, false);
       e.defects = s.value("defects", std::vector<std::string>{});
       e.skeleton_error = s.value("skeleton_error", "");
       e.depth_error = s.value("depth_error", "");
       if (s.contains("stamps"))
         for (const auto& st : s["stamps"])
-          e.stamps.push_back({st.at("path").get<std::string>(), st.at("size").get<std::int64_t>(),
-                              st.at("mtime_ns").get<std::int64_t>()});
+          e.stamps.push_back(
+              {st.at("path").get<std::string>(), whole(st, "size", 0, true), whole(st, "mtime_ns", 0, true)});
       c.samples.push_back(std::move(e));
       ++i;
     }

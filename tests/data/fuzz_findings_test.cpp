@@ -10,6 +10,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/eval/coco_results.hpp"
+#include "libdata/ntu/catalog.hpp"
 #include "support/test_support.hpp"
 
 namespace timclr {
@@ -81,6 +82,35 @@ TEST(FuzzFindings, OpenCvYamlThatBreaksOpenCvsReaderIsRefused) {
   write(dir / "d.yml", first_part("fuzz_import_ma", "finding-yaml-percent-hang.yml"));
   message = data_error_of([&] { annotations::read_opencv_annotation(dir / "d.yml", "d.yml"); });
   EXPECT_NE(message.find("d.yml:2: YAML does not parse: '%' outside quotes"), std::string::npos) << message;
+  // And on a key with a tag in it ("   depth    !YAML:1.0") before a '-x' line: keys are
+  // letters, digits, '_', '-' or '.', a '-' opens a '- ' item, and control characters are refused.
+  write(dir / "f.yml", first_part("fuzz_import_ma", "finding-yaml-tag-key-hang.yml"));
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "f.yml", "f.yml"); });
+  EXPECT_NE(message.find("f.yml:2: YAML does not parse: the key 'depth    !YAML'"), std::string::npos) << message;
+  write(dir / "g.yml", "%YAML:1.0\n-a\n");
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "g.yml", "g.yml"); });
+  EXPECT_NE(message.find("g.yml:2: YAML does not parse: '-' not followed by a space"), std::string::npos) << message;
+  write(dir / "h.yml", "%YAML:1.0\nname: a\x01 b\n");
+  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "h.yml", "h.yml"); });
+  EXPECT_NE(message.find("h.yml:2: YAML does not parse: control character 1"), std::string::npos) << message;
+}
+
+// A number past int64 in an NTU catalog is parsed as a double, and converting it to the integer
+// field was undefined behaviour (UBSan): every integer field is checked first, naming it.
+TEST(FuzzFindings, ACatalogIntegerPastInt64IsNamed) {
+  ScratchDir dir("fuzz-catalog");
+  const std::string bytes = bytes_of(finding("fuzz_json_files", "finding-catalog-float-to-integer.json"));
+  write(dir / "catalog.json", bytes.substr(1));  // the target's first byte picks the reader
+  auto message = data_error_of([&] { ntu::Catalog::from_json(read_json(dir / "catalog.json")); });
+  EXPECT_NE(message.find("samples[0].mtime_ns: -9.279033582108539e+18 is not a whole number"), std::string::npos)
+      << message;
+  nlohmann::json j = read_json(dir / "catalog.json");
+  j["samples"][0]["stamps"][0]["mtime_ns"] = 5;
+  j["samples"][0]["rgb_frames"] = 18446744073709551615ull;
+  message = data_error_of([&] { ntu::Catalog::from_json(j); });
+  EXPECT_NE(message.find("samples[0].rgb_frames: 18446744073709551615 is out of range"), std::string::npos) << message;
+  j["samples"][0]["rgb_frames"] = 70;
+  EXPECT_EQ(ntu::Catalog::from_json(j).samples.at(0).rgb_frames, 70);
 }
 
 }  // namespace

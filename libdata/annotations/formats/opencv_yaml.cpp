@@ -1,6 +1,7 @@
 #include "libdata/annotations/formats/opencv_yaml.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -170,11 +171,35 @@ void check_lines(const std::string& text, const std::string& shown) {
              "YAML does not parse: '%' outside quotes (a YAML directive, which only the first "
              "line holds)");
     }
+    for (std::size_t k = first; k < l.size(); ++k)
+      if (static_cast<unsigned char>(l[k]) < 0x20 && l[k] != '\t')
+        fail({shown, line + 1},
+             "YAML does not parse: control character " + std::to_string(static_cast<int>(l[k])) + " in the line");
     const char c = l[first];
-    if (c == '#' || c == '-' || l.find(':', first) != std::string::npos || l.compare(first, 3, "...") == 0) continue;
-    fail({shown, line + 1},
-         "YAML does not parse: Missing ':' (each line of an OpenCV annotation file is 'key: value', "
-         "a '- ' item or '---')");
+    if (c == '#' || l.compare(first, 3, "---") == 0 || l.compare(first, 3, "...") == 0) continue;
+    std::size_t key = first;
+    if (c == '-') {
+      // A '- ' item (or a bare '-' that opens a map on the next lines), never '-x': OpenCV's
+      // reader hung on such a line after a key with a tag in it (fuzzing).
+      if (first + 1 < l.size() && l[first + 1] != ' ')
+        fail({shown, line + 1}, "YAML does not parse: '-' not followed by a space (a '- ' item)");
+      key = l.find_first_not_of(' ', first + 1);
+      if (key == std::string::npos) continue;
+    }
+    const std::size_t colon = l.find(':', key);
+    if (colon == std::string::npos) {
+      if (c == '-') continue;  // a scalar item ("- 3")
+      fail({shown, line + 1},
+           "YAML does not parse: Missing ':' (each line of an OpenCV annotation file is 'key: value', "
+           "a '- ' item or '---')");
+    }
+    for (std::size_t k = key; k < colon; ++k) {
+      const auto ch = static_cast<unsigned char>(l[k]);
+      if (!(std::isalnum(ch) || ch == '_' || ch == '-' || ch == '.'))
+        fail({shown, line + 1},
+             "YAML does not parse: the key '" + l.substr(key, colon - key) +
+                 "' is not letters, digits, '_', '-' or '.' (an OpenCV key)");
+    }
   }
 }
 
