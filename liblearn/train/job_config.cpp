@@ -83,12 +83,25 @@ namespace {
 void check_equal(const fs::path& run_dir, const std::string& key, const nlohmann::json& saved,
                  const nlohmann::json& now) {
   if (saved == now) return;
+  // A run made before a setting existed ran as its value here.
+  if (saved.is_null()) {
+    const auto& added = settings_added_since_runs_began();
+    if (const auto it = added.find(key); it != added.end() && it->second == now) return;
+  }
   const std::string what = key == "cache" ? std::string("cache (its manifest.json changed)") : "--" + key;
   throw DataError("--resume: " + run_dir.string() + " was made with another " + what + " (" +
                   (saved.is_null() ? std::string("unset") : saved.dump()) + " there, " + now.dump() + " now)");
 }
 
 }  // namespace
+
+const std::map<std::string, nlohmann::json>& settings_added_since_runs_began() {
+  static const std::map<std::string, nlohmann::json> added = {
+      {"freeze", "none"},         // finetune --freeze (issue 36)
+      {"depth-encoding", "raw"},  // the encoders' --depth-encoding (issue 36; finetune has had it)
+  };
+  return added;
+}
 
 void check_resume_settings(const fs::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
                            const std::set<std::string>& free) {

@@ -3,6 +3,7 @@
 // resolved against the user's values, the device, and the --resume rule (a run continues only
 // with the settings it was made with, except those that cannot change its numbers).
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -42,7 +43,13 @@ nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nloh
 
 // For --resume: every key of `now` (recursing one level into object-valued keys such as
 // "learner-options") must equal the one in `saved`, except `free` ones; DataError naming the
-// first that differs ("was made with another --tau (0.2 there, 0.5 now)").
+// first that differs ("was made with another --tau (0.2 there, 0.5 now)"). A key that `saved`
+// lacks is accepted at the value settings_added_since_runs_began() gives it: the run was made
+// by a version without that setting, which behaved so.
+// Settings added after runs began to be recorded, each with the value that means what runs
+// before it did (--freeze none, --depth-encoding raw).
+const std::map<std::string, nlohmann::json>& settings_added_since_runs_began();
+
 void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
                            const std::set<std::string>& free);
 

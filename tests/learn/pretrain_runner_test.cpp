@@ -192,7 +192,10 @@ TEST(PretrainRunner, ListLearnersShowsEveryLearnerWithItsOptions) {
     EXPECT_NE(res.output.find(s), std::string::npos) << s << "\n" << res.output;
   // The detector is not in the learners' table: no row, no options of its own there.
   EXPECT_EQ(res.output.find("myolov4:"), std::string::npos) << res.output;
-  EXPECT_EQ(res.output.find("--depth-encoding"), std::string::npos) << res.output;
+  EXPECT_EQ(res.output.find("--anchors"), std::string::npos) << res.output;
+  EXPECT_EQ(res.output.find("--freeze"), std::string::npos) << res.output;
+  // The encoders' own --depth-encoding (a depth trunk on ColorJet depth, for CJ-MYOLOv4).
+  EXPECT_NE(res.output.find("--depth-encoding (default raw)"), std::string::npos) << res.output;
   EXPECT_TRUE(timclr::test::exits_saying(run_timclr("pretrain --learner myolov4 --shards x --out y"), 1,
                                          {"myolov4 is the detector (stage 2): timclr finetune trains it"}));
 }

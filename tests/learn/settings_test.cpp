@@ -116,3 +116,35 @@ TEST(Settings, AnEnumeratedSettingTakesOnlyItsNames) {
 
 }  // namespace
 }  // namespace timclr::learn
+
+namespace timclr::learn {
+namespace {
+
+// A run recorded before a setting existed resumes when the setting is at the value that means
+// what the run did (--freeze none, --depth-encoding raw, also inside learner-options), and is
+// refused at any other value, naming it.
+TEST(Settings, ARunFromBeforeASettingResumesAtItsOldMeaning) {
+  const nlohmann::json saved = {{"lr", 0.01}, {"learner-options", {{"tau", 0.2}}}};
+  nlohmann::json now = saved;
+  now["freeze"] = "none";
+  now["learner-options"]["depth-encoding"] = "raw";
+  EXPECT_NO_THROW(check_resume_settings("run", saved, now, {}));
+  now["freeze"] = "encoder";
+  try {
+    check_resume_settings("run", saved, now, {});
+    ADD_FAILURE() << "a run made without --freeze resumed frozen";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("another --freeze (unset there, \"encoder\" now)"), std::string::npos)
+        << e.what();
+  }
+  now["freeze"] = "none";
+  now["learner-options"]["depth-encoding"] = "colorjet";
+  EXPECT_THROW(check_resume_settings("run", saved, now, {}), DataError);
+  // Any other new key is still refused.
+  now = saved;
+  now["tau2"] = 1;
+  EXPECT_THROW(check_resume_settings("run", saved, now, {}), DataError);
+}
+
+}  // namespace
+}  // namespace timclr::learn

@@ -42,7 +42,7 @@ expect_fail sampels "timclr synth ntu" "sampels" "(did you mean '--samples'?)" -
 test ! -e "$work/out/steps"  # failed before the first step
 
 # 3. A study field that is not one: the field, the nearest, the list.
-expect_fail cache "data.pairs.cache: unknown field" "the fields are synth, build" -- \
+expect_fail cache "data.pairs.cache: unknown field" "the fields are synth, index, build" -- \
   study run "$study" --dry-run --set data.pairs.cache=x
 
 # 4. A run needs --out; a value of the wrong type is a parse error of its verb.

@@ -196,9 +196,8 @@ void check_lines(const std::string& text, const std::string& shown) {
     for (std::size_t k = key; k < colon; ++k) {
       const auto ch = static_cast<unsigned char>(l[k]);
       if (!(std::isalnum(ch) || ch == '_' || ch == '-' || ch == '.'))
-        fail({shown, line + 1},
-             "YAML does not parse: the key '" + l.substr(key, colon - key) +
-                 "' is not letters, digits, '_', '-' or '.' (an OpenCV key)");
+        fail({shown, line + 1}, "YAML does not parse: the key '" + l.substr(key, colon - key) +
+                                    "' is not letters, digits, '_', '-' or '.' (an OpenCV key)");
     }
   }
 }
