@@ -35,7 +35,12 @@ Matcher thumbnail_matcher() {
       return F::adaptive_avg_pool2d(x, F::AdaptiveAvgPool2dFuncOptions({8, 8})).flatten(1);
     };
     const auto r = pool(rgb), d = pool(depth);
-    return std::array<torch::Tensor, 3>{torch::cat({r, d}, 1), r, d};
+    // For rgbd each modality's thumbnail is centred and scaled to unit length first: RGB's
+    // ImageNet-normalised values are ten times depth's, and would otherwise decide alone.
+    const auto unit = [](const torch::Tensor& x) {
+      return F::normalize(x - x.mean(1, true), F::NormalizeFuncOptions().dim(1));
+    };
+    return std::array<torch::Tensor, 3>{torch::cat({unit(r), unit(d)}, 1), r, d};
   };
   m.similarity = [](const torch::Tensor& a, const torch::Tensor& b) {
     const auto aa = a.pow(2).sum(1, true), bb = b.pow(2).sum(1, true);

@@ -13,7 +13,8 @@
 // and performer, so matchers that learned nothing retrieve many pairs. Two such matchers score
 // the same views beside every encoder:
 //   thumbnail  each view area-averaged to 8x8 (RGB in its ImageNet-normalised values, depth in
-//              [0, 1]; rgbd = both concatenated), nearest by squared L2 distance;
+//              [0, 1]; rgbd = both, each centred and scaled to unit length, concatenated),
+//              nearest by squared L2 distance;
 //   histogram  a joint 8x8x8 RGB colour histogram (of the un-normalised colours in [0, 1]) and a
 //              64-bin depth histogram over [0, 1] (0 = no reading in bin 0), each summing to 1
 //              (rgbd = both concatenated), nearest by histogram intersection.

@@ -79,7 +79,9 @@ PretrainEvalReport run_pretrain_eval(const PretrainEvalRequest& r) {
                                      {"histogram_video_top1", report.histogram[k].video_top1}});
   }
   report.json["baselines"] = {
-      {"thumbnail", "views area-averaged to 8x8 (RGB ImageNet-normalised, depth in [0, 1]), nearest by squared L2"},
+      {"thumbnail",
+       "views area-averaged to 8x8 (RGB ImageNet-normalised, depth in [0, 1]; rgbd: each centred, unit length), "
+       "nearest by squared L2"},
       {"histogram",
        "joint 8x8x8 RGB histogram and 64-bin depth histogram, each summing to 1, nearest by intersection"}};
   if (!r.out.empty()) write_json_atomic(r.out, report.json);
