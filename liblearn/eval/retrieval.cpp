@@ -120,13 +120,16 @@ std::vector<std::vector<RetrievalScore>> pair_retrieval(const std::vector<Matche
       const auto sim = matchers[k].similarity(torch::cat(feats[k][r][0]), torch::cat(feats[k][r][1]));
       const auto n = sim.size(0);
       const auto own = sim.diagonal().unsqueeze(1);
-      // Rank of the own view 2 = how many candidates score strictly higher (ties count in its favour).
-      const auto rank = (sim > own).sum(1);
+      // Rank of the own view 2: how many candidates score higher, plus half of those that tie with
+      // it (a mid-rank: a matcher that scores every candidate alike, as the thumbnail of a flat
+      // view does, ranks its pair in the middle, not first).
+      const auto rank = (sim > own).sum(1).to(torch::kDouble) + ((sim == own).sum(1).to(torch::kDouble) - 1) / 2;
       RetrievalScore s;
       s.representation = names[r];
       s.candidates = static_cast<std::size_t>(n);
       s.top1 = (rank < 1).to(torch::kDouble).mean().item<double>();
       s.top5 = (rank < 5).to(torch::kDouble).mean().item<double>();
+      // The nearest view 2 (the first of tied ones) and whether it is of the same video.
       s.video_top1 = (videos.index_select(0, sim.argmax(1)) == videos).to(torch::kDouble).mean().item<double>();
       s.video_chance = chance;
       out[k].push_back(s);

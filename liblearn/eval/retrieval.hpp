@@ -2,7 +2,8 @@
 // A label-free check of a pretrained encoder: pair retrieval. For N pairs of videos the encoder
 // never trained on, embed view 1 (frame t1) and view 2 (frame t2), both the un-augmented centre
 // square at the training size; for each i, rank the N view-2 embeddings by their similarity to
-// view 1 of pair i. top-k = the fraction of pairs whose own view 2 is among the k nearest.
+// view 1 of pair i. top-k = the fraction of pairs whose own view 2 is among the k nearest (its
+// rank counts the candidates above it and half of those tied with it).
 // Chance is k / N. Measured per representation (fused, RGB, depth), encoder in eval mode.
 // video_top1 = the fraction whose nearest view 2 comes from the same video (sample) as view 1,
 // whichever pair it is: the invariance that frame pairs of one video teach. Several pairs of

@@ -236,6 +236,9 @@ cv::Mat draw_budget_chart(const nlohmann::json& report) {
   std::vector<Series> series;
   for (const auto& a : report.at("arms")) {
     if (!a.value("budgeted", false) || !a.contains("vs_baseline")) continue;
+    // Differences to the study's baseline only (a probe's own baseline is another axis).
+    const std::string baseline = report.value("baseline", std::string());
+    if (a["vs_baseline"].value("arm_base", baseline) != baseline) continue;
     // "all": the train split's size.
     std::size_t budget = a.value("budget", std::size_t{0});
     if (budget == 0) budget = report.value("train_images", std::size_t{0});

@@ -405,6 +405,9 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   // Label budgets (data.people.train-images), in one order keyed by budget-seed.
   const json& people_data = object_at(data, "people", file, "data");
   const auto study_budgets = budgets_at(people_data, file, "data.people");
+  for (const char* key : {"budget-seed", "size"})
+    if (people_data.contains(key) && (!people_data[key].is_number_integer() || people_data[key].get<long long>() < 0))
+      bad(file, std::string("data.people.") + key, "expected a whole number, at least 0");
   const auto budget_seed = static_cast<std::uint64_t>(people_data.value("budget-seed", 0));
   const int people_size = people_data.value("size", 128);
 
@@ -490,11 +493,12 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
       if (!other->empty() && !names.count(*other))
         bad(file, "arms." + arm.base + (other == &arm.baseline ? ".baseline" : ".reference"),
             "'" + *other + "' is not an arm");
-  // Each arm is compared with the other arm at its own budget, or with the other arm's one
-  // variant when that has no budgets; none ("") when the other has budgets but not this one.
+  // Each arm is compared with the other arm at its own budget: an arm at a budget of N images
+  // with the other's N-image variant, an arm on the whole train split (no budgets, or "all")
+  // with the other's whole-split variant; none ("") where the other lacks that budget.
   const auto at_budget = [&](const std::string& base, std::size_t budget) {
     for (const auto& other : plan.arms)
-      if (other.base == base && (!other.budgeted || other.budget == budget)) return other.name;
+      if (other.base == base && (other.budgeted ? other.budget == budget : budget == 0)) return other.name;
     return std::string();
   };
   for (auto& arm : plan.arms) {

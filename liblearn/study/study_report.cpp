@@ -350,6 +350,7 @@ json make_report(const Plan& plan, const ReportOptions& options) {
         diff[stat == 0 ? "AP" : "AP50"] = d;
       }
       diff["arm"] = other;
+      diff["arm_base"] = plan.arms[o].base;
       arms[a][to_baseline ? "vs_baseline" : "vs_reference"] = diff;
     }
   }
@@ -426,7 +427,9 @@ std::string report_markdown(const json& report) {
      << "Test split: " << report.at("test_images") << " images, " << report.at("test_boxes")
      << " boxes. AP is COCO AP@[.50:.95] (pycocotools' rules), AP50 at IoU 0.5; mean ± std over each arm's runs "
      << "(sample std). Intervals: 95 % bootstrap (" << report["bootstrap"]["replicates"]
-     << " replicates), hierarchical: each replicate draws the arms' pretraining seeds, then their finetune seeds "
+     << " replicates); ΔAP is the difference of the arms' means over pretraining seeds (the AP columns' difference "
+        "once every run of both is done), and its interval is hierarchical: each replicate draws the arms' pretraining "
+        "seeds, then their finetune seeds "
         "within "
         "those, then the test images (shared by every arm), so the intervals hold seed variance as well as test-set "
         "variance (liblearn/study/statistics.hpp). An arm with one pretraining seed has no pretraining-seed spread to "
@@ -434,12 +437,15 @@ std::string report_markdown(const json& report) {
         "reports (seeds held fixed) are in the table after this one.\n\n";
   md << "## Arms\n\n| arm | runs | AP | AP50 | ΔAP vs " << baseline << " [95 % CI] | ΔAP vs " << reference
      << " [95 % CI] | val AP |\n|---|---|---|---|---|---|---|\n";
-  auto ci = [](const json& arm, const char* key) -> std::string {
+  auto ci = [&](const json& arm, const char* key) -> std::string {
     if (!arm.contains(key)) return "–";
     const auto& d = arm[key]["AP"];
     std::string out = (d["difference"].get<double>() >= 0 ? "+" : "") + num(d["difference"].get<double>());
     if (d.contains("ci95"))
       out += " [" + num(d["ci95"][0].get<double>()) + ", " + num(d["ci95"][1].get<double>()) + "]";
+    // An arm compared with another arm than the column's (its own baseline or reference) says so.
+    const std::string column = key == std::string("vs_baseline") ? baseline : reference;
+    if (arm[key].value("arm_base", column) != column) out += " (vs " + arm[key]["arm"].get<std::string>() + ")";
     return out;
   };
   for (const auto& arm : report.at("arms")) {
@@ -508,8 +514,11 @@ std::string report_markdown(const json& report) {
       for (auto b : budgets) {
         std::string cell = " – |";
         for (const auto& arm : report.at("arms"))
+          // Only differences to the study's baseline share this table (a probe's own baseline
+          // is in the tables above).
           if (arm.value("base", std::string()) == base && arm.value("budgeted", false) &&
-              arm.value("budget", std::size_t{0}) == b && arm.contains("vs_baseline")) {
+              arm.value("budget", std::size_t{0}) == b && arm.contains("vs_baseline") &&
+              arm["vs_baseline"].value("arm_base", baseline) == baseline) {
             const auto& d = arm["vs_baseline"]["AP"];
             cell = " " + num(d["difference"].get<double>()) +
                    (d.contains("ci95")

@@ -19,9 +19,12 @@ class FlatPairs : public shards::PairSource {
     cv::RNG rng(7);
     for (std::size_t i = 0; i < count; ++i) {
       shards::PairRecord r;
-      const cv::Scalar colour(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
+      // A colour and a depth of their own histogram bins per video (8 bins a channel, 156 mm a
+      // depth bin), so no two videos tie.
+      const auto k = static_cast<int>(i);
+      const cv::Scalar colour(16 + 32 * (k % 8), 16 + 32 * ((k / 8) % 8), 80 + rng.uniform(0, 16));
       r.rgb[0] = cv::Mat(64, 64, CV_8UC3, colour);
-      r.depth[0] = cv::Mat(64, 64, CV_16UC1, cv::Scalar(500 + 70 * static_cast<double>(i)));
+      r.depth[0] = cv::Mat(64, 64, CV_16UC1, cv::Scalar(500 + 160 * static_cast<double>(i)));
       // A bright bar on the left third: mirroring moves it, and leaves the histograms as they are.
       r.rgb[0](cv::Rect(0, 0, 20, 64)).setTo(cv::Scalar(255, 255, 255));
       if (mirror) {
@@ -64,6 +67,21 @@ TEST(Retrieval, BaselinesFindPairsTheirPixelsGiveAway) {
   EXPECT_DOUBLE_EQ(m[1][2].top1, 1.0);  // histogram, depth (one value per video)
   EXPECT_LT(m[0][1].top1, 1.0);         // thumbnail, rgb
   EXPECT_DOUBLE_EQ(m[0][2].top1, 1.0);  // thumbnail, depth: flat depth mirrors onto itself
+}
+
+// A matcher that scores every candidate alike ranks a pair in the middle, not first.
+TEST(Retrieval, TiesRankInTheMiddle) {
+  Matcher flat;
+  flat.name = "flat";
+  flat.features = [](const torch::Tensor& rgb, const torch::Tensor&) {
+    const auto z = torch::zeros({rgb.size(0), 4});
+    return std::array<torch::Tensor, 3>{z, z, z};
+  };
+  flat.similarity = [](const torch::Tensor& a, const torch::Tensor& b) { return torch::zeros({a.size(0), b.size(0)}); };
+  const FlatPairs pairs(12, false);
+  const auto s = pair_retrieval({flat}, pairs, 32);
+  EXPECT_DOUBLE_EQ(s[0][0].top1, 0.0);  // mid-rank 5.5 of 12
+  EXPECT_DOUBLE_EQ(s[0][0].top5, 0.0);
 }
 
 TEST(Retrieval, HistogramsSumToOnePerModality) {
