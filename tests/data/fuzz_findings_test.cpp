@@ -63,35 +63,32 @@ TEST(FuzzFindings, OpenCvYamlThatBreaksOpenCvsReaderIsRefused) {
     const std::string all = bytes_of(finding(target, name));
     return all.substr(0, all.find(marker));
   };
-  write(dir / "a.yml", first_part("fuzz_import_iod", "finding-yaml-length-error.yml"));
-  auto message = data_error_of([&] { annotations::read_opencv_annotation(dir / "a.yml", "a.yml"); });
+  // The DataError that reading `bytes` as the annotation file `name` gives.
+  const auto refusal = [&](const std::string& name, const std::string& bytes) {
+    write(dir / name, bytes);
+    return data_error_of([&] { annotations::read_opencv_annotation(dir / name, name); });
+  };
+  auto message = refusal("a.yml", first_part("fuzz_import_iod", "finding-yaml-length-error.yml"));
   EXPECT_NE(message.find("a.yml"), std::string::npos) << message;
-  write(dir / "b.yml", first_part("fuzz_import_ma", "finding-yaml-second-directive-hang.yml"));
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "b.yml", "b.yml"); });
+  message = refusal("b.yml", first_part("fuzz_import_ma", "finding-yaml-second-directive-hang.yml"));
   EXPECT_NE(message.find("b.yml:2"), std::string::npos) << message;
   EXPECT_NE(message.find("a second %YAML directive"), std::string::npos) << message;
   // It also hung on a line that is no "key: value" nor "- " item ("9 5  -"); such lines are
   // refused first, naming the line (this input also has a '%' on line 2, refused before it).
-  write(dir / "c.yml", first_part("fuzz_import_iod", "finding-yaml-bare-scalar-hang.yml"));
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "c.yml", "c.yml"); });
+  message = refusal("c.yml", first_part("fuzz_import_iod", "finding-yaml-bare-scalar-hang.yml"));
   EXPECT_NE(message.find("c.yml:2: YAML does not parse"), std::string::npos) << message;
-  write(dir / "e.yml", "%YAML:1.0\n            ymax:4\n9 5  -\n g \"");
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "e.yml", "e.yml"); });
+  message = refusal("e.yml", "%YAML:1.0\n            ymax:4\n9 5  -\n g \"");
   EXPECT_NE(message.find("e.yml:3: YAML does not parse: Missing ':'"), std::string::npos) << message;
   // And on a '%' in the middle of a line ("   depth    %Y- L:1.0").
-  write(dir / "d.yml", first_part("fuzz_import_ma", "finding-yaml-percent-hang.yml"));
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "d.yml", "d.yml"); });
+  message = refusal("d.yml", first_part("fuzz_import_ma", "finding-yaml-percent-hang.yml"));
   EXPECT_NE(message.find("d.yml:2: YAML does not parse: '%' outside quotes"), std::string::npos) << message;
   // And on a key with a tag in it ("   depth    !YAML:1.0") before a '-x' line: keys are
   // letters, digits, '_', '-' or '.', a '-' opens a '- ' item, and control characters are refused.
-  write(dir / "f.yml", first_part("fuzz_import_ma", "finding-yaml-tag-key-hang.yml"));
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "f.yml", "f.yml"); });
+  message = refusal("f.yml", first_part("fuzz_import_ma", "finding-yaml-tag-key-hang.yml"));
   EXPECT_NE(message.find("f.yml:2: YAML does not parse: the key 'depth    !YAML'"), std::string::npos) << message;
-  write(dir / "g.yml", "%YAML:1.0\n-a\n");
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "g.yml", "g.yml"); });
+  message = refusal("g.yml", "%YAML:1.0\n-a\n");
   EXPECT_NE(message.find("g.yml:2: YAML does not parse: '-' not followed by a space"), std::string::npos) << message;
-  write(dir / "h.yml", "%YAML:1.0\nname: a\x01 b\n");
-  message = data_error_of([&] { annotations::read_opencv_annotation(dir / "h.yml", "h.yml"); });
+  message = refusal("h.yml", "%YAML:1.0\nname: a\x01 b\n");
   EXPECT_NE(message.find("h.yml:2: YAML does not parse: control character 1"), std::string::npos) << message;
 }
 
