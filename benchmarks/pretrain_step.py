@@ -2,9 +2,11 @@
 """The same TimCLR step as bench_pretrain_step, in PyTorch from Python (torchvision's ResNet-18
 blocks, MoCo v3 MLPs, momentum encoder, L_MCL, backward, LARS as MoCo v3 writes it).
   pretrain_step.py [--size 224] [--batch 32] [--steps 10] [--warmup 2] [--device cpu] [--threads N]
-                   [--unimodal-at fusion|c5]
+                   [--unimodal-at fusion|c5] [--precision fp32|bf16|fp16]
 --unimodal-at fusion (the paper, timclr's default): q^RGB, q^D pool the C3 maps of C1-C3 backbones;
-c5: the backbones run on to their own C5 (timclr's --unimodal-at c5 ablation)."""
+c5: the backbones run on to their own C5 (timclr's --unimodal-at c5 ablation).
+--precision bf16|fp16: the forward passes under torch.autocast, the losses in float32 outside it
+(as timclr runs them), and with fp16 a torch.cuda.amp.GradScaler (moco-v3's main_moco.py)."""
 import argparse
 import copy
 import time
@@ -22,6 +24,7 @@ p.add_argument("--warmup", type=int, default=2)
 p.add_argument("--device", default="cpu")
 p.add_argument("--threads", type=int, default=0)
 p.add_argument("--unimodal-at", default="fusion", choices=["fusion", "c5"])
+p.add_argument("--precision", default="fp32", choices=["fp32", "bf16", "fp16"])
 a = p.parse_args()
 if a.threads:
     torch.set_num_threads(a.threads)
@@ -94,20 +97,26 @@ def l_cl(q, k, tau=0.2):
     return F.cross_entropy(q @ k.t() / tau, torch.arange(q.shape[0], device=q.device)) * 2 * tau
 
 
-def step(m, x, opt):
+def step(m, x, opt, scaler):
     q, k = [], []
-    for v in range(2):
-        reps = m.enc(*x[v])
-        q.append({r: m.pred[r](m.proj[r](reps[r])) for r in reps})
-        with torch.no_grad():
-            kr = m.kenc(*x[v])
-            k.append({r: m.kproj[r](kr[r]) for r in kr})
+    with torch.autocast(x[0][0].device.type, dtype=amp_dtype, enabled=amp_dtype is not None):
+        for v in range(2):
+            reps = m.enc(*x[v])
+            q.append({r: m.pred[r](m.proj[r](reps[r])).float() for r in reps})
+            with torch.no_grad():
+                kr = m.kenc(*x[v])
+                k.append({r: m.kproj[r](kr[r]).float() for r in kr})
     loss = 0
     for a_, b_ in (("rgbd", "rgbd"), ("rgb", "depth"), ("depth", "rgb")):
         loss = loss + l_cl(q[0][a_], k[1][b_]) + l_cl(q[1][a_], k[0][b_])
     opt.zero_grad()
-    loss.backward()
-    opt.step()
+    if scaler is None:
+        loss.backward()
+        opt.step()
+    else:
+        scaler.scale(loss).backward()
+        scaler.step(opt)
+        scaler.update()
     with torch.no_grad():
         for qp, kp in zip(list(m.enc.parameters()) + list(m.proj.parameters()),
                           list(m.kenc.parameters()) + list(m.kproj.parameters())):
@@ -138,9 +147,11 @@ class LARS(torch.optim.Optimizer):
 
 
 dev = torch.device(a.device)
+amp_dtype = {"fp32": None, "bf16": torch.bfloat16, "fp16": torch.float16}[a.precision]
 torch.manual_seed(0)
 model = TimCLR().to(dev).train()
 opt = LARS([p for p in model.parameters() if p.requires_grad])
+scaler = torch.cuda.amp.GradScaler() if a.precision == "fp16" else None
 x = [(torch.randn(a.batch, 3, a.size, a.size, device=dev), torch.rand(a.batch, 1, a.size, a.size, device=dev))
      for _ in range(2)]
 total = 0.0
@@ -148,10 +159,10 @@ for s in range(a.warmup + a.steps):
     if dev.type == "cuda":
         torch.cuda.synchronize()
     t0 = time.perf_counter()
-    step(model, x, opt)
+    step(model, x, opt, scaler)
     if dev.type == "cuda":
         torch.cuda.synchronize()
     if s >= a.warmup:
         total += time.perf_counter() - t0
-print(f"pytorch_pretrain_step timclr size {a.size} batch {a.batch} device {a.device} threads "
+print(f"pytorch_pretrain_step timclr size {a.size} batch {a.batch} device {a.device} precision {a.precision} threads "
       f"{torch.get_num_threads()}: {total / a.steps:.3f} s/step, {a.batch * a.steps / total:.2f} pairs/s")

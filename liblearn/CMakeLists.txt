@@ -3,7 +3,9 @@
 # needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
 # (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
 set(TIMCLR_LEARN_MODEL_DIRS backbones detect dist learners)
-set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp)
+set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp
+                                ${CMAKE_CURRENT_SOURCE_DIR}/train/precision.cpp
+                                ${CMAKE_CURRENT_SOURCE_DIR}/train/loss_scaler.cpp)
 # The declared settings: timclr_options (cmake/TimclrOptions.cmake), JSON only.
 include(${PROJECT_SOURCE_DIR}/cmake/TimclrOptions.cmake)
 foreach(dir ${TIMCLR_LEARN_MODEL_DIRS})
@@ -59,6 +61,11 @@ endif()
 if(TIMCLR_NCCL)
   set_property(SOURCE ${TIMCLR_GROUP_SOURCE} APPEND PROPERTY COMPILE_DEFINITIONS TIMCLR_HAVE_NCCL)
   target_include_directories(timclr_learn_model SYSTEM PRIVATE ${TIMCLR_NCCL_INCLUDE})
+endif()
+# precision.cpp reads a GPU's compute capability through ATen's CUDA context (CUDA libtorch only).
+if(TIMCLR_TORCH_CUDA)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/train/precision.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+                                                                                  TIMCLR_TORCH_CUDA)
 endif()
 # group.cpp includes c10d's headers, which the precompiled <torch/torch.h> does not cover.
 set_source_files_properties(${TIMCLR_GROUP_SOURCE} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

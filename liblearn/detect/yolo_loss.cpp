@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "libdata/core/error.hpp"
+#include "liblearn/train/precision.hpp"
 
 namespace timclr::learn {
 
@@ -117,15 +118,21 @@ torch::Tensor complete_iou(const torch::Tensor& a, const torch::Tensor& b) {
 
 YoloLoss yolo_loss(const DetectorOutput& out, const torch::Tensor& boxes,
                    const std::vector<std::array<float, 2>>& anchors, const YoloLossConfig& config) {
+  // In float32 whatever the forward's autocast (train/precision.hpp).
+  const FullPrecision fp32;
+  std::array<torch::Tensor, kDetectionScales> maps;
   std::array<std::array<std::int64_t, 2>, kDetectionScales> grids{};
-  for (int s = 0; s < kDetectionScales; ++s) grids[s] = {out.maps[s].size(2), out.maps[s].size(3)};
+  for (int s = 0; s < kDetectionScales; ++s) {
+    maps[s] = as_float32(out.maps[s]);
+    grids[s] = {maps[s].size(2), maps[s].size(3)};
+  }
   const auto targets = build_targets(boxes, anchors, grids, config);
-  const auto device = out.maps[0].device();
-  auto zero = torch::zeros({}, out.maps[0].options());
+  const auto device = maps[0].device();
+  auto zero = torch::zeros({}, maps[0].options());
   torch::Tensor lbox = zero, lobj = zero, lcls = zero;
   YoloLoss result;
   for (int s = 0; s < kDetectionScales; ++s) {
-    const auto& map = out.maps[s];
+    const auto& map = maps[s];
     const auto& t = targets[s];
     auto tobj = torch::zeros({map.size(0), map.size(1), map.size(2), map.size(3)}, map.options());
     const auto p = t.batch.size(0);

@@ -127,7 +127,11 @@ torch::Tensor sync_batch_norm(const torch::Tensor& x, const torch::Tensor& weigh
                              at::globalContext().userEnabledCuDNN());
   // An autograd function takes defined tensors only: BatchNorm passes its identity affine.
   TORCH_CHECK(weight.defined() && bias.defined(), "sync_batch_norm over a group needs a weight and a bias");
-  return SyncBatchNorm::apply(x, weight, bias, running_mean, running_var, momentum, eps);
+  // Under a bf16 / fp16 autocast the moments, their all-gather and the normalisation run in
+  // float32 (the input is cast up, its gradient back down by autograd), as PyTorch's SyncBatchNorm
+  // keeps its statistics in float32 for half inputs.
+  const bool low = x.scalar_type() == torch::kBFloat16 || x.scalar_type() == torch::kHalf;
+  return SyncBatchNorm::apply(low ? x.to(torch::kFloat) : x, weight, bias, running_mean, running_var, momentum, eps);
 }
 
 }  // namespace timclr::learn::dist

@@ -14,6 +14,7 @@
 #include "liblearn/finetune/detector_run.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/job_config.hpp"
+#include "liblearn/train/precision.hpp"
 
 namespace timclr::learn {
 
@@ -37,6 +38,8 @@ DetectorBench run_detector_bench(const DetectorBenchRequest& r,
     if (b < 1) fail("--batch: sizes must be positive");
   set_threads(r.threads);
   const auto device = select_device(r.device);
+  const Precision precision = r.precision == "auto" ? default_precision(device) : parse_precision(r.precision);
+  check_precision(precision, device);
   DetectorConfig config;
   config.modality = r.modality;
   config.width = r.width;
@@ -60,7 +63,7 @@ DetectorBench run_detector_bench(const DetectorBenchRequest& r,
     << (layout == "auto"   ? "auto"
         : layout == "true" ? "channels-last"
                            : "NCHW")
-    << ", " << r.iterations << " timed passes ("
+    << ", precision " << precision_name(precision) << ", " << r.iterations << " timed passes ("
     << (r.train_step ? "forward + stand-in loss + backward" : "forward + decode + NMS") << ")";
   bench.description = d.str();
   if (on_row) on_row(bench);  // no row yet: the description
@@ -74,13 +77,23 @@ DetectorBench run_detector_bench(const DetectorBenchRequest& r,
       const auto t0 = std::chrono::steady_clock::now();
       if (r.train_step) {
         model->zero_grad(/*set_to_none=*/true);
-        const auto out = model->forward(rgb, depth);
+        DetectorOutput out;
+        {
+          const AutocastScope autocast(precision, device);
+          out = model->forward(rgb, depth);
+        }
+        for (auto& m : out.maps) m = as_float32(m);
         auto loss = (out.maps[0] * out.maps[0]).mean();
         for (int s = 1; s < kDetectionScales; ++s) loss = loss + (out.maps[s] * out.maps[s]).mean();
         loss.backward();
         if (device.is_cuda()) read_to_host(loss);  // the step is done when its loss is
       } else {
-        const auto out = model->forward(rgb, depth);
+        DetectorOutput out;
+        {
+          const AutocastScope autocast(precision, device);
+          out = model->forward(rgb, depth);
+        }
+        for (auto& m : out.maps) m = as_float32(m);
         const auto rows = decode(out, config.anchors).to(torch::kCPU);
         for (int k = 0; k < b; ++k) select_detections(rows[k], NmsConfig::detection());
       }

@@ -21,7 +21,8 @@ struct DetectorBenchRequest {
   bool fold_bn = true;                 // as eval and detect do
   std::string channels_last = "auto";  // auto (where it pays, as eval and detect choose), true, false
   bool train_step = false;
-  std::string save_weights;  // also write the random weights as a detector export (unfolded)
+  std::string precision = "fp32";  // fp32, bf16, fp16 or auto: the forward pass's autocast (train/precision.hpp)
+  std::string save_weights;        // also write the random weights as a detector export (unfolded)
 };
 
 struct DetectorBenchRow {

@@ -3,12 +3,18 @@
 #include <limits>
 
 #include "liblearn/dist/collectives.hpp"
+#include "liblearn/train/precision.hpp"
 
 namespace timclr::learn {
 
 namespace F = torch::nn::functional;
 
-torch::Tensor contrastive_loss(const torch::Tensor& q, const torch::Tensor& k, double tau, std::int64_t offset) {
+// Each loss runs in float32 whatever the forward's autocast (train/precision.hpp): its inputs are
+// cast up and autocast is off inside.
+
+torch::Tensor contrastive_loss(const torch::Tensor& q_in, const torch::Tensor& k_in, double tau, std::int64_t offset) {
+  const FullPrecision fp32;
+  const auto q = as_float32(q_in), k = as_float32(k_in);
   const auto qn = F::normalize(q, F::NormalizeFuncOptions().dim(1));
   const auto kn = F::normalize(k, F::NormalizeFuncOptions().dim(1));
   const auto logits = torch::mm(qn, kn.t()) / tau;
@@ -16,7 +22,9 @@ torch::Tensor contrastive_loss(const torch::Tensor& q, const torch::Tensor& k, d
   return F::cross_entropy(logits, labels) * (2.0 * tau);
 }
 
-torch::Tensor nt_xent_loss(const torch::Tensor& z1, const torch::Tensor& z2, double tau) {
+torch::Tensor nt_xent_loss(const torch::Tensor& z1_in, const torch::Tensor& z2_in, double tau) {
+  const FullPrecision fp32;
+  const auto z1 = as_float32(z1_in), z2 = as_float32(z2_in);
   // Rows of this rank against the columns of every rank: [z1; z2] of the global batch.
   const auto n = z1.size(0);
   const auto a = F::normalize(z1, F::NormalizeFuncOptions().dim(1));
@@ -33,7 +41,9 @@ torch::Tensor nt_xent_loss(const torch::Tensor& z1, const torch::Tensor& z2, dou
   return F::cross_entropy(logits, labels);
 }
 
-torch::Tensor barlow_twins_loss(const torch::Tensor& local1, const torch::Tensor& local2, double lambda_offdiag) {
+torch::Tensor barlow_twins_loss(const torch::Tensor& local1_in, const torch::Tensor& local2_in, double lambda_offdiag) {
+  const FullPrecision fp32;
+  const auto local1 = as_float32(local1_in), local2 = as_float32(local2_in);
   // Every rank computes the loss of the whole global batch (the gradient all-reduce then averages
   // W identical losses, each carrying its share back through the gather).
   const auto z1 = dist::gather_with_grad(local1);

@@ -29,6 +29,16 @@ const std::vector<OptionDecl>& runner_options() {
        "deterministic cuDNN and algorithms (CUDA: resume bit for bit like on CPU, somewhat slower)"},
       {"sync-bn", true,
        "data-parallel: BatchNorm over the global batch (false: each rank's own batch, no all-reduce per BN layer)"},
+      {"precision", "auto",
+       "the forward pass's autocast: fp32, bf16 or fp16 (CUDA only); auto: bf16 on a CUDA GPU of compute "
+       "capability 8.0 or newer, fp16 on an older one, fp32 on a CPU",
+       one_of({"auto", "fp32", "bf16", "fp16"})},
+      {"loss-scale", "auto",
+       "dynamic loss scaling (PyTorch's GradScaler: skip a step whose gradients overflow and halve the scale): "
+       "dynamic or off; auto: dynamic with fp16, off otherwise",
+       one_of({"auto", "dynamic", "off"})},
+      {"loss-scale-growth-interval", 2000, "dynamic loss scaling: clean steps before the scale doubles",
+       between(1, 1e9)},
   };
   return options;
 }
@@ -42,6 +52,18 @@ std::set<std::string> rank_free_settings() {
   return {"threads", "data-threads", "verify", "out", "keep-checkpoints", "log-every"};
 }
 
+void resolve_precision(nlohmann::json& c) {
+  if (!c.contains("precision")) return;
+  if (c["precision"] == "auto") {
+    const bool cuda = c.value("device", std::string("cpu")) == "cuda";
+    if (cuda && !torch::cuda::is_available())
+      throw DataError("--device cuda: the linked libtorch has no CUDA or no GPU is visible (timclr learn info)");
+    c["precision"] = precision_name(default_precision(cuda ? torch::Device(torch::kCUDA, 0) : torch::kCPU));
+  }
+  if (c.contains("loss-scale") && c["loss-scale"] == "auto")
+    c["loss-scale"] = c["precision"] == "fp16" ? "dynamic" : "off";
+}
+
 torch::Device select_device(const std::string& name, int local_rank, bool deterministic) {
   const auto visible =
       name == "cuda" && torch::cuda::is_available() ? static_cast<int>(torch::cuda::device_count()) : 0;
@@ -53,6 +75,9 @@ torch::Device select_device(const std::string& name, int local_rank, bool determ
     at::globalContext().setBenchmarkCuDNN(false);
     at::globalContext().setDeterministicAlgorithms(true, /*warn_only=*/false);
   }
+  // cuDNN autotuning: each convolution shape's fastest algorithm, found at its first call (the
+  // shapes of a training run are fixed, so it pays at once); not with --deterministic.
+  if (picked.cuda && !deterministic) at::globalContext().setBenchmarkCuDNN(true);
   if (!picked.cuda) return torch::kCPU;
   const torch::Device device(torch::kCUDA, static_cast<c10::DeviceIndex>(picked.index));
   // The current device for the whole process (not a scoped guard): NCCL's communicators, the
@@ -64,6 +89,7 @@ torch::Device select_device(const std::string& name, int local_rank, bool determ
 nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nlohmann::json& settings,
                                 const std::string& command, const std::set<std::string>& ignored) {
   nlohmann::json c = resolve_settings(decls, settings, command, {ignored.begin(), ignored.end()});
+  resolve_precision(c);
   // Thread counts beyond the machine only slow a run down (1000 libtorch threads on 2 cores did
   // not finish a 3-second step in 90 s): at most 4 per core.
   const auto cores = std::max(1u, std::thread::hardware_concurrency());
@@ -99,6 +125,8 @@ const std::map<std::string, nlohmann::json>& settings_added_since_runs_began() {
   static const std::map<std::string, nlohmann::json> added = {
       {"freeze", "none"},         // finetune --freeze (issue 36)
       {"depth-encoding", "raw"},  // the encoders' --depth-encoding (issue 36; finetune has had it)
+      {"precision", "fp32"},      // --precision (issue 38): runs before it had no autocast
+      {"loss-scale", "off"},     {"loss-scale-growth-interval", 2000},
   };
   return added;
 }
@@ -165,6 +193,9 @@ RunnerConfig runner_config(const nlohmann::json& c, const std::filesystem::path&
   rc.device = device;
   rc.group = place.group.get();
   rc.sync_batch_norm = c.at("sync-bn").get<bool>();
+  rc.precision = parse_precision(c.at("precision").get<std::string>());
+  rc.loss_scale.enabled = c.at("loss-scale").get<std::string>() == "dynamic";
+  rc.loss_scale.growth_interval = c.at("loss-scale-growth-interval").get<std::int64_t>();
   rc.settings = c;
   rc.settings_free = runner_resume_free();
   return rc;

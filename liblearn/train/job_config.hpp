@@ -28,11 +28,17 @@ std::set<std::string> runner_resume_free();
 // rank 0 alone reads or writes); every other must be equal (dist::check_same_settings).
 std::set<std::string> rank_free_settings();
 
+// "--precision auto" and "--loss-scale auto" made concrete in a resolved config (resolve_declared
+// does it): the precision from the device (default_precision; DataError for cuda where no GPU is
+// visible), loss scaling dynamic with fp16 and off otherwise. config.json records the result.
+void resolve_precision(nlohmann::json& config);
+
 // The device this rank trains on (dist::rank_device over the visible CUDA devices: cuda means
 // cuda:LOCAL_RANK), made the process's current CUDA device before any tensor or group exists.
 // With `deterministic`: cuDNN deterministic and not benchmarking, torch's deterministic
 // algorithms (an op without one fails, naming itself), and CUBLAS_WORKSPACE_CONFIG=:4096:8
-// unless already set. DataError for another name, or cuda where no GPU is there for this rank.
+// unless already set; without it, on cuda, cuDNN benchmarks its algorithms. DataError for another name, or cuda where
+// no GPU is there for this rank.
 torch::Device select_device(const std::string& name, int local_rank = 0, bool deterministic = false);
 
 // The declarations' defaults overridden by `settings` (keys in `ignored` are skipped). DataError
@@ -47,7 +53,7 @@ nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nloh
 // lacks is accepted at the value settings_added_since_runs_began() gives it: the run was made
 // by a version without that setting, which behaved so.
 // Settings added after runs began to be recorded, each with the value that means what runs
-// before it did (--freeze none, --depth-encoding raw).
+// before it did (--freeze none, --depth-encoding raw, --precision fp32, no loss scaling).
 const std::map<std::string, nlohmann::json>& settings_added_since_runs_began();
 
 void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,

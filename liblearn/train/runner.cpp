@@ -54,21 +54,30 @@ struct StepLosses {
   double grad_norm = 0;
   double wait = 0;           // seconds spent waiting for batches
   std::int64_t samples = 0;  // over all ranks
+  bool skipped = false;      // loss scaling: the gradients were not finite, so no update
+  double loss_scale = 0;     // loss scaling: S after this step
 };
 
 // Forward and backward over `accumulate` batches: the gradients of their mean loss. Arms the
-// gradient all-reduce before the last backward, so that it overlaps that backward. Reads
+// gradient all-reduce before the last backward, so that it overlaps that backward. The forward
+// pass runs under the run's autocast, the backward from the (scaled) loss outside it. Reads
 // nothing back from the device.
-StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, std::int64_t accumulate, int world,
-                                dist::GradientSync* sync) {
+StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, const RunnerConfig& config, int world,
+                                dist::GradientSync* sync, const LossScaler& scaler) {
   StepLosses s;
+  const auto accumulate = config.accumulate;
   const auto n = static_cast<double>(accumulate);
   for (std::int64_t a = 0; a < accumulate; ++a) {
     const auto w0 = Clock::now();
     if (!task.fetch()) throw DataError("the batch source ended before the epoch's last step");
     s.wait += seconds_since(w0);
-    auto out = task.loss(ctx);
-    std::vector<torch::Tensor> parts{out.loss.detach().to(torch::kDouble)};
+    LossOutput out;
+    {
+      const AutocastScope autocast(config.precision, config.device);
+      out = task.loss(ctx);
+    }
+    const auto loss = as_float32(out.loss);
+    std::vector<torch::Tensor> parts{loss.detach().to(torch::kDouble)};
     for (const auto& [name, value] : out.terms) {
       parts.push_back(value.detach().to(torch::kDouble));
       if (a == 0) s.terms.emplace_back(name, 0.0);
@@ -76,7 +85,7 @@ StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, std::in
     const auto mean = torch::stack(parts) / n;
     s.on_device = a == 0 ? mean : s.on_device + mean;
     if (sync != nullptr && a + 1 == accumulate) sync->arm();
-    (out.loss / n).backward();
+    (scaler.scale(loss) / n).backward();
     s.samples += task.batch_samples() * world;
     task.release();
   }
@@ -85,21 +94,40 @@ StepLosses accumulate_gradients(TrainTask& task, const StepContext& ctx, std::in
 
 // The step's one host read: its losses (the means over ranks in a data-parallel run: what one
 // process on the global batch gets), whether every rank's loss is finite, and the gradient
-// norm of the (already all-reduced) gradients.
-void read_step(dist::Group* group, const torch::Tensor& gnorm, StepLosses& s) {
+// norm of the (already all-reduced) gradients. With loss scaling, `found_inf` (this rank's
+// unscale check) joins the same all-reduce, the scale is updated on the device, and the read
+// also brings back whether the step is skipped and the new scale.
+void read_step(dist::Group* group, const torch::Tensor& gnorm, const torch::Tensor& found_inf, LossScaler& scaler,
+               StepLosses& s) {
   auto values = s.on_device;
   auto non_finite = (~torch::isfinite(values.narrow(0, 0, 1))).to(torch::kDouble);
+  const bool scaling = scaler.enabled();
+  auto found = scaling ? found_inf.to(torch::kDouble).to(values.device()) : torch::Tensor();
   if (group != nullptr) {
-    auto all = torch::cat({values, non_finite}).contiguous();
+    std::vector<torch::Tensor> parts{values, non_finite};
+    if (scaling) parts.push_back(found);
+    auto all = torch::cat(parts).contiguous();
     group->allreduce_sum(all, "all-reduce of the step's losses");
     values = all.narrow(0, 0, values.size(0)) / group->world_size();
     non_finite = all.narrow(0, values.size(0), 1);
+    if (scaling) found = all.narrow(0, values.size(0) + 1, 1);
   }
-  const auto host = read_to_host(torch::cat({values, non_finite, gnorm.to(values.device()).view({1})}));
+  std::vector<torch::Tensor> read{values, non_finite, gnorm.to(values.device()).view({1})};
+  if (scaling) {
+    scaler.update(found.to(scaler.current().device()));
+    read.push_back(found);
+    read.push_back(scaler.current().to(torch::kDouble).to(values.device()));
+  }
+  const auto host = read_to_host(torch::cat(read));
+  const auto t = s.terms.size();
   s.loss = host[0];
-  for (std::size_t k = 0; k < s.terms.size(); ++k) s.terms[k].second = host[k + 1];
-  s.finite = host[s.terms.size() + 1] == 0 && std::isfinite(s.loss);
-  s.grad_norm = host[s.terms.size() + 2];
+  for (std::size_t k = 0; k < t; ++k) s.terms[k].second = host[k + 1];
+  s.finite = host[t + 1] == 0 && std::isfinite(s.loss);
+  s.grad_norm = host[t + 2];
+  if (scaling) {
+    s.skipped = host[t + 3] > 0;
+    s.loss_scale = host[t + 4];
+  }
 }
 
 // "non-finite loss at step N: loss x, term y, ..."
@@ -128,10 +156,10 @@ void join_rank_zero(dist::Group& group, torch::nn::Module& model, std::int64_t s
 
 // The run's checkpoint (save_checkpoint: atomic), and with keep_checkpoints a copy as
 // checkpoints/step-NNNNNNN.pt.
-void write_checkpoint(const RunnerConfig& config, const torch::nn::Module& model, const Optimizer& optimizer,
-                      const nlohmann::json& meta) {
+void write_checkpoint(const RunnerConfig& config, const torch::nn::Module& model,
+                      const std::map<std::string, torch::Tensor>& optimizer_state, const nlohmann::json& meta) {
   const fs::path file = checkpoint_path(config.run_dir);
-  save_checkpoint(file, model, optimizer.state(), meta);
+  save_checkpoint(file, model, optimizer_state, meta);
   if (!config.keep_checkpoints) return;
   std::ostringstream name;
   name << "step-" << std::setw(7) << std::setfill('0') << meta.at("step").get<std::int64_t>() << ".pt";
@@ -150,7 +178,8 @@ std::vector<std::string> start_summary(const RunnerConfig& config, std::int64_t 
         << "), warm-up " << warmup << ", lr " << config.lr << " (" << config.optimizer.kind << ")";
   if (step > 0) steps << "; resuming at step " << step;
   device << "device: " << config.device.str() << (world > 1 ? ", " + std::to_string(world) + " ranks" : "") << ", "
-         << torch::get_num_threads() << " threads";
+         << torch::get_num_threads() << " threads, precision " << precision_name(config.precision)
+         << (config.loss_scale.enabled ? " with dynamic loss scaling" : "");
   run << "run: " << config.run_dir.string() << "/ (config.json, checkpoint.pt every " << config.checkpoint_every
       << " steps, metrics.jsonl, metrics.csv, loss.png" << (config.validate ? ", val.jsonl" : "") << ")";
   for (auto* o : {&steps, &device, &run}) lines.push_back(o->str());
@@ -180,18 +209,20 @@ RunShape run_shape(const RunnerConfig& c, std::int64_t batches_per_epoch, bool l
   return r;
 }
 
-// The run's checkpoint: written (by the writing rank) with the run's shape and settings, and
-// read back with every check that it belongs to this run.
+// The run's checkpoint: written (by the writing rank) with the run's shape, settings and loss
+// scale, and read back with every check that it belongs to this run.
 class CheckpointIo {
  public:
-  CheckpointIo(const RunnerConfig& config, torch::nn::Module& model, Optimizer& optimizer, const RunShape& shape,
-               bool lead)
-      : config_(config), model_(model), optimizer_(optimizer), shape_(shape), lead_(lead) {}
+  CheckpointIo(const RunnerConfig& config, torch::nn::Module& model, Optimizer& optimizer, LossScaler& scaler,
+               const RunShape& shape, bool lead)
+      : config_(config), model_(model), optimizer_(optimizer), scaler_(scaler), shape_(shape), lead_(lead) {}
   void save(std::int64_t at) const {
     if (!lead_) return;
     nlohmann::json meta = {{"step", at}, {"total_steps", shape_.total}, {"steps_per_epoch", shape_.steps_per_epoch}};
     if (!config_.settings.is_null()) meta["settings"] = config_.settings;
-    write_checkpoint(config_, model_, optimizer_, meta);
+    auto state = optimizer_.state();
+    for (auto& [k, v] : scaler_.state()) state.emplace(k, v);
+    write_checkpoint(config_, model_, state, meta);
   }
   std::int64_t restore() const {
     const fs::path ckpt = checkpoint_path(config_.run_dir);
@@ -217,6 +248,7 @@ class CheckpointIo {
     }
     try {
       optimizer_.load_state(loaded.optimizer_state);
+      scaler_.load_state(loaded.optimizer_state);
     } catch (const DataError& e) {
       throw DataError(ckpt.string() + ": " + e.what());
     }
@@ -227,6 +259,7 @@ class CheckpointIo {
   const RunnerConfig& config_;
   torch::nn::Module& model_;
   Optimizer& optimizer_;
+  LossScaler& scaler_;
   RunShape shape_;
   bool lead_;
 };
@@ -236,7 +269,7 @@ class CheckpointIo {
 // What the run summary adds up over the steps of this call.
 struct Tally {
   double wait = 0, busy = 0, comm = 0;
-  std::int64_t steps = 0, samples = 0;
+  std::int64_t steps = 0, samples = 0, skipped = 0;
 };
 
 Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std::move(config)) {
@@ -290,7 +323,9 @@ RunSummary Runner::run() {
     sync.emplace(*group, tensors, config_.bucket_bytes);
   }
   const RunShape shape = run_shape(config_, task_.batches_per_epoch(), lead);
-  const CheckpointIo checkpoints(config_, model, optimizer, shape, lead);
+  check_precision(config_.precision, config_.device);
+  LossScaler scaler(config_.loss_scale, config_.device);
+  const CheckpointIo checkpoints(config_, model, optimizer, scaler, shape, lead);
   LoopState state;
   state.total = shape.total;
   state.steps_per_epoch = shape.steps_per_epoch;
@@ -314,7 +349,7 @@ RunSummary Runner::run() {
     state.epoch = state.step / shape.steps_per_epoch;
     task_.start_epoch(state.epoch, (state.step % shape.steps_per_epoch) * config_.accumulate);
     while (state.step < shape.total && state.step / shape.steps_per_epoch == state.epoch) {
-      if (!train_step(state, tally, params, optimizer, group, sync ? &*sync : nullptr, non_finite, world)) {
+      if (!train_step(state, tally, params, optimizer, scaler, group, sync ? &*sync : nullptr, non_finite, world)) {
         state.step = checkpoints.restore();
         for (auto& h : hooks) h->after_restore(state);
         break;  // restart the epoch loop at the restored position
@@ -334,12 +369,19 @@ RunSummary Runner::run() {
 // non-finite policy (false: restore and go on), the update, and the step's metrics record.
 bool Runner::train_step(LoopState& state, Tally& tally,
                         const std::vector<std::pair<std::string, torch::Tensor>>& params, Optimizer& optimizer,
-                        dist::Group* group, dist::GradientSync* sync, NonFinitePolicy& non_finite, int world) {
+                        LossScaler& scaler, dist::Group* group, dist::GradientSync* sync, NonFinitePolicy& non_finite,
+                        int world) {
   const auto t0 = Clock::now();
   const StepContext ctx{state.step, state.total};
-  StepLosses losses = accumulate_gradients(task_, ctx, config_.accumulate, world, sync);
+  StepLosses losses = accumulate_gradients(task_, ctx, config_, world, sync, scaler);
   const double comm = group != nullptr ? sync->finish() : 0.0;
-  read_step(group, grad_norm(params), losses);
+  torch::Tensor found_inf;
+  if (scaler.enabled()) {
+    std::vector<torch::Tensor> grads;
+    for (const auto& [_, p] : params) grads.push_back(p.grad());
+    found_inf = scaler.unscale(grads);
+  }
+  read_step(group, grad_norm(params), found_inf, scaler, losses);
   if (!losses.finite) {
     non_finite.retry(non_finite_message(state.step, losses));
     optimizer.zero_grad();
@@ -347,9 +389,9 @@ bool Runner::train_step(LoopState& state, Tally& tally,
     return false;
   }
   const double lr = warmup_cosine_lr(config_.lr, state.step, state.warmup, state.total);
-  optimizer.step(lr);
+  if (!losses.skipped) optimizer.step(lr);
   optimizer.zero_grad();
-  task_.after_step(ctx);
+  if (!losses.skipped) task_.after_step(ctx);
   if (group != nullptr && !config_.sync_batch_norm) dist::broadcast_buffers(*group, task_.model());
   ++state.step;
   const double busy = seconds_since(t0);
@@ -358,6 +400,7 @@ bool Runner::train_step(LoopState& state, Tally& tally,
   tally.comm += comm;
   ++tally.steps;
   tally.samples += losses.samples;
+  tally.skipped += losses.skipped ? 1 : 0;
   state.loss = losses.loss;
   state.lr = lr;
   state.record = {{"step", state.step},
@@ -370,6 +413,10 @@ bool Runner::train_step(LoopState& state, Tally& tally,
   for (const auto& [n, v] : losses.terms) state.record[n] = v;
   for (const auto& [n, v] : task_.scalars(ctx)) state.record[n] = v;
   if (group != nullptr) state.record["comm_wait"] = busy > 0 ? comm / busy : 0.0;
+  if (scaler.enabled()) {
+    state.record["loss_scale"] = losses.loss_scale;
+    state.record["skipped"] = losses.skipped ? 1 : 0;
+  }
   if (state.terms.empty())
     for (const auto& [n, _] : losses.terms) state.terms.push_back(n);
   return true;
@@ -385,6 +432,7 @@ RunSummary Runner::summary(const LoopState& state, const Tally& tally, int world
   s.total_steps = state.total;
   s.steps_run = tally.steps;
   s.world_size = world;
+  s.skipped_steps = tally.skipped;
   if (tally.steps > 0) {
     s.comm_wait_per_step = tally.comm / static_cast<double>(tally.steps);
     if (group != nullptr)

@@ -16,6 +16,14 @@
 // a resumed run reads the checkpoint on every rank (the run directory must be on a filesystem
 // all ranks see, as torchrun and Slurm jobs have), and the ranks check they resumed at the same
 // step.
+//
+// Mixed precision (precision.hpp): the task's loss() runs inside an autocast scope of
+// config.precision; backward and the update run outside it, on float32 parameters. With
+// config.loss_scale enabled (loss_scaler.hpp) the backward pass starts from loss × S, the
+// gradients are unscaled (after the all-reduce, before the norm and the optimiser), and a step
+// whose gradients are not finite while its loss is is skipped: no update, no after_step, the
+// schedule moves on, S shrinks, and metrics.jsonl marks it "skipped": 1. A non-finite loss
+// itself stays the non-finite policy's (a retry from the last checkpoint, then an error).
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -29,7 +37,9 @@
 #include <nlohmann/json.hpp>
 
 #include "liblearn/dist/group.hpp"
+#include "liblearn/train/loss_scaler.hpp"
 #include "liblearn/train/optimizer.hpp"
+#include "liblearn/train/precision.hpp"
 #include "liblearn/train/step.hpp"
 
 namespace timclr::learn {
@@ -69,9 +79,11 @@ struct RunnerConfig {
   std::vector<std::string> start_lines;  // the job's own lines of the start summary (data, holdout)
   std::string unit = "pairs";            // what batch_samples() counts, for the rate
   torch::Device device = torch::kCPU;
-  dist::Group* group = nullptr;          // data-parallel group (nullptr = one process)
-  bool sync_batch_norm = true;           // with a group: BatchNorm over the global batch
-  std::size_t bucket_bytes = 25u << 20;  // gradient all-reduce bucket size
+  Precision precision = Precision::fp32;  // the forward pass's autocast (fp32: none)
+  LossScaleConfig loss_scale;             // dynamic loss scaling (off unless enabled)
+  dist::Group* group = nullptr;           // data-parallel group (nullptr = one process)
+  bool sync_batch_norm = true;            // with a group: BatchNorm over the global batch
+  std::size_t bucket_bytes = 25u << 20;   // gradient all-reduce bucket size
   // The job's resolved settings, copied into every checkpoint; on --resume they must equal the
   // checkpoint's copy except `settings_free` (a hand-edited config.json is refused, naming the
   // first difference). Null: no check.
@@ -96,6 +108,7 @@ struct RunSummary {
   int world_size = 1;
   double comm_wait_per_step = 0;   // seconds a step waited for gradient all-reduces (mean)
   double comm_bytes_per_step = 0;  // bytes this rank all-reduced per step (mean)
+  std::int64_t skipped_steps = 0;  // by this call: steps loss scaling skipped (non-finite gradients)
 };
 
 // The checkpoint file of a run directory.
@@ -124,8 +137,8 @@ class Runner {
   std::vector<std::unique_ptr<Hook>> make_hooks(bool lead, dist::Group* group, std::vector<std::string> start_lines,
                                                 const std::function<void(std::int64_t)>& save);
   bool train_step(LoopState& state, Tally& tally, const std::vector<std::pair<std::string, torch::Tensor>>& params,
-                  Optimizer& optimizer, dist::Group* group, dist::GradientSync* sync, NonFinitePolicy& non_finite,
-                  int world);
+                  Optimizer& optimizer, LossScaler& scaler, dist::Group* group, dist::GradientSync* sync,
+                  NonFinitePolicy& non_finite, int world);
   RunSummary summary(const LoopState& state, const Tally& tally, int world, dist::Group* group,
                      std::uint64_t bytes_at_start, double seconds) const;
   TrainTask& task_;

@@ -77,14 +77,17 @@ TEST(PretrainRunner, RunsMoCoMomentumAlgebraAcrossCheckpoints) {
   EXPECT_TRUE(fs::exists(run / "config.json"));
 }
 
-TEST(PretrainRunner, ResumeAfterKill9ReproducesTheLossesBitForBit) {
-  ScratchDir dir("pretrain-resume");
+// Runs `opts` straight, and again killed with -9 once it has logged 7 of its 12 steps (its
+// checkpoint at 6) and resumed; every record's `keys` must be equal to the last bit.
+void expect_kill9_resume_bit_for_bit(const std::string& tag, std::map<std::string, std::string> opts,
+                                     const std::vector<std::string>& keys) {
+  ScratchDir dir(tag);
   const auto straight = dir / "straight", killed = dir / "killed";
-  const std::map<std::string, std::string> opts = {{"--max-steps", "12"}, {"--checkpoint-every", "3"}};
+  opts["--max-steps"] = "12";
+  opts["--checkpoint-every"] = "3";
   auto resume = opts;
   resume["--resume"] = "-";
   ASSERT_EQ(run_timclr(tiny(straight, opts)).status, 0);
-  // Start the same run, kill -9 it once it has logged 7 steps (checkpoint at 6), then resume.
   const std::string cmd =
       std::string(TIMCLR_BINARY) + " " + tiny(killed, opts) + " > " + (dir / "log").string() + " 2>&1 & echo $!";
   const auto started = run_command(cmd);
@@ -103,9 +106,24 @@ TEST(PretrainRunner, ResumeAfterKill9ReproducesTheLossesBitForBit) {
   ASSERT_EQ(b.size(), 12u);
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i]["step"], b[i]["step"]);
-    EXPECT_EQ(a[i]["loss"].get<double>(), b[i]["loss"].get<double>()) << "step " << i + 1;
-    EXPECT_EQ(a[i]["grad_norm"].get<double>(), b[i]["grad_norm"].get<double>()) << "step " << i + 1;
+    for (const auto& key : keys) {
+      ASSERT_TRUE(a[i].contains(key)) << key;
+      EXPECT_EQ(a[i][key].get<double>(), b[i][key].get<double>()) << key << " at step " << i + 1;
+    }
   }
+}
+
+TEST(PretrainRunner, ResumeAfterKill9ReproducesTheLossesBitForBit) {
+  expect_kill9_resume_bit_for_bit("pretrain-resume", {}, {"loss", "grad_norm"});
+}
+
+// bf16 autocast with dynamic loss scaling that grows every 2 steps: the scale and its counter
+// come back from the checkpoint (a resume that restarted them would log another loss_scale).
+TEST(PretrainRunner, ResumeWithLossScalingReproducesTheLossesAndTheScale) {
+  expect_kill9_resume_bit_for_bit(
+      "pretrain-resume-amp",
+      {{"--precision", "bf16"}, {"--loss-scale", "dynamic"}, {"--loss-scale-growth-interval", "2"}},
+      {"loss", "grad_norm", "loss_scale", "skipped"});
 }
 
 TEST(PretrainRunner, ExportLoadsInPythonAndIntoTorchvision) {

@@ -22,6 +22,8 @@ int bench_detector(int argc, char** argv) {
       "warmup", po::value(&r.warmup)->default_value(3), "untimed passes first")(
       "threads", po::value(&r.threads)->default_value(0), "libtorch threads (0 = one per core)")(
       "device", po::value(&r.device)->default_value("cpu"), "cpu or cuda")(
+      "precision", po::value(&r.precision)->default_value("fp32"),
+      "fp32, bf16, fp16 (CUDA) or auto (the training default of the device): the forward's autocast")(
       "fold-bn", po::value(&r.fold_bn)->default_value(true), "fold BatchNorms into convs, as eval and detect do")(
       "channels-last", po::value(&r.channels_last)->default_value("auto"),
       "channels-last weights: auto (where it pays for the batch and size, as eval and detect choose), true, false")(

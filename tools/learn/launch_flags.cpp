@@ -66,6 +66,11 @@ void print_run_summary(const std::string& command, const learn::RunSummary& s, c
                 s.seconds > 0 ? static_cast<double>(s.steps_run) / s.seconds : 0.0, s.samples_per_second, unit.c_str(),
                 s.last_loss, 100.0 * s.data_wait_fraction);
   std::cout << line;
+  if (s.skipped_steps > 0) {
+    std::snprintf(line, sizeof line, "; %lld steps skipped by loss scaling (gradients not finite)",
+                  static_cast<long long>(s.skipped_steps));
+    std::cout << line;
+  }
   if (s.world_size > 1) {
     std::snprintf(line, sizeof line, "; %d ranks, all-reduce wait %.1f ms/step, %.1f MB all-reduced/step/rank",
                   s.world_size, 1000.0 * s.comm_wait_per_step, s.comm_bytes_per_step / 1e6);
