@@ -260,6 +260,12 @@ RunSummary run_finetune(const FinetuneRequest& request) {
     state->reset_ema();
   }
   state->to(device);
+  // Channels-last training (--channels-last; auto: on CUDA). The checkpoint and the export store
+  // every tensor contiguous, so a run's files do not depend on the layout it trained in.
+  const auto layout = c["channels-last"].get<std::string>();
+  const bool nhwc = layout == "true" || (layout == "auto" && device.is_cuda());
+  if (nhwc)
+    for (auto* m : {&state->model, &state->ema}) (*m)->set_memory_format(at::MemoryFormat::ChannelsLast);
 
   batches::DetectionBatchConfig bc;
   bc.batch_size = static_cast<std::size_t>(place.rank_batch);
@@ -296,7 +302,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
     data_line << "data: " << data.string() << ": " << reader.size() << " images, " << reader.category_ids().size()
               << (reader.category_ids().size() == 1 ? " category" : " categories") << "; batch " << batch << " x "
               << accumulate << " accumulated (nominal " << batch * accumulate << "), " << c["size"].get<int>()
-              << " px, modality " << c["modality"].get<std::string>();
+              << " px, modality " << c["modality"].get<std::string>() << (nhwc ? ", channels-last" : "");
     rc.start_lines.push_back(data_line.str());
     if (!val.empty())
       rc.start_lines.push_back("val: " + val.string() +

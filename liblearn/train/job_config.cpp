@@ -126,7 +126,9 @@ const std::map<std::string, nlohmann::json>& settings_added_since_runs_began() {
       {"freeze", "none"},         // finetune --freeze (issue 36)
       {"depth-encoding", "raw"},  // the encoders' --depth-encoding (issue 36; finetune has had it)
       {"precision", "fp32"},      // --precision (issue 38): runs before it had no autocast
-      {"loss-scale", "off"},     {"loss-scale-growth-interval", 2000},
+      {"loss-scale", "off"},      // --loss-scale (issue 38): nor loss scaling
+      {"loss-scale-growth-interval", 2000},
+      {"channels-last", "auto"},  // finetune --channels-last (issue 38): NCHW on a CPU, as runs were
   };
   return added;
 }

@@ -394,6 +394,37 @@ std::string tiny_finetune(const fs::path& out, const std::map<std::string, std::
   return cmd;
 }
 
+// --channels-last true (what auto picks on CUDA) trains the same network in NHWC: the losses of
+// the first two steps (the second after one update) match NCHW's to float rounding (measured:
+// 4e-7 and 5e-7 relative; oneDNN's NHWC kernels sum in another order). Later steps drift apart
+// as they do between 1 and 2 threads in NCHW (0.3 % at step 4 there), which says nothing about
+// the layout. The checkpoint's tensors are stored contiguous, so its files do not depend on it.
+TEST(Finetune, ChannelsLastTrainsTheSameNetworkAndStoresContiguousTensors) {
+  ScratchDir dir("finetune-nhwc");
+  const std::map<std::string, std::string> opts = {{"--max-steps", "2"}};
+  auto nhwc = opts;
+  nhwc["--channels-last"] = "true";
+  ASSERT_EQ(run_timclr(tiny_finetune(dir / "nchw", opts)).status, 0);
+  const auto res = run_timclr(tiny_finetune(dir / "nhwc", nhwc));
+  ASSERT_EQ(res.status, 0) << res.output;
+  const auto a = test::read_metrics(dir / "nchw"), b = test::read_metrics(dir / "nhwc");
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_NEAR(a[i]["loss"].get<double>(), b[i]["loss"].get<double>(), 1e-5 * a[i]["loss"].get<double>())
+        << "step " << i + 1;
+  EXPECT_NE(a[0]["loss"].get<double>(), b[0]["loss"].get<double>())
+      << "NHWC gave NCHW's loss to the last bit: the layout did not change";
+  const auto model = test::checkpoint_model(dir / "nhwc" / "checkpoint.pt");
+  std::size_t convs = 0;
+  for (const auto& [name, t] : model) {
+    EXPECT_TRUE(t.is_contiguous()) << name;
+    convs += t.dim() == 4;
+  }
+  EXPECT_GT(convs, 10u);
+  EXPECT_EQ(read_json(dir / "nhwc" / "config.json")["channels-last"], "true");
+}
+
 TEST(Finetune, TrainsResumesExactlyEvaluatesAndDetects) {
   ScratchDir dir("finetune");
   const auto straight = dir / "straight", resumed = dir / "resumed";
