@@ -8,6 +8,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/suggest.hpp"
+#include "liblearn/study/step_contract.hpp"
 
 namespace timclr::study {
 
@@ -244,6 +245,7 @@ class Planner {
     s.key = digest_key(s.kind, s.config, s.inputs);
     std::vector<std::string> train = {"pretrain",        "--shards", dir(pairs, "pairs"), "--out",
                                       dir(s.key, "run"), "--seed",   std::to_string(seed)};
+    check_pretrain_step(settings, kOwnedPretrain, file_, where);
     const auto f = flags(settings, kOwnedPretrain, file_, where);
     train.insert(train.end(), f.begin(), f.end());
     StepCommand run{train, "", true, "run"};
@@ -276,6 +278,7 @@ class Planner {
       args.push_back(branch == "all" ? "--init" : "--init-" + branch);
       args.push_back(dir(key, "encoder.pt"));
     }
+    check_finetune_step(settings, kOwnedFinetune, file_, where);
     const auto f = flags(settings, kOwnedFinetune, file_, where);
     args.insert(args.end(), f.begin(), f.end());
     s.commands = {{args, "", true, "run"}};
@@ -400,6 +403,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   // The study's own settings, checked where they are written (the arms' merged copies are checked again).
   flags(pretrain, kOwnedPretrain, file, "pretrain");
   flags(finetune, kOwnedFinetune, file, "finetune");
+  check_pretrain_defaults(pretrain, kOwnedPretrain, file, "pretrain");
+  check_finetune_step(finetune, kOwnedFinetune, file, "finetune");
   flags(eval, kOwnedEval, file, "eval");
 
   // Label budgets (data.people.train-images), in one order keyed by budget-seed.

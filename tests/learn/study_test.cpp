@@ -229,6 +229,60 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
   EXPECT_NE(message([&] { make_plan(compare, "/tmp/s", "t.json"); }).find("'moco' is not an arm"), std::string::npos);
 }
 
+// The settings of a step are checked against its verb's own declarations when the study is
+// planned (liblearn/study/step_contract.hpp): a typo or an out-of-range value fails at plan
+// time, naming the file, the arm's field and the key, not when that step's job starts.
+TEST(StudyPlan, AStepsSettingsAreCheckedAgainstItsVerbAtPlanTime) {
+  const auto said = [](json study) {
+    try {
+      make_plan(study, "/tmp/s", "t.json");
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  json s = tiny_study();
+  s["arms"][0]["finetune"] = {{"max-step", 10}};
+  auto m = said(s);
+  EXPECT_NE(m.find("t.json: arms[0].finetune.max-step: timclr finetune has no option --max-step"), std::string::npos)
+      << m;
+  EXPECT_NE(m.find("did you mean '--max-steps'"), std::string::npos) << m;
+  s = tiny_study();
+  s["finetune"]["lr"] = -1;
+  m = said(s);
+  EXPECT_NE(m.find("t.json: finetune.lr: timclr finetune: --lr -1 is out of range"), std::string::npos) << m;
+  s = tiny_study();
+  s["finetune"]["freeze"] = "backbone";
+  EXPECT_NE(said(s).find("--freeze backbone is out of range"), std::string::npos) << said(s);
+  s = tiny_study();
+  s["finetune"]["max-steps"] = "ten";
+  EXPECT_NE(said(s).find("--max-steps wants a value like"), std::string::npos) << said(s);
+  // Text that reads as the declared type is taken, as the verb's flag parser takes it.
+  s = tiny_study();
+  s["finetune"]["max-steps"] = "10";
+  s["finetune"]["verify"] = "false";
+  EXPECT_EQ(said(s), "no error");
+  // Pretrain: the step's learner decides which learner options exist.
+  s = tiny_study();
+  s["arms"][2]["pretrain"]["lambda-offdiag"] = 0.005;
+  m = said(s);
+  EXPECT_NE(m.find("has no option --lambda-offdiag"), std::string::npos) << m;
+  EXPECT_NE(m.find("--learner " + s["arms"][2]["pretrain"].value("learner", std::string("timclr"))), std::string::npos)
+      << m;
+  s = tiny_study();
+  s["arms"][2]["pretrain"]["learner"] = "nosuch";
+  EXPECT_NE(said(s).find("pretrain.learner"), std::string::npos) << said(s);
+  // The study's own pretrain block may hold any learner's option (an arm picks the learner), but
+  // not a key no learner has.
+  s = tiny_study();
+  s["pretrain"]["lambda-offdiag"] = 0.005;
+  s["pretrain"]["tauu"] = 0.2;
+  m = said(s);
+  EXPECT_NE(m.find("t.json: pretrain.tauu: timclr pretrain has no option --tauu (did you mean '--tau'?)"),
+            std::string::npos)
+      << m;
+}
+
 // factors.png wraps its columns into blocks that keep a page's width (one 36-subset strip was
 // 2764 x 190 px); every subset is still drawn.
 TEST(StudyCharts, TheFactorMapWrapsIntoRowsThatFitAPage) {
