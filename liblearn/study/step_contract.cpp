@@ -102,4 +102,9 @@ void check_finetune_step(const json& settings, const std::set<std::string>& owne
   check_against(settings, owned, {&finetune_options()}, "timclr finetune", file, where);
 }
 
+const StepContract& job_contract() {
+  static const StepContract contract{check_pretrain_step, check_pretrain_defaults, check_finetune_step};
+  return contract;
+}
+
 }  // namespace timclr::study

@@ -12,7 +12,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "liblearn/study/study_plan.hpp"
+
 namespace timclr::study {
+
+// The three checks below as make_plan's contract (what `study run` and `study plan` use).
+const StepContract& job_contract();
 
 // DataError "FILE: WHERE.KEY: MESSAGE" for the first setting `timclr pretrain` would refuse.
 void check_pretrain_step(const nlohmann::json& settings, const std::set<std::string>& owned, const std::string& file,

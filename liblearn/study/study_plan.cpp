@@ -8,7 +8,6 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/suggest.hpp"
-#include "liblearn/study/step_contract.hpp"
 
 namespace timclr::study {
 
@@ -141,7 +140,8 @@ std::string ratio_text(const json& split, const std::string& file) {
 
 class Planner {
  public:
-  Planner(Plan& plan, std::string file) : plan_(plan), file_(std::move(file)) {}
+  Planner(Plan& plan, std::string file, const StepContract& contract)
+      : plan_(plan), file_(std::move(file)), contract_(contract) {}
 
   std::string add(Step step) {
     step.key = digest_key(step.kind, step.config, step.inputs);
@@ -245,7 +245,7 @@ class Planner {
     s.key = digest_key(s.kind, s.config, s.inputs);
     std::vector<std::string> train = {"pretrain",        "--shards", dir(pairs, "pairs"), "--out",
                                       dir(s.key, "run"), "--seed",   std::to_string(seed)};
-    check_pretrain_step(settings, kOwnedPretrain, file_, where);
+    if (contract_.pretrain) contract_.pretrain(settings, kOwnedPretrain, file_, where);
     const auto f = flags(settings, kOwnedPretrain, file_, where);
     train.insert(train.end(), f.begin(), f.end());
     StepCommand run{train, "", true, "run"};
@@ -278,7 +278,7 @@ class Planner {
       args.push_back(branch == "all" ? "--init" : "--init-" + branch);
       args.push_back(dir(key, "encoder.pt"));
     }
-    check_finetune_step(settings, kOwnedFinetune, file_, where);
+    if (contract_.finetune) contract_.finetune(settings, kOwnedFinetune, file_, where);
     const auto f = flags(settings, kOwnedFinetune, file_, where);
     args.insert(args.end(), f.begin(), f.end());
     s.commands = {{args, "", true, "run"}};
@@ -315,6 +315,7 @@ class Planner {
  private:
   Plan& plan_;
   std::string file_;
+  const StepContract& contract_;
   std::map<std::string, std::size_t> index_;
 };
 
@@ -365,7 +366,8 @@ void apply_override(json& study, const std::string& assignment) {
   }
 }
 
-Plan make_plan(const json& study, const fs::path& root, const std::string& file, const fs::path& store) {
+Plan make_plan(const json& study, const fs::path& root, const std::string& file, const fs::path& store,
+               const StepContract& contract) {
   if (!study.is_object()) bad(file, "study", "expected a JSON object");
   static const std::set<std::string> known = {"format",   "format_version", "name",  "description", "data", "pretrain",
                                               "finetune", "eval",           "seeds", "compare",     "arms", "budget"};
@@ -383,7 +385,7 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   plan.study = study;
   plan.root = root;
   plan.store = store.empty() ? root / "steps" : store;
-  Planner planner(plan, file);
+  Planner planner(plan, file, contract);
   const json& data = object_at(study, "data", file, "study");
   only_keys(data, {"pairs", "people"}, file, "data");
   only_keys(object_at(data, "pairs", file, "data"), {"synth", "index", "build"}, file, "data.pairs");
@@ -403,8 +405,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   // The study's own settings, checked where they are written (the arms' merged copies are checked again).
   flags(pretrain, kOwnedPretrain, file, "pretrain");
   flags(finetune, kOwnedFinetune, file, "finetune");
-  check_pretrain_defaults(pretrain, kOwnedPretrain, file, "pretrain");
-  check_finetune_step(finetune, kOwnedFinetune, file, "finetune");
+  if (contract.pretrain_defaults) contract.pretrain_defaults(pretrain, kOwnedPretrain, file, "pretrain");
+  if (contract.finetune) contract.finetune(finetune, kOwnedFinetune, file, "finetune");
   flags(eval, kOwnedEval, file, "eval");
 
   // Label budgets (data.people.train-images), in one order keyed by budget-seed.
@@ -514,12 +516,12 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
 }
 
 Plan load_plan(const fs::path& file, const std::vector<std::string>& overrides, const fs::path& root,
-               const fs::path& store) {
+               const fs::path& store, const StepContract& contract) {
   if (fs::is_directory(file))
     fail(file.string() + ": is a folder; expected a study file (e.g. studies/table2-small.json)");
   json study = read_json(file, 16u << 20, "a study file");
   for (const auto& o : overrides) apply_override(study, o);
-  return make_plan(study, root, file.string(), store.empty() ? store : fs::absolute(store));
+  return make_plan(study, root, file.string(), store.empty() ? store : fs::absolute(store), contract);
 }
 
 json plan_json(const Plan& plan) {

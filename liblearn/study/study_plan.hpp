@@ -15,6 +15,8 @@
 //   finetune  timclr finetune --init ... --val                              (one detector)
 //   eval      timclr eval --split test, per factor, with the COCO results   (its scores)
 #include <filesystem>
+#include <functional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -82,17 +84,31 @@ struct Plan {
 // (only the last element may be new).
 void apply_override(nlohmann::json& study, const std::string& assignment);
 
+// What the jobs a study runs accept: each check gets a step's settings (the flags it will pass
+// its verb), the flags the study runner sets itself, the study file and the field, and throws
+// DataError naming the key the verb would refuse. `pretrain` checks an arm's merged pretrain
+// settings, `pretrain_defaults` the study's own pretrain block (any learner's options),
+// `finetune` a finetune step's and the study's finetune block. An empty check checks nothing:
+// the plan itself needs no job (and so no libtorch); study::job_contract()
+// (liblearn/study/step_contract.hpp) is the jobs' own declarations.
+struct StepContract {
+  using Check = std::function<void(const nlohmann::json& settings, const std::set<std::string>& owned,
+                                   const std::string& file, const std::string& where)>;
+  Check pretrain, pretrain_defaults, finetune;
+};
+
 // Validates a study and expands it. DataError naming the study file and the field at fault:
 // unknown top-level keys, arms without a name or with a repeated one, settings the runner owns
 // (--out, --shards, --data, --init*, --seed, --threads), empty seed lists, a baseline or
 // reference that is not an arm, a label budget that is not a positive whole number.
-// `store` empty = root / "steps".
+// `store` empty = root / "steps". Each pretrain and finetune step's settings go through `contract`.
 Plan make_plan(const nlohmann::json& study, const std::filesystem::path& root, const std::string& file = "study",
-               const std::filesystem::path& store = {});
+               const std::filesystem::path& store = {}, const StepContract& contract = {});
 
 // Reads a study file, applies the overrides in order, and plans it into `root`.
 Plan load_plan(const std::filesystem::path& file, const std::vector<std::string>& overrides,
-               const std::filesystem::path& root, const std::filesystem::path& store = {});
+               const std::filesystem::path& root, const std::filesystem::path& store = {},
+               const StepContract& contract = {});
 
 // The plan as written to STUDY_DIR/plan.json (what `study report` reads).
 nlohmann::json plan_json(const Plan& plan);

@@ -11,6 +11,7 @@
 #include "libdata/core/files.hpp"
 #include "liblearn/study/report_charts.hpp"
 #include "liblearn/study/statistics.hpp"
+#include "liblearn/study/step_contract.hpp"
 #include "liblearn/study/study_plan.hpp"
 #include "support/test_support.hpp"
 
@@ -235,7 +236,7 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
 TEST(StudyPlan, AStepsSettingsAreCheckedAgainstItsVerbAtPlanTime) {
   const auto said = [](json study) {
     try {
-      make_plan(study, "/tmp/s", "t.json");
+      make_plan(study, "/tmp/s", "t.json", {}, job_contract());
     } catch (const DataError& e) {
       return std::string(e.what());
     }
@@ -243,6 +244,7 @@ TEST(StudyPlan, AStepsSettingsAreCheckedAgainstItsVerbAtPlanTime) {
   };
   json s = tiny_study();
   s["arms"][0]["finetune"] = {{"max-step", 10}};
+  EXPECT_NO_THROW(make_plan(s, "/tmp/s", "t.json")) << "without the jobs' contract the plan checks its own fields only";
   auto m = said(s);
   EXPECT_NE(m.find("t.json: arms[0].finetune.max-step: timclr finetune has no option --max-step"), std::string::npos)
       << m;

@@ -8,6 +8,7 @@
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/progress.hpp"
+#include "liblearn/study/step_contract.hpp"
 #include "liblearn/study/study_plan.hpp"
 #include "liblearn/study/study_report.hpp"
 #include "liblearn/study/study_runner.hpp"
@@ -88,7 +89,8 @@ int study_run(int argc, char** argv) {
     if (run.log_every_s <= 0) fail("--log-every must be above 0 seconds");
     if (out.empty() && !run.dry_run) fail("--out STUDY_DIR is required (the study folder); --dry-run needs none");
     // A dry run without --out shows the commands under the placeholder STUDY_DIR.
-    const auto plan = study::load_plan(file, sets, out.empty() ? fs::path("STUDY_DIR") : fs::absolute(out), steps);
+    const auto plan = study::load_plan(file, sets, out.empty() ? fs::path("STUDY_DIR") : fs::absolute(out), steps,
+                                       study::job_contract());
     check_commands(plan, file);
     std::error_code ec;
     // This executable, by path: rebuilt while a study runs, the link reads "PATH (deleted)", and
