@@ -24,6 +24,7 @@
 #include "liblearn/dist/same_settings.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/finetune/run_files.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
@@ -333,7 +334,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
       const auto metrics = evaluator->evaluate(predict_shards(run, *val_reader, NmsConfig::evaluation()));
       auto json = eval::metrics_json(metrics);
       json["step"] = step;
-      write_json_atomic(run_dir / "val-metrics.json", json);
+      write_json_atomic(run_dir / kValMetricsFile, json);
       last_val = metrics;
       std::cerr << "val " << val.string() << " at step " << step << ": AP " << std::setprecision(3) << metrics.stats[0]
                 << ", AP50 " << metrics.stats[1] << "\n";

@@ -18,6 +18,7 @@
 #include "libdata/core/random.hpp"
 #include "libdata/eval/coco_evaluator.hpp"
 #include "libdata/eval/coco_results.hpp"
+#include "liblearn/finetune/run_files.hpp"
 #include "liblearn/study/report_charts.hpp"
 #include "liblearn/study/statistics.hpp"
 #include "liblearn/study/study_runner.hpp"
@@ -203,7 +204,7 @@ json make_report(const Plan& plan, const ReportOptions& options) {
                 {"AP50", whole[i][1]},
                 {"eval", runs[i].run->eval}};
       const auto& eval_step = plan.step(runs[i].run->eval);
-      const auto val_file = plan.folder(eval_step.inputs.at(0)) / "run" / "val-metrics.json";
+      const auto val_file = plan.folder(eval_step.inputs.at(0)) / "run" / learn::kValMetricsFile;
       if (fs::exists(val_file)) r["val_AP"] = read_json(val_file).at("stats").at("AP");
       // Val AP against the optimiser step (finetune --val-every): val.jsonl, one record a score.
       const auto curve_file = plan.folder(eval_step.inputs.at(0)) / "run" / "val.jsonl";

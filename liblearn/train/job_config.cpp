@@ -20,7 +20,7 @@ const std::vector<OptionDecl>& runner_options() {
       {"threads", 0, "libtorch threads (0 = one per core, or OMP_NUM_THREADS)", between(0, 1024)},
       {"data-threads", 1, "augmentation threads, working ahead of the model", between(1, 256)},
       {"checkpoint-every", 100, "optimiser steps between checkpoints", at_least(1)},
-      {"log-every", 30.0, "seconds between progress lines when stderr is not a terminal (a log); 0 = none",
+      {"log-every", kDefaultLogEvery, "seconds between progress lines when stderr is not a terminal (a log); 0 = none",
        between(0, 86400)},
       {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
       {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)", one_of({"cpu", "cuda"})},
@@ -189,7 +189,7 @@ RunnerConfig runner_config(const nlohmann::json& c, const std::filesystem::path&
   rc.optimizer.weight_decay = c.at("wd").get<double>();
   rc.checkpoint_every = c.at("checkpoint-every").get<std::int64_t>();
   rc.keep_checkpoints = c.at("keep-checkpoints").get<bool>();
-  rc.log_every = c.value("log-every", 30.0);
+  rc.log_every = c.at("log-every").get<double>();
   rc.resume = resume;
   rc.quiet = quiet;
   rc.device = device;

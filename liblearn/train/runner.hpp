@@ -63,6 +63,9 @@ class TrainTask {
   virtual std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const { return {}; }
 };
 
+// --log-every's default (runner_options() declares it with this value).
+inline constexpr double kDefaultLogEvery = 30.0;
+
 struct RunnerConfig {
   std::filesystem::path run_dir;
   std::int64_t epochs = 1;
@@ -75,7 +78,7 @@ struct RunnerConfig {
   bool keep_checkpoints = false;        // also keep checkpoints/step-NNNNNNN.pt for every checkpoint
   bool resume = false;
   bool quiet = false;                    // no start summary and no progress line (the final summary stays)
-  double log_every = 30;                 // seconds between progress lines when stderr is not a terminal (0 = none)
+  double log_every = kDefaultLogEvery;   // seconds between progress lines when stderr is not a terminal (0 = none)
   std::vector<std::string> start_lines;  // the job's own lines of the start summary (data, holdout)
   std::string unit = "pairs";            // what batch_samples() counts, for the rate
   torch::Device device = torch::kCPU;
