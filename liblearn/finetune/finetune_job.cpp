@@ -169,13 +169,11 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in) {
   if (c["data"].get<std::string>().empty()) throw DataError("--data DET_SHARDS is required");
   if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
   const auto size = c["size"].get<std::int64_t>();
-  if (size < 32 || size % 16 != 0) throw DataError("--size must be a multiple of 16, at least 32");
-  if (c["batch"].get<std::int64_t>() < 1) throw DataError("--batch must be at least 1");
+  // --size's range (32..4096), --batch, --multi-scale and --ema-tau are checked by their declared
+  // ranges in resolve_declared; what no range can say is checked here.
+  if (size % 16 != 0) throw DataError("--size must be a multiple of 16");
   if (c["nominal-batch"].get<std::int64_t>() < c["batch"].get<std::int64_t>())
     throw DataError("--nominal-batch must be at least --batch");
-  const double ms = c["multi-scale"].get<double>();
-  if (!(ms >= 0 && ms < 1)) throw DataError("--multi-scale must be in [0, 1)");
-  if (!(c["ema-tau"].get<double>() > 0)) throw DataError("--ema-tau must be positive");
   const fs::path data = c["data"].get<std::string>();
   if (!shards::is_detection_shard_folder(data))
     throw DataError(data.string() + ": not a detection-shard folder (a `timclr labels shards` output)");

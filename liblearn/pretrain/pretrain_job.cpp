@@ -44,7 +44,10 @@ const std::vector<OptionDecl>& pretrain_options() {
           {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
           {"epochs", 100, "passes over the training pairs", at_least(1)},
           {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)", at_least(0)},
-          {"batch", 32, "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N)", at_least(2)},
+          {"batch", 32,
+           "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N); at least 2, as contrastive "
+           "losses need negatives",
+           at_least(2)},
       },
       // --size and --crop-min: declared by the view recipe that consumes them.
       declarations(augment::AugmentConfig::settings()));
@@ -126,11 +129,8 @@ nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
   c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
   if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
   if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
-  if (c["batch"].get<std::int64_t>() < 2)
-    throw DataError("--batch must be at least 2 (contrastive losses need negatives)");
-  if (c["size"].get<std::int64_t>() < 32) throw DataError("--size must be at least 32 (ResNet-18 downsamples 32x)");
-  const double holdout = c["holdout"].get<double>();
-  if (!(holdout >= 0 && holdout < 1)) throw DataError("--holdout must be in [0, 1)");
+  // --batch (at least 2), --size (32..4096) and --holdout ([0, 1)) are checked by their declared
+  // ranges in resolve_declared.
   if (c["optimizer"] == "auto") c["optimizer"] = c["device"] == "cuda" ? "lars" : "adamw";
   if (c["lr"].get<double>() == 0) c["lr"] = default_lr(c);
   const fs::path cache = c["shards"].get<std::string>();
