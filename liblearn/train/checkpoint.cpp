@@ -1,10 +1,14 @@
 #include "liblearn/train/checkpoint.hpp"
 
+#include <iomanip>
+#include <sstream>
+
 #include <torch/serialize.h>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "liblearn/io/state_dict.hpp"
+#include "liblearn/train/job_config.hpp"
 
 namespace timclr::learn {
 
@@ -100,6 +104,73 @@ LoadedCheckpoint load_checkpoint(const std::filesystem::path& file, torch::nn::M
     t.copy_(src);
   }
   return out;
+}
+
+namespace {
+
+// The run's checkpoint (save_checkpoint: atomic), and with keep_checkpoints a copy as
+// checkpoints/step-NNNNNNN.pt.
+void write_run_checkpoint(const RunnerConfig& config, const torch::nn::Module& model,
+                          const std::map<std::string, torch::Tensor>& optimizer_state, const nlohmann::json& meta) {
+  const fs::path file = checkpoint_path(config.run_dir);
+  save_checkpoint(file, model, optimizer_state, meta);
+  if (!config.keep_checkpoints) return;
+  std::ostringstream name;
+  name << "step-" << std::setw(7) << std::setfill('0') << meta.at("step").get<std::int64_t>() << ".pt";
+  fs::create_directories(config.run_dir / "checkpoints");
+  fs::copy_file(file, config.run_dir / "checkpoints" / name.str(), fs::copy_options::overwrite_existing);
+}
+
+}  // namespace
+
+RunCheckpoint::RunCheckpoint(const RunnerConfig& config, torch::nn::Module& model, Optimizer& optimizer,
+                             LossScaler& scaler, std::int64_t total_steps, std::int64_t steps_per_epoch, bool lead)
+    : config_(config),
+      model_(model),
+      optimizer_(optimizer),
+      scaler_(scaler),
+      total_(total_steps),
+      steps_per_epoch_(steps_per_epoch),
+      lead_(lead) {}
+
+void RunCheckpoint::save(std::int64_t at) const {
+  if (!lead_) return;
+  nlohmann::json meta = {{"step", at}, {"total_steps", total_}, {"steps_per_epoch", steps_per_epoch_}};
+  if (!config_.settings.is_null()) meta["settings"] = config_.settings;
+  auto state = optimizer_.state();
+  for (auto& [k, v] : scaler_.state()) state.emplace(k, v);
+  write_run_checkpoint(config_, model_, state, meta);
+}
+
+std::int64_t RunCheckpoint::restore() const {
+  const fs::path ckpt = checkpoint_path(config_.run_dir);
+  const auto loaded = load_checkpoint(ckpt, model_);
+  const auto& meta = loaded.meta;
+  if (!meta.contains("step") || !meta["step"].is_number_integer())
+    throw DataError(ckpt.string() + ": the checkpoint records no step");
+  const auto at = meta["step"].get<std::int64_t>();
+  if (at < 0 || at > total_)
+    throw DataError(ckpt.string() + ": its step " + std::to_string(at) + " is outside this run's 0.." +
+                    std::to_string(total_) + " steps (a damaged file, or another run's checkpoint?)");
+  if (meta.contains("steps_per_epoch") && meta["steps_per_epoch"] != steps_per_epoch_)
+    throw DataError(ckpt.string() + ": made with " + meta["steps_per_epoch"].dump() +
+                    " steps per epoch, this run has " + std::to_string(steps_per_epoch_) +
+                    " (another --batch, --nominal-batch or cache?)");
+  if (meta.contains("settings") && !config_.settings.is_null()) {
+    try {
+      check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free);
+    } catch (const DataError& e) {
+      throw DataError(ckpt.string() + ": the run's settings now differ from those its checkpoint was saved with (" +
+                      e.what() + "); was config.json edited? Restore it, or start a new run");
+    }
+  }
+  try {
+    optimizer_.load_state(loaded.optimizer_state);
+    scaler_.load_state(loaded.optimizer_state);
+  } catch (const DataError& e) {
+    throw DataError(ckpt.string() + ": " + e.what());
+  }
+  return at;
 }
 
 }  // namespace timclr::learn

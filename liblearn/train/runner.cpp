@@ -154,19 +154,6 @@ void join_rank_zero(dist::Group& group, torch::nn::Module& model, std::int64_t s
   group.barrier("start of training");
 }
 
-// The run's checkpoint (save_checkpoint: atomic), and with keep_checkpoints a copy as
-// checkpoints/step-NNNNNNN.pt.
-void write_checkpoint(const RunnerConfig& config, const torch::nn::Module& model,
-                      const std::map<std::string, torch::Tensor>& optimizer_state, const nlohmann::json& meta) {
-  const fs::path file = checkpoint_path(config.run_dir);
-  save_checkpoint(file, model, optimizer_state, meta);
-  if (!config.keep_checkpoints) return;
-  std::ostringstream name;
-  name << "step-" << std::setw(7) << std::setfill('0') << meta.at("step").get<std::int64_t>() << ".pt";
-  fs::create_directories(config.run_dir / "checkpoints");
-  fs::copy_file(file, config.run_dir / "checkpoints" / name.str(), fs::copy_options::overwrite_existing);
-}
-
 // The start summary: what will be trained, from where, on what, and where it goes.
 std::vector<std::string> start_summary(const RunnerConfig& config, std::int64_t step, std::int64_t total,
                                        std::int64_t steps_per_epoch, std::int64_t warmup, int world) {
@@ -208,61 +195,6 @@ RunShape run_shape(const RunnerConfig& c, std::int64_t batches_per_epoch, bool l
   if (lead && !notice.empty()) std::cerr << "timclr: " << notice << "\n";
   return r;
 }
-
-// The run's checkpoint: written (by the writing rank) with the run's shape, settings and loss
-// scale, and read back with every check that it belongs to this run.
-class CheckpointIo {
- public:
-  CheckpointIo(const RunnerConfig& config, torch::nn::Module& model, Optimizer& optimizer, LossScaler& scaler,
-               const RunShape& shape, bool lead)
-      : config_(config), model_(model), optimizer_(optimizer), scaler_(scaler), shape_(shape), lead_(lead) {}
-  void save(std::int64_t at) const {
-    if (!lead_) return;
-    nlohmann::json meta = {{"step", at}, {"total_steps", shape_.total}, {"steps_per_epoch", shape_.steps_per_epoch}};
-    if (!config_.settings.is_null()) meta["settings"] = config_.settings;
-    auto state = optimizer_.state();
-    for (auto& [k, v] : scaler_.state()) state.emplace(k, v);
-    write_checkpoint(config_, model_, state, meta);
-  }
-  std::int64_t restore() const {
-    const fs::path ckpt = checkpoint_path(config_.run_dir);
-    const auto loaded = load_checkpoint(ckpt, model_);
-    const auto& meta = loaded.meta;
-    if (!meta.contains("step") || !meta["step"].is_number_integer())
-      throw DataError(ckpt.string() + ": the checkpoint records no step");
-    const auto at = meta["step"].get<std::int64_t>();
-    if (at < 0 || at > shape_.total)
-      throw DataError(ckpt.string() + ": its step " + std::to_string(at) + " is outside this run's 0.." +
-                      std::to_string(shape_.total) + " steps (a damaged file, or another run's checkpoint?)");
-    if (meta.contains("steps_per_epoch") && meta["steps_per_epoch"] != shape_.steps_per_epoch)
-      throw DataError(ckpt.string() + ": made with " + meta["steps_per_epoch"].dump() +
-                      " steps per epoch, this run has " + std::to_string(shape_.steps_per_epoch) +
-                      " (another --batch, --nominal-batch or cache?)");
-    if (meta.contains("settings") && !config_.settings.is_null()) {
-      try {
-        check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free);
-      } catch (const DataError& e) {
-        throw DataError(ckpt.string() + ": the run's settings now differ from those its checkpoint was saved with (" +
-                        e.what() + "); was config.json edited? Restore it, or start a new run");
-      }
-    }
-    try {
-      optimizer_.load_state(loaded.optimizer_state);
-      scaler_.load_state(loaded.optimizer_state);
-    } catch (const DataError& e) {
-      throw DataError(ckpt.string() + ": " + e.what());
-    }
-    return at;
-  }
-
- private:
-  const RunnerConfig& config_;
-  torch::nn::Module& model_;
-  Optimizer& optimizer_;
-  LossScaler& scaler_;
-  RunShape shape_;
-  bool lead_;
-};
 
 }  // namespace
 
@@ -325,7 +257,7 @@ RunSummary Runner::run() {
   const RunShape shape = run_shape(config_, task_.batches_per_epoch(), lead);
   check_precision(config_.precision, config_.device);
   LossScaler scaler(config_.loss_scale, config_.device);
-  const CheckpointIo checkpoints(config_, model, optimizer, scaler, shape, lead);
+  const RunCheckpoint checkpoints(config_, model, optimizer, scaler, shape.total, shape.steps_per_epoch, lead);
   LoopState state;
   state.total = shape.total;
   state.steps_per_epoch = shape.steps_per_epoch;
