@@ -244,7 +244,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
                               (std::string(branch) == "depth" && c["modality"] != "rgb") ||
                               (std::string(branch) == "fusion" && c["modality"] == "rgbd");
       if (!has_branch) continue;
-      if (std::string(branch) == "fusion" && c["fuse-at"] == "c5") {
+      if (std::string(branch) == "fusion" && state->model->config().fuse_at == Block::c5) {
         // At c5 the detector has no fusion unit (detect/myolov4.hpp): its C3 and C4 joins are new.
         if (!c["init-fusion"].get<std::string>().empty())
           throw DataError("--init-fusion " + file +
