@@ -316,16 +316,49 @@ std::vector<std::string> branch_prefixes(const std::string& branch) {
 
 LoadReport init_detector_branch(MYoloV4Impl& model, const fs::path& source, const std::string& branch,
                                 std::ostream& log) {
+  InitSources sources;
+  return init_detector_branch(model, sources.tensors(source, log), source.string(), branch, log);
+}
+
+LoadReport init_detector_branch(MYoloV4Impl& model, const StateDict& dict, const std::string& name,
+                                const std::string& branch, std::ostream& log) {
+  return load_branch(model, dict, name, {branch, branch_prefixes(branch)}, log,
+                     "another --width, --fuse-at or --depth-encoding?");
+}
+
+const StateDict& InitSources::read(const fs::path& source) {
+  const std::string key = source.string();
+  if (const auto it = read_.find(key); it != read_.end()) return it->second;
   StateDict dict;
   if (fs::is_directory(source)) {
     const auto run = load_detector_run(source);
     dict.tensors = named_state(*run.model);
   } else {
     dict = read_state_dict(source);
-    for (const auto& note : dict.notes) log << source.string() << ": " << note << "\n";
   }
-  return load_branch(model, dict, source.string(), {branch, branch_prefixes(branch)}, log,
-                     "another --width, --fuse-at or --depth-encoding?");
+  return read_.emplace(key, std::move(dict)).first->second;
+}
+
+const StateDict& InitSources::tensors(const fs::path& source, std::ostream& log) {
+  const auto& dict = read(source);
+  if (noted_.insert(source.string()).second)
+    for (const auto& note : dict.notes) log << source.string() << ": " << note << "\n";
+  return dict;
+}
+
+nlohmann::json InitSources::architecture(const fs::path& source) {
+  nlohmann::json out = nlohmann::json::object();
+  if (fs::is_directory(source)) {
+    if (!fs::exists(source / "config.json")) return out;
+    const auto config = read_json(source / "config.json");
+    if (config.contains("width")) out["width"] = config["width"];
+    if (config.contains("fuse-at")) out["fuse-at"] = config["fuse-at"];
+    return out;
+  }
+  const auto& meta = read(source).metadata;
+  if (meta.contains("width") && meta["width"].is_number()) out["width"] = meta["width"];
+  if (meta.contains("fuse_at") && meta["fuse_at"].is_string()) out["fuse-at"] = meta["fuse_at"];
+  return out;
 }
 
 }  // namespace timclr::learn

@@ -9,6 +9,7 @@
 //   RUN_DIR/metrics.jsonl, RUN_DIR/loss.png, RUN_DIR/val-metrics.json (with --val)
 #include <array>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -111,5 +112,27 @@ StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& 
 // when nothing of the branch was found in the source.
 LoadReport init_detector_branch(MYoloV4Impl& model, const std::filesystem::path& source, const std::string& branch,
                                 std::ostream& log);
+
+// The --init sources of one finetune job, each read at most once however many branches and
+// checks use it: a file's state dict (tensors, reader notes, metadata), or a finetune RUN_DIR's
+// EMA tensors and config.json.
+class InitSources {
+ public:
+  // The tensors `source` holds; its reader's notes go to `log` the first time they are asked for.
+  const StateDict& tensors(const std::filesystem::path& source, std::ostream& log);
+  // The width and fusion point `source` records ({"width": …, "fuse-at": …}, either absent):
+  // an export's metadata ("width", "fuse_at") or a run's config.json; empty for a file without
+  // them (a torchvision state dict).
+  nlohmann::json architecture(const std::filesystem::path& source);
+
+ private:
+  const StateDict& read(const std::filesystem::path& source);
+  std::map<std::string, StateDict> read_;
+  std::set<std::string> noted_;
+};
+
+// init_detector_branch from a source already read (`name` names it in the report and errors).
+LoadReport init_detector_branch(MYoloV4Impl& model, const StateDict& dict, const std::string& name,
+                                const std::string& branch, std::ostream& log);
 
 }  // namespace timclr::learn

@@ -125,35 +125,18 @@ void check_shards(const fs::path& dir, bool verify) {
 
 }  // namespace
 
-namespace {
-
-// The width and fusion point that an --init source records: a pretrain or finetune export's
-// metadata ("width", "fuse_at") or a finetune run's config.json; empty for a file without them
-// (a torchvision state dict).
-nlohmann::json init_architecture(const fs::path& source) {
-  nlohmann::json out = nlohmann::json::object();
-  if (fs::is_directory(source)) {
-    if (!fs::exists(source / "config.json")) return out;
-    const auto config = read_json(source / "config.json");
-    if (config.contains("width")) out["width"] = config["width"];
-    if (config.contains("fuse-at")) out["fuse-at"] = config["fuse-at"];
-    return out;
-  }
-  const auto meta = read_state_dict(source).metadata;
-  if (meta.contains("width") && meta["width"].is_number()) out["width"] = meta["width"];
-  if (meta.contains("fuse_at") && meta["fuse_at"].is_string()) out["fuse-at"] = meta["fuse_at"];
-  return out;
+nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in) {
+  InitSources sources;
+  return resolve_finetune_config(settings_in, sources);
 }
 
-}  // namespace
-
-nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in) {
+nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in, InitSources& sources) {
   // --init without --width / --fuse-at: the source's own (an export at width 0.25 would otherwise
   // meet a width-1 detector and fail with a shape mismatch per tensor).
   nlohmann::json settings = settings_in;
   const std::string init = settings.value("init", std::string());
   if (!init.empty() && init != "none" && fs::exists(init)) {
-    const auto from = init_architecture(init);
+    const auto from = sources.architecture(init);
     for (const auto& [key, value] : from.items())
       if (!settings.contains(key)) {
         settings[key] = value;
@@ -202,7 +185,8 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in) {
 }
 
 RunSummary run_finetune(const FinetuneRequest& request) {
-  const nlohmann::json c = resolve_finetune_config(request.settings);
+  InitSources init_sources;  // each --init file read once, for its architecture and every branch
+  const nlohmann::json c = resolve_finetune_config(request.settings, init_sources);
   const fs::path run_dir = c["out"].get<std::string>();
   // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
   const bool lead = request.launch.rank == 0;
@@ -254,7 +238,8 @@ RunSummary run_finetune(const FinetuneRequest& request) {
                                           "joins start new)\n";
         continue;
       }
-      init_detector_branch(*state->model, file, branch, lead ? std::cerr : quiet_log);
+      auto& log = lead ? std::cerr : quiet_log;
+      init_detector_branch(*state->model, init_sources.tensors(file, log), file, branch, log);
     }
     state->reset_ema();
   }

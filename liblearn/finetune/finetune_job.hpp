@@ -19,6 +19,8 @@
 
 namespace timclr::learn {
 
+class InitSources;  // detector_run.hpp
+
 struct FinetuneRequest {
   nlohmann::json settings;  // finetune_options() names
   bool resume = false;
@@ -29,6 +31,8 @@ struct FinetuneRequest {
 // The full config: defaults, the anchors (k-means on the training boxes when not given), the
 // categories, the input spec, the shards' manifest digest. DataError on bad values or shards.
 nlohmann::json resolve_finetune_config(const nlohmann::json& settings);
+// The same, reading --init through `sources` (which keeps what it read for the job's branches).
+nlohmann::json resolve_finetune_config(const nlohmann::json& settings, InitSources& sources);
 
 // Runs (or resumes) the job; with --val, scores the EMA model on it at the end.
 RunSummary run_finetune(const FinetuneRequest& request);
