@@ -90,6 +90,12 @@ TEST(FuzzFindings, OpenCvYamlThatBreaksOpenCvsReaderIsRefused) {
   EXPECT_NE(message.find("g.yml:2: YAML does not parse: '-' not followed by a space"), std::string::npos) << message;
   message = refusal("h.yml", "%YAML:1.0\nname: a\x01 b\n");
   EXPECT_NE(message.find("h.yml:2: YAML does not parse: control character 1"), std::string::npos) << message;
+  // And on a key with '---' inside it (".---fion:", "x---b:") at the margin after an indented
+  // first line: such a key is refused.
+  message = refusal("i.yml", first_part("fuzz_import_iod", "finding-yaml-dashes-in-key-hang.yml"));
+  EXPECT_NE(message.find("i.yml:3: YAML does not parse: the key '.---fion' holds '---'"), std::string::npos) << message;
+  message = refusal("j.yml", "%YAML:1.0\n a: 1\nx---b:\n a: 1\n");
+  EXPECT_NE(message.find("j.yml:3: YAML does not parse: the key 'x---b' holds '---'"), std::string::npos) << message;
 }
 
 // A number past int64 in an NTU catalog is parsed as a double, and converting it to the integer

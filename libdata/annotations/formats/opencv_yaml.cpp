@@ -199,6 +199,11 @@ void check_lines(const std::string& text, const std::string& shown) {
         fail({shown, line + 1}, "YAML does not parse: the key '" + l.substr(key, colon - key) +
                                     "' is not letters, digits, '_', '-' or '.' (an OpenCV key)");
     }
+    // Nor '---' inside a key: OpenCV's reader never returned on "x---b:" at the margin after an
+    // indented first line (fuzzing).
+    if (l.substr(key, colon - key).find("---") != std::string::npos)
+      fail({shown, line + 1}, "YAML does not parse: the key '" + l.substr(key, colon - key) +
+                                  "' holds '---' (YAML's document marker; an OpenCV key has none)");
   }
 }
 
