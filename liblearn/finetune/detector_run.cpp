@@ -63,10 +63,6 @@ const std::vector<OptionDecl>& finetune_options() {
            "the fusion conv and the fused C4; train the joins, neck and heads: a frozen probe); trunks (keep only "
            "the RGB and depth trunks fixed). Frozen parts run with BN in eval mode and have no optimiser state",
            one_of({"none", "encoder", "trunks"})},
-          {"channels-last", "auto",
-           "train with channels-last (NHWC) weights and inputs: auto (on CUDA, where cuDNN's NHWC kernels pay), "
-           "true or false; the layout changes how convolutions run, not the checkpoint or export",
-           one_of({"auto", "true", "false"})},
           {"anchor-iou", 0.213, "a box also takes every anchor above this IoU (YOLOv4's iou_thresh)", between(0, 1)},
           {"neighbour-cells", true, "a box also goes to the two nearer neighbour cells (YOLOv5)"},
           {"box-weight", 0.07, "weight of 1 - CIoU (YOLOv4's iou_normalizer)", at_least(0)},

@@ -246,8 +246,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   state->to(device);
   // Channels-last training (--channels-last; auto: on CUDA). The checkpoint and the export store
   // every tensor contiguous, so a run's files do not depend on the layout it trained in.
-  const auto layout = c["channels-last"].get<std::string>();
-  const bool nhwc = layout == "true" || (layout == "auto" && device.is_cuda());
+  const bool nhwc = trains_channels_last(c, device);
   if (nhwc)
     for (auto* m : {&state->model, &state->ema}) (*m)->set_memory_format(at::MemoryFormat::ChannelsLast);
 

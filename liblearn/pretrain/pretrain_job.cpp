@@ -94,8 +94,12 @@ double default_lr(const nlohmann::json& c) {
 // the iterator's buffers, which live until release()).
 class PairTask : public IteratorTask<batches::AugmentedBatchIterator> {
  public:
-  PairTask(Learner& learner, const shards::PairSource& source, batches::BatchConfig config, torch::Device device)
-      : IteratorTask(source, std::move(config)), learner_(learner), device_(device) {}
+  PairTask(Learner& learner, const shards::PairSource& source, batches::BatchConfig config, torch::Device device,
+           bool channels_last)
+      : IteratorTask(source, std::move(config)),
+        learner_(learner),
+        device_(device),
+        format_(channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous) {}
   torch::nn::Module& model() override { return learner_; }
   LossOutput loss(const StepContext& ctx) override {
     auto& batch = this->batch();
@@ -103,8 +107,10 @@ class PairTask : public IteratorTask<batches::AugmentedBatchIterator> {
     const std::int64_t s = batch.image_size;
     PairBatch pb;
     for (int v = 0; v < 2; ++v) {
-      pb.rgb[v] = stage_to_device(torch::from_blob(batch.views[v].rgb.data(), {b, 3, s, s}), device_);
-      pb.depth[v] = stage_to_device(torch::from_blob(batch.views[v].depth.data(), {b, 1, s, s}), device_);
+      pb.rgb[v] =
+          stage_to_device(torch::from_blob(batch.views[v].rgb.data(), {b, 3, s, s}), device_).contiguous(format_);
+      pb.depth[v] =
+          stage_to_device(torch::from_blob(batch.views[v].depth.data(), {b, 1, s, s}), device_).contiguous(format_);
     }
     return learner_.loss(pb, ctx);
   }
@@ -116,6 +122,7 @@ class PairTask : public IteratorTask<batches::AugmentedBatchIterator> {
  private:
   Learner& learner_;
   torch::Device device_;
+  at::MemoryFormat format_;
 };
 
 }  // namespace
@@ -240,13 +247,17 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   batches.augment = augment::AugmentConfig::for_mode(mode);
   apply_settings(batches.augment, augment::AugmentConfig::settings(), c);
 
-  PairTask task(*learner, source, batches, device);
+  // Channels-last training (--channels-last; auto: on CUDA): the weights (the momentum encoder's
+  // too) and the views in NHWC. Checkpoints and exports store every tensor contiguous.
+  const bool nhwc = trains_channels_last(c, device);
+  if (nhwc) to_channels_last(*learner);
+  PairTask task(*learner, source, batches, device, nhwc);
   RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
   {
     std::ostringstream data, hold;
     data << "data: " << cache.string() << ": " << reader.size() << " pairs from " << videos.size() << " videos; "
          << train.size() << " pairs from " << trained.size() << " videos train, batch " << c["batch"].get<int>() << ", "
-         << size << " px views, pairs " << mode;
+         << size << " px views, pairs " << mode << (nhwc ? ", channels-last" : "");
     rc.start_lines.push_back(data.str());
     hold << "holdout: " << held.size() << " of " << videos.size() << " videos (--holdout " << holdout
          << ") for `timclr pretrain eval` (holdout.json)";

@@ -39,6 +39,10 @@ const std::vector<OptionDecl>& runner_options() {
        one_of({"auto", "dynamic", "off"})},
       {"loss-scale-growth-interval", 2000, "dynamic loss scaling: clean steps before the scale doubles",
        between(1, 1e9)},
+      {"channels-last", "auto",
+       "train with channels-last (NHWC) weights and inputs: auto (on CUDA, where cuDNN's NHWC kernels pay), "
+       "true or false; the layout changes how convolutions run, not the checkpoint or export",
+       one_of({"auto", "true", "false"})},
   };
   return options;
 }
@@ -50,6 +54,19 @@ std::set<std::string> runner_resume_free() {
 
 std::set<std::string> rank_free_settings() {
   return {"threads", "data-threads", "verify", "out", "keep-checkpoints", "log-every"};
+}
+
+bool trains_channels_last(const nlohmann::json& c, const torch::Device& device) {
+  const auto layout = c.value("channels-last", std::string("auto"));
+  return layout == "true" || (layout == "auto" && device.is_cuda());
+}
+
+void to_channels_last(torch::nn::Module& model) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : model.parameters())
+    if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+  for (auto& b : model.buffers())
+    if (b.dim() == 4) b.set_data(b.contiguous(at::MemoryFormat::ChannelsLast));
 }
 
 void resolve_precision(nlohmann::json& c) {
@@ -128,7 +145,7 @@ const std::map<std::string, nlohmann::json>& settings_added_since_runs_began() {
       {"precision", "fp32"},      // --precision (issue 38): runs before it had no autocast
       {"loss-scale", "off"},      // --loss-scale (issue 38): nor loss scaling
       {"loss-scale-growth-interval", 2000},
-      {"channels-last", "auto"},  // finetune --channels-last (issue 38): NCHW on a CPU, as runs were
+      {"channels-last", "auto"},  // --channels-last (issue 38): NCHW on a CPU, as runs were
   };
   return added;
 }

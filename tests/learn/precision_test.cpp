@@ -204,6 +204,28 @@ TEST(Precision, Bf16AutocastTrainsWithinTheStatedToleranceOfFp32) {
   EXPECT_EQ(read_json(dir / "other" / "config.json")["precision"], "bf16");
 }
 
+// --channels-last true (auto's choice on CUDA) trains the encoders in NHWC: the first two losses
+// match NCHW's to float rounding, and are not the same bits (the layout did change).
+TEST(Precision, ChannelsLastPretrainsTheSameNetwork) {
+  ScratchDir dir("pretrain-nhwc");
+  const std::map<std::string, std::string> two = {{"--max-steps", "2"}, {"--epochs", "100"}};
+  auto nhwc = two;
+  nhwc["--channels-last"] = "true";
+  ASSERT_EQ(run_timclr(test::tiny_pretrain(dir / "nchw", two)).status, 0);
+  const auto res = run_timclr(test::tiny_pretrain(dir / "nhwc", nhwc));
+  ASSERT_EQ(res.status, 0) << res.output;
+  const auto a = read_metrics(dir / "nchw"), b = read_metrics(dir / "nhwc");
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i)
+    EXPECT_NEAR(a[i]["loss"].get<double>(), b[i]["loss"].get<double>(), 1e-5 * a[i]["loss"].get<double>())
+        << "step " << i + 1;
+  EXPECT_TRUE(a[0]["loss"] != b[0]["loss"] || a[1]["loss"] != b[1]["loss"])
+      << "NHWC gave NCHW's losses to the last bit: the layout did not change";
+  for (const auto& [name, t] : test::checkpoint_model(dir / "nhwc" / "checkpoint.pt"))
+    EXPECT_TRUE(t.is_contiguous()) << name;
+}
+
 TEST(Precision, APrecisionTheDeviceCannotRunIsAClearError) {
   ScratchDir dir("amp-refused");
   const auto fp16 = run_timclr(test::tiny_pretrain(dir / "run", twenty_steps({{"--precision", "fp16"}})));
