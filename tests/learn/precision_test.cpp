@@ -185,7 +185,7 @@ TEST(Precision, LossScalingWithoutOverflowChangesNoNumber) {
 
 // The stated tolerance of bf16 autocast on a CPU, from 20 steps of the tiny TimCLR (measured:
 // step 1, same weights, 0.4 % apart; later steps, whose weights have drifted apart, up to 3.2 %,
-// mean 1.1 %): step 1 within 1 %, every step within 6 %, the mean loss of the 20 within 2 %.
+// mean 1.2 %): step 1 within 1 %, every step within 6 %, the mean loss of the 20 within 2 %.
 TEST(Precision, Bf16AutocastTrainsWithinTheStatedToleranceOfFp32) {
   ScratchDir dir("amp-bf16");
   const auto [a, b] = plain_and_other(dir, {{"--precision", "bf16"}});
