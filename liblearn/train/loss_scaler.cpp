@@ -49,8 +49,10 @@ torch::Tensor LossScaler::unscale(const std::vector<torch::Tensor>& grads) const
 void LossScaler::update(const torch::Tensor& found_inf) {
   if (!config_.enabled) return;
   if (device_.is_cuda()) {
-    at::_amp_update_scale_(scale_, growth_tracker_, found_inf, config_.growth, config_.backoff,
-                           config_.growth_interval);
+    // The fused kernel takes found_inf as float32 on the scale's device (the runner's all-reduce
+    // carries it in float64).
+    const auto found = found_inf.to(scale_.device(), torch::kFloat).view({1});
+    at::_amp_update_scale_(scale_, growth_tracker_, found, config_.growth, config_.backoff, config_.growth_interval);
     return;
   }
   // _amp_update_scale_'s rule: on found_inf, S ← S·backoff and the counter ← 0; else the counter
