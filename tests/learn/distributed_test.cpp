@@ -7,6 +7,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <thread>
 
@@ -305,10 +306,17 @@ class TwoRanks : public ::testing::TestWithParam<std::string> {};
 // SyncBN sums in float64, gradients averaged over 2). Stated tolerances: the first loss 1e-5
 // relative (measured 4e-7), later losses 1e-4; weights 1e-3 absolute (measured 1.4e-4 for
 // timclr after 3 LARS steps, 1.3e-6 for simclr; a wrong gradient scale moves them by ~0.1).
+// "timclr-scaled" adds dynamic loss scaling that doubles its scale every step: the ranks carry
+// their unscale check in the losses' all-reduce, and both runs log the same scale.
 TEST_P(TwoRanks, EqualOneProcessOnTheGlobalBatch) {
   ScratchDir dir("dist-" + GetParam());
-  const std::map<std::string, std::string> o = {
-      {"--learner", GetParam()}, {"--max-steps", "3"}, {"--checkpoint-every", "1"}};
+  const bool scaled = GetParam() == "timclr-scaled";
+  std::map<std::string, std::string> o = {
+      {"--learner", scaled ? "timclr" : GetParam()}, {"--max-steps", "3"}, {"--checkpoint-every", "1"}};
+  if (scaled) {
+    o["--loss-scale"] = "dynamic";
+    o["--loss-scale-growth-interval"] = "1";
+  }
   auto one = o, two = o;
   one["--out"] = (dir / "one").string();
   two["--out"] = (dir / "two").string();
@@ -324,6 +332,11 @@ TEST_P(TwoRanks, EqualOneProcessOnTheGlobalBatch) {
     const double a = m1[s]["loss"].get<double>(), b = m2[s]["loss"].get<double>();
     EXPECT_NEAR(a, b, (s == 0 ? 1e-5 : 1e-4) * std::abs(a)) << "step " << s + 1;
     EXPECT_EQ(m2[s]["pairs_per_s"].is_number(), true);
+    if (scaled) {
+      EXPECT_EQ(m2[s]["loss_scale"].get<double>(), 65536.0 * std::pow(2.0, static_cast<double>(s + 1)));
+      EXPECT_EQ(m1[s]["loss_scale"], m2[s]["loss_scale"]);
+      EXPECT_EQ(m2[s]["skipped"].get<int>(), 0);
+    }
   }
   std::string worst;
   const double d = max_abs_diff(test::checkpoint_model(dir / "one" / "checkpoint.pt"),
@@ -332,7 +345,13 @@ TEST_P(TwoRanks, EqualOneProcessOnTheGlobalBatch) {
   std::cout << GetParam() << ": 2 ranks vs 1, largest weight difference " << d << " (" << worst << ")\n";
 }
 
-INSTANTIATE_TEST_SUITE_P(Learners, TwoRanks, ::testing::Values("timclr", "simclr"));
+INSTANTIATE_TEST_SUITE_P(Learners, TwoRanks, ::testing::Values("timclr", "simclr", "timclr-scaled"),
+                         [](const ::testing::TestParamInfo<std::string>& p) {
+                           std::string name = p.param;
+                           for (auto& ch : name)
+                             if (ch == '-') ch = '_';
+                           return name;
+                         });
 
 // Starts rank `rank` of 2 in the background; returns its PID.
 int start_rank(int rank, int port, const std::string& args, const fs::path& log) {
