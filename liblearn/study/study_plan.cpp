@@ -331,6 +331,12 @@ void apply_override(json& study, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     fail("--set " + assignment + ": expected PATH=VALUE (e.g. pretrain.max-steps=2000)");
+  try {
+    // A string that is not UTF-8 would throw later, where the plan's keys are digested.
+    (void)json(assignment).dump();
+  } catch (const json::type_error&) {
+    fail("--set: an assignment that is not UTF-8 (" + std::to_string(assignment.size()) + " bytes)");
+  }
   const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (value.is_discarded()) value = text;
@@ -344,7 +350,7 @@ void apply_override(json& study, const std::string& assignment) {
     if (at->is_array()) {
       json* found = nullptr;
       for (auto& e : *at)
-        if (e.is_object() && e.value("name", std::string()) == p) found = &e;
+        if (e.is_object() && e.contains("name") && e["name"].is_string() && e["name"] == p) found = &e;
       if (!found) fail("--set " + assignment + ": no arm named '" + p + "'");
       if (last) fail("--set " + assignment + ": set a setting of the arm, not the arm");
       at = found;

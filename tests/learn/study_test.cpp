@@ -197,6 +197,12 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
             std::string::npos);
   EXPECT_NE(message([&] { apply_override(s, "nothere.x=1"); }).find("no 'nothere'"), std::string::npos);
   EXPECT_NE(message([&] { apply_override(s, "pretrain"); }).find("PATH=VALUE"), std::string::npos);
+  // Found by fuzzing (corpus/fuzz_study/finding-override-*): an arm whose name is not a string,
+  // and an assignment that is not UTF-8, escaped as nlohmann exceptions; both are refused.
+  json odd = tiny_study();
+  odd["arms"][0]["name"] = {{"e", ""}};
+  EXPECT_NE(message([&] { apply_override(odd, "arms.r=3"); }).find("no arm named 'r'"), std::string::npos);
+  EXPECT_NE(message([&] { apply_override(s, "finetune.lr=\xff"); }).find("not UTF-8"), std::string::npos);
   json owned = tiny_study();
   owned["finetune"]["out"] = "x";
   EXPECT_NE(
