@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A study's settings are checked when it is planned, before any step runs: a mistyped setting
-# (a verb's flag, a study field) fails `study run --dry-run` naming the step, the verb and the
+# (a verb's flag, a study field) fails `study run --dry-run` naming the field, the verb and the
 # nearest name; a dry run needs no --out and ends with an estimate per step kind.
 set -euo pipefail
 : "${TIMCLR:?}" "${TIMCLR_SOURCE_DIR:?}"
@@ -34,9 +34,13 @@ grep -Eq "^  pretrain +[0-9]+ steps  [0-9]+:[0-9]{2}:[0-9]{2}  \(reference: " dr
 grep -Eq "^  total +[0-9]+:[0-9]{2}:[0-9]{2}" dry.log
 test ! -e STUDY_DIR  # nothing written
 
-# 2. A flag a verb does not take: named at plan time with the nearest, nothing has run.
-expect_fail typo "\`timclr pretrain\` refuses its settings" "max_steps" "(did you mean '--max-steps'?)" \
-  "nothing has run" -- study run "$study" --dry-run --set pretrain.max_steps=5
+# 2. A flag a verb does not take: named at plan time, against the verb's declared options
+# (liblearn/study/step_contract.hpp), with the study field and the nearest name.
+expect_fail typo "pretrain.max_steps: timclr pretrain has no option --max_steps" "(did you mean '--max-steps'?)" \
+  -- study run "$study" --dry-run --set pretrain.max_steps=5
+# A prefix the verb's flag parser would take as an abbreviation is refused too.
+expect_fail prefix "arms[0].finetune.max-step: timclr finetune has no option --max-step" -- \
+  study run "$study" --dry-run --set arms.scratch.finetune.max-step=5
 expect_fail sampels "timclr synth ntu" "sampels" "(did you mean '--samples'?)" -- \
   study run "$study" --out "$work/out" --set data.pairs.synth.sampels=3
 test ! -e "$work/out/steps"  # failed before the first step
