@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -269,6 +270,29 @@ json SequenceCatalog::to_json() const {
   return j;
 }
 
+namespace {
+
+// v as an integer in [lo, hi] (`path` names it); a float (e.g. a number too large for 64 bits,
+// which the parser keeps as a double) or a value out of range is refused before any conversion.
+long integer_value(const json& v, const std::string& path, const std::string& file, long lo, long hi) {
+  const bool in_range = v.is_number_integer() &&
+                        !(v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)) &&
+                        v.get<std::int64_t>() >= lo && v.get<std::int64_t>() <= hi;
+  if (!in_range)
+    fail({file}, path + ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<long>(v.get<std::int64_t>());
+}
+
+cv::Size size_value(const json& e, const std::string& key, const std::string& where, const std::string& file) {
+  const json& pair = e.at(key);
+  if (!pair.is_array() || pair.size() != 2) fail({file}, where + "." + key + ": must be [width, height]");
+  constexpr long kMaxSide = 1 << 20;
+  return {static_cast<int>(integer_value(pair[0], where + "." + key + "[0]", file, 1, kMaxSide)),
+          static_cast<int>(integer_value(pair[1], where + "." + key + "[1]", file, 1, kMaxSide))};
+}
+
+}  // namespace
+
 SequenceCatalog SequenceCatalog::from_json(const json& j, const std::string& file) {
   if (!j.is_object() || j.value("format", std::string()) != "timclr-sequences")
     fail({file}, "not a sequence catalog (no \"format\": \"timclr-sequences\"; a `timclr sequences index` output)");
@@ -283,9 +307,10 @@ SequenceCatalog SequenceCatalog::from_json(const json& j, const std::string& fil
     for (const auto& e : j.at("sequences")) {
       Sequence s;
       s.name = e.at("name").get<std::string>();
-      s.frames = e.at("frames").get<long>();
-      s.rgb_size = {e.at("rgb_size").at(0).get<int>(), e.at("rgb_size").at(1).get<int>()};
-      s.depth_size = {e.at("depth_size").at(0).get<int>(), e.at("depth_size").at(1).get<int>()};
+      const std::string where = "$.sequences['" + s.name + "']";
+      s.frames = integer_value(e.at("frames"), where + ".frames", file, 1, std::numeric_limits<int>::max());
+      s.rgb_size = size_value(e, "rgb_size", where, file);
+      s.depth_size = size_value(e, "depth_size", where, file);
       s.depth_frames = e.at("depth_frames").get<std::vector<std::string>>();
       s.rgb_video = e.value("rgb_video", std::string());
       if (e.contains("rgb_frames")) s.rgb_frames = e["rgb_frames"].get<std::vector<std::string>>();

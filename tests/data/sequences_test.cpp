@@ -153,6 +153,26 @@ TEST(Sequences, TheCatalogRoundTripsThroughItsJson) {
               sq::SequenceCatalog::from_json({{"format", "x"}}, "f.json");
             }).find("f.json: not a sequence catalog"),
             std::string::npos);
+  // Integer fields are checked before they are converted: a number too large for 64 bits is
+  // parsed as a double (found by fuzz_json_files under UBSan: float-to-integer overflow).
+  auto broken = c.to_json();
+  broken["sequences"][0]["frames"] = nlohmann::json::parse("124444444444444444444");
+  EXPECT_NE(timclr::test::data_error_of([&] {
+              sq::SequenceCatalog::from_json(broken, "f.json");
+            }).find("f.json: $.sequences['s'].frames: must be an integer in [1, "),
+            std::string::npos);
+  broken = c.to_json();
+  broken["sequences"][0]["rgb_size"][1] = 32.5;
+  EXPECT_NE(timclr::test::data_error_of([&] {
+              sq::SequenceCatalog::from_json(broken, "f.json");
+            }).find("$.sequences['s'].rgb_size[1]: must be an integer"),
+            std::string::npos);
+  broken = c.to_json();
+  broken["sequences"][0]["depth_size"] = {32};
+  EXPECT_NE(timclr::test::data_error_of([&] {
+              sq::SequenceCatalog::from_json(broken, "f.json");
+            }).find("$.sequences['s'].depth_size: must be [width, height]"),
+            std::string::npos);
 }
 
 TEST(SequencesCli, EachLayoutBuildsACacheOfTheSequencesNames) {
