@@ -1,13 +1,15 @@
 #pragma once
 // Non-maximum suppression (libtorch 1.13 has none) and the step from decoded predictions to
-// per-image detections. Boxes are x1, y1, x2, y2; IoU as torchvision.ops.box_iou computes it
-// (no +1), and a box is suppressed when its IoU with a kept box of the same class is strictly
-// greater than the threshold (torchvision.ops.nms). Candidates are visited by score,
-// descending, ties in input order (a stable sort), so the result is deterministic.
+// per-image detections, on tensors: the tensor form of liblearn/deploy/postprocess.hpp's. Boxes are x1, y1, x2, y2; IoU
+// as torchvision.ops.box_iou computes it (no +1), and a box is suppressed when its IoU with a kept box of the same
+// class is strictly greater than the threshold (torchvision.ops.nms). Candidates are visited by score, descending, ties
+// in input order (a stable sort), so the result is deterministic.
 #include <cstdint>
 #include <vector>
 
 #include <torch/torch.h>
+
+#include "liblearn/deploy/postprocess.hpp"
 
 namespace timclr::learn {
 
@@ -17,21 +19,9 @@ namespace timclr::learn {
 torch::Tensor nms(const torch::Tensor& boxes, const torch::Tensor& scores, double iou_threshold,
                   const torch::Tensor& classes = {});
 
-struct NmsConfig {
-  double score_threshold = 0.001;
-  double iou_threshold = 0.65;
-  std::int64_t max_detections = 100;  // per image, after NMS
-  std::int64_t pre_nms = 30000;       // candidates kept by score before NMS
-  // Presets: evaluation (pycocotools-style, 0.001 / 0.65 / 100) and detection (0.25 / 0.45).
-  static NmsConfig evaluation() { return {}; }
-  static NmsConfig detection() { return {0.25, 0.45, 300, 30000}; }
-};
-
-struct Detection {
-  float x1 = 0, y1 = 0, x2 = 0, y2 = 0;  // input pixels
-  float score = 0;                       // objectness × class probability
-  int cls = 0;                           // class index
-};
+// The presets and the detection type are the deploy library's (one rule for every backend).
+using NmsConfig = deploy::NmsConfig;
+using Detection = deploy::NetworkDetection;  // input pixels, score, class index
 
 // One image's decoded rows [N, 5 + C] (cx, cy, w, h, objectness, class probabilities; see
 // decode()) to detections: every (row, class) with objectness × class probability above the

@@ -12,13 +12,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "libdata/augment/letterbox.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
 #include "libdata/eval/coco_results.hpp"
-#include "liblearn/core/runtime.hpp"
-#include "liblearn/finetune/detector_eval.hpp"
+#include "liblearn/deploy/detector.hpp"
+#include "liblearn/finetune/torch_backend.hpp"
 
 namespace timclr::learn {
 
@@ -37,7 +36,7 @@ struct Item {
 };
 
 struct Loaded {
-  cv::Mat rgb, depth;  // source size: RGB order; CV_16UC1 or empty
+  cv::Mat bgr, depth;  // source size: B, G, R order as read; CV_16UC1 or empty
 };
 
 Loaded load(const Item& item) {
@@ -45,28 +44,31 @@ Loaded load(const Item& item) {
   // The importers' header checks before any decode: a 12000 x 12000 PNG would take 1 GB.
   check_image_header(item.rgb, Where(item.rgb.string()));
   if (!item.depth.empty()) check_image_header(item.depth, Where(item.depth.string()));
-  const cv::Mat bgr = cv::imread(item.rgb.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) fail({item.rgb.string()}, "cannot read the image (missing, or not an image OpenCV decodes)");
-  cv::cvtColor(bgr, l.rgb, cv::COLOR_BGR2RGB);
+  l.bgr = cv::imread(item.rgb.string(), cv::IMREAD_COLOR);
+  if (l.bgr.empty()) fail({item.rgb.string()}, "cannot read the image (missing, or not an image OpenCV decodes)");
   if (!item.depth.empty()) {
     l.depth = cv::imread(item.depth.string(), cv::IMREAD_ANYDEPTH);
     if (l.depth.empty()) fail({item.depth.string()}, "cannot read the depth image");
     if (l.depth.type() != CV_16UC1) fail({item.depth.string()}, "depth must be a 16-bit PNG of millimetres");
-    if (l.depth.size() != l.rgb.size())
+    if (l.depth.size() != l.bgr.size())
       fail({item.depth.string()}, "depth is " + std::to_string(l.depth.cols) + "x" + std::to_string(l.depth.rows) +
-                                      " but the RGB image is " + std::to_string(l.rgb.cols) + "x" +
-                                      std::to_string(l.rgb.rows) + " (register depth to the RGB grid first)");
+                                      " but the RGB image is " + std::to_string(l.bgr.cols) + "x" +
+                                      std::to_string(l.bgr.rows) + " (register depth to the RGB grid first)");
   }
   return l;
 }
 
-std::vector<eval::CocoDetection> run_one(const DetectorRun& run, const Loaded& l, int image_id, const NmsConfig& nms) {
-  const auto lb = augment::letterbox_for(l.rgb.size(), run.size);
-  const cv::Mat rgb = augment::letterbox_image(l.rgb, run.size, cv::INTER_LINEAR, cv::Scalar::all(114));
-  const cv::Mat depth =
-      l.depth.empty() ? cv::Mat() : augment::letterbox_image(l.depth, run.size, cv::INTER_NEAREST, cv::Scalar(0));
-  const auto dets = detect_batch(*run.model.ptr(), make_input({rgb}, {depth}, run.input), nms);
-  return to_source(dets[0], lb, l.rgb.cols, l.rgb.rows, image_id, run.category_ids);
+std::vector<eval::CocoDetection> run_one(deploy::Detector& detector, const Loaded& l, int image_id) {
+  std::vector<eval::CocoDetection> out;
+  for (const auto& d : detector.detect(l.bgr, l.depth)) {
+    eval::CocoDetection c;
+    c.image_id = image_id;
+    c.category_id = d.category_id;
+    c.box = {d.x1, d.y1, static_cast<double>(d.x2) - d.x1, static_cast<double>(d.y2) - d.y1};
+    c.score = d.score;
+    out.push_back(c);
+  }
+  return out;
 }
 
 void draw(cv::Mat& bgr, const DetectReport& report, const std::vector<eval::CocoDetection>& dets) {
@@ -179,12 +181,20 @@ std::vector<Item> inputs(const DetectRequest& r, bool& single) {
 
 DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   if (r.rgb.empty() == r.list.empty()) fail("give --rgb IMG|DIR or --list FILE");
-  set_threads(r.threads);
-  const auto run = load_detector_run(r.model, /*fold_bn=*/true);
+  register_torch_backend();
+  deploy::DetectorOptions options;
+  options.backend = r.backend;
+  options.device = r.device;
+  options.threads = r.threads;
+  options.score_threshold = r.nms.score_threshold;
+  options.iou_threshold = r.nms.iou_threshold;
+  options.max_detections = r.nms.max_detections;
+  auto detector = deploy::Detector::open(r.model, options);
   DetectReport report;
-  report.category_ids = run.category_ids;
-  report.category_names = run.category_names;
-  const bool needs_depth = run.config.at("modality") != "rgb";
+  report.category_ids = detector.metadata().category_ids;
+  report.category_names = detector.metadata().category_names;
+  report.backend = detector.backend();
+  const bool needs_depth = detector.needs_depth();
   const auto items = inputs(r, report.single);
   std::optional<CocoIds> coco_ids;
   if (!r.coco.empty()) coco_ids = read_coco_ids(r.coco);
@@ -204,7 +214,7 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
     std::optional<CocoImage> listed;
     if (coco_ids) listed = coco_ids->find(items[i].rgb, rgb_root);
     image.id = listed ? listed->id : static_cast<int>(i) + 1;
-    image.detections = run_one(run, loaded, image.id, r.nms);
+    image.detections = run_one(detector, loaded, image.id);
     latency_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     report.detections += image.detections.size();
     if (listed)
@@ -215,8 +225,7 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
     image.rgb = items[i].rgb;
     image.depth = items[i].depth;
     if (!r.out.empty()) {
-      cv::Mat bgr;
-      cv::cvtColor(loaded.rgb, bgr, cv::COLOR_RGB2BGR);
+      cv::Mat bgr = loaded.bgr.clone();
       draw(bgr, report, image.detections);
       const fs::path file =
           report.single ? fs::path(r.out) : fs::path(r.out) / (items[i].rgb.stem().string() + ".detections.png");
@@ -234,7 +243,7 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   };
   report.p50_ms = at(0.5);
   report.p99_ms = at(0.99);
-  report.threads = torch::get_num_threads();
+  report.threads = detector.threads();
   if (!r.json.empty()) {
     std::vector<eval::CocoDetection> all;
     std::map<std::int64_t, std::string> file_names, category_names;
@@ -245,8 +254,8 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
       files.push_back(
           {{"id", im.id}, {"file_name", im.file_name}, {"rgb", im.rgb.string()}, {"depth", im.depth.string()}});
     }
-    for (std::size_t k = 0; k < run.category_ids.size(); ++k)
-      category_names[run.category_ids[k]] = run.category_names[k];
+    for (std::size_t k = 0; k < report.category_ids.size(); ++k)
+      category_names[report.category_ids[k]] = report.category_names[k];
     auto results = eval::coco_results_json(all, file_names, category_names);
     if (report.single) {
       write_json_atomic(r.json, {{"image", files[0]}, {"detections", results}});

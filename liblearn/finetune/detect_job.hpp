@@ -10,7 +10,9 @@
 // file's, folder included), else 1-based positions in sorted / listed order and the name relative
 // to the --rgb folder (one image, a list's line: the file's name). Every detection carries its
 // image's file_name. Images are letterboxed as detection shards are (augment/letterbox.hpp) and
-// each box mapped back to source pixels.
+// each box mapped back to source pixels: the deploy API's rules (liblearn/deploy/detector.hpp),
+// which runs the network with the backend --backend names (a run directory or .pt: libtorch; an
+// .onnx: OpenCV DNN).
 #include <filesystem>
 #include <ostream>
 #include <string>
@@ -22,7 +24,7 @@
 namespace timclr::learn {
 
 struct DetectRequest {
-  std::filesystem::path model;  // a finetune run directory
+  std::filesystem::path model;  // a finetune run directory, a `finetune export` .pt or an ONNX export
   std::string rgb;              // an image or a folder (or empty, with `list`)
   std::string depth;            // its depth PNG, or a folder with the same file names
   std::string list;             // a file of lines 'RGB [DEPTH]', relative to the file's folder
@@ -30,7 +32,9 @@ struct DetectRequest {
   std::string out;              // one image: the PNG; several: the folder for the pictures
   std::string json;             // one image: its detections; several: COCO results
   NmsConfig nms = NmsConfig::detection();
-  int threads = 0;  // libtorch threads, 0 = one per core
+  int threads = 0;               // the backend's threads, 0 = one per core
+  std::string backend = "auto";  // deploy::DetectorOptions::backend: auto | torch | opencv
+  std::string device = "cpu";    // cpu | cuda
 };
 
 struct DetectedImage {
@@ -49,6 +53,7 @@ struct DetectReport {
   double seconds = 0;             // everything, reading, drawing and writing included
   double p50_ms = 0, p99_ms = 0;  // per image: read, letterbox, forward, NMS
   int threads = 0;
+  std::string backend;            // which ran the network (torch, opencv)
   std::size_t without_depth = 0;  // images a depth model read without depth (said once, counted)
   // The category's name, or its id as text for an id the run does not know.
   std::string category_name(std::int64_t id) const;

@@ -191,62 +191,8 @@ DetectorRun load_detector_run(const fs::path& run_dir, bool fold_bn, torch::Devi
   return run;
 }
 
-nlohmann::json InputSpec::to_json() const {
-  return {{"rgb",
-           {{"channels", "R, G, B"},
-            {"value", "(v / 255 - mean) / std per channel, v the 8-bit value"},
-            {"mean", rgb_mean},
-            {"std", rgb_std},
-            {"interpolation", "bilinear (cv::INTER_LINEAR)"},
-            {"pad", 114}}},
-          {"depth",
-           {{"value", "min(millimetres / depth_scale_mm, 1); 0 = no reading"},
-            {"depth_scale_mm", depth_scale_mm},
-            {"interpolation", "nearest (cv::INTER_NEAREST)"},
-            {"pad", 0}}},
-          {"letterbox",
-           {{"scale", "min(size / width, size / height)"},
-            {"resized", "round(width * scale) x round(height * scale)"},
-            {"pad", "pad_x = floor((size - resized width) / 2), pad_y likewise; the image at (pad_x, pad_y)"},
-            {"to_source", "x_source = (x - pad_x) / scale, y likewise, clipped to the image"}}},
-          {"layout", "NCHW float32: rgb [B, 3, size, size], depth [B, 1, size, size]"},
-          // format_version 1's keys, still read by older readers.
-          {"rgb_mean", rgb_mean},
-          {"rgb_std", rgb_std},
-          {"depth_scale_mm", depth_scale_mm}};
-}
-
-InputSpec InputSpec::from_json(const nlohmann::json& input) {
-  InputSpec spec;
-  if (!input.is_object()) return spec;
-  const auto triple = [&](const char* key, std::array<float, 3>& out, bool positive) {
-    if (!input.contains(key)) return;
-    const auto& v = input.at(key);
-    if (!v.is_array() || v.size() != 3) throw DataError(std::string("input.") + key + ": expected 3 numbers");
-    for (std::size_t i = 0; i < 3; ++i) {
-      if (!v[i].is_number()) throw DataError(std::string("input.") + key + ": expected 3 numbers");
-      const double x = v[i].get<double>();
-      if (!std::isfinite(x) || (positive && !(x > 0)))
-        throw DataError(std::string("input.") + key + ": " + v.dump() + (positive ? " must be positive" : ""));
-      out[i] = static_cast<float>(x);
-    }
-  };
-  triple("rgb_mean", spec.rgb_mean, false);
-  triple("rgb_std", spec.rgb_std, true);
-  if (input.contains("depth_scale_mm")) {
-    const auto& v = input.at("depth_scale_mm");
-    if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()))
-      throw DataError("input.depth_scale_mm: " + v.dump() + " must be a positive number");
-    spec.depth_scale_mm = v.get<float>();
-  }
-  return spec;
-}
-
-StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& category_ids,
-                          const std::vector<std::string>& category_names, const InputSpec& input) {
-  StateDict dict;
-  dict.tensors = named_state(model);
-  const auto& c = model.config();
+nlohmann::json detector_metadata(const DetectorConfig& c, int size, const std::vector<int>& category_ids,
+                                 const std::vector<std::string>& category_names, const InputSpec& input) {
   nlohmann::json anchors = nlohmann::json::array();
   for (const auto& a : c.anchors) anchors.push_back({a[0], a[1]});
   const auto preset = [](const NmsConfig& n) {
@@ -255,33 +201,60 @@ StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& 
                           {"max_detections", n.max_detections},
                           {"pre_nms", n.pre_nms}};
   };
-  dict.metadata = {
-      {"format", "timclr-detector"},
-      {"format_version", 2},
-      {"learner", "myolov4"},
-      {"modality", c.modality},
-      {"depth_encoding", c.depth_encoding},
-      {"fuse_at", block_name(c.fuse_at)},
-      {"width", c.width},
-      {"size", size},
-      {"anchors", anchors},
-      {"anchors_per_scale", kAnchorsPerScale},
-      {"strides", kDetectionStrides},
-      {"categories", {{"ids", category_ids}, {"names", category_names}}},
-      {"input", input.to_json()},
-      {"output",
-       {{"maps",
-         "per stride s (8, then 16): [B, 3, size / s, size / s, 5 + classes] logits (tx, ty, tw, th, "
-         "objectness, classes); the ONNX graph gives each as the head's [B, 3 * (5 + classes), H, W]"},
-        {"decode",
-         "centre = (2 sigmoid(t_xy) - 0.5 + cell) * stride, size = (2 sigmoid(t_wh))^2 * anchor, objectness and "
-         "class probabilities sigmoid; anchors[3 s + a] belong to stride index s"},
-        {"score", "objectness * class probability; every (box, class) above the score threshold is a candidate"},
-        {"nms",
-         "per class, torchvision's rule (suppress IoU > iou_threshold), the pre_nms best candidates by "
-         "score first, then the max_detections best kept"}}},
-      {"nms", {{"evaluation", preset(NmsConfig::evaluation())}, {"detection", preset(NmsConfig::detection())}}}};
+  return {{"format", "timclr-detector"},
+          {"format_version", 2},
+          {"learner", "myolov4"},
+          {"modality", c.modality},
+          {"depth_encoding", c.depth_encoding},
+          {"fuse_at", block_name(c.fuse_at)},
+          {"width", c.width},
+          {"size", size},
+          {"anchors", anchors},
+          {"anchors_per_scale", kAnchorsPerScale},
+          {"strides", kDetectionStrides},
+          {"categories", {{"ids", category_ids}, {"names", category_names}}},
+          {"input", input.to_json()},
+          {"output",
+           {{"maps",
+             "per stride s (8, then 16): [B, 3, size / s, size / s, 5 + classes] logits (tx, ty, tw, th, "
+             "objectness, classes); the ONNX graph gives each as the head's [B, 3 * (5 + classes), H, W]"},
+            {"decode",
+             "centre = (2 sigmoid(t_xy) - 0.5 + cell) * stride, size = (2 sigmoid(t_wh))^2 * anchor, objectness and "
+             "class probabilities sigmoid; anchors[3 s + a] belong to stride index s"},
+            {"score", "objectness * class probability; every (box, class) above the score threshold is a candidate"},
+            {"nms",
+             "per class, torchvision's rule (suppress IoU > iou_threshold), the pre_nms best candidates by "
+             "score first, then the max_detections best kept"}}},
+          {"nms", {{"evaluation", preset(NmsConfig::evaluation())}, {"detection", preset(NmsConfig::detection())}}}};
+}
+
+StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& category_ids,
+                          const std::vector<std::string>& category_names, const InputSpec& input) {
+  StateDict dict;
+  dict.tensors = named_state(model);
+  dict.metadata = detector_metadata(model.config(), size, category_ids, category_names, input);
   return dict;
+}
+
+DetectorConfig detector_config_of_export(const nlohmann::json& metadata, const std::string& file) {
+  const auto m = deploy::ExportMetadata::from_json(metadata, file);
+  DetectorConfig d;
+  d.modality = m.modality;
+  d.depth_encoding = m.depth_encoding;
+  try {
+    d.width = metadata.at("width").get<double>();
+    d.fuse_at = parse_block(metadata.at("fuse_at").get<std::string>());
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(file + ": metadata width / fuse_at: " + e.what());
+  }
+  d.classes = m.classes();
+  d.anchors = m.anchors;
+  d.prior_size = metadata.value("size", m.size);
+  if (m.strides != std::vector<int>(kDetectionStrides.begin(), kDetectionStrides.end()) ||
+      m.anchors_per_scale != kAnchorsPerScale)
+    throw DataError(file + ": strides / anchors_per_scale are not MYOLOv4's (8, 16 and 3)");
+  validate(d);
+  return d;
 }
 
 StateDict detector_state_dict(const DetectorRun& run) {

@@ -16,8 +16,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "libdata/augment/view_transform.hpp"
 #include "libdata/core/options.hpp"
+#include "liblearn/deploy/export_metadata.hpp"
 #include "liblearn/detect/myolov4.hpp"
 #include "liblearn/io/state_dict.hpp"
 
@@ -58,18 +58,8 @@ class DetectorStateImpl : public torch::nn::Module {
 };
 TORCH_MODULE(DetectorState);
 
-// How an image becomes the network's input: config.json's and the export's "input" entry.
-struct InputSpec {
-  std::array<float, 3> rgb_mean{augment::kImagenetMean[0], augment::kImagenetMean[1], augment::kImagenetMean[2]};
-  std::array<float, 3> rgb_std{augment::kImagenetStd[0], augment::kImagenetStd[1], augment::kImagenetStd[2]};
-  float depth_scale_mm = augment::kDepthScaleMm;  // depth input = min(mm / depth_scale_mm, 1)
-  // Every rule a second runtime needs (schemas/detector-export.md: letterbox, interpolation and
-  // padding per modality, normalisation), with the numbers above.
-  nlohmann::json to_json() const;
-  // From a run's "input" (only the numbers are read; a run without one has the defaults).
-  // DataError naming the key on a wrong shape, a non-finite value or a non-positive std or scale.
-  static InputSpec from_json(const nlohmann::json& input);
-};
+// How an image becomes the network's input: the deploy library's (liblearn/deploy/export_metadata.hpp).
+using InputSpec = deploy::InputSpec;
 
 struct DetectorRun {
   nlohmann::json config;
@@ -100,6 +90,13 @@ StateDict detector_state_dict(const DetectorRun& run);
 // {}, trunks -> rgb, depth; encoder -> rgb, depth, fusion, rgbd (what a pretraining export
 // initialises; the joins of fuse-at c4 / c5 start new and are trained). DataError otherwise.
 std::vector<std::string> frozen_children(const std::string& freeze);
+// The export's metadata alone (detector_export's), for a model of `config`.
+nlohmann::json detector_metadata(const DetectorConfig& config, int size, const std::vector<int>& category_ids,
+                                 const std::vector<std::string>& category_names, const InputSpec& input);
+// The model an export's metadata describes (its width, fusion point, modality, encoding,
+// classes and anchors). DataError naming `file` when the metadata does not parse
+// (deploy::ExportMetadata::from_json) or describes another network.
+DetectorConfig detector_config_of_export(const nlohmann::json& metadata, const std::string& file);
 // The same for any model (e.g. bench detector's random one): `size` the side it was trained at,
 // categories in class-index order.
 StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& category_ids,

@@ -12,6 +12,8 @@ target_link_libraries(timclr_fuzz_support PUBLIC timclr_data timclr_warnings)
 set(TIMCLR_FUZZ_EXTRA_fuzz_state_dict ${PROJECT_SOURCE_DIR}/liblearn/io/state_dict.cpp
                                       ${PROJECT_SOURCE_DIR}/liblearn/io/pickle.cpp)
 set(TIMCLR_FUZZ_EXTRA_fuzz_study ${PROJECT_SOURCE_DIR}/liblearn/study/study_plan.cpp)
+set(TIMCLR_FUZZ_EXTRA_fuzz_detector_export ${PROJECT_SOURCE_DIR}/liblearn/deploy/onnx_metadata.cpp
+                                           ${PROJECT_SOURCE_DIR}/liblearn/deploy/export_metadata.cpp)
 
 foreach(source ${TIMCLR_FUZZ_TARGETS})
   get_filename_component(name ${source} NAME_WE)

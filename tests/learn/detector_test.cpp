@@ -658,6 +658,38 @@ TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
                     " " + score + " " + dir.path().string() + " 2>&1");
   EXPECT_EQ(res.status, 0) << res.output;
   std::cout << res.output;
+  // The deploy API's two backends in C++ (timclr detect --model FILE): OpenCV DNN on the ONNX
+  // graph, libtorch on the export file; both against the run directory's boxes.
+  const auto expected = read_json(dir / "dt.json");
+  for (const auto* weights : {"detector.onnx", "det.pt"}) {
+    const auto out = dir / (std::string(weights) + ".json");
+    res = run_timclr("detect --model " + (dir / weights).string() + " --list " + (dir / "list.txt").string() +
+                     " --score " + score + " --json " + out.string());
+    ASSERT_EQ(res.status, 0) << res.output;
+    EXPECT_NE(res.output.find(std::string(weights) == "det.pt" ? "torch backend" : "opencv backend"), std::string::npos)
+        << res.output;
+    const auto got = read_json(out);
+    ASSERT_EQ(got.size(), expected.size()) << weights;
+    double worst_px = 0, worst_score = 0;
+    for (const auto& e : expected) {
+      double best = 1e9, best_score = 0;
+      for (const auto& g : got) {
+        if (g["image_id"] != e["image_id"] || g["category_id"] != e["category_id"]) continue;
+        double d = 0;
+        for (int k = 0; k < 4; ++k) d = std::max(d, std::abs(g["bbox"][k].get<double>() - e["bbox"][k].get<double>()));
+        if (d < best) {
+          best = d;
+          best_score = std::abs(g["score"].get<double>() - e["score"].get<double>());
+        }
+      }
+      worst_px = std::max(worst_px, best);
+      worst_score = std::max(worst_score, best_score);
+    }
+    std::cout << weights << " through timclr detect: " << got.size() << " detections, largest |coordinate difference| "
+              << worst_px << " px, |score difference| " << worst_score << "\n";
+    EXPECT_LT(worst_px, 0.5) << weights;
+    EXPECT_LT(worst_score, 1e-3) << weights;
+  }
   // The schema document's Python example, on the .pt and on the .onnx.
   const auto first = f / "people" / dataset["images"][0]["rgb"].get<std::string>();
   const auto first_depth = f / "people" / dataset["images"][0]["depth"].get<std::string>();

@@ -16,8 +16,12 @@ int detect(int argc, char** argv) {
   double score = 0, iou = 0;
   int max_det = 0;
   po::options_description options("options");
-  options.add_options()("model", po::value(&model)->required(), "finetune run directory")(
-      "rgb", po::value(&r.rgb), "an RGB image, or a folder of them")(
+  options.add_options()("model", po::value(&model)->required(),
+                        "a finetune run directory, a `finetune export` file (.pt) or an ONNX export (.onnx)")(
+      "backend", po::value(&r.backend)->default_value("auto"),
+      "auto (by --model: .onnx -> opencv, else torch) | torch (libtorch) | opencv (OpenCV DNN, ONNX only)")(
+      "device", po::value(&r.device)->default_value("cpu"), "cpu | cuda")("rgb", po::value(&r.rgb),
+                                                                          "an RGB image, or a folder of them")(
       "depth", po::value(&r.depth), "its 16-bit depth PNG (mm, on the RGB grid), or a folder with the same file names")(
       "list", po::value(&r.list), "a file of lines 'RGB [DEPTH]' (instead of --rgb)")(
       "out", po::value(&r.out), "one image: the picture with boxes (PNG); several: a folder for the pictures")(
@@ -37,10 +41,11 @@ int detect(int argc, char** argv) {
       "NMS IoU threshold")(
       "max-det", po::value(&max_det)->default_value(static_cast<int>(learn::NmsConfig::detection().max_detections)),
       "detections kept per image")("threads", po::value(&r.threads)->default_value(0),
-                                   "libtorch threads (0 = one per core)");
+                                   "the backend's threads (0 = one per core)");
   auto parsed =
       parse(argc, argv,
-            "timclr detect --model RUN_DIR --rgb IMG [--depth DEPTH] [--out vis.png] [--json out.json] "
+            "timclr detect --model RUN_DIR|detector.pt|detector.onnx --rgb IMG [--depth DEPTH] [--out vis.png] [--json "
+            "out.json] "
             "[--coco annotations.json]\n"
             "       timclr detect --model RUN_DIR (--rgb DIR [--depth DIR] | --list FILE) --json results.json "
             "[--coco annotations.json] [--out DIR]",
@@ -67,8 +72,8 @@ int detect(int argc, char** argv) {
       std::cout << report.images.size() << " images, " << report.detections << " detections; " << std::fixed
                 << std::setprecision(1) << report.images.size() / report.seconds
                 << " FPS sustained (everything, drawing and writing included), latency p50 " << report.p50_ms
-                << " ms, p99 " << report.p99_ms << " ms per image (read, letterbox, forward, NMS), " << report.threads
-                << " threads\n";
+                << " ms, p99 " << report.p99_ms << " ms per image (read, letterbox, forward, NMS), " << report.backend
+                << " backend, " << report.threads << " threads\n";
     }
     return 0;
   });

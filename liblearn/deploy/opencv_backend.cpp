@@ -1,0 +1,95 @@
+#include "liblearn/deploy/opencv_backend.hpp"
+
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/dnn.hpp>
+
+#include "libdata/core/error.hpp"
+#include "liblearn/deploy/onnx_metadata.hpp"
+
+namespace timclr::deploy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+class OpenCvBackend : public Backend {
+ public:
+  OpenCvBackend(const fs::path& file, const DetectorOptions& options) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw DataError(file.string() + ": cannot open the ONNX file");
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    metadata_ = onnx_export_metadata(bytes, file.string());
+    inputs_ = metadata_.onnx_inputs;
+    outputs_ = metadata_.onnx_outputs;
+    for (const auto& name : inputs_)
+      if (name != "rgb" && name != "depth")
+        throw DataError(file.string() + ": the graph's input '" + name + "' is neither rgb nor depth");
+    try {
+      net_ = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
+    } catch (const cv::Exception& e) {
+      throw DataError(file.string() + ": OpenCV DNN cannot read the graph (" + e.what() + ")");
+    }
+    if (options.device == "cuda") {
+      net_.setPreferableBackend(cv::dnn::DNN_BACKEND_CUDA);
+      net_.setPreferableTarget(cv::dnn::DNN_TARGET_CUDA);
+    } else if (options.device != "cpu") {
+      throw DataError("--device " + options.device + ": expected cpu or cuda");
+    }
+    threads_ =
+        options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    cv::setNumThreads(threads_);
+  }
+
+  const ExportMetadata& metadata() const override { return metadata_; }
+  std::string name() const override { return "opencv"; }
+  int threads() const override { return threads_; }
+
+  std::vector<std::vector<float>> forward(const float* rgb, const float* depth, int batch) override {
+    const int s = metadata_.size;
+    const int step = metadata_.batch > 0 ? metadata_.batch : batch;  // a fixed graph batch runs by that many
+    if (metadata_.batch > 1 && batch % metadata_.batch != 0)
+      throw DataError("detect: the ONNX graph takes batches of " + std::to_string(metadata_.batch) + ", not " +
+                      std::to_string(batch) + " images (export it with --batch 1 or 0)");
+    std::vector<std::vector<float>> out(outputs_.size());
+    const std::size_t plane = static_cast<std::size_t>(s) * s;
+    for (int first = 0; first < batch; first += step) {
+      for (const auto& name : inputs_) {
+        const bool is_rgb = name == "rgb";
+        const float* data = is_rgb ? rgb : depth;
+        if (!data) throw DataError("detect: the ONNX graph has an input '" + name + "' the metadata's modality lacks");
+        const int channels = is_rgb ? 3 : 1;
+        const int shape[] = {step, channels, s, s};
+        // cv::dnn copies its inputs, so a view of the caller's buffer is enough.
+        const cv::Mat blob(4, shape, CV_32F, const_cast<float*>(data) + first * channels * plane);
+        net_.setInput(blob, name);
+      }
+      std::vector<cv::Mat> maps;
+      net_.forward(maps, outputs_);
+      for (std::size_t k = 0; k < maps.size(); ++k) {
+        const cv::Mat m = maps[k].isContinuous() ? maps[k] : maps[k].clone();
+        out[k].insert(out[k].end(), m.ptr<float>(), m.ptr<float>() + m.total());
+      }
+    }
+    return out;
+  }
+
+ private:
+  ExportMetadata metadata_;
+  cv::dnn::Net net_;
+  std::vector<std::string> inputs_, outputs_;
+  int threads_ = 1;
+};
+
+}  // namespace
+
+BackendEntry opencv_backend_entry() {
+  return {"opencv", "ONNX exports (.onnx, scripts/export-onnx)",
+          [](const fs::path& p) { return p.extension() == ".onnx"; },
+          [](const fs::path& p, const DetectorOptions& o) { return std::make_unique<OpenCvBackend>(p, o); }};
+}
+
+}  // namespace timclr::deploy
