@@ -23,6 +23,12 @@ struct DetectorBenchRequest {
   bool train_step = false;
   std::string precision = "fp32";  // fp32, bf16, fp16 or auto: the forward pass's autocast (train/precision.hpp)
   std::string save_weights;        // also write the random weights as a detector export (unfolded)
+  // With `model` (a run directory, a .pt export or an ONNX export): the deploy API's whole call,
+  // Detector::detect_batch on 640 x 480 RGB-D frames (letterbox, normalisation, the backend's
+  // forward, decode, NMS), through `backend` (deploy::DetectorOptions::backend). The side is the
+  // model's; --size, --modality and --width are not used.
+  std::string model;
+  std::string backend = "auto";
 };
 
 struct DetectorBenchRow {
@@ -34,6 +40,7 @@ struct DetectorBenchRow {
 
 struct DetectorBench {
   std::string description;  // model, device, threads, BN, layout, what a pass is
+  double open_ms = 0;       // with a model: Detector::open
   std::vector<DetectorBenchRow> rows;
 };
 

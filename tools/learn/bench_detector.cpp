@@ -30,6 +30,10 @@ int bench_detector(int argc, char** argv) {
       "train-step", po::bool_switch(&r.train_step),
       "time a training step instead: train mode, forward + a stand-in loss (mean squared maps) + backward, NCHW, "
       "BN unfolded (the network's cost without the YOLO loss, as benchmarks/detector_python.py --train-step)")(
+      "model", po::value(&r.model),
+      "time the deploy API's whole call instead (letterbox, forward, decode, NMS on 640x480 RGB-D) on this model: a "
+      "run directory, a .pt export or an .onnx export (--size, --modality, --width unused)")(
+      "backend", po::value(&r.backend)->default_value("auto"), "with --model: auto, torch or opencv")(
       "save-weights", po::value(&r.save_weights),
       "also write the random weights as a detector export (unfolded), e.g. for benchmarks/detector_python.py");
   auto parsed = parse(argc, argv, "timclr bench detector [--size 416] [--modality rgbd] [--batch 1,8]", options);
@@ -55,8 +59,12 @@ int bench_detector(int argc, char** argv) {
       }
       const auto& row = bench.rows.back();
       std::cout << std::fixed << std::setprecision(1) << "batch " << row.batch << ": " << row.images_per_s
-                << " images/s (" << (row.channels_last ? "channels-last" : "NCHW") << "), latency p50 " << row.p50_ms
-                << " ms, p99 " << row.p99_ms << " ms per batch, peak RSS " << row.peak_rss_mib << " MiB" << std::endl;
+                << " images/s ("
+                << (!r.model.empty()    ? "API call"
+                    : row.channels_last ? "channels-last"
+                                        : "NCHW")
+                << "), latency p50 " << row.p50_ms << " ms, p99 " << row.p99_ms << " ms per batch, peak RSS "
+                << row.peak_rss_mib << " MiB" << std::endl;
     });
     return 0;
   });
