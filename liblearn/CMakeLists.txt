@@ -3,15 +3,8 @@
 # needs libtorch and nlohmann-json only, so it also builds where no data libraries exist
 # (TIMCLR_MODEL_ONLY); timclr_learn adds the runs, I/O and evaluation over libdata.
 set(TIMCLR_LEARN_MODEL_DIRS backbones detect dist learners)
-# timclr_deploy_core: the detector's decode, score rule and NMS in plain C++ (deploy/postprocess),
-# shared by the model code's evaluation and by the deploy library's backends.
-add_library(timclr_deploy_core STATIC ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postprocess.cpp)
-target_include_directories(timclr_deploy_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-if(TARGET timclr_warnings)
-  target_link_libraries(timclr_deploy_core PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
-endif()
-install(TARGETS timclr_deploy_core EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# deploy/: timclr_deploy_core (the model code links it) and, with libdata, timclr_deploy.
+add_subdirectory(deploy)
 set(TIMCLR_LEARN_MODEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/train/optimizer.cpp
                                 ${CMAKE_CURRENT_SOURCE_DIR}/train/precision.cpp
                                 ${CMAKE_CURRENT_SOURCE_DIR}/train/loss_scaler.cpp)
@@ -83,21 +76,9 @@ if(TIMCLR_MODEL_ONLY)
   return()
 endif()
 
-# timclr_deploy: the detector in a robot's program (deploy/detector.hpp) with its OpenCV DNN
-# backend; no libtorch. timclr_learn registers the libtorch backend (finetune/torch_backend).
-file(GLOB TIMCLR_DEPLOY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/deploy/*.cpp)
-list(REMOVE_ITEM TIMCLR_DEPLOY_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postprocess.cpp)
-add_library(timclr_deploy ${TIMCLR_DEPLOY_SOURCES})
-add_library(timclr::deploy ALIAS timclr_deploy)
-set_target_properties(timclr_deploy PROPERTIES EXPORT_NAME deploy)
-target_link_libraries(timclr_deploy PUBLIC timclr_deploy_core timclr_data opencv_dnn
-                      PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
-install(TARGETS timclr_deploy EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-
 file(GLOB_RECURSE TIMCLR_LEARN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES} ${TIMCLR_DEPLOY_SOURCES}
-     ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postprocess.cpp)
+list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES})
+list(FILTER TIMCLR_LEARN_SOURCES EXCLUDE REGEX "/liblearn/deploy/")
 add_library(timclr_learn ${TIMCLR_LEARN_SOURCES})
 add_library(timclr::learn ALIAS timclr_learn)
 set_target_properties(timclr_learn PROPERTIES EXPORT_NAME learn)

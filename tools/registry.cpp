@@ -2,7 +2,7 @@
 // tools/learn/<group>_<verb>.cpp) defining `int <group>_<verb>(int, char**)` + one declaration and
 // one row here. This file is compiled into both executables (tools/CMakeLists.txt): `timclr`
 // holds the data verbs and starts without libtorch; `timclr-learn` holds every verb, the learner
-// verbs included. A learner verb's row (LEARN_VERB) points at its function in timclr-learn and is
+// verbs included (a TIMCLR_DEPLOY_ONLY build's `timclr` holds `detect` alone, TIMCLR_HAS_DEPLOY). A learner verb's row (LEARN_VERB) points at its function in timclr-learn and is
 // nullptr in timclr, whose main runs timclr-learn for it.
 #include "tools/command.hpp"
 
@@ -34,10 +34,13 @@ int eval_coco(int, char**);
 int learn_info(int, char**), pretrain(int, char**), pretrain_export(int, char**), pretrain_eval(int, char**);
 int finetune(int, char**), finetune_anchors(int, char**), finetune_export(int, char**), eval_model(int, char**),
     detect(int, char**), bench_detector(int, char**), study_run(int, char**), study_report(int, char**);
+#elif defined(TIMCLR_HAS_DEPLOY)
+int detect(int, char**);  // a TIMCLR_DEPLOY_ONLY build: the deploy API's OpenCV DNN backend alone
 #endif
 
 const std::vector<Group>& groups() {
   static const std::vector<Group> table = {
+#ifndef TIMCLR_HAS_DEPLOY  // a TIMCLR_DEPLOY_ONLY build has `detect` alone
       {"synth", "generate synthetic datasets in the exact release formats"},
       {"ntu", "NTU RGB+D: catalog, splits, RGB-depth registration"},
       {"sequences", "your own RGB-D sequences (frame folders, videos, TUM RGB-D) as a pair-cache source"},
@@ -45,21 +48,27 @@ const std::vector<Group>& groups() {
       {"pairs", "build pair-shard caches for TimCLR"},
       {"shards", "verify, inspect and preview shard caches"},
       {"labels", "import, relabel, split and export detection datasets"},
+#endif
 #ifdef TIMCLR_HAS_LEARN
       {"pretrain", "TimCLR / MoCo v3 / SimCLR / Barlow Twins pretraining on pair shards (libtorch)"},
       {"finetune", "MYOLOv4 RGB-D detector training on detection shards (libtorch)"},
-      {"detect", "find people in RGB-D images with a trained detector (libtorch)"},
+      {"detect", "find people in RGB-D images with a trained detector (libtorch, or OpenCV DNN on ONNX)"},
       {"bench", "speed and memory of the learners (libtorch)"},
       {"learn", "training runtime (libtorch)"},
       {"study", "run a study (arms x seeds of pretrain + finetune + eval) and report it with error bars"},
+#elif defined(TIMCLR_HAS_DEPLOY)
+      {"detect", "find people in RGB-D images with an ONNX detector export (OpenCV DNN)"},
 #endif
+#ifndef TIMCLR_HAS_DEPLOY
       {"eval", "score detections: COCO AP/AR with pycocotools' rules"},
+#endif
   };
   return table;
 }
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> table = {
+#ifndef TIMCLR_HAS_DEPLOY
       {"synth", "ntu", "write a synthetic NTU RGB+D tree (RGB video, 16-bit depth, skeletons)", synth_ntu},
       {"ntu", "index", "catalog a release root: frame counts, usable range, defects, splits", ntu_index},
       {"ntu", "register", "fit the depth-to-colour map of each setup+camera from skeleton joints", ntu_register},
@@ -91,6 +100,7 @@ const std::vector<Command>& commands() {
       {"labels", "draw", "contact sheet: boxes on RGB and colour-mapped depth", labels_draw},
       {"labels", "shards", "letterboxed RGB + depth + boxes of one split as HDF5 detection shards", labels_shards},
       {"eval", "coco", "score a COCO results JSON against a COCO ground truth (pycocotools' 12 numbers)", eval_coco},
+#endif
 #ifdef TIMCLR_HAS_LEARN
       {"pretrain", "", "train a learner on a pair cache (see --list-learners)", LEARN_VERB(pretrain)},
       {"pretrain", "export", "the run's encoder as a state dict Python's torch.load reads",
@@ -107,6 +117,8 @@ const std::vector<Command>& commands() {
       {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
       {"study", "run", "every step of a study (resumable, shared steps once), then its report", LEARN_VERB(study_run)},
       {"study", "report", "AP per arm and factor, bootstrap intervals, rank tests, charts", LEARN_VERB(study_report)},
+#elif defined(TIMCLR_HAS_DEPLOY)
+      {"detect", "", "detections of one image (PNG + JSON) or a folder (COCO results JSON), ONNX exports", detect},
 #endif
   };
   return table;

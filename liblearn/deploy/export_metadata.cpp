@@ -106,7 +106,7 @@ NmsConfig preset(const nlohmann::json& j, const std::string& key, const std::str
 }  // namespace
 
 ExportMetadata ExportMetadata::from_json(const nlohmann::json& j, const std::string& file) {
-  if (!j.is_object() || j.value("format", std::string()) != "timclr-detector")
+  if (!j.is_object() || !j.contains("format") || j["format"] != "timclr-detector")
     throw DataError(file +
                     ": not a timclr detector export (no metadata \"format\": \"timclr-detector\"; "
                     "`timclr finetune export RUN --out detector.pt` writes one)");

@@ -94,6 +94,9 @@ TEST(ExportMetadata, ReadsAnExportAndRefusesWhatItCannotRun) {
     return data_error_of([&] { ExportMetadata::from_json(bad, "d.pt"); });
   };
   EXPECT_NE(error([](auto& b) { b["format"] = "x"; }).find("d.pt: not a timclr detector export"), std::string::npos);
+  // Found by fuzz_detector_export: a "format" that is not a string threw nlohmann's type_error.
+  EXPECT_NE(error([](auto& b) { b["format"] = nlohmann::json::object(); }).find("not a timclr detector export"),
+            std::string::npos);
   EXPECT_NE(error([](auto& b) { b["format_version"] = 1; }).find("re-export it"), std::string::npos);
   EXPECT_NE(error([](auto& b) { b["anchors"].erase(0); }).find("metadata anchors: expected 6"), std::string::npos);
   EXPECT_NE(error([](auto& b) { b["size"] = 72; }).find("not a multiple of stride 16"), std::string::npos);

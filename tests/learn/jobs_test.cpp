@@ -1,5 +1,5 @@
 // The jobs the learner verbs call, called as a library (no CLI): detect on a user's images
-// (finetune/detect_job.hpp), eval --model (finetune/eval_job.hpp) and pretrain eval
+// (deploy/detect_job.hpp), eval --model (finetune/eval_job.hpp) and pretrain eval
 // (pretrain/pretrain_eval_job.hpp), with what each returns and writes and the errors that name
 // the file, the line or the device.
 #include <gtest/gtest.h>
@@ -17,7 +17,8 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/eval/coco_results.hpp"
-#include "liblearn/finetune/detect_job.hpp"
+#include "liblearn/deploy/detect_job.hpp"
+#include "liblearn/finetune/torch_backend.hpp"
 #include "liblearn/finetune/eval_job.hpp"
 #include "liblearn/pretrain/pretrain_eval_job.hpp"
 #include "support/test_support.hpp"
@@ -67,7 +68,8 @@ TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
     coco["images"].push_back({{"id", 700 + k}, {"file_name", "frames/" + rgb.filename().string()}});
   }
   write_json_atomic(dir / "coco.json", coco);
-  DetectRequest r;
+  deploy::DetectRequest r;
+  register_torch_backend();
   r.model = tiny_detector();
   r.rgb = (dir / "rgb").string();
   r.coco = (dir / "coco.json").string();
@@ -75,7 +77,7 @@ TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   r.nms.score_threshold = 0.0001;
   r.threads = 1;
   std::ostringstream log;
-  const auto report = run_detect(r, log);
+  const auto report = deploy::run_detect(r, log);
   EXPECT_FALSE(report.single);
   ASSERT_EQ(report.images.size(), 3u);
   std::set<int> ids;
@@ -101,7 +103,7 @@ TEST(Jobs, DetectOnAFolderKeepsTheUsersCocoIdsAndWritesResultsEvalReads) {
   // An image the COCO file does not list is named, with the file that should list it.
   const fs::path stray = images / dataset["images"][5]["rgb"].get<std::string>();
   fs::copy_file(stray, dir / "rgb" / stray.filename());
-  auto message = test::data_error_of([&] { run_detect(r, log); });
+  auto message = test::data_error_of([&] { deploy::run_detect(r, log); });
   EXPECT_NE(message.find(stray.filename().string()), std::string::npos) << message;
   EXPECT_NE(message.find("coco.json"), std::string::npos) << message;
 }
@@ -112,14 +114,15 @@ TEST(Jobs, DetectOnOneImageNamesItAndTakesItsCocoId) {
   const auto f = learn_detection_fixture();
   const auto dataset = read_json(f / "split.json");
   const fs::path rgb = f / "people" / dataset["images"][0]["rgb"].get<std::string>();
-  DetectRequest r;
+  deploy::DetectRequest r;
+  register_torch_backend();
   r.model = tiny_detector();
   r.rgb = rgb.string();
   r.json = (dir / "one.json").string();
   r.nms.score_threshold = 0.0001;
   r.threads = 1;
   std::ostringstream log;
-  auto report = run_detect(r, log);
+  auto report = deploy::run_detect(r, log);
   ASSERT_TRUE(report.single);
   EXPECT_EQ(report.images[0].file_name, rgb.filename().string());
   auto doc = read_json(dir / "one.json");
@@ -132,7 +135,7 @@ TEST(Jobs, DetectOnOneImageNamesItAndTakesItsCocoId) {
   write_json_atomic(dir / "coco.json",
                     {{"images", {{{"id", 9001}, {"file_name", "shots/" + rgb.filename().string()}}}}});
   r.coco = (dir / "coco.json").string();
-  report = run_detect(r, log);
+  report = deploy::run_detect(r, log);
   EXPECT_EQ(report.images[0].id, 9001);
   doc = read_json(dir / "one.json");
   EXPECT_EQ(doc["image"]["id"], 9001);
@@ -145,22 +148,23 @@ TEST(Jobs, DetectNamesTheListLineAndTheDepthThatDoesNotFit) {
   const auto dataset = read_json(f / "split.json");
   const fs::path rgb = f / "people" / dataset["images"][0]["rgb"].get<std::string>();
   std::ofstream(dir / "list.txt") << rgb.string() << "\n\n" << rgb.string() << " a.png b.png\n";
-  DetectRequest r;
+  deploy::DetectRequest r;
+  register_torch_backend();
   r.model = tiny_detector();
   r.list = (dir / "list.txt").string();
   std::ostringstream log;
-  auto message = test::data_error_of([&] { run_detect(r, log); });
+  auto message = test::data_error_of([&] { deploy::run_detect(r, log); });
   EXPECT_NE(message.find("list.txt:3"), std::string::npos) << message;
   // A depth image of another size than the RGB: both sizes said.
   cv::imwrite((dir / "small.png").string(), cv::Mat(10, 10, CV_16UC1, cv::Scalar(1000)));
   r.list.clear();
   r.rgb = rgb.string();
   r.depth = (dir / "small.png").string();
-  message = test::data_error_of([&] { run_detect(r, log); });
+  message = test::data_error_of([&] { deploy::run_detect(r, log); });
   EXPECT_NE(message.find("depth is 10x10"), std::string::npos) << message;
   // Neither --rgb nor --list.
   r.rgb.clear();
-  EXPECT_NE(test::data_error_of([&] { run_detect(r, log); }).find("--rgb"), std::string::npos);
+  EXPECT_NE(test::data_error_of([&] { deploy::run_detect(r, log); }).find("--rgb"), std::string::npos);
 }
 
 TEST(Jobs, EvalReportsItsSubsetsAndItsResultsRescoreTheSame) {

@@ -1,17 +1,22 @@
-// timclr detect: a trained MYOLOv4 run on RGB(-D) images (the job: liblearn/finetune/detect_job.hpp).
+// timclr detect: a trained MYOLOv4 on RGB(-D) images (the job: liblearn/deploy/detect_job.hpp).
+// Built into timclr-learn (every backend), or, in a TIMCLR_DEPLOY_ONLY build, into timclr itself
+// (OpenCV DNN on ONNX exports; no libtorch).
 #include <iomanip>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
 
 #include "libdata/core/error.hpp"
-#include "liblearn/finetune/detect_job.hpp"
+#include "liblearn/deploy/detect_job.hpp"
+#ifdef TIMCLR_HAS_LEARN
+#include "liblearn/finetune/torch_backend.hpp"
+#endif
 #include "tools/cli.hpp"
 
 namespace timclr::cli {
 
 int detect(int argc, char** argv) {
-  learn::DetectRequest r;
+  deploy::DetectRequest r;
   std::string model;
   double score = 0, iou = 0;
   int max_det = 0;
@@ -32,14 +37,14 @@ int detect(int argc, char** argv) {
       "your COCO file of these images: the results take its image ids and file names (matched by file_name, "
       "then by the name's last part)")(
       "score",
-      po::value(&score)->default_value(learn::NmsConfig::detection().score_threshold,
-                                       nlohmann::json(learn::NmsConfig::detection().score_threshold).dump()),
+      po::value(&score)->default_value(deploy::NmsConfig::detection().score_threshold,
+                                       nlohmann::json(deploy::NmsConfig::detection().score_threshold).dump()),
       "score threshold (objectness x class)")(
       "iou",
-      po::value(&iou)->default_value(learn::NmsConfig::detection().iou_threshold,
-                                     nlohmann::json(learn::NmsConfig::detection().iou_threshold).dump()),
+      po::value(&iou)->default_value(deploy::NmsConfig::detection().iou_threshold,
+                                     nlohmann::json(deploy::NmsConfig::detection().iou_threshold).dump()),
       "NMS IoU threshold")(
-      "max-det", po::value(&max_det)->default_value(static_cast<int>(learn::NmsConfig::detection().max_detections)),
+      "max-det", po::value(&max_det)->default_value(static_cast<int>(deploy::NmsConfig::detection().max_detections)),
       "detections kept per image")("threads", po::value(&r.threads)->default_value(0),
                                    "the backend's threads (0 = one per core)");
   auto parsed =
@@ -61,7 +66,10 @@ int detect(int argc, char** argv) {
     r.nms.score_threshold = score;
     r.nms.iou_threshold = iou;
     r.nms.max_detections = max_det;
-    const auto report = learn::run_detect(r, std::cerr);
+#ifdef TIMCLR_HAS_LEARN
+    learn::register_torch_backend();
+#endif
+    const auto report = deploy::run_detect(r, std::cerr);
     if (report.single) {
       const auto& im = report.images.front();
       std::cout << im.rgb.string() << ": " << im.detections.size() << " detections\n";

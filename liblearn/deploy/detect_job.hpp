@@ -1,5 +1,7 @@
 #pragma once
-// `timclr detect`: a trained MYOLOv4 run on a user's RGB(-D) images.
+// `timclr detect`: a trained MYOLOv4 on a user's RGB(-D) image files, through the deploy API
+// (detector.hpp), so it builds without libtorch (TIMCLR_DEPLOY_ONLY: the opencv backend alone).
+// The caller registers the backends beyond opencv (learn::register_torch_backend()).
 //   one image      its boxes drawn into a PNG (--out) and, in JSON (--json), the image (id,
 //                  file_name, rgb, depth) with its detections
 //   a folder, or a list file of lines 'RGB [DEPTH]'
@@ -19,9 +21,9 @@
 #include <vector>
 
 #include "libdata/eval/coco_evaluator.hpp"
-#include "liblearn/detect/nms.hpp"
+#include "liblearn/deploy/postprocess.hpp"
 
-namespace timclr::learn {
+namespace timclr::deploy {
 
 struct DetectRequest {
   std::filesystem::path model;  // a finetune run directory, a `finetune export` .pt or an ONNX export
@@ -66,4 +68,4 @@ struct DetectReport {
 // found, or a request that mixes the one-image and many-image forms.
 DetectReport run_detect(const DetectRequest& request, std::ostream& log);
 
-}  // namespace timclr::learn
+}  // namespace timclr::deploy

@@ -1,4 +1,4 @@
-#include "liblearn/finetune/detect_job.hpp"
+#include "liblearn/deploy/detect_job.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -17,9 +17,8 @@
 #include "libdata/core/image_header.hpp"
 #include "libdata/eval/coco_results.hpp"
 #include "liblearn/deploy/detector.hpp"
-#include "liblearn/finetune/torch_backend.hpp"
 
-namespace timclr::learn {
+namespace timclr::deploy {
 
 namespace fs = std::filesystem;
 
@@ -58,7 +57,7 @@ Loaded load(const Item& item) {
   return l;
 }
 
-std::vector<eval::CocoDetection> run_one(deploy::Detector& detector, const Loaded& l, int image_id) {
+std::vector<eval::CocoDetection> run_one(Detector& detector, const Loaded& l, int image_id) {
   std::vector<eval::CocoDetection> out;
   for (const auto& d : detector.detect(l.bgr, l.depth)) {
     eval::CocoDetection c;
@@ -181,15 +180,14 @@ std::vector<Item> inputs(const DetectRequest& r, bool& single) {
 
 DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   if (r.rgb.empty() == r.list.empty()) fail("give --rgb IMG|DIR or --list FILE");
-  register_torch_backend();
-  deploy::DetectorOptions options;
+  DetectorOptions options;
   options.backend = r.backend;
   options.device = r.device;
   options.threads = r.threads;
   options.score_threshold = r.nms.score_threshold;
   options.iou_threshold = r.nms.iou_threshold;
   options.max_detections = r.nms.max_detections;
-  auto detector = deploy::Detector::open(r.model, options);
+  auto detector = Detector::open(r.model, options);
   DetectReport report;
   report.category_ids = detector.metadata().category_ids;
   report.category_names = detector.metadata().category_names;
@@ -267,4 +265,4 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   return report;
 }
 
-}  // namespace timclr::learn
+}  // namespace timclr::deploy
