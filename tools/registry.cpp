@@ -2,8 +2,9 @@
 // tools/learn/<group>_<verb>.cpp) defining `int <group>_<verb>(int, char**)` + one declaration and
 // one row here. This file is compiled into both executables (tools/CMakeLists.txt): `timclr`
 // holds the data verbs and starts without libtorch; `timclr-learn` holds every verb, the learner
-// verbs included (a TIMCLR_DEPLOY_ONLY build's `timclr` holds `detect` alone, TIMCLR_HAS_DEPLOY). A learner verb's row (LEARN_VERB) points at its function in timclr-learn and is
-// nullptr in timclr, whose main runs timclr-learn for it.
+// verbs included. A learner verb's row (LEARN_VERB) points at its function in timclr-learn and is
+// nullptr in timclr, whose main runs timclr-learn for it. A TIMCLR_DEPLOY_ONLY build's `timclr`
+// (TIMCLR_HAS_DEPLOY) holds `detect` alone.
 #include "tools/command.hpp"
 
 #ifdef TIMCLR_LEARN_EXECUTABLE
