@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "libdata/core/error.hpp"
+#include "liblearn/backbones/memory_format.hpp"
 
 namespace timclr::learn {
 
@@ -118,9 +119,7 @@ std::vector<std::shared_ptr<nn::Module>> MYoloV4Impl::mfef_modules() const {
 }
 
 void MYoloV4Impl::set_memory_format(at::MemoryFormat format) {
-  torch::NoGradGuard no_grad;
-  for (auto& p : parameters())
-    if (p.dim() == 4) p.set_data(p.contiguous(format));
+  set_weights_memory_format(*this, format);
   memory_format_ = format;
 }
 

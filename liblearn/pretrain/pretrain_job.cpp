@@ -15,6 +15,7 @@
 #include "libdata/core/files.hpp"
 #include "libdata/core/version.hpp"
 #include "libdata/shards/shard_reader.hpp"
+#include "liblearn/backbones/memory_format.hpp"
 #include "liblearn/dist/same_settings.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
@@ -250,7 +251,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   // Channels-last training (--channels-last; auto: on CUDA): the weights (the momentum encoder's
   // too) and the views in NHWC. Checkpoints and exports store every tensor contiguous.
   const bool nhwc = trains_channels_last(c, device);
-  if (nhwc) to_channels_last(*learner);
+  if (nhwc) set_weights_memory_format(*learner, at::MemoryFormat::ChannelsLast);
   PairTask task(*learner, source, batches, device, nhwc);
   RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
   {

@@ -61,14 +61,6 @@ bool trains_channels_last(const nlohmann::json& c, const torch::Device& device) 
   return layout == "true" || (layout == "auto" && device.is_cuda());
 }
 
-void to_channels_last(torch::nn::Module& model) {
-  torch::NoGradGuard no_grad;
-  for (auto& p : model.parameters())
-    if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
-  for (auto& b : model.buffers())
-    if (b.dim() == 4) b.set_data(b.contiguous(at::MemoryFormat::ChannelsLast));
-}
-
 void resolve_precision(nlohmann::json& c) {
   if (!c.contains("precision")) return;
   if (c["precision"] == "auto") {

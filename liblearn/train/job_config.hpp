@@ -35,9 +35,6 @@ void resolve_precision(nlohmann::json& config);
 
 // --channels-last of a resolved config on `device` (auto: on CUDA).
 bool trains_channels_last(const nlohmann::json& config, const torch::Device& device);
-// Every 4-D parameter and buffer of `model` in channels-last (NHWC) memory, in place: the same
-// tensors (an optimiser holding them keeps them), the same values.
-void to_channels_last(torch::nn::Module& model);
 
 // The device this rank trains on (dist::rank_device over the visible CUDA devices: cuda means
 // cuda:LOCAL_RANK), made the process's current CUDA device before any tensor or group exists.
