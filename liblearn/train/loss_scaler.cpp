@@ -1,6 +1,7 @@
 #include "liblearn/train/loss_scaler.hpp"
 
 #include <limits>
+#include <map>
 
 #include "libdata/core/error.hpp"
 
@@ -38,9 +39,12 @@ torch::Tensor LossScaler::unscale(const std::vector<torch::Tensor>& grads) const
   // found_inf ← 1 when any gradient is not finite.
   std::vector<torch::Tensor> bad;
   bad.reserve(defined.size());
+  std::map<at::ScalarType, torch::Tensor> inv_scale_as;  // one conversion per gradient dtype
   for (auto& g : defined) {
     bad.push_back(torch::logical_not(torch::isfinite(g)).any().view({1}));
-    g.mul_(inv_scale.to(g.scalar_type()));
+    auto& factor = inv_scale_as[g.scalar_type()];
+    if (!factor.defined()) factor = inv_scale.to(g.scalar_type());
+    g.mul_(factor);
   }
   found_inf = torch::cat(bad).any().to(torch::kFloat).view({1});
   return found_inf;
