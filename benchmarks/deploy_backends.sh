@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The deploy API's backends side by side, same weights, same thread count, in one run:
-# `timclr bench detector --model FILE --backend torch|opencv` times Detector::detect_batch as a
+# `timclr bench detector --model FILE --backend torch|torchscript|opencv` times Detector::detect_batch as a
 # robot program calls it (a 640x480 RGB-D frame in: letterbox, normalisation, forward, decode,
 # NMS out), beside eager PyTorch on the same network (benchmarks/detector_python.py: forward,
 # decode and NMS on a tensor already letterboxed, so it does less than the API call).
 #   benchmarks/deploy_backends.sh [SIZES="416 128"] [THREADS=2] [ITERATIONS=20] [ROUNDS=2]
 # Random weights (their values do not change the cost) at width 1, RGB-D, batch 1; the ONNX
-# graph is scripts/export-onnx's (opset 11, BN folded). Arms run in ABBA order over the rounds;
+# graph is scripts/export-onnx's (opset 11, BN folded), the TorchScript graph
+# scripts/export-torchscript's (frozen; --optimize auto picks mkldnn or none by timing). Arms run in ABBA order over the rounds;
 # the summary gives each arm's median p50 / p99 over the rounds and its speed against the
 # fastest arm. ONNX Runtime is not in Debian 12, so it is not an arm here (the README says where
 # its figure comes from).
@@ -28,9 +29,15 @@ for size in $sizes; do
     >/dev/null
   /usr/bin/python3 "$here/../scripts/export-onnx" "$work/w$size.pt" --out "$work/w$size.onnx" --size "$size" \
     --batch 1 >/dev/null
+  /usr/bin/python3 "$here/../scripts/export-torchscript" "$work/w$size.pt" --out "$work/w$size.torchscript" \
+    --size "$size" --threads "$threads" | sed "s/^/[export@$size] /" | tee -a "$log"
   torch_arm() {
     arm "torch" "$size" "$timclr" bench detector --model "$work/w$size.pt" --backend torch --batch 1 \
       --threads "$threads" --iterations "$iterations"
+  }
+  torchscript_arm() {
+    arm "torchscript" "$size" "$timclr" bench detector --model "$work/w$size.torchscript" --backend torchscript \
+      --batch 1 --threads "$threads" --iterations "$iterations"
   }
   opencv_arm() {
     arm "opencv" "$size" "$timclr" bench detector --model "$work/w$size.onnx" --backend opencv --batch 1 \
@@ -41,7 +48,11 @@ for size in $sizes; do
       --size "$size" --batch 1 --threads "$threads" --iterations "$iterations"
   }
   for ((r = 0; r < rounds; r++)); do
-    if ((r % 2 == 0)); then torch_arm; opencv_arm; python_arm; else python_arm; opencv_arm; torch_arm; fi
+    if ((r % 2 == 0)); then
+      torch_arm; torchscript_arm; opencv_arm; python_arm
+    else
+      python_arm; opencv_arm; torchscript_arm; torch_arm
+    fi
   done
 done
 echo
@@ -50,7 +61,7 @@ echo "== summary (batch 1, $threads threads; median over $rounds rounds of each 
 import re, statistics, sys
 rows = {}
 for line in open(sys.argv[1]):
-    m = re.match(r"\[(.+)@(\d+)\] batch 1: .*latency p50 ([\d.]+) ms, p99 ([\d.]+) ms", line)
+    m = re.match(r"\[([^@]+)@(\d+)\] batch 1: .*latency p50 ([\d.]+) ms, p99 ([\d.]+) ms", line)
     if m:
         rows.setdefault((int(m.group(2)), m.group(1)), []).append((float(m.group(3)), float(m.group(4))))
 for size in sorted({s for s, _ in rows}, reverse=True):

@@ -9,8 +9,8 @@
 
 It is the same network as liblearn/detect/myolov4.cpp, module for module and name for name, so
 the export's state dict loads with strict=True. It serves three ends: a second runtime users can
-read, the Python side of benchmarks/detector_vs_python.sh, and the graph scripts/export-onnx
-traces. Runs under /usr/bin/python3 (Debian's python3-torch; torchvision for NMS)."""
+read, the Python side of benchmarks/detector_vs_python.sh, and the graph scripts/export-onnx and
+scripts/export-torchscript trace (ExportGraph). Runs under /usr/bin/python3 (Debian's python3-torch; torchvision for NMS)."""
 import math
 
 import torch
@@ -157,6 +157,24 @@ class MYoloV4(nn.Module):
         p3 = n.td_block(torch.cat([n.lateral3(m3), up], 1))
         q4 = n.bu_block(torch.cat([n.bu_down(p3), p4], 1))
         return self.head.p3(p3), self.head.p4(q4)
+
+
+class ExportGraph(nn.Module):
+    """The detector with only the inputs its modality uses (in the order rgb, depth), so an
+    exported graph (scripts/export-onnx, scripts/export-torchscript) has no dead input."""
+
+    def __init__(self, model):
+        super().__init__()
+        self.model = model
+        self.inputs = [n for n, used in (("rgb", model.modality != "depth"), ("depth", model.modality != "rgb"))
+                       if used]
+
+    def forward(self, *inputs):
+        if self.model.modality == "rgbd":
+            return self.model(inputs[0], inputs[1])
+        if self.model.modality == "rgb":
+            return self.model(inputs[0], None)
+        return self.model(None, inputs[0])
 
 
 def metadata(state):

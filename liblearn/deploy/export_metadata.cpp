@@ -125,20 +125,28 @@ ExportMetadata ExportMetadata::from_json(const nlohmann::json& j, const std::str
     bad(file, "strides", "expected a list of positive integers");
   for (std::size_t s = 0; s < j["strides"].size(); ++s)
     m.strides.push_back(static_cast<int>(integer_value(j["strides"][s], "strides", file, 1, 1 << 12)));
-  // The side: the ONNX graph's when the graph fixed one, else the training side.
-  const bool onnx = j.contains("onnx") && j["onnx"].is_object();
-  m.size = static_cast<int>(integer(onnx ? j["onnx"] : j, "size", file, 1, 1 << 16));
-  if (onnx)
+  // An exported graph's entry ("onnx" from scripts/export-onnx, "torchscript" from
+  // scripts/export-torchscript) fixes the side and batch and names the inputs and outputs.
+  const char* graph = nullptr;
+  for (const char* key : {"onnx", "torchscript"})
+    if (!graph && j.contains(key) && j[key].is_object()) graph = key;
+  m.graph = graph ? graph : "";
+  m.size = static_cast<int>(integer(graph ? j[graph] : j, "size", file, 1, 1 << 16));
+  if (graph) {
+    const std::string where = std::string(graph) + ".";
     for (const char* key : {"inputs", "outputs"}) {
-      const auto& names = j["onnx"].value(key, nlohmann::json());
-      if (!names.is_array() || names.empty()) bad(file, std::string("onnx.") + key, "expected the graph's names");
+      const auto& names = j[graph].value(key, nlohmann::json());
+      if (!names.is_array() || names.empty()) bad(file, where + key, "expected the graph's names");
       for (const auto& name : names) {
-        if (!name.is_string()) bad(file, std::string("onnx.") + key, "expected strings");
-        (std::string(key) == "inputs" ? m.onnx_inputs : m.onnx_outputs).push_back(name.get<std::string>());
+        if (!name.is_string()) bad(file, where + key, "expected strings");
+        (std::string(key) == "inputs" ? m.graph_inputs : m.graph_outputs).push_back(name.get<std::string>());
       }
     }
-  if (onnx && j["onnx"].contains("batch") && j["onnx"]["batch"] != "dynamic")
-    m.batch = static_cast<int>(integer(j["onnx"], "batch", file, 1, 1 << 16));
+    for (const auto& name : m.graph_inputs)
+      if (name != "rgb" && name != "depth") bad(file, where + "inputs", "'" + name + "' is neither rgb nor depth");
+    if (j[graph].contains("batch") && j[graph]["batch"] != "dynamic")
+      m.batch = static_cast<int>(integer(j[graph], "batch", file, 1, 1 << 16));
+  }
   for (const int s : m.strides)
     if (m.size % s != 0)
       bad(file, "size", std::to_string(m.size) + " is not a multiple of stride " + std::to_string(s));

@@ -30,8 +30,8 @@ struct InputSpec {
 struct ExportMetadata {
   std::string modality;        // rgbd | rgb | depth
   std::string depth_encoding;  // raw | colorjet
-  int size = 0;                // the side the network runs at (the ONNX graph's, else the training side)
-  int batch = 0;               // the ONNX graph's fixed batch (0: any, "dynamic")
+  int size = 0;                // the side the network runs at (an exported graph's, else the training side)
+  int batch = 0;               // an exported graph's fixed batch (0: any, "dynamic")
   std::vector<std::array<float, 2>> anchors;
   int anchors_per_scale = 3;
   std::vector<int> strides;  // one per output map, in output order
@@ -39,8 +39,11 @@ struct ExportMetadata {
   std::vector<std::string> category_names;  // class-index order
   InputSpec input;
   NmsConfig evaluation = NmsConfig::evaluation(), detection = NmsConfig::detection();
-  std::vector<std::string> onnx_inputs, onnx_outputs;  // the ONNX graph's names (its "onnx" entry), else empty
-  nlohmann::json json;                                 // the whole metadata as read
+  // An exported graph's own entry: "onnx" or "torchscript" (empty for a .pt or a run), its
+  // input names (rgb, depth) and output names, in the graph's order.
+  std::string graph;
+  std::vector<std::string> graph_inputs, graph_outputs;
+  nlohmann::json json;  // the whole metadata as read
 
   bool uses_rgb() const { return modality != "depth"; }
   bool uses_depth() const { return modality != "rgb"; }

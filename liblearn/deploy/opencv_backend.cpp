@@ -23,11 +23,8 @@ class OpenCvBackend : public Backend {
     if (!in) throw DataError(file.string() + ": cannot open the ONNX file");
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     metadata_ = onnx_export_metadata(bytes, file.string());
-    inputs_ = metadata_.onnx_inputs;
-    outputs_ = metadata_.onnx_outputs;
-    for (const auto& name : inputs_)
-      if (name != "rgb" && name != "depth")
-        throw DataError(file.string() + ": the graph's input '" + name + "' is neither rgb nor depth");
+    inputs_ = metadata_.graph_inputs;
+    outputs_ = metadata_.graph_outputs;
     try {
       net_ = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
     } catch (const cv::Exception& e) {

@@ -7,6 +7,7 @@
 #include "liblearn/core/runtime.hpp"
 #include "liblearn/deploy/detector.hpp"
 #include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/finetune/torchscript_backend.hpp"
 #include "liblearn/io/state_dict.hpp"
 
 namespace timclr::learn {
@@ -50,6 +51,13 @@ class TorchBackend : public deploy::Backend {
       meta = dict.metadata;
     }
     metadata_ = deploy::ExportMetadata::from_json(meta, path.string());
+    // One image at a side where libtorch would send the 3x3 convs of a batch of one to its
+    // native kernel (channels_last_pays false) runs as a batch of two, the image and a blank one:
+    // every conv then goes to oneDNN, 5x faster at 128 px (29 ms against 152, width 1, 2 threads;
+    // README, "The detector in a robot's program"). Folded BN has no batch statistics, so the
+    // image's maps are its own.
+    pad_single_ = device_.is_cpu() && !model_->channels_last_pays(1, metadata_.size);
+    if (pad_single_) model_->set_memory_format(at::MemoryFormat::ChannelsLast);
   }
 
   const deploy::ExportMetadata& metadata() const override { return metadata_; }
@@ -59,13 +67,16 @@ class TorchBackend : public deploy::Backend {
   std::vector<std::vector<float>> forward(const float* rgb, const float* depth, int batch) override {
     torch::NoGradGuard no_grad;
     const std::int64_t s = metadata_.size, b = batch;
+    const bool pad = pad_single_ && b == 1;
     const auto input = [&](const float* data, std::int64_t channels) {
       if (!data) return torch::Tensor();
-      return torch::from_blob(const_cast<float*>(data), {b, channels, s, s}, torch::kFloat).to(device_);
+      auto x = torch::from_blob(const_cast<float*>(data), {b, channels, s, s}, torch::kFloat).to(device_);
+      return pad ? torch::cat({x, torch::zeros_like(x)}) : x;
     };
     const auto out = model_->forward(input(rgb, 3), input(depth, 1));
     std::vector<std::vector<float>> maps;
-    for (const auto& map : out.maps) {
+    for (auto map : out.maps) {
+      if (pad) map = map.narrow(0, 0, 1);
       // [B, A, H, W, D] -> [B, A, D, H, W]: the heads' own [B, A D, H, W] layout (the ONNX outputs').
       const auto heads = map.permute({0, 1, 4, 2, 3}).to(torch::kCPU, torch::kFloat).contiguous();
       maps.emplace_back(heads.data_ptr<float>(), heads.data_ptr<float>() + heads.numel());
@@ -78,6 +89,7 @@ class TorchBackend : public deploy::Backend {
   MYoloV4 model_{nullptr};
   deploy::ExportMetadata metadata_;
   int threads_ = 1;
+  bool pad_single_ = false;  // run one image as a batch of two (oneDNN's convs)
 };
 
 }  // namespace
@@ -89,6 +101,7 @@ void register_torch_backend() {
          return (fs::is_directory(p) && fs::exists(p / "config.json")) || p.extension() == ".pt";
        },
        [](const fs::path& p, const deploy::DetectorOptions& o) { return std::make_unique<TorchBackend>(p, o); }});
+  deploy::register_backend(torchscript_backend_entry());
 }
 
 }  // namespace timclr::learn

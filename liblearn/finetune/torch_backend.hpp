@@ -6,8 +6,9 @@
 // (MYoloV4Impl::channels_last_pays). The header has no libtorch in it.
 namespace timclr::learn {
 
-// Adds the "torch" entry to deploy's backend table (accepts a folder with config.json, or a
-// .pt file). Idempotent; timclr's tools call it at start.
+// Adds the libtorch entries to deploy's backend table: "torch" (a folder with config.json, or a
+// .pt file) and "torchscript" (a .torchscript file, torchscript_backend.hpp). Idempotent;
+// timclr's tools call it at start.
 void register_torch_backend();
 
 }  // namespace timclr::learn

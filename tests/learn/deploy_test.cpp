@@ -84,9 +84,12 @@ TEST(ExportMetadata, ReadsAnExportAndRefusesWhatItCannotRun) {
   EXPECT_EQ(ExportMetadata::from_json(j, "d.onnx").size, 96);
   j["onnx"]["batch"] = 4;
   EXPECT_EQ(ExportMetadata::from_json(j, "d.onnx").batch, 4);
-  EXPECT_EQ(ExportMetadata::from_json(j, "d.onnx").onnx_outputs, (std::vector<std::string>{"p3", "p4"}));
+  EXPECT_EQ(ExportMetadata::from_json(j, "d.onnx").graph_outputs, (std::vector<std::string>{"p3", "p4"}));
   j["onnx"].erase("inputs");
   EXPECT_NE(data_error_of([&] { ExportMetadata::from_json(j, "d.onnx"); }).find("metadata onnx.inputs"),
+            std::string::npos);
+  j["onnx"]["inputs"] = {"rgb", "thermal"};
+  EXPECT_NE(data_error_of([&] { ExportMetadata::from_json(j, "d.onnx"); }).find("'thermal' is neither rgb nor depth"),
             std::string::npos);
   const auto error = [](const std::function<void(nlohmann::json&)>& change) {
     auto bad = tiny_metadata();

@@ -658,16 +658,23 @@ TEST(OnnxExport, OpenCvDnnGivesTheBoxesOfDetect) {
                     " " + score + " " + dir.path().string() + " 2>&1");
   EXPECT_EQ(res.status, 0) << res.output;
   std::cout << res.output;
-  // The deploy API's two backends in C++ (timclr detect --model FILE): OpenCV DNN on the ONNX
-  // graph, libtorch on the export file; both against the run directory's boxes.
+  // The deploy API's backends in C++ (timclr detect --model FILE): OpenCV DNN on the ONNX graph,
+  // libtorch on the export file and on its TorchScript graph; each against the run directory's
+  // boxes.
   const auto expected = read_json(dir / "dt.json");
-  for (const auto* weights : {"detector.onnx", "det.pt"}) {
+  res = run_command("/usr/bin/python3 " + std::string(TIMCLR_SOURCE_DIR) + "/scripts/export-torchscript " +
+                    (dir / "det.pt").string() + " --out " + (dir / "det.torchscript").string() + " 2>&1");
+  ASSERT_EQ(res.status, 0) << res.output;
+  for (const auto* weights : {"detector.onnx", "det.pt", "det.torchscript"}) {
     const auto out = dir / (std::string(weights) + ".json");
     res = run_timclr("detect --model " + (dir / weights).string() + " --list " + (dir / "list.txt").string() +
                      " --score " + score + " --json " + out.string());
     ASSERT_EQ(res.status, 0) << res.output;
-    EXPECT_NE(res.output.find(std::string(weights) == "det.pt" ? "torch backend" : "opencv backend"), std::string::npos)
-        << res.output;
+    const std::string file = weights;
+    const std::string backend = file == "det.pt"            ? "torch backend"
+                                : file == "det.torchscript" ? "torchscript ("
+                                                            : "opencv backend";
+    EXPECT_NE(res.output.find(backend), std::string::npos) << res.output;
     const auto got = read_json(out);
     ASSERT_EQ(got.size(), expected.size()) << weights;
     double worst_px = 0, worst_score = 0;
