@@ -15,10 +15,15 @@ out=$("$work/build/consumer")
 echo "$out"
 [ "$out" = "timclr 0.1.0 S001C002 960.0 540.0" ]
 
-# The detector in a robot's program: tests/consumer (find_package(timclr COMPONENTS deploy))
+# The detector in a robot's program (a build with liblearn: the sanitizer suite's data build has
+# neither timclr-learn nor timclr::deploy): tests/consumer (find_package(timclr COMPONENTS deploy))
 # built against the installed tree; its camera loop on frames gives the boxes `timclr detect`
 # gives on the same images, with the OpenCV DNN backend on an ONNX export and with libtorch on
 # the .pt.
+if [ ! -x "$work/prefix/bin/timclr-learn" ]; then
+  echo "(no timclr-learn in this build: the deploy consumer is left to the full build's run of this test)"
+  exit 0
+fi
 cmake -S "$TIMCLR_SOURCE_DIR/tests/consumer" -B "$work/deploy-build" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$work/deploy-build" >/dev/null
