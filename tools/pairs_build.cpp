@@ -5,12 +5,9 @@
 #include <iostream>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/files.hpp"
 #include "libdata/core/progress.hpp"
-#include "libdata/ntu/indexer.hpp"
-#include "libdata/pipeline/ntu_frame_loader.hpp"
 #include "libdata/pipeline/pair_cache_builder.hpp"
-#include "libdata/pipeline/sequence_frame_loader.hpp"
+#include "libdata/pipeline/pair_cache_source.hpp"
 #include "tools/cli.hpp"
 #include "tools/ntu_filter_options.hpp"
 
@@ -61,19 +58,41 @@ po::options_description describe(Args& a) {
   return o;
 }
 
-ntu::Catalog load_catalog(const Args& a, const ntu::SampleFilter& filter, ProgressSink& progress) {
-  if (!a.catalog.empty()) {
-    ntu::Catalog c = ntu::Catalog::from_json(read_json(a.catalog));
-    if (!a.root.empty()) c.root = std::filesystem::absolute(a.root).string();
-    return c;
+// The source the flags describe: a sequence catalog, or NTU RGB+D. Flags of the other kind are
+// refused here, before indexing or reading anything.
+pipeline::PairCacheSource source_of(const Args& a, const po::variables_map& vm, int height, ProgressSink& progress) {
+  const ntu::SampleFilter filter = filter_from(vm);
+  if (a.sequences.empty()) {
+    if (a.delta_t_seconds != 0) fail("--delta-t-seconds needs --sequences (NTU counts frames)");
+    pipeline::NtuSourceOptions o;
+    o.root = a.root;
+    o.catalog = a.catalog;
+    o.registration = a.registration;
+    o.filter = filter;
+    o.threads = a.build.threads;
+    o.progress = &progress;
+    return pipeline::ntu_source(o, height);
   }
-  if (a.root.empty()) fail("give --root (and optionally --catalog)");
-  ntu::IndexOptions o;
-  o.root = a.root;
-  o.filter = filter;
-  o.threads = a.build.threads;
-  o.progress = &progress;
-  return ntu::index_catalog(o);
+  if (!a.root.empty() || !a.catalog.empty() || !a.registration.empty())
+    fail("--sequences replaces --root, --catalog and --registration (they describe NTU RGB+D)");
+  if (filter.describe() != ntu::SampleFilter().describe())
+    fail("the NTU filters (--setups, --benchmark, ...) select NTU samples; a sequence catalog has none");
+  if (a.delta_t_seconds != 0 && !vm["delta-t"].defaulted())
+    fail("give --delta-t (frames) or --delta-t-seconds, not both");
+  return pipeline::sequence_source(a.sequences, height);
+}
+
+int report(const Args& a, const pipeline::PairCacheOptions& o, const pipeline::PairCacheReport& r,
+           std::size_t samples) {
+  std::cout << "cache " << a.out << ": " << r.pairs << " pairs of " << r.planned << " planned, "
+            << r.kept_shards + r.written_shards << " shards (" << r.kept_shards << " kept from an earlier run), "
+            << r.defects << " defective samples (see manifest.json), " << o.width << "x" << o.height << "\n";
+  if (r.pairs > 0) return 0;
+  std::cerr << "timclr: error: " << a.out << " holds no pair: " << samples << " samples given, " << r.planned
+            << " pairs planned, " << r.defects
+            << " samples skipped or failed (their reasons: manifest.json's defects, or `timclr shards inspect " << a.out
+            << "`); a sample needs delta-t + 1 = " << o.plan.delta_t + 1 << " usable frames\n";
+  return 1;
 }
 
 }  // namespace
@@ -99,78 +118,28 @@ int pairs_build(int argc, char** argv) {
     pairs::worker_slice({}, static_cast<int>(o.worker), static_cast<int>(o.workers));
     if (o.plan.total_pairs > 0 && !parsed.vm["pairs-per-video"].defaulted())
       fail("give --pairs-per-video or --total-pairs, not both");
-    const ntu::SampleFilter filter = filter_from(parsed.vm);
-    Progress terminal;
-    std::vector<ntu::CatalogEntry> entries;
-    ntu::Catalog catalog;
-    sequences::SequenceCatalog own;
-    registration::RegistrationTable table;
-    pipeline::FrameLoader loader;
-    cv::Size frame;
     if (a.delta_t_seconds < 0 || !std::isfinite(a.delta_t_seconds)) fail("--delta-t-seconds must be positive");
-    if (a.delta_t_seconds > 0 && a.sequences.empty()) fail("--delta-t-seconds needs --sequences (NTU counts frames)");
-    if (!a.sequences.empty()) {
-      // Another source: its catalog names the files, the depth scale and the registration.
-      if (!a.root.empty() || !a.catalog.empty() || !a.registration.empty())
-        fail("--sequences replaces --root, --catalog and --registration (they describe NTU RGB+D)");
-      if (filter.describe() != ntu::SampleFilter().describe())
-        fail("the NTU filters (--setups, --benchmark, ...) select NTU samples; a sequence catalog has none");
-      own = sequences::SequenceCatalog::from_json(read_json(a.sequences), a.sequences);
-      if (a.delta_t_seconds > 0) {
-        if (!parsed.vm["delta-t"].defaulted()) fail("give --delta-t (frames) or --delta-t-seconds, not both");
-        const double fps = sequences::median_frame_rate(own);
-        if (!(fps > 0))
-          fail(a.sequences + ": --delta-t-seconds needs timestamped sequences (the tum layout); this catalog's " +
-               own.layout + " layout has none: give --delta-t in frames");
-        o.plan.delta_t = std::max(1L, std::lround(a.delta_t_seconds * fps));
-        std::cout << "delta-t: " << a.delta_t_seconds << " s = " << o.plan.delta_t
-                  << " frames at the sequences' median " << std::round(fps * 100) / 100 << " frames/s\n";
-      }
-      entries = sequences::plan_entries(own);
-      o.registration = own.digest();
-      o.filter = "sequences: " + own.layout + " layout, " + std::to_string(own.sequences.size()) + " sequences";
-      o.notes.push_back("source: " + a.sequences + " (" + own.root + "), registration " + own.registration.kind +
-                        " from " + own.registration.from);
-      frame = pipeline::sequence_frame_size(own, static_cast<int>(size));
-      loader = pipeline::sequence_frame_loader(own);
-    } else {
-      catalog = load_catalog(a, filter, terminal);
-      for (const auto& e : catalog.samples)
-        if (filter.accepts(e.id)) entries.push_back(e);
-      const bool defaults = a.registration.empty();
-      table = defaults ? registration::RegistrationTable::defaults()
-                       : registration::RegistrationTable::load(a.registration);
-      if (defaults) {
-        o.notes.push_back("registration: built-in defaults (no --registration given)");
-        std::cout << "registration: the nominal Kinect v2 map for every setup and camera (no --registration; "
-                     "`timclr ntu register` fits one per setup+camera from the skeletons)\n";
-      }
-      o.registration = table.digest();
-      o.filter = filter.describe();
-      frame = pipeline::cache_frame_size(catalog, entries, static_cast<int>(size));
-      loader = pipeline::ntu_frame_loader(catalog, table);
+    Progress terminal;
+    const pipeline::PairCacheSource source = source_of(a, parsed.vm, static_cast<int>(size), terminal);
+    for (const auto& line : source.messages) std::cout << line << "\n";
+    if (a.delta_t_seconds > 0) {
+      o.plan.delta_t = pipeline::delta_t_frames(source, a.delta_t_seconds);
+      std::cout << "delta-t: " << a.delta_t_seconds << " s = " << o.plan.delta_t << " frames at the sequences' median "
+                << std::round(source.frame_rate * 100) / 100 << " frames/s\n";
     }
+    o.registration = source.registration;
+    o.filter = source.filter;
+    o.notes.insert(o.notes.end(), source.notes.begin(), source.notes.end());
     o.out = a.out;
-    o.width = frame.width;
-    o.height = frame.height;
+    o.width = source.frame.width;
+    o.height = source.frame.height;
     o.progress = &terminal;
     o.overwrite = parsed.vm.count("overwrite") > 0;
     if (a.kill_after > 0)
       o.after_pair = [limit = a.kill_after](std::int64_t n) {
         if (n >= limit) std::raise(SIGKILL);
       };
-    const auto r = pipeline::build_pair_cache(entries, o, loader);
-    std::cout << "cache " << a.out << ": " << r.pairs << " pairs of " << r.planned << " planned, "
-              << r.kept_shards + r.written_shards << " shards (" << r.kept_shards << " kept from an earlier run), "
-              << r.defects << " defective samples (see manifest.json), " << o.width << "x" << o.height << "\n";
-    if (r.pairs == 0) {
-      std::cerr << "timclr: error: " << a.out << " holds no pair: " << entries.size() << " samples given, " << r.planned
-                << " pairs planned, " << r.defects
-                << " samples skipped or failed (their reasons: manifest.json's defects, or `timclr shards inspect "
-                << a.out << "`); a sample needs delta-t + 1 = " << o.plan.delta_t + 1 << " usable frames\n";
-      return 1;
-    }
-    return 0;
+    return report(a, o, pipeline::build_pair_cache(source.entries, o, source.load), source.entries.size());
   });
 }
 
