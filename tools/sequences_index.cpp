@@ -5,7 +5,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/progress.hpp"
-#include "libdata/sequences/sequence_catalog.hpp"
+#include "libdata/sequences/sequence_index.hpp"
 #include "tools/cli.hpp"
 
 namespace timclr::cli {

@@ -4,7 +4,8 @@
 // (schemas/sequences.md). A sequence is RGB (a video or numbered frames) plus one 16-bit depth
 // PNG per RGB frame, in the units `depth_scale_mm` converts to millimetres, and a registration
 // that puts depth on the RGB grid. Everything skipped is listed with its reason: files that
-// match nothing, sequences without depth, unreadable or misshapen frames.
+// match nothing, sequences without depth, unreadable or misshapen frames. Indexing a root is
+// sequence_index.hpp; a sequence's frames are rgbd/sequence_frames.hpp.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -13,7 +14,6 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "libdata/core/progress_sink.hpp"
 #include "libdata/ntu/catalog.hpp"
 #include "libdata/registration/depth_to_color.hpp"
 
@@ -29,6 +29,10 @@ struct Registration {
   nlohmann::json to_json() const;
   static Registration from_json(const nlohmann::json& j, const std::string& file);
 };
+
+// A 2x3 map from depth pixels to RGB pixels, [[a, b, c], [d, e, f]], at `key` of `file`.
+// DataError naming both when it is not that shape, holds a non-finite number or is singular.
+cv::Matx23d affine_from_json(const nlohmann::json& m, const std::string& file, const std::string& key);
 
 struct Sequence {
   std::string name;                       // the sample id in the pair cache (its folder, or video path, under the root)
@@ -65,31 +69,6 @@ struct SequenceCatalog {
   std::string digest() const;
 };
 
-struct IndexOptions {
-  std::filesystem::path root;
-  std::string layout = "frames";  // frames | video | tum
-  // Globs (`*`, `?`, `[...]`, `{a,b}`). frames: relative to a sequence folder, every folder
-  // holding matches is a sequence. video: relative to the root, every match is a sequence, and
-  // the depth glob may use {dir} (the video's folder) and {stem} (its name without extension and
-  // a trailing "_rgb"). tum: unused (rgb.txt and depth.txt name the files). Empty: the layout's.
-  std::string rgb_glob, depth_glob;
-  double depth_scale_mm = 0;  // 0: the layout's default (1; TUM 0.2)
-  bool registered = false;
-  std::filesystem::path registration_file;  // {"depth_to_rgb": [[a, b, c], [d, e, f]]}
-  std::filesystem::path intrinsics_file;    // {"rgb": {fx, fy, cx, cy}, "depth": {fx, fy, cx, cy}}
-  double max_time_difference = 0.02;        // seconds between associated RGB and depth stamps (tum)
-  int threads = 0;
-  ProgressSink* progress = nullptr;
-};
-
-// The layouts' default globs, for --help and the docs.
-std::string default_rgb_glob(const std::string& layout);
-std::string default_depth_glob(const std::string& layout);
-
-// Indexes a root. DataError (naming the flag) on bad options, an unreadable root or a
-// registration file that does not parse; sequences that cannot be used are skipped, with reasons.
-SequenceCatalog index_sequences(const IndexOptions& options);
-
 // A sequence's id in pair shards, whose sample strings hold 20 bytes: its name when that fits,
 // else the first 11 bytes, '~' and 8 hex digits of the name's XXH3 digest.
 std::string sample_key(const std::string& name);
@@ -104,13 +83,5 @@ std::vector<ntu::CatalogEntry> plan_entries(const SequenceCatalog& catalog);
 
 // The registration map of a catalog as the warp the loader applies (affine kind).
 registration::DepthToColorMap depth_map(const SequenceCatalog& catalog);
-
-// A depth frame of `sequence` in millimetres on an RGB grid of `size` (the working size of the
-// source RGB): scaled by depth_scale_mm (0 stays "no reading"), then registered. DataError
-// naming the file and frame when it is missing, unreadable or not 16-bit.
-cv::Mat depth_on_rgb_grid(const SequenceCatalog& catalog, const Sequence& sequence, long frame, cv::Size size);
-
-// `pattern` (with {a,b} alternatives) matches `text`; `*` does not cross '/' unless `slashes`.
-bool glob_match(const std::string& pattern, const std::string& text, bool slashes = false);
 
 }  // namespace timclr::sequences

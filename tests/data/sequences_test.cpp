@@ -9,7 +9,10 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/glob.hpp"
+#include "libdata/rgbd/sequence_frames.hpp"
 #include "libdata/sequences/sequence_catalog.hpp"
+#include "libdata/sequences/sequence_index.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "support/test_support.hpp"
 
@@ -36,12 +39,12 @@ std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 }  // namespace
 
 TEST(Sequences, GlobsTakeBracesAndKeepStarsInsideOneFolder) {
-  EXPECT_TRUE(sq::glob_match("rgb/*.{png,jpg}", "rgb/frame_1.jpg"));
-  EXPECT_TRUE(sq::glob_match("rgb/*.{png,jpg}", "rgb/frame_1.png"));
-  EXPECT_FALSE(sq::glob_match("rgb/*.{png,jpg}", "rgb/frame_1.bmp"));
-  EXPECT_FALSE(sq::glob_match("*.png", "a/b.png"));
-  EXPECT_TRUE(sq::glob_match("*.png", "a/b.png", /*slashes=*/true));
-  EXPECT_TRUE(sq::glob_match("{a,b{c,d}}x", "bdx"));
+  EXPECT_TRUE(timclr::glob_match("rgb/*.{png,jpg}", "rgb/frame_1.jpg"));
+  EXPECT_TRUE(timclr::glob_match("rgb/*.{png,jpg}", "rgb/frame_1.png"));
+  EXPECT_FALSE(timclr::glob_match("rgb/*.{png,jpg}", "rgb/frame_1.bmp"));
+  EXPECT_FALSE(timclr::glob_match("*.png", "a/b.png"));
+  EXPECT_TRUE(timclr::glob_match("*.png", "a/b.png", /*slashes=*/true));
+  EXPECT_TRUE(timclr::glob_match("{a,b{c,d}}x", "bdx"));
 }
 
 TEST(Sequences, SampleKeysFitTheShardsTwentyBytesAndStayDistinct) {
@@ -76,7 +79,7 @@ TEST(Sequences, FramesPairByTheNumberInTheirNamesAndMissingDepthIsNoted) {
   // Registered depth at half the RGB's resolution lands on the RGB grid, scaled to millimetres.
   auto scaled = c;
   scaled.depth_scale_mm = 0.2;
-  const cv::Mat mm = sq::depth_on_rgb_grid(scaled, s, 0, {64, 36});
+  const cv::Mat mm = timclr::rgbd::depth_on_rgb_grid(scaled, s, 0, {64, 36});
   EXPECT_EQ(mm.size(), cv::Size(64, 36));
   EXPECT_EQ(mm.at<std::uint16_t>(20, 40), 200);
 }
@@ -111,7 +114,7 @@ TEST(Sequences, TumStampsAssociateClosestFirstWithinTheLimit) {
   EXPECT_EQ(s.depth_frames[0], "depth/0.png");
   EXPECT_EQ(s.depth_frames[1], "depth/1.png");
   EXPECT_DOUBLE_EQ(s.times[1], 10.033);
-  EXPECT_EQ(sq::depth_on_rgb_grid(c, s, 0, size).at<std::uint16_t>(5, 5), 1000);  // 5000 units = 1 m
+  EXPECT_EQ(timclr::rgbd::depth_on_rgb_grid(c, s, 0, size).at<std::uint16_t>(5, 5), 1000);  // 5000 units = 1 m
 }
 
 TEST(Sequences, IntrinsicsGiveTheMapOfTwoPinholeCameras) {

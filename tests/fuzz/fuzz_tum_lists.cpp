@@ -1,6 +1,6 @@
 // sequences index --layout tum: rgb.txt and depth.txt (timestamp, file) of TUM RGB-D, matched
 // by time (libdata/sequences/sequence_catalog.cpp). The frames they name are not there.
-#include "libdata/sequences/sequence_catalog.hpp"
+#include "libdata/sequences/sequence_index.hpp"
 #include "tests/fuzz/fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
