@@ -12,6 +12,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
+#include "libdata/core/json_integer.hpp"
 
 namespace timclr::annotations {
 
@@ -212,7 +213,9 @@ class Reader {
   long integer(const json& obj, const std::string& path, const char* key) const {
     const json& v = member(obj, path, key);
     if (!v.is_number_integer()) bad(path + "." + key, "must be an integer");
-    return v.get<long>();
+    const auto n = integer_in(v, std::numeric_limits<long>::min(), std::numeric_limits<long>::max());
+    if (!n) bad(path + "." + key, v.dump() + " is out of range for a 64-bit integer");
+    return static_cast<long>(*n);
   }
   // An integer that must fit the int fields of the record (ids, sizes, flags).
   int int32(const json& obj, const std::string& path, const char* key) const {

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/json_integer.hpp"
 
 namespace timclr::ntu {
 
@@ -62,19 +63,19 @@ Catalog Catalog::from_json(const nlohmann::json& j) {
         "to --sequences)");
   Catalog c;
   std::size_t i = 0;
-  // A whole number that fits int64 (a number past its range is parsed as a double, and
-  // converting that double would be undefined behaviour: a fuzzing finding).
+  // A whole number that fits int64 (converting a number past it would be undefined behaviour:
+  // a fuzzing finding).
   const auto whole = [&](const nlohmann::json& o, const char* key, std::int64_t fallback, bool required) {
     if (!o.contains(key)) {
       if (required) fail("catalog: samples[" + std::to_string(i) + "]: no '" + key + "'");
       return fallback;
     }
     const auto& v = o.at(key);
-    if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX))
-      fail("catalog: samples[" + std::to_string(i) + "]." + key + ": " + v.dump() + " is out of range");
-    if (!v.is_number_integer())
-      fail("catalog: samples[" + std::to_string(i) + "]." + key + ": " + v.dump() + " is not a whole number");
-    return v.get<std::int64_t>();
+    const auto n = integer_in(v);
+    if (!n)
+      fail("catalog: samples[" + std::to_string(i) + "]." + key + ": " + v.dump() +
+           (v.is_number_integer() ? " is out of range" : " is not a whole number"));
+    return *n;
   };
   try {
     c.root = j.at("root").get<std::string>();

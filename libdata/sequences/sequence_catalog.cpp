@@ -6,6 +6,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_integer.hpp"
 
 namespace timclr::sequences {
 
@@ -76,15 +77,11 @@ json SequenceCatalog::to_json() const {
 
 namespace {
 
-// v as an integer in [lo, hi] (`path` names it); a float (e.g. a number too large for 64 bits,
-// which the parser keeps as a double) or a value out of range is refused before any conversion.
+// v as an integer in [lo, hi] (`path` names it).
 long integer_value(const json& v, const std::string& path, const std::string& file, long lo, long hi) {
-  const bool in_range = v.is_number_integer() &&
-                        !(v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)) &&
-                        v.get<std::int64_t>() >= lo && v.get<std::int64_t>() <= hi;
-  if (!in_range)
-    fail({file}, path + ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return static_cast<long>(v.get<std::int64_t>());
+  const auto n = integer_in(v, lo, hi);
+  if (!n) fail({file}, path + ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<long>(*n);
 }
 
 cv::Size size_value(const json& e, const std::string& key, const std::string& where, const std::string& file) {

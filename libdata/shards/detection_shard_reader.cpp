@@ -8,6 +8,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_integer.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/shards/pair_chunks.hpp"
 
@@ -53,9 +54,9 @@ const nlohmann::json& member(const nlohmann::json& j, const char* key, const std
 
 std::int64_t int_member(const nlohmann::json& j, const char* key, const std::string& where) {
   const nlohmann::json& v = member(j, key, where);
-  if (!v.is_number_integer() || v.get<std::int64_t>() < 0)
-    fail({where}, std::string("\"") + key + "\" must be a non-negative integer");
-  return v.get<std::int64_t>();
+  const auto n = integer_in(v, 0);
+  if (!n) fail({where}, std::string("\"") + key + "\" must be a non-negative integer");
+  return *n;
 }
 
 // True when `dataset` stores one image per chunk (chunk {1, rest of the shape}) with no filter
@@ -237,8 +238,8 @@ DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
     files_.push_back(std::make_unique<DetectionShardFile>(path, images, boxes, size_, ids));
     offsets_.push_back(offsets_.back() + images);
   }
-  if (m.contains("images") && m["images"].is_number_integer() && m["images"].get<std::int64_t>() >= 0 &&
-      static_cast<std::size_t>(m["images"].get<std::int64_t>()) != size())
+  if (const auto n = m.contains("images") ? integer_in(m["images"], 0) : std::nullopt;
+      n && static_cast<std::size_t>(*n) != size())
     fail({where}, "\"images\" is " + m["images"].dump() + " but the shards list " + std::to_string(size()));
 }
 

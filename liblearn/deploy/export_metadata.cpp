@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "libdata/core/error.hpp"
+#include "libdata/core/json_integer.hpp"
 
 namespace timclr::deploy {
 
@@ -65,10 +66,10 @@ namespace {
 }
 
 long integer_value(const nlohmann::json& v, const std::string& key, const std::string& file, long lo, long hi) {
-  if (!v.is_number_integer() || v.get<std::int64_t>() < lo || v.get<std::int64_t>() > hi ||
-      (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)))
+  const auto n = integer_in(v, lo, hi);
+  if (!n)
     bad(file, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + v.dump());
-  return static_cast<long>(v.get<std::int64_t>());
+  return static_cast<long>(*n);
 }
 
 long integer(const nlohmann::json& j, const std::string& key, const std::string& file, long lo, long hi) {

@@ -1,6 +1,8 @@
 // The unified record: JSON layout, validation with JSON paths, atomic writes.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <nlohmann/json.hpp>
 
 #include "libdata/annotations/dataset.hpp"
@@ -153,6 +155,11 @@ TEST(AnnotationsDataset, IntegersBeyond32BitsAreRejectedNotWrapped) {
   j = an::to_json(small_dataset());
   j["annotations"][0]["category_id"] = -4294967295LL;
   EXPECT_NE(error_of(j).find("annotations[0].category_id"), std::string::npos) << error_of(j);
+  // JSON's unsigned integers past int64: 2^64 - 1 was read as -1, an int-sized id that passed.
+  j = an::to_json(small_dataset());
+  j["annotations"][0]["category_id"] = std::numeric_limits<std::uint64_t>::max();
+  EXPECT_EQ(error_of(j),
+            "dataset.json: annotations[0].category_id: 18446744073709551615 is out of range for a 64-bit integer");
 }
 
 TEST(AnnotationsDataset, AddImageGivesSequentialIdsAndPointsBoxesAtTheImage) {

@@ -10,6 +10,7 @@
 
 #include "libdata/annotations/formats/import_common.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_integer.hpp"
 
 namespace timclr::annotations {
 
@@ -45,18 +46,11 @@ long integer(const json& j, const char* key, const std::string& shown, const std
   if (!j.is_object()) fail({shown}, path + ": must be an object");
   auto it = j.find(key);
   if (it == j.end() || !it->is_number_integer()) fail({shown}, path + "." + key + ": missing or not an integer");
-  bool fits;
-  if (it->is_number_unsigned()) {  // JSON's non-negative integers, up to 2^64 - 1
-    const std::uint64_t u = it->get<std::uint64_t>();
-    fits = hi >= 0 && u <= static_cast<std::uint64_t>(hi) && (lo <= 0 || u >= static_cast<std::uint64_t>(lo));
-  } else {
-    const std::int64_t v = it->get<std::int64_t>();
-    fits = v >= lo && v <= hi;
-  }
-  if (!fits)
+  const auto n = integer_in(*it, lo, hi);
+  if (!n)
     fail({shown}, path + "." + key + ": " + it->dump() + " is out of range [" + std::to_string(lo) + ", " +
                       std::to_string(hi) + "]");
-  return it->get<long>();
+  return static_cast<long>(*n);
 }
 
 // An int-sized member (ids, sizes): the range of the field it is stored in.
