@@ -16,6 +16,7 @@
 #include "libdata/synth/detection_synth.hpp"
 
 namespace an = timclr::annotations;
+namespace synth = timclr::synth;
 namespace fs = std::filesystem;
 
 namespace {
@@ -32,13 +33,13 @@ int main(int argc, char** argv) {
   const long boxes = argc > 1 ? std::atol(argv[1]) : 100000;
   const fs::path dir =
       argc > 2 ? fs::path(argv[2]) : fs::temp_directory_path() / ("timclr-bench-labels-" + std::to_string(::getpid()));
-  an::SynthOptions so;
+  synth::DetectionSynthOptions so;
   so.out = dir / "ma";
   so.max_figures = 8;  // frames hold 1..8 people, every fifth none: ~3.6 boxes a frame
   so.images = static_cast<int>(boxes / 3.6) + 1;
   so.write_images = false;
   an::Dataset truth;
-  const double t_synth = seconds([&] { truth = an::synth_ma(so); });
+  const double t_synth = seconds([&] { truth = synth::synth_ma(so); });
   std::printf("fixture: %zu frames, %zu boxes (%.2f s to generate, not counted)\n", truth.images.size(),
               truth.annotations.size(), t_synth);
   an::ImportOptions io;

@@ -11,7 +11,7 @@ namespace timclr::cli {
 // [--no-images] and runs the generator named `format`.
 int detection_synth_main(const char* format, int argc, char** argv) {
   namespace an = annotations;
-  an::SynthOptions o;
+  synth::DetectionSynthOptions o;
   std::string out;
   int seed = 1;
   po::options_description options("options");
@@ -30,7 +30,7 @@ int detection_synth_main(const char* format, int argc, char** argv) {
     o.seed = static_cast<std::uint64_t>(seed);
     o.write_images = !parsed.vm.count("no-images");
     o.full_hd = parsed.vm.count("full-hd") > 0;
-    for (const auto& s : an::synthesizers())
+    for (const auto& s : synth::detection_synthesizers())
       if (std::string(format) == s.name) {
         const an::Dataset truth = s.run(o);
         std::cout << "wrote " << format << " fixture to " << out << ": " << truth.images.size() << " images, "

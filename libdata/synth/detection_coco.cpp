@@ -6,10 +6,12 @@
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
-namespace timclr::annotations {
+namespace timclr::synth {
 
-Dataset synth_coco(const SynthOptions& o) {
-  using namespace synth_detail;
+using namespace annotations;  // NOLINT: the generators write and return annotations' records
+
+Dataset synth_coco(const DetectionSynthOptions& o) {
+  using namespace detection_detail;
   using nlohmann::json;
   Dataset truth = usar_truth("coco", o.out);
   json images = json::array(), annotations = json::array(), categories = json::array();
@@ -30,4 +32,4 @@ Dataset synth_coco(const SynthOptions& o) {
   return truth;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::synth

@@ -8,16 +8,18 @@
 #include "libdata/core/files.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
-namespace timclr::annotations {
+namespace timclr::synth {
 
-const std::vector<Synthesizer>& synthesizers() {
-  static const std::vector<Synthesizer> table = {
+using namespace annotations;  // NOLINT: the generators write and return annotations' records
+
+const std::vector<DetectionSynthesizer>& detection_synthesizers() {
+  static const std::vector<DetectionSynthesizer> table = {
       {"ma", synth_ma}, {"iod", synth_iod}, {"voc", synth_voc}, {"yolo", synth_yolo}, {"coco", synth_coco},
   };
   return table;
 }
 
-namespace synth_detail {
+namespace detection_detail {
 
 void write_text(const fs::path& path, const std::string& contents) {
   fs::create_directories(path.parent_path());
@@ -128,5 +130,5 @@ void write_coco(const fs::path& file, const std::string& description, const nloh
                            {"categories", categories}});
 }
 
-}  // namespace synth_detail
-}  // namespace timclr::annotations
+}  // namespace detection_detail
+}  // namespace timclr::synth

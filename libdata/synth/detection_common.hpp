@@ -10,7 +10,12 @@
 #include "libdata/annotations/dataset.hpp"
 #include "libdata/annotations/figure.hpp"
 
-namespace timclr::annotations::synth_detail {
+namespace timclr::synth::detection_detail {
+
+using annotations::Annotation;
+using annotations::Dataset;
+using annotations::Scene;
+namespace fs = std::filesystem;
 
 // Writes a small fixture file through a temporary name and a rename, without the fsync of
 // write_file_atomic: fixtures are regenerated at will, and tens of thousands of fsyncs (the
@@ -51,4 +56,4 @@ int add_usar_frame(Dataset& truth, const UsarFrame& frame, const std::string& rg
 // The ImageSets of a USAR plan (TS1, TS2, TS3).
 std::map<std::string, std::vector<std::string>> usar_lists(const std::vector<UsarFrame>& plan);
 
-}  // namespace timclr::annotations::synth_detail
+}  // namespace timclr::synth::detection_detail

@@ -8,10 +8,12 @@
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
-namespace timclr::annotations {
+namespace timclr::synth {
 
-Dataset synth_iod(const SynthOptions& o) {
-  using namespace synth_detail;
+using namespace annotations;  // NOLINT: the generators write and return annotations' records
+
+Dataset synth_iod(const DetectionSynthOptions& o) {
+  using namespace detection_detail;
   const int width = o.full_hd ? 1920 : 960, height = o.full_hd ? 1080 : 540;
   const int scale = 1920 / width;  // file coordinates = image coordinates * scale
   const std::string rgb_dir = o.full_hd ? "Images/" : "ImagesQhd/";
@@ -63,4 +65,4 @@ Dataset synth_iod(const SynthOptions& o) {
   return truth;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::synth

@@ -7,7 +7,9 @@
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
-namespace timclr::annotations {
+namespace timclr::synth {
+
+using namespace annotations;  // NOLINT: the generators write and return annotations' records
 
 namespace {
 
@@ -31,8 +33,8 @@ std::vector<std::string> tags_of(int seq) {
 
 }  // namespace
 
-Dataset synth_ma(const SynthOptions& o) {
-  using namespace synth_detail;
+Dataset synth_ma(const DetectionSynthOptions& o) {
+  using namespace detection_detail;
   Dataset truth;
   truth.name = "ma";
   truth.root = o.out;
@@ -90,4 +92,4 @@ Dataset synth_ma(const SynthOptions& o) {
   return truth;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::synth

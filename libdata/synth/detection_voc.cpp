@@ -4,10 +4,12 @@
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
-namespace timclr::annotations {
+namespace timclr::synth {
 
-Dataset synth_voc(const SynthOptions& o) {
-  using namespace synth_detail;
+using namespace annotations;  // NOLINT: the generators write and return annotations' records
+
+Dataset synth_voc(const DetectionSynthOptions& o) {
+  using namespace detection_detail;
   Dataset truth = usar_truth("voc", o.out);
   SplitMix64 rng(o.seed);
   const auto plan = plan_usar(o.images);
@@ -32,4 +34,4 @@ Dataset synth_voc(const SynthOptions& o) {
   return truth;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::synth

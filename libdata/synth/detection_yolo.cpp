@@ -5,10 +5,12 @@
 #include "libdata/synth/detection_common.hpp"
 #include "libdata/synth/detection_synth.hpp"
 
-namespace timclr::annotations {
+namespace timclr::synth {
 
-Dataset synth_yolo(const SynthOptions& o) {
-  using namespace synth_detail;
+using namespace annotations;  // NOLINT: the generators write and return annotations' records
+
+Dataset synth_yolo(const DetectionSynthOptions& o) {
+  using namespace detection_detail;
   Dataset truth = usar_truth("yolo", o.out);
   std::string classes;
   for (const auto& c : usar_classes()) classes += c + "\n";
@@ -34,4 +36,4 @@ Dataset synth_yolo(const SynthOptions& o) {
   return truth;
 }
 
-}  // namespace timclr::annotations
+}  // namespace timclr::synth

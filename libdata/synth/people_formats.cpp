@@ -49,7 +49,7 @@ void write_frames(const an::Dataset& d, const std::string& dir, bool full_hd) {
     for (const auto* a : boxes[im.id])
       file.objects.push_back({full_hd ? "person" : d.category(a->category_id)->name, a->x * sx, a->y * sy,
                               (a->x + a->w) * sx, (a->y + a->h) * sy, a->depth_m, -1});
-    an::synth_detail::write_text(d.root / dir / (stem_of(im) + ".yml"), an::write_opencv_annotation(file));
+    detection_detail::write_text(d.root / dir / (stem_of(im) + ".yml"), an::write_opencv_annotation(file));
   }
 }
 
@@ -63,14 +63,14 @@ void write_voc_files(const an::Dataset& d) {
     file.height = im.height;
     for (const auto* a : boxes[im.id])
       file.objects.push_back({d.category(a->category_id)->name, a->x + 1, a->y + 1, a->x + a->w, a->y + a->h, 0, -1});
-    an::synth_detail::write_text(d.root / "Annotations" / (stem_of(im) + ".xml"), an::write_voc(file));
+    detection_detail::write_text(d.root / "Annotations" / (stem_of(im) + ".xml"), an::write_voc(file));
   }
 }
 
 void write_yolo_files(const an::Dataset& d) {
   std::string classes;
   for (const auto& c : d.categories) classes += c.name + "\n";
-  an::synth_detail::write_text(d.root / "classes.txt", classes);
+  detection_detail::write_text(d.root / "classes.txt", classes);
   auto boxes = boxes_by_image(d);
   for (const auto& im : d.images) {
     std::string text;
@@ -80,7 +80,7 @@ void write_yolo_files(const an::Dataset& d) {
                     (a->y + a->h / 2) / im.height, a->w / im.width, a->h / im.height);
       text += line;
     }
-    an::synth_detail::write_text(d.root / "labels" / (stem_of(im) + ".txt"), text);
+    detection_detail::write_text(d.root / "labels" / (stem_of(im) + ".txt"), text);
   }
 }
 
@@ -90,9 +90,9 @@ void write_coco_file(const an::Dataset& d) {
   for (const auto& c : d.categories)
     categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", c.supercategory}});
   for (const auto& im : d.images)
-    images.push_back(an::synth_detail::coco_image(im.id, stem_of(im) + ".png", im.width, im.height));
-  for (const auto& a : d.annotations) annotations.push_back(an::synth_detail::coco_annotation(a));
-  an::synth_detail::write_coco(d.root / "annotations.json", "timclr synthetic people", images, annotations, categories);
+    images.push_back(detection_detail::coco_image(im.id, stem_of(im) + ".png", im.width, im.height));
+  for (const auto& a : d.annotations) annotations.push_back(detection_detail::coco_annotation(a));
+  detection_detail::write_coco(d.root / "annotations.json", "timclr synthetic people", images, annotations, categories);
 }
 
 }  // namespace

@@ -105,7 +105,7 @@ void write_png(const fs::path& path, const cv::Mat& image) {
   if (!cv::imencode(".png", image, bytes,
                     {cv::IMWRITE_PNG_COMPRESSION, 1, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_RLE}))
     fail({path.string()}, "PNG encoding failed");
-  an::synth_detail::write_text(path, std::string(bytes.begin(), bytes.end()));
+  detection_detail::write_text(path, std::string(bytes.begin(), bytes.end()));
 }
 
 // Boxes and box factors of the people in `scene`.

@@ -13,6 +13,7 @@
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
+namespace synth = timclr::synth;
 namespace fs = std::filesystem;
 
 namespace {
@@ -67,10 +68,10 @@ struct Target {
 
 void fuzz(const Target& t, std::uint64_t seed) {
   timclr::test::ScratchDir dir("ann-fuzz");
-  an::SynthOptions so;
+  synth::DetectionSynthOptions so;
   so.out = dir.path();
   so.images = 6;
-  for (const auto& s : an::synthesizers())
+  for (const auto& s : synth::detection_synthesizers())
     if (t.format == s.name) s.run(so);
   an::ImportOptions io;
   io.root = dir.path();

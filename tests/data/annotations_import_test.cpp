@@ -16,6 +16,7 @@
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
+namespace synth = timclr::synth;
 using timclr::test::ScratchDir;
 
 namespace {
@@ -32,11 +33,11 @@ struct Fixture {
 
 std::unique_ptr<Fixture> make(const std::string& format, int images = 10, bool full_hd = false) {
   auto f = std::make_unique<Fixture>();
-  an::SynthOptions o;
+  synth::DetectionSynthOptions o;
   o.out = f->dir.path();
   o.images = images;
   o.full_hd = full_hd;
-  for (const auto& s : an::synthesizers())
+  for (const auto& s : synth::detection_synthesizers())
     if (format == s.name) f->truth = s.run(o);
   return f;
 }

@@ -13,6 +13,7 @@
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
+namespace synth = timclr::synth;
 using timclr::test::ScratchDir;
 
 namespace {
@@ -28,10 +29,10 @@ struct Fixture {
 
 std::unique_ptr<Fixture> make(const std::string& format, int images = 2) {
   auto f = std::make_unique<Fixture>();
-  an::SynthOptions o;
+  synth::DetectionSynthOptions o;
   o.out = f->dir.path();
   o.images = images;
-  for (const auto& s : an::synthesizers())
+  for (const auto& s : synth::detection_synthesizers())
     if (format == s.name) s.run(o);
   return f;
 }

@@ -13,12 +13,13 @@
 #include "support/test_support.hpp"
 
 namespace an = timclr::annotations;
+namespace synth = timclr::synth;
 using timclr::test::ScratchDir;
 
 namespace {
 
-an::SynthOptions options(const ScratchDir& dir, int images, bool write_images = true) {
-  an::SynthOptions o;
+synth::DetectionSynthOptions options(const ScratchDir& dir, int images, bool write_images = true) {
+  synth::DetectionSynthOptions o;
   o.out = dir.path();
   o.images = images;
   o.write_images = write_images;
@@ -96,7 +97,7 @@ TEST(AnnotationsSynth, BodyPartsCoverTheFigureBox) {
 TEST(AnnotationsSynth, MaTreeHasTheReleaseLayout) {
   ScratchDir dir("ann-synth");
   const auto o = options(dir, 7);
-  const an::Dataset truth = an::synth_ma(o);
+  const an::Dataset truth = synth::synth_ma(o);
   for (const char* p : {"Images_RGB/seq1_000000.png", "Images_Depth/seq1_000000.png", "Images_DepthJet/seq1_000000.png",
                         "Annotations_RGB/seq1_000000.yml", "ImageSets/TestSet1.txt", "ImageSets/TestSet2_seq4.txt",
                         "ImageSets/TrainSet_RGB.txt", "camera_calibration.txt"})
@@ -110,7 +111,7 @@ TEST(AnnotationsSynth, MaTreeHasTheReleaseLayout) {
 TEST(AnnotationsSynth, MaHasOldPedestrianNamesUnknownDepthsAndEmptyFrames) {
   ScratchDir dir("ann-synth");
   const auto o = options(dir, 10, false);
-  an::synth_ma(o);
+  synth::synth_ma(o);
   std::string all;
   for (const auto& e : std::filesystem::directory_iterator(dir / "Annotations_RGB")) all += timclr::read_file(e.path());
   EXPECT_NE(all.find("name: pedestrian"), std::string::npos);
@@ -122,7 +123,7 @@ TEST(AnnotationsSynth, MaHasOldPedestrianNamesUnknownDepthsAndEmptyFrames) {
 TEST(AnnotationsSynth, IodQhdFilesCarryFullHdCoordinates) {
   ScratchDir dir("ann-synth");
   const auto o = options(dir, 2);
-  const an::Dataset truth = an::synth_iod(o);
+  const an::Dataset truth = synth::synth_iod(o);
   ASSERT_FALSE(truth.annotations.empty());
   const auto& box = truth.annotations[0];
   const an::FrameAnnotation file = an::read_opencv_annotation(dir / "Annotations/frame_000000.yml", "f");
@@ -135,12 +136,12 @@ TEST(AnnotationsSynth, IodQhdFilesCarryFullHdCoordinates) {
 
 TEST(AnnotationsSynth, SameSeedSameFiles) {
   ScratchDir a("ann-synth"), b("ann-synth");
-  an::SynthOptions o;
+  synth::DetectionSynthOptions o;
   o.images = 3;
   o.out = a.path();
-  an::synth_voc(o);
+  synth::synth_voc(o);
   o.out = b.path();
-  an::synth_voc(o);
+  synth::synth_voc(o);
   EXPECT_EQ(timclr::file_digest(a / "JPEGImages/usar_s0_0000.png"),
             timclr::file_digest(b / "JPEGImages/usar_s0_0000.png"));
   EXPECT_EQ(timclr::read_file(a / "Annotations/usar_s2_0001.xml"),

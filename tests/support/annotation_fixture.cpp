@@ -6,10 +6,10 @@
 namespace timclr::test {
 
 annotations::Dataset imported_ma(const ScratchDir& dir, int images) {
-  annotations::SynthOptions o;
+  synth::DetectionSynthOptions o;
   o.out = dir / "ma";
   o.images = images;
-  annotations::synth_ma(o);
+  synth::synth_ma(o);
   annotations::ImportOptions io;
   io.root = dir / "ma";
   return annotations::import_ma(io).dataset;
