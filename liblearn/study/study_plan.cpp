@@ -7,6 +7,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_integer.hpp"
 #include "libdata/core/suggest.hpp"
 
 namespace timclr::study {
@@ -79,6 +80,10 @@ std::string digest_key(const std::string& kind, const json& config, const std::v
   return kind + "-" + bytes_digest(keyed.dump()).substr(0, 12);
 }
 
+// Seeds are 0 .. kSeeds - 1, so that an arm without pretraining can give its detector the seed
+// kSeeds x pretraining seed + finetuning seed: one distinct detector per (p, f).
+constexpr int kSeeds = 100;
+
 std::vector<int> seeds_at(const json& seeds, const char* which, const std::vector<int>& fallback,
                           const std::string& file, const std::string& where) {
   if (!seeds.contains(which)) return fallback;
@@ -86,9 +91,9 @@ std::vector<int> seeds_at(const json& seeds, const char* which, const std::vecto
   if (!s.is_array() || s.empty()) bad(file, where + "." + which, "expected a non-empty list of seeds");
   std::vector<int> out;
   for (const auto& v : s) {
-    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 99)
-      bad(file, where + "." + which, "seeds are whole numbers 0..99");
-    out.push_back(v.get<int>());
+    const auto seed = integer_in(v, 0, kSeeds - 1);
+    if (!seed) bad(file, where + "." + which, "seeds are whole numbers 0.." + std::to_string(kSeeds - 1));
+    out.push_back(static_cast<int>(*seed));
   }
   if (std::set<int>(out.begin(), out.end()).size() != out.size()) bad(file, where + "." + which, "a seed repeats");
   return out;
@@ -489,7 +494,7 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
                 settings, p, pairs, out.name + " p" + std::to_string(p) + (branch == "all" ? "" : " " + branch),
                 where + ".pretrain");
           // Without pretraining, the pretraining seed still makes a distinct detector.
-          const int seed = encoders.empty() ? 100 * p + f : f;
+          const int seed = encoders.empty() ? kSeeds * p + f : f;
           const auto tuned = planner.finetune_step(ft, seed, train, init, label, where + ".finetune");
           v.runs.push_back({p, f, planner.eval_step(ev, tuned, plan.people, label)});
         }

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <iomanip>
 #include <map>
 #include <set>
@@ -21,7 +20,6 @@
 #include "liblearn/finetune/run_files.hpp"
 #include "liblearn/study/report_charts.hpp"
 #include "liblearn/study/statistics.hpp"
-#include "liblearn/study/study_runner.hpp"
 
 namespace timclr::study {
 

@@ -122,8 +122,8 @@ class Scheduler {
     }
   }
 
-  RunSummary run() {
-    RunSummary summary;
+  PlanRunSummary run() {
+    PlanRunSummary summary;
     summary.steps = plan_.steps.size();
     for (const auto& s : states_) summary.done_before += s.status == Status::done;
     const auto start = Clock::now();
@@ -383,12 +383,12 @@ std::string step_state(const Plan& plan, const Step& step) {
   return "new";
 }
 
-RunSummary run_plan(const Plan& plan, const RunOptions& options, std::ostream& log) {
+PlanRunSummary run_plan(const Plan& plan, const RunOptions& options, std::ostream& log) {
   if (options.jobs < 1 || options.jobs > 64) fail("--jobs " + std::to_string(options.jobs) + ": expected 1..64");
   if (options.threads < 0 || options.threads > 1024)
     fail("--threads " + std::to_string(options.threads) + ": expected 0..1024");
   if (options.dry_run) {
-    RunSummary summary;
+    PlanRunSummary summary;
     summary.steps = plan.steps.size();
     for (const auto& step : plan.steps) {
       const auto state = step_state(plan, step);

@@ -31,7 +31,8 @@ struct RunOptions {
   bool dry_run = false;              // print the steps, their state and commands; run nothing
 };
 
-struct RunSummary {
+// What run_plan did (not train::RunSummary, the summary of one training run).
+struct PlanRunSummary {
   std::size_t steps = 0, done_before = 0, ran = 0;
   std::vector<std::string> failed;  // "key (label): status N, see .../log.txt"
   double seconds = 0;
@@ -57,7 +58,7 @@ struct Estimate {
 Estimate estimate_plan(const Plan& plan);
 
 // Writes STUDY_DIR/plan.json, then runs every step not yet done. Progress to `log`.
-RunSummary run_plan(const Plan& plan, const RunOptions& options, std::ostream& log);
+PlanRunSummary run_plan(const Plan& plan, const RunOptions& options, std::ostream& log);
 
 // The state of a step's folder: "done", "failed", "partial" (some commands ran) or "new".
 std::string step_state(const Plan& plan, const Step& step);

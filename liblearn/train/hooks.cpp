@@ -86,11 +86,10 @@ void PlotHook::draw(const LoopState& s) const {
                 {title_, s.terms});
 }
 
-bool NonFinitePolicy::retry(const std::string& what) {
+void NonFinitePolicy::retry(const std::string& what) {
   if (retried_) throw DataError(what + " (again after a retry from the last checkpoint)");
   if (lead_) std::cerr << "timclr: " << what << "; retrying once from the last checkpoint\n";
   retried_ = true;
-  return true;
 }
 
 }  // namespace timclr::learn

@@ -158,11 +158,11 @@ class PlotHook : public Hook {
 };
 
 // The non-finite-loss policy: the first non-finite step is retried from the last checkpoint
-// (true, with a notice on the writing rank); a second one is a DataError naming both.
+// (retry returns, with a notice on the writing rank); a second one is a DataError naming both.
 class NonFinitePolicy {
  public:
   explicit NonFinitePolicy(bool lead) : lead_(lead) {}
-  bool retry(const std::string& what);
+  void retry(const std::string& what);
 
  private:
   bool lead_;

@@ -176,7 +176,7 @@ TEST(Hooks, ReplicaCheckPassesOnOneRankAtCheckpointsOnly) {
 
 TEST(Hooks, NonFiniteLossesAreRetriedOnceThenStopTheRun) {
   NonFinitePolicy policy(/*lead=*/false);
-  EXPECT_TRUE(policy.retry("non-finite loss at step 3: loss nan"));
+  EXPECT_NO_THROW(policy.retry("non-finite loss at step 3: loss nan"));
   const auto message =
       timclr::test::data_error_of([&] { policy.retry("non-finite loss at step 5: loss inf, box nan"); });
   EXPECT_NE(message.find("non-finite loss at step 5: loss inf, box nan (again after a retry from the last checkpoint)"),
