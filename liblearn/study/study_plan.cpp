@@ -1,6 +1,7 @@
 #include "liblearn/study/study_plan.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -29,6 +30,23 @@ const std::set<std::string> kOwnedEval = {"model", "data", "split", "out", "resu
 
 [[noreturn]] void bad(const std::string& file, const std::string& where, const std::string& message) {
   fail(file + ": " + where + ": " + message);
+}
+
+// The optional fields of a study file: `j[key]` when present, `fallback` when absent; a present
+// value of another type is a DataError naming the file and the field (nlohmann's value() would
+// throw its type_error: fuzzing finding 14, {"format": []}).
+std::string text_or(const json& j, const char* key, const std::string& fallback, const std::string& file,
+                    const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) return fallback;
+  if (!j[key].is_string()) bad(file, where.empty() ? key : where + "." + key, "expected a string");
+  return j[key].get<std::string>();
+}
+
+int whole_or(const json& j, const char* key, int fallback, const std::string& file, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) return fallback;
+  const auto n = integer_in(j[key], 0, std::numeric_limits<int>::max());
+  if (!n) bad(file, where.empty() ? key : where + "." + key, "expected a whole number, at least 0");
+  return static_cast<int>(*n);
 }
 
 // Every key of `object` is one of `known`; an unknown one fails naming it, with the nearest.
@@ -198,8 +216,8 @@ class Planner {
     if (!data.contains("split"))
       bad(file_, "data.people.split", "missing (e.g. {\"train\": 0.25, \"val\": 0.1, \"test\": 0.65})");
     const std::string ratios = ratio_text(data["split"], file_);
-    const int split_seed = data.value("split-seed", 0);
-    const int size = data.value("size", 128);
+    const int split_seed = whole_or(data, "split-seed", 0, file_, "data.people");
+    const int size = whole_or(data, "size", 128, file_, "data.people");
     Step s;
     s.kind = "people";
     s.config = {{"synth", synth}, {"split", data["split"]}, {"split-seed", split_seed}, {"size", size}};
@@ -387,8 +405,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
       bad(file, k,
           "unknown field" + did_you_mean(nearest(k, std::vector<std::string>(known.begin(), known.end()))) +
               " (schemas/study.md lists them)");
-  if (study.value("format", std::string()) != "timclr-study") bad(file, "format", "expected \"timclr-study\"");
-  if (study.value("format_version", 0) != 1) bad(file, "format_version", "this timclr reads version 1");
+  if (text_or(study, "format", "", file, "") != "timclr-study") bad(file, "format", "expected \"timclr-study\"");
+  if (whole_or(study, "format_version", 0, file, "") != 1) bad(file, "format_version", "this timclr reads version 1");
   if (!study.contains("arms") || !study["arms"].is_array() || study["arms"].empty())
     bad(file, "arms", "expected a non-empty list of arms");
 
@@ -423,11 +441,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   // Label budgets (data.people.train-images), in one order keyed by budget-seed.
   const json& people_data = object_at(data, "people", file, "data");
   const auto study_budgets = budgets_at(people_data, file, "data.people");
-  for (const char* key : {"budget-seed", "size"})
-    if (people_data.contains(key) && (!people_data[key].is_number_integer() || people_data[key].get<long long>() < 0))
-      bad(file, std::string("data.people.") + key, "expected a whole number, at least 0");
-  const auto budget_seed = static_cast<std::uint64_t>(people_data.value("budget-seed", 0));
-  const int people_size = people_data.value("size", 128);
+  const auto budget_seed = static_cast<std::uint64_t>(whole_or(people_data, "budget-seed", 0, file, "data.people"));
+  const int people_size = whole_or(people_data, "size", 128, file, "data.people");
 
   std::set<std::string> names;
   for (std::size_t a = 0; a < study["arms"].size(); ++a) {
@@ -440,7 +455,7 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
     if (out.name.find_first_of(". /@") != std::string::npos)
       bad(file, where + ".name", "no '.', '/', '@' or space in a name ('@' marks a budget: timclr@16)");
     if (!names.insert(out.name).second) bad(file, where + ".name", "arm '" + out.name + "' appears twice");
-    out.label = arm.value("label", out.name);
+    out.label = text_or(arm, "label", out.name, file, where);
     for (const auto& [k, v] : arm.items())
       if (!kArmFields.count(k))
         bad(file, where + "." + k,
@@ -482,8 +497,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
       v.budgeted = !arm_budgets.empty();
       v.name = v.budgeted ? out.name + "@" + (budget ? std::to_string(budget) : "all") : out.name;
       v.label = v.budgeted ? out.label + ", " + (budget ? std::to_string(budget) : "all") + " images" : out.label;
-      v.baseline = arm.value("baseline", std::string());
-      v.reference = arm.value("reference", std::string());
+      v.baseline = text_or(arm, "baseline", "", file, where);
+      v.reference = text_or(arm, "reference", "", file, where);
       const std::string train = budget ? planner.budget_step(budget, budget_seed, people_size) : plan.people;
       for (int p : ps)
         for (int f : fs_) {
@@ -502,8 +517,8 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
     }
   }
   const json& compare = object_at(study, "compare", file, "study");
-  plan.baseline = compare.value("baseline", plan.arms.front().base);
-  plan.reference = compare.value("reference", plan.arms.back().base);
+  plan.baseline = text_or(compare, "baseline", plan.arms.front().base, file, "compare");
+  plan.reference = text_or(compare, "reference", plan.arms.back().base, file, "compare");
   for (const auto* which : {&plan.baseline, &plan.reference})
     if (!names.count(*which)) bad(file, "compare", "'" + *which + "' is not an arm");
   for (const auto& arm : plan.arms)
@@ -579,38 +594,44 @@ Plan read_plan(const fs::path& root) {
     fail(root.string() + ": no plan.json (not a study folder: `timclr study run STUDY.json --out " + root.string() +
          "` makes one)");
   const json j = read_json(file);
-  if (j.value("format", std::string()) != "timclr-study-plan") fail(file.string() + ": not a study plan");
-  Plan plan;
-  plan.root = root;
-  plan.study = j.at("study");
-  plan.baseline = j.at("baseline");
-  plan.reference = j.at("reference");
-  plan.people = j.at("people");
-  plan.store = j.value("store", (root / "steps").string());
-  for (const auto& s : j.at("steps")) {
-    Step step;
-    step.key = s.at("key");
-    step.kind = s.at("kind");
-    step.label = s.at("label");
-    step.inputs = s.at("inputs").get<std::vector<std::string>>();
-    step.config = s.at("config");
-    step.work = s.at("work");
-    plan.steps.push_back(std::move(step));
+  // plan.json is this program's own file; one edited or damaged by hand is named, not a crash.
+  try {
+    if (j.value("format", std::string()) != "timclr-study-plan") fail(file.string() + ": not a study plan");
+    Plan plan;
+    plan.root = root;
+    plan.study = j.at("study");
+    plan.baseline = j.at("baseline");
+    plan.reference = j.at("reference");
+    plan.people = j.at("people");
+    plan.store = j.value("store", (root / "steps").string());
+    for (const auto& s : j.at("steps")) {
+      Step step;
+      step.key = s.at("key");
+      step.kind = s.at("kind");
+      step.label = s.at("label");
+      step.inputs = s.at("inputs").get<std::vector<std::string>>();
+      step.config = s.at("config");
+      step.work = s.at("work");
+      plan.steps.push_back(std::move(step));
+    }
+    for (const auto& a : j.at("arms")) {
+      Arm arm;
+      arm.name = a.at("name");
+      arm.label = a.at("label");
+      for (const auto& r : a.at("runs"))
+        arm.runs.push_back({r.at("pretrain_seed"), r.at("finetune_seed"), r.at("eval")});
+      // Plans written before budgets: every arm on the whole split, compared with the study's arms.
+      arm.base = a.value("base", arm.name);
+      arm.budget = a.value("budget", std::size_t{0});
+      arm.budgeted = a.value("budgeted", false);
+      arm.baseline = a.value("baseline", plan.baseline);
+      arm.reference = a.value("reference", plan.reference);
+      plan.arms.push_back(std::move(arm));
+    }
+    return plan;
+  } catch (const json::exception& e) {
+    fail(file.string() + ": not a plan this timclr wrote (" + e.what() + ")");
   }
-  for (const auto& a : j.at("arms")) {
-    Arm arm;
-    arm.name = a.at("name");
-    arm.label = a.at("label");
-    for (const auto& r : a.at("runs")) arm.runs.push_back({r.at("pretrain_seed"), r.at("finetune_seed"), r.at("eval")});
-    // Plans written before budgets: every arm on the whole split, compared with the study's arms.
-    arm.base = a.value("base", arm.name);
-    arm.budget = a.value("budget", std::size_t{0});
-    arm.budgeted = a.value("budgeted", false);
-    arm.baseline = a.value("baseline", plan.baseline);
-    arm.reference = a.value("reference", plan.reference);
-    plan.arms.push_back(std::move(arm));
-  }
-  return plan;
 }
 
 }  // namespace timclr::study

@@ -3,6 +3,8 @@
 // studies/ planning without error.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <cmath>
 #include <functional>
 #include <set>
@@ -234,6 +236,23 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
   json compare = tiny_study();
   compare["compare"]["reference"] = "moco";
   EXPECT_NE(message([&] { make_plan(compare, "/tmp/s", "t.json"); }).find("'moco' is not an arm"), std::string::npos);
+  // Found by fuzzing (corpus/fuzz_study/finding-study-format-not-a-string.json): an optional
+  // field of another type escaped as nlohmann's type_error; each is named.
+  const std::vector<std::pair<std::string, json>> mistyped = {
+      {"format", json::array()},           {"format_version", "1"},    {"arms.0.label", 3},
+      {"arms.0.baseline", json::object()}, {"compare.reference", 1.5}, {"data.people.size", -2},
+      {"data.people.split-seed", "x"}};
+  for (const auto& [path, value] : mistyped) {
+    json odd_type = tiny_study();
+    json* at = &odd_type;
+    std::stringstream parts(path);
+    for (std::string p; std::getline(parts, p, '.');) at = at->is_array() ? &(*at)[std::stoul(p)] : &(*at)[p];
+    *at = value;
+    std::string dotted = path;
+    if (dotted.rfind("arms.0.", 0) == 0) dotted = "arms[0]." + dotted.substr(7);
+    said = message([&] { make_plan(odd_type, "/tmp/s", "t.json"); });
+    EXPECT_NE(said.find("t.json: " + dotted + ": "), std::string::npos) << path << ": " << said;
+  }
 }
 
 // The settings of a step are checked against its verb's own declarations when the study is
