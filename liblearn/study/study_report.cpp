@@ -103,23 +103,36 @@ double seconds_of(const Plan& plan, const std::string& key) {
   return fs::exists(file) ? read_json(file).value("seconds", 0.0) : 0.0;
 }
 
-}  // namespace
+// ---- scoring ------------------------------------------------------------------------------
 
-json make_report(const Plan& plan, const ReportOptions& options) {
-  if (options.bootstrap < 0) fail("--bootstrap must be at least 0");
-  const auto split_file = plan.folder(plan.people) / "split.json";
-  if (!fs::exists(split_file)) fail(plan.root.string() + ": no run has finished yet (the test split is not made)");
-  const auto test = annotations::select(annotations::read_dataset(split_file), "test", "");
-  const auto gt = eval::coco_ground_truth(test);
-  const eval::CocoEvaluator evaluator(gt);
-  std::map<std::int64_t, std::size_t> image_index;
-  for (std::size_t i = 0; i < gt.image_ids.size(); ++i) image_index[gt.image_ids[i]] = i;
-  std::vector<std::vector<std::size_t>> gt_by_image(gt.image_ids.size());
-  for (std::size_t a = 0; a < gt.annotations.size(); ++a)
-    gt_by_image[image_index.at(gt.annotations[a].image_id)].push_back(a);
-  const auto subsets = factor_subsets(test);
+// The test split, as the scores index it.
+struct TestSet {
+  fs::path split_file;
+  eval::CocoGroundTruthSet gt;
+  std::map<std::int64_t, std::size_t> image_index;    // image id -> index into gt.image_ids
+  std::vector<std::vector<std::size_t>> gt_by_image;  // annotation indices per image index
+  std::map<std::string, std::vector<std::int64_t>> subsets;
+  std::size_t train_images = 0;
+};
 
-  // Every finished run's detections.
+TestSet load_test_set(const Plan& plan) {
+  TestSet t;
+  t.split_file = plan.folder(plan.people) / "split.json";
+  if (!fs::exists(t.split_file)) fail(plan.root.string() + ": no run has finished yet (the test split is not made)");
+  const auto split = annotations::read_dataset(t.split_file);
+  const auto test = annotations::select(split, "test", "");
+  t.train_images = annotations::select(split, "train", "").images.size();
+  t.gt = eval::coco_ground_truth(test);
+  for (std::size_t i = 0; i < t.gt.image_ids.size(); ++i) t.image_index[t.gt.image_ids[i]] = i;
+  t.gt_by_image.resize(t.gt.image_ids.size());
+  for (std::size_t a = 0; a < t.gt.annotations.size(); ++a)
+    t.gt_by_image[t.image_index.at(t.gt.annotations[a].image_id)].push_back(a);
+  t.subsets = factor_subsets(test);
+  return t;
+}
+
+// Every finished run's detections, indexed by test image.
+std::vector<RunScores> finished_runs(const Plan& plan, const TestSet& t) {
   std::vector<RunScores> runs;
   for (std::size_t a = 0; a < plan.arms.size(); ++a)
     for (const auto& r : plan.arms[a].runs) {
@@ -129,252 +142,287 @@ json make_report(const Plan& plan, const ReportOptions& options) {
       s.arm = a;
       s.run = &r;
       s.detections = eval::read_coco_results(folder / "results.json");
-      s.by_image.resize(gt.image_ids.size());
+      s.by_image.resize(t.gt.image_ids.size());
       for (std::size_t d = 0; d < s.detections.size(); ++d) {
-        const auto it = image_index.find(s.detections[d].image_id);
-        if (it == image_index.end())
+        const auto it = t.image_index.find(s.detections[d].image_id);
+        if (it == t.image_index.end())
           fail((folder / "results.json").string() + ": [" + std::to_string(d) + "]: image_id " +
-               std::to_string(s.detections[d].image_id) + " is not a test image of " + split_file.string());
+               std::to_string(s.detections[d].image_id) + " is not a test image of " + t.split_file.string());
         s.by_image[it->second].push_back(d);
       }
       runs.push_back(std::move(s));
     }
   if (runs.empty()) fail(plan.root.string() + ": no run of the study has finished yet");
+  return runs;
+}
 
-  // Whole-set and per-subset scores of each run.
-  std::vector<std::array<double, 2>> whole(runs.size());
-  std::vector<std::map<std::string, std::array<double, 2>>> by_subset(runs.size());
-  tbb::parallel_for(std::size_t(0), runs.size(), [&](std::size_t i) {
-    const auto m = evaluator.evaluate(runs[i].detections);
-    whole[i] = {m.stats[eval::AP], m.stats[eval::AP50]};
-    for (const auto& [name, ids] : subsets) {
-      const auto s = evaluator.evaluate(runs[i].detections, ids);
-      by_subset[i][name] = {s.stats[eval::AP], s.stats[eval::AP50]};
-    }
-  });
-
-  // Bootstrap replicates: every run scored on the same draws.
-  const auto replicates = static_cast<std::size_t>(options.bootstrap);
-  std::vector<std::vector<std::array<double, 2>>> boot(replicates, std::vector<std::array<double, 2>>(runs.size()));
-  tbb::parallel_for(std::size_t(0), replicates, [&](std::size_t b) {
-    const Replicate rep = draw(gt, gt_by_image, options.seed, b);
-    const eval::CocoEvaluator e(rep.gt);
-    for (std::size_t i = 0; i < runs.size(); ++i) boot[b][i] = score(e, runs[i], rep.drawn);
-  });
-
-  json report = {
-      {"format", "timclr-study-report"},
-      {"format_version", 1},
-      {"study", plan.study.value("name", std::string())},
-      {"test_images", gt.image_ids.size()},
-      {"test_boxes", gt.annotations.size()},
-      {"train_images", annotations::select(annotations::read_dataset(split_file), "train", "").images.size()},
-      {"bootstrap",
-       {{"replicates", replicates},
-        {"seed", options.seed},
-        {"intervals",
-         "hierarchical: pretraining seeds, then finetune seeds within them, then test images; "
-         "ci95_images_only: test images alone, seeds fixed"}}},
-      {"baseline", plan.baseline},
-      {"reference", plan.reference}};
-  std::vector<std::vector<std::size_t>> runs_of(plan.arms.size());
-  for (std::size_t i = 0; i < runs.size(); ++i) runs_of[runs[i].arm].push_back(i);
-  std::map<std::string, std::size_t> arm_index;
-  json arms = json::array();
-  for (std::size_t a = 0; a < plan.arms.size(); ++a) {
-    const Arm& arm = plan.arms[a];
-    arm_index[arm.name] = a;
-    json entry = {{"name", arm.name},
-                  {"label", arm.label},
-                  {"base", arm.base},
-                  {"budget", arm.budget},
-                  {"budgeted", arm.budgeted},
-                  {"runs_planned", arm.runs.size()},
-                  {"runs_done", runs_of[a].size()}};
-    std::vector<double> ap, ap50;
-    json run_list = json::array();
-    for (std::size_t i : runs_of[a]) {
-      ap.push_back(whole[i][0]);
-      ap50.push_back(whole[i][1]);
-      json r = {{"pretrain_seed", runs[i].run->pretrain_seed},
-                {"finetune_seed", runs[i].run->finetune_seed},
-                {"AP", whole[i][0]},
-                {"AP50", whole[i][1]},
-                {"eval", runs[i].run->eval}};
-      const auto& eval_step = plan.step(runs[i].run->eval);
-      const auto val_file = plan.folder(eval_step.inputs.at(0)) / "run" / learn::kValMetricsFile;
-      if (fs::exists(val_file)) r["val_AP"] = read_json(val_file).at("stats").at("AP");
-      // Val AP against the optimiser step (finetune --val-every): val.jsonl, one record a score.
-      const auto curve_file = plan.folder(eval_step.inputs.at(0)) / "run" / "val.jsonl";
-      if (fs::exists(curve_file)) {
-        json curve = json::array();
-        std::istringstream lines(read_file(curve_file));
-        std::string line;
-        while (std::getline(lines, line)) {
-          if (line.empty()) continue;
-          const auto j = json::parse(line, nullptr, false);
-          if (j.is_object() && j.contains("step") && j.contains("AP")) curve.push_back({j["step"], j["AP"]});
-        }
-        if (curve.size() > 1) r["val_curve"] = curve;
-      }
-      run_list.push_back(r);
-    }
-    entry["runs"] = run_list;
-    // The arm's val curve: mean and std over its runs at each step all of them scored.
-    {
-      std::map<std::int64_t, std::vector<double>> at_step;
-      std::size_t curves = 0;
-      for (const auto& r : run_list)
-        if (r.contains("val_curve")) {
-          ++curves;
-          for (const auto& p : r["val_curve"]) at_step[p[0].get<std::int64_t>()].push_back(p[1].get<double>());
-        }
-      json curve = json::array();
-      for (const auto& [step, values] : at_step)
-        if (values.size() == curves) {
-          const Spread sp = spread(values);
-          curve.push_back({{"step", step}, {"mean", sp.mean}, {"std", sp.std}});
-        }
-      if (curves > 0 && curve.size() > 1) entry["val_curve"] = curve;
-    }
-    if (!ap.empty()) {
-      entry["AP"] = spread_json(ap);
-      entry["AP50"] = spread_json(ap50);
-      json factors = json::object();
-      for (const auto& [name, ids] : subsets) {
-        std::vector<double> f_ap, f_ap50;
-        for (std::size_t i : runs_of[a]) {
-          f_ap.push_back(by_subset[i].at(name)[0]);
-          f_ap50.push_back(by_subset[i].at(name)[1]);
-        }
-        factors[name] = {{"images", ids.size()}, {"AP", spread_json(f_ap)}, {"AP50", spread_json(f_ap50)}};
-      }
-      entry["factors"] = factors;
-    }
-    // The encoders' pair retrieval on held-out videos (pretrain eval), per encoder of the arm.
-    json retrieval = json::array();
-    std::set<std::string> seen;
-    for (const auto& r : arm.runs) {
-      const auto& ft = plan.step(plan.step(r.eval).inputs.at(0));
-      for (std::size_t k = 1; k < ft.inputs.size(); ++k) {
-        const auto file = plan.folder(ft.inputs[k]) / "retrieval.json";
-        if (!seen.insert(ft.inputs[k]).second || !fs::exists(file)) continue;
-        json j = read_json(file);
-        j["encoder"] = ft.inputs[k];
-        j["label"] = plan.step(ft.inputs[k]).label;
-        retrieval.push_back(j);
-      }
-    }
-    if (!retrieval.empty()) entry["retrieval"] = retrieval;
-    arms.push_back(entry);
-  }
-
+// Every finished run scored (AP, AP50) on the whole test set, on each factor subset and on each
+// bootstrap replicate (every run on the same draws), with what the intervals group runs by.
+struct Scored {
+  std::vector<RunScores> runs;
+  std::vector<std::array<double, 2>> whole;
+  std::vector<std::map<std::string, std::array<double, 2>>> by_subset;
+  std::vector<std::vector<std::array<double, 2>>> boot;  // [replicate][run]
+  std::vector<std::vector<std::size_t>> runs_of;         // run indices per arm
   // Per run: its group for the hierarchical bootstrap (its pretraining seed; one group for an arm
   // without pretraining, whose runs differ by their finetune seed alone) and the seed its
   // finetune ran with (runs of two arms with the same one share data order and head init).
-  std::vector<int> group(runs.size()), finetune_seed(runs.size());
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const auto& ft = plan.step(plan.step(runs[i].run->eval).inputs.at(0));
-    group[i] = ft.inputs.size() > 1 ? runs[i].run->pretrain_seed : 0;
-    finetune_seed[i] = ft.config.value("seed", runs[i].run->finetune_seed);
-  }
-  auto values_of = [&](std::size_t arm, auto&& value) {
-    std::vector<double> v;
-    std::vector<int> g;
-    for (std::size_t i : runs_of[arm]) {
-      v.push_back(value(i));
-      g.push_back(group[i]);
-    }
-    return std::make_pair(v, g);
-  };
-  auto pretrain_seeds_of = [&](std::size_t arm) {
-    std::set<int> seeds;
-    for (std::size_t i : runs_of[arm]) seeds.insert(group[i]);
-    return seeds.size();
-  };
-  for (std::size_t a = 0; a < plan.arms.size(); ++a)
-    if (!runs_of[a].empty()) arms[a]["pretraining_seeds_resampled"] = pretrain_seeds_of(a);
+  std::vector<int> group, finetune_seed;
+};
 
-  // Differences to the baseline and the reference arm: the point difference of the arms' means,
-  // the hierarchical bootstrap interval (pretraining seeds, then finetune seeds within them, then
-  // test images: statistics.hpp), the images-only interval the reports gave before (seeds held
-  // fixed, so it leaves seed variance out), and the paired per-seed differences.
-  for (const bool to_baseline : {true, false}) {
-    for (std::size_t a = 0; a < plan.arms.size(); ++a) {
-      const std::string& other = to_baseline ? plan.arms[a].baseline : plan.arms[a].reference;
-      if (!arm_index.count(other)) continue;
-      const std::size_t o = arm_index.at(other);
-      if (a == o || runs_of[a].empty() || runs_of[o].empty()) continue;
-      json diff = json::object();
-      for (int stat = 0; stat < 2; ++stat) {
-        const auto [va, ga] = values_of(a, [&](std::size_t i) { return whole[i][stat]; });
-        const auto [vo, go] = values_of(o, [&](std::size_t i) { return whole[i][stat]; });
-        json d = {{"difference", grouped_mean(va, ga) - grouped_mean(vo, go)}};
-        if (replicates > 0) {
-          std::vector<double> hierarchical, images_only;
-          std::size_t above = 0;
-          for (std::size_t b = 0; b < replicates; ++b) {
-            const auto [ba, gba] = values_of(a, [&](std::size_t i) { return boot[b][i][stat]; });
-            const auto [bo, gbo] = values_of(o, [&](std::size_t i) { return boot[b][i][stat]; });
-            const double h = hierarchical_mean(ba, gba, hash_keys(options.seed, 0x41e7a, b, a)) -
-                             hierarchical_mean(bo, gbo, hash_keys(options.seed, 0x41e7a, b, o));
-            hierarchical.push_back(h);
-            images_only.push_back(grouped_mean(ba, gba) - grouped_mean(bo, gbo));
-            above += h > 0;
-          }
-          d["ci95"] = {quantile(hierarchical, 0.025), quantile(hierarchical, 0.975)};
-          d["fraction_above_0"] = static_cast<double>(above) / static_cast<double>(replicates);
-          d["ci95_images_only"] = {quantile(images_only, 0.025), quantile(images_only, 0.975)};
-        }
-        // Runs of the two arms that finetuned with the same seed (and pretraining seed label).
-        std::vector<double> paired;
-        json pairs = json::array();
-        for (std::size_t i : runs_of[a])
-          for (std::size_t j : runs_of[o])
-            if (finetune_seed[i] == finetune_seed[j] && runs[i].run->pretrain_seed == runs[j].run->pretrain_seed) {
-              paired.push_back(whole[i][stat] - whole[j][stat]);
-              pairs.push_back({{"pretrain_seed", runs[i].run->pretrain_seed},
-                               {"finetune_seed", finetune_seed[i]},
-                               {"difference", paired.back()}});
-            }
-        if (!paired.empty()) {
-          const Spread sp = spread(paired);
-          d["paired_seeds"] = {
-              {"pairs", pairs},
-              {"n", sp.n},
-              {"mean", sp.mean},
-              {"std", sp.std},
-              {"above_0", std::count_if(paired.begin(), paired.end(), [](double v) { return v > 0; })}};
-        }
-        diff[stat == 0 ? "AP" : "AP50"] = d;
+Scored score_runs(const Plan& plan, const TestSet& t, std::vector<RunScores> runs, const ReportOptions& options) {
+  Scored s;
+  s.runs = std::move(runs);
+  const std::size_t n = s.runs.size();
+  const eval::CocoEvaluator evaluator(t.gt);
+  s.whole.resize(n);
+  s.by_subset.resize(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    const auto m = evaluator.evaluate(s.runs[i].detections);
+    s.whole[i] = {m.stats[eval::AP], m.stats[eval::AP50]};
+    for (const auto& [name, ids] : t.subsets) {
+      const auto sub = evaluator.evaluate(s.runs[i].detections, ids);
+      s.by_subset[i][name] = {sub.stats[eval::AP], sub.stats[eval::AP50]};
+    }
+  });
+  const auto replicates = static_cast<std::size_t>(options.bootstrap);
+  s.boot.assign(replicates, std::vector<std::array<double, 2>>(n));
+  tbb::parallel_for(std::size_t(0), replicates, [&](std::size_t b) {
+    const Replicate rep = draw(t.gt, t.gt_by_image, options.seed, b);
+    const eval::CocoEvaluator e(rep.gt);
+    for (std::size_t i = 0; i < n; ++i) s.boot[b][i] = score(e, s.runs[i], rep.drawn);
+  });
+  s.runs_of.resize(plan.arms.size());
+  s.group.resize(n);
+  s.finetune_seed.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.runs_of[s.runs[i].arm].push_back(i);
+    const auto& ft = plan.step(plan.step(s.runs[i].run->eval).inputs.at(0));
+    s.group[i] = ft.inputs.size() > 1 ? s.runs[i].run->pretrain_seed : 0;
+    s.finetune_seed[i] = ft.config.value("seed", s.runs[i].run->finetune_seed);
+  }
+  return s;
+}
+
+// ---- an arm's scores ----------------------------------------------------------------------
+
+// Val AP against the optimiser step (finetune --val-every): val.jsonl, one record a score.
+json val_curve_of(const fs::path& file) {
+  json curve = json::array();
+  if (!fs::exists(file)) return curve;
+  std::istringstream lines(read_file(file));
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.empty()) continue;
+    const auto j = json::parse(line, nullptr, false);
+    if (j.is_object() && j.contains("step") && j.contains("AP")) curve.push_back({j["step"], j["AP"]});
+  }
+  return curve;
+}
+
+json run_entry(const Plan& plan, const ArmRun& run, const std::array<double, 2>& whole) {
+  json r = {{"pretrain_seed", run.pretrain_seed},
+            {"finetune_seed", run.finetune_seed},
+            {"AP", whole[0]},
+            {"AP50", whole[1]},
+            {"eval", run.eval}};
+  const auto finetune_run = plan.folder(plan.step(run.eval).inputs.at(0)) / "run";
+  const auto val_file = finetune_run / learn::kValMetricsFile;
+  if (fs::exists(val_file)) r["val_AP"] = read_json(val_file).at("stats").at("AP");
+  const json curve = val_curve_of(finetune_run / "val.jsonl");
+  if (curve.size() > 1) r["val_curve"] = curve;
+  return r;
+}
+
+// The arm's val curve: mean and std over its runs at each step all of them scored (null when
+// fewer than two steps have that).
+json mean_val_curve(const json& run_list) {
+  std::map<std::int64_t, std::vector<double>> at_step;
+  std::size_t curves = 0;
+  for (const auto& r : run_list)
+    if (r.contains("val_curve")) {
+      ++curves;
+      for (const auto& p : r["val_curve"]) at_step[p[0].get<std::int64_t>()].push_back(p[1].get<double>());
+    }
+  json curve = json::array();
+  for (const auto& [step, values] : at_step)
+    if (values.size() == curves) {
+      const Spread sp = spread(values);
+      curve.push_back({{"step", step}, {"mean", sp.mean}, {"std", sp.std}});
+    }
+  return curves > 0 && curve.size() > 1 ? curve : json();
+}
+
+json factor_scores(const Scored& s, const TestSet& t, std::size_t arm) {
+  json factors = json::object();
+  for (const auto& [name, ids] : t.subsets) {
+    std::vector<double> ap, ap50;
+    for (std::size_t i : s.runs_of[arm]) {
+      ap.push_back(s.by_subset[i].at(name)[0]);
+      ap50.push_back(s.by_subset[i].at(name)[1]);
+    }
+    factors[name] = {{"images", ids.size()}, {"AP", spread_json(ap)}, {"AP50", spread_json(ap50)}};
+  }
+  return factors;
+}
+
+// The encoders' pair retrieval on held-out videos (pretrain eval), per encoder of the arm.
+json retrieval_of(const Plan& plan, const Arm& arm) {
+  json retrieval = json::array();
+  std::set<std::string> seen;
+  for (const auto& r : arm.runs) {
+    const auto& ft = plan.step(plan.step(r.eval).inputs.at(0));
+    for (std::size_t k = 1; k < ft.inputs.size(); ++k) {
+      const auto file = plan.folder(ft.inputs[k]) / "retrieval.json";
+      if (!seen.insert(ft.inputs[k]).second || !fs::exists(file)) continue;
+      json j = read_json(file);
+      j["encoder"] = ft.inputs[k];
+      j["label"] = plan.step(ft.inputs[k]).label;
+      retrieval.push_back(j);
+    }
+  }
+  return retrieval;
+}
+
+// ---- intervals ------------------------------------------------------------------------------
+
+// The values `value(i)` of an arm's runs, with each run's bootstrap group.
+template <typename Value>
+std::pair<std::vector<double>, std::vector<int>> values_of(const Scored& s, std::size_t arm, Value&& value) {
+  std::vector<double> v;
+  std::vector<int> g;
+  for (std::size_t i : s.runs_of[arm]) {
+    v.push_back(value(i));
+    g.push_back(s.group[i]);
+  }
+  return {v, g};
+}
+
+// The hierarchical bootstrap interval of the difference of arm `a`'s and arm `o`'s means of
+// `stat` (pretraining seeds, then finetune seeds within them, then test images: statistics.hpp),
+// and the images-only interval the reports gave before (seeds held fixed, so it leaves seed
+// variance out).
+void add_intervals(json& d, const Scored& s, std::size_t a, std::size_t o, int stat, std::uint64_t seed) {
+  const std::size_t replicates = s.boot.size();
+  if (replicates == 0) return;
+  std::vector<double> hierarchical, images_only;
+  std::size_t above = 0;
+  for (std::size_t b = 0; b < replicates; ++b) {
+    const auto [ba, gba] = values_of(s, a, [&](std::size_t i) { return s.boot[b][i][stat]; });
+    const auto [bo, gbo] = values_of(s, o, [&](std::size_t i) { return s.boot[b][i][stat]; });
+    const double h = hierarchical_mean(ba, gba, hash_keys(seed, 0x41e7a, b, a)) -
+                     hierarchical_mean(bo, gbo, hash_keys(seed, 0x41e7a, b, o));
+    hierarchical.push_back(h);
+    images_only.push_back(grouped_mean(ba, gba) - grouped_mean(bo, gbo));
+    above += h > 0;
+  }
+  d["ci95"] = {quantile(hierarchical, 0.025), quantile(hierarchical, 0.975)};
+  d["fraction_above_0"] = static_cast<double>(above) / static_cast<double>(replicates);
+  d["ci95_images_only"] = {quantile(images_only, 0.025), quantile(images_only, 0.975)};
+}
+
+// Runs of the two arms that finetuned with the same seed (and pretraining seed label): their
+// differences of `stat`, or null when no run pairs.
+json paired_seeds(const Scored& s, std::size_t a, std::size_t o, int stat) {
+  std::vector<double> paired;
+  json pairs = json::array();
+  for (std::size_t i : s.runs_of[a])
+    for (std::size_t j : s.runs_of[o])
+      if (s.finetune_seed[i] == s.finetune_seed[j] && s.runs[i].run->pretrain_seed == s.runs[j].run->pretrain_seed) {
+        paired.push_back(s.whole[i][stat] - s.whole[j][stat]);
+        pairs.push_back({{"pretrain_seed", s.runs[i].run->pretrain_seed},
+                         {"finetune_seed", s.finetune_seed[i]},
+                         {"difference", paired.back()}});
       }
-      diff["arm"] = other;
-      diff["arm_base"] = plan.arms[o].base;
-      arms[a][to_baseline ? "vs_baseline" : "vs_reference"] = diff;
-    }
-  }
-  report["arms"] = arms;
+  if (paired.empty()) return json();
+  const Spread sp = spread(paired);
+  return {{"pairs", pairs},
+          {"n", sp.n},
+          {"mean", sp.mean},
+          {"std", sp.std},
+          {"above_0", std::count_if(paired.begin(), paired.end(), [](double v) { return v > 0; })}};
+}
 
-  // Rank tests over the arms' per-run AP.
+// Arm `a` against arm `o` (its baseline or reference): per statistic, the point difference of
+// the arms' means, the intervals and the paired per-seed differences.
+json difference(const Plan& plan, const Scored& s, std::size_t a, std::size_t o, std::uint64_t seed) {
+  json diff = json::object();
+  for (int stat = 0; stat < 2; ++stat) {
+    const auto [va, ga] = values_of(s, a, [&](std::size_t i) { return s.whole[i][stat]; });
+    const auto [vo, go] = values_of(s, o, [&](std::size_t i) { return s.whole[i][stat]; });
+    json d = {{"difference", grouped_mean(va, ga) - grouped_mean(vo, go)}};
+    add_intervals(d, s, a, o, stat, seed);
+    if (json paired = paired_seeds(s, a, o, stat); !paired.is_null()) d["paired_seeds"] = paired;
+    diff[stat == 0 ? "AP" : "AP50"] = d;
+  }
+  diff["arm"] = plan.arms[o].name;
+  diff["arm_base"] = plan.arms[o].base;
+  return diff;
+}
+
+json arm_entry(const Plan& plan, const Scored& s, const TestSet& t, std::size_t a,
+               const std::map<std::string, std::size_t>& arm_index, std::uint64_t seed) {
+  const Arm& arm = plan.arms[a];
+  json entry = {{"name", arm.name},
+                {"label", arm.label},
+                {"base", arm.base},
+                {"budget", arm.budget},
+                {"budgeted", arm.budgeted},
+                {"runs_planned", arm.runs.size()},
+                {"runs_done", s.runs_of[a].size()}};
+  std::vector<double> ap, ap50;
+  json run_list = json::array();
+  for (std::size_t i : s.runs_of[a]) {
+    ap.push_back(s.whole[i][0]);
+    ap50.push_back(s.whole[i][1]);
+    run_list.push_back(run_entry(plan, *s.runs[i].run, s.whole[i]));
+  }
+  entry["runs"] = run_list;
+  if (json curve = mean_val_curve(run_list); !curve.is_null()) entry["val_curve"] = curve;
+  if (!ap.empty()) {
+    entry["AP"] = spread_json(ap);
+    entry["AP50"] = spread_json(ap50);
+    entry["factors"] = factor_scores(s, t, a);
+    std::set<int> pretraining_seeds;
+    for (std::size_t i : s.runs_of[a]) pretraining_seeds.insert(s.group[i]);
+    entry["pretraining_seeds_resampled"] = pretraining_seeds.size();
+  }
+  if (json retrieval = retrieval_of(plan, arm); !retrieval.empty()) entry["retrieval"] = retrieval;
+  for (const bool to_baseline : {true, false}) {
+    const auto it = arm_index.find(to_baseline ? arm.baseline : arm.reference);
+    if (it == arm_index.end()) continue;
+    const std::size_t o = it->second;
+    if (a == o || s.runs_of[a].empty() || s.runs_of[o].empty()) continue;
+    entry[to_baseline ? "vs_baseline" : "vs_reference"] = difference(plan, s, a, o, seed);
+  }
+  return entry;
+}
+
+// ---- tests and timings --------------------------------------------------------------------
+
+// Rank tests over the arms' per-run AP (Kruskal-Wallis, then Dunn with Bonferroni), into
+// `report` when at least two arms have runs.
+void add_rank_tests(json& report, const Plan& plan, const Scored& s) {
   std::vector<std::vector<double>> groups;
   std::vector<std::string> names;
   for (std::size_t a = 0; a < plan.arms.size(); ++a) {
-    if (runs_of[a].empty()) continue;
+    if (s.runs_of[a].empty()) continue;
     std::vector<double> g;
-    for (std::size_t i : runs_of[a]) g.push_back(whole[i][0]);
+    for (std::size_t i : s.runs_of[a]) g.push_back(s.whole[i][0]);
     groups.push_back(g);
     names.push_back(plan.arms[a].name);
   }
-  if (groups.size() >= 2) {
-    const auto kw = kruskal_wallis(groups);
-    json dunn = json::array();
-    for (const auto& d : dunn_bonferroni(groups))
-      dunn.push_back({{"a", names[d.a]}, {"b", names[d.b]}, {"z", d.z}, {"p", d.p}, {"p_bonferroni", d.p_bonferroni}});
-    report["kruskal_wallis"] = {{"H", kw.h}, {"dof", kw.dof}, {"p", kw.p}, {"runs", kw.n}, {"over", "per-run AP"}};
-    report["dunn"] = dunn;
-  }
+  if (groups.size() < 2) return;
+  const auto kw = kruskal_wallis(groups);
+  json dunn = json::array();
+  for (const auto& d : dunn_bonferroni(groups))
+    dunn.push_back({{"a", names[d.a]}, {"b", names[d.b]}, {"z", d.z}, {"p", d.p}, {"p_bonferroni", d.p_bonferroni}});
+  report["kruskal_wallis"] = {{"H", kw.h}, {"dof", kw.dof}, {"p", kw.p}, {"runs", kw.n}, {"over", "per-run AP"}};
+  report["dunn"] = dunn;
+}
 
-  // Wall time (kept apart from the scores: a resumed study has the same scores, not the same times).
+// Wall time (kept apart from the scores: a resumed study has the same scores, not the same times).
+json timings_of(const Plan& plan) {
   json timings = {{"by_kind", json::object()}, {"by_arm", json::object()}};
   for (const auto& s : plan.steps) {
     const double t = seconds_of(plan, s.key);
@@ -392,7 +440,37 @@ json make_report(const Plan& plan, const ReportOptions& options) {
     for (const auto& k : keys) t += seconds_of(plan, k);
     timings["by_arm"][arm.name] = t;
   }
-  report["timings"] = timings;
+  return timings;
+}
+
+}  // namespace
+
+json make_report(const Plan& plan, const ReportOptions& options) {
+  if (options.bootstrap < 0) fail("--bootstrap must be at least 0");
+  const TestSet test = load_test_set(plan);
+  const Scored scored = score_runs(plan, test, finished_runs(plan, test), options);
+  json report = {{"format", "timclr-study-report"},
+                 {"format_version", 1},
+                 {"study", plan.study.value("name", std::string())},
+                 {"test_images", test.gt.image_ids.size()},
+                 {"test_boxes", test.gt.annotations.size()},
+                 {"train_images", test.train_images},
+                 {"bootstrap",
+                  {{"replicates", scored.boot.size()},
+                   {"seed", options.seed},
+                   {"intervals",
+                    "hierarchical: pretraining seeds, then finetune seeds within them, then test images; "
+                    "ci95_images_only: test images alone, seeds fixed"}}},
+                 {"baseline", plan.baseline},
+                 {"reference", plan.reference}};
+  std::map<std::string, std::size_t> arm_index;
+  for (std::size_t a = 0; a < plan.arms.size(); ++a) arm_index[plan.arms[a].name] = a;
+  json arms = json::array();
+  for (std::size_t a = 0; a < plan.arms.size(); ++a)
+    arms.push_back(arm_entry(plan, scored, test, a, arm_index, options.seed));
+  report["arms"] = arms;
+  add_rank_tests(report, plan, scored);
+  report["timings"] = timings_of(plan);
   return report;
 }
 
