@@ -497,9 +497,10 @@ std::string p_text(double p) {
 
 }  // namespace
 
-std::string report_markdown(const json& report) {
-  std::ostringstream md;
-  const std::string baseline = report.at("baseline"), reference = report.at("reference");
+namespace {
+
+// The title and how to read the numbers.
+void md_intro(std::ostream& md, const json& report) {
   md << "# Study report: " << report.value("study", std::string()) << "\n\n"
      << "Test split: " << report.at("test_images") << " images, " << report.at("test_boxes")
      << " boxes. AP is COCO AP@[.50:.95] (pycocotools' rules), AP50 at IoU 0.5; mean ± std over each arm's runs "
@@ -512,6 +513,11 @@ std::string report_markdown(const json& report) {
         "variance (liblearn/study/statistics.hpp). An arm with one pretraining seed has no pretraining-seed spread to "
         "draw from: its interval holds finetune-seed and image variance only. The images-only intervals of earlier "
         "reports (seeds held fixed) are in the table after this one.\n\n";
+}
+
+// One row per arm: runs, AP, AP50, ΔAP against the baseline and the reference, val AP.
+void md_arms(std::ostream& md, const json& report) {
+  const std::string baseline = report.at("baseline"), reference = report.at("reference");
   md << "## Arms\n\n| arm | runs | AP | AP50 | ΔAP vs " << baseline << " [95 % CI] | ΔAP vs " << reference
      << " [95 % CI] | val AP |\n|---|---|---|---|---|---|---|\n";
   auto ci = [&](const json& arm, const char* key) -> std::string {
@@ -535,7 +541,11 @@ std::string report_markdown(const json& report) {
        << ci(arm, "vs_baseline") << " | " << ci(arm, "vs_reference") << " | "
        << (v.n ? num(v.mean) + " ± " + num(v.std) : "–") << " |\n";
   }
-  // The intervals side by side, and the paired per-seed differences.
+}
+
+// The intervals side by side, and the paired per-seed differences.
+void md_intervals(std::ostream& md, const json& report) {
+  const std::string baseline = report.at("baseline"), reference = report.at("reference");
   for (const char* key : {"vs_baseline", "vs_reference"}) {
     const std::string other = key == std::string("vs_baseline") ? baseline : reference;
     md << "\n## ΔAP vs " << other << ": intervals and paired seeds\n\n"
@@ -563,8 +573,11 @@ std::string report_markdown(const json& report) {
          << " |\n";
     }
   }
-  // Label budgets: ΔAP against the baseline at each budget.
-  // Budgets in images, "all" (0) last.
+}
+
+// Label budgets: ΔAP against the baseline at each budget (in images, "all" last).
+void md_budgets(std::ostream& md, const json& report) {
+  const std::string baseline = report.at("baseline"), reference = report.at("reference");
   std::vector<std::size_t> budgets;
   for (const auto& arm : report.at("arms")) {
     const auto b = arm.value("budget", std::size_t{0});
@@ -610,7 +623,10 @@ std::string report_markdown(const json& report) {
     }
     md << "\nChart: `budgets.png` (ΔAP against budget per arm, with the intervals).\n";
   }
-  // Factor table: rows are subsets, columns arms.
+}
+
+// Factor table: rows are subsets, columns arms.
+void md_factors(std::ostream& md, const json& report) {
   std::set<std::string> subsets;
   for (const auto& arm : report.at("arms"))
     if (arm.contains("factors"))
@@ -637,6 +653,11 @@ std::string report_markdown(const json& report) {
       md << "\n";
     }
   }
+}
+
+// Kruskal-Wallis and Dunn's pairs with the baseline or the reference.
+void md_rank_tests(std::ostream& md, const json& report) {
+  const std::string baseline = report.at("baseline"), reference = report.at("reference");
   if (report.contains("kruskal_wallis")) {
     const auto& kw = report["kruskal_wallis"];
     md << "\n## Rank tests (per-run AP)\n\nKruskal–Wallis across " << kw["dof"].get<int>() + 1 << " arms, "
@@ -651,6 +672,10 @@ std::string report_markdown(const json& report) {
     }
     md << "\nWith few runs per arm the rank tests have little power: read them beside the bootstrap intervals.\n";
   }
+}
+
+// The encoders' pair retrieval beside the matchers that learned nothing.
+void md_retrieval(std::ostream& md, const json& report) {
   bool any_retrieval = false;
   for (const auto& arm : report.at("arms")) any_retrieval = any_retrieval || arm.contains("retrieval");
   if (any_retrieval) {
@@ -671,6 +696,10 @@ std::string report_markdown(const json& report) {
                << opt(s, "histogram_top1") << " |\n";
         }
   }
+}
+
+// Wall time per arm and per step kind.
+void md_timings(std::ostream& md, const json& report) {
   if (report.contains("timings")) {
     md << "\n## Wall time\n\n| arm | time (its encoders, detectors and evals) |\n|---|---|\n";
     for (const auto& [arm, t] : report["timings"]["by_arm"].items())
@@ -683,6 +712,10 @@ std::string report_markdown(const json& report) {
     }
     md << "| all steps | " << clock_text(total) << " |\n";
   }
+}
+
+// The charts written beside the report.
+void md_charts(std::ostream& md, const json& report) {
   bool curves = false;
   for (const auto& arm : report.at("arms")) curves = curves || arm.contains("val_curve");
   md << "\nCharts: `ap.png` (AP per arm, mean ± std, each run a dot), `factors.png` (mean AP per factor subset and "
@@ -691,6 +724,16 @@ std::string report_markdown(const json& report) {
                   "speeds convergence)"
                 : "")
      << ".\n";
+}
+
+}  // namespace
+
+std::string report_markdown(const json& report) {
+  std::ostringstream md;
+  using Section = void (*)(std::ostream&, const json&);
+  for (const Section section :
+       {md_intro, md_arms, md_intervals, md_budgets, md_factors, md_rank_tests, md_retrieval, md_timings, md_charts})
+    section(md, report);
   return md.str();
 }
 
