@@ -9,6 +9,7 @@
 #include "libdata/core/files.hpp"
 #include "libdata/shards/detection_shard_reader.hpp"
 #include "liblearn/detect/nms.hpp"
+#include "liblearn/finetune/finetune_settings.hpp"
 #include "liblearn/train/checkpoint.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "liblearn/train/runner.hpp"
@@ -33,42 +34,9 @@ std::vector<std::array<float, 2>> anchor_box_sizes(const shards::DetectionShardR
 
 const std::vector<OptionDecl>& finetune_options() {
   // The model's options are declared once, beside the model (detect/myolov4.hpp).
-  static const std::vector<OptionDecl> options = merge_options(
-      detector_options(),
-      {
-          {"data", "", "detection shards to train on (a `timclr labels shards` output, e.g. the train split)"},
-          {"val", "", "detection shards scored with COCO AP at the end of the run (val-metrics.json, val.jsonl)"},
-          {"val-every", 0, "with --val: also score every N optimiser steps (0 = only at the end)", at_least(0)},
-          {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
-          {"init", "", "one file for every branch: a `timclr pretrain export` (or a finetune RUN_DIR)"},
-          {"init-rgb", "", "RGB branch: an export, a torchvision ResNet-18 file or a finetune RUN_DIR"},
-          {"init-depth", "", "depth branch: an export, a torchvision ResNet-18 file or a finetune RUN_DIR"},
-          {"init-fusion", "", "fusion conv and fused C4: an export or a finetune RUN_DIR"},
-          {"epochs", 26, "passes over the training images", at_least(1)},
-          {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)", at_least(0)},
-          {"batch", 8, "images per forward pass, over all ranks (each of N data-parallel ranks takes batch / N)",
-           at_least(1)},
-          {"nominal-batch", 64, "images per optimiser step, reached by gradient accumulation", at_least(1)},
-          {"lr", 0.01, "SGD learning rate (for the nominal batch)", above(0)},
-          {"momentum", 0.937, "SGD momentum (Nesterov)", between(0, 1, false, true)},
-          {"wd", 5e-4, "weight decay on weights only (never on biases and BN parameters)", at_least(0)},
-          {"warmup-epochs", 3.0, "linear warm-up before the cosine decay (capped within a shorter run)", at_least(0)},
-          {"multi-scale", 0.0, "per batch, resize to a side drawn in size x [1 - f, 1 + f] (multiples of 16)",
-           between(0, 1, false, true)},
-          {"ema-decay", 0.9999, "EMA of the weights: decay at the end of the ramp", between(0, 1)},
-          {"ema-tau", 2000.0, "EMA ramp: decay x (1 - exp(-updates / tau))", above(0)},
-          {"freeze-bn", false, "keep the feature extractor's BatchNorm statistics and affine frozen"},
-          {"freeze", "none",
-           "none (train everything); encoder (keep fixed what a pretraining export gives: the RGB and depth trunks, "
-           "the fusion conv and the fused C4; train the joins, neck and heads: a frozen probe); trunks (keep only "
-           "the RGB and depth trunks fixed). Frozen parts run with BN in eval mode and have no optimiser state",
-           one_of({"none", "encoder", "trunks"})},
-          {"anchor-iou", 0.213, "a box also takes every anchor above this IoU (YOLOv4's iou_thresh)", between(0, 1)},
-          {"neighbour-cells", true, "a box also goes to the two nearer neighbour cells (YOLOv5)"},
-          {"box-weight", 0.07, "weight of 1 - CIoU (YOLOv4's iou_normalizer)", at_least(0)},
-          {"obj-weight", 1.0, "weight of the objectness BCE", at_least(0)},
-          {"cls-weight", 0.5, "weight of the class BCE", at_least(0)},
-      });
+  // The job's own rows are FinetuneSettings' (finetune_settings.hpp).
+  static const std::vector<OptionDecl> options =
+      merge_options(detector_options(), declarations(FinetuneSettings::settings()));
   // --size, --mosaic, --flip, ...: declared by the augmentation that consumes them.
   static const std::vector<OptionDecl> with_runner =
       merge_options(merge_options(merge_options(options, declarations(batches::DetectionAugmentConfig::settings())),

@@ -24,6 +24,7 @@
 #include "liblearn/dist/same_settings.hpp"
 #include "liblearn/finetune/detector_eval.hpp"
 #include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/finetune/finetune_settings.hpp"
 #include "liblearn/finetune/run_files.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
@@ -40,21 +41,21 @@ namespace {
 class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
  public:
   DetectTask(DetectorState state, const shards::DetectionSource& source, batches::DetectionBatchConfig batches,
-             YoloLossConfig loss, const nlohmann::json& c, torch::Device device)
+             YoloLossConfig loss, const FinetuneSettings& s, std::uint64_t seed, torch::Device device)
       : IteratorTask(source, std::move(batches)),
         state_(std::move(state)),
         loss_(loss),
         device_(device),
-        seed_(c["seed"].get<std::uint64_t>()),
-        multi_scale_(c["multi-scale"].get<double>()),
-        ema_decay_(c["ema-decay"].get<double>()),
-        ema_tau_(c["ema-tau"].get<double>()),
-        freeze_bn_(c["freeze-bn"].get<bool>()),
-        use_rgb_(c["modality"] != "depth"),
-        use_depth_(c["modality"] != "rgb") {
+        seed_(seed),
+        multi_scale_(s.multi_scale),
+        ema_decay_(s.ema_decay),
+        ema_tau_(s.ema_tau),
+        freeze_bn_(s.freeze_bn),
+        use_rgb_(state_->model->config().modality != "depth"),
+        use_depth_(state_->model->config().modality != "rgb") {
     // --freeze: the frozen children's weights take no gradient (so the runner gives them no
     // optimiser state) and their BN layers stay in eval mode (running statistics as loaded).
-    for (const auto& name : frozen_children(c.value("freeze", std::string("none"))))
+    for (const auto& name : frozen_children(s.freeze))
       for (const auto& child : state_->model->named_children())
         if (child.key() == name) {
           for (auto& p : child.value()->parameters()) p.requires_grad_(false);
@@ -149,15 +150,17 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in, InitSo
                                       {"learner", "categories", "input", "cache", "timclr-version"});
   if (settings.contains("learner") && settings["learner"] != "myolov4")
     throw DataError("a config of learner " + settings["learner"].dump() + " is not a finetune config");
-  if (c["data"].get<std::string>().empty()) throw DataError("--data DET_SHARDS is required");
-  if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
-  const auto size = c["size"].get<std::int64_t>();
+  const FinetuneSettings s = FinetuneSettings::of(c);
+  batches::DetectionAugmentConfig augment;
+  apply_settings(augment, batches::DetectionAugmentConfig::settings(), c);
+  if (s.data.empty()) throw DataError("--data DET_SHARDS is required");
+  if (s.out.empty()) throw DataError("--out RUN_DIR is required");
+  const int size = augment.size;
   // --size's range (32..4096), --batch, --multi-scale and --ema-tau are checked by their declared
   // ranges in resolve_declared; what no range can say is checked here.
   if (size % 16 != 0) throw DataError("--size must be a multiple of 16");
-  if (c["nominal-batch"].get<std::int64_t>() < c["batch"].get<std::int64_t>())
-    throw DataError("--nominal-batch must be at least --batch");
-  const fs::path data = c["data"].get<std::string>();
+  if (s.nominal_batch < s.batch) throw DataError("--nominal-batch must be at least --batch");
+  const fs::path data = s.data;
   if (!shards::is_detection_shard_folder(data))
     throw DataError(data.string() + ": not a detection-shard folder (a `timclr labels shards` output)");
   const shards::DetectionShardReader reader(data);
@@ -168,11 +171,11 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in, InitSo
   c["categories"] = cats;
   if (c["anchors"].get<std::string>().empty()) {
     // k-means on the training boxes, scaled from the shards' side to the training side.
-    const auto sizes = anchor_box_sizes(reader, static_cast<int>(size));
+    const auto sizes = anchor_box_sizes(reader, size);
     if (sizes.size() < 6)
       throw DataError(data.string() + ": " + std::to_string(sizes.size()) +
                       " boxes, too few for k-means anchors: give --anchors");
-    c["anchors"] = format_anchors(fit_anchors(sizes, 6, c["seed"].get<std::uint64_t>()).anchors);
+    c["anchors"] = format_anchors(fit_anchors(sizes, 6, RunnerSettings::of(c).seed).anchors);
   } else {
     parse_anchors(c["anchors"].get<std::string>());
   }
@@ -184,10 +187,126 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in, InitSo
   return c;
 }
 
+namespace {
+
+// The --init files of each branch the detector has, read through `sources` (once per file).
+void init_branches(DetectorState& state, const FinetuneSettings& s, InitSources& sources, bool lead) {
+  std::ostringstream quiet_log;  // ranks other than 0 load the same files without repeating the report
+  auto& log = lead ? std::cerr : quiet_log;
+  const DetectorConfig& d = state->model->config();
+  for (const std::string branch : {"rgb", "depth", "fusion"}) {
+    const std::string& file = s.init_of(branch);
+    if (file.empty() || file == "none") continue;
+    const bool has_branch = (branch == "rgb" && d.modality != "depth") || (branch == "depth" && d.modality != "rgb") ||
+                            (branch == "fusion" && d.modality == "rgbd");
+    if (!has_branch) continue;
+    if (branch == "fusion" && d.fuse_at == Block::c5) {
+      // At c5 the detector has no fusion unit (detect/myolov4.hpp): its C3 and C4 joins are new.
+      if (!s.init_fusion.empty())
+        throw DataError("--init-fusion " + file +
+                        ": at --fuse-at c5 the detector has no fusion unit to initialise (its C3 and C4 joins "
+                        "start new)");
+      log << "init fusion: nothing to take at --fuse-at c5 (the detector's C3 and C4 joins start new)\n";
+      continue;
+    }
+    init_detector_branch(*state->model, sources.tensors(file, log), file, branch, log);
+  }
+  state->reset_ema();
+}
+
+batches::DetectionBatchConfig batch_config(const nlohmann::json& c, const JobPlacement& place,
+                                           const RunnerSettings& r) {
+  batches::DetectionBatchConfig bc;
+  bc.batch_size = static_cast<std::size_t>(place.rank_batch);
+  bc.rank = place.rank;
+  bc.world_size = place.world_size;
+  bc.drop_last = place.world_size > 1;  // every rank the same number of batches
+  bc.seed = r.seed;
+  bc.threads = r.data_threads;
+  apply_settings(bc.augment, batches::DetectionAugmentConfig::settings(), c);
+  for (int i = 0; i < 3; ++i) {
+    bc.augment.rgb_mean[i] = InputSpec().rgb_mean[i];
+    bc.augment.rgb_std[i] = InputSpec().rgb_std[i];
+  }
+  return bc;
+}
+
+YoloLossConfig loss_config(const FinetuneSettings& s) {
+  YoloLossConfig lc;
+  lc.anchor_iou = s.anchor_iou;
+  lc.neighbour_cells = s.neighbour_cells;
+  lc.box_weight = s.box_weight;
+  lc.obj_weight = s.obj_weight;
+  lc.cls_weight = s.cls_weight;
+  lc.loss_scale = static_cast<double>(s.batch * s.accumulate());
+  return lc;
+}
+
+// The job's lines of the start summary: the data, the validation, the init and what is frozen.
+std::vector<std::string> start_lines(const FinetuneSettings& s, const shards::DetectionShardReader& reader,
+                                     const DetectorConfig& d, int size, bool nhwc, std::size_t frozen_tensors) {
+  std::vector<std::string> lines;
+  std::ostringstream data_line;
+  const auto categories = reader.category_ids().size();
+  data_line << "data: " << s.data << ": " << reader.size() << " images, " << categories
+            << (categories == 1 ? " category" : " categories") << "; batch " << s.batch << " x " << s.accumulate()
+            << " accumulated (nominal " << s.batch * s.accumulate() << "), " << size << " px, modality " << d.modality
+            << (nhwc ? ", channels-last" : "");
+  lines.push_back(data_line.str());
+  if (!s.val.empty())
+    lines.push_back(
+        "val: " + s.val +
+        (s.val_every > 0 ? ", every " + std::to_string(s.val_every) + " steps and at the end" : ", at the end") +
+        " (val-metrics.json, val.jsonl)");
+  lines.push_back("init: " + (s.init.empty() || s.init == "none" ? std::string("from scratch") : s.init));
+  if (s.freeze != "none") {
+    std::string names;
+    for (const auto& n : frozen_children(s.freeze)) names += (names.empty() ? "" : ", ") + n;
+    lines.push_back("freeze " + s.freeze + ": " + names + " fixed (" + std::to_string(frozen_tensors) +
+                    " weight tensors, BN in eval mode); the rest trains");
+  }
+  return lines;
+}
+
+// --val: the EMA model of the step just checkpointed, scored with COCO AP on the val shards.
+class Validation {
+ public:
+  Validation(const fs::path& val, fs::path run_dir, torch::Device device)
+      : val_(val),
+        reader_(val),
+        evaluator_(shard_ground_truth(reader_)),
+        run_dir_(std::move(run_dir)),
+        device_(device) {}
+  nlohmann::json operator()(std::int64_t step) {
+    const auto run = load_detector_run(run_dir_, /*fold_bn=*/true, device_);
+    const auto metrics = evaluator_.evaluate(predict_shards(run, reader_, NmsConfig::evaluation()));
+    auto json = eval::metrics_json(metrics);
+    json["step"] = step;
+    write_json_atomic(run_dir_ / kValMetricsFile, json);
+    last_ = metrics;
+    std::cerr << "val " << val_.string() << " at step " << step << ": AP " << std::setprecision(3) << metrics.stats[0]
+              << ", AP50 " << metrics.stats[1] << "\n";
+    return nlohmann::json{{"AP", metrics.stats[0]}, {"AP50", metrics.stats[1]}};
+  }
+  const std::optional<eval::CocoMetrics>& last() const { return last_; }
+
+ private:
+  fs::path val_;
+  shards::DetectionShardReader reader_;
+  eval::CocoEvaluator evaluator_;
+  fs::path run_dir_;
+  torch::Device device_;
+  std::optional<eval::CocoMetrics> last_;
+};
+
+}  // namespace
+
 RunSummary run_finetune(const FinetuneRequest& request) {
   InitSources init_sources;  // each --init file read once, for its architecture and every branch
   const nlohmann::json c = resolve_finetune_config(request.settings, init_sources);
-  const fs::path run_dir = c["out"].get<std::string>();
+  const FinetuneSettings s = FinetuneSettings::of(c);
+  const RunnerSettings r = RunnerSettings::of(c);
+  const fs::path run_dir = s.out;
   // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
   const bool lead = request.launch.rank == 0;
   std::optional<DirectoryLock> lock;
@@ -196,135 +315,49 @@ RunSummary run_finetune(const FinetuneRequest& request) {
     const auto saved = check_run_directory(run_dir, request.resume);
     if (request.resume) check_resume_settings(run_dir, saved, c, finetune_resume_free());
   }
-  const fs::path data = c["data"].get<std::string>();
-  check_shards(data, c["verify"].get<bool>());
-  const fs::path val = c["val"].get<std::string>();
-  if (!val.empty()) check_shards(val, c["verify"].get<bool>());
-  const shards::DetectionShardReader reader(data);
-  const auto batch = c["batch"].get<std::int64_t>();
-  if (reader.size() < static_cast<std::size_t>(batch))
-    throw DataError(data.string() + ": " + std::to_string(reader.size()) + " images, fewer than one --batch");
-
+  check_shards(s.data, r.verify);
+  if (!s.val.empty()) check_shards(s.val, r.verify);
+  const shards::DetectionShardReader reader(s.data);
+  if (reader.size() < static_cast<std::size_t>(s.batch))
+    throw DataError(s.data + ": " + std::to_string(reader.size()) + " images, fewer than one --batch");
   if (lead) {
     fs::create_directories(run_dir);
     if (!request.resume) write_json_atomic(run_dir / "config.json", c);
   }
-  set_threads(c["threads"].get<int>());
-  const auto device =
-      select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
-  const auto place = place_job(request.launch, device, batch);
+  set_threads(r.threads);
+  const auto device = select_device(r.device, request.launch.local_rank, r.deterministic);
+  const auto place = place_job(request.launch, device, s.batch);
   if (place.group) dist::check_same_settings(*place.group, c, rank_free_settings(), device);
 
-  torch::manual_seed(c["seed"].get<std::uint64_t>());
+  torch::manual_seed(r.seed);
   DetectorState state(detector_config(c));
-  if (!request.resume) {
-    std::ostringstream quiet_log;  // ranks other than 0 load the same files without repeating the report
-    const std::string all = c["init"].get<std::string>();
-    for (const auto* branch : {"rgb", "depth", "fusion"}) {
-      std::string file = c[std::string("init-") + branch].get<std::string>();
-      if (file.empty()) file = all;
-      if (file.empty() || file == "none") continue;
-      const bool has_branch = (std::string(branch) == "rgb" && c["modality"] != "depth") ||
-                              (std::string(branch) == "depth" && c["modality"] != "rgb") ||
-                              (std::string(branch) == "fusion" && c["modality"] == "rgbd");
-      if (!has_branch) continue;
-      if (std::string(branch) == "fusion" && state->model->config().fuse_at == Block::c5) {
-        // At c5 the detector has no fusion unit (detect/myolov4.hpp): its C3 and C4 joins are new.
-        if (!c["init-fusion"].get<std::string>().empty())
-          throw DataError("--init-fusion " + file +
-                          ": at --fuse-at c5 the detector has no fusion unit to initialise (its C3 and C4 joins "
-                          "start new)");
-        (lead ? std::cerr : quiet_log) << "init fusion: nothing to take at --fuse-at c5 (the detector's C3 and C4 "
-                                          "joins start new)\n";
-        continue;
-      }
-      auto& log = lead ? std::cerr : quiet_log;
-      init_detector_branch(*state->model, init_sources.tensors(file, log), file, branch, log);
-    }
-    state->reset_ema();
-  }
+  if (!request.resume) init_branches(state, s, init_sources, lead);
   state->to(device);
   // Channels-last training (--channels-last; auto: on CUDA). The checkpoint and the export store
   // every tensor contiguous, so a run's files do not depend on the layout it trained in.
   const bool nhwc = trains_channels_last(c, device);
   if (nhwc)
     for (auto* m : {&state->model, &state->ema}) (*m)->set_memory_format(at::MemoryFormat::ChannelsLast);
-
-  batches::DetectionBatchConfig bc;
-  bc.batch_size = static_cast<std::size_t>(place.rank_batch);
-  bc.rank = place.rank;
-  bc.world_size = place.world_size;
-  bc.drop_last = place.world_size > 1;  // every rank the same number of batches
-  bc.seed = c["seed"].get<std::uint64_t>();
-  bc.threads = c["data-threads"].get<int>();
-  apply_settings(bc.augment, batches::DetectionAugmentConfig::settings(), c);
-  for (int i = 0; i < 3; ++i) {
-    bc.augment.rgb_mean[i] = InputSpec().rgb_mean[i];
-    bc.augment.rgb_std[i] = InputSpec().rgb_std[i];
-  }
-  const auto accumulate =
-      std::max<std::int64_t>(1, std::llround(c["nominal-batch"].get<double>() / static_cast<double>(batch)));
-  YoloLossConfig lc;
-  lc.anchor_iou = c["anchor-iou"].get<double>();
-  lc.neighbour_cells = c["neighbour-cells"].get<bool>();
-  lc.box_weight = c["box-weight"].get<double>();
-  lc.obj_weight = c["obj-weight"].get<double>();
-  lc.cls_weight = c["cls-weight"].get<double>();
-  lc.loss_scale = static_cast<double>(batch * accumulate);
-
-  DetectTask task(state, reader, bc, lc, c, device);
-  RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
+  const auto bc = batch_config(c, place, r);
+  const DetectorConfig& detector = state->model->config();
+  DetectTask task(state, reader, bc, loss_config(s), s, r.seed, device);
+  RunnerConfig rc = runner_config(c, s.schedule(), run_dir, request.resume, request.quiet, place, device);
   rc.settings_free = finetune_resume_free();
   rc.optimizer.kind = "sgd";
-  rc.optimizer.momentum = c["momentum"].get<double>();
+  rc.optimizer.momentum = s.momentum;
   rc.optimizer.nesterov = true;
-  rc.accumulate = accumulate;
+  rc.accumulate = s.accumulate();
   rc.unit = "images";
-  {
-    std::ostringstream data_line;
-    data_line << "data: " << data.string() << ": " << reader.size() << " images, " << reader.category_ids().size()
-              << (reader.category_ids().size() == 1 ? " category" : " categories") << "; batch " << batch << " x "
-              << accumulate << " accumulated (nominal " << batch * accumulate << "), " << c["size"].get<int>()
-              << " px, modality " << c["modality"].get<std::string>() << (nhwc ? ", channels-last" : "");
-    rc.start_lines.push_back(data_line.str());
-    if (!val.empty())
-      rc.start_lines.push_back("val: " + val.string() +
-                               (c["val-every"].get<std::int64_t>() > 0
-                                    ? ", every " + c["val-every"].dump() + " steps and at the end"
-                                    : ", at the end") +
-                               " (val-metrics.json, val.jsonl)");
-    const auto init_text = c["init"].get<std::string>();
-    rc.start_lines.push_back("init: " +
-                             (init_text.empty() || init_text == "none" ? std::string("from scratch") : init_text));
-    const auto freeze = c["freeze"].get<std::string>();
-    if (freeze != "none") {
-      std::string names;
-      for (const auto& n : frozen_children(freeze)) names += (names.empty() ? "" : ", ") + n;
-      rc.start_lines.push_back("freeze " + freeze + ": " + names + " fixed (" + std::to_string(task.frozen_tensors()) +
-                               " weight tensors, BN in eval mode); the rest trains");
-    }
-  }
-  std::optional<shards::DetectionShardReader> val_reader;
-  std::optional<eval::CocoEvaluator> evaluator;
-  std::optional<eval::CocoMetrics> last_val;
-  if (!val.empty()) {
-    val_reader.emplace(val);
-    evaluator.emplace(shard_ground_truth(*val_reader));
-    rc.validate_every = c["val-every"].get<std::int64_t>();
-    rc.validate = [&](std::int64_t step) {
-      const auto run = load_detector_run(run_dir, /*fold_bn=*/true, device);
-      const auto metrics = evaluator->evaluate(predict_shards(run, *val_reader, NmsConfig::evaluation()));
-      auto json = eval::metrics_json(metrics);
-      json["step"] = step;
-      write_json_atomic(run_dir / kValMetricsFile, json);
-      last_val = metrics;
-      std::cerr << "val " << val.string() << " at step " << step << ": AP " << std::setprecision(3) << metrics.stats[0]
-                << ", AP50 " << metrics.stats[1] << "\n";
-      return nlohmann::json{{"AP", metrics.stats[0]}, {"AP50", metrics.stats[1]}};
-    };
+  rc.start_lines = start_lines(s, reader, detector, bc.augment.size, nhwc, task.frozen_tensors());
+  std::optional<Validation> validation;
+  if (!s.val.empty()) {
+    validation.emplace(s.val, run_dir, device);
+    rc.validate_every = s.val_every;
+    rc.validate = [&](std::int64_t step) { return (*validation)(step); };
   }
   const auto summary = Runner(task, rc).run();
-  if (last_val && !request.quiet) std::cout << "val " << val.string() << ":\n" << eval::coco_summary(*last_val);
+  if (validation && validation->last() && !request.quiet)
+    std::cout << "val " << s.val << ":\n" << eval::coco_summary(*validation->last());
   return summary;
 }
 

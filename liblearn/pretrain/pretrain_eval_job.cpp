@@ -2,12 +2,14 @@
 
 #include <set>
 
+#include "libdata/augment/view_params.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/shards/shard_reader.hpp"
 #include "liblearn/core/runtime.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
+#include "liblearn/pretrain/pretrain_settings.hpp"
 #include "liblearn/train/job_config.hpp"
 
 namespace timclr::learn {
@@ -19,10 +21,12 @@ PretrainEvalReport run_pretrain_eval(const PretrainEvalRequest& r) {
   set_threads(r.threads);
   const auto run = load_pretrain_run(r.run);
   const auto& c = run.config;
-  const std::string cache = r.shards.empty() ? c["shards"].get<std::string>() : r.shards;
-  const int size = r.size > 0 ? r.size : c["size"].get<int>();
+  augment::AugmentConfig views;
+  apply_settings(views, augment::AugmentConfig::settings(), c);
+  const std::string cache = r.shards.empty() ? PretrainSettings::of(c).shards : r.shards;
+  const int size = r.size > 0 ? r.size : views.size;
   // Where the run trained, unless told: a cuda run on a machine without a GPU fails naming it.
-  const auto device = select_device(r.device.empty() ? c["device"].get<std::string>() : r.device);
+  const auto device = select_device(r.device.empty() ? RunnerSettings::of(c).device : r.device);
   shards::ShardReader reader(cache);
   const bool same_cache =
       file_digest(fs::path(cache) / shards::kManifestName) == c["cache"]["manifest_digest"].get<std::string>();

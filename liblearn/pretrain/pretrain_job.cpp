@@ -1,6 +1,7 @@
 #include "liblearn/pretrain/pretrain_job.hpp"
 #include "liblearn/core/runtime.hpp"
 
+#include <algorithm>
 #include <iostream>
 #include <optional>
 #include <set>
@@ -19,6 +20,7 @@
 #include "liblearn/dist/same_settings.hpp"
 #include "liblearn/io/state_dict.hpp"
 #include "liblearn/pretrain/pair_sources.hpp"
+#include "liblearn/pretrain/pretrain_settings.hpp"
 #include "liblearn/train/checkpoint.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
@@ -28,52 +30,16 @@ namespace timclr::learn {
 
 namespace fs = std::filesystem;
 
-namespace {
-// The learners `timclr pretrain` trains: every row of the table.
-std::vector<std::string> pretrain_learner_names() {
-  std::vector<std::string> names;
-  for (const auto& l : learners()) names.push_back(l.name);
-  return names;
-}
-}  // namespace
-
 const std::vector<OptionDecl>& pretrain_options() {
-  static const std::vector<OptionDecl> head = merge_options(
-      {
-          {"learner", "timclr", "learner to train (timclr pretrain --list-learners)", one_of(pretrain_learner_names())},
-          {"shards", "", "pair-shard cache to train on (a `timclr pairs build` output)"},
-          {"out", "", "run directory (config, checkpoints, metrics, loss curve)"},
-          {"epochs", 100, "passes over the training pairs", at_least(1)},
-          {"max-steps", 0, "stop after this many optimiser steps (0 = all epochs)", at_least(0)},
-          {"batch", 32,
-           "pairs per step, over all ranks (each of N data-parallel ranks takes batch / N); at least 2, as contrastive "
-           "losses need negatives",
-           at_least(2)},
-      },
-      // --size and --crop-min: declared by the view recipe that consumes them.
-      declarations(augment::AugmentConfig::settings()));
-  static const std::vector<OptionDecl> options = merge_options(
-      merge_options(
-          head,
-          {
-              {"pairs", "combined",
-               "pair mode: combined (natural pair + augmentation), augment-only (both views from t1), "
-               "natural-only (no augmentation)",
-               one_of({"combined", "augment-only", "natural-only"})},
-              {"optimizer", "auto",
-               "auto (adamw on a CPU, lars on cuda), lars (MoCo v3's large-batch ResNet recipe), adamw or sgd",
-               one_of({"auto", "lars", "adamw", "sgd"})},
-              {"lr", 0.0, "base learning rate; 0 = 0.6 x batch / 256 for lars and sgd, 1e-3 x batch / 32 for adamw",
-               at_least(0)},
-              {"wd", 1e-6, "weight decay (never on biases and BN parameters)", at_least(0)},
-              {"warmup-epochs", 10.0, "linear warm-up before the cosine decay (capped within a shorter run)",
-               at_least(0)},
-              {"holdout", 0.1, "fraction of videos held out of training for `pretrain eval` (by sample id)",
-               between(0, 1, false, true)},
-              {"init-rgb", "", "torchvision ResNet-18 state dict for the RGB trunk (e.g. an ImageNet resnet18-*.pth)"},
-              {"init-depth", "", "torchvision ResNet-18 state dict for the depth trunk (conv1 averaged over RGB)"},
-          }),
-      runner_options());
+  static const std::vector<OptionDecl> options = [] {
+    // The job's own rows (PretrainSettings), with --size and --crop-min, declared by the view recipe
+    // that consumes them, after --batch; then the runner's.
+    const auto own = declarations(PretrainSettings::settings());
+    const auto after_batch =
+        std::find_if(own.begin(), own.end(), [](const OptionDecl& d) { return d.name == "batch"; }) + 1;
+    auto head = merge_options({own.begin(), after_batch}, declarations(augment::AugmentConfig::settings()));
+    return merge_options(merge_options(head, {after_batch, own.end()}), runner_options());
+  }();
   return options;
 }
 
@@ -86,9 +52,9 @@ namespace {
 
 // LARS and SGD: MoCo v3's ResNet rule. AdamW: 1e-3 at batch 32, the rate the studies measured
 // learning on a CPU in a few hundred steps (studies/results/README.md), scaled linearly.
-double default_lr(const nlohmann::json& c) {
-  const double b = c.at("batch").get<double>();
-  return c.at("optimizer") == "adamw" ? 1e-3 * b / 32.0 : 0.6 * b / 256.0;
+double default_lr(const PretrainSettings& s) {
+  const auto b = static_cast<double>(s.batch);
+  return s.optimizer == "adamw" ? 1e-3 * b / 32.0 : 0.6 * b / 256.0;
 }
 
 // Wraps the augmented batches of a pair source for the runner (no copy: torch::from_blob over
@@ -133,15 +99,16 @@ nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
     throw DataError("myolov4 is the detector (stage 2): timclr finetune trains it, not timclr pretrain");
   nlohmann::json c =
       resolve_declared(pretrain_options(), settings, "timclr pretrain", {"learner-options", "cache", "timclr-version"});
-  const auto& info = find_learner(c["learner"].get<std::string>());
+  PretrainSettings s = PretrainSettings::of(c);
+  const auto& info = find_learner(s.learner);
   c["learner-options"] = resolve_options(info, settings.value("learner-options", nlohmann::json::object()));
-  if (c["shards"].get<std::string>().empty()) throw DataError("--shards CACHE is required");
-  if (c["out"].get<std::string>().empty()) throw DataError("--out RUN_DIR is required");
+  if (s.shards.empty()) throw DataError("--shards CACHE is required");
+  if (s.out.empty()) throw DataError("--out RUN_DIR is required");
   // --batch (at least 2), --size (32..4096) and --holdout ([0, 1)) are checked by their declared
-  // ranges in resolve_declared.
-  if (c["optimizer"] == "auto") c["optimizer"] = c["device"] == "cuda" ? "lars" : "adamw";
-  if (c["lr"].get<double>() == 0) c["lr"] = default_lr(c);
-  const fs::path cache = c["shards"].get<std::string>();
+  // ranges in resolve_declared. "auto" and 0 are made concrete, and config.json records them.
+  if (s.optimizer == "auto") c["optimizer"] = s.optimizer = RunnerSettings::of(c).device == "cuda" ? "lars" : "adamw";
+  if (s.lr == 0) c["lr"] = default_lr(s);
+  const fs::path cache = s.shards;
   if (!fs::exists(cache / shards::kManifestName))
     throw DataError(cache.string() + ": not a pair cache (no manifest.json)");
   c["cache"] = {{"manifest_digest", file_digest(cache / shards::kManifestName)}};
@@ -150,8 +117,8 @@ nlohmann::json resolve_pretrain_config(const nlohmann::json& settings) {
 }
 
 std::shared_ptr<Learner> make_learner(const nlohmann::json& config) {
-  torch::manual_seed(config.at("seed").get<std::uint64_t>());
-  const auto& info = find_learner(config.at("learner").get<std::string>());
+  torch::manual_seed(RunnerSettings::of(config).seed);
+  const auto& info = find_learner(PretrainSettings::of(config).learner);
   return info.make(resolve_options(info, config.at("learner-options")));
 }
 
@@ -163,110 +130,125 @@ LoadReport init_trunk_from_file(RgbdEncoderImpl& encoder, const fs::path& file, 
                      "another --width? a ResNet other than 18?");
 }
 
-RunSummary run_pretrain(const PretrainRequest& request) {
-  nlohmann::json c = resolve_pretrain_config(request.settings);
-  const fs::path run_dir = c["out"].get<std::string>();
-  const fs::path config_file = run_dir / "config.json";
-  // One writer per run directory: a second `pretrain --out RUN` fails at once naming the holder.
-  // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
-  const bool lead = request.launch.rank == 0;
-  std::optional<DirectoryLock> lock;
-  if (lead) lock.emplace(run_dir, "pretrain");
-  if (lead) {
-    const auto saved = check_run_directory(run_dir, request.resume);
-    if (request.resume) check_resume_settings(run_dir, saved, c, resume_free_settings());
-  }
+namespace {
 
-  const fs::path cache = c["shards"].get<std::string>();
-  if (c["verify"].get<bool>()) throw_if_unverified(cache, shards::verify_cache(cache).problems, "cache fails");
-  shards::ShardReader reader(cache);
+// The cache's videos split by --holdout: held-out videos never reach training.
+struct HoldoutSplit {
+  std::vector<std::size_t> train;  // pair indices
+  std::set<std::string> videos, trained, held;
+};
+
+HoldoutSplit split_videos(const shards::ShardReader& reader, double holdout) {
+  HoldoutSplit h;
+  for (std::size_t i = 0; i < reader.size(); ++i) h.videos.insert(reader.meta(i).sample);
+  const auto held = held_out_videos(h.videos, holdout);
+  h.held = {held.begin(), held.end()};
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const auto& sample = reader.meta(i).sample;
+    if (h.held.count(sample) == 0) {
+      h.train.push_back(i);
+      h.trained.insert(sample);
+    }
+  }
+  return h;
+}
+
+// A cache that holds pairs whose frames hold views of --size.
+void check_frames(const fs::path& cache, const shards::ShardReader& reader, int size) {
   if (reader.size() == 0) throw DataError(cache.string() + ": the cache holds no pairs");
   const auto first = reader.read(0);
   const int side = std::min(first.rgb[0].rows, first.rgb[0].cols);
-  const auto size = c["size"].get<int>();
   if (size > side)
     throw DataError("--size " + std::to_string(size) + " is larger than the cache's frames (" +
                     std::to_string(first.rgb[0].cols) + "x" + std::to_string(first.rgb[0].rows) +
                     "): rebuild the cache with a larger --size or train smaller views");
+}
 
-  // Held-out videos never reach training.
-  std::vector<std::size_t> train;
-  std::set<std::string> videos, trained;
-  for (std::size_t i = 0; i < reader.size(); ++i) videos.insert(reader.meta(i).sample);
-  const double holdout = c["holdout"].get<double>();
-  const auto held = held_out_videos(videos, holdout);
-  for (std::size_t i = 0; i < reader.size(); ++i) {
-    const auto& sample = reader.meta(i).sample;
-    if (held.count(sample) == 0) {
-      train.push_back(i);
-      trained.insert(sample);
-    }
+void init_trunks(Learner& learner, const PretrainSettings& s, bool lead) {
+  std::ostringstream quiet_log;  // ranks other than 0 load the same files without repeating the report
+  for (const auto& [file, prefix] : {std::pair{s.init_rgb, "rgb."}, std::pair{s.init_depth, "depth."}}) {
+    if (file.empty()) continue;
+    init_trunk_from_file(*learner.encoder(), file, prefix, lead ? std::cerr : quiet_log);
+    learner.on_weights_loaded();
   }
-  if (train.size() < static_cast<std::size_t>(c["batch"].get<std::int64_t>()))
-    throw DataError("only " + std::to_string(train.size()) + " training pairs (after holding out " +
-                    std::to_string(held.size()) + " videos): fewer than one --batch");
+}
 
+std::vector<std::string> start_lines(const PretrainSettings& s, const shards::ShardReader& reader,
+                                     const HoldoutSplit& h, int size, bool nhwc) {
+  std::ostringstream data, hold;
+  data << "data: " << s.shards << ": " << reader.size() << " pairs from " << h.videos.size() << " videos; "
+       << h.train.size() << " pairs from " << h.trained.size() << " videos train, batch " << s.batch << ", " << size
+       << " px views, pairs " << s.pairs << (nhwc ? ", channels-last" : "");
+  hold << "holdout: " << h.held.size() << " of " << h.videos.size() << " videos (--holdout " << s.holdout
+       << ") for `timclr pretrain eval` (holdout.json)";
+  if (s.holdout > 0 && h.held.empty()) hold << "; none with one video: pretrain eval needs --shards with other videos";
+  return {data.str(), hold.str()};
+}
+
+}  // namespace
+
+RunSummary run_pretrain(const PretrainRequest& request) {
+  nlohmann::json c = resolve_pretrain_config(request.settings);
+  const PretrainSettings s = PretrainSettings::of(c);
+  const RunnerSettings r = RunnerSettings::of(c);
+  const fs::path run_dir = s.out;
+  // One writer per run directory: a second `pretrain --out RUN` fails at once naming the holder.
+  // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
+  const bool lead = request.launch.rank == 0;
+  std::optional<DirectoryLock> lock;
+  if (lead) {
+    lock.emplace(run_dir, "pretrain");
+    const auto saved = check_run_directory(run_dir, request.resume);
+    if (request.resume) check_resume_settings(run_dir, saved, c, resume_free_settings());
+  }
+  augment::AugmentConfig views = augment::AugmentConfig::for_mode(s.pairs);
+  apply_settings(views, augment::AugmentConfig::settings(), c);
+  if (r.verify) throw_if_unverified(s.shards, shards::verify_cache(s.shards).problems, "cache fails");
+  shards::ShardReader reader(s.shards);
+  check_frames(s.shards, reader, views.size);
+  const HoldoutSplit h = split_videos(reader, s.holdout);
+  if (h.train.size() < static_cast<std::size_t>(s.batch))
+    throw DataError("only " + std::to_string(h.train.size()) + " training pairs (after holding out " +
+                    std::to_string(h.held.size()) + " videos): fewer than one --batch");
   if (lead) {
     fs::create_directories(run_dir);
-    if (!request.resume) write_json_atomic(config_file, c);
-    write_json_atomic(run_dir / "holdout.json", {{"fraction", c["holdout"]},
-                                                 {"held_out_samples", held},
-                                                 {"trained_samples", trained},
-                                                 {"training_pairs", train.size()}});
+    if (!request.resume) write_json_atomic(run_dir / "config.json", c);
+    write_json_atomic(run_dir / "holdout.json", {{"fraction", s.holdout},
+                                                 {"held_out_samples", h.held},
+                                                 {"trained_samples", h.trained},
+                                                 {"training_pairs", h.train.size()}});
   }
-
-  set_threads(c["threads"].get<int>());
-  const auto device =
-      select_device(c["device"].get<std::string>(), request.launch.local_rank, c["deterministic"].get<bool>());
-  const auto place = place_job(request.launch, device, c["batch"].get<std::int64_t>());
+  set_threads(r.threads);
+  const auto device = select_device(r.device, request.launch.local_rank, r.deterministic);
+  const auto place = place_job(request.launch, device, s.batch);
   if (place.group) dist::check_same_settings(*place.group, c, rank_free_settings(), device);
   if (place.rank_batch < 2)
-    throw DataError("--batch " + c["batch"].dump() + " over " + std::to_string(place.world_size) +
+    throw DataError("--batch " + std::to_string(s.batch) + " over " + std::to_string(place.world_size) +
                     " ranks leaves fewer than 2 pairs per rank");
   auto learner = make_learner(c);
-  if (!request.resume) {
-    std::ostringstream quiet_log;  // ranks other than 0 load the same files without repeating the report
-    for (const auto& [flag, prefix] : {std::pair{"init-rgb", "rgb."}, std::pair{"init-depth", "depth."}}) {
-      const auto file = c[flag].get<std::string>();
-      if (file.empty()) continue;
-      init_trunk_from_file(*learner->encoder(), file, prefix, lead ? std::cerr : quiet_log);
-      learner->on_weights_loaded();
-    }
-  }
+  if (!request.resume) init_trunks(*learner, s, lead);
 
-  SubsetPairs train_pairs(reader, train);
+  SubsetPairs train_pairs(reader, h.train);
   SameFramePairs same_frame(train_pairs);
-  const auto mode = c["pairs"].get<std::string>();
-  const shards::PairSource& source = mode == "augment-only" ? static_cast<const shards::PairSource&>(same_frame)
-                                                            : static_cast<const shards::PairSource&>(train_pairs);
+  const shards::PairSource& source = s.pairs == "augment-only" ? static_cast<const shards::PairSource&>(same_frame)
+                                                               : static_cast<const shards::PairSource&>(train_pairs);
   batches::BatchConfig batches;
   batches.batch_size = static_cast<std::size_t>(place.rank_batch);
   batches.rank = place.rank;
   batches.world_size = place.world_size;
-  batches.seed = c["seed"].get<std::uint64_t>();
-  batches.threads = c["data-threads"].get<int>();
-  batches.augment = augment::AugmentConfig::for_mode(mode);
-  apply_settings(batches.augment, augment::AugmentConfig::settings(), c);
+  batches.seed = r.seed;
+  batches.threads = r.data_threads;
+  batches.augment = views;
 
   // Channels-last training (--channels-last; auto: on CUDA): the weights (the momentum encoder's
   // too) and the views in NHWC. Checkpoints and exports store every tensor contiguous.
   const bool nhwc = trains_channels_last(c, device);
   if (nhwc) set_weights_memory_format(*learner, at::MemoryFormat::ChannelsLast);
   PairTask task(*learner, source, batches, device, nhwc);
-  RunnerConfig rc = runner_config(c, run_dir, request.resume, request.quiet, place, device);
-  {
-    std::ostringstream data, hold;
-    data << "data: " << cache.string() << ": " << reader.size() << " pairs from " << videos.size() << " videos; "
-         << train.size() << " pairs from " << trained.size() << " videos train, batch " << c["batch"].get<int>() << ", "
-         << size << " px views, pairs " << mode << (nhwc ? ", channels-last" : "");
-    rc.start_lines.push_back(data.str());
-    hold << "holdout: " << held.size() << " of " << videos.size() << " videos (--holdout " << holdout
-         << ") for `timclr pretrain eval` (holdout.json)";
-    if (holdout > 0 && held.empty()) hold << "; none with one video: pretrain eval needs --shards with other videos";
-    rc.start_lines.push_back(hold.str());
-  }
+  RunnerConfig rc = runner_config(c, s.schedule(), run_dir, request.resume, request.quiet, place, device);
+  rc.start_lines = start_lines(s, reader, h, views.size, nhwc);
   rc.settings_free = resume_free_settings();
-  rc.optimizer.kind = c["optimizer"].get<std::string>();
+  rc.optimizer.kind = s.optimizer;
   return Runner(task, rc).run();
 }
 

@@ -15,35 +15,7 @@ namespace timclr::learn {
 namespace fs = std::filesystem;
 
 const std::vector<OptionDecl>& runner_options() {
-  static const std::vector<OptionDecl> options = {
-      {"seed", 0, "seeds the weights, the shuffle and every augmentation", between(0, 9007199254740992.0)},
-      {"threads", 0, "libtorch threads (0 = one per core, or OMP_NUM_THREADS)", between(0, 1024)},
-      {"data-threads", 1, "augmentation threads, working ahead of the model", between(1, 256)},
-      {"checkpoint-every", 100, "optimiser steps between checkpoints", at_least(1)},
-      {"log-every", kDefaultLogEvery, "seconds between progress lines when stderr is not a terminal (a log); 0 = none",
-       between(0, 86400)},
-      {"keep-checkpoints", false, "keep every checkpoint under RUN_DIR/checkpoints/ (not only the last)"},
-      {"device", "cpu", "cpu or cuda (cuda needs a libtorch built with it)", one_of({"cpu", "cuda"})},
-      {"verify", true, "verify the training data's checksums before training"},
-      {"deterministic", false,
-       "deterministic cuDNN and algorithms (CUDA: resume bit for bit like on CPU, somewhat slower)"},
-      {"sync-bn", true,
-       "data-parallel: BatchNorm over the global batch (false: each rank's own batch, no all-reduce per BN layer)"},
-      {"precision", "auto",
-       "the forward pass's autocast: fp32, bf16 or fp16 (CUDA only); auto: bf16 on a CUDA GPU of compute "
-       "capability 8.0 or newer, fp16 on an older one, fp32 on a CPU",
-       one_of({"auto", "fp32", "bf16", "fp16"})},
-      {"loss-scale", "auto",
-       "dynamic loss scaling (PyTorch's GradScaler: skip a step whose gradients overflow and halve the scale): "
-       "dynamic or off; auto: dynamic with fp16, off otherwise",
-       one_of({"auto", "dynamic", "off"})},
-      {"loss-scale-growth-interval", 2000, "dynamic loss scaling: clean steps before the scale doubles",
-       between(1, 1e9)},
-      {"channels-last", "auto",
-       "train with channels-last (NHWC) weights and inputs: auto (on CUDA, where cuDNN's NHWC kernels pay), "
-       "true or false; the layout changes how convolutions run, not the checkpoint or export",
-       one_of({"auto", "true", "false"})},
-  };
+  static const std::vector<OptionDecl> options = declarations(RunnerSettings::settings());
   return options;
 }
 
@@ -57,7 +29,7 @@ std::set<std::string> rank_free_settings() {
 }
 
 bool trains_channels_last(const nlohmann::json& c, const torch::Device& device) {
-  const auto layout = c.value("channels-last", std::string("auto"));
+  const auto layout = c.value("channels-last", RunnerSettings().channels_last);
   return layout == "true" || (layout == "auto" && device.is_cuda());
 }
 
@@ -187,26 +159,27 @@ JobPlacement place_job(const dist::LaunchEnv& launch, const torch::Device& devic
   return p;
 }
 
-RunnerConfig runner_config(const nlohmann::json& c, const std::filesystem::path& run_dir, bool resume, bool quiet,
-                           const JobPlacement& place, const torch::Device& device) {
+RunnerConfig runner_config(const nlohmann::json& c, const TrainSchedule& schedule, const std::filesystem::path& run_dir,
+                           bool resume, bool quiet, const JobPlacement& place, const torch::Device& device) {
+  const RunnerSettings r = RunnerSettings::of(c);
   RunnerConfig rc;
   rc.run_dir = run_dir;
-  rc.epochs = c.at("epochs").get<std::int64_t>();
-  rc.max_steps = c.at("max-steps").get<std::int64_t>();
-  rc.lr = c.at("lr").get<double>();
-  rc.warmup_epochs = c.at("warmup-epochs").get<double>();
-  rc.optimizer.weight_decay = c.at("wd").get<double>();
-  rc.checkpoint_every = c.at("checkpoint-every").get<std::int64_t>();
-  rc.keep_checkpoints = c.at("keep-checkpoints").get<bool>();
-  rc.log_every = c.at("log-every").get<double>();
+  rc.epochs = schedule.epochs;
+  rc.max_steps = schedule.max_steps;
+  rc.lr = schedule.lr;
+  rc.warmup_epochs = schedule.warmup_epochs;
+  rc.optimizer.weight_decay = schedule.wd;
+  rc.checkpoint_every = r.checkpoint_every;
+  rc.keep_checkpoints = r.keep_checkpoints;
+  rc.log_every = r.log_every;
   rc.resume = resume;
   rc.quiet = quiet;
   rc.device = device;
   rc.group = place.group.get();
-  rc.sync_batch_norm = c.at("sync-bn").get<bool>();
-  rc.precision = parse_precision(c.at("precision").get<std::string>());
-  rc.loss_scale.enabled = c.at("loss-scale").get<std::string>() == "dynamic";
-  rc.loss_scale.growth_interval = c.at("loss-scale-growth-interval").get<std::int64_t>();
+  rc.sync_batch_norm = r.sync_bn;
+  rc.precision = parse_precision(r.precision);
+  rc.loss_scale.enabled = r.loss_scale == "dynamic";
+  rc.loss_scale.growth_interval = r.loss_scale_growth_interval;
   rc.settings = c;
   rc.settings_free = runner_resume_free();
   return rc;

@@ -17,9 +17,9 @@
 
 namespace timclr::learn {
 
-// The runner's settings both jobs declare (seed, threads, data-threads, checkpoint-every,
-// keep-checkpoints, device, verify, sync-bn); a job merges them after its own rows and may
-// override a default (merge_options).
+// The runner's settings both jobs declare (RunnerSettings' rows: seed, threads, data-threads,
+// checkpoint-every, keep-checkpoints, device, verify, sync-bn, precision, ...); a job merges them
+// after its own rows and may override a default (merge_options).
 const std::vector<OptionDecl>& runner_options();
 // The settings that cannot change a run's numbers, free to differ on --resume (plus "out" and
 // "timclr-version"); a job adds its own.
@@ -81,11 +81,11 @@ struct JobPlacement {
 };
 JobPlacement place_job(const dist::LaunchEnv& launch, const torch::Device& device, std::int64_t batch);
 
-// The runner's settings from a resolved job config: the runner_options() rows and the epochs,
-// max-steps, lr, warmup-epochs and wd rows every job declares, with the run directory, the
-// --resume / quiet flags, the device and the job's place. The optimiser's kind and the rest are
-// the job's to set.
-RunnerConfig runner_config(const nlohmann::json& config, const std::filesystem::path& run_dir, bool resume, bool quiet,
-                           const JobPlacement& place, const torch::Device& device);
+// The runner's settings from a resolved job config: the runner_options() rows (RunnerSettings)
+// and the job's schedule, with the run directory, the --resume / quiet flags, the device and the
+// job's place. The optimiser's kind and the rest are the job's to set.
+RunnerConfig runner_config(const nlohmann::json& config, const TrainSchedule& schedule,
+                           const std::filesystem::path& run_dir, bool resume, bool quiet, const JobPlacement& place,
+                           const torch::Device& device);
 
 }  // namespace timclr::learn

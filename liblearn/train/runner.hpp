@@ -40,6 +40,7 @@
 #include "liblearn/train/loss_scaler.hpp"
 #include "liblearn/train/optimizer.hpp"
 #include "liblearn/train/precision.hpp"
+#include "liblearn/train/runner_settings.hpp"
 #include "liblearn/train/step.hpp"
 
 namespace timclr::learn {
@@ -62,9 +63,6 @@ class TrainTask {
   virtual void after_step(const StepContext& /*ctx*/) {}
   virtual std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const { return {}; }
 };
-
-// --log-every's default (runner_options() declares it with this value).
-inline constexpr double kDefaultLogEvery = 30.0;
 
 struct RunnerConfig {
   std::filesystem::path run_dir;
