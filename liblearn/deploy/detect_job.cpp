@@ -178,8 +178,9 @@ std::vector<Item> inputs(const DetectRequest& r, bool& single) {
 
 }  // namespace
 
-DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
-  if (r.rgb.empty() == r.list.empty()) fail("give --rgb IMG|DIR or --list FILE");
+namespace {
+
+Detector open_detector(const DetectRequest& r) {
   DetectorOptions options;
   options.backend = r.backend;
   options.device = r.device;
@@ -187,7 +188,51 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   options.score_threshold = r.nms.score_threshold;
   options.iou_threshold = r.nms.iou_threshold;
   options.max_detections = r.nms.max_detections;
-  auto detector = Detector::open(r.model, options);
+  return Detector::open(r.model, options);
+}
+
+// The picture of one image with its boxes: OUT itself for one image, else OUT/<stem>.detections.png.
+void write_picture(const DetectRequest& r, const DetectReport& report, const Item& item, const cv::Mat& bgr_in,
+                   const std::vector<eval::CocoDetection>& detections) {
+  cv::Mat bgr = bgr_in.clone();
+  draw(bgr, report, detections);
+  const fs::path file =
+      report.single ? fs::path(r.out) : fs::path(r.out) / (item.rgb.stem().string() + ".detections.png");
+  if (!cv::imwrite(file.string(), bgr)) fail({file.string()}, "cannot write the picture");
+}
+
+// --json: the detections as COCO results (one image: with its record), and the images beside them.
+void write_results(const DetectRequest& r, const DetectReport& report) {
+  std::vector<eval::CocoDetection> all;
+  std::map<std::int64_t, std::string> file_names, category_names;
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& im : report.images) {
+    all.insert(all.end(), im.detections.begin(), im.detections.end());
+    file_names[im.id] = im.file_name;
+    files.push_back(
+        {{"id", im.id}, {"file_name", im.file_name}, {"rgb", im.rgb.string()}, {"depth", im.depth.string()}});
+  }
+  for (std::size_t k = 0; k < report.category_ids.size(); ++k)
+    category_names[report.category_ids[k]] = report.category_names[k];
+  auto results = eval::coco_results_json(all, file_names, category_names);
+  if (report.single) {
+    write_json_atomic(r.json, {{"image", files[0]}, {"detections", results}});
+  } else {
+    write_json_atomic(r.json, results);
+    write_json_atomic(fs::path(r.json).replace_extension(".images.json"), files);
+  }
+}
+
+// The latency at quantile q of the sorted `ms`.
+double quantile_ms(const std::vector<double>& ms, double q) {
+  return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ms.size())))];
+}
+
+}  // namespace
+
+DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
+  if (r.rgb.empty() == r.list.empty()) fail("give --rgb IMG|DIR or --list FILE");
+  auto detector = open_detector(r);
   DetectReport report;
   report.category_ids = detector.metadata().category_ids;
   report.category_names = detector.metadata().category_names;
@@ -222,13 +267,7 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
                                          : items[i].rgb.lexically_relative(rgb_root).generic_string();
     image.rgb = items[i].rgb;
     image.depth = items[i].depth;
-    if (!r.out.empty()) {
-      cv::Mat bgr = loaded.bgr.clone();
-      draw(bgr, report, image.detections);
-      const fs::path file =
-          report.single ? fs::path(r.out) : fs::path(r.out) / (items[i].rgb.stem().string() + ".detections.png");
-      if (!cv::imwrite(file.string(), bgr)) fail({file.string()}, "cannot write the picture");
-    }
+    if (!r.out.empty()) write_picture(r, report, items[i], loaded.bgr, image.detections);
     report.images.push_back(std::move(image));
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -236,32 +275,10 @@ DetectReport run_detect(const DetectRequest& r, std::ostream& log) {
   if (without_depth > 1)
     log << "timclr detect: " << without_depth << " of " << items.size() << " images had no depth\n";
   std::sort(latency_ms.begin(), latency_ms.end());
-  const auto at = [&](double q) {
-    return latency_ms[std::min(latency_ms.size() - 1, static_cast<std::size_t>(q * latency_ms.size()))];
-  };
-  report.p50_ms = at(0.5);
-  report.p99_ms = at(0.99);
+  report.p50_ms = quantile_ms(latency_ms, 0.5);
+  report.p99_ms = quantile_ms(latency_ms, 0.99);
   report.threads = detector.threads();
-  if (!r.json.empty()) {
-    std::vector<eval::CocoDetection> all;
-    std::map<std::int64_t, std::string> file_names, category_names;
-    nlohmann::json files = nlohmann::json::array();
-    for (const auto& im : report.images) {
-      all.insert(all.end(), im.detections.begin(), im.detections.end());
-      file_names[im.id] = im.file_name;
-      files.push_back(
-          {{"id", im.id}, {"file_name", im.file_name}, {"rgb", im.rgb.string()}, {"depth", im.depth.string()}});
-    }
-    for (std::size_t k = 0; k < report.category_ids.size(); ++k)
-      category_names[report.category_ids[k]] = report.category_names[k];
-    auto results = eval::coco_results_json(all, file_names, category_names);
-    if (report.single) {
-      write_json_atomic(r.json, {{"image", files[0]}, {"detections", results}});
-    } else {
-      write_json_atomic(r.json, results);
-      write_json_atomic(fs::path(r.json).replace_extension(".images.json"), files);
-    }
-  }
+  if (!r.json.empty()) write_results(r, report);
   return report;
 }
 

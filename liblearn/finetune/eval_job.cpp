@@ -49,6 +49,56 @@ std::map<std::string, std::map<std::string, std::vector<std::int64_t>>> subsets_
   return groups;
 }
 
+// The images of a dataset.json to score: --split / --testset, else all of them (said loudly
+// when that mixes several split parts into the headline AP; `all_parts` set then).
+annotations::Dataset select_images(const EvalRequest& r, std::ostream& log, bool& all_parts) {
+  auto dataset = annotations::read_dataset(r.data);
+  if (!r.split.empty() || !r.testset.empty()) {
+    dataset = annotations::select(dataset, r.split, r.testset);
+  } else {
+    auto parts = annotations::count_splits(dataset).images;  // per split tag, "(none)", "all"
+    parts.erase("all");
+    all_parts = parts.size() > 1;
+    std::string listed;
+    for (const auto& [name, n] : parts) listed += (listed.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
+    if (all_parts)
+      log << "timclr eval: warning: no --split: scoring all " << dataset.images.size() << " images of " << r.data
+          << ", every part included: " << listed << "; give --split " << (parts.count("test") ? "test" : "NAME")
+          << " to score one part\n";
+  }
+  if (dataset.images.empty()) fail({r.data}, "no image selected (--split " + r.split + " --testset " + r.testset + ")");
+  return dataset;
+}
+
+// The dataset's images as detection shards at the model's side, in `dir`.
+void write_eval_shards(const annotations::Dataset& dataset, int size, const fs::path& dir, std::ostream& log) {
+  shards::DetectionShardOptions so;
+  so.size = size;
+  const auto summary = shards::write_detection_shards(dataset, dir, so);
+  if (summary.depth_resized)
+    log << "timclr eval: note: " << summary.depth_resized << " depth images are not at their RGB's size and were "
+        << "resized (nearest neighbour) onto the RGB grid, e.g. " << summary.depth_resized_example << "\n";
+  for (const auto& s : summary.skipped) log << "timclr eval: skipped " << s.file << ": " << s.reason << "\n";
+}
+
+// AP per test set and per categorical factor of the dataset's images (a factor with one value
+// only is left out), into the report and its JSON.
+void add_subsets(EvalReport& report, const eval::CocoEvaluator& evaluator, const std::vector<eval::CocoDetection>& dets,
+                 const annotations::Dataset& dataset) {
+  for (const auto& [key, values] : subsets_of(dataset)) {
+    if (values.size() < 2 && key != "testset") continue;
+    for (const auto& [value, ids] : values) {
+      const auto m = evaluator.evaluate(dets, ids);
+      report.subsets.push_back(
+          {key, value, ids.size(), m.stats[eval::AP], m.stats[eval::AP50], m.stats[eval::AP75], m.stats[eval::AR100]});
+    }
+  }
+  nlohmann::json by = nlohmann::json::object();
+  for (const auto& s : report.subsets)
+    by[s.key][s.value] = {{"images", s.images}, {"AP", s.ap}, {"AP50", s.ap50}, {"AP75", s.ap75}, {"AR100", s.ar100}};
+  report.json["subsets"] = by;
+}
+
 }  // namespace
 
 EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
@@ -60,32 +110,9 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
   std::optional<annotations::Dataset> dataset;
   bool all_parts = false;  // a dataset with several split parts, scored whole
   if (!fs::is_directory(r.data)) {
-    dataset = annotations::read_dataset(r.data);
-    if (!r.split.empty() || !r.testset.empty()) {
-      dataset = annotations::select(*dataset, r.split, r.testset);
-    } else {
-      // A split file scored whole mixes training images into the headline AP: said loudly, once.
-      auto parts = annotations::count_splits(*dataset).images;  // per split tag, "(none)", "all"
-      parts.erase("all");
-      all_parts = parts.size() > 1;
-      std::string listed;
-      for (const auto& [name, n] : parts)
-        listed += (listed.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
-      if (all_parts)
-        log << "timclr eval: warning: no --split: scoring all " << dataset->images.size() << " images of " << r.data
-            << ", every part included: " << listed << "; give --split " << (parts.count("test") ? "test" : "NAME")
-            << " to score one part\n";
-    }
-    if (dataset->images.empty())
-      fail({r.data}, "no image selected (--split " + r.split + " --testset " + r.testset + ")");
+    dataset = select_images(r, log, all_parts);
     temp.emplace();
-    shards::DetectionShardOptions so;
-    so.size = run.size;
-    const auto summary = shards::write_detection_shards(*dataset, temp->path, so);
-    if (summary.depth_resized)
-      log << "timclr eval: note: " << summary.depth_resized << " depth images are not at their RGB's size and were "
-          << "resized (nearest neighbour) onto the RGB grid, e.g. " << summary.depth_resized_example << "\n";
-    for (const auto& s : summary.skipped) log << "timclr eval: skipped " << s.file << ": " << s.reason << "\n";
+    write_eval_shards(*dataset, run.size, temp->path, log);
     shard_dir = temp->path;
   } else if (!r.split.empty() || !r.testset.empty()) {
     fail("--split and --testset select images of a dataset.json; shards hold one split already");
@@ -112,18 +139,7 @@ EvalReport run_eval(const EvalRequest& r, std::ostream& log) {
   if (all_parts) report.json["selection"] = "all parts (no --split)";
   std::map<std::int64_t, std::string> file_names;
   if (dataset) {
-    for (const auto& [key, values] : subsets_of(*dataset)) {
-      if (values.size() < 2 && key != "testset") continue;
-      for (const auto& [value, ids] : values) {
-        const auto m = evaluator.evaluate(dets, ids);
-        report.subsets.push_back({key, value, ids.size(), m.stats[eval::AP], m.stats[eval::AP50], m.stats[eval::AP75],
-                                  m.stats[eval::AR100]});
-      }
-    }
-    nlohmann::json by = nlohmann::json::object();
-    for (const auto& s : report.subsets)
-      by[s.key][s.value] = {{"images", s.images}, {"AP", s.ap}, {"AP50", s.ap50}, {"AP75", s.ap75}, {"AR100", s.ar100}};
-    report.json["subsets"] = by;
+    add_subsets(report, evaluator, dets, *dataset);
     // The source's own file name (a COCO import keeps it), else the dataset-relative path.
     for (const auto& im : dataset->images) file_names[im.id] = im.file_name.empty() ? im.rgb : im.file_name;
   }
