@@ -395,8 +395,9 @@ void apply_override(json& study, const std::string& assignment) {
   }
 }
 
-Plan make_plan(const json& study, const fs::path& root, const std::string& file, const fs::path& store,
-               const StepContract& contract) {
+namespace {
+
+void check_study_fields(const json& study, const std::string& file) {
   if (!study.is_object()) bad(file, "study", "expected a JSON object");
   static const std::set<std::string> known = {"format",   "format_version", "name",  "description", "data", "pretrain",
                                               "finetune", "eval",           "seeds", "compare",     "arms", "budget"};
@@ -409,12 +410,6 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
   if (whole_or(study, "format_version", 0, file, "") != 1) bad(file, "format_version", "this timclr reads version 1");
   if (!study.contains("arms") || !study["arms"].is_array() || study["arms"].empty())
     bad(file, "arms", "expected a non-empty list of arms");
-
-  Plan plan;
-  plan.study = study;
-  plan.root = root;
-  plan.store = store.empty() ? root / "steps" : store;
-  Planner planner(plan, file, contract);
   const json& data = object_at(study, "data", file, "study");
   only_keys(data, {"pairs", "people"}, file, "data");
   only_keys(object_at(data, "pairs", file, "data"), {"synth", "index", "build"}, file, "data.pairs");
@@ -422,100 +417,132 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
             {"synth", "split", "split-seed", "size", "train-images", "budget-seed"}, file, "data.people");
   only_keys(object_at(study, "seeds", file, "study"), {"pretrain", "finetune"}, file, "seeds");
   only_keys(object_at(study, "compare", file, "study"), {"baseline", "reference"}, file, "compare");
-  const std::string pairs = planner.pairs_step(object_at(data, "pairs", file, "data"));
+}
+
+// What every arm starts from: the shared data steps, the study's step settings (checked where
+// they are written; each arm's merged copy is checked again), its seeds and label budgets.
+struct StudyDefaults {
+  std::string pairs;  // the pairs step's key
+  json pretrain, finetune, eval;
+  std::vector<int> pretrain_seeds, finetune_seeds;
+  std::vector<std::size_t> budgets;  // data.people.train-images
+  std::uint64_t budget_seed = 0;     // one order of the train split for every budget
+  int people_size = 128;
+};
+
+StudyDefaults study_defaults(const json& study, const std::string& file, Planner& planner, Plan& plan,
+                             const StepContract& contract) {
+  StudyDefaults d;
+  const json& data = object_at(study, "data", file, "study");
+  d.pairs = planner.pairs_step(object_at(data, "pairs", file, "data"));
   plan.people = planner.people_step(object_at(data, "people", file, "data"));
-  const json& pretrain = object_at(study, "pretrain", file, "study");
-  const json& finetune = object_at(study, "finetune", file, "study");
-  const json& eval = object_at(study, "eval", file, "study");
+  d.pretrain = object_at(study, "pretrain", file, "study");
+  d.finetune = object_at(study, "finetune", file, "study");
+  d.eval = object_at(study, "eval", file, "study");
   const json& seeds = object_at(study, "seeds", file, "study");
-  const auto pretrain_seeds = seeds_at(seeds, "pretrain", {0}, file, "seeds");
-  const auto finetune_seeds = seeds_at(seeds, "finetune", {0}, file, "seeds");
-
-  // The study's own settings, checked where they are written (the arms' merged copies are checked again).
-  flags(pretrain, kOwnedPretrain, file, "pretrain");
-  flags(finetune, kOwnedFinetune, file, "finetune");
-  if (contract.pretrain_defaults) contract.pretrain_defaults(pretrain, kOwnedPretrain, file, "pretrain");
-  if (contract.finetune) contract.finetune(finetune, kOwnedFinetune, file, "finetune");
-  flags(eval, kOwnedEval, file, "eval");
-
-  // Label budgets (data.people.train-images), in one order keyed by budget-seed.
+  d.pretrain_seeds = seeds_at(seeds, "pretrain", {0}, file, "seeds");
+  d.finetune_seeds = seeds_at(seeds, "finetune", {0}, file, "seeds");
+  flags(d.pretrain, kOwnedPretrain, file, "pretrain");
+  flags(d.finetune, kOwnedFinetune, file, "finetune");
+  if (contract.pretrain_defaults) contract.pretrain_defaults(d.pretrain, kOwnedPretrain, file, "pretrain");
+  if (contract.finetune) contract.finetune(d.finetune, kOwnedFinetune, file, "finetune");
+  flags(d.eval, kOwnedEval, file, "eval");
   const json& people_data = object_at(data, "people", file, "data");
-  const auto study_budgets = budgets_at(people_data, file, "data.people");
-  const auto budget_seed = static_cast<std::uint64_t>(whole_or(people_data, "budget-seed", 0, file, "data.people"));
-  const int people_size = whole_or(people_data, "size", 128, file, "data.people");
+  d.budgets = budgets_at(people_data, file, "data.people");
+  d.budget_seed = static_cast<std::uint64_t>(whole_or(people_data, "budget-seed", 0, file, "data.people"));
+  d.people_size = whole_or(people_data, "size", 128, file, "data.people");
+  return d;
+}
 
-  std::set<std::string> names;
-  for (std::size_t a = 0; a < study["arms"].size(); ++a) {
-    const json& arm = study["arms"][a];
-    const std::string where = "arms[" + std::to_string(a) + "]";
-    if (!arm.is_object() || !arm.contains("name") || !arm["name"].is_string() || arm["name"].get<std::string>().empty())
-      bad(file, where, "an arm needs a \"name\"");
-    Arm out;
-    out.name = arm["name"].get<std::string>();
-    if (out.name.find_first_of(". /@") != std::string::npos)
-      bad(file, where + ".name", "no '.', '/', '@' or space in a name ('@' marks a budget: timclr@16)");
-    if (!names.insert(out.name).second) bad(file, where + ".name", "arm '" + out.name + "' appears twice");
-    out.label = text_or(arm, "label", out.name, file, where);
-    for (const auto& [k, v] : arm.items())
-      if (!kArmFields.count(k))
-        bad(file, where + "." + k,
-            "unknown field of an arm" +
-                did_you_mean(nearest(k, std::vector<std::string>(kArmFields.begin(), kArmFields.end()))));
-    for (const char* key : {"baseline", "reference"})
-      if (arm.contains(key) && !arm[key].is_string())
-        bad(file, where + "." + key, "expected the name of the arm this one is compared with");
-    const auto arm_budgets = arm.contains("train-images") ? budgets_at(arm, file, where) : study_budgets;
-    const json& arm_seeds = object_at(arm, "seeds", file, where);
-    const auto ps = seeds_at(arm_seeds, "pretrain", pretrain_seeds, file, where + ".seeds");
-    const auto fs_ = seeds_at(arm_seeds, "finetune", finetune_seeds, file, where + ".seeds");
-    const json ft = merged(finetune, object_at(arm, "finetune", file, where));
-    const json ev = merged(eval, object_at(arm, "eval", file, where));
-    // Pretraining: none (null or absent), one encoder for every branch, or one per branch.
-    std::map<std::string, json> encoders;
-    if (arm.contains("pretrain") && !arm["pretrain"].is_null()) {
-      const json& pt = arm["pretrain"];
-      if (!pt.is_object()) bad(file, where + ".pretrain", "expected null, settings, or {\"branches\": {...}}");
-      if (pt.contains("branches")) {
-        if (pt.size() != 1 || !pt["branches"].is_object() || pt["branches"].empty())
-          bad(file, where + ".pretrain.branches", "expected {\"rgb\": {...}, \"depth\": {...}} and nothing beside it");
-        for (const auto& [branch, settings] : pt["branches"].items()) {
-          if (branch != "rgb" && branch != "depth" && branch != "fusion")
-            bad(file, where + ".pretrain.branches." + branch, "branches are rgb, depth and fusion");
-          if (!settings.is_object()) bad(file, where + ".pretrain.branches." + branch, "expected settings");
-          encoders[branch] = merged(pretrain, settings);
-        }
-      } else {
-        encoders["all"] = merged(pretrain, pt);
-      }
-    }
-    // One arm per budget ("name@16"), or one on the whole train split.
-    const std::vector<std::size_t> variants = arm_budgets.empty() ? std::vector<std::size_t>{0} : arm_budgets;
-    for (const std::size_t budget : variants) {
-      Arm v;
-      v.base = out.name;
-      v.budget = budget;
-      v.budgeted = !arm_budgets.empty();
-      v.name = v.budgeted ? out.name + "@" + (budget ? std::to_string(budget) : "all") : out.name;
-      v.label = v.budgeted ? out.label + ", " + (budget ? std::to_string(budget) : "all") + " images" : out.label;
-      v.baseline = text_or(arm, "baseline", "", file, where);
-      v.reference = text_or(arm, "reference", "", file, where);
-      const std::string train = budget ? planner.budget_step(budget, budget_seed, people_size) : plan.people;
-      for (int p : ps)
-        for (int f : fs_) {
-          const std::string label = v.name + " p" + std::to_string(p) + " f" + std::to_string(f);
-          std::map<std::string, std::string> init;
-          for (const auto& [branch, settings] : encoders)
-            init[branch] = planner.pretrain_step(
-                settings, p, pairs, out.name + " p" + std::to_string(p) + (branch == "all" ? "" : " " + branch),
-                where + ".pretrain");
-          // Without pretraining, the pretraining seed still makes a distinct detector.
-          const int seed = encoders.empty() ? kSeeds * p + f : f;
-          const auto tuned = planner.finetune_step(ft, seed, train, init, label, where + ".finetune");
-          v.runs.push_back({p, f, planner.eval_step(ev, tuned, plan.people, label)});
-        }
-      plan.arms.push_back(std::move(v));
-    }
+// An arm's pretraining: none (null or absent), one encoder for every branch ("all"), or one per
+// branch, each the study's settings merged with the arm's.
+std::map<std::string, json> arm_encoders(const json& arm, const json& pretrain, const std::string& file,
+                                         const std::string& where) {
+  std::map<std::string, json> encoders;
+  if (!arm.contains("pretrain") || arm["pretrain"].is_null()) return encoders;
+  const json& pt = arm["pretrain"];
+  if (!pt.is_object()) bad(file, where + ".pretrain", "expected null, settings, or {\"branches\": {...}}");
+  if (!pt.contains("branches")) {
+    encoders["all"] = merged(pretrain, pt);
+    return encoders;
   }
+  if (pt.size() != 1 || !pt["branches"].is_object() || pt["branches"].empty())
+    bad(file, where + ".pretrain.branches", "expected {\"rgb\": {...}, \"depth\": {...}} and nothing beside it");
+  for (const auto& [branch, settings] : pt["branches"].items()) {
+    if (branch != "rgb" && branch != "depth" && branch != "fusion")
+      bad(file, where + ".pretrain.branches." + branch, "branches are rgb, depth and fusion");
+    if (!settings.is_object()) bad(file, where + ".pretrain.branches." + branch, "expected settings");
+    encoders[branch] = merged(pretrain, settings);
+  }
+  return encoders;
+}
+
+// The name and label of arm `a`, checked: present, free of the characters that mark budgets and
+// paths, not taken by another arm (`names`), and no unknown field beside them.
+Arm arm_header(const json& arm, const std::string& where, const std::string& file, std::set<std::string>& names) {
+  if (!arm.is_object() || !arm.contains("name") || !arm["name"].is_string() || arm["name"].get<std::string>().empty())
+    bad(file, where, "an arm needs a \"name\"");
+  Arm out;
+  out.name = arm["name"].get<std::string>();
+  if (out.name.find_first_of(". /@") != std::string::npos)
+    bad(file, where + ".name", "no '.', '/', '@' or space in a name ('@' marks a budget: timclr@16)");
+  if (!names.insert(out.name).second) bad(file, where + ".name", "arm '" + out.name + "' appears twice");
+  out.label = text_or(arm, "label", out.name, file, where);
+  for (const auto& [k, v] : arm.items())
+    if (!kArmFields.count(k))
+      bad(file, where + "." + k,
+          "unknown field of an arm" +
+              did_you_mean(nearest(k, std::vector<std::string>(kArmFields.begin(), kArmFields.end()))));
+  for (const char* key : {"baseline", "reference"})
+    if (arm.contains(key) && !arm[key].is_string())
+      bad(file, where + "." + key, "expected the name of the arm this one is compared with");
+  out.baseline = text_or(arm, "baseline", "", file, where);
+  out.reference = text_or(arm, "reference", "", file, where);
+  return out;
+}
+
+// Arm `a` of the study as plan arms: one per label budget ("name@16"), or one on the whole
+// train split, each with a run per (pretraining seed, finetuning seed).
+void plan_arm(const json& arm, const Arm& head, const std::string& where, const std::string& file,
+              const StudyDefaults& d, Planner& planner, Plan& plan) {
+  const auto arm_budgets = arm.contains("train-images") ? budgets_at(arm, file, where) : d.budgets;
+  const json& arm_seeds = object_at(arm, "seeds", file, where);
+  const auto ps = seeds_at(arm_seeds, "pretrain", d.pretrain_seeds, file, where + ".seeds");
+  const auto fs_ = seeds_at(arm_seeds, "finetune", d.finetune_seeds, file, where + ".seeds");
+  const json ft = merged(d.finetune, object_at(arm, "finetune", file, where));
+  const json ev = merged(d.eval, object_at(arm, "eval", file, where));
+  const auto encoders = arm_encoders(arm, d.pretrain, file, where);
+  const std::vector<std::size_t> variants = arm_budgets.empty() ? std::vector<std::size_t>{0} : arm_budgets;
+  for (const std::size_t budget : variants) {
+    Arm v = head;
+    v.base = head.name;
+    v.budget = budget;
+    v.budgeted = !arm_budgets.empty();
+    v.name = v.budgeted ? head.name + "@" + (budget ? std::to_string(budget) : "all") : head.name;
+    v.label = v.budgeted ? head.label + ", " + (budget ? std::to_string(budget) : "all") + " images" : head.label;
+    const std::string train = budget ? planner.budget_step(budget, d.budget_seed, d.people_size) : plan.people;
+    for (int p : ps)
+      for (int f : fs_) {
+        const std::string label = v.name + " p" + std::to_string(p) + " f" + std::to_string(f);
+        std::map<std::string, std::string> init;
+        for (const auto& [branch, settings] : encoders)
+          init[branch] = planner.pretrain_step(
+              settings, p, d.pairs, head.name + " p" + std::to_string(p) + (branch == "all" ? "" : " " + branch),
+              where + ".pretrain");
+        // Without pretraining, the pretraining seed still makes a distinct detector.
+        const int seed = encoders.empty() ? kSeeds * p + f : f;
+        const auto tuned = planner.finetune_step(ft, seed, train, init, label, where + ".finetune");
+        v.runs.push_back({p, f, planner.eval_step(ev, tuned, plan.people, label)});
+      }
+    plan.arms.push_back(std::move(v));
+  }
+}
+
+// The study's baseline and reference (compare), every arm's own, checked against the arms'
+// names; then each arm is compared with the other arm at its own budget: an arm at a budget of
+// N images with the other's N-image variant, an arm on the whole train split (no budgets, or
+// "all") with the other's whole-split variant; none ("") where the other lacks that budget.
+void resolve_comparisons(Plan& plan, const json& study, const std::set<std::string>& names, const std::string& file) {
   const json& compare = object_at(study, "compare", file, "study");
   plan.baseline = text_or(compare, "baseline", plan.arms.front().base, file, "compare");
   plan.reference = text_or(compare, "reference", plan.arms.back().base, file, "compare");
@@ -526,9 +553,6 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
       if (!other->empty() && !names.count(*other))
         bad(file, "arms." + arm.base + (other == &arm.baseline ? ".baseline" : ".reference"),
             "'" + *other + "' is not an arm");
-  // Each arm is compared with the other arm at its own budget: an arm at a budget of N images
-  // with the other's N-image variant, an arm on the whole train split (no budgets, or "all")
-  // with the other's whole-split variant; none ("") where the other lacks that budget.
   const auto at_budget = [&](const std::string& base, std::size_t budget) {
     for (const auto& other : plan.arms)
       if (other.base == base && (other.budgeted ? other.budget == budget : budget == 0)) return other.name;
@@ -538,6 +562,27 @@ Plan make_plan(const json& study, const fs::path& root, const std::string& file,
     arm.baseline = at_budget(arm.baseline.empty() ? plan.baseline : arm.baseline, arm.budget);
     arm.reference = at_budget(arm.reference.empty() ? plan.reference : arm.reference, arm.budget);
   }
+}
+
+}  // namespace
+
+Plan make_plan(const json& study, const fs::path& root, const std::string& file, const fs::path& store,
+               const StepContract& contract) {
+  check_study_fields(study, file);
+  Plan plan;
+  plan.study = study;
+  plan.root = root;
+  plan.store = store.empty() ? root / "steps" : store;
+  Planner planner(plan, file, contract);
+  const StudyDefaults defaults = study_defaults(study, file, planner, plan, contract);
+  std::set<std::string> names;
+  for (std::size_t a = 0; a < study["arms"].size(); ++a) {
+    const json& arm = study["arms"][a];
+    const std::string where = "arms[" + std::to_string(a) + "]";
+    const Arm head = arm_header(arm, where, file, names);
+    plan_arm(arm, head, where, file, defaults, planner, plan);
+  }
+  resolve_comparisons(plan, study, names, file);
   return plan;
 }
 
