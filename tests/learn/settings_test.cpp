@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "libdata/augment/view_params.hpp"
@@ -13,8 +15,10 @@
 #include "liblearn/backbones/rgbd_encoder.hpp"
 #include "liblearn/detect/myolov4.hpp"
 #include "liblearn/finetune/detector_run.hpp"
+#include "liblearn/finetune/finetune_settings.hpp"
 #include "liblearn/learners/learner.hpp"
 #include "liblearn/pretrain/pretrain_job.hpp"
+#include "liblearn/pretrain/pretrain_settings.hpp"
 #include "liblearn/train/job_config.hpp"
 
 namespace timclr::learn {
@@ -52,6 +56,56 @@ TEST(Settings, OneDeclarationPerSettingAcrossTools) {
   const auto det = declarations(batches::DetectionAugmentConfig::settings());
   for (const auto* flag : {"mosaic", "flip", "scale", "translate", "hsv-h", "hsv-s", "hsv-v", "size"})
     EXPECT_TRUE(same(find(finetune_options(), flag), find(det, flag))) << flag;
+}
+
+// Every option of pretrain and finetune is a row of exactly one settings table (the job's own
+// struct, the loop's, the augmentation's, the detector's), with that table's default: a default
+// is written once, by the member it initialises. The one deliberate exception is named: finetune
+// checkpoints every 50 steps where the loop's default is 100.
+TEST(Settings, EveryJobOptionIsOneTablesRowWithItsDefault) {
+  using Table = std::pair<std::string, std::vector<OptionDecl>>;
+  const std::vector<Table> pretrain_tables = {{"PretrainSettings", declarations(PretrainSettings::settings())},
+                                              {"AugmentConfig", declarations(augment::AugmentConfig::settings())},
+                                              {"RunnerSettings", declarations(RunnerSettings::settings())}};
+  const std::vector<Table> finetune_tables = {
+      {"FinetuneSettings", declarations(FinetuneSettings::settings())},
+      {"DetectionAugmentConfig", declarations(batches::DetectionAugmentConfig::settings())},
+      {"DetectorConfig", detector_options()},
+      {"RunnerSettings", declarations(RunnerSettings::settings())}};
+  const std::map<std::string, nlohmann::json> overrides = {{"checkpoint-every", 50}};
+  for (const auto& [job, options, tables, allowed] :
+       {std::make_tuple("pretrain", pretrain_options(), pretrain_tables, std::map<std::string, nlohmann::json>{}),
+        std::make_tuple("finetune", finetune_options(), finetune_tables, overrides)}) {
+    std::size_t rows = 0;
+    for (const auto& [name, decls] : tables) rows += decls.size();
+    EXPECT_EQ(options.size(), rows) << job << ": an option outside the tables, or a row in two of them";
+    for (const auto& o : options) {
+      std::vector<std::string> owners;
+      const OptionDecl* row = nullptr;
+      for (const auto& [name, decls] : tables)
+        for (const auto& d : decls)
+          if (d.name == o.name) {
+            owners.push_back(name);
+            row = &d;
+          }
+      ASSERT_EQ(owners.size(), 1u) << job << " --" << o.name << " is declared by " << owners.size() << " tables";
+      const auto it = allowed.find(o.name);
+      EXPECT_EQ(o.value, it == allowed.end() ? row->value : it->second) << job << " --" << o.name;
+      EXPECT_EQ(o.help, row->help) << job << " --" << o.name;
+    }
+  }
+  // A resolved config reaches the structs in their own types.
+  const auto c = resolve_declared(finetune_options(), {{"data", "d"}, {"out", "o"}, {"batch", 4}, {"freeze", "trunks"}},
+                                  "timclr finetune", {});
+  const auto f = FinetuneSettings::of(c);
+  EXPECT_EQ(f.batch, 4);
+  EXPECT_EQ(f.freeze, "trunks");
+  EXPECT_EQ(f.accumulate(), 16);
+  EXPECT_EQ(f.init_of("rgb"), "");
+  EXPECT_EQ(RunnerSettings::of(c).checkpoint_every, 50);
+  // A config.json written before a row existed keeps the row's default.
+  EXPECT_EQ(RunnerSettings::of(nlohmann::json{{"seed", 3}}).channels_last, "auto");
+  EXPECT_EQ(RunnerSettings::of(nlohmann::json{{"seed", 3}}).seed, 3u);
 }
 
 TEST(Settings, ResolvedValuesReachTheMembersInTheirOwnType) {
