@@ -307,14 +307,9 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   const FinetuneSettings s = FinetuneSettings::of(c);
   const RunnerSettings r = RunnerSettings::of(c);
   const fs::path run_dir = s.out;
-  // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
   const bool lead = request.launch.rank == 0;
   std::optional<DirectoryLock> lock;
-  if (lead) {
-    lock.emplace(run_dir, "finetune");
-    const auto saved = check_run_directory(run_dir, request.resume);
-    if (request.resume) check_resume_settings(run_dir, saved, c, finetune_resume_free());
-  }
+  claim_run_directory(lock, run_dir, "finetune", lead, request.resume, c, finetune_resume_free());
   check_shards(s.data, r.verify);
   if (!s.val.empty()) check_shards(s.val, r.verify);
   const shards::DetectionShardReader reader(s.data);

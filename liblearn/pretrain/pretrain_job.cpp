@@ -192,15 +192,9 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const PretrainSettings s = PretrainSettings::of(c);
   const RunnerSettings r = RunnerSettings::of(c);
   const fs::path run_dir = s.out;
-  // One writer per run directory: a second `pretrain --out RUN` fails at once naming the holder.
-  // Rank 0 owns the run directory; the other ranks of a data-parallel run only read it.
   const bool lead = request.launch.rank == 0;
   std::optional<DirectoryLock> lock;
-  if (lead) {
-    lock.emplace(run_dir, "pretrain");
-    const auto saved = check_run_directory(run_dir, request.resume);
-    if (request.resume) check_resume_settings(run_dir, saved, c, resume_free_settings());
-  }
+  claim_run_directory(lock, run_dir, "pretrain", lead, request.resume, c, resume_free_settings());
   augment::AugmentConfig views = augment::AugmentConfig::for_mode(s.pairs);
   apply_settings(views, augment::AugmentConfig::settings(), c);
   if (r.verify) throw_if_unverified(s.shards, shards::verify_cache(s.shards).problems, "cache fails");

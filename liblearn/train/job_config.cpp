@@ -139,6 +139,14 @@ nlohmann::json check_run_directory(const fs::path& run_dir, bool resume) {
   return nullptr;
 }
 
+void claim_run_directory(std::optional<DirectoryLock>& lock, const fs::path& run_dir, const std::string& job, bool lead,
+                         bool resume, const nlohmann::json& settings, const std::set<std::string>& free) {
+  if (!lead) return;
+  lock.emplace(run_dir, job);
+  const auto saved = check_run_directory(run_dir, resume);
+  if (resume) check_resume_settings(run_dir, saved, settings, free);
+}
+
 void throw_if_unverified(const fs::path& dir, const std::vector<std::string>& problems, const std::string& what) {
   if (problems.empty()) return;
   std::string lines;

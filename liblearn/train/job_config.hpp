@@ -4,6 +4,7 @@
 // with the settings it was made with, except those that cannot change its numbers).
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
+#include "libdata/core/directory_lock.hpp"
 #include "libdata/core/options.hpp"
 #include "liblearn/dist/group.hpp"
 #include "liblearn/train/runner.hpp"
@@ -61,6 +63,14 @@ const std::map<std::string, nlohmann::json>& settings_added_since_runs_began();
 
 void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
                            const std::set<std::string>& free);
+
+// Rank 0 owns a run directory (`lead`): it takes the directory's lock into `lock` (a second job
+// with the same --out fails at once, naming the holder), refuses a directory that holds another
+// run unless `resume`, and on --resume checks `settings` against the run's own (all but `free`).
+// The other ranks of a data-parallel run only read the directory: nothing happens for them.
+void claim_run_directory(std::optional<DirectoryLock>& lock, const std::filesystem::path& run_dir,
+                         const std::string& job, bool lead, bool resume, const nlohmann::json& settings,
+                         const std::set<std::string>& free);
 
 // Refuses a run directory that already holds a run (a checkpoint) unless resuming, and one
 // without config.json when resuming. Returns the saved config when resuming.
