@@ -180,4 +180,27 @@ ExportMetadata ExportMetadata::from_json(const nlohmann::json& j, const std::str
   return m;
 }
 
+void for_each_graph_chunk(const ExportMetadata& metadata, const std::vector<std::string>& names, const float* rgb,
+                          const float* depth, int batch, const std::string& graph,
+                          const std::function<void(int images, const std::vector<GraphInput>& inputs)>& run) {
+  if (batch <= 0) return;  // no image, no chunk
+  const int step = metadata.batch > 0 ? metadata.batch : batch;
+  if (batch % step != 0)
+    throw DataError("detect: the " + graph + " takes batches of " + std::to_string(step) + ", not " +
+                    std::to_string(batch) + " images (export it with --batch 1 or 0)");
+  const std::size_t plane = static_cast<std::size_t>(metadata.size) * static_cast<std::size_t>(metadata.size);
+  std::vector<GraphInput> inputs(names.size());
+  for (int first = 0; first < batch; first += step) {
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      const bool is_rgb = names[k] == "rgb";
+      const float* data = is_rgb ? rgb : depth;
+      if (data == nullptr)
+        throw DataError("detect: the " + graph + " has an input '" + names[k] + "' the metadata's modality lacks");
+      const int channels = is_rgb ? 3 : 1;
+      inputs[k] = {names[k], channels, data + static_cast<std::size_t>(first) * channels * plane};
+    }
+    run(step, inputs);
+  }
+}
+
 }  // namespace timclr::deploy

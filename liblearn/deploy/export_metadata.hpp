@@ -4,6 +4,7 @@
 // graph (metadata_props "timclr", with an "onnx" entry). Everything a runtime needs to turn an
 // image into the network's input and its outputs into boxes. No libtorch here.
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -57,5 +58,22 @@ struct ExportMetadata {
   // of two lengths, a side that is not a positive multiple of every stride).
   static ExportMetadata from_json(const nlohmann::json& metadata, const std::string& file);
 };
+
+// One input of an exported graph for one chunk of a call: its name, its channels and its first
+// image's data (NCHW float32, S x S).
+struct GraphInput {
+  std::string name;
+  int channels = 0;
+  const float* data = nullptr;
+};
+
+// A backend's call of `batch` images as the graph takes them: `metadata.batch` at a time when
+// the graph's batch is fixed, all at once when it is free (0). `run(images, inputs)` gets each
+// chunk's image count and its inputs in `names`' order (rgb [images, 3, S, S], depth
+// [images, 1, S, S]), chunks in order. DataError naming `graph` when `batch` is not a multiple
+// of the fixed batch, or when the graph has an input the metadata's modality lacks (null buffer).
+void for_each_graph_chunk(const ExportMetadata& metadata, const std::vector<std::string>& names, const float* rgb,
+                          const float* depth, int batch, const std::string& graph,
+                          const std::function<void(int images, const std::vector<GraphInput>& inputs)>& run);
 
 }  // namespace timclr::deploy

@@ -47,30 +47,21 @@ class OpenCvBackend : public Backend {
 
   std::vector<std::vector<float>> forward(const float* rgb, const float* depth, int batch) override {
     const int s = metadata_.size;
-    const int step = metadata_.batch > 0 ? metadata_.batch : batch;  // a fixed graph batch runs by that many
-    if (metadata_.batch > 1 && batch % metadata_.batch != 0)
-      throw DataError("detect: the ONNX graph takes batches of " + std::to_string(metadata_.batch) + ", not " +
-                      std::to_string(batch) + " images (export it with --batch 1 or 0)");
     std::vector<std::vector<float>> out(outputs_.size());
-    const std::size_t plane = static_cast<std::size_t>(s) * s;
-    for (int first = 0; first < batch; first += step) {
-      for (const auto& name : inputs_) {
-        const bool is_rgb = name == "rgb";
-        const float* data = is_rgb ? rgb : depth;
-        if (!data) throw DataError("detect: the ONNX graph has an input '" + name + "' the metadata's modality lacks");
-        const int channels = is_rgb ? 3 : 1;
-        const int shape[] = {step, channels, s, s};
-        // cv::dnn copies its inputs, so a view of the caller's buffer is enough.
-        const cv::Mat blob(4, shape, CV_32F, const_cast<float*>(data) + first * channels * plane);
-        net_.setInput(blob, name);
-      }
-      std::vector<cv::Mat> maps;
-      net_.forward(maps, outputs_);
-      for (std::size_t k = 0; k < maps.size(); ++k) {
-        const cv::Mat m = maps[k].isContinuous() ? maps[k] : maps[k].clone();
-        out[k].insert(out[k].end(), m.ptr<float>(), m.ptr<float>() + m.total());
-      }
-    }
+    for_each_graph_chunk(metadata_, inputs_, rgb, depth, batch, "ONNX graph",
+                         [&](int images, const std::vector<GraphInput>& inputs) {
+                           for (const auto& in : inputs) {
+                             const int shape[] = {images, in.channels, s, s};
+                             // cv::dnn copies its inputs, so a view of the caller's buffer is enough.
+                             net_.setInput(cv::Mat(4, shape, CV_32F, const_cast<float*>(in.data)), in.name);
+                           }
+                           std::vector<cv::Mat> maps;
+                           net_.forward(maps, outputs_);
+                           for (std::size_t k = 0; k < maps.size(); ++k) {
+                             const cv::Mat m = maps[k].isContinuous() ? maps[k] : maps[k].clone();
+                             out[k].insert(out[k].end(), m.ptr<float>(), m.ptr<float>() + m.total());
+                           }
+                         });
     return out;
   }
 

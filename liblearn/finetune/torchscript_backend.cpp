@@ -61,31 +61,23 @@ class TorchScriptBackend : public deploy::Backend {
   std::vector<std::vector<float>> forward(const float* rgb, const float* depth, int batch) override {
     torch::NoGradGuard no_grad;
     const std::int64_t s = metadata_.size;
-    const std::int64_t plane = s * s;
-    const int step = metadata_.batch > 0 ? metadata_.batch : batch;
-    if (batch % step != 0)
-      throw DataError("detect: the TorchScript graph takes batches of " + std::to_string(step) + ", not " +
-                      std::to_string(batch));
     std::vector<std::vector<float>> maps(metadata_.graph_outputs.size());
-    for (int first = 0; first < batch; first += step) {
-      std::vector<torch::jit::IValue> inputs;
-      for (const auto& name : metadata_.graph_inputs) {
-        const bool is_rgb = name == "rgb";
-        const float* data = is_rgb ? rgb : depth;
-        if (!data) throw DataError("detect: the graph has an input '" + name + "' the metadata's modality lacks");
-        const std::int64_t channels = is_rgb ? 3 : 1;
-        inputs.emplace_back(torch::from_blob(const_cast<float*>(data) + first * channels * plane,
-                                             {step, channels, s, s}, torch::kFloat));
-      }
-      const auto out = module_.forward(inputs);
-      if (!out.isTuple() || out.toTuple()->elements().size() != maps.size())
-        throw DataError("detect: the TorchScript graph did not return " + std::to_string(maps.size()) + " maps");
-      const auto& elements = out.toTuple()->elements();
-      for (std::size_t k = 0; k < maps.size(); ++k) {
-        const auto map = elements[k].toTensor().to(torch::kFloat).contiguous();
-        maps[k].insert(maps[k].end(), map.data_ptr<float>(), map.data_ptr<float>() + map.numel());
-      }
-    }
+    deploy::for_each_graph_chunk(
+        metadata_, metadata_.graph_inputs, rgb, depth, batch, "TorchScript graph",
+        [&](int images, const std::vector<deploy::GraphInput>& graph_inputs) {
+          std::vector<torch::jit::IValue> inputs;
+          for (const auto& in : graph_inputs)
+            inputs.emplace_back(
+                torch::from_blob(const_cast<float*>(in.data), {images, in.channels, s, s}, torch::kFloat));
+          const auto out = module_.forward(inputs);
+          if (!out.isTuple() || out.toTuple()->elements().size() != maps.size())
+            throw DataError("detect: the TorchScript graph did not return " + std::to_string(maps.size()) + " maps");
+          const auto& elements = out.toTuple()->elements();
+          for (std::size_t k = 0; k < maps.size(); ++k) {
+            const auto map = elements[k].toTensor().to(torch::kFloat).contiguous();
+            maps[k].insert(maps[k].end(), map.data_ptr<float>(), map.data_ptr<float>() + map.numel());
+          }
+        });
     return maps;
   }
 
