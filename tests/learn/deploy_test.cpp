@@ -11,6 +11,8 @@
 #include "libdata/core/error.hpp"
 #include "liblearn/deploy/detector.hpp"
 #include "liblearn/deploy/onnx_metadata.hpp"
+#include "liblearn/deploy/postprocess.hpp"
+#include "liblearn/detect/yolo_loss.hpp"
 #include "liblearn/finetune/detector_run.hpp"
 #include "support/test_support.hpp"
 
@@ -242,6 +244,39 @@ TEST(Detector, NamesTheImageThatDoesNotFit) {
   std::ofstream(dir / "plain.onnx") << field(14, field(1, "producer") + field(2, "pytorch"));
   EXPECT_NE(data_error_of([&] { Detector::open(dir / "plain.onnx"); }).find("without timclr's metadata"),
             std::string::npos);
+}
+
+// Two decodes of the head maps exist on purpose: evaluation's (detect/yolo_loss.hpp) runs on
+// the training device over a whole batch of tensors; deploy's (postprocess.hpp) is plain C++
+// for every backend. They must give the same rows, so AP from `eval --model` and the boxes of
+// `detect` follow one rule: here on random logits, 2 images, 2 classes, both strides.
+TEST(Decode, EvaluationsTensorDecodeAndDeploysPlainDecodeGiveTheSameRows) {
+  torch::manual_seed(11);
+  const int classes = 2, side = 96, fields = 5 + classes;
+  const std::vector<std::array<float, 2>> anchors = {{10, 13}, {16, 30}, {33, 23}, {30, 61}, {62, 45}, {59, 119}};
+  learn::DetectorOutput out;
+  for (int s = 0; s < learn::kDetectionScales; ++s) {
+    const int cells = side / learn::kDetectionStrides[s];
+    out.maps[s] = torch::randn({2, learn::kAnchorsPerScale, cells, cells, fields}) * 3;
+  }
+  const auto rows = learn::decode(out, anchors).contiguous();
+  ASSERT_EQ(rows.dim(), 3);
+  for (std::int64_t b = 0; b < 2; ++b) {
+    std::vector<torch::Tensor> keep;  // the [A (5 + C), H, W] layout of an exported graph's maps
+    std::vector<HeadMap> heads;
+    for (int s = 0; s < learn::kDetectionScales; ++s) {
+      const auto cells = out.maps[s].size(2);
+      keep.push_back(out.maps[s][b].permute({0, 3, 1, 2}).reshape({-1, cells, cells}).contiguous());
+      heads.push_back({keep.back().data_ptr<float>(), static_cast<int>(cells), static_cast<int>(cells),
+                       learn::kDetectionStrides[s]});
+    }
+    const auto plain = decode(heads, anchors, learn::kAnchorsPerScale, classes);
+    const auto tensor = rows[b];
+    ASSERT_EQ(static_cast<std::int64_t>(plain.size()), tensor.numel());
+    const auto expected = torch::from_blob(const_cast<float*>(plain.data()), tensor.sizes(), torch::kFloat);
+    EXPECT_LT((expected - tensor).abs().max().item<double>(), 1e-3) << "image " << b;
+    EXPECT_TRUE(torch::allclose(expected, tensor, /*rtol=*/1e-5, /*atol=*/1e-4)) << "image " << b;
+  }
 }
 
 }  // namespace
