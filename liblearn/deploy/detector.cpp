@@ -102,8 +102,11 @@ std::vector<std::vector<Detection>> Detector::detect_batch(const std::vector<cv:
                     " depth images");
   const int side = m.size;
   const std::size_t plane = static_cast<std::size_t>(side) * side;
-  rgb_blob_.assign(m.uses_rgb() ? n * 3 * plane : 0, 0.0f);
-  depth_blob_.assign(m.uses_depth() ? n * plane : 0, 0.0f);
+  // Every image's colour planes and every depth plane with a reading are written whole below;
+  // only an image without depth needs its plane zeroed ("no reading"), so the buffers are not
+  // cleared per call.
+  rgb_blob_.resize(m.uses_rgb() ? n * 3 * plane : 0);
+  depth_blob_.resize(m.uses_depth() ? n * plane : 0);
   std::vector<cv::Size> sources(n);
   for (std::size_t i = 0; i < n; ++i) {
     const cv::Mat no_depth;
@@ -131,6 +134,8 @@ std::vector<std::vector<Detection>> Detector::detect_batch(const std::vector<cv:
     if (m.uses_depth() && !d.empty()) {
       const cv::Mat boxed = augment::letterbox_image(depth_mm(d), side, cv::INTER_NEAREST, cv::Scalar(0));
       augment::normalize_depth(boxed, depth_blob_.data() + i * plane, m.input.depth_scale_mm);
+    } else if (m.uses_depth()) {
+      std::fill_n(depth_blob_.begin() + static_cast<std::ptrdiff_t>(i * plane), plane, 0.0f);
     }
   }
   const auto maps = backend_->forward(m.uses_rgb() ? rgb_blob_.data() : nullptr,

@@ -3,6 +3,7 @@
 // made by hand. The two real backends against each other: OnnxExport.* (detector_test.cpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -177,6 +178,12 @@ TEST(Detector, LetterboxesTheImageAndMapsItsBoxesBackToTheSource) {
   metres.setTo(std::nanf(""));
   detector.detect(bgr, metres);
   EXPECT_EQ(seen->depth_[middle], 0.0f);
+  // A call without depth after one with it: the buffer is reused, and its plane is "no reading"
+  // everywhere, not the last call's depth.
+  detector.detect(bgr, depth_mm);
+  ASSERT_NE(seen->depth_[middle], 0.0f);
+  detector.detect(bgr, cv::Mat());
+  EXPECT_EQ(*std::max_element(seen->depth_.begin(), seen->depth_.end()), 0.0f);
   // R, G, B input when asked.
   DetectorOptions rgb_order;
   rgb_order.bgr = false;
