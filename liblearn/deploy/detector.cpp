@@ -88,6 +88,29 @@ Detector::Detector(std::unique_ptr<Backend> backend, const DetectorOptions& opti
   }
 }
 
+namespace {
+
+// Image `i` of `n`: colour CV_8UC3 (present when the model reads it, or when there is no depth),
+// depth CV_16UC1 mm or CV_32FC1 m on the colour image's grid. DataError naming the image.
+void check_image(const cv::Mat& rgb, const cv::Mat& d, std::size_t i, std::size_t n, bool uses_rgb) {
+  if (!rgb.empty() && rgb.type() != CV_8UC3)
+    throw DataError("detect: " + image_name(i, n, "colour") + " must be 8-bit with 3 channels (CV_8UC3), not " +
+                    std::to_string(rgb.channels()) + " channels of depth code " + std::to_string(rgb.depth()));
+  if (!d.empty() && d.type() != CV_16UC1 && d.type() != CV_32FC1)
+    throw DataError("detect: " + image_name(i, n, "depth") +
+                    " must be CV_16UC1 millimetres or CV_32FC1 metres, one channel, not " +
+                    std::to_string(d.channels()) + " channels of depth code " + std::to_string(d.depth()));
+  if (rgb.empty() && (uses_rgb || d.empty()))
+    throw DataError("detect: " + image_name(i, n, "colour") + " is empty" +
+                    (uses_rgb ? " (the model reads colour)" : ""));
+  if (!rgb.empty() && !d.empty() && rgb.size() != d.size())
+    throw DataError("detect: " + image_name(i, n, "depth") + " is " + std::to_string(d.cols) + "x" +
+                    std::to_string(d.rows) + " but the colour image is " + std::to_string(rgb.cols) + "x" +
+                    std::to_string(rgb.rows) + " (register depth to the colour image's grid first)");
+}
+
+}  // namespace
+
 std::vector<Detection> Detector::detect(const cv::Mat& rgb, const cv::Mat& depth) {
   return detect_batch({rgb}, depth.empty() ? std::vector<cv::Mat>{} : std::vector<cv::Mat>{depth})[0];
 }
@@ -111,20 +134,7 @@ std::vector<std::vector<Detection>> Detector::detect_batch(const std::vector<cv:
   for (std::size_t i = 0; i < n; ++i) {
     const cv::Mat no_depth;
     const cv::Mat& d = depth.empty() ? no_depth : depth[i];
-    if (!rgb[i].empty() && rgb[i].type() != CV_8UC3)
-      throw DataError("detect: " + image_name(i, n, "colour") + " must be 8-bit with 3 channels (CV_8UC3), not " +
-                      std::to_string(rgb[i].channels()) + " channels of depth code " + std::to_string(rgb[i].depth()));
-    if (!d.empty() && d.type() != CV_16UC1 && d.type() != CV_32FC1)
-      throw DataError("detect: " + image_name(i, n, "depth") +
-                      " must be CV_16UC1 millimetres or CV_32FC1 metres, one channel, not " +
-                      std::to_string(d.channels()) + " channels of depth code " + std::to_string(d.depth()));
-    if (rgb[i].empty() && (m.uses_rgb() || d.empty()))
-      throw DataError("detect: " + image_name(i, n, "colour") + " is empty" +
-                      (m.uses_rgb() ? " (the model reads colour)" : ""));
-    if (!rgb[i].empty() && !d.empty() && rgb[i].size() != d.size())
-      throw DataError("detect: " + image_name(i, n, "depth") + " is " + std::to_string(d.cols) + "x" +
-                      std::to_string(d.rows) + " but the colour image is " + std::to_string(rgb[i].cols) + "x" +
-                      std::to_string(rgb[i].rows) + " (register depth to the colour image's grid first)");
+    check_image(rgb[i], d, i, n, m.uses_rgb());
     sources[i] = rgb[i].empty() ? d.size() : rgb[i].size();
     if (m.uses_rgb()) {
       cv::Mat boxed = augment::letterbox_image(rgb[i], side, cv::INTER_LINEAR, cv::Scalar::all(114));
