@@ -12,7 +12,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::annotations {
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::ntu {
 
@@ -53,11 +53,11 @@ nlohmann::json Catalog::to_json() const {
 }
 
 Catalog Catalog::from_json(const nlohmann::json& j) {
-  if (j.is_object() && j.value("format", "") == "timclr-sequences")
+  if (tag_is(j, "format", "timclr-sequences"))
     fail(
         "catalog: this is a sequence catalog (`timclr sequences index`), not an NTU catalog: give it to "
         "`pairs build --sequences`");
-  if (!j.is_object() || j.value("format", "") != "timclr-ntu-catalog")
+  if (!tag_is(j, "format", "timclr-ntu-catalog"))
     fail(
         "catalog: 'format' is not \"timclr-ntu-catalog\" (an `ntu index` output; a `sequences index` output goes "
         "to --sequences)");

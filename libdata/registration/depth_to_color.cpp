@@ -8,6 +8,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::registration {
 
@@ -62,8 +63,7 @@ nlohmann::json RegistrationTable::to_json() const {
 }
 
 RegistrationTable RegistrationTable::from_json(const nlohmann::json& j) {
-  if (!j.is_object() || j.value("format", "") != "timclr-registration")
-    fail("registration file: 'format' is not \"timclr-registration\"");
+  if (!tag_is(j, "format", "timclr-registration")) fail("registration file: 'format' is not \"timclr-registration\"");
   RegistrationTable t;
   try {
     for (const auto& [key, value] : j.at("maps").items()) t.maps[key] = DepthToColorMap::from_json(value);

@@ -6,7 +6,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::sequences {
 
@@ -95,7 +95,7 @@ cv::Size size_value(const json& e, const std::string& key, const std::string& wh
 }  // namespace
 
 SequenceCatalog SequenceCatalog::from_json(const json& j, const std::string& file) {
-  if (!j.is_object() || j.value("format", std::string()) != "timclr-sequences")
+  if (!tag_is(j, "format", "timclr-sequences"))
     fail({file}, "not a sequence catalog (no \"format\": \"timclr-sequences\"; a `timclr sequences index` output)");
   SequenceCatalog c;
   try {

@@ -8,7 +8,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 #include "libdata/shards/h5.hpp"
 #include "libdata/shards/pair_chunks.hpp"
 
@@ -205,15 +205,15 @@ DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
   if (!std::filesystem::exists(manifest_path))
     fail({where}, "no manifest: not a detection-shard directory (write one with `timclr labels shards`)");
   const nlohmann::json m = read_json(manifest_path);
-  if (!m.is_object() || m.value("kind", std::string()) != "detection-shards")
+  if (!tag_is(m, "kind", "detection-shards"))
     fail({where}, "not a detection-shard manifest (\"kind\" is not \"detection-shards\")");
   if (!readable_version(int_member(m, "format_version", where)))
     fail({where}, "format_version " + member(m, "format_version", where).dump() + " is not supported");
   const std::int64_t side = int_member(m, "size", where);
   if (side < 1 || side > 65536) fail({where}, "\"size\" " + std::to_string(side) + " is out of range");
   size_ = static_cast<int>(side);
-  dataset_ = m.value("dataset", std::string());
-  split_ = m.value("split", std::string());
+  dataset_ = text_or(m, "dataset", "", where);
+  split_ = text_or(m, "split", "", where);
   std::unordered_set<int> ids;
   const nlohmann::json& categories = member(m, "categories", where);
   if (!categories.is_array()) fail({where}, "\"categories\" must be an array");
@@ -222,7 +222,7 @@ DetectionShardReader::DetectionShardReader(const std::filesystem::path& dir) {
     if (id > 1000000 || !ids.insert(static_cast<int>(id)).second)
       fail({where}, "category id " + std::to_string(id) + " is repeated or out of range");
     category_ids_.push_back(static_cast<int>(id));
-    category_names_.push_back(c.value("name", std::string()));
+    category_names_.push_back(text_or(c, "name", "", where, "categories[]"));
   }
   const nlohmann::json& shards = member(m, "shards", where);
   if (!shards.is_array() || shards.empty()) fail({where}, "\"shards\" must be a non-empty array");

@@ -4,6 +4,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_fields.hpp"
 #include "libdata/shards/detection_shard_writer.hpp"
 #include "libdata/shards/h5.hpp"
 
@@ -36,7 +37,7 @@ bool is_detection_shard_folder(const fs::path& dir) {
   if (!fs::exists(manifest)) return false;
   try {
     const auto j = read_json(manifest);
-    return j.is_object() && j.value("kind", "") == "detection-shards";
+    return tag_is(j, "kind", "detection-shards");
   } catch (const DataError&) {
     return false;
   }
@@ -47,7 +48,7 @@ DetectionVerifyReport verify_detection_shards(const fs::path& dir) {
   const std::string where = (dir / "manifest.json").string();
   try {
     const auto m = read_json(dir / "manifest.json");
-    if (m.value("kind", "") != "detection-shards") fail({where}, "not a detection-shard manifest");
+    if (!tag_is(m, "kind", "detection-shards")) fail({where}, "not a detection-shard manifest");
     const auto size = m.at("size").get<std::int64_t>();
     for (const auto& entry : m.at("shards")) {
       ++r.shards;

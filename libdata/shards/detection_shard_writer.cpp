@@ -16,6 +16,7 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/image_header.hpp"
+#include "libdata/core/json_fields.hpp"
 #include "libdata/core/random.hpp"
 #include "libdata/core/write_env.hpp"
 #include "libdata/shards/h5.hpp"
@@ -128,7 +129,7 @@ void remove_previous_output(const fs::path& out) {
     bool ours = false;
     try {
       const auto j = read_json(manifest);
-      ours = j.is_object() && j.value("kind", "") == "detection-shards";
+      ours = tag_is(j, "kind", "detection-shards");
     } catch (const DataError&) {
     }
     if (!ours) fail({manifest.string()}, "is not a detection-shard manifest: choose another --out");

@@ -2,6 +2,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_fields.hpp"
 #include "libdata/shards/shard_file.hpp"
 
 namespace timclr::shards {
@@ -157,7 +158,7 @@ json Manifest::to_json() const {
 }
 
 Manifest Manifest::from_json(const json& j, const std::string& source) {
-  if (j.is_object() && j.value("kind", std::string()) == "detection-shards")
+  if (tag_is(j, "kind", "detection-shards"))
     fail({source},
          "a detection-shard folder (written by `timclr labels shards`), not a pair cache: pretraining "
          "reads a `timclr pairs build` cache; detection shards are for `timclr finetune --data` and "

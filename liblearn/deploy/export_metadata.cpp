@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "libdata/core/error.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::deploy {
 

@@ -8,7 +8,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 #include "libdata/core/suggest.hpp"
 
 namespace timclr::study {
@@ -32,16 +32,9 @@ const std::set<std::string> kOwnedEval = {"model", "data", "split", "out", "resu
   fail(file + ": " + where + ": " + message);
 }
 
-// The optional fields of a study file: `j[key]` when present, `fallback` when absent; a present
-// value of another type is a DataError naming the file and the field (nlohmann's value() would
-// throw its type_error: fuzzing finding 14, {"format": []}).
-std::string text_or(const json& j, const char* key, const std::string& fallback, const std::string& file,
-                    const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) return fallback;
-  if (!j[key].is_string()) bad(file, where.empty() ? key : where + "." + key, "expected a string");
-  return j[key].get<std::string>();
-}
-
+// The optional whole-number fields of a study file: `j[key]` when present, `fallback` when absent; a
+// present value of another type is a DataError naming the file and the field (strings: text_or in
+// core/json_fields.hpp; nlohmann's value() would throw its type_error: fuzzing finding 14).
 int whole_or(const json& j, const char* key, int fallback, const std::string& file, const std::string& where) {
   if (!j.is_object() || !j.contains(key)) return fallback;
   const auto n = integer_in(j[key], 0, std::numeric_limits<int>::max());
@@ -641,7 +634,7 @@ Plan read_plan(const fs::path& root) {
   const json j = read_json(file);
   // plan.json is this program's own file; one edited or damaged by hand is named, not a crash.
   try {
-    if (j.value("format", std::string()) != "timclr-study-plan") fail(file.string() + ": not a study plan");
+    if (!tag_is(j, "format", "timclr-study-plan")) fail(file.string() + ": not a study plan");
     Plan plan;
     plan.root = root;
     plan.study = j.at("study");

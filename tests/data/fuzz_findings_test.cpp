@@ -9,8 +9,14 @@
 #include "libdata/annotations/formats/opencv_yaml.hpp"
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_fields.hpp"
 #include "libdata/eval/coco_results.hpp"
 #include "libdata/ntu/catalog.hpp"
+#include "libdata/registration/depth_to_color.hpp"
+#include "libdata/sequences/sequence_catalog.hpp"
+#include "libdata/shards/detection_shard_reader.hpp"
+#include "libdata/shards/detection_shard_writer.hpp"
+#include "libdata/shards/manifest.hpp"
 #include "support/test_support.hpp"
 
 namespace timclr {
@@ -114,6 +120,57 @@ TEST(FuzzFindings, ACatalogIntegerPastInt64IsNamed) {
   EXPECT_NE(message.find("samples[0].rgb_frames: 18446744073709551615 is out of range"), std::string::npos) << message;
   j["samples"][0]["rgb_frames"] = 70;
   EXPECT_EQ(ntu::Catalog::from_json(j).samples.at(0).rgb_frames, 70);
+}
+
+// Finding 15: {"format": []} made a registration table's j.value("format", "") throw nlohmann's
+// type_error out of the reader. Every reader's format or kind tag is now tested with tag_is, and
+// every one refuses a tag of another type with a DataError (or, for the probes, a plain "no").
+TEST(FuzzFindings, AFormatTagOfAnotherTypeIsRefusedByEveryReader) {
+  ScratchDir dir("fuzz-tag");
+  const std::string bytes = bytes_of(finding("fuzz_json_files", "finding-registration-format-not-a-string.json"));
+  ASSERT_EQ(bytes.substr(1), R"({"format":[]})");
+  write(dir / "registration.json", bytes.substr(1));
+  std::string message = data_error_of([&] { registration::RegistrationTable::load(dir / "registration.json"); });
+  EXPECT_NE(message.find("registration.json"), std::string::npos) << message;
+  EXPECT_NE(message.find("'format' is not \"timclr-registration\""), std::string::npos) << message;
+
+  const nlohmann::json format_list = {{"format", nlohmann::json::array()}};
+  message = data_error_of([&] { ntu::Catalog::from_json(format_list); });
+  EXPECT_NE(message.find("'format' is not \"timclr-ntu-catalog\""), std::string::npos) << message;
+  message = data_error_of([&] { sequences::SequenceCatalog::from_json(format_list, "seq.json"); });
+  EXPECT_NE(message.find("seq.json: not a sequence catalog"), std::string::npos) << message;
+  const nlohmann::json kind_list = {{"kind", nlohmann::json::array()}, {"format", "timclr-pair-cache"}};
+  message = data_error_of([&] { shards::Manifest::from_json(kind_list, "manifest.json"); });  // past the kind tag
+  EXPECT_NE(message.find("manifest.json"), std::string::npos) << message;
+  EXPECT_NE(message.find("format_version"), std::string::npos) << message;
+
+  write(dir / "shards/manifest.json", kind_list.dump());
+  EXPECT_FALSE(shards::is_detection_shard_folder(dir / "shards"));
+  const auto report = shards::verify_detection_shards(dir / "shards");
+  ASSERT_EQ(report.problems.size(), 1u);
+  EXPECT_NE(report.problems[0].find("not a detection-shard manifest"), std::string::npos) << report.problems[0];
+  message = data_error_of([&] { shards::DetectionShardReader reader(dir / "shards"); });
+  EXPECT_NE(message.find("not a detection-shard manifest"), std::string::npos) << message;
+  const nlohmann::json dataset_number = {
+      {"kind", "detection-shards"}, {"format_version", 1}, {"size", 64}, {"dataset", 5}};
+  write(dir / "shards/manifest.json", dataset_number.dump());
+  message = data_error_of([&] { shards::DetectionShardReader reader(dir / "shards"); });
+  EXPECT_NE(message.find("manifest.json: dataset: expected a string"), std::string::npos) << message;
+}
+
+TEST(JsonFields, TagIsAndTextOrNeverLetNlohmannsTypeErrorOut) {
+  const nlohmann::json j = {{"format", "x"}, {"list", nlohmann::json::array()}, {"n", 3}};
+  EXPECT_TRUE(tag_is(j, "format", "x"));
+  EXPECT_FALSE(tag_is(j, "format", "y"));
+  EXPECT_FALSE(tag_is(j, "list", "x"));
+  EXPECT_FALSE(tag_is(j, "missing", "x"));
+  EXPECT_FALSE(tag_is(nlohmann::json::array({1}), "format", "x"));
+  EXPECT_EQ(text_or(j, "format", "d", "f.json"), "x");
+  EXPECT_EQ(text_or(j, "missing", "d", "f.json"), "d");
+  EXPECT_EQ(text_or(nlohmann::json(7), "format", "d", "f.json"), "d");
+  EXPECT_EQ(data_error_of([&] { text_or(j, "list", "d", "f.json", "arms[0]"); }),
+            "f.json: arms[0].list: expected a string");
+  EXPECT_EQ(data_error_of([&] { text_or(j, "n", "d", "f.json"); }), "f.json: n: expected a string");
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::annotations {
 
@@ -43,8 +44,7 @@ void attach_factor_sidecar(ImportResult& r) {
   if (!fs::exists(path)) return;
   const std::string file = path.string();
   const json doc = read_json(path);
-  if (!doc.is_object() || doc.value("format", "") != "timclr-factors")
-    fail({file}, "$.format: must be \"timclr-factors\"");
+  if (!tag_is(doc, "format", "timclr-factors")) fail({file}, "$.format: must be \"timclr-factors\"");
   if (!doc.contains("images") || !doc["images"].is_array()) fail({file}, "$.images: missing or not an array");
   std::unordered_map<std::string, std::size_t> entry_of;
   const json& entries = doc["images"];

@@ -10,7 +10,7 @@
 
 #include "libdata/annotations/formats/import_common.hpp"
 #include "libdata/core/files.hpp"
-#include "libdata/core/json_integer.hpp"
+#include "libdata/core/json_fields.hpp"
 
 namespace timclr::annotations {
 
