@@ -26,6 +26,7 @@
 #include "liblearn/finetune/detector_run.hpp"
 #include "liblearn/finetune/finetune_settings.hpp"
 #include "liblearn/finetune/run_files.hpp"
+#include "liblearn/train/hooks.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
@@ -36,6 +37,22 @@ namespace fs = std::filesystem;
 namespace F = torch::nn::functional;
 
 namespace {
+
+// The detector's EMA weights, the job's update hook: one update per optimiser step whose update
+// loss scaling did not skip, right after it (before the checkpoint that saves them). The EMA has
+// taken one update per step since step 0 (reset there, restored with the checkpoint), so the
+// step just taken gives its count.
+class EmaHook : public Hook {
+ public:
+  EmaHook(DetectorState state, double decay, double tau) : state_(std::move(state)), decay_(decay), tau_(tau) {}
+  void after_step(LoopState& s) override {
+    if (!s.skipped) state_->update_ema(decay_, tau_, s.step);
+  }
+
+ private:
+  DetectorState state_;
+  double decay_, tau_;
+};
 
 // Wraps the augmented detection batches for the runner.
 class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
@@ -48,8 +65,6 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
         device_(device),
         seed_(seed),
         multi_scale_(s.multi_scale),
-        ema_decay_(s.ema_decay),
-        ema_tau_(s.ema_tau),
         freeze_bn_(s.freeze_bn),
         use_rgb_(state_->model->config().modality != "depth"),
         use_depth_(state_->model->config().modality != "rgb") {
@@ -99,19 +114,19 @@ class DetectTask : public IteratorTask<batches::DetectionBatchIterator> {
     positives_ = static_cast<double>(l.positives);
     return {l.total, {{"box", l.box}, {"obj", l.obj}, {"cls", l.cls}}};
   }
-  // The EMA has taken one update per optimiser step since step 0 (reset there, restored with
-  // the checkpoint), so the step just taken gives its count.
-  void after_step(const StepContext& ctx) override { state_->update_ema(ema_decay_, ema_tau_, ctx.step + 1); }
   std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const override {
     return {{"positives", positives_}};
   }
+  std::string unit() const override { return "images"; }
+  std::vector<std::string> start_lines() const override { return lines; }
+  std::vector<std::string> lines;  // the job's start summary: data, model, init, freezing
 
  private:
   DetectorState state_;
   YoloLossConfig loss_;
   torch::Device device_;
   std::uint64_t seed_;
-  double multi_scale_, ema_decay_, ema_tau_;
+  double multi_scale_;
   bool freeze_bn_, use_rgb_, use_depth_;
   std::vector<std::shared_ptr<torch::nn::Module>> frozen_bn_;  // BN layers kept in eval mode (--freeze, --freeze-bn)
   std::size_t frozen_tensors_ = 0;
@@ -342,15 +357,19 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   rc.optimizer.momentum = s.momentum;
   rc.optimizer.nesterov = true;
   rc.accumulate = s.accumulate();
-  rc.unit = "images";
-  rc.start_lines = start_lines(s, reader, detector, bc.augment.size, nhwc, task.frozen_tensors());
+  task.lines = start_lines(s, reader, detector, bc.augment.size, nhwc, task.frozen_tensors());
+  Runner runner(task, rc);
+  runner.add_hook(std::make_unique<WarmupCosineHook>(rc.lr), HookSlot::update);
+  runner.add_hook(std::make_unique<EmaHook>(state, s.ema_decay, s.ema_tau), HookSlot::update);
   std::optional<Validation> validation;
   if (!s.val.empty()) {
     validation.emplace(s.val, run_dir, device);
-    rc.validate_every = s.val_every;
-    rc.validate = [&](std::int64_t step) { return (*validation)(step); };
+    runner.add_hook(
+        std::make_unique<ValidationHook>([&](std::int64_t step) { return (*validation)(step); }, s.val_every, run_dir,
+                                         writes_outputs(rc), active_group(rc), device),
+        HookSlot::scored);
   }
-  const auto summary = Runner(task, rc).run();
+  const auto summary = runner.run();
   if (validation && validation->last() && !request.quiet)
     std::cout << "val " << s.val << ":\n" << eval::coco_summary(*validation->last());
   return summary;

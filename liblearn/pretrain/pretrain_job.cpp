@@ -22,6 +22,7 @@
 #include "liblearn/pretrain/pair_sources.hpp"
 #include "liblearn/pretrain/pretrain_settings.hpp"
 #include "liblearn/train/checkpoint.hpp"
+#include "liblearn/train/hooks.hpp"
 #include "liblearn/train/host_read.hpp"
 #include "liblearn/train/iterator_task.hpp"
 #include "liblearn/train/job_config.hpp"
@@ -85,6 +86,9 @@ class PairTask : public IteratorTask<batches::AugmentedBatchIterator> {
   std::vector<std::pair<std::string, double>> scalars(const StepContext& ctx) const override {
     return learner_.scalars(ctx);
   }
+  std::string unit() const override { return "pairs"; }
+  std::vector<std::string> start_lines() const override { return lines; }
+  std::vector<std::string> lines;  // the job's start summary: data, holdout, views
 
  private:
   Learner& learner_;
@@ -239,11 +243,13 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const bool nhwc = trains_channels_last(c, device);
   if (nhwc) set_weights_memory_format(*learner, at::MemoryFormat::ChannelsLast);
   PairTask task(*learner, source, batches, device, nhwc);
+  task.lines = start_lines(s, reader, h, views.size, nhwc);
   RunnerConfig rc = runner_config(c, s.schedule(), run_dir, request.resume, request.quiet, place, device);
-  rc.start_lines = start_lines(s, reader, h, views.size, nhwc);
   rc.settings_free = resume_free_settings();
   rc.optimizer.kind = s.optimizer;
-  return Runner(task, rc).run();
+  Runner runner(task, rc);
+  runner.add_hook(std::make_unique<WarmupCosineHook>(rc.lr), HookSlot::update);
+  return runner.run();
 }
 
 LoadedRun load_pretrain_run(const fs::path& run_dir) {

@@ -133,16 +133,17 @@ RunCheckpoint::RunCheckpoint(const RunnerConfig& config, torch::nn::Module& mode
       steps_per_epoch_(steps_per_epoch),
       lead_(lead) {}
 
-void RunCheckpoint::save(std::int64_t at) const {
+void RunCheckpoint::save(std::int64_t at, const nlohmann::json& hook_states) const {
   if (!lead_) return;
   nlohmann::json meta = {{"step", at}, {"total_steps", total_}, {"steps_per_epoch", steps_per_epoch_}};
   if (!config_.settings.is_null()) meta["settings"] = config_.settings;
+  if (!hook_states.is_null()) meta["hooks"] = hook_states;
   auto state = optimizer_.state();
   for (auto& [k, v] : scaler_.state()) state.emplace(k, v);
   write_run_checkpoint(config_, model_, state, meta);
 }
 
-std::int64_t RunCheckpoint::restore() const {
+std::int64_t RunCheckpoint::restore(nlohmann::json* hook_states) const {
   const fs::path ckpt = checkpoint_path(config_.run_dir);
   const auto loaded = load_checkpoint(ckpt, model_);
   const auto& meta = loaded.meta;
@@ -169,6 +170,11 @@ std::int64_t RunCheckpoint::restore() const {
     scaler_.load_state(loaded.optimizer_state);
   } catch (const DataError& e) {
     throw DataError(ckpt.string() + ": " + e.what());
+  }
+  if (hook_states != nullptr) {
+    *hook_states = meta.contains("hooks") ? meta["hooks"] : nlohmann::json();
+    if (!hook_states->is_null() && !hook_states->is_object())
+      throw DataError(ckpt.string() + ": the checkpoint's \"hooks\" entry is not a JSON object");
   }
   return at;
 }

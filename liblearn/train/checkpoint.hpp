@@ -35,13 +35,14 @@ class RunCheckpoint {
  public:
   RunCheckpoint(const RunnerConfig& config, torch::nn::Module& model, Optimizer& optimizer, LossScaler& scaler,
                 std::int64_t total_steps, std::int64_t steps_per_epoch, bool lead);
-  // Writes the checkpoint of step `at` (atomic), and with keep_checkpoints a copy as
-  // checkpoints/step-NNNNNNN.pt.
-  void save(std::int64_t at) const;
-  // Restores the model, optimiser and loss scale and returns the checkpoint's step. DataError
+  // Writes the checkpoint of step `at` (atomic), with the hooks' states (hooks.hpp; null: none)
+  // in its meta, and with keep_checkpoints a copy as checkpoints/step-NNNNNNN.pt.
+  void save(std::int64_t at, const nlohmann::json& hook_states = nullptr) const;
+  // Restores the model, optimiser and loss scale and returns the checkpoint's step, with the
+  // hooks' states in `hook_states` when given (null when the checkpoint carries none). DataError
   // naming the file when it records no step or one outside this run, another number of steps
   // per epoch, or other settings than the run's (a hand-edited config.json).
-  std::int64_t restore() const;
+  std::int64_t restore(nlohmann::json* hook_states = nullptr) const;
 
  private:
   const RunnerConfig& config_;

@@ -7,8 +7,11 @@
 #include "libdata/core/error.hpp"
 #include "liblearn/dist/gradient_sync.hpp"
 #include "liblearn/train/host_read.hpp"
+#include "liblearn/train/optimizer.hpp"
 
 namespace timclr::learn {
+
+void WarmupCosineHook::before_step(LoopState& s) { s.lr = warmup_cosine_lr(base_, s.step, s.warmup, s.total); }
 
 void ProgressHook::before_train(LoopState& s) {
   if (!quiet_) {
@@ -82,7 +85,7 @@ void ValidationHook::after_train(LoopState& s) {
 }
 
 void PlotHook::draw(const LoopState& s) const {
-  plot_training(png_, metrics_.records(), validation_ ? validation_->records() : std::vector<nlohmann::json>{},
+  plot_training(png_, metrics_.records(), scored_ ? scored_->scores() : std::vector<nlohmann::json>{},
                 {title_, s.terms});
 }
 

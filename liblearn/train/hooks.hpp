@@ -1,12 +1,20 @@
 #pragma once
 // The training loop's hooks (in the spirit of Detectron2's HookBase): everything the loop does
-// besides the step itself. Runner::run calls, in the order the hooks were made,
+// besides the step itself. The runner owns the loop and the order (runner.hpp: its own hooks
+// and the slots where a job's hooks go); Runner::run calls, hook by hook in that order,
 //   before_train  once, after the run is placed (resumed or at step 0);
+//   before_step   before each optimiser step (a schedule sets state.lr: the step uses it);
 //   after_step    after each optimiser step (state.checkpoint says whether this step writes
-//                 a checkpoint; hooks after CheckpointHook see it written);
+//                 a checkpoint; hooks after CheckpointHook see it written; state.skipped: loss
+//                 scaling skipped the update);
 //   after_restore when a non-finite loss put the run back at its last checkpoint;
 //   after_train   once, at the end (state.finished_before: the run had ended before this call).
 // wants_checkpoint lets a hook ask for a checkpoint at a step (validation scores its weights).
+//
+// A hook with state of its own names itself (name()) and returns it from checkpoint_state():
+// the runner writes it into every checkpoint (meta "hooks"/<name>) and hands it back through
+// restore_state() whenever the run is placed at a checkpoint (--resume, a retry), so that a
+// resumed run continues exactly. A hook holds no state that is not there or in the model.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -32,6 +40,7 @@ struct LoopState {
   nlohmann::json record;           // its metrics record
   std::vector<std::string> terms;  // the loss terms' names, once a step ran
   bool checkpoint = false;         // this step writes a checkpoint
+  bool skipped = false;            // loss scaling skipped this step's update (non-finite gradients)
   bool finished_before = false;    // after_train: nothing was left to train
   bool validated_now = false;      // after_train: a validation ran there
 };
@@ -40,10 +49,33 @@ class Hook {
  public:
   virtual ~Hook() = default;
   virtual void before_train(LoopState& /*state*/) {}
+  virtual void before_step(LoopState& /*state*/) {}
   virtual bool wants_checkpoint(const LoopState& /*state*/) const { return false; }
   virtual void after_step(LoopState& /*state*/) {}
   virtual void after_restore(LoopState& /*state*/) {}
   virtual void after_train(LoopState& /*state*/) {}
+  // The hook's key in the checkpoint's "hooks" (required when checkpoint_state is not null).
+  virtual std::string name() const { return {}; }
+  // What the hook must carry into a checkpoint (null: nothing).
+  virtual nlohmann::json checkpoint_state() const { return nullptr; }
+  // The state the checkpoint at `step` carried (null when it carried none: an older checkpoint).
+  virtual void restore_state(const nlohmann::json& /*state*/, std::int64_t /*step*/) {}
+  // Records drawn beside the training loss in loss.png (validation's AP), and the file of the
+  // run directory they are kept in, named in the start summary.
+  virtual std::vector<nlohmann::json> scores() const { return {}; }
+  virtual std::string writes() const { return {}; }
+};
+
+// The learning rate: linear warm-up over state.warmup steps, then cosine decay to 0 at
+// state.total (optimizer.hpp's warmup_cosine_lr), from `base`. A run without a schedule hook
+// trains at its constant --lr.
+class WarmupCosineHook : public Hook {
+ public:
+  explicit WarmupCosineHook(double base) : base_(base) {}
+  void before_step(LoopState& s) override;
+
+ private:
+  double base_;
 };
 
 // metrics.jsonl and metrics.csv: a record per step; on a resume or a retry the records after the
@@ -125,6 +157,8 @@ class ValidationHook : public Hook {
   void after_restore(LoopState& s) override;
   void after_train(LoopState& s) override;
   std::vector<nlohmann::json> records() const { return log_ ? log_->records() : std::vector<nlohmann::json>{}; }
+  std::vector<nlohmann::json> scores() const override { return records(); }
+  std::string writes() const override { return "val.jsonl"; }
 
  private:
   void run(std::int64_t step);
@@ -137,11 +171,12 @@ class ValidationHook : public Hook {
   std::optional<MetricsLog> log_;
 };
 
-// loss.png redrawn at each checkpoint (and after a validation at the end).
+// loss.png redrawn at each checkpoint (and after a validation at the end), with the scores of
+// `scored` (a ValidationHook's AP; null: none).
 class PlotHook : public Hook {
  public:
-  PlotHook(std::filesystem::path png, std::string title, const MetricsHook& metrics, const ValidationHook* validation)
-      : png_(std::move(png)), title_(std::move(title)), metrics_(metrics), validation_(validation) {}
+  PlotHook(std::filesystem::path png, std::string title, const MetricsHook& metrics, const Hook* scored)
+      : png_(std::move(png)), title_(std::move(title)), metrics_(metrics), scored_(scored) {}
   void after_step(LoopState& s) override {
     if (s.checkpoint) draw(s);
   }
@@ -154,7 +189,7 @@ class PlotHook : public Hook {
   std::filesystem::path png_;
   std::string title_;
   const MetricsHook& metrics_;
-  const ValidationHook* validation_;
+  const Hook* scored_;
 };
 
 // The non-finite-loss policy: the first non-finite step is retried from the last checkpoint

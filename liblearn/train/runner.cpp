@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/progress.hpp"
@@ -155,9 +156,10 @@ void join_rank_zero(dist::Group& group, torch::nn::Module& model, std::int64_t s
 }
 
 // The start summary: what will be trained, from where, on what, and where it goes.
-std::vector<std::string> start_summary(const RunnerConfig& config, std::int64_t step, std::int64_t total,
-                                       std::int64_t steps_per_epoch, std::int64_t warmup, int world) {
-  std::vector<std::string> lines = config.start_lines;
+std::vector<std::string> start_summary(const RunnerConfig& config, std::vector<std::string> lines,
+                                       const std::vector<std::string>& hook_files, std::int64_t step,
+                                       std::int64_t total, std::int64_t steps_per_epoch, std::int64_t warmup,
+                                       int world) {
   const auto epochs = (total + steps_per_epoch - 1) / steps_per_epoch;
   std::ostringstream steps, device, run;
   steps << "steps: " << total << " (" << epochs << (epochs == 1 ? " epoch" : " epochs") << " of " << steps_per_epoch
@@ -168,7 +170,9 @@ std::vector<std::string> start_summary(const RunnerConfig& config, std::int64_t 
          << torch::get_num_threads() << " threads, precision " << precision_name(config.precision)
          << (config.loss_scale.enabled ? " with dynamic loss scaling" : "");
   run << "run: " << config.run_dir.string() << "/ (config.json, checkpoint.pt every " << config.checkpoint_every
-      << " steps, metrics.jsonl, metrics.csv, loss.png" << (config.validate ? ", val.jsonl" : "") << ")";
+      << " steps, metrics.jsonl, metrics.csv, loss.png";
+  for (const auto& f : hook_files) run << ", " << f;
+  run << ")";
   for (auto* o : {&steps, &device, &run}) lines.push_back(o->str());
   return lines;
 }
@@ -178,14 +182,14 @@ std::vector<std::string> start_summary(const RunnerConfig& config, std::int64_t 
 struct RunShape {
   std::int64_t steps_per_epoch = 1, total = 0, warmup = 0;
 };
-RunShape run_shape(const RunnerConfig& c, std::int64_t batches_per_epoch, bool lead) {
+RunShape run_shape(const RunnerConfig& c, std::int64_t batches_per_epoch, const std::string& unit, bool lead) {
   if (batches_per_epoch < c.accumulate)
     throw DataError("an epoch has " + std::to_string(batches_per_epoch) +
                     " batches, fewer than one optimiser step needs (" + std::to_string(c.accumulate) + ")" +
                     (c.accumulate > 1
                          ? ": lower --nominal-batch to at most " + std::to_string(batches_per_epoch) +
-                               " x --batch (it sets how many batches one step accumulates), or use more " + c.unit
-                         : ": use a smaller --batch or more " + c.unit));
+                               " x --batch (it sets how many batches one step accumulates), or use more " + unit
+                         : ": use a smaller --batch or more " + unit));
   RunShape r;
   r.steps_per_epoch = batches_per_epoch / c.accumulate;
   r.total = r.steps_per_epoch * c.epochs;
@@ -204,44 +208,86 @@ struct Tally {
   std::int64_t steps = 0, samples = 0, skipped = 0;
 };
 
+dist::Group* active_group(const RunnerConfig& config) {
+  return config.group != nullptr && config.group->world_size() > 1 ? config.group : nullptr;
+}
+
+bool writes_outputs(const RunnerConfig& config) {
+  const auto* group = active_group(config);
+  return group == nullptr || group->rank() == 0;
+}
+
 Runner::Runner(TrainTask& task, RunnerConfig config) : task_(task), config_(std::move(config)) {
   if (config_.epochs < 1) throw DataError("--epochs must be at least 1");
   if (config_.accumulate < 1) throw DataError("gradient accumulation must be at least 1 batch");
   if (config_.checkpoint_every < 1) throw DataError("--checkpoint-every must be at least 1");
   if (!(config_.lr > 0)) throw DataError("--lr must be positive");
-  if (config_.validate_every < 0) throw DataError("--val-every must be at least 0");
 }
 
-std::vector<std::unique_ptr<Hook>> Runner::make_hooks(bool lead, dist::Group* group,
-                                                      std::vector<std::string> start_lines,
-                                                      const std::function<void(std::int64_t)>& save) {
-  std::vector<std::unique_ptr<Hook>> hooks;
+Runner::~Runner() = default;
+
+void Runner::add_hook(std::unique_ptr<Hook> hook, HookSlot slot) {
+  for (const auto* list : {&update_hooks_, &scored_hooks_})
+    for (const auto& h : *list)
+      if (!hook->name().empty() && h->name() == hook->name())
+        throw std::logic_error("Runner::add_hook: two hooks named '" + hook->name() + "'");
+  (slot == HookSlot::update ? update_hooks_ : scored_hooks_).push_back(std::move(hook));
+}
+
+nlohmann::json Runner::hook_states() const {
+  nlohmann::json states;
+  for (const auto* list : {&update_hooks_, &scored_hooks_})
+    for (const auto& h : *list) {
+      auto state = h->checkpoint_state();
+      if (state.is_null()) continue;
+      if (h->name().empty()) throw std::logic_error("Runner: a hook with checkpoint state has no name");
+      states[h->name()] = std::move(state);
+    }
+  return states;
+}
+
+void Runner::restore_hooks(const nlohmann::json& states, std::int64_t step) {
+  for (const auto* list : {&update_hooks_, &scored_hooks_})
+    for (const auto& h : *list) {
+      const bool held = states.is_object() && !h->name().empty() && states.contains(h->name());
+      h->restore_state(held ? states[h->name()] : nlohmann::json(), step);
+    }
+}
+
+std::vector<Hook*> Runner::order_hooks(std::vector<std::unique_ptr<Hook>>& own, bool lead, dist::Group* group,
+                                       std::vector<std::string> start_lines,
+                                       const std::function<void(std::int64_t)>& save) {
+  std::vector<Hook*> order;
+  for (auto& h : update_hooks_) order.push_back(h.get());
+  auto add = [&](std::unique_ptr<Hook> h) {
+    own.push_back(std::move(h));
+    order.push_back(own.back().get());
+  };
   MetricsHook* metrics = nullptr;
-  ValidationHook* validation = nullptr;
   if (lead) {
-    hooks.push_back(std::make_unique<MetricsHook>(config_.run_dir));
-    metrics = static_cast<MetricsHook*>(hooks.back().get());
-    hooks.push_back(
-        std::make_unique<ProgressHook>(std::move(start_lines), config_.quiet, config_.log_every, config_.run_dir));
+    auto m = std::make_unique<MetricsHook>(config_.run_dir);
+    metrics = m.get();
+    add(std::move(m));
+    add(std::make_unique<ProgressHook>(std::move(start_lines), config_.quiet, config_.log_every, config_.run_dir));
   }
-  if (group != nullptr) hooks.push_back(std::make_unique<ReplicaCheckHook>(*group, task_.model()));
-  hooks.push_back(std::make_unique<CheckpointHook>(save));
-  if (config_.validate) {
-    hooks.push_back(std::make_unique<ValidationHook>(config_.validate, config_.validate_every, config_.run_dir, lead,
-                                                     group, config_.device));
-    validation = static_cast<ValidationHook*>(hooks.back().get());
+  if (group != nullptr) add(std::make_unique<ReplicaCheckHook>(*group, task_.model()));
+  add(std::make_unique<CheckpointHook>(save));
+  const Hook* scored = nullptr;
+  for (auto& h : scored_hooks_) {
+    order.push_back(h.get());
+    if (scored == nullptr && !h->writes().empty()) scored = h.get();
   }
   if (lead)
-    hooks.push_back(std::make_unique<PlotHook>(config_.run_dir / "loss.png", "training loss (" + config_.unit + ")",
-                                               *metrics, validation));
+    add(std::make_unique<PlotHook>(config_.run_dir / "loss.png", "training loss (" + task_.unit() + ")", *metrics,
+                                   scored));
   metrics_ = metrics;
-  return hooks;
+  return order;
 }
 
 RunSummary Runner::run() {
-  auto* group = config_.group != nullptr && config_.group->world_size() > 1 ? config_.group : nullptr;
+  auto* group = active_group(config_);
   const dist::ScopedGroup current(group, config_.sync_batch_norm);
-  const bool lead = group == nullptr || group->rank() == 0;  // the rank that writes
+  const bool lead = writes_outputs(config_);
   const int world = group != nullptr ? group->world_size() : 1;
   auto& model = task_.model();
   model.to(config_.device);
@@ -254,7 +300,7 @@ RunSummary Runner::run() {
     for (const auto& [_, p] : params) tensors.push_back(p);
     sync.emplace(*group, tensors, config_.bucket_bytes);
   }
-  const RunShape shape = run_shape(config_, task_.batches_per_epoch(), lead);
+  const RunShape shape = run_shape(config_, task_.batches_per_epoch(), task_.unit(), lead);
   check_precision(config_.precision, config_.device);
   LossScaler scaler(config_.loss_scale, config_.device);
   const RunCheckpoint checkpoints(config_, model, optimizer, scaler, shape.total, shape.steps_per_epoch, lead);
@@ -266,13 +312,26 @@ RunSummary Runner::run() {
     throw DataError("--resume: " + config_.run_dir.string() +
                     " has no checkpoint.pt (the run stopped before its first checkpoint): run the same command "
                     "without --resume to start it");
-  if (config_.resume) state.step = checkpoints.restore();
-  if (!config_.resume) checkpoints.save(0);  // θ at step 0: the retry point before the first periodic checkpoint
+  const auto restore = [&] {
+    nlohmann::json states;
+    const auto at = checkpoints.restore(&states);
+    restore_hooks(states, at);
+    return at;
+  };
+  const auto save = [&](std::int64_t at) { checkpoints.save(at, hook_states()); };
+  if (config_.resume) state.step = restore();
+  if (!config_.resume) save(0);  // θ at step 0: the retry point before the first periodic checkpoint
   if (group != nullptr) join_rank_zero(*group, model, state.step, checkpoint_path(config_.run_dir), config_.device);
-  auto hooks = make_hooks(lead, group,
-                          start_summary(config_, state.step, shape.total, shape.steps_per_epoch, shape.warmup, world),
-                          [&](std::int64_t at) { checkpoints.save(at); });
-  for (auto& h : hooks) h->before_train(state);
+  std::vector<std::string> files;
+  for (const auto* list : {&update_hooks_, &scored_hooks_})
+    for (const auto& h : *list)
+      if (!h->writes().empty()) files.push_back(h->writes());
+  std::vector<std::unique_ptr<Hook>> own;
+  const auto hooks = order_hooks(own, lead, group,
+                                 start_summary(config_, task_.start_lines(), files, state.step, shape.total,
+                                               shape.steps_per_epoch, shape.warmup, world),
+                                 save);
+  for (auto* h : hooks) h->before_train(state);
   Tally tally;
   NonFinitePolicy non_finite(lead);
   const std::uint64_t bytes_at_start = group != nullptr ? group->allreduce_bytes() : 0;
@@ -281,18 +340,20 @@ RunSummary Runner::run() {
     state.epoch = state.step / shape.steps_per_epoch;
     task_.start_epoch(state.epoch, (state.step % shape.steps_per_epoch) * config_.accumulate);
     while (state.step < shape.total && state.step / shape.steps_per_epoch == state.epoch) {
+      state.lr = config_.lr;  // a schedule hook's before_step sets this step's
+      for (auto* h : hooks) h->before_step(state);
       if (!train_step(state, tally, params, optimizer, scaler, group, sync ? &*sync : nullptr, non_finite, world)) {
-        state.step = checkpoints.restore();
-        for (auto& h : hooks) h->after_restore(state);
+        state.step = restore();
+        for (auto* h : hooks) h->after_restore(state);
         break;  // restart the epoch loop at the restored position
       }
       state.checkpoint = state.step % config_.checkpoint_every == 0 || state.step == shape.total;
-      for (const auto& h : hooks) state.checkpoint = state.checkpoint || h->wants_checkpoint(state);
-      for (auto& h : hooks) h->after_step(state);
+      for (const auto* h : hooks) state.checkpoint = state.checkpoint || h->wants_checkpoint(state);
+      for (auto* h : hooks) h->after_step(state);
     }
   }
   state.finished_before = tally.steps == 0 && state.step == shape.total;
-  for (auto& h : hooks) h->after_train(state);
+  for (auto* h : hooks) h->after_train(state);
   if (group != nullptr) group->barrier("end of training");  // no rank leaves while another still reduces
   return summary(state, tally, world, group, bytes_at_start, seconds_since(start));
 }
@@ -320,7 +381,7 @@ bool Runner::train_step(LoopState& state, Tally& tally,
     if (group != nullptr) group->barrier("retry from the last checkpoint");
     return false;
   }
-  const double lr = warmup_cosine_lr(config_.lr, state.step, state.warmup, state.total);
+  const double lr = state.lr;
   if (!losses.skipped) optimizer.step(lr);
   optimizer.zero_grad();
   if (!losses.skipped) task_.after_step(ctx);
@@ -334,13 +395,13 @@ bool Runner::train_step(LoopState& state, Tally& tally,
   tally.samples += losses.samples;
   tally.skipped += losses.skipped ? 1 : 0;
   state.loss = losses.loss;
-  state.lr = lr;
+  state.skipped = losses.skipped;
   state.record = {{"step", state.step},
                   {"epoch", state.epoch},
                   {"loss", losses.loss},
                   {"lr", lr},
                   {"grad_norm", losses.grad_norm},
-                  {config_.unit + "_per_s", static_cast<double>(losses.samples) / busy},
+                  {task_.unit() + "_per_s", static_cast<double>(losses.samples) / busy},
                   {"data_wait", busy > 0 ? losses.wait / busy : 0.0}};
   for (const auto& [n, v] : losses.terms) state.record[n] = v;
   for (const auto& [n, v] : task_.scalars(ctx)) state.record[n] = v;

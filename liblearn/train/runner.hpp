@@ -1,8 +1,9 @@
 #pragma once
 // The one training loop both stages share (Detectron2's "one loop plus hooks" in small): a
-// TrainTask supplies batches and losses; the runner owns the optimiser and its warm-up + cosine
-// schedule, gradient accumulation, the checkpoints (atomic, every N steps and at the end, with
-// exact resume), metrics.jsonl, loss.png, the progress line, and the non-finite-loss policy.
+// TrainTask supplies batches and losses; the runner owns the optimiser, gradient accumulation,
+// the checkpoints (atomic, every N steps and at the end, with exact resume), metrics.jsonl,
+// loss.png, the progress line, and the non-finite-loss policy. What a job adds to the loop it
+// registers as hooks (add_hook): its learning-rate schedule, the detector's EMA, validation.
 //
 // Exactness: a step's batch is a pure function of (seed, epoch, batch index) in the tasks, and
 // the checkpoint holds every tensor that changes during training plus the optimiser state, so
@@ -58,8 +59,14 @@ class TrainTask {
   // Loss of the fetched batch (training mode); the samples it holds.
   virtual LossOutput loss(const StepContext& ctx) = 0;
   virtual std::int64_t batch_samples() const = 0;
+  // What batch_samples() counts ("pairs", "images": the rate's unit and the error messages').
+  virtual std::string unit() const { return "samples"; }
+  // The task's own lines of the start summary (its data, holdout, model), before the runner's.
+  virtual std::vector<std::string> start_lines() const { return {}; }
   // Called after backward: the batch's buffers may be reused.
   virtual void release() {}
+  // The learner's own part of an optimiser step, after the update (a momentum encoder); not
+  // called for a step that loss scaling skipped.
   virtual void after_step(const StepContext& /*ctx*/) {}
   virtual std::vector<std::pair<std::string, double>> scalars(const StepContext& /*ctx*/) const { return {}; }
 };
@@ -75,10 +82,8 @@ struct RunnerConfig {
   std::int64_t checkpoint_every = 100;  // optimiser steps; a checkpoint is also written at 0 and at the end
   bool keep_checkpoints = false;        // also keep checkpoints/step-NNNNNNN.pt for every checkpoint
   bool resume = false;
-  bool quiet = false;                    // no start summary and no progress line (the final summary stays)
-  double log_every = kDefaultLogEvery;   // seconds between progress lines when stderr is not a terminal (0 = none)
-  std::vector<std::string> start_lines;  // the job's own lines of the start summary (data, holdout)
-  std::string unit = "pairs";            // what batch_samples() counts, for the rate
+  bool quiet = false;                   // no start summary and no progress line (the final summary stays)
+  double log_every = kDefaultLogEvery;  // seconds between progress lines when stderr is not a terminal (0 = none)
   torch::Device device = torch::kCPU;
   Precision precision = Precision::fp32;  // the forward pass's autocast (fp32: none)
   LossScaleConfig loss_scale;             // dynamic loss scaling (off unless enabled)
@@ -90,13 +95,18 @@ struct RunnerConfig {
   // first difference). Null: no check.
   nlohmann::json settings;
   std::set<std::string> settings_free;
-  // Validation, on the rank that writes, of the step just checkpointed (its weights are in
-  // checkpoint.pt): every `validate_every` steps (0 = only at the end) and at the end, also when
-  // a resumed run finds the end reached but not yet validated. Returns the scalars to log in
-  // RUN_DIR/val.jsonl beside "step" ("AP" is drawn in loss.png).
-  std::function<nlohmann::json(std::int64_t step)> validate;
-  std::int64_t validate_every = 0;
 };
+
+// The data-parallel group a run trains in (nullptr: one process, also for a group of one), and
+// whether this process is the one that writes (rank 0): what a job's hooks are made with.
+dist::Group* active_group(const RunnerConfig& config);
+bool writes_outputs(const RunnerConfig& config);
+
+// Where a job's hook runs among the runner's own. The order of a step's hooks is: the `update`
+// hooks (right after the optimiser update: the EMA), metrics, progress, the replica check, the
+// checkpoint, the `scored` hooks (after the checkpoint: validation scores its weights), the
+// plot. Within a slot, hooks run in the order added; before_step runs in the same order.
+enum class HookSlot { update, scored };
 
 struct RunSummary {
   std::int64_t steps = 0;        // the step the run is at now
@@ -128,15 +138,21 @@ class GradientSync;
 class Runner {
  public:
   Runner(TrainTask& task, RunnerConfig config);
+  ~Runner();
+  // Adds a job's hook (before run()); a hook that carries state must have a name of its own.
+  void add_hook(std::unique_ptr<Hook> hook, HookSlot slot);
   // Trains to the end (or resumes to it). DataError on a non-finite loss that a retry from the
   // last checkpoint did not cure (naming the step and every loss term). The loop itself is the
-  // step and the hooks (train/hooks.hpp): metrics, progress, replica check, checkpoint,
-  // validation, plot, in that order.
+  // step and the hooks (train/hooks.hpp), in HookSlot's order.
   RunSummary run();
 
  private:
-  std::vector<std::unique_ptr<Hook>> make_hooks(bool lead, dist::Group* group, std::vector<std::string> start_lines,
-                                                const std::function<void(std::int64_t)>& save);
+  // The runner's hooks around the job's, in HookSlot's order (the runner's own are owned by `own`).
+  std::vector<Hook*> order_hooks(std::vector<std::unique_ptr<Hook>>& own, bool lead, dist::Group* group,
+                                 std::vector<std::string> start_lines, const std::function<void(std::int64_t)>& save);
+  // The job's hooks' states, for a checkpoint; and handing a checkpoint's back.
+  nlohmann::json hook_states() const;
+  void restore_hooks(const nlohmann::json& states, std::int64_t step);
   bool train_step(LoopState& state, Tally& tally, const std::vector<std::pair<std::string, torch::Tensor>>& params,
                   Optimizer& optimizer, LossScaler& scaler, dist::Group* group, dist::GradientSync* sync,
                   NonFinitePolicy& non_finite, int world);
@@ -144,6 +160,7 @@ class Runner {
                      std::uint64_t bytes_at_start, double seconds) const;
   TrainTask& task_;
   RunnerConfig config_;
+  std::vector<std::unique_ptr<Hook>> update_hooks_, scored_hooks_;
   const MetricsHook* metrics_ = nullptr;
 };
 

@@ -12,6 +12,7 @@
 
 #include "learn/learn_fixture.hpp"
 #include "libdata/core/files.hpp"
+#include "liblearn/train/hooks.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "liblearn/train/loss_scaler.hpp"
 #include "liblearn/train/precision.hpp"
@@ -121,7 +122,9 @@ TEST(LossScaler, AnOverflowingGradientSkipsExactlyOneStepAndHalvesTheScale) {
   c.optimizer.momentum = 0;
   c.optimizer.weight_decay = 0;
   c.loss_scale.enabled = true;
-  const auto summary = Runner(task, c).run();
+  Runner runner(task, c);
+  runner.add_hook(std::make_unique<WarmupCosineHook>(c.lr), HookSlot::update);
+  const auto summary = runner.run();
   EXPECT_EQ(summary.steps, 6);
   EXPECT_EQ(summary.skipped_steps, 1);
   EXPECT_EQ(task.after_steps, 5) << "a skipped step has no after_step (no EMA or momentum update)";
