@@ -178,8 +178,11 @@ class ExportGraph(nn.Module):
 
 
 def metadata(state):
-    """The export's metadata (schemas/detector-export.md), format_version 1 or 2."""
+    """The export's metadata (schemas/detector-export.md), format_version 1 to 3."""
     meta = dict(state["__metadata__"])
+    for key in ("fuse-at", "depth-encoding"):  # format_version 3: the flags' names, as config.json
+        if key in meta:
+            meta[key.replace("-", "_")] = meta[key]
     if isinstance(meta.get("anchors"), str):  # format_version 1: "w,h,w,h,..." and "8,16"
         v = [float(x) for x in meta["anchors"].split(",")]
         meta["anchors"] = [v[i:i + 2] for i in range(0, len(v), 2)]

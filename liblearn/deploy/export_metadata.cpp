@@ -106,6 +106,18 @@ NmsConfig preset(const nlohmann::json& j, const std::string& key, const std::str
 
 }  // namespace
 
+const nlohmann::json* recorded_setting(const nlohmann::json& metadata, const std::string& flag) {
+  if (!metadata.is_object()) return nullptr;
+  std::string legacy = flag;
+  for (auto& c : legacy)
+    if (c == '-') c = '_';
+  for (const auto& key : {flag, legacy}) {
+    const auto it = metadata.find(key);
+    if (it != metadata.end()) return &*it;
+  }
+  return nullptr;
+}
+
 ExportMetadata ExportMetadata::from_json(const nlohmann::json& j, const std::string& file) {
   if (!j.is_object() || !j.contains("format") || j["format"] != "timclr-detector")
     throw DataError(file +
@@ -116,11 +128,16 @@ ExportMetadata ExportMetadata::from_json(const nlohmann::json& j, const std::str
     throw DataError(file +
                     ": a format_version 1 export (anchors as text); re-export it with `timclr finetune "
                     "export RUN --out detector.pt` (the run directory itself opens too)");
-  if (version != 2) bad(file, "format_version", std::to_string(version) + " is newer than this version reads (2)");
+  if (version > kDetectorFormatVersion)
+    bad(file, "format_version",
+        std::to_string(version) + " is newer than this version reads (" + std::to_string(kDetectorFormatVersion) + ")");
   ExportMetadata m;
   m.json = j;
   m.modality = text(j, "modality", file, {"rgbd", "rgb", "depth"});
-  m.depth_encoding = j.contains("depth_encoding") ? text(j, "depth_encoding", file, {"raw", "colorjet"}) : "raw";
+  const auto* encoding = recorded_setting(j, "depth-encoding");
+  if (encoding != nullptr && (!encoding->is_string() || (*encoding != "raw" && *encoding != "colorjet")))
+    bad(file, "depth-encoding", "expected one of raw, colorjet");
+  m.depth_encoding = encoding != nullptr ? encoding->get<std::string>() : "raw";
   m.anchors_per_scale = static_cast<int>(integer(j, "anchors_per_scale", file, 1, 64));
   if (!j.contains("strides") || !j["strides"].is_array() || j["strides"].empty())
     bad(file, "strides", "expected a list of positive integers");

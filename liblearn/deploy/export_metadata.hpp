@@ -1,5 +1,5 @@
 #pragma once
-// What a detector export says about itself (schemas/detector-export.md, format_version 2): the
+// What a detector export says about itself (schemas/detector-export.md, format_version 3): the
 // metadata of `finetune export`'s detector.pt, which scripts/export-onnx copies into the ONNX
 // graph (metadata_props "timclr", with an "onnx" entry). Everything a runtime needs to turn an
 // image into the network's input and its outputs into boxes. No libtorch here.
@@ -14,6 +14,15 @@
 #include "liblearn/deploy/postprocess.hpp"
 
 namespace timclr::deploy {
+
+// The detector metadata this version writes (3: the settings under their flags' names, as in a
+// run's config.json) and the oldest it reads (2: the same with "fuse_at", "depth_encoding").
+inline constexpr int kDetectorFormatVersion = 3;
+
+// A setting an export's metadata records ("fuse-at", "depth-encoding", "unimodal-at"): under its
+// flag's name, the one spelling config.json uses too (detector format_version 3, encoder 2), or
+// under the snake_case key of older exports ("fuse_at"); nullptr when neither is there.
+const nlohmann::json* recorded_setting(const nlohmann::json& metadata, const std::string& flag);
 
 // How an image becomes the network's input: a run's config.json and an export's "input" entry.
 struct InputSpec {

@@ -170,11 +170,11 @@ nlohmann::json detector_metadata(const DetectorConfig& c, int size, const std::v
                           {"pre_nms", n.pre_nms}};
   };
   return {{"format", "timclr-detector"},
-          {"format_version", 2},
+          {"format_version", deploy::kDetectorFormatVersion},
           {"learner", "myolov4"},
           {"modality", c.modality},
-          {"depth_encoding", c.depth_encoding},
-          {"fuse_at", block_name(c.fuse_at)},
+          {"depth-encoding", c.depth_encoding},
+          {"fuse-at", block_name(c.fuse_at)},
           {"width", c.width},
           {"size", size},
           {"anchors", anchors},
@@ -209,12 +209,12 @@ DetectorConfig detector_config_of_export(const nlohmann::json& metadata, const s
   DetectorConfig d;
   d.modality = m.modality;
   d.depth_encoding = m.depth_encoding;
-  try {
-    d.width = metadata.at("width").get<double>();
-    d.fuse_at = parse_block(metadata.at("fuse_at").get<std::string>());
-  } catch (const nlohmann::json::exception& e) {
-    throw DataError(file + ": metadata width / fuse_at: " + e.what());
-  }
+  const auto* width = deploy::recorded_setting(metadata, "width");
+  const auto* fuse_at = deploy::recorded_setting(metadata, "fuse-at");
+  if (width == nullptr || !width->is_number()) throw DataError(file + ": metadata width: expected a number");
+  if (fuse_at == nullptr || !fuse_at->is_string()) throw DataError(file + ": metadata fuse-at: expected c3, c4 or c5");
+  d.width = width->get<double>();
+  d.fuse_at = parse_block(fuse_at->get<std::string>());
   d.classes = m.classes();
   d.anchors = m.anchors;
   d.prior_size = metadata.value("size", m.size);
@@ -283,18 +283,19 @@ const StateDict& InitSources::tensors(const fs::path& source, std::ostream& log)
   return dict;
 }
 
-nlohmann::json InitSources::architecture(const fs::path& source) {
-  nlohmann::json out = nlohmann::json::object();
+InitArchitecture InitSources::architecture(const fs::path& source) {
+  nlohmann::json recorded;  // config.json of a run, or an export's metadata: the same keys
   if (fs::is_directory(source)) {
-    if (!fs::exists(source / "config.json")) return out;
-    const auto config = read_json(source / "config.json");
-    if (config.contains("width")) out["width"] = config["width"];
-    if (config.contains("fuse-at")) out["fuse-at"] = config["fuse-at"];
-    return out;
+    if (!fs::exists(source / "config.json")) return {};
+    recorded = read_json(source / "config.json");
+  } else {
+    recorded = read(source).metadata;
   }
-  const auto& meta = read(source).metadata;
-  if (meta.contains("width") && meta["width"].is_number()) out["width"] = meta["width"];
-  if (meta.contains("fuse_at") && meta["fuse_at"].is_string()) out["fuse-at"] = meta["fuse_at"];
+  InitArchitecture out;
+  const auto* width = deploy::recorded_setting(recorded, "width");
+  const auto* fuse_at = deploy::recorded_setting(recorded, "fuse-at");
+  if (width != nullptr && width->is_number()) out.width = width->get<double>();
+  if (fuse_at != nullptr && fuse_at->is_string()) out.fuse_at = parse_block(fuse_at->get<std::string>());
   return out;
 }
 

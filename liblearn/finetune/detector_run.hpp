@@ -10,6 +10,7 @@
 #include <array>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -110,6 +111,12 @@ StateDict detector_export(MYoloV4Impl& model, int size, const std::vector<int>& 
 LoadReport init_detector_branch(MYoloV4Impl& model, const std::filesystem::path& source, const std::string& branch,
                                 std::ostream& log);
 
+// What an --init source says of the network it came from (each absent when it does not say).
+struct InitArchitecture {
+  std::optional<double> width;
+  std::optional<Block> fuse_at;
+};
+
 // The --init sources of one finetune job, each read at most once however many branches and
 // checks use it: a file's state dict (tensors, reader notes, metadata), or a finetune RUN_DIR's
 // EMA tensors and config.json.
@@ -117,10 +124,9 @@ class InitSources {
  public:
   // The tensors `source` holds; its reader's notes go to `log` the first time they are asked for.
   const StateDict& tensors(const std::filesystem::path& source, std::ostream& log);
-  // The width and fusion point `source` records ({"width": …, "fuse-at": …}, either absent):
-  // an export's metadata ("width", "fuse_at") or a run's config.json; empty for a file without
-  // them (a torchvision state dict).
-  nlohmann::json architecture(const std::filesystem::path& source);
+  // The width and fusion point `source` records: an export's metadata or a run's config.json
+  // (deploy::recorded_setting); empty for a file without them (a torchvision state dict).
+  InitArchitecture architecture(const std::filesystem::path& source);
 
  private:
   const StateDict& read(const std::filesystem::path& source);

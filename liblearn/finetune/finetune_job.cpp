@@ -152,14 +152,15 @@ nlohmann::json resolve_finetune_config(const nlohmann::json& settings_in, InitSo
   nlohmann::json settings = settings_in;
   const std::string init = settings.value("init", std::string());
   if (!init.empty() && init != "none" && fs::exists(init)) {
-    const auto from = sources.architecture(init);
-    for (const auto& [key, value] : from.items())
-      if (!settings.contains(key)) {
-        settings[key] = value;
-        std::cerr << "timclr finetune: --" << key << " "
-                  << (value.is_string() ? value.get<std::string>() : value.dump()) << " from " << init << " (give --"
-                  << key << " to override)\n";
-      }
+    const InitArchitecture from = sources.architecture(init);
+    const auto adopt = [&](const std::string& key, const nlohmann::json& value, const std::string& shown) {
+      if (settings.contains(key)) return;
+      settings[key] = value;
+      std::cerr << "timclr finetune: --" << key << " " << shown << " from " << init << " (give --" << key
+                << " to override)\n";
+    };
+    if (from.width) adopt("width", *from.width, nlohmann::json(*from.width).dump());
+    if (from.fuse_at) adopt("fuse-at", block_name(*from.fuse_at), block_name(*from.fuse_at));
   }
   nlohmann::json c = resolve_declared(finetune_options(), settings, "timclr finetune",
                                       {"learner", "categories", "input", "cache", "timclr-version"});

@@ -29,12 +29,12 @@ ExportSummary export_encoder(const std::filesystem::path& run_dir, const std::fi
   const auto ckpt_meta = read_json(run_dir / "config.json");
   dict.metadata = {
       {"format", "timclr-encoder"},
-      {"format_version", 1},
+      {"format_version", 2},
       {"learner", run.config["learner"]},
       {"width", encoder->config().width},
-      {"fuse_at", block_name(encoder->config().fuse_at)},
-      {"unimodal_at", block_name(encoder->config().unimodal_at)},
-      {"depth_encoding", encoder->config().depth_encoding},
+      {"fuse-at", block_name(encoder->config().fuse_at)},
+      {"unimodal-at", block_name(encoder->config().unimodal_at)},
+      {"depth-encoding", encoder->config().depth_encoding},
       {"representations", run.learner->representations()},
       {"input",
        {{"rgb", "RGB order, (v / 255 - mean) / std"},

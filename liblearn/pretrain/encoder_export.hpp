@@ -5,8 +5,10 @@
 //              paper's c3; ... layer4 for the unimodal baselines), 3-channel conv1
 //   depth.*    θ_q^D: the same with a 1-channel conv1
 //   fusion.conv.weight, fusion.bn.*  and  rgbd.layerK.*   θ_q^RGBD (fusion conv and fused blocks)
-//   __metadata__  {format "timclr-encoder", format_version 1, learner, width, fuse_at,
-//                  unimodal_at, representations, input normalisation, cache manifest digest}
+//   __metadata__  {format "timclr-encoder", format_version 2, learner, width, fuse-at,
+//                  unimodal-at, depth-encoding, representations, input normalisation, cache
+//                  manifest digest}; the settings under their flags' names, as in config.json
+//                  (format_version 1 wrote fuse_at, unimodal_at, depth_encoding; still read)
 // Every tensor of the encoder is exported; MYOLOv4 loads every rgb.* and depth.* tensor at the
 // paper's layout (c3), the fusion conv and rgbd.layer3 (C4), and skips rgbd.layer4.
 #include <filesystem>

@@ -113,6 +113,36 @@ TEST(ExportMetadata, ReadsAnExportAndRefusesWhatItCannotRun) {
             std::string::npos);
 }
 
+// A setting the metadata records has its flag's name, the key config.json gives it too (format
+// version 3); a version 2 export, which spelled two of them in snake_case, still reads.
+TEST(ExportMetadata, SettingsKeepTheirFlagsNamesAndVersionTwoStillReads) {
+  auto meta = tiny_metadata();
+  EXPECT_EQ(meta["format_version"], kDetectorFormatVersion);
+  for (const char* key : {"modality", "depth-encoding", "fuse-at", "width"}) {
+    EXPECT_TRUE(meta.contains(key)) << key;
+    const auto& options = learn::finetune_options();
+    EXPECT_TRUE(std::any_of(options.begin(), options.end(), [&](const OptionDecl& d) { return d.name == key; }))
+        << key << " is not the name of a finetune setting";
+  }
+  EXPECT_FALSE(meta.contains("fuse_at"));
+  EXPECT_FALSE(meta.contains("depth_encoding"));
+  auto old = meta;
+  old["format_version"] = 2;
+  old["fuse_at"] = "c4";
+  old["depth_encoding"] = "colorjet";
+  old.erase("fuse-at");
+  old.erase("depth-encoding");
+  EXPECT_EQ(ExportMetadata::from_json(old, "old.pt").depth_encoding, "colorjet");
+  EXPECT_EQ(learn::detector_config_of_export(old, "old.pt").fuse_at, learn::Block::c4);
+  EXPECT_EQ(learn::detector_config_of_export(meta, "new.pt").fuse_at, learn::DetectorConfig().fuse_at);
+  meta["format_version"] = kDetectorFormatVersion + 1;
+  EXPECT_NE(data_error_of([&] { ExportMetadata::from_json(meta, "d.pt"); }).find("newer than this version reads (3)"),
+            std::string::npos);
+  meta["format_version"] = kDetectorFormatVersion;
+  meta["depth-encoding"] = 1;
+  EXPECT_NE(data_error_of([&] { ExportMetadata::from_json(meta, "d.pt"); }).find("depth-encoding"), std::string::npos);
+}
+
 // A backend whose maps are all "nothing here" but one cell: anchor 0 of stride 8 at cell
 // (x 3, y 4), t = 0 (centre (0.5 + cell) × 8 = (28, 36), size = the anchor 16 × 24), objectness
 // and class logit 5. It keeps the inputs it was given.

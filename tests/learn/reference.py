@@ -222,7 +222,8 @@ def export(path):
             net.conv1 = torch.nn.Conv2d(1, 64, 7, 2, 3, bias=False)
         res = net.load_state_dict(sd, strict=False)
         print(trunk, "missing:", res.missing_keys, "unexpected:", res.unexpected_keys)
-        last = int(meta["unimodal_at"][1])  # c3: conv1 .. layer2; c5: conv1 .. layer4
+        # c3: conv1 .. layer2; c5: conv1 .. layer4 (format_version 1 spelled it unimodal_at)
+        last = int(meta.get("unimodal-at", meta.get("unimodal_at"))[1])
         after = tuple(f"layer{k}." for k in range(last, 5))
         if res.unexpected_keys or not {"fc.weight", "fc.bias"} <= set(res.missing_keys) or \
                 not all(k.startswith(("fc.",) + after) for k in res.missing_keys):

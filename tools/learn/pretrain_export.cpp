@@ -17,7 +17,7 @@ int pretrain_export(int argc, char** argv) {
   return guarded([&] {
     const auto s = learn::export_encoder(parsed.vm["run"].as<std::string>(), parsed.vm["out"].as<std::string>());
     std::cout << "exported " << s.tensors << " tensors (" << s.metadata["learner"].get<std::string>() << ", width "
-              << s.metadata["width"] << ", fusion at " << s.metadata["fuse_at"].get<std::string>() << ") to "
+              << s.metadata["width"] << ", fusion at " << s.metadata["fuse-at"].get<std::string>() << ") to "
               << parsed.vm["out"].as<std::string>() << "\n";
     return 0;
   });
