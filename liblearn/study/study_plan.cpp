@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
@@ -86,8 +87,25 @@ std::vector<std::string> flags(const json& settings, const std::set<std::string>
   return out;
 }
 
-std::string digest_key(const std::string& kind, const json& config, const std::vector<std::string>& inputs) {
-  const json keyed = {{"kind", kind}, {"recipe", kRecipe}, {"config", config}, {"inputs", inputs}};
+// A finetune step's encoder input for `branch` is named by the flag that hands it over.
+std::string init_flag(const std::string& branch) { return branch == "all" ? "init" : "init-" + branch; }
+
+// The name a plan.json written before inputs had names gives input `k` of a `kind` step (they
+// were listed in this order).
+std::string positional_input_name(const std::string& kind, std::size_t k) {
+  if (kind == "budget") return "people";
+  if (kind == "pretrain") return "pairs";
+  if (kind == "finetune") return k == 0 ? "data" : "init-" + std::to_string(k);
+  if (kind == "eval") return k == 0 ? "finetune" : "people";
+  return "input-" + std::to_string(k);
+}
+
+// The keys the digest names (the inputs' keys in order: a step's key does not depend on the
+// names its inputs are read by, so studies planned before the names keep their folders).
+std::string digest_key(const std::string& kind, const json& config, const std::vector<StepInput>& inputs) {
+  std::vector<std::string> keys;
+  for (const auto& in : inputs) keys.push_back(in.key);
+  const json keyed = {{"kind", kind}, {"recipe", kRecipe}, {"config", config}, {"inputs", keys}};
   return kind + "-" + bytes_digest(keyed.dump()).substr(0, 12);
 }
 
@@ -240,7 +258,7 @@ class Planner {
     Step s;
     s.kind = "budget";
     s.config = {{"train-images", images}, {"order-seed", order_seed}, {"size", size}};
-    s.inputs = {plan_.people};
+    s.inputs = {{"people", plan_.people}};
     s.label = "data: " + std::to_string(images) + " labelled train images";
     s.key = digest_key(s.kind, s.config, s.inputs);
     s.commands = {
@@ -255,7 +273,7 @@ class Planner {
     Step s;
     s.kind = "pretrain";
     s.config = {{"settings", settings}, {"seed", seed}};
-    s.inputs = {pairs};
+    s.inputs = {{"pairs", pairs}};
     s.label = label + ": pretrain";
     s.work = work_of(settings);
     s.key = digest_key(s.kind, s.config, s.inputs);
@@ -282,8 +300,8 @@ class Planner {
     json init_keys = json::object();
     for (const auto& [branch, key] : init) init_keys[branch] = key;
     s.config = {{"settings", settings}, {"seed", seed}, {"init", init_keys}};
-    s.inputs = {train};  // first: the data; then the encoders (the report reads them so)
-    for (const auto& [branch, key] : init) s.inputs.push_back(key);
+    s.inputs = {{"data", train}};
+    for (const auto& [branch, key] : init) s.inputs.push_back({init_flag(branch), key});
     s.label = label + ": finetune";
     s.work = work_of(settings);
     s.key = digest_key(s.kind, s.config, s.inputs);
@@ -291,7 +309,7 @@ class Planner {
                                      "--val",           dir(people, "val"), "--out",
                                      dir(s.key, "run"), "--seed",           std::to_string(seed)};
     for (const auto& [branch, key] : init) {
-      args.push_back(branch == "all" ? "--init" : "--init-" + branch);
+      args.push_back("--" + init_flag(branch));
       args.push_back(dir(key, "encoder.pt"));
     }
     if (contract_.finetune) contract_.finetune(settings, kOwnedFinetune, file_, where);
@@ -306,7 +324,7 @@ class Planner {
     Step s;
     s.kind = "eval";
     s.config = {{"settings", settings}};
-    s.inputs = {finetune, people};
+    s.inputs = {{"finetune", finetune}, {"people", people}};
     s.label = label + ": eval";
     s.key = digest_key(s.kind, s.config, s.inputs);
     std::vector<std::string> args = {"eval",
@@ -588,6 +606,38 @@ Plan load_plan(const fs::path& file, const std::vector<std::string>& overrides, 
   return make_plan(study, root, file.string(), store.empty() ? store : fs::absolute(store), contract);
 }
 
+void to_json(json& j, const StepInput& in) { j = {{"name", in.name}, {"step", in.key}}; }
+
+const std::string& Step::input(const std::string& name) const {
+  for (const auto& in : inputs)
+    if (in.name == name) return in.key;
+  throw std::logic_error("study plan: step " + key + " has no input named '" + name + "'");
+}
+
+std::vector<std::string> Step::inputs_named(const std::string& prefix) const {
+  std::vector<std::string> keys;
+  for (const auto& in : inputs)
+    if (in.name.rfind(prefix, 0) == 0) keys.push_back(in.key);
+  return keys;
+}
+
+namespace {
+
+// plan.json's inputs: [{"name", "step"}], or the bare keys of a plan written before names.
+std::vector<StepInput> inputs_of(const json& listed, const std::string& kind) {
+  std::vector<StepInput> out;
+  for (std::size_t k = 0; k < listed.size(); ++k) {
+    const auto& in = listed.at(k);
+    if (in.is_string())
+      out.push_back({positional_input_name(kind, k), in.get<std::string>()});
+    else
+      out.push_back({in.at("name").get<std::string>(), in.at("step").get<std::string>()});
+  }
+  return out;
+}
+
+}  // namespace
+
 json plan_json(const Plan& plan) {
   json steps = json::array();
   for (const auto& s : plan.steps) {
@@ -647,7 +697,7 @@ Plan read_plan(const fs::path& root) {
       step.key = s.at("key");
       step.kind = s.at("kind");
       step.label = s.at("label");
-      step.inputs = s.at("inputs").get<std::vector<std::string>>();
+      step.inputs = inputs_of(s.at("inputs"), step.kind);
       step.config = s.at("config");
       step.work = s.at("work");
       plan.steps.push_back(std::move(step));

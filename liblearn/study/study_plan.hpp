@@ -36,14 +36,31 @@ struct StepCommand {
   std::string resumable;  // a training run folder: rerun with --resume when it holds checkpoint.pt
 };
 
+// A step another step reads the outputs of, under the name it reads them by: a budget step's
+// "people"; a pretrain step's "pairs"; a finetune step's "data" (the train images) and one
+// encoder per initialised branch, named by its flag ("init", "init-rgb", "init-depth"); an
+// eval step's "finetune" (the detector) and "people" (the test set).
+struct StepInput {
+  std::string name;
+  std::string key;  // the step's key
+};
+// {"name": …, "step": …}, as plan.json and step.json list a step's inputs.
+void to_json(nlohmann::json& j, const StepInput& in);
+
 struct Step {
-  std::string kind;                 // pairs | people | pretrain | finetune | eval
-  std::string key;                  // "<kind>-<12 hex digits>": the folder under steps/
-  nlohmann::json config;            // what the key digests
-  std::vector<std::string> inputs;  // keys of the steps whose outputs it reads
-  std::string label;                // "timclr p0 f1: finetune" (the first arm that needs it)
+  std::string kind;               // pairs | people | budget | pretrain | finetune | eval
+  std::string key;                // "<kind>-<12 hex digits>": the folder under steps/
+  nlohmann::json config;          // what the key digests
+  std::vector<StepInput> inputs;  // the key digests their keys, in this order
+  std::string label;              // "timclr p0 f1: finetune" (the first arm that needs it)
   std::vector<StepCommand> commands;
   double work = 1;  // relative size among steps of its kind (optimiser steps), for the ETA
+
+  // The key of the input named `name`; std::logic_error when the step has none (a bug of the
+  // plan's, never the user's).
+  const std::string& input(const std::string& name) const;
+  // The keys of the inputs whose names start with `prefix`, in order ("init": the encoders).
+  std::vector<std::string> inputs_named(const std::string& prefix) const;
 };
 
 // One seeded repetition of an arm: the eval step that scores it.

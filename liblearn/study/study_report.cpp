@@ -197,8 +197,8 @@ Scored score_runs(const Plan& plan, const TestSet& t, std::vector<RunScores> run
   s.finetune_seed.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     s.runs_of[s.runs[i].arm].push_back(i);
-    const auto& ft = plan.step(plan.step(s.runs[i].run->eval).inputs.at(0));
-    s.group[i] = ft.inputs.size() > 1 ? s.runs[i].run->pretrain_seed : 0;
+    const auto& ft = plan.step(plan.step(s.runs[i].run->eval).input("finetune"));
+    s.group[i] = !ft.inputs_named("init").empty() ? s.runs[i].run->pretrain_seed : 0;
     s.finetune_seed[i] = ft.config.value("seed", s.runs[i].run->finetune_seed);
   }
   return s;
@@ -226,7 +226,7 @@ json run_entry(const Plan& plan, const ArmRun& run, const std::array<double, 2>&
             {"AP", whole[0]},
             {"AP50", whole[1]},
             {"eval", run.eval}};
-  const auto finetune_run = plan.folder(plan.step(run.eval).inputs.at(0)) / "run";
+  const auto finetune_run = plan.folder(plan.step(run.eval).input("finetune")) / "run";
   const auto val_file = finetune_run / learn::kValMetricsFile;
   if (fs::exists(val_file)) r["val_AP"] = read_json(val_file).at("stats").at("AP");
   const json curve = val_curve_of(finetune_run / "val.jsonl");
@@ -271,13 +271,13 @@ json retrieval_of(const Plan& plan, const Arm& arm) {
   json retrieval = json::array();
   std::set<std::string> seen;
   for (const auto& r : arm.runs) {
-    const auto& ft = plan.step(plan.step(r.eval).inputs.at(0));
-    for (std::size_t k = 1; k < ft.inputs.size(); ++k) {
-      const auto file = plan.folder(ft.inputs[k]) / "retrieval.json";
-      if (!seen.insert(ft.inputs[k]).second || !fs::exists(file)) continue;
+    const auto& ft = plan.step(plan.step(r.eval).input("finetune"));
+    for (const auto& encoder : ft.inputs_named("init")) {
+      const auto file = plan.folder(encoder) / "retrieval.json";
+      if (!seen.insert(encoder).second || !fs::exists(file)) continue;
       json j = read_json(file);
-      j["encoder"] = ft.inputs[k];
-      j["label"] = plan.step(ft.inputs[k]).label;
+      j["encoder"] = encoder;
+      j["label"] = plan.step(encoder).label;
       retrieval.push_back(j);
     }
   }
@@ -432,9 +432,9 @@ json timings_of(const Plan& plan) {
     std::set<std::string> keys;
     for (const auto& r : arm.runs) {
       keys.insert(r.eval);
-      const auto& ft = plan.step(plan.step(r.eval).inputs.at(0));
+      const auto& ft = plan.step(plan.step(r.eval).input("finetune"));
       keys.insert(ft.key);
-      for (std::size_t k = 1; k < ft.inputs.size(); ++k) keys.insert(ft.inputs[k]);
+      for (const auto& encoder : ft.inputs_named("init")) keys.insert(encoder);
     }
     double t = 0;
     for (const auto& k : keys) t += seconds_of(plan, k);

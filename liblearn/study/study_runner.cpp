@@ -173,7 +173,7 @@ class Scheduler {
       if (s.status != Status::pending) continue;
       bool ready = true;
       for (const auto& in : plan_.steps[i].inputs) {
-        const auto st = states_[index_.at(in)].status;
+        const auto st = states_[index_.at(in.key)].status;
         if (st == Status::failed || st == Status::blocked) {
           s.status = Status::blocked;
           ready = false;

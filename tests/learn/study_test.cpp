@@ -86,7 +86,8 @@ TEST(StudyPlan, SharedStepsOnceAndChangesReachTheirDependants) {
   // Inputs come first.
   std::set<std::string> seen;
   for (const auto& s : plan.steps) {
-    for (const auto& in : s.inputs) EXPECT_TRUE(seen.count(in)) << s.key << " reads " << in << " before it is made";
+    for (const auto& in : s.inputs)
+      EXPECT_TRUE(seen.count(in.key)) << s.key << " reads " << in.name << " " << in.key << " before it is made";
     seen.insert(s.key);
   }
   // The same study plans to the same keys; a finetune setting changes finetune and eval keys only.
@@ -132,10 +133,11 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
   ASSERT_EQ(budget.size(), 2u);
   const auto& cmd = budget.at("4")->commands.at(0).args;
   EXPECT_NE(std::find(cmd.begin(), cmd.end(), "--images"), cmd.end());
-  EXPECT_EQ(budget.at("4")->inputs, std::vector<std::string>{plan.people});
+  ASSERT_EQ(budget.at("4")->inputs.size(), 1u);
+  EXPECT_EQ(budget.at("4")->input("people"), plan.people);
   // The whole train split: the people step's shards; no baseline at that budget, so none.
   const Arm& whole = plan.arms.back();
-  EXPECT_EQ(plan.step(plan.step(whole.runs.at(0).eval).inputs.at(0)).inputs.at(0), plan.people);
+  EXPECT_EQ(plan.step(plan.step(whole.runs.at(0).eval).input("finetune")).input("data"), plan.people);
   EXPECT_EQ(whole.baseline, "");
   for (const auto& a : plan.arms) {
     if (a.base == "whole") continue;
@@ -143,16 +145,17 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
     EXPECT_EQ(a.baseline, (a.base == "probe" ? "rgb@" : "scratch@") + b) << a.name;
     EXPECT_EQ(a.reference, "timclr@" + b) << a.name;
     // Its detectors train on its budget's shards and validate on the whole val split.
-    const auto& ft = plan.step(plan.step(a.runs.at(0).eval).inputs.at(0));
-    EXPECT_EQ(ft.inputs.at(0), budget.at(b)->key) << a.name;
+    const auto& ft = plan.step(plan.step(a.runs.at(0).eval).input("finetune"));
+    EXPECT_EQ(ft.input("data"), budget.at(b)->key) << a.name;
     const auto& args = ft.commands.at(0).args;
     const auto data = std::find(args.begin(), args.end(), "--data");
     ASSERT_NE(data, args.end());
     EXPECT_EQ(*(data + 1), (plan.folder(budget.at(b)->key) / "train").string());
   }
   // The probe trains frozen, its pretraining is the timclr arm's (one encoder for both).
-  EXPECT_EQ(plan.step(plan.step(plan.arms[6].runs[0].eval).inputs.at(0)).inputs.at(1),
-            plan.step(plan.step(plan.arms[4].runs[0].eval).inputs.at(0)).inputs.at(1));
+  EXPECT_EQ(plan.step(plan.step(plan.arms[6].runs[0].eval).input("finetune")).input("init"),
+            plan.step(plan.step(plan.arms[4].runs[0].eval).input("finetune")).input("init"));
+  EXPECT_THROW(plan.step(plan.arms[6].runs[0].eval).input("init"), std::logic_error) << "an eval step has no encoder";
   // Through plan.json and back.
   const auto root = fs::temp_directory_path() / "timclr-study-budget-plan";
   fs::create_directories(root);
@@ -160,6 +163,27 @@ TEST(StudyPlan, LabelBudgetsExpandTheArmsAndCompareAtTheSameBudget) {
   written.root = root;
   write_json_atomic(root / "plan.json", plan_json(written));
   const Plan read = read_plan(root);
+  ASSERT_EQ(read.steps.size(), plan.steps.size());
+  for (std::size_t k = 0; k < plan.steps.size(); ++k) {
+    ASSERT_EQ(read.steps[k].inputs.size(), plan.steps[k].inputs.size());
+    for (std::size_t i = 0; i < plan.steps[k].inputs.size(); ++i) {
+      EXPECT_EQ(read.steps[k].inputs[i].name, plan.steps[k].inputs[i].name);
+      EXPECT_EQ(read.steps[k].inputs[i].key, plan.steps[k].inputs[i].key);
+    }
+  }
+  // A plan.json written before inputs had names lists their keys alone: the names come from
+  // their places.
+  json old = plan_json(written);
+  for (auto& step : old["steps"]) {
+    json keys = json::array();
+    for (const auto& in : step["inputs"]) keys.push_back(in["step"]);
+    step["inputs"] = keys;
+  }
+  write_json_atomic(root / "plan.json", old);
+  const Plan before = read_plan(root);
+  const auto& old_eval = before.step(before.arms[6].runs[0].eval);
+  EXPECT_EQ(old_eval.input("finetune"), plan.step(plan.arms[6].runs[0].eval).input("finetune"));
+  EXPECT_EQ(before.step(old_eval.input("finetune")).inputs_named("init").size(), 1u);
   ASSERT_EQ(read.arms.size(), plan.arms.size());
   EXPECT_EQ(read.arms[6].budget, 8u);
   EXPECT_EQ(read.arms[6].baseline, "rgb@8");
