@@ -32,7 +32,8 @@ int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth
     labels_shards(int, char**);
 int eval_coco(int, char**);
 #ifdef TIMCLR_HAS_LEARN
-int learn_info(int, char**), pretrain(int, char**), pretrain_export(int, char**), pretrain_eval(int, char**);
+int learn_info(int, char**), learn_options(int, char**), pretrain(int, char**), pretrain_export(int, char**),
+    pretrain_eval(int, char**);
 int finetune(int, char**), finetune_anchors(int, char**), finetune_export(int, char**), eval_model(int, char**),
     detect(int, char**), bench_detector(int, char**), study_run(int, char**), study_report(int, char**);
 #elif defined(TIMCLR_HAS_DEPLOY)
@@ -116,6 +117,8 @@ const std::vector<Command>& commands() {
       {"bench", "detector", "MYOLOv4 images/s, latency p50/p99 and peak RSS at batch 1 and 8",
        LEARN_VERB(bench_detector)},
       {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
+      {"learn", "options", "every job verb's declared options as JSON (what study plans are checked against)",
+       LEARN_VERB(learn_options)},
       {"study", "run", "every step of a study (resumable, shared steps once), then its report", LEARN_VERB(study_run)},
       {"study", "report", "AP per arm and factor, bootstrap intervals, rank tests, charts", LEARN_VERB(study_report)},
 #elif defined(TIMCLR_HAS_DEPLOY)

@@ -51,7 +51,8 @@ inline std::string text_or(const nlohmann::json& j, const char* key, const std::
   if (!j.is_object()) return fallback;
   const auto it = j.find(key);
   if (it == j.end()) return fallback;
-  if (!it->is_string()) fail(Where(file), (field.empty() ? key : field + "." + key) + ": expected a string");
+  if (!it->is_string())
+    throw DataError(file + ": " + (field.empty() ? key : field + "." + key) + ": expected a string");
   return it->get<std::string>();
 }
 

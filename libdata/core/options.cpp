@@ -105,4 +105,51 @@ std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vect
   return a;
 }
 
+nlohmann::json options_to_json(const std::vector<OptionDecl>& decls) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& d : decls) {
+    nlohmann::json range = nlohmann::json::object();
+    if (d.range.min) range["min"] = *d.range.min;
+    if (d.range.max) range["max"] = *d.range.max;
+    if (d.range.min_open) range["min_open"] = true;
+    if (d.range.max_open) range["max_open"] = true;
+    if (!d.range.choices.empty()) range["choices"] = d.range.choices;
+    out.push_back({{"name", d.name}, {"default", d.value}, {"help", d.help}, {"range", range}});
+  }
+  return out;
+}
+
+std::vector<OptionDecl> options_from_json(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array()) throw DataError(where + ": expected a list of declared options");
+  std::vector<OptionDecl> out;
+  for (std::size_t k = 0; k < j.size(); ++k) {
+    const auto& e = j[k];
+    const std::string at = where + "[" + std::to_string(k) + "]";
+    if (!e.is_object() || !e.contains("name") || !e["name"].is_string() || !e.contains("default") ||
+        !(e["default"].is_primitive() && !e["default"].is_null()))
+      throw DataError(at + ": expected {\"name\": text, \"default\": a number, bool or text, ...}");
+    OptionDecl d;
+    d.name = e["name"].get<std::string>();
+    d.value = e["default"];
+    if (e.contains("help") && e["help"].is_string()) d.help = e["help"].get<std::string>();
+    const auto& r = e.contains("range") ? e["range"] : nlohmann::json::object();
+    if (!r.is_object()) throw DataError(at + ".range: expected an object");
+    for (const char* end : {"min", "max"})
+      if (r.contains(end) && !r[end].is_number()) throw DataError(at + ".range." + end + ": expected a number");
+    if (r.contains("min")) d.range.min = r["min"].get<double>();
+    if (r.contains("max")) d.range.max = r["max"].get<double>();
+    d.range.min_open = r.contains("min_open") && r["min_open"] == true;
+    d.range.max_open = r.contains("max_open") && r["max_open"] == true;
+    if (r.contains("choices")) {
+      if (!r["choices"].is_array()) throw DataError(at + ".range.choices: expected a list of names");
+      for (const auto& c : r["choices"]) {
+        if (!c.is_string()) throw DataError(at + ".range.choices: expected a list of names");
+        d.range.choices.push_back(c.get<std::string>());
+      }
+    }
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
 }  // namespace timclr

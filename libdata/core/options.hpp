@@ -59,6 +59,14 @@ nlohmann::json resolve_settings(const std::vector<OptionDecl>& decls, const nloh
 // Concatenates option lists (later ones override earlier defaults of the same name).
 std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vector<OptionDecl>& b);
 
+// Declarations as JSON and back, for a process that checks settings without the code that
+// declares them (the study, against `timclr learn options`): [{"name", "default", "help",
+// "range": {"min", "max", "min_open", "max_open", "choices"}}], each range key only when set.
+// options_from_json(options_to_json(d)) checks every value as `d` does; DataError "WHERE: ..."
+// on another shape.
+nlohmann::json options_to_json(const std::vector<OptionDecl>& decls);
+std::vector<OptionDecl> options_from_json(const nlohmann::json& j, const std::string& where);
+
 // A declaration bound to a member of `Config` (see the top of this file).
 template <class Config>
 struct Setting {

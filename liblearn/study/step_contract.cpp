@@ -6,20 +6,12 @@
 #include "libdata/core/error.hpp"
 #include "libdata/core/options.hpp"
 #include "libdata/core/suggest.hpp"
-#include "liblearn/finetune/detector_run.hpp"
-#include "liblearn/learners/learner.hpp"
-#include "liblearn/pretrain/pretrain_job.hpp"
 
 namespace timclr::study {
 
 namespace {
 
 using json = nlohmann::json;
-using learn::find_learner;
-using learn::finetune_options;
-using learn::LearnerInfo;
-using learn::learners;
-using learn::pretrain_options;
 
 [[noreturn]] void bad(const std::string& file, const std::string& where, const std::string& message) {
   throw DataError(file + ": " + where + ": " + message);
@@ -74,37 +66,53 @@ void check_against(const json& settings, const std::set<std::string>& owned,
 
 }  // namespace
 
-void check_pretrain_step(const json& settings, const std::set<std::string>& owned, const std::string& file,
-                         const std::string& where) {
+JobOptions JobOptions::from_json(const json& j, const std::string& where) {
+  if (!j.is_object() || !j.contains("pretrain") || !j.contains("finetune") || !j.contains("learners") ||
+      !j["learners"].is_object() || j["learners"].empty())
+    fail(where + ": expected {\"pretrain\": [...], \"learners\": {...}, \"finetune\": [...]}");
+  JobOptions o;
+  o.pretrain = options_from_json(j["pretrain"], where + ".pretrain");
+  o.finetune = options_from_json(j["finetune"], where + ".finetune");
+  for (const auto& [name, decls] : j["learners"].items())
+    o.learners[name] = options_from_json(decls, where + ".learners." + name);
+  return o;
+}
+
+void check_pretrain_step(const JobOptions& options, const json& settings, const std::set<std::string>& owned,
+                         const std::string& file, const std::string& where) {
   const std::string learner = settings.contains("learner") && settings["learner"].is_string()
                                   ? settings["learner"].get<std::string>()
                                   : std::string("timclr");
-  const LearnerInfo* info = nullptr;
-  try {
-    info = &find_learner(learner);
-  } catch (const DataError& e) {
-    bad(file, where + ".learner", e.what());
+  const auto it = options.learners.find(learner);
+  if (it == options.learners.end()) {
+    std::string known;
+    for (const auto& [name, _] : options.learners) known += (known.empty() ? "" : ", ") + name;
+    bad(file, where + ".learner",
+        "unknown learner '" + learner + "' (known: " + known + "; see timclr pretrain --list-learners)");
   }
-  check_against(settings, owned, {&pretrain_options(), &info->options}, "timclr pretrain --learner " + learner, file,
-                where);
+  check_against(settings, owned, {&options.pretrain, &it->second}, "timclr pretrain --learner " + learner, file, where);
 }
 
-void check_pretrain_defaults(const json& settings, const std::set<std::string>& owned, const std::string& file,
-                             const std::string& where) {
-  if (settings.contains("learner")) return check_pretrain_step(settings, owned, file, where);
-  std::vector<const std::vector<OptionDecl>*> tables{&pretrain_options()};
-  for (const auto& l : learners()) tables.push_back(&l.options);
+void check_pretrain_defaults(const JobOptions& options, const json& settings, const std::set<std::string>& owned,
+                             const std::string& file, const std::string& where) {
+  if (settings.contains("learner")) return check_pretrain_step(options, settings, owned, file, where);
+  std::vector<const std::vector<OptionDecl>*> tables{&options.pretrain};
+  for (const auto& [_, decls] : options.learners) tables.push_back(&decls);
   check_against(settings, owned, tables, "timclr pretrain", file, where);
 }
 
-void check_finetune_step(const json& settings, const std::set<std::string>& owned, const std::string& file,
-                         const std::string& where) {
-  check_against(settings, owned, {&finetune_options()}, "timclr finetune", file, where);
+void check_finetune_step(const JobOptions& options, const json& settings, const std::set<std::string>& owned,
+                         const std::string& file, const std::string& where) {
+  check_against(settings, owned, {&options.finetune}, "timclr finetune", file, where);
 }
 
-const StepContract& job_contract() {
-  static const StepContract contract{check_pretrain_step, check_pretrain_defaults, check_finetune_step};
-  return contract;
+StepContract job_contract(const JobOptions& options) {
+  return {[options](const json& s, const std::set<std::string>& owned, const std::string& file,
+                    const std::string& where) { check_pretrain_step(options, s, owned, file, where); },
+          [options](const json& s, const std::set<std::string>& owned, const std::string& file,
+                    const std::string& where) { check_pretrain_defaults(options, s, owned, file, where); },
+          [options](const json& s, const std::set<std::string>& owned, const std::string& file,
+                    const std::string& where) { check_finetune_step(options, s, owned, file, where); }};
 }
 
 }  // namespace timclr::study

@@ -107,7 +107,7 @@ void apply_override(nlohmann::json& study, const std::string& assignment);
 // settings, `pretrain_defaults` the study's own pretrain block (any learner's options),
 // `finetune` a finetune step's and the study's finetune block. An empty check checks nothing:
 // the plan itself needs no job (and so no libtorch); study::job_contract()
-// (liblearn/study/step_contract.hpp) is the jobs' own declarations.
+// (liblearn/study/step_contract.hpp) checks against the jobs' own declarations, given as data.
 struct StepContract {
   using Check = std::function<void(const nlohmann::json& settings, const std::set<std::string>& owned,
                                    const std::string& file, const std::string& where)>;

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <ctime>
 #include <iomanip>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <sstream>

@@ -202,3 +202,47 @@ TEST(Settings, ARunFromBeforeASettingResumesAtItsOldMeaning) {
 
 }  // namespace
 }  // namespace timclr::learn
+
+namespace timclr::learn {
+namespace {
+
+// Every job table goes through JSON (what `timclr learn options` prints and the study reads)
+// and comes back the same: name, default and its type, help, range; each range still refuses
+// what it refused, and a list of another shape is refused, naming where.
+TEST(Settings, EveryDeclarationComesBackFromJson) {
+  std::vector<std::pair<std::string, const std::vector<OptionDecl>*>> tables = {{"pretrain", &pretrain_options()},
+                                                                                {"finetune", &finetune_options()}};
+  for (const auto& l : learners()) tables.emplace_back(l.name, &l.options);
+  std::size_t ranged = 0;
+  for (const auto& [name, decls] : tables) {
+    const auto back = options_from_json(nlohmann::json::parse(options_to_json(*decls).dump()), name);
+    ASSERT_EQ(back.size(), decls->size()) << name;
+    for (std::size_t k = 0; k < back.size(); ++k) {
+      const auto &a = (*decls)[k], &b = back[k];
+      EXPECT_EQ(a.name, b.name);
+      EXPECT_EQ(a.value, b.value) << a.name;
+      // The type as typed_option reads it (JSON text keeps no int64 / uint64 distinction).
+      const auto kind = [](const nlohmann::json& v) {
+        return v.is_boolean() ? 0 : v.is_number_integer() ? 1 : v.is_number() ? 2 : v.is_string() ? 3 : 4;
+      };
+      EXPECT_EQ(kind(a.value), kind(b.value)) << a.name;
+      EXPECT_EQ(a.help, b.help) << a.name;
+      EXPECT_EQ(a.range.describe(), b.range.describe()) << a.name;
+      if (a.range.empty()) continue;
+      ++ranged;
+      const nlohmann::json outside = !a.range.choices.empty() ? nlohmann::json("no-such-choice")
+                                     : a.range.min            ? nlohmann::json(*a.range.min - 1)
+                                                              : nlohmann::json(*a.range.max + 1);
+      EXPECT_THROW(typed_option(b, outside, "t"), DataError) << a.name << " " << outside;
+      EXPECT_NO_THROW(typed_option(b, a.value, "t")) << a.name;
+    }
+  }
+  EXPECT_GT(ranged, 20u);
+  EXPECT_THROW(options_from_json(nlohmann::json::object(), "x"), DataError);
+  EXPECT_THROW(options_from_json(nlohmann::json::parse(R"([{"name": "a"}])"), "x"), DataError);
+  EXPECT_THROW(options_from_json(nlohmann::json::parse(R"([{"name": "a", "default": 1, "range": {"min": "0"}}])"), "x"),
+               DataError);
+}
+
+}  // namespace
+}  // namespace timclr::learn

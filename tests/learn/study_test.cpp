@@ -283,9 +283,13 @@ TEST(StudyPlan, OverridesAndMistakesAreNamed) {
 // planned (liblearn/study/step_contract.hpp): a typo or an out-of-range value fails at plan
 // time, naming the file, the arm's field and the key, not when that step's job starts.
 TEST(StudyPlan, AStepsSettingsAreCheckedAgainstItsVerbAtPlanTime) {
-  const auto said = [](json study) {
+  // The declarations as the study gets them: printed by the built `timclr learn options`.
+  const auto printed = test::run_timclr("learn options");
+  ASSERT_EQ(printed.status, 0) << printed.output;
+  const auto contract = job_contract(JobOptions::from_json(json::parse(printed.output), "timclr learn options"));
+  const auto said = [&](json study) {
     try {
-      make_plan(study, "/tmp/s", "t.json", {}, job_contract());
+      make_plan(study, "/tmp/s", "t.json", {}, contract);
     } catch (const DataError& e) {
       return std::string(e.what());
     }

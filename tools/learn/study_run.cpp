@@ -14,6 +14,7 @@
 #include "liblearn/study/study_runner.hpp"
 #include "tools/cli.hpp"
 #include "tools/command.hpp"
+#include "tools/learn/learn_options.hpp"
 
 namespace timclr::cli {
 
@@ -89,8 +90,9 @@ int study_run(int argc, char** argv) {
     if (run.log_every_s <= 0) fail("--log-every must be above 0 seconds");
     if (out.empty() && !run.dry_run) fail("--out STUDY_DIR is required (the study folder); --dry-run needs none");
     // A dry run without --out shows the commands under the placeholder STUDY_DIR.
-    const auto plan = study::load_plan(file, sets, out.empty() ? fs::path("STUDY_DIR") : fs::absolute(out), steps,
-                                       study::job_contract());
+    const auto plan =
+        study::load_plan(file, sets, out.empty() ? fs::path("STUDY_DIR") : fs::absolute(out), steps,
+                         study::job_contract(study::JobOptions::from_json(job_options_json(), "timclr learn options")));
     check_commands(plan, file);
     std::error_code ec;
     // This executable, by path: rebuilt while a study runs, the link reads "PATH (deleted)", and
