@@ -76,17 +76,10 @@ if(TIMCLR_MODEL_ONLY)
   return()
 endif()
 
-# timclr_study: studies (plan, runner, report, statistics, charts) over libdata alone, no
-# libtorch: the children it runs do the training, and the jobs' declarations reach it as data
-# (`timclr learn options`). Its own target, so that an include of libtorch there fails to build.
-file(GLOB TIMCLR_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/study/*.cpp)
-add_library(timclr_study STATIC ${TIMCLR_STUDY_SOURCES})
-target_link_libraries(timclr_study PUBLIC timclr_data PRIVATE $<BUILD_INTERFACE:timclr_warnings>)
-install(TARGETS timclr_study EXPORT timclrTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-
 file(GLOB_RECURSE TIMCLR_LEARN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES} ${TIMCLR_STUDY_SOURCES})
-list(FILTER TIMCLR_LEARN_SOURCES EXCLUDE REGEX "/liblearn/deploy/")
+list(REMOVE_ITEM TIMCLR_LEARN_SOURCES ${TIMCLR_LEARN_MODEL_SOURCES})
+# deploy/ and study/ are targets of their own (study/CMakeLists.txt: no libtorch).
+list(FILTER TIMCLR_LEARN_SOURCES EXCLUDE REGEX "/liblearn/(deploy|study)/")
 add_library(timclr_learn ${TIMCLR_LEARN_SOURCES})
 add_library(timclr::learn ALIAS timclr_learn)
 set_target_properties(timclr_learn PROPERTIES EXPORT_NAME learn)

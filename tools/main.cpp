@@ -18,6 +18,7 @@
 #endif
 #include "libdata/core/suggest.hpp"
 #include "tools/command.hpp"
+#include "tools/learn_executable.hpp"
 #include "tools/omp_wait.hpp"
 
 namespace {
@@ -66,9 +67,7 @@ bool print_group(const std::string& group, std::ostream& out) {
 
 // Learner verbs run in timclr-learn beside this executable (only they load libtorch).
 int run_in_learn_executable(char** argv) {
-  std::error_code ec;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const auto learn = (ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path()) / "timclr-learn";
+  const auto learn = timclr::cli::learn_executable(argv[0]);
   timclr::cli::choose_omp_wait_policy();  // read by libgomp when timclr-learn loads it (omp_wait.hpp)
   execv(learn.c_str(), argv);
   std::cerr << "timclr: cannot run " << learn.string() << ": " << std::strerror(errno)

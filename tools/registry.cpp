@@ -1,7 +1,7 @@
 // The one table of subcommands. Adding a verb = one file tools/<group>_<verb>.cpp (learner verbs:
 // tools/learn/<group>_<verb>.cpp) defining `int <group>_<verb>(int, char**)` + one declaration and
 // one row here. This file is compiled into both executables (tools/CMakeLists.txt): `timclr`
-// holds the data verbs and starts without libtorch; `timclr-learn` holds every verb, the learner
+// holds the data verbs and the study and starts without libtorch; `timclr-learn` holds every verb, the learner
 // verbs included. A learner verb's row (LEARN_VERB) points at its function in timclr-learn and is
 // nullptr in timclr, whose main runs timclr-learn for it. A TIMCLR_DEPLOY_ONLY build's `timclr`
 // (TIMCLR_HAS_DEPLOY) holds `detect` alone.
@@ -31,11 +31,12 @@ int synth_ma(int, char**), synth_iod(int, char**), synth_voc(int, char**), synth
     labels_merge(int, char**), labels_stats(int, char**), labels_export(int, char**), labels_draw(int, char**),
     labels_shards(int, char**);
 int eval_coco(int, char**);
+int study_run(int, char**), study_report(int, char**);
 #ifdef TIMCLR_HAS_LEARN
-int learn_info(int, char**), learn_options(int, char**), pretrain(int, char**), pretrain_export(int, char**),
-    pretrain_eval(int, char**);
+int learn_info(int, char**), learn_options(int, char**), learn_check(int, char**), pretrain(int, char**),
+    pretrain_export(int, char**), pretrain_eval(int, char**);
 int finetune(int, char**), finetune_anchors(int, char**), finetune_export(int, char**), eval_model(int, char**),
-    detect(int, char**), bench_detector(int, char**), study_run(int, char**), study_report(int, char**);
+    detect(int, char**), bench_detector(int, char**);
 #elif defined(TIMCLR_HAS_DEPLOY)
 int detect(int, char**);  // a TIMCLR_DEPLOY_ONLY build: the deploy API's OpenCV DNN backend alone
 #endif
@@ -57,12 +58,12 @@ const std::vector<Group>& groups() {
       {"detect", "find people in RGB-D images with a trained detector (libtorch, or OpenCV DNN on ONNX)"},
       {"bench", "speed and memory of the learners (libtorch)"},
       {"learn", "training runtime (libtorch)"},
-      {"study", "run a study (arms x seeds of pretrain + finetune + eval) and report it with error bars"},
 #elif defined(TIMCLR_HAS_DEPLOY)
       {"detect", "find people in RGB-D images with an ONNX detector export (OpenCV DNN)"},
 #endif
 #ifndef TIMCLR_HAS_DEPLOY
       {"eval", "score detections: COCO AP/AR with pycocotools' rules"},
+      {"study", "run a study (arms x seeds of pretrain + finetune + eval) and report it with error bars"},
 #endif
   };
   return table;
@@ -102,6 +103,8 @@ const std::vector<Command>& commands() {
       {"labels", "draw", "contact sheet: boxes on RGB and colour-mapped depth", labels_draw},
       {"labels", "shards", "letterboxed RGB + depth + boxes of one split as HDF5 detection shards", labels_shards},
       {"eval", "coco", "score a COCO results JSON against a COCO ground truth (pycocotools' 12 numbers)", eval_coco},
+      {"study", "run", "every step of a study (resumable, shared steps once), then its report", study_run},
+      {"study", "report", "AP per arm and factor, bootstrap intervals, rank tests, charts", study_report},
 #endif
 #ifdef TIMCLR_HAS_LEARN
       {"pretrain", "", "train a learner on a pair cache (see --list-learners)", LEARN_VERB(pretrain)},
@@ -119,8 +122,8 @@ const std::vector<Command>& commands() {
       {"learn", "info", "libtorch version, threads and devices", LEARN_VERB(learn_info)},
       {"learn", "options", "every job verb's declared options as JSON (what study plans are checked against)",
        LEARN_VERB(learn_options)},
-      {"study", "run", "every step of a study (resumable, shared steps once), then its report", LEARN_VERB(study_run)},
-      {"study", "report", "AP per arm and factor, bootstrap intervals, rank tests, charts", LEARN_VERB(study_report)},
+      {"learn", "check", "command lines checked as their verbs parse them, nothing run (JSON in, JSON out)",
+       LEARN_VERB(learn_check)},
 #elif defined(TIMCLR_HAS_DEPLOY)
       {"detect", "", "detections of one image (PNG + JSON) or a folder (COCO results JSON), ONNX exports", detect},
 #endif

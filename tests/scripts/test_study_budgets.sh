@@ -5,7 +5,8 @@
 # the budget shards hold their N images; the probe's run recorded --freeze encoder.
 set -euo pipefail
 : "${TIMCLR:?}" "${TIMCLR_SOURCE_DIR:?}"
-if ! "$TIMCLR" study run --help >/dev/null 2>&1; then
+# `timclr study` needs no libtorch, but its training steps run in timclr-learn.
+if ! "$TIMCLR" learn options >/dev/null 2>&1; then
   echo "skipped: this timclr has no learner commands (a TIMCLR_BUILD_LEARN=OFF build)"
   exit 0
 fi
@@ -46,7 +47,8 @@ m = json.load(open(os.path.join(store, budget[0]["key"], "train", "manifest.json
 assert m["images"] == 4 and m["budget"] == {"images": 4, "order_seed": 0}, m
 # The probe's finetune ran frozen.
 probe_eval = next(a for a in plan["arms"] if a["name"] == "probe@all")["runs"][0]["eval"]
-ft = steps[steps[probe_eval]["inputs"][0]]
+inputs = {i["name"]: i["step"] for i in steps[probe_eval]["inputs"]}  # plan.json names each input
+ft = steps[inputs["finetune"]]
 cfg = json.load(open(os.path.join(store, ft["key"], "run", "config.json")))
 assert cfg["freeze"] == "encoder", cfg["freeze"]
 print("budgets, probe and curves: ok")

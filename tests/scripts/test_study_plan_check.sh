@@ -4,7 +4,8 @@
 # nearest name; a dry run needs no --out and ends with an estimate per step kind.
 set -euo pipefail
 : "${TIMCLR:?}" "${TIMCLR_SOURCE_DIR:?}"
-if ! "$TIMCLR" study run --help >/dev/null 2>&1; then
+# `timclr study` needs no libtorch, but its training steps run in timclr-learn.
+if ! "$TIMCLR" learn options >/dev/null 2>&1; then
   echo "skipped: this timclr has no learner commands (a TIMCLR_BUILD_LEARN=OFF build)"
   exit 0
 fi
@@ -52,4 +53,14 @@ expect_fail cache "data.pairs.cache: unknown field" "the fields are synth, index
 # 4. A run needs --out; a value of the wrong type is a parse error of its verb.
 expect_fail noout "--out STUDY_DIR is required" -- study run "$study"
 expect_fail badvalue "finetune" "max-steps" -- study run "$study" --dry-run --set finetune.max-steps=lots
+# 5. The training steps' command lines are parsed by timclr-learn (`timclr study` holds no learner
+# verb): `timclr learn check` answers for each, naming the verb and the nearest flag.
+printf '%s' '[["finetune","--data","d","--out","o","--max-stepz","5"],["pretrain","--shards","s","--out","o"],["nosuch"]]' |
+  "$TIMCLR" learn check >check.json
+/usr/bin/python3 - check.json <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert [x["outcome"] for x in r] == ["refused", "parses", "no_verb"], r
+assert r[0]["verb"] == "timclr finetune" and "did you mean '--max-steps'" in r[0]["error"], r[0]
+PY
 echo "study plan checks: ok"

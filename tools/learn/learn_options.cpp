@@ -1,9 +1,9 @@
 // timclr learn options: every job verb's declared options (flag, default, help, range) as JSON,
 // from the jobs' own tables: what a study's step settings are checked against at plan time
 // (liblearn/study/step_contract.hpp), and what a script may read instead of parsing --help.
-#include "tools/learn/learn_options.hpp"
-
 #include <iostream>
+
+#include <nlohmann/json.hpp>
 
 #include "libdata/core/options.hpp"
 #include "liblearn/finetune/detector_run.hpp"
@@ -13,6 +13,9 @@
 
 namespace timclr::cli {
 
+namespace {
+
+// The shape study::JobOptions reads (liblearn/study/step_contract.hpp).
 nlohmann::json job_options_json() {
   nlohmann::json learners = nlohmann::json::object();
   for (const auto& l : learn::learners()) learners[l.name] = options_to_json(l.options);
@@ -20,6 +23,8 @@ nlohmann::json job_options_json() {
           {"learners", learners},
           {"finetune", options_to_json(learn::finetune_options())}};
 }
+
+}  // namespace
 
 int learn_options(int argc, char** argv) {
   po::options_description options("options");

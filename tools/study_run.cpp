@@ -4,6 +4,10 @@
 #include <iomanip>
 #include <iostream>
 #include <set>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "libdata/core/directory_lock.hpp"
 #include "libdata/core/error.hpp"
@@ -13,8 +17,8 @@
 #include "liblearn/study/study_report.hpp"
 #include "liblearn/study/study_runner.hpp"
 #include "tools/cli.hpp"
-#include "tools/command.hpp"
-#include "tools/learn/learn_options.hpp"
+#include "tools/command_check.hpp"
+#include "tools/learn_executable.hpp"
 
 namespace timclr::cli {
 
@@ -22,39 +26,61 @@ namespace fs = std::filesystem;
 
 namespace {
 
+[[noreturn]] void refused(const std::string& file, const study::Step& step, const std::string& verb,
+                          const std::string& error) {
+  fail(file + ": step '" + step.label + "': `" + verb + "` refuses its settings: " + error +
+       " (nothing has run; fix the study file or the --set)");
+}
+
 // Every command of every step parsed as its verb would parse it (ParseCheck: nothing runs), so
-// that a mistyped setting fails now, naming the step and the verb, not when its step comes.
+// that a mistyped setting fails now, naming the step and the verb, not when its step comes. The
+// learner verbs' commands go to timclr-learn in one `timclr learn check`.
 void check_commands(const study::Plan& plan, const std::string& file) {
-  std::set<std::string> seen;  // a command line checked once, however many steps share it
+  std::set<std::vector<std::string>> seen;  // a command line checked once, however many steps share it
+  std::vector<std::pair<const study::Step*, const std::vector<std::string>*>> learner;
   for (const auto& step : plan.steps)
     for (const auto& c : step.commands) {
-      std::string line;
-      for (const auto& a : c.args) line += a + '\x1f';
-      if (!seen.insert(line).second || c.args.empty()) continue;
-      const Command* found = nullptr;
-      for (const auto& k : commands()) {
-        if (c.args[0] != k.group) continue;
-        if (c.args.size() > 1 && c.args[1] == k.verb) {
-          found = &k;
-          break;
-        }
-        if (!k.verb[0] && !found) found = &k;
-      }
-      if (!found || !found->run) fail(file + ": step " + step.label + ": no verb 'timclr " + c.args[0] + "'");
-      const std::size_t consumed = found->verb[0] ? 2 : 1;
-      std::vector<std::string> args = {"timclr " + std::string(found->group) +
-                                       (found->verb[0] ? " " + std::string(found->verb) : "")};
-      args.insert(args.end(), c.args.begin() + static_cast<long>(consumed), c.args.end());
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ParseCheck check;
-      const int status = found->run(static_cast<int>(args.size()), argv.data());
-      if (status != 0 || !check.error().empty())
-        fail(file + ": step '" + step.label + "': `" + args[0] + "` refuses its settings: " +
-             (check.error().empty() ? "exit status " + std::to_string(status) : check.error()) +
-             " (nothing has run; fix the study file or the --set)");
+      if (c.args.empty() || !seen.insert(c.args).second) continue;
+      const auto checked = check_command(c.args);
+      if (checked.outcome == CommandCheck::Outcome::no_verb) fail(file + ": step " + step.label + ": " + checked.error);
+      if (checked.outcome == CommandCheck::Outcome::refused) refused(file, step, checked.verb, checked.error);
+      if (checked.outcome == CommandCheck::Outcome::in_learn_executable) learner.emplace_back(&step, &c.args);
     }
+  if (learner.empty()) return;
+  nlohmann::json lines = nlohmann::json::array();
+  for (const auto& [_, args] : learner) lines.push_back(*args);
+  const auto answer = run_learn_executable({"learn", "check"}, lines.dump());
+  nlohmann::json results;
+  try {
+    results = nlohmann::json::parse(answer.output);
+  } catch (const nlohmann::json::exception&) {
+  }
+  if (answer.status != 0 || !results.is_array() || results.size() != learner.size())
+    fail(file + ": the training steps' commands could not be checked: `" + learn_executable(nullptr).string() +
+         " learn check` " + (answer.status == 127 ? "could not start" : "exited " + std::to_string(answer.status)) +
+         " (timclr-learn, built with TIMCLR_BUILD_LEARN, runs a study's training steps)");
+  for (std::size_t k = 0; k < learner.size(); ++k) {
+    const auto& r = results[k];
+    const auto text = [&](const char* key) {
+      return r.is_object() && r.contains(key) && r[key].is_string() ? r[key].get<std::string>() : std::string();
+    };
+    if (text("outcome") == "no_verb") fail(file + ": step " + learner[k].first->label + ": " + text("error"));
+    if (text("outcome") != "parses") refused(file, *learner[k].first, text("verb"), text("error"));
+  }
+}
+
+// The job verbs' declarations, from timclr-learn (`timclr learn options`).
+study::JobOptions job_options() {
+  const auto answer = run_learn_executable({"learn", "options"});
+  if (answer.status != 0)
+    fail("study: `" + learn_executable(nullptr).string() + " learn options` " +
+         (answer.status == 127 ? "could not start" : "exited " + std::to_string(answer.status)) +
+         ": timclr-learn (built with TIMCLR_BUILD_LEARN) declares the training steps' options and runs them");
+  try {
+    return study::JobOptions::from_json(nlohmann::json::parse(answer.output), "timclr learn options");
+  } catch (const nlohmann::json::exception& e) {
+    fail(std::string("study: `timclr learn options` printed no JSON: ") + e.what());
+  }
 }
 
 }  // namespace
@@ -90,9 +116,8 @@ int study_run(int argc, char** argv) {
     if (run.log_every_s <= 0) fail("--log-every must be above 0 seconds");
     if (out.empty() && !run.dry_run) fail("--out STUDY_DIR is required (the study folder); --dry-run needs none");
     // A dry run without --out shows the commands under the placeholder STUDY_DIR.
-    const auto plan =
-        study::load_plan(file, sets, out.empty() ? fs::path("STUDY_DIR") : fs::absolute(out), steps,
-                         study::job_contract(study::JobOptions::from_json(job_options_json(), "timclr learn options")));
+    const auto plan = study::load_plan(file, sets, out.empty() ? fs::path("STUDY_DIR") : fs::absolute(out), steps,
+                                       study::job_contract(job_options()));
     check_commands(plan, file);
     std::error_code ec;
     // This executable, by path: rebuilt while a study runs, the link reads "PATH (deleted)", and
