@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "libdata/core/random.hpp"
 #include "libdata/ntu/filter.hpp"
@@ -271,9 +272,8 @@ void crouch(BodyPose& b, double k) {  // bent knees, bent back
   b.torso_pitch += k * 0.5;
 }
 
-// The motion of the acting actor (and its partner) of `m` at progress u (0-1) and time t.
-void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose>& bodies) {
-  BodyPose& b = bodies[0];
+// Arm, hand and head gestures of the acting actor (the legs stand).; false when `m` is not one of them.
+bool act_gesture(Motion m, const ActionPlan& p, double u, double t, BodyPose& b) {
   const int s = p.side;
   const double A = p.amplitude, r = p.rate, h = hold(u);
   switch (m) {
@@ -286,35 +286,6 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       for (int side : {-1, 1}) blend(arm(b, side), s > 0 ? kHandAtFace : kHandOverHead, h);
       b.head_pitch += 0.2 * h * A;
       break;
-    case Motion::kPickUp:
-    case Motion::kDrop: {
-      const double k = m == Motion::kPickUp ? hold(u, 0.4, 0.6) : 0.6 * hold(u, 0.3, 0.6);
-      b.torso_pitch += 1.25 * A * k;
-      for (int side : {-1, 1}) {
-        leg(b, side).upper_flex = 0.9 * k;
-        leg(b, side).lower_flex = 0.9 * k - 1.3 * k;
-      }
-      blend(arm(b, s), kReachDown, k);
-      break;
-    }
-    case Motion::kThrow: {
-      const double back = hold(u, 0.3, 0.45), fwd = u > 0.45 ? hold((u - 0.45) / 0.55, 0.2, 0.5) : 0;
-      blend(arm(b, s), {0.4, -0.9, 0.6, 1.8}, back);
-      blend(arm(b, s), {0.15, 1.7, 0.1, 1.8}, fwd);
-      b.torso_twist += s * (0.4 * fwd - 0.4 * back);  // the throwing shoulder back, then forward
-      b.torso_pitch += 0.3 * fwd;
-      break;
-    }
-    case Motion::kSitDown:
-    case Motion::kStandUp: {
-      const double k = m == Motion::kSitDown ? smooth(u) : 1 - smooth(u);
-      sit(b, k);
-      const cv::Point3d f = facing(b.yaw);  // back onto the seat behind
-      b.x -= f.x * kSeatBack * k, b.z -= f.z * kSeatBack * k;
-      b.torso_pitch += 0.5 * std::sin(M_PI * clamp01(u));  // lean forward while moving
-      for (int side : {-1, 1}) arm(b, side).upper_flex += 0.4 * k;
-      break;
-    }
     case Motion::kClap:
       for (int side : {-1, 1}) {
         blend(arm(b, side), kHandInFront, h);
@@ -335,14 +306,6 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       b.torso_twist += 0.35 * k * wave(t, 0.7 * r);
       break;
     }
-    case Motion::kShoe: {
-      const double k = hold(u, 0.3, 0.7);
-      b.torso_pitch += 1.0 * k;
-      leg(b, s).upper_flex = 1.3 * k;
-      leg(b, s).lower_flex = 1.3 * k - 1.6 * k;
-      for (int side : {-1, 1}) blend(arm(b, side), kReachDown, k);
-      break;
-    }
     case Motion::kCheer:
       for (int side : {-1, 1}) blend(arm(b, side), kArmUp, h * (0.75 + 0.25 * wave(t, 1.6 * r)));
       b.lift += 0.04 * h * std::max(0.0, wave(t, 1.6 * r));
@@ -352,6 +315,77 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       arm(b, s).lower_abduct += 0.5 * h * wave(t, 1.8 * r);
       arm(b, s).upper_flex -= 0.2 * h;
       break;
+    case Motion::kPocket:  // reach into a pocket: the arm bends back, the body leans and looks
+      blend(arm(b, s), kHandInPocket, h);
+      b.torso_roll += s * 0.2 * h;
+      b.torso_pitch += 0.25 * h;
+      b.head_pitch += 0.4 * h;
+      leg(b, -s).upper_flex += 0.3 * h;
+      leg(b, -s).lower_flex -= 0.3 * h;
+      break;
+    case Motion::kPoint:
+      blend(arm(b, s), p.action == 32 ? LimbAngles{0.4, 2.2, 0.5, 2.6} : kArmForward, h);
+      b.torso_twist += 0.2 * s * h;
+      break;
+    case Motion::kShakeHead:
+      b.head_yaw += 0.5 * h * wave(t, 1.6 * r);
+      break;
+    case Motion::kPainChest:
+      for (int side : {-1, 1}) blend(arm(b, side), kHandOnChest, h);
+      b.torso_pitch += 0.45 * h;
+      break;
+    case Motion::kPainBack:
+      blend(arm(b, s), kHandOnBack, h);
+      b.torso_pitch += 0.45 * h;
+      b.torso_roll += -s * 0.15 * h;
+      break;
+    case Motion::kArmCircle:
+      for (int side : {-1, 1}) {
+        const double ph = 2 * M_PI * 0.8 * r * t;
+        blend(arm(b, side),
+              {1.3 + 0.9 * std::sin(ph), 0.9 * std::cos(ph), 1.3 + 0.9 * std::sin(ph), 0.9 * std::cos(ph)}, h);
+      }
+      break;
+    default:
+      return false;
+  }
+  return true;
+}
+
+// Bending, sitting, kicking, hopping and jumping, retching: the legs and the trunk's posture; false
+bool act_posture(Motion m, const ActionPlan& p, double u, double t, BodyPose& b) {
+  const int s = p.side;
+  const double A = p.amplitude, r = p.rate, h = hold(u);
+  switch (m) {
+    case Motion::kPickUp:
+    case Motion::kDrop: {
+      const double k = m == Motion::kPickUp ? hold(u, 0.4, 0.6) : 0.6 * hold(u, 0.3, 0.6);
+      b.torso_pitch += 1.25 * A * k;
+      for (int side : {-1, 1}) {
+        leg(b, side).upper_flex = 0.9 * k;
+        leg(b, side).lower_flex = 0.9 * k - 1.3 * k;
+      }
+      blend(arm(b, s), kReachDown, k);
+      break;
+    }
+    case Motion::kSitDown:
+    case Motion::kStandUp: {
+      const double k = m == Motion::kSitDown ? smooth(u) : 1 - smooth(u);
+      sit(b, k);
+      const cv::Point3d f = facing(b.yaw);  // back onto the seat behind
+      b.x -= f.x * kSeatBack * k, b.z -= f.z * kSeatBack * k;
+      b.torso_pitch += 0.5 * std::sin(M_PI * clamp01(u));  // lean forward while moving
+      for (int side : {-1, 1}) arm(b, side).upper_flex += 0.4 * k;
+      break;
+    }
+    case Motion::kShoe: {
+      const double k = hold(u, 0.3, 0.7);
+      b.torso_pitch += 1.0 * k;
+      leg(b, s).upper_flex = 1.3 * k;
+      leg(b, s).lower_flex = 1.3 * k - 1.6 * k;
+      for (int side : {-1, 1}) blend(arm(b, side), kReachDown, k);
+      break;
+    }
     case Motion::kKick:
     case Motion::kKickOther: {
       const double k = hold(u, 0.45, 0.6);
@@ -361,14 +395,6 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       for (int side : {-1, 1}) arm(b, side).upper_abduct += 0.5 * k;
       break;
     }
-    case Motion::kPocket:  // reach into a pocket: the arm bends back, the body leans and looks
-      blend(arm(b, s), kHandInPocket, h);
-      b.torso_roll += s * 0.2 * h;
-      b.torso_pitch += 0.25 * h;
-      b.head_pitch += 0.4 * h;
-      leg(b, -s).upper_flex += 0.3 * h;
-      leg(b, -s).lower_flex -= 0.3 * h;
-      break;
     case Motion::kHop: {
       const double k = hold(u, 0.1, 0.9);
       leg(b, s).upper_flex = 0.9 * k;
@@ -385,17 +411,39 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       for (int side : {-1, 1}) blend(arm(b, side), kArmUp, air);
       break;
     }
-    case Motion::kPoint:
-      blend(arm(b, s), p.action == 32 ? LimbAngles{0.4, 2.2, 0.5, 2.6} : kArmForward, h);
-      b.torso_twist += 0.2 * s * h;
-      break;
     case Motion::kBow:
       b.torso_pitch += 0.85 * A * hold(u, 0.35, 0.55);
       b.head_pitch += 0.3 * hold(u, 0.35, 0.55);
       break;
-    case Motion::kShakeHead:
-      b.head_yaw += 0.5 * h * wave(t, 1.6 * r);
+    case Motion::kSquat:
+      crouch(b, 0.85 * A * hold(u, 0.35, 0.6));
+      for (int side : {-1, 1}) blend(arm(b, side), kArmForward, hold(u, 0.35, 0.6));
       break;
+    case Motion::kNausea:
+      b.torso_pitch += 0.9 * A * hold(u, 0.3, 0.7);
+      blend(arm(b, s), kHandAtFace, h);
+      blend(arm(b, -s), {0.2, 0.7, -0.3, 1.5}, h);
+      break;
+    default:
+      return false;
+  }
+  return true;
+}
+
+// Moves that carry the body through the room or off its feet: throw, stagger, fall, turn, walk.; false when `m` is not
+// one of them.
+bool act_travel(Motion m, const ActionPlan& p, double u, double t, BodyPose& b) {
+  const int s = p.side;
+  const double A = p.amplitude, r = p.rate;
+  switch (m) {
+    case Motion::kThrow: {
+      const double back = hold(u, 0.3, 0.45), fwd = u > 0.45 ? hold((u - 0.45) / 0.55, 0.2, 0.5) : 0;
+      blend(arm(b, s), {0.4, -0.9, 0.6, 1.8}, back);
+      blend(arm(b, s), {0.15, 1.7, 0.1, 1.8}, fwd);
+      b.torso_twist += s * (0.4 * fwd - 0.4 * back);  // the throwing shoulder back, then forward
+      b.torso_pitch += 0.3 * fwd;
+      break;
+    }
     case Motion::kStagger: {
       const double k = hold(u, 0.1, 0.9);
       gait(b, t, 0.5 * k, r);
@@ -419,30 +467,12 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       b.x += f.x * ahead, b.z += f.z * ahead;
       break;
     }
-    case Motion::kPainChest:
-      for (int side : {-1, 1}) blend(arm(b, side), kHandOnChest, h);
-      b.torso_pitch += 0.45 * h;
-      break;
-    case Motion::kPainBack:
-      blend(arm(b, s), kHandOnBack, h);
-      b.torso_pitch += 0.45 * h;
-      b.torso_roll += -s * 0.15 * h;
-      break;
-    case Motion::kNausea:
-      b.torso_pitch += 0.9 * A * hold(u, 0.3, 0.7);
-      blend(arm(b, s), kHandAtFace, h);
-      blend(arm(b, -s), {0.2, 0.7, -0.3, 1.5}, h);
-      break;
     case Motion::kTurnAround: {
       const double k = smooth(u);
       b.yaw += s * M_PI * k;
       gait(b, t, 0.35 * std::sin(M_PI * clamp01(u)), r);
       break;
     }
-    case Motion::kSquat:
-      crouch(b, 0.85 * A * hold(u, 0.35, 0.6));
-      for (int side : {-1, 1}) blend(arm(b, side), kArmForward, hold(u, 0.35, 0.6));
-      break;
     case Motion::kWalk: {
       const double speed = 0.8 * A;
       gait(b, t, speed * (u > 0 && u < 1 ? 1 : 0.05), r);
@@ -451,13 +481,18 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
       b.x += f.x * dist, b.z += f.z * dist;
       break;
     }
-    case Motion::kArmCircle:
-      for (int side : {-1, 1}) {
-        const double ph = 2 * M_PI * 0.8 * r * t;
-        blend(arm(b, side),
-              {1.3 + 0.9 * std::sin(ph), 0.9 * std::cos(ph), 1.3 + 0.9 * std::sin(ph), 0.9 * std::cos(ph)}, h);
-      }
-      break;
+    default:
+      return false;
+  }
+  return true;
+}
+
+// The two-person actions: the actor's reach and steps, the partner's response.; false when `m` is not one of them.
+bool act_partner(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose>& bodies) {
+  BodyPose& b = bodies[0];
+  const int s = p.side;
+  const double r = p.rate, h = hold(u);
+  switch (m) {
     case Motion::kPunch:
     case Motion::kPointAt:
     case Motion::kGive:
@@ -501,7 +536,19 @@ void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose
         w.x += f.x * dist, w.z += f.z * dist;
       }
       break;
+
+    default:
+      return false;
   }
+  return true;
+}
+
+// The motion of the acting actor (and its partner) of `m` at progress u (0-1) and time t.
+void act(Motion m, const ActionPlan& p, double u, double t, std::vector<BodyPose>& bodies) {
+  if (act_gesture(m, p, u, t, bodies[0]) || act_posture(m, p, u, t, bodies[0]) || act_travel(m, p, u, t, bodies[0]) ||
+      act_partner(m, p, u, t, bodies))
+    return;
+  throw std::logic_error("synth ntu: motion " + std::to_string(static_cast<int>(m)) + " has no act_ function");
 }
 
 }  // namespace
