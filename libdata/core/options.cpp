@@ -105,6 +105,14 @@ std::vector<OptionDecl> merge_options(std::vector<OptionDecl> a, const std::vect
   return a;
 }
 
+std::map<std::string, nlohmann::json> resume_defaults(const std::vector<const std::vector<OptionDecl>*>& decls) {
+  std::map<std::string, nlohmann::json> out;
+  for (const auto* list : decls)
+    for (const auto& d : *list)
+      if (!d.before.is_null()) out.emplace(d.name, d.before);
+  return out;
+}
+
 nlohmann::json options_to_json(const std::vector<OptionDecl>& decls) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& d : decls) {

@@ -13,6 +13,7 @@
 //   settings: { setting("crop-min", &AugmentConfig::crop_min, "help", between(0, 1, true)) }
 //   job:      apply_settings(config.augment, AugmentConfig::settings(), resolved_json);
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -44,7 +45,14 @@ struct OptionDecl {
   nlohmann::json value;
   std::string help;
   OptionRange range = {};
+  // For a setting added after runs began to record their settings: the value that means what
+  // runs made before it did (--freeze none); a --resume of such a run, whose config.json lacks
+  // the key, accepts it at that value (resume_defaults). Null: recorded from the first run.
+  nlohmann::json before = nullptr;
 };
+
+// `decls`' settings added later (OptionDecl::before), each with its old meaning, by name.
+std::map<std::string, nlohmann::json> resume_defaults(const std::vector<const std::vector<OptionDecl>*>& decls);
 
 // `v` as the type of the declaration's default, inside its range; DataError naming `owner`,
 // the flag, the value and the allowed range otherwise.
@@ -73,6 +81,13 @@ struct Setting {
   OptionDecl decl;
   std::function<void(Config&, const nlohmann::json&)> set;  // from a value typed_option accepted
 };
+
+// `s` marked as added after runs began: a run without it ran as `before` (OptionDecl::before).
+template <class Config>
+Setting<Config> added_later(Setting<Config> s, nlohmann::json before) {
+  s.decl.before = std::move(before);
+  return s;
+}
 
 // A number, integer, bool or string member; the default is `Config{}.*member`.
 template <class Config, class T>

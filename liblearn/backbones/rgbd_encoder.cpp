@@ -19,9 +19,11 @@ const std::vector<Setting<EncoderConfig>>& EncoderConfig::settings() {
       fuse_at_setting(&EncoderConfig::fuse_at),
       setting("zero-init-residual", &EncoderConfig::zero_init_residual,
               "each residual block's last BN weight starts at 0 (moco-v3's ResNets; false: 1)"),
-      setting("depth-encoding", &EncoderConfig::depth_encoding,
-              "raw (depth as 1 channel, the paper) or colorjet (as a ColorJet image: a depth trunk for CJ-MYOLOv4)",
-              one_of(depth_encodings())),
+      added_later(
+          setting("depth-encoding", &EncoderConfig::depth_encoding,
+                  "raw (depth as 1 channel, the paper) or colorjet (as a ColorJet image: a depth trunk for CJ-MYOLOv4)",
+                  one_of(depth_encodings())),
+          "raw"),
   };
   return rows;
 }

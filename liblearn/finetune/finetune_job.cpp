@@ -325,7 +325,8 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   const fs::path run_dir = s.out;
   const bool lead = request.launch.rank == 0;
   std::optional<DirectoryLock> lock;
-  claim_run_directory(lock, run_dir, "finetune", lead, request.resume, c, finetune_resume_free());
+  const auto before = resume_defaults({&finetune_options()});  // settings added since runs began
+  claim_run_directory(lock, run_dir, "finetune", lead, request.resume, c, finetune_resume_free(), before);
   check_shards(s.data, r.verify);
   if (!s.val.empty()) check_shards(s.val, r.verify);
   const shards::DetectionShardReader reader(s.data);
@@ -354,6 +355,7 @@ RunSummary run_finetune(const FinetuneRequest& request) {
   DetectTask task(state, reader, bc, loss_config(s), s, r.seed, device);
   RunnerConfig rc = runner_config(c, s.schedule(), run_dir, request.resume, request.quiet, place, device);
   rc.settings_free = finetune_resume_free();
+  rc.settings_before = before;
   rc.optimizer.kind = "sgd";
   rc.optimizer.momentum = s.momentum;
   rc.optimizer.nesterov = true;

@@ -36,12 +36,14 @@ const std::vector<Setting<FinetuneSettings>>& FinetuneSettings::settings() {
       setting("ema-decay", &S::ema_decay, "EMA of the weights: decay at the end of the ramp", between(0, 1)),
       setting("ema-tau", &S::ema_tau, "EMA ramp: decay x (1 - exp(-updates / tau))", above(0)),
       setting("freeze-bn", &S::freeze_bn, "keep the feature extractor's BatchNorm statistics and affine frozen"),
-      setting("freeze", &S::freeze,
-              "none (train everything); encoder (keep fixed what a pretraining export gives: the RGB and depth "
-              "trunks, the fusion conv and the fused C4; train the joins, neck and heads: a frozen probe); trunks "
-              "(keep only the RGB and depth trunks fixed). Frozen parts run with BN in eval mode and have no "
-              "optimiser state",
-              one_of({"none", "encoder", "trunks"})),
+      added_later(
+          setting("freeze", &S::freeze,
+                  "none (train everything); encoder (keep fixed what a pretraining export gives: the RGB and depth "
+                  "trunks, the fusion conv and the fused C4; train the joins, neck and heads: a frozen probe); trunks "
+                  "(keep only the RGB and depth trunks fixed). Frozen parts run with BN in eval mode and have no "
+                  "optimiser state",
+                  one_of({"none", "encoder", "trunks"})),
+          "none"),
       setting("anchor-iou", &S::anchor_iou, "a box also takes every anchor above this IoU (YOLOv4's iou_thresh)",
               between(0, 1)),
       setting("neighbour-cells", &S::neighbour_cells, "a box also goes to the two nearer neighbour cells (YOLOv5)"),

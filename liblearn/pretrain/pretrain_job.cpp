@@ -198,7 +198,9 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   const fs::path run_dir = s.out;
   const bool lead = request.launch.rank == 0;
   std::optional<DirectoryLock> lock;
-  claim_run_directory(lock, run_dir, "pretrain", lead, request.resume, c, resume_free_settings());
+  // The settings added since runs began, at their old meanings: the job's and its learner's.
+  const auto before = resume_defaults({&pretrain_options(), &find_learner(s.learner).options});
+  claim_run_directory(lock, run_dir, "pretrain", lead, request.resume, c, resume_free_settings(), before);
   augment::AugmentConfig views = augment::AugmentConfig::for_mode(s.pairs);
   apply_settings(views, augment::AugmentConfig::settings(), c);
   if (r.verify) throw_if_unverified(s.shards, shards::verify_cache(s.shards).problems, "cache fails");
@@ -246,6 +248,7 @@ RunSummary run_pretrain(const PretrainRequest& request) {
   task.lines = start_lines(s, reader, h, views.size, nhwc);
   RunnerConfig rc = runner_config(c, s.schedule(), run_dir, request.resume, request.quiet, place, device);
   rc.settings_free = resume_free_settings();
+  rc.settings_before = before;
   rc.optimizer.kind = s.optimizer;
   Runner runner(task, rc);
   runner.add_hook(std::make_unique<WarmupCosineHook>(rc.lr), HookSlot::update);

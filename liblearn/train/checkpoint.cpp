@@ -159,7 +159,8 @@ std::int64_t RunCheckpoint::restore(nlohmann::json* hook_states) const {
                     " (another --batch, --nominal-batch or cache?)");
   if (meta.contains("settings") && !config_.settings.is_null()) {
     try {
-      check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free);
+      check_resume_settings(config_.run_dir, meta["settings"], config_.settings, config_.settings_free,
+                            config_.settings_before);
     } catch (const DataError& e) {
       throw DataError(ckpt.string() + ": the run's settings now differ from those its checkpoint was saved with (" +
                       e.what() + "); was config.json edited? Restore it, or start a new run");

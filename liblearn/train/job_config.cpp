@@ -88,13 +88,11 @@ nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nloh
 namespace {
 
 void check_equal(const fs::path& run_dir, const std::string& key, const nlohmann::json& saved,
-                 const nlohmann::json& now) {
+                 const nlohmann::json& now, const std::map<std::string, nlohmann::json>& before) {
   if (saved == now) return;
   // A run made before a setting existed ran as its value here.
-  if (saved.is_null()) {
-    const auto& added = settings_added_since_runs_began();
-    if (const auto it = added.find(key); it != added.end() && it->second == now) return;
-  }
+  if (saved.is_null())
+    if (const auto it = before.find(key); it != before.end() && it->second == now) return;
   const std::string what = key == "cache" ? std::string("cache (its manifest.json changed)") : "--" + key;
   throw DataError("--resume: " + run_dir.string() + " was made with another " + what + " (" +
                   (saved.is_null() ? std::string("unset") : saved.dump()) + " there, " + now.dump() + " now)");
@@ -102,29 +100,17 @@ void check_equal(const fs::path& run_dir, const std::string& key, const nlohmann
 
 }  // namespace
 
-const std::map<std::string, nlohmann::json>& settings_added_since_runs_began() {
-  static const std::map<std::string, nlohmann::json> added = {
-      {"freeze", "none"},         // finetune --freeze (issue 36)
-      {"depth-encoding", "raw"},  // the encoders' --depth-encoding (issue 36; finetune has had it)
-      {"precision", "fp32"},      // --precision (issue 38): runs before it had no autocast
-      {"loss-scale", "off"},      // --loss-scale (issue 38): nor loss scaling
-      {"loss-scale-growth-interval", 2000},
-      {"channels-last", "auto"},  // --channels-last (issue 38): NCHW on a CPU, as runs were
-  };
-  return added;
-}
-
 void check_resume_settings(const fs::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
-                           const std::set<std::string>& free) {
+                           const std::set<std::string>& free, const std::map<std::string, nlohmann::json>& before) {
   for (const auto& [k, v] : now.items()) {
     if (free.count(k)) continue;
     const nlohmann::json was = saved.contains(k) ? saved[k] : nlohmann::json();
     if (v.is_object() && k != "cache") {
       for (const auto& [sub, sv] : v.items())
-        check_equal(run_dir, sub, was.is_object() && was.contains(sub) ? was[sub] : nlohmann::json(), sv);
+        check_equal(run_dir, sub, was.is_object() && was.contains(sub) ? was[sub] : nlohmann::json(), sv, before);
       continue;
     }
-    check_equal(run_dir, k, was, v);
+    check_equal(run_dir, k, was, v, before);
   }
 }
 
@@ -140,11 +126,12 @@ nlohmann::json check_run_directory(const fs::path& run_dir, bool resume) {
 }
 
 void claim_run_directory(std::optional<DirectoryLock>& lock, const fs::path& run_dir, const std::string& job, bool lead,
-                         bool resume, const nlohmann::json& settings, const std::set<std::string>& free) {
+                         bool resume, const nlohmann::json& settings, const std::set<std::string>& free,
+                         const std::map<std::string, nlohmann::json>& before) {
   if (!lead) return;
   lock.emplace(run_dir, job);
   const auto saved = check_run_directory(run_dir, resume);
-  if (resume) check_resume_settings(run_dir, saved, settings, free);
+  if (resume) check_resume_settings(run_dir, saved, settings, free, before);
 }
 
 void throw_if_unverified(const fs::path& dir, const std::vector<std::string>& problems, const std::string& what) {

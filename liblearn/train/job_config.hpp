@@ -55,14 +55,11 @@ nlohmann::json resolve_declared(const std::vector<OptionDecl>& decls, const nloh
 // For --resume: every key of `now` (recursing one level into object-valued keys such as
 // "learner-options") must equal the one in `saved`, except `free` ones; DataError naming the
 // first that differs ("was made with another --tau (0.2 there, 0.5 now)"). A key that `saved`
-// lacks is accepted at the value settings_added_since_runs_began() gives it: the run was made
-// by a version without that setting, which behaved so.
-// Settings added after runs began to be recorded, each with the value that means what runs
-// before it did (--freeze none, --depth-encoding raw, --precision fp32, no loss scaling).
-const std::map<std::string, nlohmann::json>& settings_added_since_runs_began();
-
+// lacks is accepted at its value in `before` (resume_defaults of the job's declarations: the
+// settings added later, --freeze none, --precision fp32, ...): the run was made by a version
+// without that setting, which behaved so.
 void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann::json& saved, const nlohmann::json& now,
-                           const std::set<std::string>& free);
+                           const std::set<std::string>& free, const std::map<std::string, nlohmann::json>& before);
 
 // Rank 0 owns a run directory (`lead`): it takes the directory's lock into `lock` (a second job
 // with the same --out fails at once, naming the holder), refuses a directory that holds another
@@ -70,7 +67,7 @@ void check_resume_settings(const std::filesystem::path& run_dir, const nlohmann:
 // The other ranks of a data-parallel run only read the directory: nothing happens for them.
 void claim_run_directory(std::optional<DirectoryLock>& lock, const std::filesystem::path& run_dir,
                          const std::string& job, bool lead, bool resume, const nlohmann::json& settings,
-                         const std::set<std::string>& free);
+                         const std::set<std::string>& free, const std::map<std::string, nlohmann::json>& before);
 
 // Refuses a run directory that already holds a run (a checkpoint) unless resuming, and one
 // without config.json when resuming. Returns the saved config when resuming.

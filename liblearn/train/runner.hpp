@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -95,6 +96,7 @@ struct RunnerConfig {
   // first difference). Null: no check.
   nlohmann::json settings;
   std::set<std::string> settings_free;
+  std::map<std::string, nlohmann::json> settings_before;  // resume_defaults of the job's declarations
 };
 
 // The data-parallel group a run trains in (nullptr: one process, also for a group of one), and

@@ -21,20 +21,27 @@ const std::vector<Setting<RunnerSettings>>& RunnerSettings::settings() {
       setting("sync-bn", &S::sync_bn,
               "data-parallel: BatchNorm over the global batch (false: each rank's own batch, no all-reduce per BN "
               "layer)"),
-      setting("precision", &S::precision,
-              "the forward pass's autocast: fp32, bf16 or fp16 (CUDA only); auto: bf16 on a CUDA GPU of compute "
-              "capability 8.0 or newer, fp16 on an older one, fp32 on a CPU",
-              one_of({"auto", "fp32", "bf16", "fp16"})),
-      setting("loss-scale", &S::loss_scale,
-              "dynamic loss scaling (PyTorch's GradScaler: skip a step whose gradients overflow and halve the "
-              "scale): dynamic or off; auto: dynamic with fp16, off otherwise",
-              one_of({"auto", "dynamic", "off"})),
-      setting("loss-scale-growth-interval", &S::loss_scale_growth_interval,
-              "dynamic loss scaling: clean steps before the scale doubles", between(1, 1e9)),
-      setting("channels-last", &S::channels_last,
-              "train with channels-last (NHWC) weights and inputs: auto (on CUDA, where cuDNN's NHWC kernels pay), "
-              "true or false; the layout changes how convolutions run, not the checkpoint or export",
-              one_of({"auto", "true", "false"})),
+      added_later(
+          setting("precision", &S::precision,
+                  "the forward pass's autocast: fp32, bf16 or fp16 (CUDA only); auto: bf16 on a CUDA GPU of compute "
+                  "capability 8.0 or newer, fp16 on an older one, fp32 on a CPU",
+                  one_of({"auto", "fp32", "bf16", "fp16"})),
+          "fp32"),
+      added_later(
+          setting("loss-scale", &S::loss_scale,
+                  "dynamic loss scaling (PyTorch's GradScaler: skip a step whose gradients overflow and halve the "
+                  "scale): dynamic or off; auto: dynamic with fp16, off otherwise",
+                  one_of({"auto", "dynamic", "off"})),
+          "off"),
+      added_later(setting("loss-scale-growth-interval", &S::loss_scale_growth_interval,
+                          "dynamic loss scaling: clean steps before the scale doubles", between(1, 1e9)),
+                  2000),
+      added_later(
+          setting("channels-last", &S::channels_last,
+                  "train with channels-last (NHWC) weights and inputs: auto (on CUDA, where cuDNN's NHWC kernels pay), "
+                  "true or false; the layout changes how convolutions run, not the checkpoint or export",
+                  one_of({"auto", "true", "false"})),
+          "auto"),
   };
   return rows;
 }

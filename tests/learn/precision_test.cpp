@@ -12,6 +12,7 @@
 
 #include "learn/learn_fixture.hpp"
 #include "libdata/core/files.hpp"
+#include "liblearn/pretrain/pretrain_job.hpp"
 #include "liblearn/train/hooks.hpp"
 #include "liblearn/train/job_config.hpp"
 #include "liblearn/train/loss_scaler.hpp"
@@ -240,8 +241,9 @@ TEST(Precision, APrecisionTheDeviceCannotRunIsAClearError) {
   EXPECT_EQ(precision_name(default_precision(torch::kCPU)), "fp32");
   EXPECT_NE(data_error_of([] { parse_precision("auto"); }).find("auto"), std::string::npos);
   // A run recorded before --precision existed resumes as fp32 without loss scaling.
-  EXPECT_EQ(settings_added_since_runs_began().at("precision"), "fp32");
-  EXPECT_EQ(settings_added_since_runs_began().at("loss-scale"), "off");
+  const auto before = resume_defaults({&pretrain_options()});
+  EXPECT_EQ(before.at("precision"), "fp32");
+  EXPECT_EQ(before.at("loss-scale"), "off");
 }
 
 TEST(Precision, AutocastScopesNestAndTheLossesRunInFloat32) {

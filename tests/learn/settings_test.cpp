@@ -178,14 +178,20 @@ namespace {
 // what the run did (--freeze none, --depth-encoding raw, also inside learner-options), and is
 // refused at any other value, naming it.
 TEST(Settings, ARunFromBeforeASettingResumesAtItsOldMeaning) {
+  // The old meanings are declared with the settings themselves (added_later), once.
+  const auto before = resume_defaults({&finetune_options(), &pretrain_options(), &find_learner("timclr").options});
+  const std::map<std::string, nlohmann::json> expected = {
+      {"freeze", "none"},    {"depth-encoding", "raw"}, {"precision", "fp32"},
+      {"loss-scale", "off"}, {"channels-last", "auto"}, {"loss-scale-growth-interval", 2000}};
+  EXPECT_EQ(before, expected);
   const nlohmann::json saved = {{"lr", 0.01}, {"learner-options", {{"tau", 0.2}}}};
   nlohmann::json now = saved;
   now["freeze"] = "none";
   now["learner-options"]["depth-encoding"] = "raw";
-  EXPECT_NO_THROW(check_resume_settings("run", saved, now, {}));
+  EXPECT_NO_THROW(check_resume_settings("run", saved, now, {}, before));
   now["freeze"] = "encoder";
   try {
-    check_resume_settings("run", saved, now, {});
+    check_resume_settings("run", saved, now, {}, before);
     ADD_FAILURE() << "a run made without --freeze resumed frozen";
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("another --freeze (unset there, \"encoder\" now)"), std::string::npos)
@@ -193,11 +199,11 @@ TEST(Settings, ARunFromBeforeASettingResumesAtItsOldMeaning) {
   }
   now["freeze"] = "none";
   now["learner-options"]["depth-encoding"] = "colorjet";
-  EXPECT_THROW(check_resume_settings("run", saved, now, {}), DataError);
+  EXPECT_THROW(check_resume_settings("run", saved, now, {}, before), DataError);
   // Any other new key is still refused.
   now = saved;
   now["tau2"] = 1;
-  EXPECT_THROW(check_resume_settings("run", saved, now, {}), DataError);
+  EXPECT_THROW(check_resume_settings("run", saved, now, {}, before), DataError);
 }
 
 }  // namespace
