@@ -31,6 +31,7 @@ CommandCheck check_command(const std::vector<std::string>& args) {
   std::vector<std::string> argv_text = {out.verb};
   argv_text.insert(argv_text.end(), args.begin() + static_cast<long>(consumed), args.end());
   std::vector<char*> argv;
+  argv.reserve(argv_text.size() + 1);
   for (auto& a : argv_text) argv.push_back(a.data());
   argv.push_back(nullptr);
   ParseCheck check;

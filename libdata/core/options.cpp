@@ -136,26 +136,24 @@ std::vector<OptionDecl> options_from_json(const nlohmann::json& j, const std::st
     if (!e.is_object() || !e.contains("name") || !e["name"].is_string() || !e.contains("default") ||
         !(e["default"].is_primitive() && !e["default"].is_null()))
       throw DataError(at + ": expected {\"name\": text, \"default\": a number, bool or text, ...}");
-    OptionDecl d;
-    d.name = e["name"].get<std::string>();
-    d.value = e["default"];
-    if (e.contains("help") && e["help"].is_string()) d.help = e["help"].get<std::string>();
+    OptionRange range;
     const auto& r = e.contains("range") ? e["range"] : nlohmann::json::object();
     if (!r.is_object()) throw DataError(at + ".range: expected an object");
     for (const char* end : {"min", "max"})
       if (r.contains(end) && !r[end].is_number()) throw DataError(at + ".range." + end + ": expected a number");
-    if (r.contains("min")) d.range.min = r["min"].get<double>();
-    if (r.contains("max")) d.range.max = r["max"].get<double>();
-    d.range.min_open = r.contains("min_open") && r["min_open"] == true;
-    d.range.max_open = r.contains("max_open") && r["max_open"] == true;
+    if (r.contains("min")) range.min = r["min"].get<double>();
+    if (r.contains("max")) range.max = r["max"].get<double>();
+    range.min_open = r.contains("min_open") && r["min_open"] == true;
+    range.max_open = r.contains("max_open") && r["max_open"] == true;
     if (r.contains("choices")) {
       if (!r["choices"].is_array()) throw DataError(at + ".range.choices: expected a list of names");
       for (const auto& c : r["choices"]) {
         if (!c.is_string()) throw DataError(at + ".range.choices: expected a list of names");
-        d.range.choices.push_back(c.get<std::string>());
+        range.choices.push_back(c.get<std::string>());
       }
     }
-    out.push_back(std::move(d));
+    const std::string help = e.contains("help") && e["help"].is_string() ? e["help"].get<std::string>() : "";
+    out.push_back({e["name"].get<std::string>(), e["default"], help, range});
   }
   return out;
 }

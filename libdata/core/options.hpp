@@ -84,8 +84,8 @@ struct Setting {
 
 // `s` marked as added after runs began: a run without it ran as `before` (OptionDecl::before).
 template <class Config>
-Setting<Config> added_later(Setting<Config> s, nlohmann::json before) {
-  s.decl.before = std::move(before);
+Setting<Config> added_later(Setting<Config> s, const nlohmann::json& before) {
+  s.decl.before = before;
   return s;
 }
 
