@@ -1,5 +1,9 @@
 #include "libdata/shards/manifest.hpp"
 
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
 #include "libdata/core/error.hpp"
 #include "libdata/core/files.hpp"
 #include "libdata/core/json_fields.hpp"
@@ -12,13 +16,27 @@ using nlohmann::json;
 
 // Reads j[key] as T, with a DataError naming the manifest and the key on a missing or mistyped
 // value (nlohmann's own messages do not say which file).
+// An integer field is range-checked before any conversion (integer_in): a number past 64 bits,
+// which nlohmann keeps as a double, converted to an integer was undefined behaviour (fuzzing
+// finding 16, "delta_t": 2.04e19).
 template <typename T>
 T field(const json& j, const char* key, const std::string& source) {
   if (!j.is_object() || !j.contains(key)) fail({source}, std::string("manifest: missing key '") + key + "'");
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception&) {
-    fail({source}, std::string("manifest: key '") + key + "' has the wrong type");
+  const json& v = j.at(key);
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if constexpr (std::is_unsigned_v<T>) {
+      if (v.is_number_unsigned() && v.get<std::uint64_t>() <= std::numeric_limits<T>::max())
+        return static_cast<T>(v.get<std::uint64_t>());
+    } else if (const auto n = integer_in(v, std::numeric_limits<T>::min(), std::numeric_limits<T>::max())) {
+      return static_cast<T>(*n);
+    }
+    fail({source}, std::string("manifest: key '") + key + "': " + v.dump() + " is not a whole number in range");
+  } else {
+    try {
+      return v.get<T>();
+    } catch (const json::exception&) {
+      fail({source}, std::string("manifest: key '") + key + "' has the wrong type");
+    }
   }
 }
 

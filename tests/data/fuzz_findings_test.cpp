@@ -158,6 +158,26 @@ TEST(FuzzFindings, AFormatTagOfAnotherTypeIsRefusedByEveryReader) {
   EXPECT_NE(message.find("manifest.json: dataset: expected a string"), std::string::npos) << message;
 }
 
+// Finding 16: a pair-cache manifest's "delta_t": 2.04e19 (past int64, so nlohmann keeps a double)
+// was converted to an integer, undefined behaviour (UBSan). Every integer field of a manifest is
+// range-checked first; a seed past int64 but within uint64 still reads.
+TEST(FuzzFindings, AManifestIntegerPastInt64IsNamed) {
+  ScratchDir dir("fuzz-manifest");
+  const std::string bytes = bytes_of(finding("fuzz_json_files", "finding-manifest-integer-past-int64.json"));
+  write(dir / "manifest.json", bytes.substr(1));  // the target's first byte picks the reader
+  const auto message =
+      data_error_of([&] { shards::Manifest::from_json(read_json(dir / "manifest.json"), "manifest.json"); });
+  EXPECT_NE(message.find("manifest.json: manifest parameters: manifest: key 'delta_t': 2.04"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("is not a whole number in range"), std::string::npos) << message;
+  shards::BuildParameters p;
+  p.plan.seed = 18446744073709551615ull;
+  EXPECT_EQ(shards::BuildParameters::from_json(p.to_json()).plan.seed, p.plan.seed);
+  auto j = p.to_json();
+  j["height"] = -1.5;
+  EXPECT_THROW(shards::BuildParameters::from_json(j), DataError);
+}
+
 TEST(JsonFields, TagIsAndTextOrNeverLetNlohmannsTypeErrorOut) {
   const nlohmann::json j = {{"format", "x"}, {"list", nlohmann::json::array()}, {"n", 3}};
   EXPECT_TRUE(tag_is(j, "format", "x"));
