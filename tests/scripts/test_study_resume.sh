@@ -5,7 +5,8 @@
 # recomputes exactly the finetune and eval steps; a failing step is recorded and named.
 set -euo pipefail
 : "${TIMCLR:?}" "${TIMCLR_SOURCE_DIR:?}"
-if ! "$TIMCLR" study run --help >/dev/null 2>&1; then
+# `timclr study` needs no libtorch, but its training steps run in timclr-learn.
+if ! "$TIMCLR" learn options >/dev/null 2>&1; then
   echo "skipped: this timclr has no learner commands (a TIMCLR_BUILD_LEARN=OFF build)"
   exit 0
 fi
